@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Installs what is missing and builds the workspace; quick when nothing is missing.
+#   1. Debian packages (scripts/debian-packages.txt), as root;
+#   2. .venv from /usr/bin/python3 --system-site-packages with requirements.txt (exact pins);
+#   3. catkin_make in Release with /usr/bin/python3.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+mkdir -p .stamps
+
+log() { printf '[setup] %s\n' "$*"; }
+
+# 1. Debian packages
+mapfile -t pkgs < <(grep -vE '^\s*(#|$)' scripts/debian-packages.txt)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  log "installing ${#missing[@]} Debian packages: ${missing[*]}"
+  if [ "$(id -u)" != 0 ]; then
+    echo "[setup] error: these Debian packages are missing and installing them needs root: ${missing[*]}" >&2
+    exit 1
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -q
+  apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
+# 2. the venv
+req_hash=$(sha256sum requirements.txt | cut -c1-16)
+if [ ! -x .venv/bin/python ] || [ "$(cat .stamps/venv 2>/dev/null)" != "$req_hash" ]; then
+  log "creating .venv (PyPI packages from requirements.txt)"
+  [ -x .venv/bin/python ] || /usr/bin/python3 -m venv --system-site-packages .venv
+  .venv/bin/pip install -q --disable-pip-version-check -r requirements.txt 2>&1 | grep -v "^WARNING: Location" || true
+  .venv/bin/python -c "import pybullet, numpy, scipy, pytest" || { echo "[setup] error: the venv lacks packages" >&2; exit 1; }
+  echo "$req_hash" > .stamps/venv
+fi
+
+# 3. catkin build (Release); catkin_make must see /usr/bin/python3 first
+log "catkin_make (Release)"
+PATH=/usr/bin:$PATH catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=Release \
+  -DCATKIN_ENABLE_TESTING=OFF > .stamps/catkin_make.log 2>&1 || {
+  tail -n 60 .stamps/catkin_make.log >&2
+  echo "[setup] error: catkin_make failed; full log in .stamps/catkin_make.log" >&2
+  exit 1
+}
+log "build ready; 'source env.sh' for a ROS shell"

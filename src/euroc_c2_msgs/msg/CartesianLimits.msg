@@ -1,0 +1,3 @@
+# Limits of the TCP motion; zero means "ignore".
+Limits translational
+Limits rotational

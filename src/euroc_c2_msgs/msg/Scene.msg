@@ -1,0 +1,3 @@
+# A scene the task selector can start: its name and its public description (YAML).
+string name
+string description_yaml
