@@ -1,0 +1,37 @@
+# The two commands of the README:  make demo  and  make test.
+# Both go through `make build`, which installs what is missing and builds the workspace.
+SHELL := /bin/bash
+ROOT := $(CURDIR)
+ENV := source $(ROOT)/env.sh
+PY := $(ROOT)/.venv/bin/python
+
+.PHONY: build demo test unit lint rostest bench clean help
+
+help:
+	@echo "make demo   run task1_v1 headless on defaults and print its score"
+	@echo "make test   lint, unit tests, rostests (one pytest summary)"
+	@echo "make bench  benchmarks (BENCH=sim|... ARGS=...), tables into docs/benchmarks.md"
+	@echo "make build  install what is missing and catkin_make (Release)"
+
+build:
+	@bash scripts/setup.sh
+
+demo: build
+	@$(ENV) && python -m euroc_eval.demo $(ARGS)
+
+lint: build
+	@$(ENV) && bash scripts/lint.sh
+
+# Unit tests, gtests and rostests in one pytest run; rostest results are collected
+# into it by tests/conftest.py so that pytest's closing line counts everything.
+test: build
+	@$(ENV) && bash scripts/lint.sh && python -m pytest $(PYTEST_ARGS)
+
+unit: build
+	@$(ENV) && python -m pytest src $(PYTEST_ARGS)
+
+bench: build
+	@$(ENV) && python -m euroc_eval.bench $(BENCH) $(ARGS)
+
+clean:
+	rm -rf build devel .stamps
