@@ -1,0 +1,19 @@
+<!-- The challenge host alone: /euroc_c2_task_selector, which starts /euroc_interface_node
+     for a scene on start_simulator. Everything binds to loopback (env.sh sets ROS_IP). -->
+<launch>
+  <arg name="scene_dirs" default="" doc="extra directories of scene files (':'-separated)"/>
+  <arg name="real_time_factor" default="1.0" doc="1 = real time, k = k times faster, 0 = as fast as possible"/>
+  <arg name="seed" default="0" doc="seed of every random choice of the host"/>
+  <arg name="log_dir" default="$(env HOME)/.ros/euroc_logs" doc="where save_log writes"/>
+  <arg name="calibration_errors" default="true" doc="hold the world off by the scene's hidden calibration errors"/>
+  <arg name="evaluation" default="false" doc="offer /euroc_sim_eval/* (ground truth; never for the framework)"/>
+  <param name="/use_sim_time" value="true"/>
+  <node pkg="euroc_sim" type="task_selector" name="euroc_c2_task_selector" output="screen" required="true">
+    <param name="scene_dirs" value="$(arg scene_dirs)"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="log_dir" value="$(arg log_dir)"/>
+    <param name="calibration_errors" value="$(arg calibration_errors)"/>
+    <param name="evaluation" value="$(arg evaluation)"/>
+  </node>
+</launch>

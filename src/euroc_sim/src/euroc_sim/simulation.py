@@ -1,0 +1,454 @@
+"""The challenge interface's behaviour, without ROS.
+
+`Simulation` holds one `World` and answers what the interface node's services ask:
+it validates every request (raising `RequestError` with a readable message, which the
+node returns in `error_message`), runs joint paths on the trajectory law of
+`euroc_sim.trajectory`, keeps the run's state (running, time up, log saved), and
+writes the log. The node calls `advance()` from its physics thread and the request
+methods from service threads; one re-entrant lock guards the world.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import threading
+from dataclasses import dataclass, field
+
+import numpy as np
+from euroc_description.poses import matrix_to_pose, pose_to_matrix
+
+from euroc_description import robot
+from euroc_sim import kinematics, scoring
+from euroc_sim.errors import RequestError
+from euroc_sim.trajectory import Trajectory, plan_trajectory
+from euroc_sim.world import World
+
+LIMIT_TOLERANCE = 1e-9
+STOP_REASON_FINISHED = "path finished"
+STOP_REASON_AT_TARGET = "path finished (already at target)"
+STOP_REASON_TIME_UP = "time limit reached"
+STOP_REASON_SHUTDOWN = "simulator stopped"
+
+
+@dataclass
+class JointLimit:
+    lower: float
+    upper: float
+    velocity: float
+    acceleration: float
+
+
+@dataclass
+class ActivePath:
+    """A joint path being executed."""
+
+    joints: list[int]
+    trajectory: Trajectory
+    start_time: float
+    done: threading.Event = field(default_factory=threading.Event)
+    stop_reason: str = ""
+
+
+def _finite(values, what: str) -> np.ndarray:
+    try:
+        arr = np.asarray(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise RequestError(f"{what}: not a list of numbers") from exc
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise RequestError(f"{what}: entry {int(bad[0])} is {arr[bad[0]]} (must be finite)")
+    return arr
+
+
+class Simulation:
+    """The interface's state and requests over one world (see the module docstring)."""
+
+    def __init__(self, scene, seed: int = 0, calibration_errors: bool = True, log_dir: str = "."):
+        self.scene = scene
+        self.seed = int(seed)
+        self.description = scene.description
+        self.log_dir = os.path.abspath(log_dir)
+        self.world = World(scene, seed=seed, calibration_errors=calibration_errors)
+        self.lock = threading.RLock()
+        self.limits = self._joint_limits()
+        self.time_limit = float(self.scene.public.get("time_limit", robot.TIME_LIMIT_DEFAULT))
+        self.path: ActivePath | None = None
+        self.log_saved = False
+        self.log_path: str | None = None
+        self.refused: list[dict] = []
+        self.last_score: dict = {}
+        self.commanded_acceleration = np.zeros(robot.N_JOINTS)
+
+    # --- limits ------------------------------------------------------------------------
+    def _joint_limits(self) -> dict[str, JointLimit]:
+        merged = self.description.joint_limits
+        limits = {}
+        for name in robot.JOINT_NAMES:
+            lim = merged[name]
+            limits[name] = JointLimit(lim.lower, lim.upper, lim.velocity, lim.acceleration)
+        axis_range = (self.scene.internal.get("two_axes_table", {}) or {}).get("range")
+        if axis_range is not None:
+            for name, r in zip(robot.AXIS_JOINTS, axis_range, strict=True):
+                limits[name].lower = max(limits[name].lower, -float(r))
+                limits[name].upper = min(limits[name].upper, float(r))
+        return limits
+
+    # --- time --------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self.world.time
+
+    @property
+    def time_up(self) -> bool:
+        return self.world.time >= self.time_limit
+
+    def is_idle(self) -> bool:
+        """Nothing commanded moves (the node may then skip physics at rest)."""
+        return self.path is None
+
+    def advance(self, steps: int = 1) -> None:
+        """Steps the physics, feeding the active path's targets (physics thread)."""
+        with self.lock:
+            for _ in range(steps):
+                self._feed_path()
+                self.world.step()
+                if self.time_up and self.path is not None:
+                    self._stop_path(STOP_REASON_TIME_UP)
+
+    def _feed_path(self) -> None:
+        path = self.path
+        if path is None or self.world.time < path.start_time:
+            return
+        t = self.world.time - path.start_time
+        q, qd, qdd = path.trajectory.sample(t)
+        target = self.world.target_position.copy()
+        velocity = np.zeros(robot.N_JOINTS)
+        acceleration = np.zeros(robot.N_JOINTS)
+        target[path.joints] = q
+        velocity[path.joints] = qd
+        acceleration[path.joints] = qdd
+        self.world.set_targets(target, velocity)
+        self.commanded_acceleration = acceleration
+        if t >= path.trajectory.duration:
+            self.world.set_targets(target, np.zeros(robot.N_JOINTS))
+            self.commanded_acceleration = np.zeros(robot.N_JOINTS)
+            self._finish(STOP_REASON_FINISHED)
+
+    def _finish(self, reason: str) -> None:
+        path, self.path = self.path, None
+        if path is not None:
+            path.stop_reason = reason
+            path.done.set()
+
+    def _stop_path(self, reason: str) -> None:
+        """Stops the robot where it is (holds the measured configuration)."""
+        q, _, _ = self.world.measured()
+        self.world.set_targets(q, np.zeros(robot.N_JOINTS))
+        self.commanded_acceleration = np.zeros(robot.N_JOINTS)
+        self._finish(reason)
+
+    # --- request checks ----------------------------------------------------------------
+    def _refuse(self, service: str, message: str):
+        self.refused.append({"time": round(self.time, 4), "service": service, "reason": message})
+        raise RequestError(message)
+
+    def _check_running(self, service: str, motion: bool = False) -> None:
+        if self.log_saved:
+            self._refuse(service, "the log was saved: the run is over")
+        if motion and self.time_up:
+            self._refuse(service, f"the time limit of {self.time_limit:g} s has run out")
+        if motion and self.path is not None:
+            self._refuse(service, "a path is already running")
+
+    def _check_joints(self, service: str, joint_names) -> list[int]:
+        names = list(joint_names)
+        if not names:
+            self._refuse(service, "joint_names is empty")
+        seen = set()
+        for name in names:
+            if name not in robot.JOINT_INDEX:
+                self._refuse(
+                    service, f"unknown joint {name!r} (known: {', '.join(robot.JOINT_NAMES)})"
+                )
+            if name in seen:
+                self._refuse(service, f"joint {name!r} is named twice")
+            seen.add(name)
+        return [robot.JOINT_INDEX[n] for n in names]
+
+    def _check_configuration(self, service: str, names, q, what: str) -> np.ndarray:
+        try:
+            arr = _finite(q, what)
+        except RequestError as exc:
+            self._refuse(service, str(exc))
+        if arr.size != len(names):
+            self._refuse(service, f"{what} has {arr.size} values for {len(names)} joints")
+        for name, value in zip(names, arr, strict=True):
+            lim = self.limits[name]
+            if not (lim.lower - LIMIT_TOLERANCE <= value <= lim.upper + LIMIT_TOLERANCE):
+                self._refuse(
+                    service,
+                    f"{what}: {name} = {value:.6g} is beyond its limits "
+                    f"[{lim.lower:.6g}, {lim.upper:.6g}]",
+                )
+        return arr
+
+    def _check_limits(self, service: str, names, joint_limits) -> tuple[np.ndarray, np.ndarray]:
+        if len(joint_limits) == 0:
+            vmax = np.array([self.limits[n].velocity for n in names])
+            amax = np.array([self.limits[n].acceleration for n in names])
+            return vmax, amax
+        if len(joint_limits) != len(names):
+            self._refuse(
+                service, f"joint_limits has {len(joint_limits)} entries for {len(names)} joints"
+            )
+        vmax, amax = [], []
+        for name, lim in zip(names, joint_limits, strict=True):
+            v, a = float(lim.max_velocity), float(lim.max_acceleration)
+            scene = self.limits[name]
+            for label, value, top in (
+                ("max_velocity", v, scene.velocity),
+                ("max_acceleration", a, scene.acceleration),
+            ):
+                if not math.isfinite(value) or value <= 0:
+                    self._refuse(
+                        service, f"{name}: {label} must be positive and finite, not {value}"
+                    )
+                if value > top + LIMIT_TOLERANCE:
+                    self._refuse(
+                        service, f"{name}: {label} {value:.6g} exceeds the scene's {top:.6g}"
+                    )
+            vmax.append(v)
+            amax.append(a)
+        return np.array(vmax), np.array(amax)
+
+    def _check_tcp_limits(self, service: str, tcp_limits):
+        if tcp_limits is None:
+            return None
+        values = [
+            tcp_limits.translational.max_velocity,
+            tcp_limits.translational.max_acceleration,
+            tcp_limits.rotational.max_velocity,
+            tcp_limits.rotational.max_acceleration,
+        ]
+        for label, v in zip(
+            (
+                "translational velocity",
+                "translational acceleration",
+                "rotational velocity",
+                "rotational acceleration",
+            ),
+            values,
+            strict=True,
+        ):
+            if not math.isfinite(v) or v < 0:
+                self._refuse(service, f"tcp_limits {label} must be >= 0 and finite, not {v}")
+        if not any(values):
+            return None
+        return values
+
+    def _plan(self, service, joint_names, start, path, joint_limits, tcp_limits):
+        idx = self._check_joints(service, joint_names)
+        names = [robot.JOINT_NAMES[i] for i in idx]
+        if len(path) == 0:
+            self._refuse(service, "path is empty")
+        points = [
+            self._check_configuration(service, names, cfg.q, f"path[{k}]")
+            for k, cfg in enumerate(path)
+        ]
+        vmax, amax = self._check_limits(service, names, joint_limits)
+        tcp = self._check_tcp_limits(service, tcp_limits)
+        tcp_spec = None
+        if tcp is not None:
+            tcp_spec = kinematics.tcp_limit_spec(self.world, idx, self.world.target_position, tcp)
+        moving = np.ptp(np.vstack([start, *points]), axis=0) > 1e-12
+        for name, moves, v in zip(names, moving, vmax, strict=True):
+            if moves and v <= 0:
+                self._refuse(service, f"{name} cannot move: its velocity limit is 0")
+        try:
+            traj = plan_trajectory(
+                start, np.vstack(points), vmax, amax, tcp=tcp_spec, joint_names=names
+            )
+            return idx, traj
+        except RequestError as exc:
+            self._refuse(service, str(exc))
+
+    # --- services ----------------------------------------------------------------------
+    def start_path(self, joint_names, path, start_sim_time, joint_limits, tcp_limits) -> ActivePath:
+        """Validates and starts a path; the caller waits on `ActivePath.done`."""
+        service = "move_along_joint_path"
+        with self.lock:
+            self._check_running(service, motion=True)
+            idx = self._check_joints(service, joint_names)
+            start = self.world.target_position[idx].copy()
+            idx, traj = self._plan(service, joint_names, start, path, joint_limits, tcp_limits)
+            begin = max(self.time, float(start_sim_time or 0.0))
+            active = ActivePath(idx, traj, begin)
+            if traj.duration <= 0.0:
+                active.stop_reason = STOP_REASON_AT_TARGET
+                active.done.set()
+                return active
+            self.path = active
+            return active
+
+    def timing(self, joint_names, start_pose, path, joint_limits, tcp_limits) -> list[float]:
+        service = "get_timing_along_joint_path"
+        with self.lock:
+            self._check_running(service)
+            idx = self._check_joints(service, joint_names)
+            names = [robot.JOINT_NAMES[i] for i in idx]
+            start = self._check_configuration(service, names, start_pose.q, "start_pose")
+            _, traj = self._plan(service, joint_names, start, path, joint_limits, tcp_limits)
+            return [float(t) for t in traj.via_times]
+
+    def cancel_path(self, reason: str) -> None:
+        with self.lock:
+            if self.path is not None:
+                self._stop_path(reason)
+
+    def forward_kinematics(self, q7) -> np.ndarray:
+        service = "get_forward_kinematics"
+        with self.lock:
+            q = self._check_configuration(service, robot.ARM_JOINTS, q7, "configuration")
+            return kinematics.arm_fk(self.world, q)
+
+    def search_ik(self, start7, T_lwr_tcp: np.ndarray) -> np.ndarray:
+        service = "search_ik_solution"
+        with self.lock:
+            start = self._check_configuration(service, robot.ARM_JOINTS, start7, "start")
+        solution = kinematics.search_ik(self.world, start, T_lwr_tcp, self.limits)
+        if solution is None:
+            with self.lock:
+                self._refuse(service, "no IK solution within the joint limits for that pose")
+        return solution
+
+    # --- telemetry ---------------------------------------------------------------------
+    def telemetry(self) -> dict[str, np.ndarray]:
+        with self.lock:
+            q, _, tau = self.world.measured()
+            torque = np.zeros(robot.N_JOINTS)
+            arm = [robot.JOINT_INDEX[j] for j in robot.ARM_JOINTS]
+            g = robot.JOINT_INDEX[robot.GRIPPER_JOINT]
+            torque[arm] = tau[arm]
+            torque[g] = tau[g]
+            external = np.zeros(robot.N_JOINTS)
+            external[g] = torque[g]
+            return {
+                "time": self.time,
+                "commanded_position": self.world.target_position.copy(),
+                "commanded_velocity": self.world.target_velocity.copy(),
+                "commanded_acceleration": self.commanded_acceleration.copy(),
+                "position": q,
+                "torque": torque,
+                "external_torque": external,
+            }
+
+    def tcp_in_lwr_base(self) -> np.ndarray:
+        with self.lock:
+            q, _, _ = self.world.measured()
+            arm = [robot.JOINT_INDEX[j] for j in robot.ARM_JOINTS]
+            return kinematics.arm_fk(self.world, q[arm])
+
+    # --- log ---------------------------------------------------------------------------
+    def log_filename(self) -> str:
+        raw = str(self.scene.public.get("log_filename") or f"{self.scene.name}.log")
+        base = re.sub(r"[^A-Za-z0-9._-]", "_", os.path.basename(raw.replace("\\", "/")))
+        base = base.lstrip(".") or f"{self.scene.name}"
+        return base if base.endswith(".json") else f"{base}.json"
+
+    def snapshot(self) -> dict:
+        """The scored state of the world (also what the log holds)."""
+        with self.lock:
+            return scoring_snapshot(self)
+
+    def save_log(self) -> str:
+        service = "save_log"
+        with self.lock:
+            if self.log_saved:
+                self._refuse(service, "the log was already saved")
+            if self.path is not None:
+                self._stop_path("log saved")
+            log = scoring_snapshot(self)
+            os.makedirs(self.log_dir, exist_ok=True)
+            path = os.path.join(self.log_dir, self.log_filename())
+            with open(path, "w", encoding="utf-8") as f:
+                json.dump(log, f, indent=2)
+            self.log_saved = True
+            self.log_path = path
+            self.last_score = log["score"]
+            return path
+
+    def close(self) -> None:
+        with self.lock:
+            if self.path is not None:
+                self._finish(STOP_REASON_SHUTDOWN)
+            self.world.close()
+
+
+def scoring_snapshot(sim: Simulation) -> dict:
+    """Builds the log dictionary from the world's state with `euroc_sim.scoring`."""
+    world = sim.world
+    objects = {}
+    for name, info in world.objects.items():
+        lin, ang = world.body_velocity(info.uid)
+        objects[name] = scoring.ObjectState(
+            name=name,
+            pose=world.body_pose(info.uid),
+            linear_speed=float(np.linalg.norm(lin)),
+            angular_speed=float(np.linalg.norm(ang)),
+            held=info.held,
+            max_drop=max(info.max_drop, 0.0),
+        )
+    zones = {
+        zname: scoring.ZoneSpec(
+            name=zname,
+            expected_object=z["expected_object"],
+            target_position=np.asarray(z["target_position"], dtype=float),
+            max_distance=float(z["max_distance"]),
+        )
+        for zname, z in (sim.scene.public.get("target_zones", {}) or {}).items()
+    }
+    parts = {}
+    fixture = sim.scene.public.get("puzzle_fixture")
+    rel = sim.scene.public.get("relative_puzzle_part_target_poses", {}) or {}
+    if fixture:
+        T_fixture = pose_to_matrix(fixture["pose"])
+        parts = {
+            name: scoring.PartSpec(name=name, target_pose=T_fixture @ pose_to_matrix(p))
+            for name, p in rel.items()
+        }
+    collisions = [
+        {
+            "start": round(c.start, 4),
+            "end": round(c.end, 4),
+            "robot_link": c.robot_link,
+            "other": c.other,
+            "kind": c.kind,
+            "max_depth": round(c.max_depth, 5),
+        }
+        for c in world.collisions
+    ]
+    extra = {
+        "robot_final_configuration": dict(
+            zip(robot.JOINT_NAMES, world.measured()[0].round(5).tolist(), strict=True)
+        ),
+        "calibration_errors": {k: list(v) for k, v in world.offsets.items()},
+        "final_object_poses": {
+            name: matrix_to_pose(world.body_pose(info.uid)).round(5).tolist()
+            for name, info in world.objects.items()
+        },
+    }
+    return scoring.build_log(
+        scene_name=sim.scene.name,
+        seed=sim.seed,
+        sim_time=sim.time,
+        time_limit=sim.time_limit,
+        objects=objects,
+        zones=zones,
+        parts=parts,
+        collisions=collisions,
+        refused_requests=list(sim.refused),
+        extra=extra,
+    )

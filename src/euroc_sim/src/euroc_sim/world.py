@@ -1,0 +1,405 @@
+"""The pybullet world of one scene: table, robot, objects, obstacles and their contacts.
+
+One `World` owns one pybullet client in DIRECT mode (no global state), built from a
+`Scene` (public and internal part), a seed and flags. It steps the physics at 1 kHz,
+drives the joints with position control towards the targets it is given, applies the
+PG70's squeeze-force law to the fingers, and keeps what the log needs: which object is
+held, how far an object fell when it was released, and the robot's collisions.
+
+This module and `euroc_sim.cameras` are the only ones that import pybullet.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as pb
+from euroc_description.model import build_model
+from euroc_description.poses import (
+    invert_transform,
+    matrix_to_position_quaternion,
+    pose_to_matrix,
+    position_quaternion_to_matrix,
+)
+from euroc_description.urdf import model_to_urdf
+
+from euroc_description import colors, robot
+from euroc_sim.bodies import body_urdf
+
+TIME_STEP = 0.001
+CONTACT_EVERY = 10  # physics steps between contact bookkeeping passes
+TABLE_THICKNESS = 0.05
+TABLE_HEIGHT = 0.75  # the table top above the floor
+FRICTION_TABLE = 0.6
+FRICTION_OBJECT = 1.0  # Bullet multiplies both bodies' coefficients: object x table = 0.6
+FRICTION_FINGER = 1.0  # finger x object = 1.0 (finger on aluminium)
+FRICTION_ROBOT = 0.6
+REST_SPEED = 0.005  # m/s: below this an object counts as at rest
+ARM_POSITION_GAIN = 0.1
+ARM_VELOCITY_GAIN = 1.0
+
+# Hidden calibration errors: the scene's key -> the frame whose fixed parent joint they
+# offset (the model applies offsets by joint name; see euroc_description.model).
+CALIBRATION_FRAMES = {
+    "robot_base": "axes_base",
+    "mast_base": "mast_base",
+    "scene_rgb_cam": "scene_rgb_cam",
+    "scene_depth_cam": "scene_depth_cam",
+    "tcp_rgb_cam": "tcp_rgb_cam",
+    "tcp_depth_cam": "tcp_depth_cam",
+}
+
+# The robot's configuration when a scene starts (our choice: arm upright, gripper open).
+START_CONFIGURATION = {
+    **{j: 0.0 for j in robot.JOINT_NAMES},
+    robot.GRIPPER_JOINT: robot.GRIPPER_MAX_OPENING,
+}
+
+
+@dataclass
+class BodyInfo:
+    """A dynamic or static body of the scene other than the robot."""
+
+    name: str
+    kind: str  # object | obstacle | fixture | belt | table | floor
+    uid: int
+    shapes: list = field(default_factory=list)
+    local_inertial: np.ndarray = field(default_factory=lambda: np.eye(4))
+    held: bool = False
+    falling_from: float | None = None  # lowest point's height when it was released
+    max_drop: float = 0.0
+    mass: float = 0.0
+
+
+@dataclass
+class CollisionEvent:
+    robot_link: str
+    other: str
+    kind: str
+    start: float
+    end: float
+    max_depth: float
+
+
+class World:
+    """The physics of one scene (see the module docstring)."""
+
+    def __init__(self, scene, seed: int = 0, calibration_errors: bool = True):
+        self.scene = scene
+        self.seed = int(seed)
+        self.rng = np.random.default_rng(self.seed)
+        self.time = 0.0
+        self.steps = 0
+        self.cid = pb.connect(pb.DIRECT)
+        self._tmpdir = tempfile.TemporaryDirectory(prefix="euroc_sim_")
+        internal = scene.internal or {}
+        physics = internal.get("physics", {}) or {}
+        self.time_step = float(physics.get("time_step", TIME_STEP))
+        self.gravity = float(physics.get("gravity", robot.GRAVITY))
+        pb.setGravity(0, 0, -self.gravity, physicsClientId=self.cid)
+        pb.setTimeStep(self.time_step, physicsClientId=self.cid)
+        pb.setPhysicsEngineParameter(
+            deterministicOverlappingPairs=1, numSolverIterations=50, physicsClientId=self.cid
+        )
+        self.offsets = self._calibration_offsets(internal) if calibration_errors else {}
+        self.bodies: dict[int, BodyInfo] = {}
+        self._build_static()
+        self._build_robot()
+        self._build_objects()
+        self.collisions: list[CollisionEvent] = []
+        self._open_contacts: dict[tuple[str, str], CollisionEvent] = {}
+        self.target_position = np.array([START_CONFIGURATION[j] for j in robot.JOINT_NAMES])
+        self.target_velocity = np.zeros(robot.N_JOINTS)
+        self.set_configuration(self.target_position)
+
+    # --- construction ------------------------------------------------------------------
+    def _calibration_offsets(self, internal: dict) -> dict[str, list[float]]:
+        """The scene's calibration errors as offsets of the model's fixed joints."""
+        errors = internal.get("calibration_errors", {}) or {}
+        nominal = build_model(self.scene.description)
+        offsets = {}
+        for key, pose in errors.items():
+            values = [float(v) for v in pose]
+            if key in CALIBRATION_FRAMES and any(abs(v) > 0 for v in values):
+                offsets[nominal.parent_joint(CALIBRATION_FRAMES[key]).name] = values
+        return offsets
+
+    def _write(self, name: str, text: str) -> str:
+        path = os.path.join(self._tmpdir.name, f"{name}.urdf")
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(text)
+        return path
+
+    def _load_body(self, name, kind, shapes, rgba, pose, static, friction) -> BodyInfo:
+        path = self._write(f"{kind}_{name}", body_urdf(name, shapes, rgba, static=static))
+        uid = pb.loadURDF(
+            path,
+            useFixedBase=static,
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=self.cid,
+        )
+        info = BodyInfo(name=name, kind=kind, uid=uid, shapes=list(shapes))
+        dyn = pb.getDynamicsInfo(uid, -1, physicsClientId=self.cid)
+        info.mass = float(dyn[0])
+        info.local_inertial = position_quaternion_to_matrix(dyn[3], dyn[4])
+        pb.changeDynamics(
+            uid,
+            -1,
+            lateralFriction=friction,
+            spinningFriction=0.001,
+            rollingFriction=0.0,
+            physicsClientId=self.cid,
+        )
+        self.bodies[uid] = info
+        self.set_body_pose(uid, pose_to_matrix(pose))
+        return info
+
+    def _build_static(self) -> None:
+        size = self.scene.public.get("table", {}).get("size", robot.TABLE_SIZE_DEFAULT)
+        self.table_size = (float(size[0]), float(size[1]))
+        table_shape = [
+            {"type": "box", "size": [*self.table_size, TABLE_THICKNESS], "pose": [0] * 6}
+        ]
+        pose = [0, 0, -TABLE_THICKNESS / 2, 0, 0, 0]
+        grey = (0.55, 0.5, 0.45, 1.0)
+        self.table = self._load_body(
+            "table", "table", table_shape, grey, pose, True, FRICTION_TABLE
+        )
+        floor_shape = [{"type": "box", "size": [10.0, 10.0, 0.1], "pose": [0] * 6}]
+        floor_pose = [0, 0, -TABLE_HEIGHT - 0.05, 0, 0, 0]
+        self.floor = self._load_body(
+            "floor", "floor", floor_shape, (0.3, 0.3, 0.3, 1), floor_pose, True, FRICTION_TABLE
+        )
+        fixture = self.scene.public.get("puzzle_fixture")
+        self.fixture = None
+        if fixture and fixture.get("shape"):
+            self.fixture = self._load_body(
+                "puzzle_fixture",
+                "fixture",
+                fixture["shape"],
+                (0.7, 0.7, 0.7, 1),
+                fixture["pose"],
+                True,
+                FRICTION_TABLE,
+            )
+        self.obstacles: dict[str, BodyInfo] = {}
+        for name, spec in (self.scene.internal.get("obstacles", {}) or {}).items():
+            rgba = (*colors.hex_to_rgb(spec.get("color", "808080")), 1.0)
+            self.obstacles[name] = self._load_body(
+                name, "obstacle", spec["shape"], rgba, spec["start_pose"], True, FRICTION_TABLE
+            )
+
+    def _build_robot(self) -> None:
+        self.model = build_model(self.scene.description, offsets=self.offsets)
+        urdf = model_to_urdf(self.model)
+        path = self._write("robot", urdf)
+        self.robot = pb.loadURDF(
+            path,
+            useFixedBase=True,
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=self.cid,
+        )
+        self.joint_index: dict[str, int] = {}
+        self.link_index: dict[str, int] = {}
+        self.link_name: dict[int, str] = {-1: "world"}
+        for i in range(pb.getNumJoints(self.robot, physicsClientId=self.cid)):
+            info = pb.getJointInfo(self.robot, i, physicsClientId=self.cid)
+            jname, lname = info[1].decode(), info[12].decode()
+            self.joint_index[jname] = i
+            self.link_index[lname] = i
+            self.link_name[i] = lname
+            pb.changeDynamics(
+                self.robot,
+                i,
+                lateralFriction=FRICTION_ROBOT,
+                linearDamping=0.0,
+                angularDamping=0.0,
+                jointDamping=0.0,
+                physicsClientId=self.cid,
+            )
+        self.fingers = [self.joint_index[j] for j in robot.FINGER_JOINTS]
+        self.finger_links = set(self.fingers)  # a joint's child link has the joint's index
+        for i in self.fingers:
+            pb.changeDynamics(
+                self.robot, i, lateralFriction=FRICTION_FINGER, physicsClientId=self.cid
+            )
+        # Joints driven by position control, in the interface order (the gripper joint
+        # itself is virtual: its fingers carry the opening).
+        self.driven = list(robot.JOINT_NAMES)
+        self.driven_idx = [self.joint_index[j] for j in self.driven]
+        self.driven_force = [robot.TORQUE_LIMITS[j] for j in self.driven]
+        self._gripper_col = robot.JOINT_NAMES.index(robot.GRIPPER_JOINT)
+        # Carriages and the mast base never touch the table in this model: no drag.
+        for i, lname in self.link_name.items():
+            if lname in _NO_TABLE_CONTACT:
+                for body in (self.table.uid, self.floor.uid):
+                    pb.setCollisionFilterPair(self.robot, body, i, -1, 0, physicsClientId=self.cid)
+
+    def _build_objects(self) -> None:
+        self.objects: dict[str, BodyInfo] = {}
+        internal_objects = self.scene.internal.get("objects", {}) or {}
+        for name, spec in (self.scene.public.get("objects", {}) or {}).items():
+            rgba = (*colors.hex_to_rgb(spec["color"]), 1.0)
+            start = internal_objects[name]["start_pose"]
+            self.objects[name] = self._load_body(
+                name, "object", spec["shape"], rgba, start, False, FRICTION_OBJECT
+            )
+
+    def add_object(self, name: str, shapes, color: str, pose) -> BodyInfo:
+        """Adds a dynamic object while the scene runs (the conveyor's cubes)."""
+        rgba = (*colors.hex_to_rgb(color), 1.0)
+        info = self._load_body(name, "object", shapes, rgba, pose, False, FRICTION_OBJECT)
+        self.objects[name] = info
+        return info
+
+    # --- state -------------------------------------------------------------------------
+    def set_body_pose(self, uid: int, T_world_origin: np.ndarray) -> None:
+        info = self.bodies[uid]
+        pos, quat = matrix_to_position_quaternion(T_world_origin @ info.local_inertial)
+        pb.resetBasePositionAndOrientation(uid, pos, quat, physicsClientId=self.cid)
+
+    def body_pose(self, uid: int) -> np.ndarray:
+        """The 4x4 world pose of a body's own origin (not its centre of mass)."""
+        pos, quat = pb.getBasePositionAndOrientation(uid, physicsClientId=self.cid)
+        T = position_quaternion_to_matrix(pos, quat)
+        return T @ invert_transform(self.bodies[uid].local_inertial)
+
+    def body_velocity(self, uid: int) -> tuple[np.ndarray, np.ndarray]:
+        lin, ang = pb.getBaseVelocity(uid, physicsClientId=self.cid)
+        return np.asarray(lin), np.asarray(ang)
+
+    def body_min_z(self, uid: int) -> float:
+        return float(pb.getAABB(uid, -1, physicsClientId=self.cid)[0][2])
+
+    def set_configuration(self, q12) -> None:
+        """Teleports the robot to q (interface order) at rest; targets follow."""
+        q12 = np.asarray(q12, dtype=float)
+        for name, value in zip(robot.JOINT_NAMES, q12, strict=True):
+            if name == robot.GRIPPER_JOINT:
+                for i in self.fingers:
+                    pb.resetJointState(self.robot, i, value / 2.0, 0.0, physicsClientId=self.cid)
+            pb.resetJointState(
+                self.robot, self.joint_index[name], value, 0.0, physicsClientId=self.cid
+            )
+        self.target_position = q12.copy()
+        self.target_velocity = np.zeros(robot.N_JOINTS)
+
+    def set_targets(self, q12, qd12) -> None:
+        self.target_position = np.asarray(q12, dtype=float)
+        self.target_velocity = np.asarray(qd12, dtype=float)
+
+    def measured(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions, velocities and motor efforts of the 12 joints (interface order)."""
+        states = pb.getJointStates(self.robot, self.driven_idx, physicsClientId=self.cid)
+        q = np.array([s[0] for s in states])
+        qd = np.array([s[1] for s in states])
+        tau = np.array([s[3] for s in states])
+        fingers = pb.getJointStates(self.robot, self.fingers, physicsClientId=self.cid)
+        g = self._gripper_col
+        q[g] = sum(s[0] for s in fingers)
+        qd[g] = sum(s[1] for s in fingers)
+        tau[g] = 0.5 * sum(abs(s[3]) for s in fingers)
+        return q, qd, tau
+
+    def gripper_width(self) -> float:
+        fingers = pb.getJointStates(self.robot, self.fingers, physicsClientId=self.cid)
+        return float(sum(s[0] for s in fingers))
+
+    def link_pose(self, link: str) -> np.ndarray:
+        """World pose of a robot link frame (the URDF frame, not the centre of mass)."""
+        idx = self.link_index[link]
+        state = pb.getLinkState(
+            self.robot, idx, computeForwardKinematics=True, physicsClientId=self.cid
+        )
+        return position_quaternion_to_matrix(state[4], state[5])
+
+    # --- stepping ----------------------------------------------------------------------
+    def _apply_controls(self) -> None:
+        q = self.target_position
+        qd = self.target_velocity
+        pb.setJointMotorControlArray(
+            self.robot,
+            self.driven_idx,
+            pb.POSITION_CONTROL,
+            targetPositions=q.tolist(),
+            targetVelocities=qd.tolist(),
+            forces=self.driven_force,
+            positionGains=[ARM_POSITION_GAIN] * len(self.driven_idx),
+            velocityGains=[ARM_VELOCITY_GAIN] * len(self.driven_idx),
+            physicsClientId=self.cid,
+        )
+        width_cmd = float(q[self._gripper_col])
+        force = robot.grip_force(self.gripper_width(), width_cmd)
+        pb.setJointMotorControlArray(
+            self.robot,
+            self.fingers,
+            pb.POSITION_CONTROL,
+            targetPositions=[width_cmd / 2.0] * 2,
+            targetVelocities=[float(qd[self._gripper_col]) / 2.0] * 2,
+            forces=[force] * 2,
+            physicsClientId=self.cid,
+        )
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            self._apply_controls()
+            pb.stepSimulation(physicsClientId=self.cid)
+            self.steps += 1
+            self.time = self.steps * self.time_step
+            if self.steps % CONTACT_EVERY == 0:
+                self._update_contacts()
+
+    # --- contacts ----------------------------------------------------------------------
+    def _update_contacts(self) -> None:
+        touching: dict[int, set[int]] = {}
+        seen: dict[tuple[str, str], tuple[str, float]] = {}
+        for c in pb.getContactPoints(bodyA=self.robot, physicsClientId=self.cid):
+            other, link, depth = c[2], c[3], c[8]
+            if other == self.robot or depth > 0.0:
+                continue
+            touching.setdefault(other, set()).add(link)
+            info = self.bodies.get(other)
+            if info is None or info.kind == "floor":
+                continue
+            if info.kind == "object" and (link in self.finger_links or info.held):
+                continue
+            key = (self.link_name.get(link, str(link)), info.name)
+            prev = seen.get(key)
+            if prev is None or -depth > prev[1]:
+                seen[key] = (info.kind, -depth)
+        for key, (kind, depth) in seen.items():
+            event = self._open_contacts.get(key)
+            if event is None:
+                event = CollisionEvent(key[0], key[1], kind, self.time, self.time, depth)
+                self._open_contacts[key] = event
+                self.collisions.append(event)
+            event.end = self.time
+            event.max_depth = max(event.max_depth, depth)
+        for key in [k for k in self._open_contacts if k not in seen]:
+            del self._open_contacts[key]
+        for info in self.objects.values():
+            links = touching.get(info.uid, set())
+            held = self.finger_links <= links
+            if info.held and not held:
+                info.falling_from = self.body_min_z(info.uid)
+            info.held = held
+            if info.falling_from is not None and not held:
+                lin, ang = self.body_velocity(info.uid)
+                if np.linalg.norm(lin) < REST_SPEED and np.linalg.norm(ang) < 0.05:
+                    drop = info.falling_from - self.body_min_z(info.uid)
+                    info.max_drop = max(info.max_drop, drop)
+                    info.falling_from = None
+            elif held:
+                info.falling_from = None
+
+    def close(self) -> None:
+        if self.cid is not None and pb.isConnected(self.cid):
+            pb.disconnect(self.cid)
+        self.cid = None
+        self._tmpdir.cleanup()
+
+
+_NO_TABLE_CONTACT = {"axes_base", "axis_x_carriage", "axis_y_carriage", "lwr_base", "mast_base"}

@@ -1,0 +1,88 @@
+"""Runs every rostest file of this folder as a pytest item.
+
+Each `*.test` file is run with `rostest` (its own ROS master on a free port) and its
+junit results are read back: the item fails with every failed testcase's message, so
+that pytest's closing line counts the integration tests too. The Python files of this
+folder are rostest nodes, not pytest modules.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import tempfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+collect_ignore_glob = ["*.py"]
+ROSTEST_TIMEOUT = float(os.environ.get("EUROC_ROSTEST_TIMEOUT", "900"))
+
+
+def pytest_collect_file(parent, file_path: Path):
+    if file_path.suffix == ".test":
+        return RostestFile.from_parent(parent, path=file_path)
+    return None
+
+
+class RostestFile(pytest.File):
+    def collect(self):
+        yield RostestItem.from_parent(self, name=self.path.stem)
+
+
+class RostestFailure(Exception):
+    pass
+
+
+class RostestItem(pytest.Item):
+    def runtest(self):
+        with tempfile.TemporaryDirectory(prefix="rostest_") as home:
+            env = dict(os.environ, ROS_HOME=home)
+            env.pop("ROS_MASTER_URI", None)
+            cmd = ["rostest", "--text", str(self.path)]
+            try:
+                proc = subprocess.run(
+                    cmd,
+                    env=env,
+                    capture_output=True,
+                    text=True,
+                    timeout=ROSTEST_TIMEOUT,
+                )
+            except subprocess.TimeoutExpired as exc:
+                raise RostestFailure(f"rostest timed out after {ROSTEST_TIMEOUT:.0f} s") from exc
+            cases, failures = _read_results(Path(home) / "test_results")
+            self.user_properties.append(("rostest_cases", cases))
+            if proc.returncode != 0 or failures or cases == 0:
+                tail = "\n".join((proc.stdout + proc.stderr).splitlines()[-80:])
+                detail = "\n".join(failures) or "(no junit failure recorded)"
+                raise RostestFailure(
+                    f"rostest exit {proc.returncode}, {cases} testcases, "
+                    f"{len(failures)} failed:\n{detail}\n--- output (tail) ---\n{tail}"
+                )
+
+    def repr_failure(self, excinfo):
+        if isinstance(excinfo.value, RostestFailure):
+            return str(excinfo.value)
+        return super().repr_failure(excinfo)
+
+    def reportinfo(self):
+        return self.path, 0, f"rostest {self.path.name}"
+
+
+def _read_results(folder: Path) -> tuple[int, list[str]]:
+    cases, failures = 0, []
+    for xml_file in sorted(folder.rglob("*.xml")):
+        try:
+            root = ET.parse(xml_file).getroot()
+        except ET.ParseError as exc:
+            failures.append(f"{xml_file.name}: unreadable junit ({exc})")
+            continue
+        for case in root.iter("testcase"):
+            if not xml_file.name.startswith("rostest-"):
+                continue
+            cases += 1
+            for bad in list(case.findall("failure")) + list(case.findall("error")):
+                text = (bad.get("message") or "") + "\n" + (bad.text or "")
+                failures.append(f"{case.get('classname')}.{case.get('name')}: {text.strip()}")
+    return cases, failures
