@@ -40,7 +40,7 @@ class RostestItem(pytest.Item):
         with tempfile.TemporaryDirectory(prefix="rostest_") as home:
             env = dict(os.environ, ROS_HOME=home)
             env.pop("ROS_MASTER_URI", None)
-            cmd = ["rostest", "--text", str(self.path)]
+            cmd = ["rostest", str(self.path)]
             try:
                 proc = subprocess.run(
                     cmd,

@@ -17,8 +17,9 @@ from pathlib import Path
 import numpy as np
 import rospy
 from euroc_description.description import TaskDescription
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, Vector3, Wrench
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from euroc_c2_msgs.msg import (
@@ -28,16 +29,30 @@ from euroc_c2_msgs.msg import (
     Telemetry,
 )
 from euroc_c2_msgs.srv import (
+    EnableServoMode,
+    EnableServoModeResponse,
+    GetEstimatedExternalForce,
+    GetEstimatedExternalForceResponse,
     GetForwardKinematics,
     GetForwardKinematicsResponse,
     GetTimingAlongJointPath,
     GetTimingAlongJointPathResponse,
     MoveAlongJointPath,
     MoveAlongJointPathResponse,
+    RequestNextObject,
+    RequestNextObjectResponse,
     SaveLog,
     SaveLogResponse,
     SearchIkSolution,
     SearchIkSolutionResponse,
+    SetObjectLoad,
+    SetObjectLoadResponse,
+    SetSensorUpdateDivisor,
+    SetSensorUpdateDivisorResponse,
+    SetServoTarget,
+    SetServoTargetResponse,
+    SetStopConditions,
+    SetStopConditionsResponse,
 )
 from euroc_description import robot
 from euroc_sim.errors import SimError
@@ -120,7 +135,50 @@ class InterfaceNode:
                 guarded(self.search_ik, SearchIkSolutionResponse),
             ),
             rospy.Service("~save_log", SaveLog, guarded(self.save_log, SaveLogResponse)),
+            rospy.Service(
+                "~set_stop_conditions",
+                SetStopConditions,
+                guarded(self.set_stop_conditions, SetStopConditionsResponse),
+            ),
+            rospy.Service(
+                "~get_estimated_external_force",
+                GetEstimatedExternalForce,
+                guarded(self.get_external_force, GetEstimatedExternalForceResponse),
+            ),
+            rospy.Service(
+                "~set_object_load",
+                SetObjectLoad,
+                guarded(self.set_object_load, SetObjectLoadResponse),
+            ),
+            rospy.Service(
+                "~enable_servo_mode",
+                EnableServoMode,
+                guarded(self.enable_servo_mode, EnableServoModeResponse),
+            ),
+            rospy.Service(
+                "~set_servo_target",
+                SetServoTarget,
+                guarded(self.set_servo_target, SetServoTargetResponse),
+            ),
+            rospy.Service(
+                "~set_sensor_update_divisor",
+                SetSensorUpdateDivisor,
+                guarded(self.set_divisor, SetSensorUpdateDivisorResponse),
+            ),
+            rospy.Service(
+                "~request_next_object",
+                RequestNextObject,
+                guarded(self.request_next_object, RequestNextObjectResponse),
+            ),
         ]
+        self.streams = {
+            name: (
+                rospy.Publisher(f"~cameras/{name}", Image, queue_size=2),
+                rospy.Publisher(f"~cameras/{name}/camera_info", CameraInfo, queue_size=2),
+            )
+            for name in self.sim.camera_models
+        }
+        self.next_frame = dict.fromkeys(self.streams, 0.0)
         self.thread = threading.Thread(target=self._run, name="physics", daemon=True)
 
     # --- physics loop ------------------------------------------------------------------
@@ -140,6 +198,7 @@ class InterfaceNode:
                 if now >= next_telemetry:
                     self._publish_telemetry()
                     next_telemetry = now + TELEMETRY_PERIOD - 1e-9
+                self._publish_cameras(now)
                 self.pacer.wait(now, self.sim.is_idle())
         except Exception:  # noqa: BLE001 - log why the physics stopped, then stop the node
             rospy.logfatal("physics loop failed", exc_info=True)
@@ -167,7 +226,66 @@ class InterfaceNode:
         pose.pose = matrix_to_pose_msg(self.sim.tcp_in_lwr_base())
         self.tcp_pub.publish(pose)
 
+    def _publish_cameras(self, now: float) -> None:
+        """Renders each stream someone listens to, at update_rate / divisor."""
+        for name, (image_pub, info_pub) in self.streams.items():
+            wants_image = image_pub.get_num_connections() > 0
+            if not wants_image and info_pub.get_num_connections() == 0:
+                self.next_frame[name] = now
+                continue
+            if now < self.next_frame[name]:
+                continue
+            self.next_frame[name] = now + 1.0 / self.sim.stream_rate(name) - 1e-9
+            header = Header(stamp=rospy.Time.from_sec(now), frame_id=f"{name}_optical")
+            info = self.sim.camera_models[name].camera_info()
+            info_pub.publish(
+                CameraInfo(
+                    header=header,
+                    width=info["width"],
+                    height=info["height"],
+                    distortion_model=info["distortion_model"],
+                    D=list(info["D"]),
+                    K=list(info["K"]),
+                    R=list(info["R"]),
+                    P=list(info["P"]),
+                )
+            )
+            if wants_image:
+                image, _ = self.sim.render_stream(name)
+                image_pub.publish(_image_msg(image, header))
+
     # --- services ----------------------------------------------------------------------
+    def set_stop_conditions(self, req):
+        self.sim.set_stop_conditions(req.conditions)
+        return SetStopConditionsResponse()
+
+    def get_external_force(self, _req):
+        w = self.sim.estimated_external_force()
+        return GetEstimatedExternalForceResponse(
+            external_force=Wrench(force=Vector3(*w[:3].tolist()), torque=Vector3(*w[3:].tolist()))
+        )
+
+    def set_object_load(self, req):
+        c = req.center_of_gravity
+        self.sim.set_object_load(req.mass, [c.x, c.y, c.z])
+        return SetObjectLoadResponse()
+
+    def enable_servo_mode(self, req):
+        self.sim.enable_servo_mode(req.servo_mode_active)
+        return EnableServoModeResponse()
+
+    def set_servo_target(self, req):
+        self.sim.set_servo_target(req.joint_names, req.target)
+        return SetServoTargetResponse()
+
+    def set_divisor(self, req):
+        self.sim.set_sensor_update_divisor(req.sensor_name, req.update_divisor)
+        return SetSensorUpdateDivisorResponse()
+
+    def request_next_object(self, _req):
+        self.sim.request_next_object()
+        return RequestNextObjectResponse()
+
     def move_along_joint_path(self, req):
         active = self.sim.start_path(
             req.joint_names,
@@ -216,6 +334,31 @@ class InterfaceNode:
         if self.thread.is_alive():
             self.thread.join(2.0)
         self.sim.close()
+
+
+def _image_msg(image: np.ndarray, header: Header) -> Image:
+    if image.dtype == np.uint8:
+        h, w = image.shape[:2]
+        return Image(
+            header=header,
+            height=h,
+            width=w,
+            encoding=robot.RGB_ENCODING,
+            is_bigendian=0,
+            step=3 * w,
+            data=image.tobytes(),
+        )
+    h, w = image.shape
+    data = np.ascontiguousarray(image, dtype="<f4")
+    return Image(
+        header=header,
+        height=h,
+        width=w,
+        encoding=robot.DEPTH_ENCODING,
+        is_bigendian=0,
+        step=4 * w,
+        data=data.tobytes(),
+    )
 
 
 def main() -> None:

@@ -13,6 +13,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
@@ -110,8 +111,9 @@ class TaskSelector:
             **self.settings,
         }
         args = [sys.executable, node, f"__name:={INTERFACE_NODE.lstrip('/')}"]
+        errors = tempfile.TemporaryFile()
         child = subprocess.Popen(
-            args, stdin=subprocess.PIPE, stdout=None, stderr=None, start_new_session=True
+            args, stdin=subprocess.PIPE, stdout=None, stderr=errors, start_new_session=True
         )
         child.stdin.write(json.dumps(payload).encode())
         child.stdin.close()
@@ -119,7 +121,12 @@ class TaskSelector:
         service = f"{INTERFACE_NODE}/save_log"
         while time.monotonic() < deadline:
             if child.poll() is not None:
-                raise SimError(f"the simulator for {scene.name!r} exited (code {child.returncode})")
+                errors.seek(0)
+                tail = errors.read().decode(errors="replace").strip().splitlines()[-5:]
+                raise SimError(
+                    f"the simulator for {scene.name!r} exited (code {child.returncode}): "
+                    + " | ".join(tail)
+                )
             try:
                 rospy.wait_for_service(service, timeout=0.5)
                 break

@@ -21,12 +21,14 @@ import numpy as np
 from euroc_description.poses import matrix_to_pose, pose_to_matrix
 
 from euroc_description import robot
-from euroc_sim import kinematics, scoring
+from euroc_sim import cameras, forces, kinematics, scoring
 from euroc_sim.errors import RequestError
 from euroc_sim.trajectory import Trajectory, plan_trajectory
 from euroc_sim.world import World
 
 LIMIT_TOLERANCE = 1e-9
+MAX_LOAD = 10.0  # kg, what set_object_load accepts
+MAX_LOAD_OFFSET = 0.5  # m, centre of gravity from the TCP
 STOP_REASON_FINISHED = "path finished"
 STOP_REASON_AT_TARGET = "path finished (already at target)"
 STOP_REASON_TIME_UP = "time limit reached"
@@ -81,6 +83,23 @@ class Simulation:
         self.refused: list[dict] = []
         self.last_score: dict = {}
         self.commanded_acceleration = np.zeros(robot.N_JOINTS)
+        self.conditions: list[forces.StopCondition] = []
+        self.load_mass = 0.0
+        self.load_cog = np.zeros(3)
+        self._arm = [robot.JOINT_INDEX[j] for j in robot.ARM_JOINTS]
+        self.servo_active = False
+        self.servo_target: np.ndarray | None = None
+        self.servo_velocity = np.zeros(robot.N_JOINTS)
+        self.camera_rng = np.random.default_rng([self.seed, 1])
+        if self.world.conveyor is not None:
+            self.world.conveyor.drop_next()  # the first drops by itself
+        self.divisors = {name: robot.CAMERA_UPDATE_DIVISOR for name in self.description.sensors}
+        self.camera_models = {
+            name: cameras.CameraModel(
+                s.width, s.height, s.horizontal_fov, near=s.clip_near, far=s.clip_far
+            )
+            for name, s in self.description.sensors.items()
+        }
 
     # --- limits ------------------------------------------------------------------------
     def _joint_limits(self) -> dict[str, JointLimit]:
@@ -106,17 +125,46 @@ class Simulation:
         return self.world.time >= self.time_limit
 
     def is_idle(self) -> bool:
-        """Nothing commanded moves (the node may then skip physics at rest)."""
-        return self.path is None
+        """Nothing commanded moves (the pacer then runs at real time at most)."""
+        return self.path is None and not self.servo_active
 
     def advance(self, steps: int = 1) -> None:
         """Steps the physics, feeding the active path's targets (physics thread)."""
         with self.lock:
             for _ in range(steps):
                 self._feed_path()
+                if self.servo_active:
+                    self._feed_servo()
                 self.world.step()
-                if self.time_up and self.path is not None:
+                if self.path is None:
+                    continue
+                if self.time_up:
                     self._stop_path(STOP_REASON_TIME_UP)
+                elif self.conditions and self.world.time >= self.path.start_time:
+                    self._check_conditions()
+
+    def _check_conditions(self) -> None:
+        tau_ext, wrench = self.external()
+        ext = dict(zip(robot.ARM_JOINTS, tau_ext, strict=True))
+        fired = forces.first_holding(self.conditions, ext, wrench[:3])
+        if fired is not None:
+            self._stop_path(f"stop_condition {fired}")
+
+    def external(self) -> tuple[np.ndarray, np.ndarray]:
+        """External torques of the 7 arm joints and the wrench at the TCP (TCP frame)."""
+        q, _, tau = self.world.measured()
+        model = self.world.model_torques(self.commanded_acceleration)
+        F = self.world.model.forward(q)
+        T_tcp = F["tcp"]
+        R_base = F["lwr_base"][:3, :3]
+        J = self.world.model.arm_jacobian(q[self._arm])
+        J_world = np.vstack([R_base @ J[:3], R_base @ J[3:]])
+        if self.load_mass > 0:
+            r = T_tcp[:3, :3] @ self.load_cog
+            J_point = J_world[:3] + np.cross(J_world[3:].T, r).T  # v + w x r
+            model = model + forces.load_torques(J_point, self.load_mass, self.world.gravity)
+        tau_ext = tau[self._arm] - model
+        return tau_ext, forces.tcp_wrench(J_world, tau_ext, T_tcp)
 
     def _feed_path(self) -> None:
         path = self.path
@@ -136,6 +184,26 @@ class Simulation:
             self.world.set_targets(target, np.zeros(robot.N_JOINTS))
             self.commanded_acceleration = np.zeros(robot.N_JOINTS)
             self._finish(STOP_REASON_FINISHED)
+
+    def _feed_servo(self) -> None:
+        """Moves the commanded position towards the servo target within the limits."""
+        if self.servo_target is None:
+            return
+        dt = self.world.time_step
+        q = self.world.target_position.copy()
+        v = self.servo_velocity
+        error = self.servo_target - q
+        vmax = np.array([self.limits[j].velocity for j in robot.JOINT_NAMES])
+        amax = np.array([self.limits[j].acceleration for j in robot.JOINT_NAMES])
+        v_stop = np.sign(error) * np.minimum(vmax, np.sqrt(2.0 * amax * np.abs(error)))
+        v_new = np.clip(v_stop, v - amax * dt, v + amax * dt)
+        step = v_new * dt
+        overshoot = np.abs(step) >= np.abs(error)
+        step[overshoot] = error[overshoot]
+        v_new[overshoot] = 0.0
+        self.commanded_acceleration = (v_new - v) / dt
+        self.servo_velocity = v_new
+        self.world.set_targets(q + step, v_new)
 
     def _finish(self, reason: str) -> None:
         path, self.path = self.path, None
@@ -162,6 +230,8 @@ class Simulation:
             self._refuse(service, f"the time limit of {self.time_limit:g} s has run out")
         if motion and self.path is not None:
             self._refuse(service, "a path is already running")
+        if motion and service == "move_along_joint_path" and self.servo_active:
+            self._refuse(service, "servo mode is active; disable it first")
 
     def _check_joints(self, service: str, joint_names) -> list[int]:
         names = list(joint_names)
@@ -324,6 +394,124 @@ class Simulation:
                 self._refuse(service, "no IK solution within the joint limits for that pose")
         return solution
 
+    def set_stop_conditions(self, msgs) -> None:
+        service = "set_stop_conditions"
+        with self.lock:
+            self._check_running(service)
+            try:
+                self.conditions = forces.parse_conditions(msgs)
+            except RequestError as exc:
+                self._refuse(service, str(exc))
+            if self.path is not None and self.conditions:
+                self._check_conditions()
+
+    def estimated_external_force(self) -> np.ndarray:
+        with self.lock:
+            self._check_running("get_estimated_external_force")
+            return self.external()[1]
+
+    def set_object_load(self, mass: float, cog) -> None:
+        service = "set_object_load"
+        with self.lock:
+            self._check_running(service)
+            m = float(mass)
+            c = _finite(cog, "center_of_gravity") if np.all(np.isfinite(cog)) else None
+            if c is None:
+                self._refuse(service, f"center_of_gravity must be finite, not {list(cog)}")
+            if not math.isfinite(m) or m < 0 or m > MAX_LOAD:
+                self._refuse(service, f"mass must be within [0, {MAX_LOAD:g}] kg, not {m}")
+            if np.linalg.norm(c) > MAX_LOAD_OFFSET:
+                self._refuse(
+                    service,
+                    f"center_of_gravity is {np.linalg.norm(c):.3g} m from the TCP "
+                    f"(at most {MAX_LOAD_OFFSET:g})",
+                )
+            self.load_mass, self.load_cog = m, c
+
+    def enable_servo_mode(self, active: bool) -> None:
+        service = "enable_servo_mode"
+        with self.lock:
+            self._check_running(service)
+            if active and self.path is not None:
+                self._refuse(service, "a path is running; servo mode cannot start now")
+            if active and not self.servo_active:
+                self.servo_target = None
+                self.servo_velocity = np.zeros(robot.N_JOINTS)
+            if not active and self.servo_active:
+                q = self.world.target_position.copy()
+                self.world.set_targets(q, np.zeros(robot.N_JOINTS))
+                self.commanded_acceleration = np.zeros(robot.N_JOINTS)
+            self.servo_active = bool(active)
+
+    def set_servo_target(self, joint_names, target) -> None:
+        service = "set_servo_target"
+        with self.lock:
+            self._check_running(service, motion=True)
+            if not self.servo_active:
+                self._refuse(service, "servo mode is not active (enable_servo_mode first)")
+            idx = self._check_joints(service, joint_names)
+            names = [robot.JOINT_NAMES[i] for i in idx]
+            q = self._check_configuration(service, names, target.q, "target")
+            for name, i, value in zip(names, idx, q, strict=True):
+                if (
+                    self.limits[name].velocity <= 0
+                    and abs(value - self.world.target_position[i]) > 0
+                ):
+                    self._refuse(service, f"{name} cannot move: its velocity limit is 0")
+            goal = (
+                self.servo_target.copy()
+                if self.servo_target is not None
+                else self.world.target_position.copy()
+            )
+            goal[idx] = q
+            self.servo_target = goal
+
+    def request_next_object(self) -> str:
+        service = "request_next_object"
+        with self.lock:
+            self._check_running(service)
+            conveyor = self.world.conveyor
+            if conveyor is None:
+                self._refuse(service, "this scene has no conveyor belt")
+            if conveyor.dropped >= conveyor.spec.n_objects:
+                self._refuse(service, f"all {conveyor.spec.n_objects} objects were dropped")
+            return conveyor.drop_next()
+
+    def set_sensor_update_divisor(self, sensor: str, divisor: int) -> None:
+        service = "set_sensor_update_divisor"
+        with self.lock:
+            self._check_running(service)
+            if sensor not in self.divisors:
+                self._refuse(
+                    service,
+                    f"unknown sensor {sensor!r} (known: {', '.join(sorted(self.divisors))})",
+                )
+            if int(divisor) < 1:
+                self._refuse(service, "update_divisor must be at least 1")
+            self.divisors[sensor] = int(divisor)
+
+    def stream_rate(self, sensor: str) -> float:
+        return self.description.sensors[sensor].update_rate / self.divisors[sensor]
+
+    def render_stream(self, sensor: str) -> tuple[np.ndarray, float]:
+        """One image of a stream (rgb8 or depth in metres, with noise) and its time."""
+        with self.lock:
+            spec = self.description.sensors[sensor]
+            noise = ((self.scene.internal.get("sensors", {}) or {}).get(sensor, {}) or {}).get(
+                "noise", {}
+            ) or {}
+            kind = "depth" if spec.is_depth else "rgb"
+            sigma = float(noise.get(kind, 0.0))
+            image = cameras.render(
+                self.world.cid,
+                self.world.link_pose(sensor),
+                self.camera_models[sensor],
+                kind,
+                rng=self.camera_rng,
+                noise_sigma=sigma,
+            )
+            return image, self.time
+
     # --- telemetry ---------------------------------------------------------------------
     def telemetry(self) -> dict[str, np.ndarray]:
         with self.lock:
@@ -334,6 +522,7 @@ class Simulation:
             torque[arm] = tau[arm]
             torque[g] = tau[g]
             external = np.zeros(robot.N_JOINTS)
+            external[arm] = self.external()[0]
             external[g] = torque[g]
             return {
                 "time": self.time,
@@ -391,6 +580,8 @@ def scoring_snapshot(sim: Simulation) -> dict:
     """Builds the log dictionary from the world's state with `euroc_sim.scoring`."""
     world = sim.world
     objects = {}
+    conveyor = world.conveyor
+    template = conveyor.base_name if conveyor is not None else None
     for name, info in world.objects.items():
         lin, ang = world.body_velocity(info.uid)
         objects[name] = scoring.ObjectState(
@@ -400,6 +591,7 @@ def scoring_snapshot(sim: Simulation) -> dict:
             angular_speed=float(np.linalg.norm(ang)),
             held=info.held,
             max_drop=max(info.max_drop, 0.0),
+            template=template if conveyor is not None and name in conveyor.names else None,
         )
     zones = {
         zname: scoring.ZoneSpec(
@@ -407,6 +599,11 @@ def scoring_snapshot(sim: Simulation) -> dict:
             expected_object=z["expected_object"],
             target_position=np.asarray(z["target_position"], dtype=float),
             max_distance=float(z["max_distance"]),
+            expected_count=(
+                conveyor.spec.n_objects
+                if conveyor is not None and z["expected_object"] == template
+                else 1
+            ),
         )
         for zname, z in (sim.scene.public.get("target_zones", {}) or {}).items()
     }

@@ -38,6 +38,7 @@ FRICTION_OBJECT = 1.0  # Bullet multiplies both bodies' coefficients: object x t
 FRICTION_FINGER = 1.0  # finger x object = 1.0 (finger on aluminium)
 FRICTION_ROBOT = 0.6
 REST_SPEED = 0.005  # m/s: below this an object counts as at rest
+TORQUE_NOISE = 0.02  # Nm, Gaussian, on each measured arm joint torque
 ARM_POSITION_GAIN = 0.1
 ARM_VELOCITY_GAIN = 1.0
 
@@ -109,10 +110,12 @@ class World:
         self._build_static()
         self._build_robot()
         self._build_objects()
+        self.conveyor = Conveyor(self) if scene.description.conveyor_belt is not None else None
         self.collisions: list[CollisionEvent] = []
         self._open_contacts: dict[tuple[str, str], CollisionEvent] = {}
         self.target_position = np.array([START_CONFIGURATION[j] for j in robot.JOINT_NAMES])
         self.target_velocity = np.zeros(robot.N_JOINTS)
+        self.torque_noise = np.zeros(len(robot.ARM_JOINTS))
         self.set_configuration(self.target_position)
 
     # --- construction ------------------------------------------------------------------
@@ -220,6 +223,12 @@ class World:
                 jointDamping=0.0,
                 physicsClientId=self.cid,
             )
+        self.dofs = [
+            i
+            for i in range(pb.getNumJoints(self.robot, physicsClientId=self.cid))
+            if pb.getJointInfo(self.robot, i, physicsClientId=self.cid)[2] != pb.JOINT_FIXED
+        ]
+        self.arm_idx = [self.joint_index[j] for j in robot.ARM_JOINTS]
         self.fingers = [self.joint_index[j] for j in robot.FINGER_JOINTS]
         self.finger_links = set(self.fingers)  # a joint's child link has the joint's index
         for i in self.fingers:
@@ -302,7 +311,22 @@ class World:
         q[g] = sum(s[0] for s in fingers)
         qd[g] = sum(s[1] for s in fingers)
         tau[g] = 0.5 * sum(abs(s[3]) for s in fingers)
+        tau[[robot.JOINT_INDEX[j] for j in robot.ARM_JOINTS]] += self.torque_noise
         return q, qd, tau
+
+    def model_torques(self, qdd12) -> np.ndarray:
+        """The arm's 7 joint torques the robot's own model needs for its present state
+        (measured positions and velocities) and the commanded accelerations."""
+        states = pb.getJointStates(self.robot, self.dofs, physicsClientId=self.cid)
+        pos = [s[0] for s in states]
+        vel = [s[1] for s in states]
+        acc = [0.0] * len(self.dofs)
+        for name, value in zip(robot.JOINT_NAMES, qdd12, strict=True):
+            i = self.joint_index[name]
+            if i in self.dofs and name != robot.GRIPPER_JOINT:
+                acc[self.dofs.index(i)] = float(value)
+        tau = pb.calculateInverseDynamics(self.robot, pos, vel, acc, physicsClientId=self.cid)
+        return np.array([tau[self.dofs.index(i)] for i in self.arm_idx])
 
     def gripper_width(self) -> float:
         fingers = pb.getJointStates(self.robot, self.fingers, physicsClientId=self.cid)
@@ -346,7 +370,10 @@ class World:
     def step(self, n: int = 1) -> None:
         for _ in range(n):
             self._apply_controls()
+            if self.conveyor is not None:
+                self.conveyor.drive()
             pb.stepSimulation(physicsClientId=self.cid)
+            self.torque_noise = self.rng.normal(0.0, TORQUE_NOISE, len(robot.ARM_JOINTS))
             self.steps += 1
             self.time = self.steps * self.time_step
             if self.steps % CONTACT_EVERY == 0:
@@ -400,6 +427,99 @@ class World:
             pb.disconnect(self.cid)
         self.cid = None
         self._tmpdir.cleanup()
+
+
+class Conveyor:
+    """The belt of task 6: a box on the table whose surface carries what lies on it.
+
+    Bullet has no moving surfaces, so the belt is a static box without friction and its
+    pull is modelled as Coulomb friction (coefficient `friction`, 0.3 for leather)
+    towards the belt's velocity, applied to every object touching it. The belt starts
+    `upstream_length` before the drop point and runs `length` along its direction; its
+    top is at the drop point's height. Cube i (from 0) is dropped from `drop_height`
+    above the belt at the drop point plus a uniform deviation, and sets the belt speed
+    to start + (end - start) * i / (n - 1).
+    """
+
+    RELAX_TIME = 0.02  # s: how fast friction brings an object to the belt's speed
+
+    def __init__(self, world: World):
+        self.world = world
+        belt = world.scene.description.conveyor_belt
+        internal = world.scene.internal.get("conveyor_belt", {}) or {}
+        self.spec = belt
+        self.friction = float(internal.get("friction", 0.3))
+        self.drop_height = float(internal.get("drop_height", 0.02))
+        self.yaw_deviation = float(internal.get("drop_yaw_deviation", 0.0))
+        upstream = float(internal.get("upstream_length", 0.1))
+        seed = internal.get("drop_seed")
+        self.rng = np.random.default_rng([world.seed if seed is None else int(seed), 2])
+        d = belt.direction
+        drop = np.asarray(belt.drop_center_point, dtype=float)
+        centre = drop + d * (belt.length / 2.0 - upstream)
+        centre[2] = drop[2] / 2.0
+        yaw = float(np.arctan2(d[1], d[0]))
+        shape = [{"type": "box", "size": [belt.length, belt.width, drop[2]], "pose": [0] * 6}]
+        self.body = world._load_body(
+            "conveyor_belt",
+            "belt",
+            shape,
+            (0.15, 0.15, 0.15, 1.0),
+            [*centre.tolist(), 0.0, 0.0, yaw],
+            True,
+            0.0,
+        )
+        self.velocity = np.zeros(3)
+        self.dropped = 0
+        objects = world.scene.description.objects
+        zones = world.scene.description.target_zones.values()
+        self.base_name = next(
+            (z.expected_object for z in zones if z.expected_object not in objects), "conveyor_cube"
+        )
+        self.names: list[str] = []
+
+    def speed_for(self, i: int) -> float:
+        n = max(1, self.spec.n_objects - 1)
+        return self.spec.start_speed + (self.spec.end_speed - self.spec.start_speed) * i / n
+
+    def drop_next(self) -> str:
+        if self.dropped >= self.spec.n_objects:
+            raise ValueError(f"all {self.spec.n_objects} objects were dropped")
+        i = self.dropped
+        template = self.spec.object_template
+        dev = np.asarray(self.spec.drop_deviation, dtype=float)
+        pos = np.asarray(self.spec.drop_center_point, dtype=float) + self.rng.uniform(-dev, dev)
+        lo, _hi = template.extents
+        pos[2] = self.spec.drop_center_point[2] + self.drop_height - lo[2]
+        yaw = self.rng.uniform(-self.yaw_deviation, self.yaw_deviation)
+        name = f"{self.base_name}_{i + 1}"
+        self.names.append(name)
+        shapes = [sh.to_dict() for sh in template.shapes]
+        self.world.add_object(name, shapes, template.color, [*pos.tolist(), 0.0, 0.0, yaw])
+        self.velocity = self.spec.direction * self.speed_for(i)
+        self.dropped += 1
+        return name
+
+    def drive(self) -> None:
+        w = self.world
+        touching = {c[2] for c in pb.getContactPoints(bodyA=self.body.uid, physicsClientId=w.cid)}
+        g = w.gravity
+        for uid in touching:
+            info = w.bodies.get(uid)
+            if info is None or info.kind != "object":
+                continue
+            lin, _ = w.body_velocity(uid)
+            rel = self.velocity - lin
+            rel[2] = 0.0
+            force = info.mass * rel / self.RELAX_TIME
+            cap = self.friction * info.mass * g
+            norm = float(np.linalg.norm(force))
+            if norm > cap:
+                force *= cap / norm
+            pos, _ = pb.getBasePositionAndOrientation(uid, physicsClientId=w.cid)
+            pb.applyExternalForce(
+                uid, -1, force.tolist(), pos, pb.WORLD_FRAME, physicsClientId=w.cid
+            )
 
 
 _NO_TABLE_CONTACT = {"axes_base", "axis_x_carriage", "axis_y_carriage", "lwr_base", "mast_base"}

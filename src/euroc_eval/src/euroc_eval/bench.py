@@ -1,0 +1,36 @@
+"""`make bench`: the benchmarks by name; each prints its table and rewrites its section
+of docs/benchmarks.md.
+
+    python -m euroc_eval.bench            # every benchmark
+    python -m euroc_eval.bench sim [...]  # one, with its own options (--help)
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+BENCHMARKS = {
+    "sim": "euroc_eval.bench_sim",
+}
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in ("-h", "--help"):
+        print(__doc__)
+        print("benchmarks:", ", ".join(BENCHMARKS))
+        return 0
+    names = [argv.pop(0)] if argv and not argv[0].startswith("-") else list(BENCHMARKS)
+    for name in names:
+        if name not in BENCHMARKS:
+            print(f"unknown benchmark {name!r}; known: {', '.join(BENCHMARKS)}", file=sys.stderr)
+            return 2
+        rc = importlib.import_module(BENCHMARKS[name]).main(argv)
+        if rc:
+            return rc
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

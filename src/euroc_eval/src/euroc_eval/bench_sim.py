@@ -1,0 +1,99 @@
+"""Simulator benchmark: physics steps per second and real-time factor with the robot
+moving, without cameras and with one or all four image streams rendered at the scene's
+rate (update_rate / divisor), and the time per frame.
+
+Runs the host's core (`euroc_sim.simulation.Simulation`) in this process, without ROS,
+so that the figures are the simulator's own and not the middleware's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from euroc_eval.report import machine, table, write_section
+
+STREAMS = ("scene_rgb_cam", "scene_depth_cam", "tcp_rgb_cam", "tcp_depth_cam")
+
+
+def _arm_path():
+    a = [0.4, 0.7, -0.3, -1.1, 0.2, 0.9, 0.5]
+    b = [-0.4, 0.5, 0.3, -1.4, -0.2, 1.1, -0.5]
+    return [a, b]
+
+
+class _Cfg:
+    def __init__(self, q):
+        self.q = q
+
+
+def run_case(scene_name: str, seconds: float, streams: tuple[str, ...], seed: int = 0) -> dict:
+    from euroc_sim.scenes import SceneLibrary
+    from euroc_sim.simulation import Simulation
+
+    scene = SceneLibrary().load(scene_name)
+    sim = Simulation(scene, seed=seed, log_dir="/tmp")
+    arm = [f"lwr_joint_{i}" for i in range(1, 8)]
+    path = _arm_path()
+    renderer = getattr(sim, "render_stream", None)
+    if streams and renderer is None:
+        sim.close()
+        return {}
+    period = {s: 1.0 / sim.stream_rate(s) for s in streams} if streams else {}
+    next_frame = dict.fromkeys(streams, 0.0)
+    frame_times: list[float] = []
+    steps = 0
+    start = time.perf_counter()
+    k = 0
+    while sim.time < seconds:
+        if sim.path is None:
+            sim.start_path(arm, [_Cfg(path[k % 2])], 0.0, [], None)
+            k += 1
+        sim.advance(5)
+        steps += 5
+        for s in streams:
+            if sim.time >= next_frame[s]:
+                t0 = time.perf_counter()
+                renderer(s)
+                frame_times.append(time.perf_counter() - t0)
+                next_frame[s] += period[s]
+    wall = time.perf_counter() - start
+    sim_time = sim.time
+    sim.close()
+    return {
+        "steps_per_s": steps / wall,
+        "rtf": sim_time / wall,
+        "frame_ms": 1000 * float(np.median(frame_times)) if frame_times else float("nan"),
+        "frames": len(frame_times),
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scene", default="task1_v1")
+    parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per case")
+    parser.add_argument("--no-write", action="store_true", help="do not touch docs/benchmarks.md")
+    args = parser.parse_args(argv)
+    cases = [("no camera", ()), ("one stream (scene RGB)", STREAMS[:1]), ("all four", STREAMS)]
+    rows = []
+    for label, streams in cases:
+        r = run_case(args.scene, args.seconds, streams)
+        if not r:
+            rows.append([label, "n/a", "n/a", "n/a"])
+            continue
+        frame = "–" if np.isnan(r["frame_ms"]) else f"{r['frame_ms']:.0f}"
+        rows.append([label, f"{r['steps_per_s']:.0f}", f"{r['rtf']:.1f}", frame])
+        print(f"{label}: {r}", flush=True)
+    body = (
+        f"Scene `{args.scene}`, the arm moving back and forth between two configurations for "
+        f"{args.seconds:g} s of simulated time, physics at 1 kHz, streams rendered at the "
+        f"scene's rate over the update divisor (`python -m euroc_eval.bench sim`).\n\n"
+        + table(["cameras", "physics steps / s", "real-time factor", "ms per frame"], rows)
+        + f"\n\nMachine: {machine()}."
+    )
+    print(body)
+    if not args.no_write:
+        write_section("simulator", "Simulator", body)
+    return 0

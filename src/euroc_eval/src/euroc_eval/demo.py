@@ -1,0 +1,86 @@
+"""`make demo`: one scene, headless, on defaults, ending with its score.
+
+Until the framework's state machine exists this drives the host with a scripted
+client: it starts the scene, moves the arm along a short path over the table and back,
+closes and opens the gripper, saves the log and prints the log's summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from euroc_eval.session import REPO, RosSession
+
+
+def _scripted_run(scene: str) -> None:
+    import rospy
+    from geometry_msgs.msg import Point, Pose, Quaternion
+
+    from euroc_eval.client import ARM, ChallengeClient
+
+    rospy.init_node("euroc_demo", anonymous=True, disable_signals=True)
+    client = ChallengeClient("demo")
+    print(f"[demo] starting {scene}", flush=True)
+    client.start(scene)
+    home = [0.0] * 7
+    # Over the table in front of the robot, gripper pointing down.
+    down = Quaternion(1.0, 0.0, 0.0, 0.0)
+    waypoints = [Pose(Point(0.5, y, 0.3), down) for y in (-0.3, 0.0, 0.3)]
+    path, seed = [], [0.0, 0.6, 0.0, -1.2, 0.0, 1.0, 0.0]
+    for pose in waypoints:
+        seed = client.ik(seed, pose)
+        path.append(seed)
+    print(f"[demo] arm over the table: {client.move(ARM, path)}", flush=True)
+    print(f"[demo] gripper closed: {client.move(['gripper'], [[0.0]])}", flush=True)
+    print(f"[demo] gripper opened: {client.move(['gripper'], [[0.07]])}", flush=True)
+    print(f"[demo] arm back home: {client.move(ARM, [path[1], home])}", flush=True)
+    client.save_log()
+    client.stop()
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scene", default="task1_v1")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--real-time-factor", type=float, default=0.0)
+    parser.add_argument("--log-dir", default=str(REPO / "results" / "demo"))
+    args = parser.parse_args(argv)
+    log_dir = Path(args.log_dir).resolve()
+    log_dir.mkdir(parents=True, exist_ok=True)
+    started = time.monotonic()
+    with tempfile.TemporaryDirectory(prefix="euroc_demo_") as tmp, RosSession(tmp) as session:
+        session.launch(
+            "sim.launch",
+            real_time_factor=args.real_time_factor,
+            seed=args.seed,
+            log_dir=log_dir,
+        )
+        try:
+            _scripted_run(args.scene)
+        except Exception as exc:  # noqa: BLE001 - report why the demo failed, then clean up
+            print(f"[demo] failed: {exc}; logs in {tmp}", file=sys.stderr)
+            for f in sorted(Path(tmp).glob("*.log")):
+                print(f"--- {f.name} ---\n" + f.read_text()[-3000:], file=sys.stderr)
+            return 1
+    logs = sorted(log_dir.glob("*.json"), key=lambda p: p.stat().st_mtime)
+    if not logs:
+        print(f"[demo] no log was written in {log_dir}", file=sys.stderr)
+        return 1
+    log = json.loads(logs[-1].read_text())
+    print(f"[demo] log: {logs[-1]}")
+    print(
+        f"[demo] {log['scene']}: simulation time {log['sim_time']:.1f} s of "
+        f"{log['time_limit']:.0f} s, wall {time.monotonic() - started:.1f} s, "
+        f"{len(log.get('collisions', []))} collisions"
+    )
+    print(f"[demo] score: {json.dumps(log['score'])}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
