@@ -7,6 +7,7 @@ Thin wrappers over the task selector's and the interface node's services that ra
 from __future__ import annotations
 
 import rospy
+
 from euroc_c2_msgs.msg import CartesianLimits, Configuration
 from euroc_c2_msgs.srv import (
     GetForwardKinematics,

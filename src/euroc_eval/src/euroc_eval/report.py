@@ -10,7 +10,7 @@ import os
 import platform
 import re
 import subprocess
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[4]
@@ -45,7 +45,7 @@ def machine() -> str:
         ).stdout.strip() or osname
     except OSError:
         pass
-    date = datetime.now(timezone.utc).strftime("%Y-%m-%d")
+    date = datetime.now(UTC).strftime("%Y-%m-%d")
     return f"{cpu}, {os.cpu_count()} cores{mem}, {osname}; measured {date}"
 
 

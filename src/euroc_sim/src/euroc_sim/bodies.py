@@ -13,9 +13,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from euroc_description.poses import matrix_to_pose, pose_to_matrix
 
 from euroc_description import geometry
+from euroc_description.poses import matrix_to_pose, pose_to_matrix
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import rospy
-from euroc_description.description import TaskDescription
+import yaml
 from geometry_msgs.msg import PoseStamped, Vector3, Wrench
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image
@@ -55,6 +55,8 @@ from euroc_c2_msgs.srv import (
     SetStopConditionsResponse,
 )
 from euroc_description import robot
+from euroc_description.description import TaskDescription
+from euroc_sim import evaluation
 from euroc_sim.errors import SimError
 from euroc_sim.ros_util import guarded, matrix_to_pose_msg, pose_msg_to_matrix
 from euroc_sim.scenes import Scene
@@ -179,6 +181,17 @@ class InterfaceNode:
             for name in self.sim.camera_models
         }
         self.next_frame = dict.fromkeys(self.streams, 0.0)
+        if config.get("evaluation", False):
+            from euroc_sim.srv import GetWorldState, GetWorldStateResponse
+
+            self._services.append(
+                rospy.Service(
+                    "/euroc_sim_eval/world_state",
+                    GetWorldState,
+                    guarded(self.world_state, GetWorldStateResponse),
+                )
+            )
+            rospy.logwarn("evaluation mode: /euroc_sim_eval/world_state offers the ground truth")
         self.thread = threading.Thread(target=self._run, name="physics", daemon=True)
 
     # --- physics loop ------------------------------------------------------------------
@@ -255,6 +268,12 @@ class InterfaceNode:
                 image_pub.publish(_image_msg(image, header))
 
     # --- services ----------------------------------------------------------------------
+    def world_state(self, _req):
+        from euroc_sim.srv import GetWorldStateResponse
+
+        state = evaluation.world_state(self.sim)
+        return GetWorldStateResponse(world_state_yaml=yaml.safe_dump(state, sort_keys=False))
+
     def set_stop_conditions(self, req):
         self.sim.set_stop_conditions(req.conditions)
         return SetStopConditionsResponse()

@@ -7,9 +7,9 @@ import traceback
 
 import numpy as np
 import rospy
-from euroc_description.poses import matrix_to_position_quaternion, msg_to_matrix
 from geometry_msgs.msg import Point, Pose, Quaternion
 
+from euroc_description.poses import matrix_to_position_quaternion, msg_to_matrix
 from euroc_sim.errors import SimError
 
 
