@@ -7,6 +7,8 @@
   <arg name="log_dir" default="$(env HOME)/.ros/euroc_logs" doc="where save_log writes"/>
   <arg name="calibration_errors" default="true" doc="hold the world off by the scene's hidden calibration errors"/>
   <arg name="evaluation" default="false" doc="offer /euroc_sim_eval/* (ground truth; never for the framework)"/>
+  <arg name="record_dir" default="" doc="with evaluation: write overview frames here (for videos)"/>
+  <arg name="record_period" default="1.0" doc="simulated seconds between overview frames"/>
   <param name="/use_sim_time" value="true"/>
   <node pkg="euroc_sim" type="task_selector" name="euroc_c2_task_selector" output="screen" required="true">
     <param name="scene_dirs" value="$(arg scene_dirs)"/>
@@ -15,5 +17,7 @@
     <param name="log_dir" value="$(arg log_dir)"/>
     <param name="calibration_errors" value="$(arg calibration_errors)"/>
     <param name="evaluation" value="$(arg evaluation)"/>
+    <param name="record_dir" value="$(arg record_dir)"/>
+    <param name="record_period" value="$(arg record_period)"/>
   </node>
 </launch>

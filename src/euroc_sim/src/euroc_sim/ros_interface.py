@@ -192,6 +192,11 @@ class InterfaceNode:
                 )
             )
             rospy.logwarn("evaluation mode: /euroc_sim_eval/world_state offers the ground truth")
+        self.recorder = None
+        if config.get("evaluation", False) and config.get("record_dir"):
+            self.recorder = evaluation.Recorder(
+                self.sim, config["record_dir"], config.get("record_period", 1.0)
+            )
         self.thread = threading.Thread(target=self._run, name="physics", daemon=True)
 
     # --- physics loop ------------------------------------------------------------------
@@ -212,6 +217,8 @@ class InterfaceNode:
                     self._publish_telemetry()
                     next_telemetry = now + TELEMETRY_PERIOD - 1e-9
                 self._publish_cameras(now)
+                if self.recorder is not None:
+                    self.recorder.maybe_record()
                 self.pacer.wait(now, self.sim.is_idle())
         except Exception:  # noqa: BLE001 - log why the physics stopped, then stop the node
             rospy.logfatal("physics loop failed", exc_info=True)

@@ -49,6 +49,8 @@ class TaskSelector:
             ),
             "calibration_errors": bool(rospy.get_param("~calibration_errors", True)),
             "evaluation": bool(rospy.get_param("~evaluation", False)),
+            "record_dir": str(rospy.get_param("~record_dir", "")),
+            "record_period": float(rospy.get_param("~record_period", 1.0)),
         }
         if self.settings["real_time_factor"] < 0:
             raise SystemExit("~real_time_factor must be >= 0 (0 = as fast as possible)")
