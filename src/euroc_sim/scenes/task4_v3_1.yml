@@ -1,0 +1,21 @@
+# task4_v3_1: task3_v3 with hidden concrete blocks standing between objects and zones:
+# wall 1.55x0.075x0.1 m.
+# Schema: docs/scene_schema.md.
+includes: [common/base.yml, common/task3_v3_layout.yml, common/typical_errors.yml]
+public_description:
+  task_name: task4_v3_1
+  description: The objects lie far apart; bring each to its target zone near a corner of the table. The linear axes are enabled; the table holds more than the objects listed here, so look before you move.
+  log_filename: euroc_c2s1_task4_v3_1.log
+internal_description:
+  objects:
+    cyan_cube: {start_pose: [0.1, -0.7, 0.025, 0.0, 0.0, 1.0]}
+    yellow_cylinder: {start_pose: [0.7, 0.1, 0.065, 0.0, 0.0, 0.0]}
+    blue_handle: {start_pose: [-0.62, 0.3, 0.0225, 0.0, 0.0, 1.4]}
+  obstacles:
+    wall:
+      color: '00ff00'
+      description: a low concrete wall
+      surface_material: concrete
+      shape:
+        - {type: box, size: [1.55, 0.075, 0.1], pose: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], density: 2400}
+      start_pose: [-0.2, -0.35, 0.05, 0.0, 0.0, 0.0]
