@@ -65,7 +65,7 @@ def run_case(scene_name: str, seconds: float, streams: tuple[str, ...], seed: in
     return {
         "steps_per_s": steps / wall,
         "rtf": sim_time / wall,
-        "frame_ms": 1000 * float(np.median(frame_times)) if frame_times else float("nan"),
+        "frame_ms": 1000 * float(np.mean(frame_times)) if frame_times else float("nan"),
         "frames": len(frame_times),
     }
 
@@ -90,7 +90,7 @@ def main(argv=None) -> int:
         f"Scene `{args.scene}`, the arm moving back and forth between two configurations for "
         f"{args.seconds:g} s of simulated time, physics at 1 kHz, streams rendered at the "
         f"scene's rate over the update divisor (`python -m euroc_eval.bench sim`).\n\n"
-        + table(["cameras", "physics steps / s", "real-time factor", "ms per frame"], rows)
+        + table(["cameras", "physics steps / s", "real-time factor", "ms per frame (mean)"], rows)
         + f"\n\nMachine: {machine()}."
     )
     print(body)
