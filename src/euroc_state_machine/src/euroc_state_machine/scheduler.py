@@ -1,0 +1,330 @@
+"""The scheduler: a queue of steps that the outcome of each step rewrites (paper, Alg. 1-2).
+
+The state machine pops the next step, runs it (without blocking: the ROS layer runs it
+in a thread or through actionlib), and hands the outcome back to `Scheduler.report`,
+which applies the recovery rule of that step and outcome:
+
+| step failed with            | recovery                                                    |
+|-----------------------------|-------------------------------------------------------------|
+| locate: not found           | scan again from other views, then locate again              |
+| grasp planning: no grasp    | locate again at close range, then plan again                |
+| move to object: no plan     | the next grasp; when none is left, locate and plan again    |
+| grip: not gripped           | locate again at close range and take the next grasp         |
+| transport: object dropped   | locate it again (it fell somewhere) and pick it again       |
+| check: not in its zone      | locate and pick it again                                    |
+| any motion: stop condition  | repeat the same step relaxed and slower; past the last      |
+|                             | relaxation level: home, then the object from locate again   |
+| any step: time limit near   | drop what is left, save the log, stop                       |
+
+Each object has a budget of attempts; an object that exhausts it is given up (with the
+reason) and the next one is taken. Budgets are in simulation time. Nothing here talks to
+ROS: steps are data, outcomes are data, and the rules are tested with pytest alone.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field, replace
+from enum import StrEnum
+
+
+class Kind(StrEnum):
+    SCAN = "scan"
+    LOCATE = "locate"
+    PLAN_GRASPS = "plan_grasps"
+    MOVE_TO_OBJECT = "move_to_object"
+    GRIP = "grip"
+    MOVE_TO_ZONE = "move_to_zone"
+    PLACE = "place"
+    CHECK_PLACED = "check_placed"
+    HOME = "home"
+    SAVE_LOG = "save_log"
+    STOP = "stop"
+
+
+class Outcome(StrEnum):
+    SUCCESS = "success"
+    NOT_FOUND = "not_found"
+    NO_GRASP = "no_grasp"
+    NO_PLAN = "no_plan"
+    STOPPED = "stopped_by_condition"
+    NOT_GRIPPED = "not_gripped"
+    DROPPED = "dropped"
+    NOT_IN_ZONE = "not_in_zone"
+    FAILED = "failed"  # anything else (rejected by the simulator, a module down...)
+
+
+# The phase each step belongs to (euroc_msgs/StateMachineStatus).
+PHASES = {
+    Kind.SCAN: "SCAN",
+    Kind.LOCATE: "LOCATE",
+    Kind.PLAN_GRASPS: "GRASP_PLANNING",
+    Kind.MOVE_TO_OBJECT: "EXECUTION",
+    Kind.GRIP: "GRIP",
+    Kind.MOVE_TO_ZONE: "EXECUTION",
+    Kind.PLACE: "PLACE",
+    Kind.CHECK_PLACED: "LOCATE",
+    Kind.HOME: "RECOVERY",
+    Kind.SAVE_LOG: "DONE",
+    Kind.STOP: "DONE",
+}
+MOTION_STEPS = {Kind.MOVE_TO_OBJECT, Kind.GRIP, Kind.MOVE_TO_ZONE, Kind.PLACE, Kind.HOME}
+PICK_SEQUENCE = (
+    Kind.LOCATE,
+    Kind.PLAN_GRASPS,
+    Kind.MOVE_TO_OBJECT,
+    Kind.GRIP,
+    Kind.MOVE_TO_ZONE,
+    Kind.PLACE,
+    Kind.CHECK_PLACED,
+)
+
+
+@dataclass(frozen=True)
+class Step:
+    kind: Kind
+    obj: str = ""
+    close_range: bool = False  # locate with the TCP camera (Alg. 2, line 3)
+    grasp_index: int = 0
+    relaxation: int = 0  # stop-condition relaxation level; also slows the motion
+    scan_round: int = 0
+
+    def __str__(self) -> str:
+        parts = [self.kind.value]
+        if self.obj:
+            parts.append(self.obj)
+        if self.close_range:
+            parts.append("close")
+        if self.kind in (Kind.MOVE_TO_OBJECT, Kind.GRIP):
+            parts.append(f"grasp {self.grasp_index}")
+        if self.relaxation:
+            parts.append(f"relaxed {self.relaxation}")
+        if self.kind == Kind.SCAN:
+            parts.append(f"round {self.scan_round}")
+        return " ".join(parts)
+
+
+@dataclass
+class ObjectRecord:
+    name: str
+    attempts: int = 0  # pick attempts started (each LOCATE from scratch)
+    recoveries: int = 0
+    done: bool = False
+    given_up: bool = False
+    reason: str = ""
+    grasps_available: int = 0
+
+
+@dataclass(frozen=True)
+class Limits:
+    max_attempts: int = 4  # pick attempts per object
+    max_recoveries: int = 12  # recoveries per object, all kinds
+    max_relaxation: int = 2  # the observer's last level before abort-and-home
+    max_scan_rounds: int = 3
+    time_reserve: float = 20.0  # s of simulation time kept for homing and the log
+
+
+@dataclass
+class Transition:
+    step: Step
+    outcome: Outcome
+    reason: str
+    next_step: Step | None
+
+
+@dataclass
+class Scheduler:
+    """The task sequence of Alg. 1 for a list of objects, and its recovery rules."""
+
+    objects: list[str]
+    limits: Limits = field(default_factory=Limits)
+    scan_first: bool = True
+
+    def __post_init__(self):
+        self.records = {name: ObjectRecord(name) for name in self.objects}
+        self.queue: deque[Step] = deque()
+        self.history: list[Transition] = []
+        self.finishing = False
+        if self.scan_first:
+            self.queue.append(Step(Kind.SCAN))
+        self._queue_next_object()
+
+    # --- queue ---------------------------------------------------------------------------
+    def _queue_pick(self, obj: str, close_range: bool = False) -> None:
+        rec = self.records[obj]
+        rec.attempts += 1
+        self.queue.extend(
+            Step(k, obj, close_range=close_range and k == Kind.LOCATE) for k in PICK_SEQUENCE
+        )
+
+    def _queue_next_object(self) -> None:
+        for name in self.objects:
+            rec = self.records[name]
+            if not rec.done and not rec.given_up:
+                self._queue_pick(name)
+                return
+        self._queue_finish()
+
+    def _queue_finish(self) -> None:
+        if not self.finishing:
+            self.finishing = True
+            self.queue.extend([Step(Kind.HOME), Step(Kind.SAVE_LOG), Step(Kind.STOP)])
+
+    def next_step(self) -> Step | None:
+        return self.queue[0] if self.queue else None
+
+    def pending(self) -> list[str]:
+        return [str(s) for s in self.queue]
+
+    @property
+    def finished(self) -> bool:
+        return not self.queue
+
+    # --- outcomes ------------------------------------------------------------------------
+    def report(self, step: Step, outcome: Outcome, reason: str = "", **info) -> Transition:
+        """Applies the rule for `step` ending with `outcome`; returns the transition.
+
+        `info` carries what the step learnt: `grasps` (how many grasps were planned).
+        """
+        if not self.queue or self.queue[0] != step:
+            raise ValueError(f"report for {step}, but the next step is {self.next_step()}")
+        self.queue.popleft()
+        rec = self.records.get(step.obj)
+        if outcome == Outcome.SUCCESS:
+            self._on_success(step, rec, info)
+        elif rec is not None:
+            rec.recoveries += 1
+            if rec.recoveries > self.limits.max_recoveries or self._attempts_exhausted(
+                step, outcome, rec
+            ):
+                self._give_up(rec, f"{step}: {outcome.value} ({reason})" if reason else str(step))
+            else:
+                self._recover(step, outcome, rec)
+        else:
+            self._recover_global(step, outcome)
+        t = Transition(step, outcome, reason, self.next_step())
+        self.history.append(t)
+        return t
+
+    def time_running_out(self, reason: str = "time limit near") -> None:
+        """Drops what is left and finishes (home, save the log, stop)."""
+        keep = [s for s in self.queue if s.kind in (Kind.SAVE_LOG, Kind.STOP)]
+        self.queue.clear()
+        for rec in self.records.values():
+            if not rec.done and not rec.given_up:
+                rec.given_up, rec.reason = True, reason
+        self.finishing = False
+        if keep:
+            self.queue.extend(keep)
+            self.finishing = True
+        else:
+            self.queue.extend([Step(Kind.SAVE_LOG), Step(Kind.STOP)])
+            self.finishing = True
+
+    def _on_success(self, step: Step, rec: ObjectRecord | None, info: dict) -> None:
+        if step.kind == Kind.PLAN_GRASPS and rec is not None:
+            rec.grasps_available = int(info.get("grasps", 0))
+        if step.kind == Kind.CHECK_PLACED and rec is not None:
+            rec.done = True
+            self._queue_next_object()
+
+    def _attempts_exhausted(self, step: Step, outcome: Outcome, rec: ObjectRecord) -> bool:
+        restarts = outcome in (Outcome.DROPPED, Outcome.NOT_IN_ZONE) or (
+            outcome == Outcome.STOPPED and step.relaxation >= self.limits.max_relaxation
+        )
+        return restarts and rec.attempts >= self.limits.max_attempts
+
+    def _give_up(self, rec: ObjectRecord, reason: str) -> None:
+        rec.given_up, rec.reason = True, reason
+        self._drop_object_steps(rec.name)
+        if not any(s.kind == Kind.HOME for s in self.queue):
+            self.queue.appendleft(Step(Kind.HOME))
+        self._queue_next_object()
+
+    def _drop_object_steps(self, obj: str) -> None:
+        self.queue = deque(s for s in self.queue if s.obj != obj)
+
+    def _restart_object(self, obj: str, close_range: bool = False, home: bool = False) -> None:
+        self._drop_object_steps(obj)
+        rest = list(self.queue)
+        self.queue.clear()
+        if home:
+            self.queue.append(Step(Kind.HOME))
+        self._queue_pick(obj, close_range=close_range)
+        self.queue.extend(rest)
+
+    def _push_front(self, steps: list[Step]) -> None:
+        """Puts `steps` in front of what is left of the queue."""
+        self.queue.extendleft(reversed(steps))
+
+    def _recover(self, step: Step, outcome: Outcome, rec: ObjectRecord) -> None:
+        k, obj = step.kind, step.obj
+        if outcome == Outcome.STOPPED and k in MOTION_STEPS:
+            if step.relaxation < self.limits.max_relaxation:
+                self._push_front([replace(step, relaxation=step.relaxation + 1)])
+            else:
+                self._restart_object(obj, home=True)
+            return
+        if k == Kind.LOCATE and outcome == Outcome.NOT_FOUND:
+            rounds = [s.scan_round for t in self.history for s in [t.step] if s.kind == Kind.SCAN]
+            scan_round = (max(rounds) if rounds else 0) + 1
+            if scan_round > self.limits.max_scan_rounds:
+                self._give_up(rec, f"not found after {scan_round - 1} extra scans")
+                return
+            self._push_front(
+                [Step(Kind.SCAN, scan_round=scan_round), replace(step, close_range=False)]
+            )
+            return
+        if k == Kind.PLAN_GRASPS:
+            self._restart_object(obj, close_range=True)
+            return
+        if k == Kind.MOVE_TO_OBJECT and outcome in (Outcome.NO_PLAN, Outcome.FAILED):
+            if step.grasp_index + 1 < max(rec.grasps_available, 1):
+                g = step.grasp_index + 1
+                self._drop_steps_of_kind(obj, (Kind.GRIP,))
+                self._push_front(
+                    [
+                        replace(step, grasp_index=g, relaxation=0),
+                        Step(Kind.GRIP, obj, grasp_index=g),
+                    ]
+                )
+            else:
+                self._restart_object(obj, close_range=True)
+            return
+        if k == Kind.GRIP and outcome in (Outcome.NOT_GRIPPED, Outcome.NO_PLAN, Outcome.FAILED):
+            self._restart_object(obj, close_range=True)
+            return
+        if outcome in (Outcome.DROPPED, Outcome.NOT_IN_ZONE):
+            self._restart_object(obj)
+            return
+        # move to zone / place without a plan, or any other failure: start the pick over
+        self._restart_object(obj, home=k in (Kind.MOVE_TO_ZONE, Kind.PLACE))
+
+    def _drop_steps_of_kind(self, obj: str, kinds) -> None:
+        self.queue = deque(s for s in self.queue if not (s.obj == obj and s.kind in kinds))
+
+    def _recover_global(self, step: Step, outcome: Outcome) -> None:
+        """Steps without an object: scan, home, save log, stop."""
+        if step.kind == Kind.HOME and outcome == Outcome.STOPPED:
+            if step.relaxation < self.limits.max_relaxation:
+                self.queue.appendleft(replace(step, relaxation=step.relaxation + 1))
+            return
+        # a failed scan or home is reported and the sequence goes on; a failed save_log or
+        # stop has nothing after it to recover to.
+
+    # --- summary -------------------------------------------------------------------------
+    def summary(self) -> list[dict]:
+        return [
+            {
+                "object": r.name,
+                "outcome": "placed" if r.done else ("given up" if r.given_up else "pending"),
+                "attempts": r.attempts,
+                "recoveries": r.recoveries,
+                "reason": r.reason,
+            }
+            for r in self.records.values()
+        ]
+
+    @property
+    def recoveries_used(self) -> int:
+        return sum(r.recoveries for r in self.records.values())

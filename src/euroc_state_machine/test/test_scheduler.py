@@ -1,0 +1,128 @@
+"""The scheduler's sequence and recovery rules, without ROS."""
+
+from euroc_state_machine.scheduler import PICK_SEQUENCE, Kind, Limits, Outcome, Scheduler, Step
+
+
+def run(s: Scheduler, script: dict, max_steps: int = 400) -> list[Step]:
+    """Runs the queue; `script` maps (kind, obj) to a list of outcomes used in turn."""
+    done = []
+    for _ in range(max_steps):
+        step = s.next_step()
+        if step is None:
+            return done
+        outcomes = script.get((step.kind, step.obj), [])
+        outcome = outcomes.pop(0) if outcomes else Outcome.SUCCESS
+        info = {"grasps": 3} if step.kind == Kind.PLAN_GRASPS else {}
+        s.report(step, outcome, "scripted", **info)
+        done.append(step)
+    raise AssertionError("the queue never ran out")
+
+
+def kinds(steps, obj=None):
+    return [s.kind for s in steps if obj is None or s.obj == obj]
+
+
+def test_alg1_sequence_without_errors():
+    s = Scheduler(["a", "b"])
+    steps = run(s, {})
+    assert kinds(steps)[0] == Kind.SCAN
+    assert kinds(steps, "a") == list(PICK_SEQUENCE)
+    assert kinds(steps, "b") == list(PICK_SEQUENCE)
+    assert kinds(steps)[-3:] == [Kind.HOME, Kind.SAVE_LOG, Kind.STOP]
+    assert all(r["outcome"] == "placed" for r in s.summary())
+    assert s.recoveries_used == 0
+
+
+def test_not_found_scans_again_then_locates():
+    s = Scheduler(["a"])
+    steps = run(s, {(Kind.LOCATE, "a"): [Outcome.NOT_FOUND]})
+    k = kinds(steps)
+    i = k.index(Kind.LOCATE)
+    assert k[i + 1] == Kind.SCAN and k[i + 2] == Kind.LOCATE
+    assert steps[i + 1].scan_round == 1
+    assert s.summary()[0]["outcome"] == "placed"
+
+
+def test_never_found_is_given_up_and_the_next_object_is_taken():
+    s = Scheduler(["a", "b"], limits=Limits(max_scan_rounds=2))
+    steps = run(s, {(Kind.LOCATE, "a"): [Outcome.NOT_FOUND] * 10})
+    summary = {r["object"]: r for r in s.summary()}
+    assert summary["a"]["outcome"] == "given up" and "not found" in summary["a"]["reason"]
+    assert summary["b"]["outcome"] == "placed"
+    assert kinds(steps).count(Kind.SCAN) == 3
+
+
+def test_no_plan_takes_the_next_grasp():
+    s = Scheduler(["a"])
+    steps = run(s, {(Kind.MOVE_TO_OBJECT, "a"): [Outcome.NO_PLAN]})
+    moves = [st for st in steps if st.kind == Kind.MOVE_TO_OBJECT]
+    grips = [st for st in steps if st.kind == Kind.GRIP]
+    assert [m.grasp_index for m in moves] == [0, 1]
+    assert [g.grasp_index for g in grips] == [1]
+
+
+def test_grasps_exhausted_relocates_close_range():
+    s = Scheduler(["a"])
+    steps = run(s, {(Kind.MOVE_TO_OBJECT, "a"): [Outcome.NO_PLAN] * 3})
+    locates = [st for st in steps if st.kind == Kind.LOCATE]
+    assert [lc.close_range for lc in locates] == [False, True]
+
+
+def test_grip_failure_relocates_close_range_and_grips_again():
+    s = Scheduler(["a"])
+    steps = run(s, {(Kind.GRIP, "a"): [Outcome.NOT_GRIPPED]})
+    k = kinds(steps, "a")
+    assert k.count(Kind.GRIP) == 2 and k.count(Kind.LOCATE) == 2
+    assert [st.close_range for st in steps if st.kind == Kind.LOCATE] == [False, True]
+
+
+def test_stop_condition_relaxes_then_aborts_and_homes():
+    s = Scheduler(["a"], limits=Limits(max_relaxation=2))
+    script = {(Kind.MOVE_TO_ZONE, "a"): [Outcome.STOPPED] * 3}
+    steps = run(s, script)
+    zone = [st for st in steps if st.kind == Kind.MOVE_TO_ZONE]
+    assert [z.relaxation for z in zone][:3] == [0, 1, 2]
+    i = [j for j, st in enumerate(steps) if st.kind == Kind.MOVE_TO_ZONE][2]
+    assert steps[i + 1].kind == Kind.HOME and steps[i + 2].kind == Kind.LOCATE
+    assert s.summary()[0]["outcome"] == "placed"
+
+
+def test_dropped_and_not_in_zone_pick_again():
+    s = Scheduler(["a"])
+    steps = run(
+        s,
+        {
+            (Kind.MOVE_TO_ZONE, "a"): [Outcome.DROPPED],
+            (Kind.CHECK_PLACED, "a"): [Outcome.NOT_IN_ZONE],
+        },
+    )
+    assert kinds(steps, "a").count(Kind.LOCATE) == 3
+    assert s.summary()[0]["attempts"] == 3
+
+
+def test_attempt_budget_gives_up():
+    s = Scheduler(["a", "b"], limits=Limits(max_attempts=2))
+    run(s, {(Kind.CHECK_PLACED, "a"): [Outcome.NOT_IN_ZONE] * 5})
+    summary = {r["object"]: r for r in s.summary()}
+    assert summary["a"]["outcome"] == "given up"
+    assert summary["b"]["outcome"] == "placed"
+
+
+def test_time_running_out_finishes_with_the_log():
+    s = Scheduler(["a", "b"])
+    step = s.next_step()
+    s.report(step, Outcome.SUCCESS)
+    s.time_running_out()
+    steps = run(s, {})
+    assert kinds(steps) == [Kind.SAVE_LOG, Kind.STOP]
+    assert all(r["outcome"] == "given up" for r in s.summary())
+
+
+def test_report_must_match_the_next_step():
+    s = Scheduler(["a"])
+    try:
+        s.report(Step(Kind.GRIP, "a"), Outcome.SUCCESS)
+    except ValueError as exc:
+        assert "next step" in str(exc)
+    else:
+        raise AssertionError("a report out of order must be refused")
