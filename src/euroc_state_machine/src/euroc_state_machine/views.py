@@ -1,0 +1,117 @@
+"""View poses of the environment scan (paper, Alg. 3), derived from the description.
+
+Nothing here is tuned to a scene: the scene camera's pan/tilt views cover the table on a
+grid seen from the mast; the TCP camera's views look straight down from a height above
+the table, on a primary set (points around the robot base within its reach, and the
+target zones) and a secondary set (the rest of a grid over the table, reachable with the
+linear axes where they move). Each set is a list of view points; the executor moves to
+the first feasible view of a set and moves on when a view is unreachable.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from euroc_description import robot
+from euroc_description.model import build_model
+from euroc_description.poses import invert_transform
+
+TCP_VIEW_HEIGHT = 0.45  # m above the table top: the TCP cameras see about 0.5 m square
+SCENE_GRID = 3  # scene-camera views per table side
+TCP_GRID_SPACING = 0.4  # m between TCP views of the secondary set
+ARM_COMFORT_RADIUS = (0.3, 0.7)  # m from the arm base: where top-down views are easy
+
+
+@dataclass(frozen=True)
+class PanTilt:
+    pan: float
+    tilt: float
+    target: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class TcpView:
+    """The TCP above `target`, looking down (TCP z = -world z), at `height`."""
+
+    target: tuple[float, float, float]
+    height: float = TCP_VIEW_HEIGHT
+    yaw: float = 0.0
+
+    def tcp_pose(self) -> np.ndarray:
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        T = np.eye(4)
+        # x = (c, s, 0), y = (s, -c, 0), z = (0, 0, -1): right-handed, z pointing down
+        T[:3, :3] = np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])
+        T[:3, 3] = (self.target[0], self.target[1], self.target[2] + self.height)
+        return T
+
+
+def pan_tilt_towards(description, point) -> PanTilt:
+    """The pan and tilt that point the scene RGB camera's axis at a world point."""
+    model = build_model(description)
+    F = model.forward()
+    T_head = F["pan_tilt_base"]
+    p = invert_transform(T_head) @ np.array([*point, 1.0])
+    pan = math.atan2(p[1], p[0])
+    tilt = math.atan2(-p[2], math.hypot(p[0], p[1]))  # positive tilt looks down
+    lo, hi = robot.POSITION_LIMITS["cam_pan"]
+    tlo, thi = robot.POSITION_LIMITS["cam_tilt"]
+    return PanTilt(
+        float(np.clip(pan, lo, hi)), float(np.clip(tilt, tlo, thi)), tuple(float(v) for v in point)
+    )
+
+
+def scene_views(description, grid: int = SCENE_GRID) -> list[PanTilt]:
+    """Pan/tilt views on a grid over the table, nearest the mast first."""
+    sx, sy = description.table.size
+    xs = np.linspace(-sx / 2 * 0.7, sx / 2 * 0.7, grid)
+    ys = np.linspace(-sy / 2 * 0.7, sy / 2 * 0.7, grid)
+    views = [pan_tilt_towards(description, (float(x), float(y), 0.0)) for x in xs for y in ys]
+    return views
+
+
+def _arm_base_xy(description) -> np.ndarray:
+    return np.asarray(description.robot.pose[:2], dtype=float)
+
+
+def reachable_xy(description, xy, margin: float = 0.0) -> bool:
+    """Whether a top-down view above xy is within the arm's comfortable ring, moving the
+    axes where the scene lets them move."""
+    base = _arm_base_xy(description)
+    d = np.asarray(xy, dtype=float) - base
+    if not description.axes_locked:
+        d = np.sign(d) * np.maximum(np.abs(d) - robot.AXIS_RANGE, 0.0)
+        return bool(np.linalg.norm(d) <= ARM_COMFORT_RADIUS[1] - margin)
+    r = float(np.linalg.norm(d))
+    return ARM_COMFORT_RADIUS[0] + margin <= r <= ARM_COMFORT_RADIUS[1] - margin
+
+
+def tcp_view_sets(description) -> tuple[list[TcpView], list[TcpView]]:
+    """Primary set: a ring around the arm base and the target zones; secondary: a grid."""
+    base = _arm_base_xy(description)
+    r = sum(ARM_COMFORT_RADIUS) / 2
+    ring = [
+        (base[0] + r * math.cos(a), base[1] + r * math.sin(a))
+        for a in np.linspace(0, 2 * math.pi, 8, endpoint=False)
+    ]
+    zones = [tuple(z.target_position[:2]) for z in description.target_zones.values()]
+    primary = [TcpView((x, y, 0.0)) for x, y in ring + zones if reachable_xy(description, (x, y))]
+    sx, sy = description.table.size
+    xs = np.arange(-sx / 2 + 0.2, sx / 2 - 0.2 + 1e-9, TCP_GRID_SPACING)
+    ys = np.arange(-sy / 2 + 0.2, sy / 2 - 0.2 + 1e-9, TCP_GRID_SPACING)
+    secondary = [
+        TcpView((float(x), float(y), 0.0))
+        for x in xs
+        for y in ys
+        if reachable_xy(description, (x, y))
+        and all(math.dist((x, y), v.target[:2]) > 0.2 for v in primary)
+    ]
+    return primary, secondary
+
+
+def close_range_view(position, height: float = 0.3) -> TcpView:
+    """A view straight down onto an object's estimated position (Alg. 2, line 3)."""
+    return TcpView((float(position[0]), float(position[1]), float(position[2])), height=height)

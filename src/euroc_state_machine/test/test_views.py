@@ -1,0 +1,45 @@
+"""Scan views (Alg. 3) derived from the description, for every built-in scene."""
+
+import math
+
+import numpy as np
+import pytest
+
+from euroc_description.model import build_model
+from euroc_sim.scenes import SceneLibrary
+from euroc_state_machine import views
+
+LIB = SceneLibrary()
+
+
+@pytest.mark.parametrize("name", ["task1_v1", "task2_v3_2", "task3_v2", "task4_v1_3", "task5_v1"])
+def test_scene_views_point_the_camera_at_their_targets(name):
+    d = LIB.load(name).description
+    model = build_model(d)
+    for v in views.scene_views(d):
+        q = {"cam_pan": v.pan, "cam_tilt": v.tilt}
+        T = model.forward(q)["scene_rgb_cam"]
+        to_target = np.asarray(v.target) - T[:3, 3]
+        angle = math.acos(np.dot(T[:3, 0], to_target) / np.linalg.norm(to_target))
+        assert angle < math.radians(5), (v, math.degrees(angle))
+
+
+def test_tcp_views_look_down_and_stay_on_the_table():
+    for name in ("task1_v1", "task3_v1", "task4_v2_1"):
+        d = LIB.load(name).description
+        primary, secondary = views.tcp_view_sets(d)
+        assert primary, name
+        sx, sy = d.table.size
+        for v in primary + secondary:
+            T = v.tcp_pose()
+            assert np.allclose(T[:3, 2], [0, 0, -1])
+            assert abs(np.linalg.det(T[:3, :3]) - 1) < 1e-9
+            assert abs(v.target[0]) <= sx / 2 and abs(v.target[1]) <= sy / 2
+
+
+def test_axes_widen_the_reachable_views():
+    locked = LIB.load("task1_v1").description
+    moving = LIB.load("task3_v1").description
+    assert not views.reachable_xy(locked, (0.9, 0.9))
+    assert views.reachable_xy(moving, (0.9, 0.9))
+    assert len(views.tcp_view_sets(moving)[1]) > len(views.tcp_view_sets(locked)[1])
