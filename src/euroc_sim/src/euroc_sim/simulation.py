@@ -168,9 +168,12 @@ class Simulation:
 
     def _feed_path(self) -> None:
         path = self.path
-        if path is None or self.world.time < path.start_time:
+        # The target of a step is the trajectory at the step's end, so that telemetry
+        # stamped with the simulation time carries the commanded state of that time.
+        t_end = self.world.time + self.world.time_step
+        if path is None or t_end <= path.start_time:
             return
-        t = self.world.time - path.start_time
+        t = t_end - path.start_time
         q, qd, qdd = path.trajectory.sample(t)
         target = self.world.target_position.copy()
         velocity = np.zeros(robot.N_JOINTS)
@@ -282,10 +285,9 @@ class Simulation:
                 ("max_velocity", v, scene.velocity),
                 ("max_acceleration", a, scene.acceleration),
             ):
-                if not math.isfinite(value) or value <= 0:
-                    self._refuse(
-                        service, f"{name}: {label} must be positive and finite, not {value}"
-                    )
+                # 0 is allowed: the joint may be listed but must not move (a locked axis).
+                if not math.isfinite(value) or value < 0:
+                    self._refuse(service, f"{name}: {label} must be >= 0 and finite, not {value}")
                 if value > top + LIMIT_TOLERANCE:
                     self._refuse(
                         service, f"{name}: {label} {value:.6g} exceeds the scene's {top:.6g}"

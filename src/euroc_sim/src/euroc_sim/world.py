@@ -421,6 +421,7 @@ class World:
                     info.falling_from = None
             elif held:
                 info.falling_from = None
+                info.max_drop = 0.0  # the drop counts from the last release on
 
     def close(self) -> None:
         if self.cid is not None and pb.isConnected(self.cid):
