@@ -1,0 +1,407 @@
+"""The evaluation harness: scenes x seeds in parallel jobs, each on a ROS master of its
+own; a table, JSON, CSV, plots and (on request) a GIF per run.
+
+    python -m euroc_eval.bench scenes [options]          # = python -m euroc_eval.harness
+    python -m euroc_eval.harness merge OUT RUN_DIR...    # combine shards' results
+
+Scenes: every scene of FRAMEWORK_TASKS by default, or --scenes, or every scene of
+--scene-dirs. Each job runs `python -m euroc_eval.job` (see there) and leaves its logs
+in OUT/<scene>_s<seed>/. See src/euroc_eval/README.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+from euroc_eval import results as res
+from euroc_eval.job import RUNNERS
+from euroc_eval.jobs import FRAMEWORK_TASKS, Job, default_scenes, make_jobs, parse_shard, shard
+from euroc_eval.report import REPO, machine, write_section
+
+README = REPO / "README.md"
+OUTER_SLACK = 90.0  # wall s a job process gets beyond its own cap before it is killed
+
+
+def select_scenes(scenes: list[str] | None, scene_dirs: list[str]) -> list[str]:
+    from euroc_sim.scenes import SceneLibrary
+
+    if scenes:
+        return list(scenes)
+    if scene_dirs:
+        names = set()
+        for d in scene_dirs:
+            library = SceneLibrary([d])
+            folder = Path(d).resolve()
+            names |= {n for n in library.names() if library.path(n).parent.resolve() == folder}
+        return sorted(names)
+    return default_scenes(SceneLibrary().names())
+
+
+class Progress:
+    """A plain-text progress bar on stderr (rewritten in place on a terminal, a line
+    every few seconds otherwise)."""
+
+    def __init__(self, total: int, stream=sys.stderr):
+        self.total, self.stream = total, stream
+        self.tty = stream.isatty()
+        self.last_line, self.last_time = "", 0.0
+
+    def show(self, done: int, failed: int, running: dict[str, dict]) -> None:
+        width = 24
+        filled = int(width * done / max(self.total, 1))
+        parts = []
+        for key, p in sorted(running.items()):
+            t, lim = p.get("sim_time", 0.0), p.get("time_limit")
+            phase = f" {p['phase']}" if p.get("phase") else ""
+            parts.append(f"{key} {t:.0f}/{lim:.0f} s{phase}" if lim else f"{key} starting")
+        line = (
+            f"[{'#' * filled}{'-' * (width - filled)}] {done}/{self.total} done"
+            + (f", {failed} failed" if failed else "")
+            + (" | " + "; ".join(parts) if parts else "")
+        )
+        now = time.monotonic()
+        if self.tty:
+            self.stream.write("\r" + line[:160].ljust(len(self.last_line[:160])))
+            self.stream.flush()
+        elif line != self.last_line and (now - self.last_time > 5.0 or done == self.total):
+            self.stream.write(line + "\n")
+            self.stream.flush()
+            self.last_time = now
+        self.last_line = line
+
+    def close(self) -> None:
+        if self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _read_json(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def _failed_record(spec: dict, reason: str) -> dict:
+    keep = ("key", "scene", "task", "seed", "repeat", "runner", "job_dir")
+    return {
+        **{k: spec.get(k) for k in keep},
+        "status": "failed",
+        "success": False,
+        "reason": reason,
+        "phases": {},
+    }
+
+
+def run_jobs(specs: list[dict], parallel: int, quiet: bool = False) -> list[dict]:
+    """Runs the job specs, at most `parallel` at a time; returns their records in order."""
+    pending = list(specs)
+    running: dict[str, tuple[dict, subprocess.Popen, float, object]] = {}
+    done: dict[str, dict] = {}
+    progress = Progress(len(specs))
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    try:
+        while pending or running:
+            while pending and len(running) < max(1, parallel):
+                spec = pending.pop(0)
+                job_dir = Path(spec["job_dir"])
+                job_dir.mkdir(parents=True, exist_ok=True)
+                (job_dir / "result.json").unlink(missing_ok=True)
+                spec_path = job_dir / "spec.json"
+                spec_path.write_text(json.dumps(spec, indent=2) + "\n", encoding="utf-8")
+                out = open(job_dir / "job.log", "w", encoding="utf-8")  # noqa: SIM115
+                proc = subprocess.Popen(
+                    [sys.executable, "-m", "euroc_eval.job", str(spec_path)],
+                    stdout=out,
+                    stderr=subprocess.STDOUT,
+                    env=env,
+                    start_new_session=True,
+                )
+                running[spec["key"]] = (spec, proc, time.monotonic(), out)
+            for key, (spec, proc, started, out) in list(running.items()):
+                code = proc.poll()
+                overdue = time.monotonic() - started > spec["wall_cap"] + OUTER_SLACK
+                if code is None and not overdue:
+                    continue
+                if code is None:
+                    _kill(proc)
+                out.close()
+                record = _read_json(Path(spec["job_dir"]) / "result.json")
+                if record is None:
+                    why = "did not finish in time" if overdue else f"exited with code {code}"
+                    record = _failed_record(
+                        spec, f"job process {why} without a result (see job.log)"
+                    )
+                done[key] = record
+                del running[key]
+            if not quiet:
+                snaps = {
+                    k: _read_json(Path(s["job_dir"]) / "progress.json") or {}
+                    for k, (s, _p, _t, _o) in running.items()
+                }
+                failed = sum(1 for r in done.values() if r.get("status") != "ok")
+                progress.show(len(done), failed, snaps)
+            time.sleep(0.5)
+    finally:
+        for _spec, proc, _t, out in running.values():
+            _kill(proc)
+            out.close()
+        if not quiet:
+            progress.close()
+    return [done[s["key"]] for s in specs if s["key"] in done]
+
+
+def _kill(proc: subprocess.Popen) -> None:
+    """SIGTERM (the job closes its ROS session), then SIGKILL."""
+    for sig, grace in ((signal.SIGTERM, 30.0), (signal.SIGKILL, 5.0)):
+        if proc.poll() is not None:
+            return
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(grace)
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def write_outputs(
+    records: list[dict], out: Path, title: str, machine_line: str, settings: dict
+) -> Path:
+    """results.md, results.json, results.csv and the plots into `out`."""
+    from euroc_eval.plots import write_plots
+
+    out.mkdir(parents=True, exist_ok=True)
+    md = res.markdown(records, title, machine_line, settings)
+    gifs = [r for r in records if r.get("gif")]
+    if gifs:
+        md += (
+            "\n## Videos\n\n"
+            + "\n".join(f"- `{r['key']}`: {os.path.relpath(r['gif'], out)}" for r in gifs)
+            + "\n"
+        )
+    md += (
+        "\n## Plots\n\n"
+        + "\n".join(f"![{p.stem}]({p.name})" for p in write_plots(records, out))
+        + "\n"
+    )
+    (out / "results.md").write_text(md, encoding="utf-8")
+    res.write_json(records, out / "results.json", machine_line, settings)
+    res.write_csv(records, out / "results.csv")
+    return out / "results.md"
+
+
+def publish(
+    records: list[dict], machine_line: str, settings: dict, benchmarks: bool, readme: bool
+) -> None:
+    """The tables into docs/benchmarks.md ("end to end") and/or the README's results
+    section (only where its markers `<!-- section:results -->` already are)."""
+    body = (
+        f"`python -m euroc_eval.bench scenes {settings.get('command', '')}`".rstrip()
+        + "\n\n"
+        + res.runs_table(records)
+        + "\n\n"
+        + res.tasks_table(records)
+        + f"\n\nMachine: {machine_line}."
+    )
+    if benchmarks:
+        write_section("end_to_end", "End to end", body)
+    if readme:
+        text = README.read_text(encoding="utf-8") if README.exists() else ""
+        if "<!-- section:results -->" in text:
+            write_section("results", "Results", body, path=README)
+        else:
+            print("README.md has no <!-- section:results --> markers; not written", file=sys.stderr)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m euroc_eval.bench scenes", description=__doc__.splitlines()[0]
+    )
+    p.add_argument(
+        "--scenes",
+        nargs="+",
+        help="scene names (default: every scene of tasks "
+        + ", ".join(map(str, FRAMEWORK_TASKS))
+        + ")",
+    )
+    p.add_argument(
+        "--scene-dirs",
+        nargs="+",
+        default=[],
+        help="extra scene folders; without --scenes, run every scene in them",
+    )
+    p.add_argument("--seeds", nargs="+", type=int, default=[0])
+    p.add_argument("--repeat", type=int, default=1, help="runs per scene and seed")
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=max(1, (os.cpu_count() or 2) // 2),
+        help="parallel jobs (each a ROS master, a simulator and a runner)",
+    )
+    p.add_argument(
+        "--real-time-factor",
+        type=float,
+        default=0.0,
+        help="0 = as fast as possible (real time while idle)",
+    )
+    p.add_argument(
+        "--runner",
+        choices=RUNNERS,
+        default="auto",
+        help="auto: launch/task<N>.launch when it exists, else scripted; "
+        "sleep: start the scene and never finish (tests)",
+    )
+    p.add_argument("--out", help="results folder (default results/<date-time>)")
+    p.add_argument(
+        "--margin",
+        type=float,
+        default=30.0,
+        help="simulated s beyond the time limit before a run counts as hung",
+    )
+    p.add_argument(
+        "--wall-cap",
+        type=float,
+        default=None,
+        help="wall s per run before it counts as hung (default from the limit)",
+    )
+    p.add_argument(
+        "--video",
+        nargs="*",
+        default=None,
+        metavar="KEY",
+        help="a GIF of every run, or of the named runs (<scene>_s<seed>)",
+    )
+    p.add_argument(
+        "--record-period", type=float, default=1.0, help="simulated s between two video frames"
+    )
+    p.add_argument("--shard", help="i/n: run only shard i of n (merge the shards later)")
+    p.add_argument(
+        "--write-benchmarks",
+        action="store_true",
+        help="put the table into docs/benchmarks.md, section 'end to end'",
+    )
+    p.add_argument(
+        "--write-readme", action="store_true", help="put the table into README.md's results section"
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def make_specs(jobs: list[Job], args, out: Path) -> list[dict]:
+    from euroc_sim.scenes import SceneLibrary
+
+    library = SceneLibrary(args.scene_dirs)
+    specs = []
+    for job in jobs:
+        try:
+            limit = float(library.load(job.scene).description.time_limit)
+        except Exception:  # noqa: BLE001 - the job reports the bad scene itself
+            limit = 600.0
+        rtf = args.real_time_factor
+        cap = args.wall_cap or 60.0 + 2.0 * (limit + args.margin) / (rtf if rtf > 0 else 1.0)
+        video = args.video is not None and (
+            not args.video or job.key in args.video or job.scene in args.video
+        )
+        specs.append(
+            {
+                **job.to_dict(),
+                "job_dir": str(out / job.key),
+                "scene_dirs": [str(Path(d).resolve()) for d in args.scene_dirs],
+                "real_time_factor": rtf,
+                "runner": args.runner,
+                "margin": args.margin,
+                "wall_cap": cap,
+                "video": video,
+                "record_period": args.record_period,
+            }
+        )
+    return specs
+
+
+def run(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        scenes = select_scenes(args.scenes, args.scene_dirs)
+        jobs = make_jobs(scenes, args.seeds, args.repeat)
+        if args.shard:
+            jobs = shard(jobs, *parse_shard(args.shard))
+    except ValueError as exc:
+        print(f"harness: {exc}", file=sys.stderr)
+        return 2
+    if not jobs:
+        print("harness: this shard has no runs", file=sys.stderr)
+        return 0
+    out = (
+        Path(args.out) if args.out else REPO / "results" / datetime.now().strftime("%Y%m%d-%H%M%S")
+    )
+    out = out.resolve()
+    specs = make_specs(jobs, args, out)
+    print(f"harness: {len(specs)} runs, {args.jobs} in parallel, results in {out}", file=sys.stderr)
+    started = time.monotonic()
+    records = run_jobs(specs, args.jobs, args.quiet)
+    machine_line = machine()
+    settings = {
+        "command": " ".join(argv if argv is not None else sys.argv[1:]),
+        "runner": args.runner,
+        "real_time_factor": args.real_time_factor,
+        "jobs": args.jobs,
+        "seeds": " ".join(map(str, args.seeds)),
+        "shard": args.shard or "",
+        "wall_time": f"{time.monotonic() - started:.0f} s",
+    }
+    md = write_outputs(records, out, f"Results: {out.name}", machine_line, settings)
+    print(md.read_text(encoding="utf-8"))
+    publish(records, machine_line, settings, args.write_benchmarks, args.write_readme)
+    return 0
+
+
+def merge_main(argv) -> int:
+    p = argparse.ArgumentParser(
+        prog="python -m euroc_eval.harness merge",
+        description="combine the results of several shards",
+    )
+    p.add_argument("out", help="folder of the merged results")
+    p.add_argument("inputs", nargs="+", help="shard folders (or their results.json)")
+    p.add_argument("--write-benchmarks", action="store_true")
+    p.add_argument("--write-readme", action="store_true")
+    args = p.parse_args(argv)
+    docs = []
+    for i in args.inputs:
+        path = Path(i) / "results.json" if Path(i).is_dir() else Path(i)
+        try:
+            docs.append(res.load_json(path))
+        except (OSError, ValueError) as exc:
+            print(f"merge: {exc}", file=sys.stderr)
+            return 2
+    records, warnings = res.merge(docs)
+    for w in warnings:
+        print(f"merge: {w}", file=sys.stderr)
+    machines = list(dict.fromkeys(d.get("machine", "?") for d in docs))
+    machine_line = "; ".join(machines)
+    settings = {"merged": " ".join(args.inputs)}
+    out = Path(args.out).resolve()
+    md = write_outputs(records, out, f"Results: {out.name} (merged)", machine_line, settings)
+    print(md.read_text(encoding="utf-8"))
+    publish(records, machine_line, settings, args.write_benchmarks, args.write_readme)
+    return 0
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "merge":
+        return merge_main(argv[1:])
+    return run(argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,293 @@
+"""One harness job in a process of its own: `python -m euroc_eval.job SPEC.json`.
+
+The job starts a ROS master of its own (RosSession: free port on loopback, ROS_HOME
+and every log in the job's folder), the simulator with evaluation:=true (and the
+overview recorder when a video is wanted), then its runner; it watches /clock and
+/euroc_state_machine/status, writes `progress.json` about once a second, and stops a
+runner that is still going at the scene's time limit plus a margin in simulation time,
+or at a wall-clock cap. It writes `result.json` (one run record) and exits 0 — also for
+a failed run: the record says why.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+from euroc_eval.results import PhaseClock, is_success, record_from_log
+from euroc_eval.session import LAUNCH, RosSession
+
+RUNNERS = ("auto", "scripted", "launch", "sleep")
+POLL = 0.2  # wall seconds between two looks at the runner and the clock
+
+
+def task_launch_file(task: int | None) -> Path | None:
+    if task is None:
+        return None
+    path = LAUNCH / f"task{task}.launch"
+    return path if path.is_file() else None
+
+
+def resolve_runner(runner: str, task: int | None) -> str:
+    """`auto` is `launch` when launch/task<N>.launch exists, else `scripted`."""
+    if runner == "auto":
+        return "launch" if task_launch_file(task) else "scripted"
+    return runner
+
+
+def launch_args(path: Path) -> set[str]:
+    """The names of the top-level <arg>s a launch file declares."""
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError):
+        return set()
+    return {a.get("name") for a in root.findall("arg") if a.get("name")}
+
+
+def _write_atomic(path: Path, doc: dict) -> None:
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(doc, indent=2, default=str) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _newest_log(folder: Path) -> Path | None:
+    logs = sorted(folder.glob("*.json"), key=lambda p: p.stat().st_mtime)
+    return logs[-1] if logs else None
+
+
+def _stop(proc: subprocess.Popen, grace: float = 5.0) -> None:
+    if proc.poll() is not None:
+        return
+    for sig in (signal.SIGINT, signal.SIGKILL):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(grace)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+class Watch:
+    """The job's view of the run: the last /clock and the phase clock (thread-safe)."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.clock = 0.0
+        self.phases = PhaseClock()
+        self.statuses = 0
+
+    def on_clock(self, msg) -> None:
+        with self.lock:
+            self.clock = max(self.clock, msg.clock.to_sec())
+
+    def on_status(self, msg) -> None:
+        with self.lock:
+            stamp = msg.header.stamp.to_sec() or self.clock
+            self.phases.update(stamp, msg.phase, msg.recoveries_used, msg.state)
+            self.statuses += 1
+
+    def snapshot(self) -> dict:
+        with self.lock:
+            return {
+                "sim_time": self.clock,
+                "phase": self.phases.phase,
+                "state": self.phases.state,
+                "statuses": self.statuses,
+            }
+
+
+def run(spec: dict) -> dict:
+    """Runs one job and returns its record (never raises for a failed run)."""
+    job_dir = Path(spec["job_dir"])
+    job_dir.mkdir(parents=True, exist_ok=True)
+    log_dir, frames = job_dir / "log", job_dir / "frames"
+    record = {
+        "key": spec["key"],
+        "scene": spec["scene"],
+        "task": spec.get("task"),
+        "seed": spec["seed"],
+        "repeat": spec.get("repeat", 0),
+        "runner": resolve_runner(spec.get("runner", "auto"), spec.get("task")),
+        "status": "failed",
+        "reason": "",
+        "job_dir": str(job_dir),
+        "phases": {},
+        "recoveries": None,
+        "gif": None,
+    }
+    from euroc_sim.scenes import SceneLibrary
+
+    scene_dirs = [d for d in spec.get("scene_dirs", []) if d]
+    try:
+        scene = SceneLibrary(scene_dirs).load(spec["scene"])
+    except Exception as exc:  # noqa: BLE001 - a bad scene is a failed run, not a crash
+        record["reason"] = f"scene {spec['scene']!r} does not load: {exc}"
+        return record
+    time_limit = float(scene.description.time_limit)
+    zones = scene.public.get("target_zones") or {}
+    record["time_limit"] = time_limit
+    margin = float(spec.get("margin", 30.0))
+    rtf = float(spec.get("real_time_factor", 0.0))
+    wall_cap = spec.get("wall_cap") or 60.0 + 2.0 * (time_limit + margin) / (rtf if rtf > 0 else 1)
+    record_video = bool(spec.get("video", False))
+
+    runner = record["runner"]
+    launch_file = task_launch_file(spec.get("task")) if runner == "launch" else None
+    if runner == "launch" and launch_file is None:
+        record["reason"] = f"runner 'launch': no launch/task{spec.get('task')}.launch"
+        return record
+    declared = launch_args(launch_file) if launch_file else set()
+    own_sim = runner != "launch" or "sim" in declared
+
+    watch = Watch()
+    progress = job_dir / "progress.json"
+    with RosSession(job_dir) as session:
+        common = {"seed": spec["seed"], "real_time_factor": rtf, "log_dir": log_dir}
+        if scene_dirs:
+            common["scene_dirs"] = ":".join(scene_dirs)
+        if own_sim:
+            extra = {}
+            if record_video:
+                extra = {"record_dir": frames, "record_period": spec.get("record_period", 1.0)}
+            session.launch("sim.launch", name="sim", evaluation="true", **common, **extra)
+        else:
+            record["notes"] = "the task launch file starts the simulator (no arg 'sim'): no video"
+
+        import rospy
+        from rosgraph_msgs.msg import Clock
+
+        rospy.init_node("euroc_eval_job", anonymous=True, disable_signals=True)
+        rospy.Subscriber("/clock", Clock, watch.on_clock, queue_size=10)
+        try:
+            from euroc_msgs.msg import StateMachineStatus
+
+            rospy.Subscriber(
+                "/euroc_state_machine/status", StateMachineStatus, watch.on_status, queue_size=50
+            )
+        except ImportError:
+            pass
+
+        if runner == "launch":
+            args = {k: v for k, v in {**common, "scene": spec["scene"]}.items() if k in declared}
+            if "sim" in declared:
+                args["sim"] = "false"
+            proc = session.launch(str(launch_file), name="runner", **args)
+        else:
+            mode = "sleep" if runner == "sleep" else "motion"
+            cmd = [sys.executable, "-m", "euroc_eval.scripted", "--scene", spec["scene"]]
+            proc = session._spawn("runner", cmd + ["--mode", mode])
+
+        start = time.monotonic()
+        hung = ""
+        last_write = 0.0
+        while True:
+            now = time.monotonic()
+            snap = watch.snapshot()
+            if now - last_write >= 1.0:
+                _write_atomic(progress, {**snap, "wall": now - start, "time_limit": time_limit})
+                last_write = now
+            if proc.poll() is not None:
+                break
+            if snap["sim_time"] > time_limit + margin:
+                hung = (
+                    f"hung: still running at {snap['sim_time']:.1f} s of simulation time "
+                    f"(time limit {time_limit:g} s + margin {margin:g} s); stopped"
+                )
+                break
+            if now - start > wall_cap:
+                hung = (
+                    f"hung: still running after {now - start:.0f} s of wall time (cap "
+                    f"{wall_cap:.0f} s) at {snap['sim_time']:.1f} s of simulation time; stopped"
+                )
+                break
+            time.sleep(POLL)
+        wall = time.monotonic() - start
+        code = proc.returncode
+        if hung:
+            _stop(proc)
+        log_path = _newest_log(log_dir)
+        if log_path is None and own_sim:
+            # The runner left no log: take the score as it stands now (evaluation side).
+            try:
+                from euroc_eval.client import ChallengeClient
+
+                ChallengeClient("euroc_eval").save_log()
+                log_path = _newest_log(log_dir)
+                if log_path is not None:
+                    record["notes"] = "log saved by the harness after the runner"
+            except Exception as exc:  # noqa: BLE001 - no scene running, or it died
+                record.setdefault("notes", f"no log: {exc}")
+        snap = watch.snapshot()
+    log = None
+    if log_path is not None:
+        try:
+            log = json.loads(log_path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            record["notes"] = f"log {log_path} unreadable: {exc}"
+    record.update(record_from_log(log))
+    record["log"] = str(log_path) if log_path else None
+    sim_time = record.get("sim_time")
+    if not isinstance(sim_time, int | float):
+        sim_time = snap["sim_time"]
+        record["sim_time"] = sim_time
+    record["time_limit"] = time_limit
+    record["wall_time"] = wall
+    record["real_time_factor"] = sim_time / wall if wall > 0 else None
+    record["phases"] = watch.phases.finish(snap["sim_time"]) if snap["statuses"] else {}
+    record["recoveries"] = watch.phases.recoveries
+    if hung:
+        record["reason"] = hung
+    elif code != 0:
+        record["reason"] = f"runner exited with code {code} (see {job_dir / 'runner.log'})"
+    elif log is None:
+        record["reason"] = "runner finished without a log"
+    else:
+        record["status"] = "ok"
+    record["success"] = is_success(record)
+    if record_video:
+        from euroc_eval.video import make_gif
+
+        gif = job_dir / f"{spec['key']}.gif"
+        try:
+            if make_gif(frames, zones, gif, title=spec["key"]):
+                record["gif"] = str(gif)
+        except Exception as exc:  # noqa: BLE001 - a failed video does not fail the run
+            record["notes"] = f"no GIF: {exc}"
+    return record
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if len(argv) != 1:
+        print("usage: python -m euroc_eval.job SPEC.json", file=sys.stderr)
+        return 2
+    spec_path = Path(argv[0])
+    spec = json.loads(spec_path.read_text(encoding="utf-8"))
+
+    def _terminate(_sig, _frame):
+        raise SystemExit(143)
+
+    signal.signal(signal.SIGTERM, _terminate)
+    out = Path(spec["job_dir"]) / "result.json"
+    try:
+        record = run(spec)
+    except SystemExit:
+        record = {**spec, "status": "failed", "reason": "job stopped by the harness"}
+        _write_atomic(out, record)
+        raise
+    _write_atomic(out, record)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

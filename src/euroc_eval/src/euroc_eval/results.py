@@ -1,0 +1,323 @@
+"""The harness's results: one record per run, the phase clock, tables, JSON and CSV.
+
+ROS-free. A run's record (`result.json` in its folder, one entry of `results.json`) is
+a flat dict; `summarize` adds the per-task success rates; `markdown`, `write_csv` and
+`write_json` render them; `merge` combines the `results.json` of several shards.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+from euroc_eval.report import table
+
+# euroc_msgs/StateMachineStatus phase constants -> names (checked against the message
+# in the tests).
+PHASES: dict[int, str] = {
+    0: "idle",
+    1: "scan",
+    2: "locate",
+    3: "grasp_planning",
+    4: "motion_planning",
+    5: "execution",
+    6: "grip",
+    7: "place",
+    8: "recovery",
+    9: "done",
+}
+
+# The columns of "time by phase": where the time went, grouped as the issue asks.
+PHASE_GROUPS: dict[str, tuple[str, ...]] = {
+    "scan": ("scan",),
+    "vision": ("locate",),
+    "planning": ("grasp_planning", "motion_planning"),
+    "execution": ("execution", "grip", "place"),
+    "recovery": ("recovery",),
+    "other": ("idle", "done", "unknown"),
+}
+
+RUN_COLUMNS = (
+    "key",
+    "scene",
+    "task",
+    "seed",
+    "repeat",
+    "runner",
+    "status",
+    "success",
+    "objects_in_zone",
+    "objects_total",
+    "puzzle_parts_ok",
+    "puzzle_parts_total",
+    "sim_time",
+    "wall_time",
+    "real_time_factor",
+    "time_limit",
+    "timed_out",
+    "recoveries",
+    "collisions",
+    "refused_requests",
+    "reason",
+    "gif",
+)
+
+
+class PhaseClock:
+    """Adds up simulation time per phase from a stream of (stamp, phase) statuses.
+
+    The time between two statuses belongs to the phase of the earlier one; `finish`
+    closes the last phase at the end of the run. Stamps that go backwards (a restarted
+    clock) are ignored for the duration but still change the phase.
+    """
+
+    def __init__(self):
+        self.totals: dict[str, float] = {}
+        self._last: tuple[float, str] | None = None
+        self.recoveries: int | None = None
+        self.state = ""
+
+    def update(self, stamp: float, phase: int, recoveries: int | None = None, state: str = ""):
+        name = PHASES.get(int(phase), "unknown")
+        if self._last is not None:
+            t0, previous = self._last
+            if stamp > t0:
+                self.totals[previous] = self.totals.get(previous, 0.0) + (stamp - t0)
+        self._last = (float(stamp), name)
+        if recoveries is not None:
+            self.recoveries = int(recoveries)
+        self.state = state
+
+    @property
+    def phase(self) -> str:
+        return self._last[1] if self._last else ""
+
+    def finish(self, stamp: float) -> dict[str, float]:
+        """The totals with the current phase closed at `stamp` (does not change state)."""
+        out = dict(self.totals)
+        if self._last is not None and stamp > self._last[0]:
+            out[self._last[1]] = out.get(self._last[1], 0.0) + (stamp - self._last[0])
+        return out
+
+
+def group_phases(phases: dict[str, float]) -> dict[str, float]:
+    """Raw phase seconds -> the PHASE_GROUPS columns (empty dict when no phases)."""
+    if not phases:
+        return {}
+    return {g: sum(phases.get(p, 0.0) for p in members) for g, members in PHASE_GROUPS.items()}
+
+
+def record_from_log(log: dict | None) -> dict:
+    """The fields of a run record that come from the simulator's JSON log."""
+    if not log:
+        return {}
+    score = log.get("score") or {}
+
+    def count(v):
+        if isinstance(v, dict):
+            return int(v.get("count", 0))
+        if isinstance(v, list):
+            return len(v)
+        return int(v or 0)
+
+    out = {
+        "objects_in_zone": int(score.get("objects_in_zone", 0)),
+        "objects_total": int(score.get("objects_total", 0)),
+        "sim_time": log.get("sim_time"),
+        "time_limit": log.get("time_limit"),
+        "timed_out": bool(log.get("timed_out", False)),
+        "collisions": count(log.get("collisions")),
+        "refused_requests": count(log.get("refused_requests")),
+    }
+    if "puzzle_parts_total" in score:
+        out["puzzle_parts_ok"] = int(score.get("puzzle_parts_ok", 0))
+        out["puzzle_parts_total"] = int(score.get("puzzle_parts_total", 0))
+    return out
+
+
+def is_success(record: dict) -> bool:
+    """Every object in its zone (and every puzzle part placed) in a run that finished."""
+    if record.get("status") != "ok":
+        return False
+    total = record.get("objects_total") or 0
+    parts = record.get("puzzle_parts_total") or 0
+    if total + parts == 0:
+        return False
+    return (record.get("objects_in_zone") or 0) == total and (
+        record.get("puzzle_parts_ok") or 0
+    ) == parts
+
+
+def summarize(records: list[dict]) -> list[dict]:
+    """Per task: runs, successes, success rate, objects in zone, mean simulation time."""
+    by_task: dict[object, list[dict]] = {}
+    for r in records:
+        by_task.setdefault(r.get("task"), []).append(r)
+    out = []
+    for task in sorted(by_task, key=lambda t: (t is None, t if t is not None else 0)):
+        rs = by_task[task]
+        ok = sum(1 for r in rs if r.get("success"))
+        times = [r["sim_time"] for r in rs if _num(r.get("sim_time"))]
+        out.append(
+            {
+                "task": task,
+                "runs": len(rs),
+                "successes": ok,
+                "success_rate": ok / len(rs),
+                "objects_in_zone": sum(r.get("objects_in_zone") or 0 for r in rs),
+                "objects_total": sum(r.get("objects_total") or 0 for r in rs),
+                "mean_sim_time": sum(times) / len(times) if times else None,
+            }
+        )
+    return out
+
+
+def _num(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _fmt(v, digits: int = 1) -> str:
+    if v is None or v == "":
+        return ""
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.{digits}f}" if math.isfinite(v) else ""
+    return str(v)
+
+
+def runs_table(records: list[dict]) -> str:
+    headers = [
+        "run",
+        "objects in zone",
+        "success",
+        "sim time (s)",
+        "wall time (s)",
+        "real-time factor",
+        "recoveries",
+        "collisions",
+        "status",
+    ]
+    rows = []
+    for r in records:
+        zone = f"{r.get('objects_in_zone') or 0}/{r.get('objects_total') or 0}"
+        if r.get("puzzle_parts_total"):
+            zone += f" (+{r.get('puzzle_parts_ok') or 0}/{r['puzzle_parts_total']} parts)"
+        if r.get("objects_total") is None and r.get("status") != "ok":
+            zone = ""
+        rows.append(
+            [
+                f"`{r['key']}`",
+                zone,
+                _fmt(bool(r.get("success"))),
+                _fmt(r.get("sim_time")),
+                _fmt(r.get("wall_time")),
+                _fmt(r.get("real_time_factor"), 2),
+                _fmt(r.get("recoveries")),
+                _fmt(r.get("collisions")),
+                r.get("status", ""),
+            ]
+        )
+    return table(headers, rows)
+
+
+def tasks_table(records: list[dict]) -> str:
+    rows = []
+    for s in summarize(records):
+        rows.append(
+            [
+                "–" if s["task"] is None else str(s["task"]),
+                str(s["runs"]),
+                str(s["successes"]),
+                f"{100 * s['success_rate']:.0f} %",
+                f"{s['objects_in_zone']}/{s['objects_total']}",
+                _fmt(s["mean_sim_time"]),
+            ]
+        )
+    headers = ["task", "runs", "successes", "success rate", "objects in zone", "mean sim time (s)"]
+    return table(headers, rows)
+
+
+def phases_table(records: list[dict]) -> str:
+    groups = list(PHASE_GROUPS)
+    rows = []
+    for r in records:
+        g = group_phases(r.get("phases") or {})
+        rows.append([f"`{r['key']}`"] + [_fmt(g.get(name)) if g else "" for name in groups])
+    return table(["run"] + groups, rows)
+
+
+def markdown(records: list[dict], title: str, machine: str, settings: dict) -> str:
+    """results.md: the runs, the per-task success rate, the time by phase, the failures."""
+    lines = [f"# {title}", "", f"Machine: {machine}.", ""]
+    if settings:
+        lines += ["Settings: " + ", ".join(f"{k} `{v}`" for k, v in settings.items()) + ".", ""]
+    lines += ["## Runs", "", runs_table(records), ""]
+    lines += ["## Success per task", "", tasks_table(records), ""]
+    lines += [
+        "## Time by phase",
+        "",
+        "Simulation seconds per phase, from `/euroc_state_machine/status` (empty when the "
+        "runner publishes no status).",
+        "",
+        phases_table(records),
+        "",
+    ]
+    failed = [r for r in records if r.get("status") != "ok"]
+    if failed:
+        lines += ["## Failures", ""]
+        lines += [f"- `{r['key']}`: {r.get('reason') or 'unknown'}" for r in failed]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def csv_rows(records: list[dict]) -> tuple[list[str], list[list]]:
+    groups = [f"phase_{g}" for g in PHASE_GROUPS]
+    headers = list(RUN_COLUMNS) + groups
+    rows = []
+    for r in records:
+        g = group_phases(r.get("phases") or {})
+        row = [r.get(c) for c in RUN_COLUMNS]
+        row += [g.get(name[len("phase_") :]) if g else None for name in groups]
+        rows.append(["" if v is None else v for v in row])
+    return headers, rows
+
+
+def write_csv(records: list[dict], path: Path) -> None:
+    headers, rows = csv_rows(records)
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(headers)
+        w.writerows(rows)
+
+
+def write_json(records: list[dict], path: Path, machine: str, settings: dict) -> None:
+    doc = {
+        "machine": machine,
+        "settings": settings,
+        "runs": records,
+        "tasks": summarize(records),
+    }
+    Path(path).write_text(json.dumps(doc, indent=2, default=str) + "\n", encoding="utf-8")
+
+
+def load_json(path: Path) -> dict:
+    doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    if not isinstance(doc, dict) or not isinstance(doc.get("runs"), list):
+        raise ValueError(f"{path}: not a harness results.json (no 'runs' list)")
+    return doc
+
+
+def merge(docs: list[dict]) -> tuple[list[dict], list[str]]:
+    """The runs of several results.json documents, sorted by key; a key that two shards
+    both ran keeps the later document's record. Returns (records, warnings)."""
+    by_key: dict[str, dict] = {}
+    warnings = []
+    for doc in docs:
+        for r in doc["runs"]:
+            if r["key"] in by_key:
+                warnings.append(f"run {r['key']} appears twice; keeping the later one")
+            by_key[r["key"]] = r
+    return [by_key[k] for k in sorted(by_key)], warnings

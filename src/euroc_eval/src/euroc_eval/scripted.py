@@ -1,0 +1,68 @@
+"""The scripted runner: a stand-in for the framework until its state machine exists.
+
+    python -m euroc_eval.scripted --scene task1_v1 [--mode motion|sleep]
+
+Run by the harness as a child process against the job's ROS master. `motion` starts
+the scene through the task selector, moves the arm over the table and back, closes and
+opens the gripper, saves the log and stops the scene (it places nothing, so the score
+is 0 of n). `sleep` (for the harness's tests of hung runs) starts the scene and then
+waits forever. Only the challenge interface is used (never /euroc_sim_eval/*).
+Exit code 0 when the run went through, 1 with the reason on stderr otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+MODES = ("motion", "sleep")
+
+
+def _motion(client) -> None:
+    from geometry_msgs.msg import Point, Pose, Quaternion
+
+    from euroc_eval.client import ARM
+
+    down = Quaternion(1.0, 0.0, 0.0, 0.0)
+    path, seed = [], [0.0, 0.6, 0.0, -1.2, 0.0, 1.0, 0.0]
+    for y in (-0.3, 0.0, 0.3):
+        seed = client.ik(seed, Pose(Point(0.5, y, 0.3), down))
+        path.append(seed)
+    print(f"[scripted] arm over the table: {client.move(ARM, path)}", flush=True)
+    print(f"[scripted] gripper closed: {client.move(['gripper'], [[0.0]])}", flush=True)
+    print(f"[scripted] gripper opened: {client.move(['gripper'], [[0.07]])}", flush=True)
+    print(f"[scripted] arm back home: {client.move(ARM, [path[1], [0.0] * 7])}", flush=True)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scene", required=True)
+    parser.add_argument("--mode", choices=MODES, default="motion")
+    args = parser.parse_args(argv)
+
+    import rospy
+
+    from euroc_eval.client import ChallengeClient, ClientError
+
+    rospy.init_node("euroc_scripted_runner", anonymous=True, disable_signals=True)
+    client = ChallengeClient("euroc_eval_scripted")
+    try:
+        print(f"[scripted] starting {args.scene}", flush=True)
+        client.start(args.scene)
+        if args.mode == "sleep":
+            print("[scripted] sleeping (never finishes)", flush=True)
+            while True:
+                time.sleep(1.0)
+        _motion(client)
+        client.save_log()
+        client.stop()
+    except (ClientError, rospy.ROSException) as exc:
+        print(f"[scripted] failed: {exc}", file=sys.stderr, flush=True)
+        return 1
+    print("[scripted] done", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
