@@ -1,8 +1,9 @@
 """`make bench`: the benchmarks by name; each prints its table and rewrites its section
 of docs/benchmarks.md.
 
-    python -m euroc_eval.bench            # every benchmark
-    python -m euroc_eval.bench sim [...]  # one, with its own options (--help)
+    python -m euroc_eval.bench               # every module benchmark (not "scenes")
+    python -m euroc_eval.bench sim [...]     # one, with its own options (--help)
+    python -m euroc_eval.bench scenes [...]  # the end-to-end scene runs (euroc_eval.harness)
 """
 
 from __future__ import annotations
@@ -12,7 +13,10 @@ import sys
 
 BENCHMARKS = {
     "sim": "euroc_eval.bench_sim",
+    "scenes": "euroc_eval.harness",
 }
+# Run only by name (not by a bare `python -m euroc_eval.bench`): the scene runs take long.
+BY_NAME_ONLY = {"scenes"}
 
 
 def main(argv=None) -> int:
@@ -21,7 +25,11 @@ def main(argv=None) -> int:
         print(__doc__)
         print("benchmarks:", ", ".join(BENCHMARKS))
         return 0
-    names = [argv.pop(0)] if argv and not argv[0].startswith("-") else list(BENCHMARKS)
+    names = (
+        [argv.pop(0)]
+        if argv and not argv[0].startswith("-")
+        else [n for n in BENCHMARKS if n not in BY_NAME_ONLY]
+    )
     for name in names:
         if name not in BENCHMARKS:
             print(f"unknown benchmark {name!r}; known: {', '.join(BENCHMARKS)}", file=sys.stderr)
