@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pybullet
 import pytest
-from euroc_sim.cameras import CameraModel
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from euroc_sim import cameras
+from euroc_sim.cameras import CameraModel
 
 HFOV = 1.047
 BOX_CENTRE = np.array([1.0, 0.1, 0.1])

@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+
 from euroc_description.poses import rpy_to_quaternion
 from euroc_sim.scoring import (
     AT_REST_ANGULAR,

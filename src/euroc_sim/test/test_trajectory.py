@@ -4,11 +4,12 @@ import math
 
 import numpy as np
 import pytest
-from euroc_sim.errors import RequestError
-from euroc_sim.trajectory import TcpLimits, _pchip, plan_trajectory
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy.interpolate import PchipInterpolator
+
+from euroc_sim.errors import RequestError
+from euroc_sim.trajectory import TcpLimits, _pchip, plan_trajectory
 
 VEL_TOL = 1e-6
 ACC_TOL = 1e-6

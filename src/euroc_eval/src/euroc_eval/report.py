@@ -37,12 +37,15 @@ def machine() -> str:
         pass
     osname = platform.platform(terse=True)
     try:
-        osname = subprocess.run(
-            ["sh", "-c", ". /etc/os-release && echo $PRETTY_NAME"],
-            capture_output=True,
-            text=True,
-            check=False,
-        ).stdout.strip() or osname
+        osname = (
+            subprocess.run(
+                ["sh", "-c", ". /etc/os-release && echo $PRETTY_NAME"],
+                capture_output=True,
+                text=True,
+                check=False,
+            ).stdout.strip()
+            or osname
+        )
     except OSError:
         pass
     date = datetime.now(UTC).strftime("%Y-%m-%d")

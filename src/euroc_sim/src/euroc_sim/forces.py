@@ -19,6 +19,7 @@ from euroc_sim.errors import RequestError
 
 CONDITION_TYPES = ("joint_ext_torque_threshold", "tool_force_threshold")
 OPERATORS = ("<", ">", "|<", "|>")
+WRENCH_DAMPING = 0.02  # m: damping of the torque-to-wrench least squares
 
 
 @dataclass(frozen=True)
@@ -101,7 +102,10 @@ def tcp_wrench(J_world: np.ndarray, tau_ext: np.ndarray, R_world_tcp: np.ndarray
     the world's orientation; tau_ext the arm's 7 external torques (measured - model), so
     that tau_ext = -J^T w: a held mass m reads w = (0, 0, -m g) in world axes.
     """
-    w, *_ = np.linalg.lstsq(J_world.T, -np.asarray(tau_ext, dtype=float), rcond=1e-6)
+    # Damped least squares: near a singular arm (e.g. upright) the wrench is unobservable
+    # in some directions, and plain least squares would amplify the torque noise there.
+    J = np.asarray(J_world, dtype=float)
+    w = -np.linalg.solve(J @ J.T + WRENCH_DAMPING**2 * np.eye(6), J @ np.asarray(tau_ext, float))
     R = np.asarray(R_world_tcp)[:3, :3]
     return np.concatenate([R.T @ w[:3], R.T @ w[3:]])
 

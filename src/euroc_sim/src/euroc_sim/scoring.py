@@ -13,6 +13,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from euroc_description.poses import (
     matrix_to_quaternion,
     pose_to_matrix,

@@ -18,9 +18,9 @@ import threading
 from dataclasses import dataclass, field
 
 import numpy as np
-from euroc_description.poses import matrix_to_pose, pose_to_matrix
 
 from euroc_description import robot
+from euroc_description.poses import matrix_to_pose, pose_to_matrix
 from euroc_sim import cameras, forces, kinematics, scoring
 from euroc_sim.errors import RequestError
 from euroc_sim.trajectory import Trajectory, plan_trajectory
@@ -498,6 +498,8 @@ class Simulation:
     def render_stream(self, sensor: str) -> tuple[np.ndarray, float]:
         """One image of a stream (rgb8 or depth in metres, with noise) and its time."""
         with self.lock:
+            if sensor not in self.camera_models:
+                raise RequestError(f"unknown sensor {sensor!r}")
             spec = self.description.sensors[sensor]
             noise = ((self.scene.internal.get("sensors", {}) or {}).get(sensor, {}) or {}).get(
                 "noise", {}

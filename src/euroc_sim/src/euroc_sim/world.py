@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet as pb
+
+from euroc_description import colors, robot
 from euroc_description.model import build_model
 from euroc_description.poses import (
     invert_transform,
@@ -25,8 +27,6 @@ from euroc_description.poses import (
     position_quaternion_to_matrix,
 )
 from euroc_description.urdf import model_to_urdf
-
-from euroc_description import colors, robot
 from euroc_sim.bodies import body_urdf
 
 TIME_STEP = 0.001
