@@ -364,7 +364,8 @@ def test_objects_in_zone_count_in_the_log(make_sim, tmp_path):
     # the file: named after log_filename, inside log_dir
     log_dir = Path(sim.log_dir)
     assert Path(sim.log_path).parent == log_dir
-    assert Path(sim.log_path).name.startswith(scene("task1_v1").public["log_filename"])
+    stem = Path(scene("task1_v1").public["log_filename"]).stem
+    assert Path(sim.log_path).name == f"{stem}.json"
 
 
 @pytest.mark.parametrize("bad", ["../../x", "/tmp/../../x", "..\\..\\x", "sub/../../x.json"])

@@ -549,7 +549,8 @@ class Simulation:
         raw = str(self.scene.public.get("log_filename") or f"{self.scene.name}.log")
         base = re.sub(r"[^A-Za-z0-9._-]", "_", os.path.basename(raw.replace("\\", "/")))
         base = base.lstrip(".") or f"{self.scene.name}"
-        return base if base.endswith(".json") else f"{base}.json"
+        stem = os.path.splitext(base)[0] or self.scene.name
+        return f"{stem}.json"
 
     def snapshot(self) -> dict:
         """The scored state of the world (also what the log holds)."""
