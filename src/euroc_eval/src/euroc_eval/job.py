@@ -152,6 +152,7 @@ def run(spec: dict) -> dict:
     watch = Watch()
     progress = job_dir / "progress.json"
     with RosSession(job_dir) as session:
+        record["master"] = session.uri
         common = {"seed": spec["seed"], "real_time_factor": rtf, "log_dir": log_dir}
         if scene_dirs:
             common["scene_dirs"] = ":".join(scene_dirs)
@@ -243,7 +244,8 @@ def run(spec: dict) -> dict:
     record["time_limit"] = time_limit
     record["wall_time"] = wall
     record["real_time_factor"] = sim_time / wall if wall > 0 else None
-    record["phases"] = watch.phases.finish(snap["sim_time"]) if snap["statuses"] else {}
+    # The last phase lasts until the end of the run (the log's time when there is one).
+    record["phases"] = watch.phases.finish(sim_time) if snap["statuses"] else {}
     record["recoveries"] = watch.phases.recoveries
     if hung:
         record["reason"] = hung

@@ -81,11 +81,13 @@ class PhaseClock:
 
     def update(self, stamp: float, phase: int, recoveries: int | None = None, state: str = ""):
         name = PHASES.get(int(phase), "unknown")
+        stamp = float(stamp)
         if self._last is not None:
             t0, previous = self._last
             if stamp > t0:
                 self.totals[previous] = self.totals.get(previous, 0.0) + (stamp - t0)
-        self._last = (float(stamp), name)
+            stamp = max(stamp, t0)
+        self._last = (stamp, name)
         if recoveries is not None:
             self.recoveries = int(recoveries)
         self.state = state

@@ -5,8 +5,11 @@
 Run by the harness as a child process against the job's ROS master. `motion` starts
 the scene through the task selector, moves the arm over the table and back, closes and
 opens the gripper, saves the log and stops the scene (it places nothing, so the score
-is 0 of n). `sleep` (for the harness's tests of hung runs) starts the scene and then
-waits forever. Only the challenge interface is used (never /euroc_sim_eval/*).
+is 0 of n); like the state machine will, it publishes euroc_msgs/StateMachineStatus on
+/euroc_state_machine/status at each step (phases motion planning, execution, grip,
+done), so that the harness's phase columns are exercised before the state machine
+exists. `sleep` (for the harness's tests of hung runs) starts the scene and then waits
+forever. Only the challenge interface is used (never /euroc_sim_eval/*).
 Exit code 0 when the run went through, 1 with the reason on stderr otherwise.
 """
 
@@ -19,20 +22,50 @@ import time
 MODES = ("motion", "sleep")
 
 
-def _motion(client) -> None:
+class _Status:
+    """Publishes the scripted run's phase as the state machine's introspection does."""
+
+    def __init__(self):
+        import rospy
+
+        from euroc_msgs.msg import StateMachineStatus
+
+        self.msg_type = StateMachineStatus
+        self.pub = rospy.Publisher(
+            "/euroc_state_machine/status", StateMachineStatus, queue_size=10, latch=True
+        )
+        self.state = ""
+
+    def __call__(self, phase_name: str, state: str) -> None:
+        import rospy
+
+        msg = self.msg_type(state=state, phase=getattr(self.msg_type, phase_name))
+        msg.header.stamp = rospy.get_rostime()
+        msg.last_transition_from, msg.last_transition_to = self.state, state
+        msg.last_transition_reason = "scripted"
+        self.state = state
+        self.pub.publish(msg)
+
+
+def _motion(client, status) -> None:
     from geometry_msgs.msg import Point, Pose, Quaternion
 
     from euroc_eval.client import ARM
 
     down = Quaternion(1.0, 0.0, 0.0, 0.0)
     path, seed = [], [0.0, 0.6, 0.0, -1.2, 0.0, 1.0, 0.0]
+    status("MOTION_PLANNING", "plan over the table")
     for y in (-0.3, 0.0, 0.3):
         seed = client.ik(seed, Pose(Point(0.5, y, 0.3), down))
         path.append(seed)
+    status("EXECUTION", "move over the table")
     print(f"[scripted] arm over the table: {client.move(ARM, path)}", flush=True)
+    status("GRIP", "close and open the gripper")
     print(f"[scripted] gripper closed: {client.move(['gripper'], [[0.0]])}", flush=True)
     print(f"[scripted] gripper opened: {client.move(['gripper'], [[0.07]])}", flush=True)
+    status("EXECUTION", "move home")
     print(f"[scripted] arm back home: {client.move(ARM, [path[1], [0.0] * 7])}", flush=True)
+    status("DONE", "done")
 
 
 def main(argv=None) -> int:
@@ -54,7 +87,7 @@ def main(argv=None) -> int:
             print("[scripted] sleeping (never finishes)", flush=True)
             while True:
                 time.sleep(1.0)
-        _motion(client)
+        _motion(client, _Status())
         client.save_log()
         client.stop()
     except (ClientError, rospy.ROSException) as exc:
