@@ -1,0 +1,1 @@
+"""ROS-free helpers for the framework's messages (euroc_msgs), pure numpy."""

@@ -1,0 +1,1 @@
+"""The framework's conductor (see README.md): scene starter, scheduler, views."""
