@@ -157,3 +157,24 @@ def test_hung_runs_are_stopped_and_reported(tmp_path):
     assert "## Failures" in md
     assert "- `task1_short_s0`: hung:" in md and "- `task1_long_s0`: hung:" in md
     assert "| `task1_short_s0` | 0/3 | no |" in md and "| failed |" in md
+
+
+def test_launch_runner(tmp_path):
+    fixtures = Path(__file__).parent / "fixtures" / "launch"
+    out = tmp_path / "run"
+    _harness(
+        "--scenes", "task1_v1", "task3_v1",
+        "--runner", "launch",
+        "--launch-dir", str(fixtures),
+        "--jobs", "2",
+        "--out", str(out),
+        "--quiet",
+    )  # fmt: skip
+    runs = {r["key"]: r for r in json.loads((out / "results.json").read_text())["runs"]}
+    ok, missing = runs["task1_v1_s0"], runs["task3_v1_s0"]
+    assert ok["runner"] == "launch" and ok["status"] == "ok", ok.get("reason")
+    assert "notes" not in ok  # the harness's simulator (evaluation:=true), not the file's
+    assert (ok["objects_in_zone"], ok["objects_total"]) == (0, 3)
+    assert ok["phases"]["execution"] > 0
+    assert missing["status"] == "failed"
+    assert "there is no" in missing["reason"] and "task3.launch" in missing["reason"]

@@ -261,6 +261,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="auto: launch/task<N>.launch when it exists, else scripted; "
         "sleep: start the scene and never finish (tests)",
     )
+    p.add_argument(
+        "--launch-dir", help="where the launch runner finds task<N>.launch (default launch/)"
+    )
     p.add_argument("--out", help="results folder (default results/<date-time>)")
     p.add_argument(
         "--margin",
@@ -319,6 +322,7 @@ def make_specs(jobs: list[Job], args, out: Path) -> list[dict]:
                 "scene_dirs": [str(Path(d).resolve()) for d in args.scene_dirs],
                 "real_time_factor": rtf,
                 "runner": args.runner,
+                "launch_dir": str(Path(args.launch_dir).resolve()) if args.launch_dir else "",
                 "margin": args.margin,
                 "wall_cap": cap,
                 "video": video,

@@ -28,17 +28,18 @@ RUNNERS = ("auto", "scripted", "launch", "sleep")
 POLL = 0.2  # wall seconds between two looks at the runner and the clock
 
 
-def task_launch_file(task: int | None) -> Path | None:
+def task_launch_file(task: int | None, launch_dir=None) -> Path | None:
+    """launch/task<N>.launch (or in `launch_dir`) when it exists."""
     if task is None:
         return None
-    path = LAUNCH / f"task{task}.launch"
+    path = Path(launch_dir or LAUNCH) / f"task{task}.launch"
     return path if path.is_file() else None
 
 
-def resolve_runner(runner: str, task: int | None) -> str:
+def resolve_runner(runner: str, task: int | None, launch_dir=None) -> str:
     """`auto` is `launch` when launch/task<N>.launch exists, else `scripted`."""
     if runner == "auto":
-        return "launch" if task_launch_file(task) else "scripted"
+        return "launch" if task_launch_file(task, launch_dir) else "scripted"
     return runner
 
 
@@ -109,6 +110,7 @@ class Watch:
 def run(spec: dict) -> dict:
     """Runs one job and returns its record (never raises for a failed run)."""
     job_dir = Path(spec["job_dir"])
+    launch_dir = spec.get("launch_dir") or None
     job_dir.mkdir(parents=True, exist_ok=True)
     log_dir, frames = job_dir / "log", job_dir / "frames"
     record = {
@@ -117,7 +119,7 @@ def run(spec: dict) -> dict:
         "task": spec.get("task"),
         "seed": spec["seed"],
         "repeat": spec.get("repeat", 0),
-        "runner": resolve_runner(spec.get("runner", "auto"), spec.get("task")),
+        "runner": resolve_runner(spec.get("runner", "auto"), spec.get("task"), launch_dir),
         "status": "failed",
         "reason": "",
         "job_dir": str(job_dir),
@@ -142,9 +144,10 @@ def run(spec: dict) -> dict:
     record_video = bool(spec.get("video", False))
 
     runner = record["runner"]
-    launch_file = task_launch_file(spec.get("task")) if runner == "launch" else None
+    launch_file = task_launch_file(spec.get("task"), launch_dir) if runner == "launch" else None
     if runner == "launch" and launch_file is None:
-        record["reason"] = f"runner 'launch': no launch/task{spec.get('task')}.launch"
+        where = Path(launch_dir or LAUNCH) / f"task{spec.get('task')}.launch"
+        record["reason"] = f"runner 'launch': there is no {where}"
         return record
     declared = launch_args(launch_file) if launch_file else set()
     own_sim = runner != "launch" or "sim" in declared
