@@ -24,7 +24,7 @@ from pathlib import Path
 from euroc_eval import results as res
 from euroc_eval.job import RUNNERS
 from euroc_eval.jobs import FRAMEWORK_TASKS, Job, default_scenes, make_jobs, parse_shard, shard
-from euroc_eval.report import REPO, machine, write_section
+from euroc_eval.report import BENCHMARKS_MD, REPO, machine, write_section
 
 README = REPO / "README.md"
 OUTER_SLACK = 90.0  # wall s a job process gets beyond its own cap before it is killed
@@ -201,26 +201,39 @@ def write_outputs(
 
 
 def publish(
-    records: list[dict], machine_line: str, settings: dict, benchmarks: bool, readme: bool
-) -> None:
-    """The tables into docs/benchmarks.md ("end to end") and/or the README's results
-    section (only where its markers `<!-- section:results -->` already are)."""
+    records: list[dict],
+    machine_line: str,
+    settings: dict,
+    benchmarks: bool,
+    readme: bool,
+    benchmarks_md: Path = BENCHMARKS_MD,
+    readme_md: Path = README,
+) -> list[Path]:
+    """The tables into docs/benchmarks.md (section "end to end") and/or the README's
+    results section (only where its markers `<!-- section:results -->` already are).
+    Returns the files written."""
+    command = settings.get("command")
     body = (
-        f"`python -m euroc_eval.bench scenes {settings.get('command', '')}`".rstrip()
-        + "\n\n"
+        (f"`python -m euroc_eval.bench scenes {command}`\n\n" if command else "")
         + res.runs_table(records)
         + "\n\n"
         + res.tasks_table(records)
         + f"\n\nMachine: {machine_line}."
     )
+    written = []
     if benchmarks:
-        write_section("end_to_end", "End to end", body)
+        write_section("end_to_end", "End to end", body, path=benchmarks_md)
+        written.append(benchmarks_md)
     if readme:
-        text = README.read_text(encoding="utf-8") if README.exists() else ""
+        text = readme_md.read_text(encoding="utf-8") if readme_md.exists() else ""
         if "<!-- section:results -->" in text:
-            write_section("results", "Results", body, path=README)
+            write_section("results", "Results", body, path=readme_md)
+            written.append(readme_md)
         else:
-            print("README.md has no <!-- section:results --> markers; not written", file=sys.stderr)
+            print(
+                f"{readme_md} has no <!-- section:results --> markers; not written", file=sys.stderr
+            )
+    return written
 
 
 def build_parser() -> argparse.ArgumentParser:

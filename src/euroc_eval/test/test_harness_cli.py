@@ -1,0 +1,95 @@
+"""The harness's command line and outputs without ROS: scene selection, specs and
+their watchdog caps, outputs from records, publishing, merge."""
+
+import json
+
+import pytest
+
+from euroc_eval import harness
+from euroc_eval.jobs import make_jobs
+
+
+def _rec(key, task, in_zone, total, status="ok"):
+    return {
+        "key": key,
+        "scene": key.rsplit("_s", 1)[0],
+        "task": task,
+        "seed": 0,
+        "status": status,
+        "success": status == "ok" and in_zone == total,
+        "reason": "" if status == "ok" else "hung: stopped",
+        "objects_in_zone": in_zone,
+        "objects_total": total,
+        "sim_time": 80.0,
+        "wall_time": 40.0,
+        "real_time_factor": 2.0,
+        "phases": {"scan": 10.0, "execution": 50.0},
+        "gif": None,
+    }
+
+
+def test_scene_selection(tmp_path):
+    default = harness.select_scenes(None, [])
+    assert "task1_v1" in default and "task4_v3_3" in default
+    assert not any(s.startswith(("task5", "task6")) for s in default)
+    assert harness.select_scenes(["task6_v1", "task1_v1"], []) == ["task6_v1", "task1_v1"]
+    # --scene-dirs: the scenes of those folders only (not the built-in ones).
+    (tmp_path / "mine_a.yml").write_text("x: 1\n")
+    (tmp_path / "task1_v1.yml").write_text("x: 1\n")  # shadows the built-in one
+    (tmp_path / "notes.txt").write_text("")
+    assert harness.select_scenes(None, [str(tmp_path)]) == ["mine_a", "task1_v1"]
+
+
+def test_specs_and_watchdog_caps(tmp_path):
+    parser = harness.build_parser()
+    args = parser.parse_args(["--scenes", "task1_v1", "task3_v1", "--video", "task3_v1_s0"])
+    specs = harness.make_specs(make_jobs(["task1_v1", "task3_v1"]), args, tmp_path)
+    assert [s["key"] for s in specs] == ["task1_v1_s0", "task3_v1_s0"]
+    assert [s["video"] for s in specs] == [False, True]
+    assert specs[0]["job_dir"] == str(tmp_path / "task1_v1_s0")
+    # Factor 0 (idle runs at real time): the cap scales with limit + margin in seconds.
+    assert specs[0]["wall_cap"] == pytest.approx(60 + 2 * (600 + 30))
+    fast = parser.parse_args(["--real-time-factor", "4", "--margin", "10", "--video"])
+    spec = harness.make_specs(make_jobs(["task1_v1"]), fast, tmp_path)[0]
+    assert spec["wall_cap"] == pytest.approx(60 + 2 * 610 / 4) and spec["video"]
+    capped = parser.parse_args(["--wall-cap", "12"])
+    assert harness.make_specs(make_jobs(["task1_v1"]), capped, tmp_path)[0]["wall_cap"] == 12
+
+
+def test_bad_arguments(capsys):
+    assert harness.main(["--scenes", "task1_v1", "--repeat", "0"]) == 2
+    assert harness.main(["--shard", "3/2", "--scenes", "task1_v1"]) == 2
+    assert "shard" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        harness.main(["--runner", "nonsense"])
+
+
+def test_outputs_publish_and_merge(tmp_path):
+    a = [_rec("task1_v1_s0", 1, 3, 3), _rec("task2_v1_1_s0", 2, 0, 3, status="failed")]
+    b = [_rec("task3_v1_s0", 3, 1, 3)]
+    for name, records in (("a", a), ("b", b)):
+        md = harness.write_outputs(records, tmp_path / name, f"shard {name}", "m-" + name, {})
+        assert md.is_file()
+        for f in ("results.json", "results.csv", "success_per_task.png", "time_by_phase.png"):
+            assert (tmp_path / name / f).is_file(), f
+    out = tmp_path / "merged"
+    assert harness.main(["merge", str(out), str(tmp_path / "a"), str(tmp_path / "b")]) == 0
+    doc = json.loads((out / "results.json").read_text())
+    assert [r["key"] for r in doc["runs"]] == ["task1_v1_s0", "task2_v1_1_s0", "task3_v1_s0"]
+    assert doc["machine"] == "m-a; m-b"
+    assert [(t["task"], t["successes"]) for t in doc["tasks"]] == [(1, 1), (2, 0), (3, 0)]
+    assert "`task2_v1_1_s0`: hung: stopped" in (out / "results.md").read_text()
+    assert harness.main(["merge", str(out), str(tmp_path / "missing")]) == 2
+
+    bench, readme = tmp_path / "benchmarks.md", tmp_path / "README.md"
+    readme.write_text("# X\n\nno markers\n")
+    written = harness.publish(a, "machine", {"command": "--jobs 2"}, True, True, bench, readme)
+    assert written == [bench]
+    text = bench.read_text()
+    assert "<!-- section:end_to_end -->" in text and "## End to end" in text
+    assert "| `task1_v1_s0` | 3/3 | yes |" in text and "Machine: machine." in text
+    assert readme.read_text() == "# X\n\nno markers\n"
+    readme.write_text("# X\n\n<!-- section:results -->\nold\n<!-- /section:results -->\n")
+    assert harness.publish(b, "machine", {}, False, True, bench, readme) == [readme]
+    assert "| `task3_v1_s0` | 1/3 | no |" in readme.read_text()
+    assert "old" not in readme.read_text()
