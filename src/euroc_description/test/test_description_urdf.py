@@ -51,7 +51,10 @@ def test_urdf_structure(any_description):
     for name in robot.FINGER_JOINTS:
         mimic = joints[name].find("mimic")
         assert mimic.get("joint") == "gripper" and float(mimic.get("multiplier")) == 0.5
-    for el in links.values():
+    assert links["world"].find("inertial") is None  # KDL refuses an inertial on the root
+    for name, el in links.items():
+        if name == "world":
+            continue
         inertial = el.find("inertial")
         assert inertial is not None and float(inertial.find("mass").get("value")) > 0
         for geom in el.iter("geometry"):

@@ -1,8 +1,8 @@
 """URDF of a scene's robot model (no xacro: generated from the description).
 
 Only box, cylinder and sphere geometry, so that urdfdom (robot_state_publisher, RViz) and
-pybullet read it alike.  Every link has an inertial; the fingers are mimic joints of
-``gripper``.  Each primitive is written as both collision and visual.
+pybullet read it alike.  Every link but the fixed root has an inertial; the fingers are
+mimic joints of ``gripper``.  Each primitive is written as both collision and visual.
 """
 
 from __future__ import annotations
@@ -41,8 +41,10 @@ def _geometry(parent: ET.Element, prim: Primitive) -> None:
         ET.SubElement(g, "sphere", radius=_num(prim.radius))
 
 
-def _link(root: ET.Element, link: Link, material: str) -> None:
+def _link(root: ET.Element, link: Link, material: str, is_root: bool = False) -> None:
     el = ET.SubElement(root, "link", name=link.name)
+    if is_root:  # the fixed root carries nothing (KDL refuses an inertial on the root)
+        return
     inertial = ET.SubElement(el, "inertial")
     ET.SubElement(inertial, "origin", xyz=_nums(link.com), rpy="0 0 0")
     ET.SubElement(inertial, "mass", value=_num(link.mass))
@@ -77,7 +79,7 @@ def model_to_urdf(model: RobotModel, name: str = ROBOT_NAME) -> str:
     for rgba, mat in materials.items():
         ET.SubElement(ET.SubElement(root, "material", name=mat), "color", rgba=_nums(rgba))
     for link in model.links.values():
-        _link(root, link, materials.get(link.rgba, ""))
+        _link(root, link, materials.get(link.rgba, ""), is_root=link.name == model.root)
     for j in model.joints.values():
         el = ET.SubElement(root, "joint", name=j.name, type=j.type)
         _origin(el, j.origin)
