@@ -66,6 +66,7 @@ def time_per_object(records: list[dict], path: Path) -> None:
                 rotation=90,
             )
     ax.set_xticks(range(len(keys)), keys, rotation=45, ha="right", fontsize=7)
+    ax.set_ylim(0, max(values, default=0.0) * 1.1 or 1.0)
     ax.set_ylabel("sim time per object in zone (s)")
     ax.set_title("Time per object")
     fig.tight_layout()
