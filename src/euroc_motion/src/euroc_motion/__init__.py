@@ -1,0 +1,1 @@
+"""euroc_motion: kinematics, collision checking, planning and execution (ROS-free core)."""

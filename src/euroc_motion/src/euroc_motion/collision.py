@@ -1,0 +1,507 @@
+"""Collision checking of batches of configurations: a sphere model of the robot against a
+distance field of the voxel map, the table, the camera mast and the robot itself.
+
+The sphere model covers every collision primitive of ``euroc_description.model`` (boxes,
+cylinders, spheres) from the outside: a cylinder by spheres on its axis, a box by one
+sphere per cell of a grid over it, each sphere large enough to cover its piece, so that
+a sphere model that is free of an obstacle means the primitives are free of it.
+
+The map is a ``VoxelGrid`` array (0 free, 1 occupied, 2 unknown; unknown and everything
+outside the grid count as obstacles). ``scipy.ndimage.distance_transform_edt`` over the
+free cells gives, at each cell centre, the distance to the nearest obstacle cell centre;
+``DistanceField.distance(p)`` returns ``edt(cell of p) - sqrt(3) * resolution``, a lower
+bound on the distance from p to any point of an obstacle cell.
+
+A configuration is valid when every sphere keeps ``margin`` from the map, the table top
+(a box of ``table.size`` below z = 0) and the mast (the arm's base, which stands on the
+table, is exempt from the map and the table), and non-adjacent robot links keep
+``self_margin`` from each other. A held object (shapes in the TCP frame) is part of the
+robot. The "allowed touch" box lets the gripper and the held object touch what lies
+inside it (the object to be gripped): their spheres (and the flange's) see the map with
+the box's cells freed, and those whose centres lie in the box are not checked against
+the table.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import distance_transform_edt
+
+from euroc_description.poses import pose_to_matrix
+
+from .errors import MotionError
+from .kinematics import Kinematics
+
+BOX_CELL = 0.03  # largest cell edge when covering a box with spheres
+CYLINDER_SPACING = 0.5  # sphere spacing along a cylinder, in radii
+GRIPPER_FRAMES = (
+    "gripper_base",
+    "gripper_finger_left",
+    "gripper_finger_right",
+    "tcp_rgb_cam",
+    "tcp_depth_cam",
+)
+HELD = "held_object"
+ALWAYS_COLLIDING = 0.9  # pairs in collision in this fraction of random samples are ignored
+TABLE_THICKNESS = 0.75
+
+
+def box_spheres(size, origin=None, cell: float = BOX_CELL, coarse: bool = False):
+    """Spheres (centres (k,3), radii (k,)) covering a box of full edges ``size`` (cells no
+    larger than ``cell``, nor than the box's thinnest edge unless ``coarse``)."""
+    size = np.asarray(size, dtype=float)
+    if not coarse:
+        cell = min(cell, float(size.min()))
+    n = np.maximum(1, np.ceil(size / cell - 1e-9)).astype(int)
+    step = size / n
+    axes = [(-size[i] / 2 + step[i] * (np.arange(n[i]) + 0.5)) for i in range(3)]
+    c = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    r = np.full(c.shape[0], 0.5 * float(np.linalg.norm(step)))
+    return _place(c, origin), r
+
+
+def cylinder_spheres(radius, length, origin=None, spacing: float = CYLINDER_SPACING):
+    """Spheres covering a cylinder along its z (centred on its origin)."""
+    d = spacing * radius
+    n = max(1, math.ceil(length / d - 1e-9))
+    z = np.linspace(-length / 2, length / 2, n + 1)
+    c = np.stack([np.zeros_like(z), np.zeros_like(z), z], 1)
+    r = np.full(z.size, math.sqrt(radius**2 + (length / n / 2) ** 2))
+    return _place(c, origin), r
+
+
+def _place(c, origin):
+    if origin is None:
+        return c
+    origin = np.asarray(origin, dtype=float)
+    return c @ origin[:3, :3].T + origin[:3, 3]
+
+
+def primitive_spheres(p, coarse: bool = False):
+    """Spheres of a euroc_description.model.Primitive, in its link frame (``coarse``: fewer,
+    larger ones, for self-collision)."""
+    if p.type == "box":
+        return box_spheres(p.size, p.origin, cell=0.06 if coarse else BOX_CELL, coarse=coarse)
+    if p.type == "cylinder":
+        spacing = 1.0 if coarse else CYLINDER_SPACING
+        return cylinder_spheres(p.radius, p.length, p.origin, spacing=spacing)
+    return _place(np.zeros((1, 3)), p.origin), np.array([p.radius])
+
+
+def shape_spheres(shape, T=None, coarse: bool = False):
+    """Spheres of a description Shape (box or cylinder) placed by T @ shape.pose."""
+    M = pose_to_matrix(shape.pose)
+    if T is not None:
+        M = np.asarray(T) @ M
+    if shape.type == "box":
+        return box_spheres(shape.size, M, cell=0.06 if coarse else BOX_CELL, coarse=coarse)
+    return cylinder_spheres(shape.radius, shape.length, M, spacing=1.0 if coarse else 0.5)
+
+
+def drop_contained(c: np.ndarray, r: np.ndarray):
+    """The spheres that no other sphere of the set contains."""
+    d = np.linalg.norm(c[:, None] - c[None], axis=2)
+    inside = d + r[:, None] <= r[None, :] + 1e-12
+    np.fill_diagonal(inside, False)
+    # of two equal spheres keep the first
+    same = np.triu(inside & inside.T, 1)
+    inside &= ~same.T
+    keep = ~inside.any(axis=1)
+    return c[keep], r[keep]
+
+
+class DistanceField:
+    """Lower bounds of the distance to the obstacles of a voxel grid (see module doc)."""
+
+    def __init__(self, grid: np.ndarray, origin, resolution: float):
+        grid = np.asarray(grid)
+        if grid.ndim != 3 or min(grid.shape) < 1:
+            raise MotionError(f"voxel grid must be 3-D and non-empty, got shape {grid.shape}")
+        if not (math.isfinite(resolution) and resolution > 0):
+            raise MotionError(f"voxel resolution must be > 0, got {resolution}")
+        self.origin = np.asarray(origin, dtype=float).reshape(3)
+        self.resolution = float(resolution)
+        self.shape = np.array(grid.shape)
+        free = np.zeros(tuple(self.shape + 2), dtype=bool)  # padded: outside = obstacle
+        free[1:-1, 1:-1, 1:-1] = grid == 0
+        self.n_obstacle_cells = int(np.count_nonzero(grid != 0))
+        self._grid = grid
+        edt = distance_transform_edt(free).astype(np.float32) * self.resolution
+        self._field = edt - np.float32(math.sqrt(3.0) * self.resolution)
+
+    def without_box(self, lo, hi) -> DistanceField:
+        """The field of the same grid with every cell that meets the box [lo, hi] free."""
+        a = np.floor((np.asarray(lo) - self.origin) / self.resolution).astype(int)
+        b = np.ceil((np.asarray(hi) - self.origin) / self.resolution).astype(int)
+        a = np.clip(a, 0, self.shape)
+        b = np.clip(b, 0, self.shape)
+        grid = self._grid.copy()
+        grid[a[0] : b[0], a[1] : b[1], a[2] : b[2]] = 0
+        return DistanceField(grid, self.origin, self.resolution)
+
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        """Lower bound (m) of the distance from each point (M,3) to an obstacle."""
+        idx = np.floor((np.asarray(points) - self.origin) / self.resolution).astype(np.int64) + 1
+        idx = np.clip(idx, 0, self.shape + 1)
+        return self._field[idx[:, 0], idx[:, 1], idx[:, 2]]
+
+
+@dataclass
+class CheckReport:
+    valid: bool
+    reason: str = ""
+
+
+class CollisionChecker:
+    """Validity of batches of q9 (see the module docstring)."""
+
+    def __init__(
+        self,
+        kinematics: Kinematics,
+        margin: float = 0.01,
+        self_margin: float = 0.005,
+        seed: int = 0,
+    ):
+        self.kin = kinematics
+        self.margin = float(margin)
+        self.self_margin = float(self_margin)
+        self.field: DistanceField | None = None
+        self._touch_field: DistanceField | None = None
+        self.allowed_box: tuple[np.ndarray, np.ndarray] | None = None
+        self.checks = 0
+        d = kinematics.description
+        self.table_half = np.array([d.table.size[0] / 2, d.table.size[1] / 2])
+        self._held: tuple[np.ndarray, np.ndarray] | None = None
+        self._build_robot_spheres()
+        self._build_static()
+        self._build_pairs(seed)
+
+    # --- the model ---------------------------------------------------------------------
+    def _build_robot_spheres(self) -> None:
+        frames, centres, radii, self_c, self_r = [], [], [], [], []
+        for f in self.kin.robot_frames:
+            prims = self.kin.model.links[f].primitives
+            if not prims:
+                continue
+            cs, rs = zip(*(primitive_spheres(p) for p in prims), strict=True)
+            c, r = drop_contained(np.vstack(cs), np.concatenate(rs))
+            frames.append(f)
+            centres.append(c)
+            radii.append(r)
+            cs, rs = zip(*(primitive_spheres(p, coarse=True) for p in prims), strict=True)
+            c, r = drop_contained(np.vstack(cs), np.concatenate(rs))
+            self_c.append(c)
+            self_r.append(r)
+        self.sphere_frames = frames
+        self._link_centres = centres
+        self._link_radii = radii
+        self._link_self_centres = self_c
+        self._link_self_radii = self_r
+        self._assemble()
+
+    def _assemble(self) -> None:
+        frames = list(self.sphere_frames)
+        centres = list(self._link_centres)
+        radii = list(self._link_radii)
+        self_c = list(self._link_self_centres)
+        self_r = list(self._link_self_radii)
+        if self._held is not None:
+            frames.append(HELD)
+            centres.append(self._held[0])
+            radii.append(self._held[1])
+            self_c.append(self._held[2])
+            self_r.append(self._held[3])
+        self._groups = frames
+        self._centres = centres
+        self._self_centres = self_c
+        self.radii = np.concatenate(radii)
+        self.owner = np.concatenate([np.full(r.size, i) for i, r in enumerate(radii)])
+        self.self_radii = np.concatenate(self_r)
+        self.self_owner = np.concatenate([np.full(r.size, i) for i, r in enumerate(self_r)])
+        self.n_spheres = self.radii.size
+        self._on_table_exempt = self.owner == frames.index("lwr_base")
+        gripperish = {f for f in frames if f in GRIPPER_FRAMES or f in (HELD, "lwr_link_7")}
+        self._touch_ok = np.isin(self.owner, [frames.index(f) for f in gripperish])
+        if hasattr(self, "_pair_links"):
+            self._make_pair_index()
+
+    def _build_static(self) -> None:
+        """The camera mast as capsules fixed in the world (segment a-b, radius): its
+        cylinders, and one sphere around the pan-tilt head and its cameras."""
+        F = self.kin.model.forward(np.zeros(12))
+        a, b, r = [], [], []
+        for f in self.kin.model.frames:
+            if "mast_base" not in self.kin.model.chain(f):
+                continue
+            for p in self.kin.model.links[f].primitives:
+                M = F[f] @ p.origin
+                if p.type == "cylinder":
+                    half = M[:3, 2] * p.length / 2
+                    a.append(M[:3, 3] - half)
+                    b.append(M[:3, 3] + half)
+                    r.append(p.radius)
+                elif p.type == "box":
+                    a.append(M[:3, 3])
+                    b.append(M[:3, 3])
+                    r.append(0.5 * float(np.linalg.norm(p.size)))
+        if "pan_tilt_base" in F:
+            a.append(F["pan_tilt_base"][:3, 3])
+            b.append(F["pan_tilt_base"][:3, 3])
+            r.append(0.15)
+        self.static_a = np.array(a).reshape(-1, 3)
+        self.static_b = np.array(b).reshape(-1, 3)
+        self.static_radii = np.array(r)
+
+    def _static_distance(self, P) -> np.ndarray:
+        """Gap (N,S) between sphere centres P (N,S,3) and the nearest static capsule
+        surface (sphere radii not subtracted)."""
+        flat = P.reshape(-1, 3)
+        best = np.full(flat.shape[0], np.inf)
+        for a, b, r in zip(self.static_a, self.static_b, self.static_radii, strict=True):
+            ab = b - a
+            mid = (a + b) / 2
+            reach = float(np.linalg.norm(ab)) / 2 + r
+            dm = flat - mid
+            rough = np.sqrt(np.einsum("ij,ij->i", dm, dm)) - reach  # a lower bound
+            near = np.flatnonzero(rough < 0.3)
+            best = np.minimum(best, np.maximum(rough, 0.3))
+            if near.size == 0:
+                continue
+            L2 = float(ab @ ab)
+            q = flat[near]
+            t = np.clip(((q - a) @ ab) / L2, 0.0, 1.0) if L2 > 0 else np.zeros(near.size)
+            exact = np.linalg.norm(q - (a + t[:, None] * ab), axis=1) - r
+            best[near] = np.minimum(best[near], exact)
+        return best.reshape(P.shape[:2])
+
+    def _adjacent(self) -> set[tuple[str, str]]:
+        """Link pairs next to each other in the tree (skipping frames without spheres)."""
+        have = set(self.sphere_frames)
+        pairs = set()
+        for f in self.sphere_frames:
+            chain = self.kin.model.chain(f)[:-1]
+            for anc in reversed(chain):
+                if anc in have:
+                    pairs.add(tuple(sorted((f, anc))))
+                    break
+        g = [f for f in self.sphere_frames if f in GRIPPER_FRAMES] + ["lwr_link_7"]
+        for a in g:
+            for b in g:
+                if a < b:
+                    pairs.add((a, b))
+        return pairs
+
+    def _build_pairs(self, seed: int) -> None:
+        frames = self.sphere_frames
+        adjacent = self._adjacent()
+        candidates = [
+            (a, b)
+            for i, a in enumerate(frames)
+            for b in frames[i + 1 :]
+            if tuple(sorted((a, b))) not in adjacent
+        ]
+        self._pair_links = candidates
+        self._make_pair_index()
+        rng = np.random.default_rng(seed)
+        Q = rng.uniform(self.kin.lower, self.kin.upper, size=(2000, 9))
+        hits = self._pair_hits(self._world_centres(Q, coarse=True))  # (N, n_link_pairs)
+        frac = hits.mean(axis=0)
+        keep = [p for p, f in zip(candidates, frac, strict=True) if f < ALWAYS_COLLIDING]
+        self._pair_links = keep
+        self._make_pair_index()
+
+    def _make_pair_index(self) -> None:
+        idx_a, idx_b, which = [], [], []
+        for k, (a, b) in enumerate(self._pair_links + self._held_pairs()):
+            ia = np.flatnonzero(self.self_owner == self._groups.index(a))
+            ib = np.flatnonzero(self.self_owner == self._groups.index(b))
+            A, B = np.meshgrid(ia, ib, indexing="ij")
+            idx_a.append(A.ravel())
+            idx_b.append(B.ravel())
+            which.append(np.full(A.size, k))
+        self._pa = np.concatenate(idx_a) if idx_a else np.zeros(0, int)
+        self._pb = np.concatenate(idx_b) if idx_b else np.zeros(0, int)
+        self._pk = np.concatenate(which) if which else np.zeros(0, int)
+        self._n_pairs = len(self._pair_links) + len(self._held_pairs())
+        self._pair_r = self.self_radii[self._pa] + self.self_radii[self._pb]
+        self._pair_r2 = (self._pair_r + self.self_margin) ** 2
+
+    def _held_pairs(self) -> list[tuple[str, str]]:
+        if self._held is None:
+            return []
+        skip = set(GRIPPER_FRAMES) | {"lwr_link_7", "lwr_link_6"}
+        return [(HELD, f) for f in self.sphere_frames if f not in skip]
+
+    # --- state ---------------------------------------------------------------------------
+    def set_map(self, field: DistanceField | None) -> None:
+        self.field = field
+        self._touch_field = None
+        if field is not None and self.allowed_box is not None:
+            self._touch_field = field.without_box(*self.allowed_box)
+
+    def set_held_object(self, shapes=None, T_tcp_object=None) -> None:
+        """Attach an object (description shapes, placed by T_tcp_object) or detach (None)."""
+        if shapes is None:
+            self._held = None
+        else:
+            T = np.asarray(T_tcp_object, dtype=float)
+            cs, rs = zip(*(shape_spheres(s, T) for s in shapes), strict=True)
+            cc, rc = zip(*(shape_spheres(s, T, coarse=True) for s in shapes), strict=True)
+            self._held = (np.vstack(cs), np.concatenate(rs), np.vstack(cc), np.concatenate(rc))
+        self._assemble()
+
+    def set_allowed_touch(self, lo=None, hi=None) -> None:
+        """World box whose content the gripper (and a held object) may touch, or None."""
+        if lo is None:
+            self.allowed_box = None
+        else:
+            self.allowed_box = (np.asarray(lo, float).reshape(3), np.asarray(hi, float).reshape(3))
+        self.set_map(self.field)
+
+    # --- checks --------------------------------------------------------------------------
+    def _world_centres(self, Q, F=None, coarse: bool = False) -> np.ndarray:
+        F = self.kin.frames(Q) if F is None else F
+        parts = []
+        centres = self._self_centres if coarse else self._centres
+        for f, c in zip(self._groups, centres, strict=True):
+            T = F["tcp"] if f == HELD else F[f]
+            parts.append(np.matmul(T[:, :3, :3], c.T).transpose(0, 2, 1) + T[:, None, :3, 3])
+        return np.concatenate(parts, axis=1)  # (N, S, 3)
+
+    def _pair_hits(self, P) -> np.ndarray:
+        diff = P[:, self._pa] - P[:, self._pb]
+        hit = np.einsum("nki,nki->nk", diff, diff) < self._pair_r2
+        out = np.zeros((P.shape[0], self._n_pairs), dtype=bool)
+        rows, cols = np.nonzero(hit)
+        out[rows, self._pk[cols]] = True
+        return out
+
+    def clearances(self, Q) -> dict[str, np.ndarray]:
+        """Per configuration (N,): the smallest signed gap (m) to the map, the table, the
+        mast and between links (gap minus the radii; margins not subtracted)."""
+        Q = np.asarray(Q, dtype=float)
+        if Q.ndim == 1:
+            Q = Q[None]
+        F = self.kin.frames(Q)
+        P = self._world_centres(Q, F)
+        n = P.shape[0]
+        r = self.radii
+        exempt = np.zeros((n, self.n_spheres), dtype=bool)
+        if self.allowed_box is not None:
+            lo, hi = self.allowed_box
+            inside = np.all((P >= lo - r[None, :, None]) & (P <= hi + r[None, :, None]), axis=2)
+            exempt = inside & self._touch_ok[None, :]
+        out = {}
+        if self.field is not None:
+            dm = self.field.distance(P.reshape(-1, 3)).reshape(n, -1) - r
+            if self._touch_field is not None:
+                k = np.flatnonzero(self._touch_ok)
+                dm[:, k] = self._touch_field.distance(P[:, k].reshape(-1, 3)).reshape(n, -1) - r[k]
+            out["map"] = np.where(self._on_table_exempt[None, :], np.inf, dm).min(axis=1)
+        else:
+            out["map"] = np.full(n, np.inf)
+        h = np.concatenate([self.table_half, [TABLE_THICKNESS / 2]])
+        c = np.array([0.0, 0.0, -TABLE_THICKNESS / 2])
+        excess = np.maximum(np.abs(P - c) - h, 0.0)
+        dt = np.linalg.norm(excess, axis=2) - r
+        dt = np.where(exempt | self._on_table_exempt[None, :], np.inf, dt)
+        out["table"] = dt.min(axis=1)
+        if self.static_radii.size:
+            out["mast"] = (self._static_distance(P) - r).min(axis=1)
+        else:
+            out["mast"] = np.full(n, np.inf)
+        if self._pa.size:
+            Ps = self._world_centres(Q, F, coarse=True)
+            diff = Ps[:, self._pa] - Ps[:, self._pb]
+            d2 = np.einsum("nki,nki->nk", diff, diff)
+            k = np.argmin(d2 - self._pair_r2, axis=1)
+            out["self"] = np.sqrt(d2[np.arange(n), k]) - self._pair_r[k]
+        else:
+            out["self"] = np.full(n, np.inf)
+        return out
+
+    def check(self, Q) -> np.ndarray:
+        """Valid (N,) bool for configurations Q (N,9) or one q9."""
+        c = self.clearances(Q)
+        self.checks += c["map"].size
+        return (
+            (c["map"] >= self.margin)
+            & (c["table"] >= self.margin)
+            & (c["mast"] >= self.margin)
+            & (c["self"] >= self.self_margin)
+        )
+
+    def is_valid(self, q9) -> bool:
+        return bool(self.check(q9)[0])
+
+    def explain(self, q9) -> str:
+        """Why q9 is invalid ('' if valid): which check and which link."""
+        c = {k: float(v[0]) for k, v in self.clearances(q9).items()}
+        bad = []
+        for k in ("map", "table", "mast"):
+            if c[k] < self.margin:
+                bad.append(f"{k} clearance {c[k]:.3f} m < {self.margin:.3f} ({self._worst(q9, k)})")
+        if c["self"] < self.self_margin:
+            bad.append(f"self-collision {self._worst_pair(q9)} (gap {c['self']:.3f} m)")
+        return "; ".join(bad)
+
+    def _worst(self, q9, kind: str) -> str:
+        P = self._world_centres(np.asarray(q9, float)[None])[0]
+        if kind == "map" and self.field is not None:
+            d = self.field.distance(P) - self.radii
+            if self._touch_field is not None:
+                d = np.where(self._touch_ok, self._touch_field.distance(P) - self.radii, d)
+            d = np.where(self._on_table_exempt, np.inf, d)
+        elif kind == "table":
+            h = np.concatenate([self.table_half, [TABLE_THICKNESS / 2]])
+            d = np.linalg.norm(np.maximum(np.abs(P - [0, 0, -TABLE_THICKNESS / 2]) - h, 0), axis=1)
+            d = np.where(self._on_table_exempt, np.inf, d - self.radii)
+        else:
+            d = self._static_distance(P[None])[0] - self.radii
+        return self._groups[int(self.owner[int(np.argmin(d))])]
+
+    def _worst_pair(self, q9) -> str:
+        P = self._world_centres(np.asarray(q9, float)[None], coarse=True)[0]
+        g = np.linalg.norm(P[self._pa] - P[self._pb], axis=1) - self._pair_r
+        i = int(np.argmin(g))
+        a, b = self.self_owner[self._pa[i]], self.self_owner[self._pb[i]]
+        return f"{self._groups[a]}/{self._groups[b]}"
+
+    # --- motions -------------------------------------------------------------------------
+    def lever_arms(self) -> np.ndarray:
+        """Per joint of q9, an upper bound of how far (m) any sphere centre moves per unit
+        of that joint (1 for the axes; the reach beyond a revolute joint otherwise)."""
+        held = 0.0 if self._held is None else float(np.linalg.norm(self._held[0], axis=1).max())
+        chain = self.kin.model.chain("tcp")
+        arms = np.ones(9)
+        joints_after = [self.kin.model.parent_joint(f) for f in chain[1:]]
+        lengths = [float(np.linalg.norm(j.origin[:3, 3])) for j in joints_after]
+        names = [j.name for j in joints_after]
+        tool = 0.15 + held  # fingers and camera beyond the TCP, plus the held object
+        for i, name in enumerate(names):
+            if name.startswith("lwr_joint_"):
+                k = 2 + int(name[-1]) - 1
+                arms[k] = sum(lengths[i + 1 :]) + tool
+        return arms
+
+    def motion_steps(self, qa, qb, delta: float) -> int:
+        """Number of steps so that no sphere moves more than delta between samples."""
+        move = float(np.sum(np.abs(np.asarray(qb) - np.asarray(qa)) * self.lever_arms()))
+        return max(1, math.ceil(move / delta))
+
+    def check_motion(self, qa, qb, delta: float = 0.005) -> bool:
+        """The straight joint-space segment, sampled so that no sphere moves more than
+        delta between samples (both ends included)."""
+        n = self.motion_steps(qa, qb, delta)
+        t = np.linspace(0.0, 1.0, n + 1)[:, None]
+        Q = np.asarray(qa)[None] * (1 - t) + np.asarray(qb)[None] * t
+        return bool(np.all(self.check(Q)))
+
+    def first_invalid(self, Q) -> int:
+        """Index of the first invalid configuration of Q, or -1."""
+        ok = self.check(Q)
+        bad = np.flatnonzero(~ok)
+        return int(bad[0]) if bad.size else -1

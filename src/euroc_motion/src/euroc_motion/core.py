@@ -1,0 +1,229 @@
+"""The motion module without ROS: goals from TCP poses, plans, straight lines, the
+transport configuration, reachability, and the limits handed to the simulator.
+
+``MotionCore`` holds one ``Kinematics``, one ``CollisionChecker`` and one ``Planner`` for
+a task description, and answers with status results (strings of ``planning``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from euroc_description import robot
+
+from . import planning
+from .collision import CollisionChecker, DistanceField
+from .errors import MotionError
+from .kinematics import PLAN_JOINTS, Kinematics, group_indices, rotation_log
+from .planning import Planner, PlanResult, densify, path_length
+
+NO_IK = "NO_IK"
+
+# The transport configuration: the arm folded over its base with the gripper pointing
+# down, the elbow high, so that the axes can carry it across the table: J2 forward
+# by 0.5 rad, J4 folded by 1.6 rad (elbow up, -y axis), J6 by 1.0 rad points the TCP
+# down. It comes from the LWR's geometry, not from a scene: the TCP stands about 0.2 m
+# ahead of the base and 0.7 m above the table, the arm inside a cylinder of radius
+# ~0.35 m around the base axis.
+TRANSPORT_ARM = np.array([0.0, -0.4, 0.0, -2.0, 0.0, 1.54, 0.0])
+
+
+@dataclass
+class LineResult:
+    status: str
+    message: str = ""
+    path: np.ndarray = field(default_factory=lambda: np.zeros((0, 9)))
+    reached: float = 0.0  # fraction of the line that is feasible (0..1)
+
+
+@dataclass
+class Reachability:
+    reachable: bool
+    q9: np.ndarray | None
+    reason: str
+
+
+class MotionCore:
+    """One task description's kinematics, collision model and planner."""
+
+    def __init__(
+        self,
+        description,
+        margin: float = 0.015,
+        self_margin: float = 0.005,
+        seed: int = 0,
+        plan_delta: float = 0.02,
+        via_delta: float = 0.01,
+        gripper_opening: float = robot.GRIPPER_MAX_OPENING,
+    ):
+        self.description = description
+        self.kin = Kinematics(description, gripper_opening)
+        self.checker = CollisionChecker(self.kin, margin, self_margin, seed)
+        self.planner = Planner(self.checker, seed, plan_delta, via_delta)
+        self.seed = int(seed)
+        self._ik_calls = 0
+
+    # --- world ---------------------------------------------------------------------------
+    def set_map(self, grid, origin, resolution) -> None:
+        self.checker.set_map(None if grid is None else DistanceField(grid, origin, resolution))
+
+    def set_gripper_opening(self, opening: float) -> None:
+        self.kin.set_gripper_opening(opening)
+
+    def transport_configuration(self, q9) -> np.ndarray:
+        """q9 with the arm in the transport configuration (axes unchanged)."""
+        q = np.asarray(q9, dtype=float).copy()
+        q[2:] = np.clip(TRANSPORT_ARM, self.kin.lower[2:], self.kin.upper[2:])
+        return q
+
+    # --- IK --------------------------------------------------------------------------
+    def goal_configurations(
+        self, T_world_tcp, seed9, group: str, n: int = 1, restarts: int = 48, rounds: int = 3
+    ) -> tuple[list[np.ndarray], str]:
+        """Collision-free IK solutions (nearest to seed9 first) and, if none, why."""
+        self._ik_calls += 1
+        found_any = False
+        first_why = ""
+        for round_ in range(rounds):
+            sols = self.kin.ik(
+                T_world_tcp,
+                seed9,
+                group,
+                n_solutions=max(8, 4 * n),
+                seed=self.seed * 7919 + self._ik_calls * 31 + round_,
+                restarts=restarts,
+            )
+            if not sols:
+                continue
+            found_any = True
+            ok = self.checker.check(np.array(sols))
+            valid = [q for q, v in zip(sols, ok, strict=True) if v]
+            if valid:
+                return valid[:n], ""
+            first_why = first_why or self.checker.explain(sols[0])
+        if not found_any:
+            return [], "no IK solution within the joint limits"
+        return [], f"every IK solution collides (first: {first_why})"
+
+    def reachability(self, poses, seed9, group: str = "all") -> list[Reachability]:
+        """For each candidate TCP pose (4x4 world): reachable, a joint solution, reason."""
+        out = []
+        for T in poses:
+            try:
+                sols, why = self.goal_configurations(T, seed9, group, n=1, restarts=24, rounds=2)
+            except MotionError as exc:
+                out.append(Reachability(False, None, str(exc)))
+                continue
+            out.append(Reachability(bool(sols), sols[0] if sols else None, why))
+        return out
+
+    # --- planning --------------------------------------------------------------------
+    def plan_to_joints(
+        self, start9, goal9, group="all", planner="RRTConnect", budget=2.0, should_stop=None
+    ) -> PlanResult:
+        return self.planner.plan(start9, goal9, group, planner, budget, should_stop)
+
+    def plan_to_pose(
+        self,
+        start9,
+        T_world_tcp,
+        group="all",
+        planner="RRTConnect",
+        budget=2.0,
+        should_stop=None,
+        n_goals: int = 4,
+    ) -> PlanResult:
+        """Plans to the nearest collision-free IK solutions in turn until one succeeds."""
+        start9 = np.asarray(start9, dtype=float)
+        try:
+            goals, why = self.goal_configurations(T_world_tcp, start9, group, n=n_goals)
+        except MotionError as exc:
+            return PlanResult(planning.INVALID_REQUEST, str(exc))
+        if not goals:
+            status = NO_IK if "no IK" in why else planning.GOAL_IN_COLLISION
+            return PlanResult(status, why)
+        import time
+
+        t0 = time.perf_counter()
+        last = None
+        for g in goals:
+            left = budget - (time.perf_counter() - t0)
+            if left <= 0:
+                break
+            last = self.planner.plan(start9, g, group, planner, left, should_stop)
+            if last.ok or last.status == planning.START_IN_COLLISION:
+                return last
+        return last or PlanResult(planning.NO_PLAN, "no time left for planning")
+
+    # --- straight lines -----------------------------------------------------------------
+    def straight_line(
+        self, start9, T_goal, group: str = "arm", step: float = 0.005, max_joint_jump: float = 0.2
+    ) -> LineResult:
+        """Joint path along the straight TCP line (position linear, rotation slerped) from
+        start9's TCP to T_goal, IK per ``step`` metres (or 0.02 rad) seeded by the last
+        solution; checked for collision with the planner's guarantee."""
+        start9 = np.asarray(start9, dtype=float).reshape(9)
+        T0 = self.kin.tcp_one(start9)
+        T_goal = np.asarray(T_goal, dtype=float)
+        dp = T_goal[:3, 3] - T0[:3, 3]
+        w = rotation_log((T_goal[:3, :3] @ T0[:3, :3].T)[None])[0]
+        n = max(1, int(np.ceil(max(np.linalg.norm(dp) / step, np.linalg.norm(w) / 0.02))))
+        q = start9.copy()
+        path = [q.copy()]
+        for i in range(1, n + 1):
+            s = i / n
+            T = np.eye(4)
+            T[:3, 3] = T0[:3, 3] + s * dp
+            T[:3, :3] = _rotvec_matrix(w * s) @ T0[:3, :3]
+            sols = self.kin.ik(T, q, group, n_solutions=1, seed=i, restarts=0)
+            if not sols or np.max(np.abs(sols[0] - q)) > max_joint_jump:
+                return LineResult(
+                    NO_IK, f"no continuous IK at {s:.0%} of the line", np.array(path), (i - 1) / n
+                )
+            q = sols[0]
+            path.append(q.copy())
+        dense = densify(np.array(path), self.checker.lever_arms(), self.planner.via_delta)
+        ok = self.checker.check(dense)
+        if not np.all(ok):
+            k = int(np.flatnonzero(~ok)[0])
+            return LineResult(
+                planning.GOAL_IN_COLLISION if k == len(dense) - 1 else planning.NO_PLAN,
+                f"line blocked: {self.checker.explain(dense[k])}",
+                dense[:k],
+                k / len(dense),
+            )
+        return LineResult(planning.SUCCEEDED, "", dense, 1.0)
+
+    # --- execution limits ---------------------------------------------------------------
+    def execution_limits(self, speed_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+        """(velocity, acceleration) per joint of q9: the scene's limits × speed_scale
+        (acceleration × speed_scale²), handed to move_along_joint_path."""
+        s = float(np.clip(speed_scale, 1e-3, 1.0))
+        return self.kin.velocity * s, self.kin.acceleration * s * s
+
+
+def _rotvec_matrix(w: np.ndarray) -> np.ndarray:
+    angle = float(np.linalg.norm(w))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = w / angle
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def joint_names(group: str, axes_locked: bool = False) -> list[str]:
+    """Interface joint names of a group (the axes dropped when locked)."""
+    idx = [i for i in group_indices(group) if not (axes_locked and i < 2)]
+    return [PLAN_JOINTS[i] for i in idx]
+
+
+__all__ = [
+    "MotionCore",
+    "LineResult",
+    "Reachability",
+    "TRANSPORT_ARM",
+    "joint_names",
+    "path_length",
+]

@@ -1,0 +1,345 @@
+"""Joint-space planning with OMPL in the 2-, 7- or 9-DOF space, simplification, and the
+dense re-check that makes the executed path safe.
+
+``Planner.plan(start9, goal9, group, planner, budget)`` returns a ``PlanResult`` with a
+status (never raises for an expected failure). The planner is chosen by name
+(``make_planner``); the motions OMPL tries are checked by ``BatchMotionValidator``, which
+samples a straight segment so that no robot sphere moves more than ``plan_delta``
+between samples and checks all samples in one numpy batch.
+
+What the result guarantees (``densify`` + ``verify``): consecutive via points are so close
+that no sphere centre moves more than ``via_delta`` between them (bound: Σ|Δq_i|·lever_i),
+and every via point keeps the full clearance ``margin``. The simulator's PCHIP curve between two via
+points stays inside the joint-wise box they span, and any configuration in that box is
+within ``via_delta`` (same bound) of a via point, so the executed motion keeps at least
+``margin - via_delta`` from every obstacle of the (conservative) sphere/distance model.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .collision import CollisionChecker
+from .errors import MotionError
+from .kinematics import group_indices
+
+SUCCEEDED = "SUCCEEDED"
+START_IN_COLLISION = "START_IN_COLLISION"
+GOAL_IN_COLLISION = "GOAL_IN_COLLISION"
+NO_PLAN = "NO_PLAN"
+INVALID_REQUEST = "INVALID_REQUEST"
+
+PLANNER_NAMES = (
+    "RRTConnect",
+    "LBKPIECE1",
+    "BKPIECE1",
+    "KPIECE1",
+    "RRT",
+    "RRTstar",
+    "InformedRRTstar",
+    "PRM",
+    "PRMstar",
+    "BITstar",
+    "FMT",
+    "BFMT",
+    "AORRTC",
+    "SORRTstar",
+)
+_SEEDED = []
+
+
+def seed_ompl(seed: int) -> bool:
+    """Seeds OMPL's global generator; works once per process (later calls are ignored,
+    and return False)."""
+    from ompl import util as ou
+
+    if _SEEDED:
+        return False
+    ou.RNG.setSeed(int(seed) & 0x7FFFFFFF or 1)
+    _SEEDED.append(int(seed))
+    return True
+
+
+def make_planner(name: str, si):
+    """An OMPL geometric planner by name (see PLANNER_NAMES)."""
+    from ompl import geometric as og
+
+    if name not in PLANNER_NAMES or not hasattr(og, name):
+        raise MotionError(f"unknown planner {name!r}; known: {', '.join(PLANNER_NAMES)}")
+    return getattr(og, name)(si)
+
+
+@dataclass
+class PlanResult:
+    status: str
+    message: str = ""
+    path: np.ndarray = field(default_factory=lambda: np.zeros((0, 9)))  # dense via points
+    waypoints: np.ndarray = field(default_factory=lambda: np.zeros((0, 9)))  # simplified
+    planning_time: float = 0.0  # wall s, simplification and re-check included
+    raw_length: float = 0.0
+    length: float = 0.0  # joint-space length of the simplified path (rad / m)
+    checks: int = 0
+    attempts: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return self.status == SUCCEEDED
+
+
+def path_length(P: np.ndarray) -> float:
+    return float(np.sum(np.linalg.norm(np.diff(P, axis=0), axis=1))) if len(P) > 1 else 0.0
+
+
+def densify(P: np.ndarray, lever: np.ndarray, delta: float) -> np.ndarray:
+    """Via points on the straight segments of P such that Σ|Δq_i|·lever_i <= delta."""
+    P = np.asarray(P, dtype=float)
+    out = [P[:1]]
+    for a, b in zip(P[:-1], P[1:], strict=True):
+        n = max(1, math.ceil(float(np.sum(np.abs(b - a) * lever)) / delta - 1e-12))
+        t = np.linspace(0.0, 1.0, n + 1)[1:, None]
+        out.append(a + (b - a) * t)
+    return np.vstack(out)
+
+
+class Planner:
+    """OMPL planning for one CollisionChecker (see the module docstring)."""
+
+    def __init__(
+        self,
+        checker: CollisionChecker,
+        seed: int = 0,
+        plan_delta: float = 0.02,
+        via_delta: float = 0.01,
+    ):
+        self.checker = checker
+        self.kin = checker.kin
+        self.seed = int(seed)
+        self.plan_delta = float(plan_delta)
+        self.via_delta = float(via_delta)
+        seed_ompl(self.seed)
+        self._queries = 0
+
+    # --- checks ----------------------------------------------------------------------
+    def verify(self, path: np.ndarray) -> tuple[bool, str]:
+        """The guarantee of the module docstring for a dense via-point path."""
+        lever = self.checker.lever_arms()
+        P = np.asarray(path, dtype=float)
+        if P.shape[0] >= 2:
+            step = np.sum(np.abs(np.diff(P, axis=0)) * lever, axis=1)
+            if np.max(step) > self.via_delta * (1 + 1e-9):
+                return False, f"via points too far apart ({np.max(step):.4f} m of motion)"
+        bad = self.checker.first_invalid(P)
+        if bad >= 0:
+            return False, f"via point {bad} in collision: {self.checker.explain(P[bad])}"
+        return True, ""
+
+    # --- planning --------------------------------------------------------------------
+    def plan(
+        self,
+        start9,
+        goal9,
+        group: str = "all",
+        planner: str = "RRTConnect",
+        budget: float = 2.0,
+        should_stop: Callable[[], bool] | None = None,
+        simplify: bool = True,
+    ) -> PlanResult:
+        """A collision-free path from start9 to goal9 moving only the group's joints,
+        within ``budget`` wall seconds (and until ``should_stop()`` says so)."""
+        t0 = time.perf_counter()
+        checks0 = self.checker.checks
+        try:
+            start = np.asarray(start9, dtype=float).reshape(9)
+            goal = np.asarray(goal9, dtype=float).reshape(9)
+            idx = np.array(group_indices(group))
+        except (ValueError, MotionError) as exc:
+            return PlanResult(INVALID_REQUEST, str(exc))
+        if not (np.all(np.isfinite(start)) and np.all(np.isfinite(goal))):
+            return PlanResult(INVALID_REQUEST, "start and goal must be finite")
+        if self.kin.axes_locked:
+            idx = idx[idx >= 2]
+            if idx.size == 0:
+                return PlanResult(INVALID_REQUEST, "the axes are locked in this scene")
+        fixed = np.setdiff1d(np.arange(9), idx)
+        if np.max(np.abs(goal[fixed] - start[fixed]), initial=0.0) > 1e-6:
+            return PlanResult(INVALID_REQUEST, f"goal moves joints outside group {group!r}")
+        lo, hi = self.kin.lower, self.kin.upper
+        for name, q in (("start", start), ("goal", goal)):
+            if np.any(q[idx] < lo[idx] - 1e-9) or np.any(q[idx] > hi[idx] + 1e-9):
+                return PlanResult(INVALID_REQUEST, f"{name} outside the joint limits")
+        if not self.checker.is_valid(start):
+            return PlanResult(START_IN_COLLISION, self.checker.explain(start))
+        if not self.checker.is_valid(goal):
+            return PlanResult(GOAL_IN_COLLISION, self.checker.explain(goal))
+        self._queries += 1
+        deadline = t0 + float(budget)
+
+        def stop() -> bool:
+            return time.perf_counter() > deadline or bool(should_stop and should_stop())
+
+        # The straight segment first: often enough for short moves.
+        direct = np.vstack([start, goal])
+        dense = densify(direct, self.checker.lever_arms(), self.via_delta)
+        ok, _ = self.verify(dense)
+        attempts = 0
+        if ok:
+            return self._result(direct, direct, dense, t0, checks0, attempts)
+        delta = self.plan_delta
+        message = "no plan within the budget"
+        while not stop():
+            attempts += 1
+            raw = self._ompl_plan(start, goal, idx, planner, stop, delta)
+            if raw is None:
+                break
+            way = self._simplify(raw, idx, stop) if simplify else raw
+            dense = densify(way, self.checker.lever_arms(), self.via_delta)
+            ok, why = self.verify(dense)
+            if ok:
+                return self._result(raw, way, dense, t0, checks0, attempts)
+            message = f"re-check failed ({why}); replanning finer"
+            delta /= 2.0
+        return PlanResult(
+            NO_PLAN,
+            message,
+            planning_time=time.perf_counter() - t0,
+            checks=self.checker.checks - checks0,
+            attempts=attempts,
+        )
+
+    def _result(self, raw, way, dense, t0, checks0, attempts) -> PlanResult:
+        return PlanResult(
+            SUCCEEDED,
+            "",
+            path=dense,
+            waypoints=way,
+            planning_time=time.perf_counter() - t0,
+            raw_length=path_length(raw),
+            length=path_length(way),
+            checks=self.checker.checks - checks0,
+            attempts=attempts,
+        )
+
+    def _ompl_plan(self, start, goal, idx, planner_name, stop, delta):
+        from ompl import base as ob
+
+        n = idx.size
+        space = ob.RealVectorStateSpace(n)
+        bounds = ob.RealVectorBounds(n)
+        for k, j in enumerate(idx):
+            bounds.setLow(k, float(self.kin.lower[j]))
+            bounds.setHigh(k, float(self.kin.upper[j]))
+        space.setBounds(bounds)
+        si = ob.SpaceInformation(space)
+        template = start.copy()
+        checker = self.checker
+
+        def full(state) -> np.ndarray:
+            q = template.copy()
+            q[idx] = [state[k] for k in range(n)]
+            return q
+
+        def valid(state) -> bool:
+            return checker.is_valid(full(state))
+
+        validator = BatchMotionValidator(si, checker, full, delta)
+        si.setStateValidityChecker(valid)
+        si.setMotionValidator(validator)
+        si.setup()
+        pdef = ob.ProblemDefinition(si)
+        s = space.allocState()
+        g = space.allocState()
+        for k, j in enumerate(idx):
+            s[k] = float(start[j])
+            g[k] = float(goal[j])
+        pdef.setStartAndGoalStates(s, g)
+        planner = make_planner(planner_name, si)
+        planner.setProblemDefinition(pdef)
+        planner.setup()
+        status = planner.solve(ob.PlannerTerminationCondition(stop))
+        if not pdef.hasExactSolution() and "Exact" not in str(status):
+            return None
+        path = pdef.getSolutionPath()
+        states = [full(path.getState(i)) for i in range(path.getStateCount())]
+        if not states or np.max(np.abs(states[-1] - goal)) > 1e-6:
+            return None
+        return np.array(states)
+
+    def _simplify(self, raw: np.ndarray, idx, stop) -> np.ndarray:
+        """Shortcutting with seeded random pairs, then removing redundant vertices; every
+        shortcut is checked at plan_delta (the final path is re-checked densely)."""
+        rng = np.random.default_rng(self.seed * 1_000_003 + self._queries)
+        P = [q for q in raw]
+        lever = self.checker.lever_arms()
+        # vertex reduction: try to connect each vertex to the farthest reachable one
+        out = [P[0]]
+        i = 0
+        while i < len(P) - 1:
+            j = len(P) - 1
+            while j > i + 1 and not self._segment_ok(P[i], P[j], lever):
+                j -= 1
+            out.append(P[j])
+            i = j
+        P = out
+        for _ in range(60):
+            if len(P) < 3 or stop():
+                break
+            a, b = sorted(rng.choice(len(P) - 1, 2, replace=False) if len(P) > 2 else (0, 1))
+            ta, tb = rng.uniform(size=2)
+            qa = P[a] + (P[a + 1] - P[a]) * ta
+            qb = P[b] + (P[b + 1] - P[b]) * tb
+            if b == a:
+                continue
+            old = path_length(np.array([qa, *P[a + 1 : b + 1], qb]))
+            if np.linalg.norm(qb - qa) >= old - 1e-6:
+                continue
+            if self._segment_ok(qa, qb, lever):
+                P = [*P[: a + 1], qa, qb, *P[b + 1 :]]
+        # drop vertices that lie on straight lines
+        keep = [P[0]]
+        for k in range(1, len(P) - 1):
+            if np.linalg.norm(P[k] - keep[-1]) < 1e-6:
+                continue
+            keep.append(P[k])
+        keep.append(P[-1])
+        return np.array(keep)
+
+    def _segment_ok(self, qa, qb, lever) -> bool:
+        n = max(1, math.ceil(float(np.sum(np.abs(qb - qa) * lever)) / self.plan_delta))
+        t = np.linspace(0.0, 1.0, n + 1)[:, None]
+        return bool(np.all(self.checker.check(qa * (1 - t) + qb * t)))
+
+
+def _make_validator_class():
+    from ompl import base as ob
+
+    class _BatchMotionValidator(ob.MotionValidator):
+        """Checks OMPL's straight motions in one numpy batch (see the module doc)."""
+
+        def __init__(self, si, checker, full, delta):
+            super().__init__(si)
+            self.checker = checker
+            self.full = full
+            self.delta = delta
+            self.lever = checker.lever_arms()
+
+        def checkMotion(self, s1, s2, *rest):  # noqa: N802 (OMPL's name)
+            qa, qb = self.full(s1), self.full(s2)
+            n = max(1, math.ceil(float(np.sum(np.abs(qb - qa) * self.lever)) / self.delta))
+            t = np.linspace(0.0, 1.0, n + 1)[1:, None]
+            return bool(np.all(self.checker.check(qa * (1 - t) + qb * t)))
+
+    return _BatchMotionValidator
+
+
+_VALIDATOR = []
+
+
+def BatchMotionValidator(si, checker, full, delta):  # noqa: N802 (a class factory)
+    if not _VALIDATOR:
+        _VALIDATOR.append(_make_validator_class())
+    return _VALIDATOR[0](si, checker, full, delta)

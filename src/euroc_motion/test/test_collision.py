@@ -1,0 +1,106 @@
+"""The collision checker on known configurations, and the distance field's bound."""
+
+from __future__ import annotations
+
+import numpy as np
+from euroc_motion.collision import CollisionChecker, DistanceField, box_spheres, cylinder_spheres
+from euroc_motion.kinematics import Kinematics
+from euroc_motion.maps import grid_from_boxes
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+UP = np.zeros(9)  # arm straight up
+READY = np.array([0.0, 0.0, 0.0, 0.5, 0.0, -1.2, 0.0, 1.4, 0.0])  # TCP ahead, pointing down
+
+
+def _box_distance(p, T, size):
+    local = (p - T[:3, 3]) @ T[:3, :3]
+    return np.linalg.norm(np.maximum(np.abs(local) - np.asarray(size) / 2, 0.0), axis=-1)
+
+
+def test_primitive_spheres_cover_the_primitive():
+    rng = np.random.default_rng(0)
+    c, r = box_spheres((0.06, 0.10, 0.06))
+    pts = rng.uniform(-1, 1, (2000, 3)) * [0.03, 0.05, 0.03]
+    assert np.all(np.min(np.linalg.norm(pts[:, None] - c[None], axis=2) - r, axis=1) <= 1e-12)
+    c, r = cylinder_spheres(0.07, 0.2)
+    ang = rng.uniform(0, 2 * np.pi, 2000)
+    rad = 0.07 * np.sqrt(rng.uniform(0, 1, 2000))
+    pts = np.stack([rad * np.cos(ang), rad * np.sin(ang), rng.uniform(-0.1, 0.1, 2000)], 1)
+    assert np.all(np.min(np.linalg.norm(pts[:, None] - c[None], axis=2) - r, axis=1) <= 1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_distance_field_is_a_lower_bound(seed):
+    rng = np.random.default_rng(seed)
+    T = np.eye(4)
+    T[:3, 3] = rng.uniform(-0.3, 0.3, 3)
+    a = rng.uniform(-np.pi, np.pi)
+    T[:2, :2] = [[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]
+    size = rng.uniform(0.02, 0.3, 3)
+    grid, origin, res = grid_from_boxes([(T, size)], (-0.6, -0.6, -0.6), (0.6, 0.6, 0.6), 0.02)
+    field = DistanceField(grid, origin, res)
+    p = rng.uniform(-0.55, 0.55, (500, 3))
+    true = np.minimum(_box_distance(p, T, size), 0.6 - np.max(np.abs(p), axis=1))
+    assert np.all(field.distance(p) <= true + 1e-9)
+
+
+def test_known_configurations(task4):
+    desc, _ = task4
+    kin = Kinematics(desc, 0.07)
+    c = CollisionChecker(kin, margin=0.01)
+    assert c.is_valid(UP) and c.is_valid(READY)
+    low = READY.copy()
+    low[7] = 0.3  # J6 straightened: the gripper dips into the table
+    low[3] = 1.3
+    assert not c.is_valid(low)
+    assert "table" in c.explain(low)
+    folded = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 2.09, 0.0, -2.2, 0.0])  # gripper into link 5
+    assert "self-collision" in c.explain(folded)
+
+
+def test_map_obstacle_allowed_touch_and_held_object(task4):
+    desc, _ = task4
+    kin = Kinematics(desc, 0.07)
+    c = CollisionChecker(kin, margin=0.01)
+    tcp = kin.tcp_one(READY)
+    # a 5 cm cube between the fingers: blocked, unless touching it is allowed
+    cube = np.eye(4)
+    cube[:3, 3] = tcp[:3, 3]
+    grid, origin, res = grid_from_boxes([(cube, [0.05, 0.05, 0.05])], resolution=0.02)
+    c.set_map(DistanceField(grid, origin, res))
+    assert not c.is_valid(READY)
+    assert "map" in c.explain(READY)
+    c.set_allowed_touch(tcp[:3, 3] - 0.05, tcp[:3, 3] + 0.05)
+    assert c.is_valid(READY)
+    c.set_allowed_touch(None)
+    # unknown space is not free
+    c.set_map(DistanceField(np.full((10, 10, 10), 2, np.uint8), tcp[:3, 3] - 0.1, 0.02))
+    assert not c.is_valid(READY)
+    # a held bar sticking out sideways hits an obstacle the gripper alone misses
+    wall = np.eye(4)
+    wall[:3, 3] = tcp[:3, 3] + [0.0, 0.25, 0.0]
+    grid, origin, res = grid_from_boxes([(wall, [0.2, 0.05, 0.3])], resolution=0.02)
+    c.set_map(DistanceField(grid, origin, res))
+    assert c.is_valid(READY)
+    from euroc_description.description import Shape
+
+    bar = Shape(type="box", pose=(0.0,) * 6, density=1000.0, size=(0.02, 0.5, 0.02))
+    c.set_held_object([bar], np.eye(4))
+    assert not c.is_valid(READY)
+    assert "held_object" in c.explain(READY)
+    c.set_held_object(None)
+    assert c.is_valid(READY)
+
+
+def test_batch_equals_single(task4):
+    desc, boxes = task4
+    kin = Kinematics(desc, 0.07)
+    c = CollisionChecker(kin)
+    c.set_map(DistanceField(*grid_from_boxes(boxes)))
+    rng = np.random.default_rng(5)
+    Q = rng.uniform(kin.lower, kin.upper, (200, 9))
+    batch = c.check(Q)
+    assert 0 < batch.sum() < 200
+    assert list(batch) == [c.is_valid(q) for q in Q]

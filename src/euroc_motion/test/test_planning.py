@@ -1,0 +1,138 @@
+"""Planning around the tall block of task4_v1_2: solved, never through an obstacle, and
+the via points timed by the host's trajectory law stay within the limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from euroc_motion.core import MotionCore
+from euroc_motion.errors import MotionError
+from euroc_motion.maps import grid_from_boxes
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from euroc_motion import planning
+
+START = np.array([0.0, 0.0, 0.0, 0.3, 0.0, -1.2, 0.0, 1.0, 0.0])
+DOWN = np.diag([1.0, -1.0, -1.0])
+
+
+@pytest.fixture(scope="module")
+def core(task4):
+    desc, boxes = task4
+    m = MotionCore(desc, seed=7)
+    m.set_map(*grid_from_boxes(boxes))
+    return m
+
+
+def penetration(core, path, boxes):
+    """Deepest penetration (m, > 0 = inside) of any robot sphere into a true box along
+    the path, sampled at 1 mm of sphere motion."""
+    from euroc_motion.planning import densify
+
+    dense = densify(path, core.checker.lever_arms(), 0.001)
+    worst = -np.inf
+    for chunk in np.array_split(dense, max(1, len(dense) // 500)):
+        P = core.checker._world_centres(chunk)
+        for T, size in boxes:
+            local = (P - T[:3, 3]) @ T[:3, :3]
+            d = np.linalg.norm(np.maximum(np.abs(local) - size / 2, 0.0), axis=-1)
+            worst = max(worst, float(np.max(core.checker.radii - d)))
+    return worst
+
+
+def target(xy, z=0.08):
+    T = np.eye(4)
+    T[:3, :3] = DOWN
+    T[:3, 3] = [xy[0], xy[1], z]
+    return T
+
+
+def test_plans_behind_the_block(core, task4):
+    _, boxes = task4
+    res = core.plan_to_pose(START, target((-0.3, 0.7)), "all", "RRTConnect", budget=10.0)
+    assert res.ok, res.message
+    assert np.allclose(res.path[0], START)
+    assert core.kin.pose_error(res.path[-1], target((-0.3, 0.7)))[0] < 1e-4
+    ok, why = core.planner.verify(res.path)
+    assert ok, why
+    assert penetration(core, res.path, boxes) < 0.0
+    # the straight line would pass through the block
+    assert not core.planner.verify(
+        planning.densify(np.vstack([START, res.path[-1]]), core.checker.lever_arms(), 0.01)
+    )[0]
+
+
+@settings(
+    max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    x=st.floats(-0.55, 0.05),
+    y=st.floats(0.55, 0.8),
+    name=st.sampled_from(["RRTConnect", "LBKPIECE1", "BKPIECE1"]),
+)
+def test_never_through_an_obstacle(core, task4, x, y, name):
+    _, boxes = task4
+    res = core.plan_to_pose(START, target((x, y)), "all", name, budget=4.0)
+    if res.ok:
+        assert penetration(core, res.path, boxes) < 0.0
+        assert core.planner.verify(res.path)[0]
+    else:
+        assert res.status in (planning.NO_PLAN, "NO_IK", planning.GOAL_IN_COLLISION)
+
+
+def test_statuses(core):
+    bad = START.copy()
+    bad[3] = 1.9  # arm flat on the table
+    bad[5] = 0.0
+    assert core.plan_to_joints(bad, START, "all").status == planning.START_IN_COLLISION
+    assert core.plan_to_joints(START, bad, "all").status == planning.GOAL_IN_COLLISION
+    far = np.eye(4)
+    far[:3, 3] = [3.0, 3.0, 0.5]
+    assert core.plan_to_pose(START, far, "all").status == "NO_IK"
+    moved = START.copy()
+    moved[0] = 0.3
+    assert core.plan_to_joints(START, moved, "arm").status == planning.INVALID_REQUEST
+    with pytest.raises(MotionError):
+        planning.make_planner("NoSuchPlanner", None)
+
+
+def test_axes_group_and_transport(core):
+    q = core.transport_configuration(START)
+    assert core.checker.is_valid(q)
+    res = core.plan_to_joints(START, q, "arm", budget=5.0)
+    assert res.ok, res.message
+    goal = q.copy()
+    goal[:2] = [0.6, -0.6]
+    res = core.plan_to_joints(q, goal, "axes", budget=5.0)
+    assert res.ok, res.message
+    assert np.allclose(res.path[:, 2:], q[2:])
+
+
+def test_straight_line_down(core):
+    T0 = core.kin.tcp_one(START)
+    T1 = T0.copy()
+    T1[2, 3] -= 0.15
+    line = core.straight_line(START, T1, "arm")
+    assert line.status == planning.SUCCEEDED, line.message
+    P = core.kin.tcp(line.path)[:, :3, 3]
+    off = np.linalg.norm(np.cross(P - T0[:3, 3], [0.0, 0.0, 1.0]), axis=1)
+    assert np.max(off) < 1e-3
+    T2 = T0.copy()
+    T2[2, 3] = -0.05  # into the table
+    assert core.straight_line(START, T2, "arm").status != planning.SUCCEEDED
+
+
+def test_time_parameterisation_within_limits(core):
+    """The via points and limits we hand to move_along_joint_path, timed by the host's
+    own law (a test-only import of the simulator's core), keep every joint within the
+    scene's limits × the speed scaling."""
+    traj = pytest.importorskip("euroc_sim.trajectory")
+    res = core.plan_to_pose(START, target((-0.3, 0.7)), "all", budget=10.0)
+    assert res.ok
+    for scale in (1.0, 0.5):
+        v, a = core.execution_limits(scale)
+        t = traj.plan_trajectory(res.path[0], res.path[1:], v, a)
+        assert np.all(t.max_abs_velocity() <= v * 1.01)
+        assert np.all(t.max_abs_acceleration() <= a * 1.05)
+        assert t.duration > 0
