@@ -1,0 +1,1 @@
+"""Grasp and place poses for the PG70 parallel gripper (ROS-free core)."""

@@ -1,0 +1,550 @@
+"""Grasp candidates for the PG70 on boxes, cylinders and their unions, checked and ranked.
+
+Strategy (paper II-B.3, Fig. 8): no sampling-based search; for each primitive of the
+object, predefined candidates on pairs of parallel faces (boxes: every closing axis, both
+other axes as approach, both sides; cylinders: across the diameter from the side and
+from either end, along the axis when the length fits the stroke), each with its 180°
+twin (turned about the approach axis) and, for boxes, tilted variants (turned about the
+closing line). The finger contact is placed as close to the centre of mass as the finger
+depth allows. Each candidate is then measured against the whole object (a union of
+primitives, sampled as points): the width between the fingers, the stroke, the finger
+depth, collisions of the fingers and the body (swept from the pre-grasp) with the object,
+the table plane and the occupied voxels of the map; then ranked by the distance of the
+contact centre to the centre of mass, the approach direction (top before side) and the
+clearance, and checked for reachability in rank order.
+
+Symmetries: candidates are proposed from every equivalent pose (the given discrete
+rotations) and merged, and cylinder candidates are sampled at angles anchored to the
+world (not to the object's own frame), so that equivalent poses give the same set.
+
+All poses are 4x4 matrices in the world frame (TCP: z approach, y closing line).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from euroc_description.poses import invert_transform, make_transform, rpy_to_matrix
+from euroc_grasping import squeeze
+from euroc_grasping.errors import GraspingError
+from euroc_grasping.solid import GripperModel, ObjectSolid
+
+# Reasons a candidate is dropped (DroppedGrasp.reason).
+OUT_OF_STROKE = "out_of_stroke"
+FINGER_DEPTH = "finger_depth"
+COLLISION = "collision"
+UNREACHABLE = "unreachable"
+NO_PLACE = "no_place"
+NOT_CHECKED = "not_checked"
+
+TOP, SIDE, TILTED, BELOW = "top", "side", "tilted", "below"
+_AXES = "xyz"
+
+
+@dataclass
+class GraspConfig:
+    """Parameters of candidate generation, checks and ranking (defaults documented in the
+    README)."""
+
+    stroke_margin: float = 0.005  # the widest object: GRIPPER_MAX_OPENING - this
+    approach_clearance: float = 0.01  # per side: opening on approach = width + 2 * this
+    pregrasp_distance: float = 0.10  # pre-grasp: back along the TCP's -z
+    retreat_height: float = 0.10  # retreat: up along world z from the grasp
+    tip_clearance: float = 0.005  # finger tip before the primitive's far face
+    body_clearance: float = 0.005  # gripper body before the approached face
+    min_contact_depth: float = 0.01  # finger overlap with a box face (along the approach)
+    min_contact_below_axis: float = 0.005  # finger tip beyond a cylinder's axis line
+    tilt_angles_deg: tuple[float, ...] = (30.0,)  # box variants turned about the closing line
+    cylinder_angles: int = 12  # angles around a cylinder's axis (even: twins included)
+    table_z: float = 0.0
+    table_clearance: float = 0.002  # lowest gripper point above the table
+    top_angle_deg: float = 30.0  # approach within this of straight down counts as top
+    side_angle_deg: float = 20.0  # within this of horizontal counts as side
+    friction: float = 1.0
+    safety_factor: float = 4.0
+    min_grip_force: float = 20.0
+    max_grip_force: float = 60.0
+    weight_com: float = 10.0  # score per metre of contact-centre-to-COM distance
+    weight_approach: float = 0.2  # score per radian of approach away from straight down
+    weight_clearance: float = 5.0  # score per metre of clearance below clearance_target
+    clearance_target: float = 0.02
+    own_voxel_margin: float = 0.012  # occupied voxels this close to the object are its own
+    unknown_is_occupied: bool = False
+    max_grasps: int = 10  # stop once this many reachable grasps (0 = all)
+    max_reach_checks: int = 60  # at most this many candidates checked for reachability
+    point_spacing: float = 0.0025
+
+
+@dataclass
+class Proposal:
+    T: np.ndarray
+    label: str
+    primitive: int
+
+
+@dataclass
+class Grasp:
+    label: str
+    family: str
+    T_grasp: np.ndarray
+    T_pre: np.ndarray
+    T_retreat: np.ndarray
+    T_obj_in_tcp: np.ndarray
+    width: float
+    open_width: float
+    close_width: float
+    grip_force: float
+    contact_centre: np.ndarray
+    com_distance: float
+    approach_angle: float
+    clearance: float
+    score: float
+    reachable: bool | None = None
+    q_grasp: np.ndarray | None = None
+    q_pre: np.ndarray | None = None
+    places: list = field(default_factory=list)
+
+
+@dataclass
+class Dropped:
+    label: str
+    family: str
+    reason: str
+    detail: str
+    T_grasp: np.ndarray | None = None
+
+
+@dataclass
+class Obstacles:
+    """Occupied voxel centres (world) that are not the object's own, and their size."""
+
+    centres: np.ndarray
+    resolution: float
+
+    @classmethod
+    def empty(cls):
+        return cls(np.zeros((0, 3)), 0.0)
+
+
+def translation(x=0.0, y=0.0, z=0.0) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = (x, y, z)
+    return T
+
+
+def approach_angle(T) -> float:
+    """Angle (rad) between the TCP's z (approach) and straight down."""
+    return math.acos(max(-1.0, min(1.0, -float(T[2, 2]))))
+
+
+def family_of(T, cfg: GraspConfig) -> str:
+    a = math.degrees(approach_angle(T))
+    if a <= cfg.top_angle_deg:
+        return TOP
+    if abs(a - 90.0) <= cfg.side_angle_deg:
+        return SIDE
+    if a > 90.0 + cfg.side_angle_deg:
+        return BELOW
+    return TILTED
+
+
+def _frame(x, y, z, p) -> np.ndarray:
+    return make_transform(np.column_stack([x, y, z]), p)
+
+
+def _depth_range(h, cfg, g: GripperModel, cylinder_axis=False):
+    """(lo, hi) of the TCP's outward coordinate from a primitive's centre (see module)."""
+    lo = max(-h + g.tip + cfg.tip_clearance, h + cfg.body_clearance - g.finger_length + g.tip)
+    if cylinder_axis:
+        hi = g.tip - cfg.min_contact_below_axis
+    else:
+        hi = h - cfg.min_contact_depth + g.tip
+    return lo, hi
+
+
+def _laterals(c, h, g: GripperModel):
+    """Finger positions across a face: nearest the COM first, then both extremes (which
+    keep a wide gripper body off the table on side grasps)."""
+    lim = h - g.finger_width / 2.0
+    if lim <= 0:
+        return [0.0]
+    out = [float(np.clip(c, -lim, lim))]
+    for v in (lim, -lim):
+        if all(abs(v - w) > 1e-4 for w in out):
+            out.append(v)
+    return out
+
+
+def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, dropped: list):
+    """Candidate TCP poses (world) for one pose of the object."""
+    T_wo = np.asarray(T_world_obj, float)
+    out = []
+    tilts = [math.radians(t) for t in cfg.tilt_angles_deg if t != 0]
+    for i, prim in enumerate(solid.primitives):
+        T_ws = T_wo @ prim.T
+        R, o = T_ws[:3, :3], T_ws[:3, 3]
+        com_s = (invert_transform(prim.T) @ np.append(solid.com, 1.0))[:3]
+        if prim.kind == "box":
+            h = np.asarray(prim.dims) / 2.0
+            for a in range(3):
+                for b in [k for k in range(3) if k != a]:
+                    c = 3 - a - b
+                    for sign in (1.0, -1.0):
+                        name = (
+                            f"shape {i} box: close {_AXES[a]}, approach {'-+'[sign > 0]}{_AXES[b]}"
+                        )
+                        lo, hi = _depth_range(h[b], cfg, g)
+                        if lo > hi:
+                            dropped.append(
+                                Dropped(
+                                    name,
+                                    "",
+                                    FINGER_DEPTH,
+                                    f"face {2 * h[b]:.3f} m deep cannot hold the fingers",
+                                )
+                            )
+                            continue
+                        u = float(np.clip(2 * sign * com_s[b] - h[b] + g.tip, lo, hi))
+                        z = -sign * R[:, b]
+                        for j, v in enumerate(_laterals(com_s[c], h[c], g)):
+                            p = o + R[:, b] * sign * u + R[:, c] * v
+                            at = "" if j == 0 else f", offset {v:+.3f} along {_AXES[c]}"
+                            for ys in (1.0, -1.0):
+                                y = ys * R[:, a]
+                                T = _frame(np.cross(y, z), y, z, p)
+                                twin = "" if ys > 0 else " (180° twin)"
+                                out.append(Proposal(T, name + at + twin, i))
+                                for t in tilts:
+                                    for tt in (t, -t):
+                                        Tt = T @ make_transform(rpy_to_matrix(0.0, tt, 0.0))
+                                        out.append(
+                                            Proposal(
+                                                Tt,
+                                                name
+                                                + at
+                                                + twin
+                                                + f", tilted {math.degrees(tt):+.0f}°",
+                                                i,
+                                            )
+                                        )
+        else:
+            r, length = prim.dims
+            e = R[:, 2]
+            ref = np.array([0.0, 0.0, 1.0]) - e[2] * e
+            if np.linalg.norm(ref) < 0.2:
+                ref = np.array([1.0, 0.0, 0.0]) - e[0] * e
+            ref /= np.linalg.norm(ref)
+            ref2 = np.cross(e, ref)
+            n = max(2, int(cfg.cylinder_angles))
+            angles = [2 * math.pi * k / n for k in range(n)]
+            com_axis = float(com_s[2])
+            # (a) across the diameter from the side
+            lo, hi = _depth_range(r, cfg, g, cylinder_axis=True)
+            if lo > hi:
+                dropped.append(
+                    Dropped(
+                        f"shape {i} cylinder: side",
+                        "",
+                        FINGER_DEPTH,
+                        f"radius {r:.3f} m too small for the finger depth",
+                    )
+                )
+            else:
+                u = float(np.clip(0.0, lo, hi))
+                for j, a_pos in enumerate(_laterals(com_axis, length / 2.0, g)):
+                    at = "" if j == 0 else f", offset {a_pos:+.3f} along the axis"
+                    for k, th in enumerate(angles):
+                        nout = math.cos(th) * ref + math.sin(th) * ref2
+                        z = -nout
+                        p = o + e * a_pos + nout * u
+                        for xs in (1.0, -1.0):
+                            x = xs * e
+                            y = np.cross(z, x)
+                            twin = "" if xs > 0 else " (180° twin)"
+                            deg = k * 360 // n
+                            label = f"shape {i} cylinder: across, from the side at {deg}°{at}{twin}"
+                            out.append(Proposal(_frame(x, y, z, p), label, i))
+            # (b) across the diameter from either end
+            lo, hi = _depth_range(length / 2.0, cfg, g)
+            for sign in (1.0, -1.0):
+                name = f"shape {i} cylinder: across, from the {'+' if sign > 0 else '-'}z end"
+                if lo > hi:
+                    dropped.append(
+                        Dropped(name, "", FINGER_DEPTH, "cylinder too short for the fingers")
+                    )
+                    continue
+                u = float(np.clip(2 * sign * com_axis - length / 2.0 + g.tip, lo, hi))
+                z = -sign * e
+                p = o + e * sign * u
+                for k, th in enumerate(angles):
+                    y = math.cos(th) * ref + math.sin(th) * ref2
+                    out.append(
+                        Proposal(_frame(np.cross(y, z), y, z, p), f"{name} at {k * 360 // n}°", i)
+                    )
+            # (c) along the axis, on the end caps
+            if length <= g.max_opening - cfg.stroke_margin:
+                lo, hi = _depth_range(r, cfg, g)
+                if lo > hi:
+                    dropped.append(
+                        Dropped(
+                            f"shape {i} cylinder: along the axis",
+                            "",
+                            FINGER_DEPTH,
+                            f"caps of radius {r:.3f} m too small for the fingers",
+                        )
+                    )
+                else:
+                    u = float(np.clip(-r + g.tip, lo, hi))
+                    for k, th in enumerate(angles):
+                        nout = math.cos(th) * ref + math.sin(th) * ref2
+                        z = -nout
+                        p = o + nout * u
+                        for ys in (1.0, -1.0):
+                            y = ys * e
+                            twin = "" if ys > 0 else " (180° twin)"
+                            out.append(
+                                Proposal(
+                                    _frame(np.cross(y, z), y, z, p),
+                                    f"shape {i} cylinder: along the axis, from {k * 360 // n}°"
+                                    + twin,
+                                    i,
+                                )
+                            )
+    return out
+
+
+def dedupe(proposals, pos_tol=1e-4, rot_tol=1e-3):
+    """Drop proposals whose pose repeats an earlier one."""
+    kept, Ts = [], []
+    for p in proposals:
+        if Ts:
+            A = np.asarray(Ts)
+            dp = np.linalg.norm(A[:, :3, 3] - p.T[:3, 3], axis=1)
+            close = dp < pos_tol
+            if np.any(close):
+                tr = np.einsum("nij,ij->n", A[close, :3, :3], p.T[:3, :3])
+                if np.any(tr > 3.0 - rot_tol**2):
+                    continue
+        kept.append(p)
+        Ts.append(p.T)
+    return kept
+
+
+class GraspPlanner:
+    """Computes, checks and ranks grasps of one object (see the module docstring)."""
+
+    def __init__(self, cfg: GraspConfig | None = None, gripper: GripperModel | None = None):
+        self.cfg = cfg or GraspConfig()
+        self.g = gripper or GripperModel()
+        if self.cfg.stroke_margin < 0 or self.cfg.pregrasp_distance < 0:
+            raise GraspingError("stroke_margin and pregrasp_distance must be >= 0")
+
+    # -------------------------------------------------------------------- candidates
+    def candidates(self, solid: ObjectSolid, T_world_obj, symmetries=(), dropped=None):
+        """Unique proposals over every equivalent pose ``T @ S`` (S: 3x3 rotations)."""
+        dropped = [] if dropped is None else dropped
+        T_wo = np.asarray(T_world_obj, float)
+        poses = [T_wo]
+        for S in symmetries:
+            Te = T_wo.copy()
+            Te[:3, :3] = T_wo[:3, :3] @ np.asarray(S, float)
+            poses.append(Te)
+        props = []
+        for k, Te in enumerate(poses):
+            props += propose(solid, Te, self.cfg, self.g, dropped if k == 0 else [])
+        return dedupe(props)
+
+    def evaluate(
+        self,
+        solid: ObjectSolid,
+        T_world_obj,
+        prop: Proposal,
+        pts_world=None,
+        obstacles: Obstacles | None = None,
+    ):
+        """A Grasp or a Dropped for one proposal."""
+        cfg, g = self.cfg, self.g
+        T_wo = np.asarray(T_world_obj, float)
+        pts = solid.world_points(T_wo) if pts_world is None else pts_world
+        T = prop.T.copy()
+        fam = family_of(T, cfg)
+        P = (pts - T[:3, 3]) @ T[:3, :3]
+        slab = g.contact_slab().inside(P, tol=-1e-9)
+        if not np.any(slab):
+            return Dropped(prop.label, fam, FINGER_DEPTH, "nothing between the fingers", T)
+        y = P[slab, 1]
+        ymax, ymin = float(y.max()), float(y.min())
+        shift = (ymax + ymin) / 2.0
+        T = T @ translation(y=shift)
+        P[:, 1] -= shift
+        width = ymax - ymin
+        if width > g.max_opening - cfg.stroke_margin:
+            return Dropped(
+                prop.label,
+                fam,
+                OUT_OF_STROKE,
+                f"width {width:.4f} m > stroke {g.max_opening - cfg.stroke_margin:.4f} m",
+                T,
+            )
+        opening = min(g.max_opening, width + 2.0 * cfg.approach_clearance)
+        boxes = [b.extended_z(cfg.pregrasp_distance) for b in g.boxes(opening)]
+        for b in boxes:
+            if np.any(b.inside(P, tol=1e-6)):
+                return Dropped(prop.label, fam, COLLISION, f"{b.name} inside the object", T)
+        corners = np.vstack([b.corners() for b in boxes]) @ T[:3, :3].T + T[:3, 3]
+        low = float(corners[:, 2].min()) - cfg.table_z
+        if low < cfg.table_clearance:
+            return Dropped(prop.label, fam, COLLISION, f"gripper {low:.4f} m from the table", T)
+        clearance = min(low, 0.1)
+        if obstacles is not None and len(obstacles.centres):
+            Q = (obstacles.centres - T[:3, 3]) @ T[:3, :3]
+            near = np.linalg.norm(Q, axis=1) < 0.5
+            Q = Q[near]
+            if len(Q):
+                d = np.min([b.distance(Q) for b in boxes], axis=0) - obstacles.resolution / 2.0
+                if np.any(d <= 0.0):
+                    return Dropped(
+                        prop.label,
+                        fam,
+                        COLLISION,
+                        f"{int(np.sum(d <= 0))} occupied map cells in the gripper's way",
+                        T,
+                    )
+                clearance = min(clearance, float(d.min()))
+        left = P[slab & (P[:, 1] >= width / 2 - 1e-3)]
+        right = P[slab & (P[:, 1] <= -width / 2 + 1e-3)]
+        centre_tcp = (left.mean(axis=0) + right.mean(axis=0)) / 2.0
+        centre = T[:3, :3] @ centre_tcp + T[:3, 3]
+        com_w = T_wo[:3, :3] @ solid.com + T_wo[:3, 3]
+        d_com = float(np.linalg.norm(centre - com_w))
+        ang = approach_angle(T)
+        close, force = squeeze.closing_command(
+            width,
+            solid.mass,
+            friction=cfg.friction,
+            safety=cfg.safety_factor,
+            min_force=cfg.min_grip_force,
+            max_force=cfg.max_grip_force,
+        )
+        score = (
+            cfg.weight_com * d_com
+            + cfg.weight_approach * ang
+            + cfg.weight_clearance * max(0.0, cfg.clearance_target - clearance)
+        )
+        return Grasp(
+            label=prop.label,
+            family=fam,
+            T_grasp=T,
+            T_pre=T @ translation(z=-cfg.pregrasp_distance),
+            T_retreat=translation(z=cfg.retreat_height) @ T,
+            T_obj_in_tcp=invert_transform(T) @ T_wo,
+            width=width,
+            open_width=opening,
+            close_width=close,
+            grip_force=force,
+            contact_centre=centre,
+            com_distance=d_com,
+            approach_angle=ang,
+            clearance=clearance,
+            score=score,
+        )
+
+    def obstacles(self, solid: ObjectSolid, T_world_obj, grid=None, origin=None, resolution=0.0):
+        """Occupied (and, if configured, unknown) voxel centres that are not the object's."""
+        if grid is None or not resolution > 0:
+            return Obstacles.empty()
+        from scipy.spatial import cKDTree
+
+        g = np.asarray(grid)
+        mask = g == 1
+        if self.cfg.unknown_is_occupied:
+            mask |= g == 2
+        idx = np.argwhere(mask)
+        if not len(idx):
+            return Obstacles.empty()
+        centres = np.asarray(origin, float) + (idx + 0.5) * resolution
+        centres = centres[centres[:, 2] > self.cfg.table_z + resolution]  # the table is a plane
+        pts = solid.world_points(T_world_obj)
+        d, _ = cKDTree(pts).query(centres, distance_upper_bound=1.0)
+        own = d < self.cfg.own_voxel_margin + resolution * math.sqrt(3) / 2
+        return Obstacles(centres[~own], float(resolution))
+
+    # -------------------------------------------------------------------- the pipeline
+    def plan(
+        self,
+        solid: ObjectSolid,
+        T_world_obj,
+        symmetries=(),
+        obstacles=None,
+        reach=None,
+        place_fn=None,
+    ):
+        """Ranked grasps and every dropped candidate.
+
+        ``reach(poses) -> list[bool]`` checks TCP poses (None: not checked);
+        ``place_fn(grasp) -> list`` gives a grasp's place poses (None: no target; a grasp
+        whose list is empty is dropped).
+        """
+        cfg = self.cfg
+        dropped: list[Dropped] = []
+        props = self.candidates(solid, T_world_obj, symmetries, dropped)
+        pts = solid.world_points(T_world_obj)
+        feasible = []
+        for p in props:
+            r = self.evaluate(solid, T_world_obj, p, pts, obstacles)
+            (feasible if isinstance(r, Grasp) else dropped).append(r)
+        feasible.sort(key=lambda gr: (gr.score, gr.label))
+        out = []
+        checked = 0
+        for gr in feasible:
+            if (cfg.max_grasps and len(out) >= cfg.max_grasps) or (
+                reach is not None and checked >= cfg.max_reach_checks
+            ):
+                dropped.append(
+                    Dropped(
+                        gr.label,
+                        gr.family,
+                        NOT_CHECKED,
+                        f"ranked below the {len(out)} grasps returned",
+                        gr.T_grasp,
+                    )
+                )
+                continue
+            if reach is not None:
+                checked += 1
+                ok = reach([gr.T_pre, gr.T_grasp, gr.T_retreat])
+                gr.reachable = bool(all(ok))
+                if not gr.reachable:
+                    which = [
+                        n
+                        for n, k in zip(("pre-grasp", "grasp", "retreat"), ok, strict=True)
+                        if not k
+                    ]
+                    dropped.append(
+                        Dropped(
+                            gr.label,
+                            gr.family,
+                            UNREACHABLE,
+                            "no IK solution for the " + ", ".join(which),
+                            gr.T_grasp,
+                        )
+                    )
+                    continue
+            if place_fn is not None:
+                gr.places = place_fn(gr)
+                if not gr.places:
+                    dropped.append(
+                        Dropped(
+                            gr.label,
+                            gr.family,
+                            NO_PLACE,
+                            "no collision-free, reachable place pose",
+                            gr.T_grasp,
+                        )
+                    )
+                    continue
+            out.append(gr)
+        return out, dropped

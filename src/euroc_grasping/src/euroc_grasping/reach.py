@@ -1,0 +1,117 @@
+"""Reachability from the kinematics alone: a small damped-least-squares IK.
+
+Used only when the motion module's batch reachability service is absent. It answers
+"is there an arm configuration within the joint limits whose TCP is at this pose"
+(position within 1 mm, orientation within 0.01 rad) from a few seeds, with the linear
+axes where they stand (or, when they are free, also at a point between the robot base
+and the target). It ignores collisions of the arm: that is the motion module's job.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from euroc_description import robot
+from euroc_description.poses import invert_transform
+
+_SEEDS = (
+    (0.0, 0.6, 0.0, -1.3, 0.0, 1.2, 0.0),
+    (0.0, 0.2, 0.0, -1.7, 0.0, 1.2, 0.0),
+    (0.0, 1.0, 0.0, -0.8, 0.0, 1.3, 0.0),
+    (0.0, -0.3, 0.0, -1.6, 0.0, -0.3, 0.0),
+)
+
+
+def _rotation_error(R_target, R):
+    """Axis-angle vector (world) that turns R into R_target."""
+    E = R_target @ R.T
+    angle = math.acos(max(-1.0, min(1.0, (np.trace(E) - 1.0) / 2.0)))
+    if angle < 1e-9:
+        return np.zeros(3)
+    v = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+    s = math.sin(angle)
+    if abs(s) < 1e-6:  # angle near pi: take the axis from the symmetric part
+        w, V = np.linalg.eigh((E + E.T) / 2.0)
+        return V[:, int(np.argmax(w))] * angle
+    return v / (2.0 * s) * angle
+
+
+class KinematicReach:
+    """``check(poses) -> list[(ok, q9)]`` for TCP poses in the world frame."""
+
+    def __init__(
+        self,
+        model,
+        axes=(0.0, 0.0),
+        axes_locked=True,
+        pos_tol=1e-3,
+        rot_tol=0.01,
+        iterations=120,
+        damping=0.05,
+    ):
+        self.model = model
+        self.axes = tuple(float(a) for a in axes)
+        self.axes_locked = bool(axes_locked)
+        self.pos_tol, self.rot_tol = pos_tol, rot_tol
+        self.iterations, self.damping = iterations, damping
+        self.lo = np.array([robot.POSITION_LIMITS[j][0] for j in robot.ARM_JOINTS])
+        self.hi = np.array([robot.POSITION_LIMITS[j][1] for j in robot.ARM_JOINTS])
+        self._base = {}
+
+    def base(self, axes):
+        key = tuple(round(a, 6) for a in axes)
+        if key not in self._base:
+            F = self.model.forward({"axis_x": axes[0], "axis_y": axes[1]})
+            self._base[key] = F["lwr_base"]
+        return self._base[key]
+
+    def _axes_options(self, T_world_tcp):
+        opts = [self.axes]
+        if not self.axes_locked:
+            p = T_world_tcp[:2, 3]
+            n = np.linalg.norm(p)
+            u = p / n if n > 1e-6 else np.zeros(2)
+            a = np.clip(p - 0.45 * u, -robot.AXIS_RANGE, robot.AXIS_RANGE)
+            opts.append((float(a[0]), float(a[1])))
+        return opts
+
+    def solve(self, T_base_tcp, seed):
+        q = np.clip(np.asarray(seed, float), self.lo, self.hi)
+        lam2 = self.damping**2
+        for _ in range(self.iterations):
+            T = self.model.arm_fk(q)
+            e = np.concatenate(
+                [T_base_tcp[:3, 3] - T[:3, 3], _rotation_error(T_base_tcp[:3, :3], T[:3, :3])]
+            )
+            if np.linalg.norm(e[:3]) < self.pos_tol and np.linalg.norm(e[3:]) < self.rot_tol:
+                return q
+            J = self.model.arm_jacobian(q)
+            dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), e)
+            n = np.linalg.norm(dq)
+            if n > 0.5:
+                dq *= 0.5 / n
+            q = np.clip(q + dq, self.lo, self.hi)
+        return None
+
+    def check_one(self, T_world_tcp, seed=None):
+        T_world_tcp = np.asarray(T_world_tcp, float)
+        for axes in self._axes_options(T_world_tcp):
+            T_bt = invert_transform(self.base(axes)) @ T_world_tcp
+            yaw = math.atan2(T_bt[1, 3], T_bt[0, 3])
+            seeds = [] if seed is None else [seed]
+            seeds += [(yaw, *s[1:]) for s in _SEEDS]
+            for s in seeds:
+                q = self.solve(T_bt, s)
+                if q is not None:
+                    return True, np.concatenate([axes, q])
+        return False, None
+
+    def check(self, poses, seeds=None):
+        """One (ok, q9 or None) per pose; ``seeds`` optional 7-vectors, one per pose."""
+        out = []
+        for i, T in enumerate(poses):
+            s = None if seeds is None else seeds[i]
+            out.append(self.check_one(T, s))
+        return out

@@ -1,0 +1,355 @@
+"""Property tests of the grasping core over random sizes and poses (hypothesis)."""
+
+import math
+
+import numpy as np
+from euroc_grasping.grasps import (
+    COLLISION,
+    OUT_OF_STROKE,
+    GraspConfig,
+    GraspPlanner,
+    Obstacles,
+    translation,
+)
+from euroc_grasping.places import PlacePlanner, resting_height
+from euroc_grasping.solid import GripperModel, ObjectSolid, Primitive
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from euroc_description import robot
+from euroc_description.poses import invert_transform, make_transform, pose_to_matrix, rpy_to_matrix
+
+SETTINGS = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+G = GripperModel()
+STROKE = robot.GRIPPER_MAX_OPENING - GraspConfig().stroke_margin
+
+
+def box_solid(size, density=1000.0):
+    size = tuple(float(s) for s in size)
+    return ObjectSolid(
+        "box", [Primitive("box", np.eye(4), size)], density * np.prod(size), np.zeros(3)
+    )
+
+
+def cylinder_solid(r, length, density=1000.0):
+    m = density * math.pi * r * r * length
+    return ObjectSolid("cyl", [Primitive("cylinder", np.eye(4), (r, length))], m, np.zeros(3))
+
+
+def handle_solid():
+    bar = Primitive("cylinder", pose_to_matrix([0, 0, 0, 0, math.pi / 2, 0]), (0.01, 0.25))
+    cubes = [
+        Primitive("box", pose_to_matrix([x, 0, 0, 0, 0, 0]), (0.05, 0.05, 0.05))
+        for x in (-0.15, 0.15)
+    ]
+    return ObjectSolid("handle", [bar, *cubes], 0.49, np.zeros(3))
+
+
+def cube_group():
+    """The 24 rotations of a cube (3x3)."""
+    out = []
+    for perm in [(0, 1, 2), (1, 2, 0), (2, 0, 1), (0, 2, 1), (2, 1, 0), (1, 0, 2)]:
+        for signs in np.ndindex(2, 2, 2):
+            M = np.zeros((3, 3))
+            for i, p in enumerate(perm):
+                M[i, p] = 1.0 if signs[i] == 0 else -1.0
+            if np.linalg.det(M) > 0:
+                out.append(M)
+    return out
+
+
+def rotation(draw):
+    q = np.array(draw(st.lists(st.floats(-1, 1), min_size=4, max_size=4)))
+    if np.linalg.norm(q) < 0.1:
+        q = np.array([0.0, 0.0, 0.0, 1.0])
+    x, y, z, w = q / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+@st.composite
+def object_pose(draw, solid, on_table=None):
+    """Either resting on the table with a random yaw, or anywhere above it, turned."""
+    if on_table is None:
+        on_table = draw(st.booleans())
+    x, y = draw(st.floats(-0.6, 0.6)), draw(st.floats(-0.6, 0.6))
+    if on_table:
+        R = rpy_to_matrix(0, 0, draw(st.floats(-math.pi, math.pi)))
+        z = resting_height(solid, R)
+    else:
+        R = rotation(draw)
+        z = resting_height(solid, R) + draw(st.floats(0.0, 0.2))
+    return make_transform(R, (x, y, z))
+
+
+def finger_volume_points(grasp, n=6):
+    """Sample points inside both fingers and the body, closed on the object, in world."""
+    pts = []
+    for b in G.boxes(grasp.width):
+        lin = [np.linspace(-h, h, n) * 0.999 for h in b.half]
+        g = np.stack([a.ravel() for a in np.meshgrid(*lin, indexing="ij")], 1)
+        pts.append(g @ b.T[:3, :3].T + b.T[:3, 3])
+    P = np.vstack(pts)
+    T = grasp.T_grasp
+    return P @ T[:3, :3].T + T[:3, 3]
+
+
+def assert_no_finger_inside(solid, T_wo, grasps):
+    Ti = invert_transform(T_wo)
+    for gr in grasps:
+        P = finger_volume_points(gr)
+        P_obj = P @ Ti[:3, :3].T + Ti[:3, 3]
+        assert not np.any(solid.contains(P_obj, tol=2e-4)), gr.label
+
+
+ROT_TOL = math.radians(0.5)
+
+
+def _covered(X, Y, pos_tol, rot_tol):
+    for T in X:
+        ok = False
+        for U in Y:
+            if np.linalg.norm(T[:3, 3] - U[:3, 3]) < pos_tol:
+                c = (np.trace(T[:3, :3].T @ U[:3, :3]) - 1) / 2
+                if math.acos(max(-1, min(1, c))) < rot_tol:
+                    ok = True
+                    break
+        if not ok:
+            return False
+    return True
+
+
+def pose_set_equal(A, B, pos_tol=5e-4, rot_tol=ROT_TOL):
+    """Every pose of A has a match in B and vice versa."""
+    return _covered(A, B, pos_tol, rot_tol) and _covered(B, A, pos_tol, rot_tol)
+
+
+def same_grasps(a, b, margin=5e-4):
+    """Every grasp of one set that is not on the edge of the table check (clearance within
+    ``margin`` of its threshold, where sampling may tip the decision) is in the other."""
+    edge = GraspConfig().table_clearance + margin
+    sure_a = [g.T_grasp for g in a if g.clearance > edge]
+    sure_b = [g.T_grasp for g in b if g.clearance > edge]
+    all_a, all_b = [g.T_grasp for g in a], [g.T_grasp for g in b]
+    return (
+        bool(a)
+        and _covered(sure_a, all_b, 5e-4, ROT_TOL)
+        and _covered(sure_b, all_a, 5e-4, ROT_TOL)
+    )
+
+
+def all_grasps(solid, T, symmetries=(), obstacles=None):
+    planner = GraspPlanner(GraspConfig(max_grasps=0))
+    return planner.plan(solid, T, symmetries, obstacles)
+
+
+sizes = st.tuples(*[st.floats(0.02, 0.09)] * 3)
+
+
+@SETTINGS
+@given(data=st.data(), size=sizes)
+def test_box_grasps_on_opposite_faces_within_stroke(data, size):
+    solid = box_solid(size)
+    T = data.draw(object_pose(solid))
+    grasps, dropped = all_grasps(solid, T)
+    h = np.asarray(size) / 2
+    for gr in grasps:
+        assert 0 < gr.width <= STROKE + 1e-9
+        assert gr.close_width < gr.width <= gr.open_width <= robot.GRIPPER_MAX_OPENING + 1e-12
+        # The closing line is a box axis and both inner finger faces lie on that axis' faces.
+        R_bt = T[:3, :3].T @ gr.T_grasp[:3, :3]
+        y_box = R_bt[:, 1]
+        a = int(np.argmax(np.abs(y_box)))
+        assert abs(abs(y_box[a]) - 1) < 1e-9
+        assert abs(gr.width - size[a]) < 1e-6
+        c = (invert_transform(T) @ gr.T_grasp)[:3, 3]
+        for side in (1, -1):
+            face = c + side * (gr.width / 2) * y_box
+            assert abs(abs(face[a]) - h[a]) < 1e-6
+        assert gr.T_grasp[2, 3] > 0
+    assert_no_finger_inside(solid, T, grasps)
+    # Everything dropped has a reason; too wide faces only as out of stroke.
+    assert all(d.reason for d in dropped)
+    if min(size) > STROKE:
+        assert not grasps
+        assert any(d.reason == OUT_OF_STROKE for d in dropped)
+
+
+@SETTINGS
+@given(data=st.data(), size=sizes)
+def test_twins_are_both_present(data, size):
+    solid = box_solid(size)
+    T = data.draw(object_pose(solid))
+    grasps, _ = all_grasps(solid, T)
+    poses = [g.T_grasp for g in grasps]
+    twins = [g.T_grasp @ make_transform(rpy_to_matrix(0, 0, math.pi)) for g in grasps]
+    assert pose_set_equal(poses, twins)
+
+
+@SETTINGS
+@given(data=st.data(), r=st.floats(0.01, 0.034), length=st.floats(0.03, 0.2))
+def test_cylinder_grasps_across_the_diameter_or_along_the_axis(data, r, length):
+    solid = cylinder_solid(r, length)
+    T = data.draw(object_pose(solid))
+    grasps, _ = all_grasps(solid, T)
+    axis = T[:3, 2]
+    for gr in grasps:
+        y = gr.T_grasp[:3, 1]
+        if abs(np.dot(y, axis)) > 1 - 1e-9:
+            assert abs(gr.width - length) < 1e-6
+        else:
+            assert abs(np.dot(y, axis)) < 1e-9
+            assert abs(gr.width - 2 * r) < 2e-4
+        assert gr.width <= STROKE
+    assert_no_finger_inside(solid, T, grasps)
+    if 2 * r <= STROKE:
+        assert grasps  # a cylinder that fits the stroke can always be grasped somewhere
+
+
+@settings(max_examples=8, deadline=None)
+@given(data=st.data(), edge=st.floats(0.03, 0.06), k=st.integers(0, 23))
+def test_equivalent_cube_poses_give_the_same_grasps(data, edge, k):
+    solid = box_solid((edge, edge, edge))
+    group = cube_group()
+    T = data.draw(object_pose(solid))
+    Te = T.copy()
+    Te[:3, :3] = T[:3, :3] @ group[k]
+    a, _ = all_grasps(solid, T, group[1:] if k == 0 else group)
+    b, _ = all_grasps(solid, Te, group)
+    assert same_grasps(a, b)
+
+
+@settings(max_examples=8, deadline=None)
+@given(data=st.data(), spin=st.floats(-math.pi, math.pi), flip=st.booleans())
+def test_equivalent_cylinder_poses_give_the_same_grasps(data, spin, flip):
+    solid = cylinder_solid(0.025, 0.1)
+    T = data.draw(object_pose(solid))
+    flip_x = rpy_to_matrix(math.pi, 0, 0)
+    Te = T.copy()
+    Te[:3, :3] = T[:3, :3] @ (flip_x if flip else np.eye(3)) @ rpy_to_matrix(0, 0, spin)
+    a, _ = all_grasps(solid, T, [flip_x])
+    b, _ = all_grasps(solid, Te, [flip_x])
+    assert same_grasps(a, b)
+
+
+@settings(max_examples=6, deadline=None)
+@given(data=st.data(), k=st.integers(0, 3))
+def test_handle_prefers_the_bar_and_symmetric_poses_agree(data, k):
+    solid = handle_solid()
+    group = [rpy_to_matrix(*r) for r in ((math.pi, 0, 0), (0, math.pi, 0), (0, 0, math.pi))]
+    T = data.draw(object_pose(solid, on_table=True))
+    Te = T.copy()
+    if k:
+        Te[:3, :3] = T[:3, :3] @ group[k - 1]
+    a, _ = all_grasps(solid, T, group)
+    b, _ = all_grasps(solid, Te, group)
+    assert same_grasps(a, b)
+    assert a[0].com_distance < 0.01 and a[0].family == "top"
+    assert abs(a[0].width - 0.02) < 2e-4
+    assert_no_finger_inside(solid, T, a)
+
+
+def test_compound_too_wide_between_the_fingers_is_out_of_stroke():
+    # Two cubes side by side: closing across both is 0.1 wide.
+    cubes = [
+        Primitive("box", pose_to_matrix([x, 0, 0, 0, 0, 0]), (0.05, 0.05, 0.05)) for x in (0, 0.05)
+    ]
+    solid = ObjectSolid("pair", cubes, 0.5, np.array([0.025, 0, 0]))
+    T = make_transform(np.eye(3), (0.4, 0.0, 0.025))
+    grasps, dropped = all_grasps(solid, T)
+    assert grasps
+    for gr in grasps:
+        y = gr.T_grasp[:3, 1]
+        assert abs(y[0]) < 1e-9  # never closing along the pair
+    assert any(d.reason == OUT_OF_STROKE and "close x" in d.label for d in dropped)
+
+
+def test_occupied_voxels_in_the_way_drop_grasps_as_collision():
+    solid = box_solid((0.05, 0.05, 0.05))
+    T = make_transform(np.eye(3), (0.4, 0.0, 0.025))
+    free, _ = all_grasps(solid, T)
+    assert any(g.family == "top" for g in free)
+    # A slab of occupied cells just above the cube (e.g. an overhanging obstacle).
+    res = 0.01
+    grid = np.zeros((40, 40, 30), np.uint8)
+    origin = np.array([0.2, -0.2, 0.0])
+    grid[:, :, 10:12] = 1  # z 0.10 .. 0.12
+    planner = GraspPlanner(GraspConfig(max_grasps=0))
+    obs = planner.obstacles(solid, T, grid, origin, res)
+    blocked, dropped = planner.plan(solid, T, obstacles=obs)
+    assert not any(g.family == "top" for g in blocked)
+    assert any(d.reason == COLLISION and "map" in d.detail for d in dropped)
+    # The object's own cells are not obstacles.
+    grid2 = np.zeros_like(grid)
+    grid2[17:23, 17:23, 0:5] = 1  # the cube itself
+    assert len(planner.obstacles(solid, T, grid2, origin, res).centres) == 0
+
+
+def test_grasps_come_with_pre_grasp_and_retreat():
+    solid = box_solid((0.05, 0.05, 0.05))
+    T = make_transform(np.eye(3), (0.4, 0.0, 0.025))
+    cfg = GraspConfig()
+    grasps, _ = all_grasps(solid, T)
+    for gr in grasps:
+        back = invert_transform(gr.T_grasp) @ gr.T_pre
+        assert np.allclose(back[:3, 3], [0, 0, -cfg.pregrasp_distance])
+        assert np.allclose(gr.T_retreat[:3, 3] - gr.T_grasp[:3, 3], [0, 0, cfg.retreat_height])
+        assert np.allclose(gr.T_grasp @ gr.T_obj_in_tcp, T)
+
+
+def test_ranking_prefers_top_near_the_centre_of_mass():
+    solid = box_solid((0.05, 0.05, 0.05))
+    T = make_transform(rpy_to_matrix(0, 0, 0.3), (0.45, 0.3, 0.025))
+    grasps, _ = all_grasps(solid, T)
+    assert grasps[0].family == "top"
+    scores = [g.score for g in grasps]
+    assert scores == sorted(scores)
+
+
+@SETTINGS
+@given(data=st.data(), size=sizes, zx=st.floats(-0.8, 0.8), zy=st.floats(-0.8, 0.8))
+def test_place_poses_put_the_object_in_its_zone(data, size, zx, zy):
+    solid = box_solid(size)
+    T = data.draw(object_pose(solid, on_table=True))
+    grasps, _ = all_grasps(solid, T)
+    places = PlacePlanner()
+    for gr in grasps[:6]:
+        for p in places.zone(solid, gr.T_obj_in_tcp, T, "zone", (zx, zy, 0.0), gr.width):
+            assert np.hypot(p.T_object[0, 3] - zx, p.T_object[1, 3] - zy) < 1e-9
+            low = float(solid.world_points(p.T_object)[:, 2].min())
+            assert 0.0 <= low < 0.02
+            assert np.allclose(p.T_place @ gr.T_obj_in_tcp, p.T_object)
+            # upright as held, only turned about z
+            assert abs(p.T_object[2, 2] - T[2, 2]) < 1e-9
+            assert p.T_pre[2, 3] > p.T_place[2, 3]
+
+
+def test_puzzle_place_is_the_fixture_target():
+    solid = box_solid((0.049, 0.049, 0.049))
+    T = make_transform(rpy_to_matrix(0, 0, 0.5), (-0.35, -0.3, 0.0245))
+    grasps, _ = all_grasps(solid, T)
+    fixture, rel = [0.25, -0.55, 0.0, 0.0, 0.0, 0.3], [0.075, 0.075, 0.0245, 0, 0, 0]
+    target = pose_to_matrix(fixture) @ pose_to_matrix(rel)
+    places = PlacePlanner().puzzle(
+        solid, grasps[0].T_obj_in_tcp, "p1", fixture, rel, grasps[0].width
+    )
+    assert places
+    p = places[0]
+    assert np.allclose(p.T_object[:3, :3], target[:3, :3])
+    assert np.allclose(p.T_object[:3, 3], target[:3, 3] + [0, 0, p.release_height])
+    assert np.allclose(p.T_place @ grasps[0].T_obj_in_tcp, p.T_object)
+
+
+def test_obstacles_empty_without_a_map():
+    solid = box_solid((0.05, 0.05, 0.05))
+    assert len(GraspPlanner().obstacles(solid, np.eye(4)).centres) == 0
+    assert isinstance(Obstacles.empty(), Obstacles)
+
+
+def test_translation_helper():
+    assert np.allclose(translation(1, 2, 3)[:3, 3], [1, 2, 3])
