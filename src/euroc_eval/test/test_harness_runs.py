@@ -178,3 +178,16 @@ def test_launch_runner(tmp_path):
     assert ok["phases"]["execution"] > 0
     assert missing["status"] == "failed"
     assert "there is no" in missing["reason"] and "task3.launch" in missing["reason"]
+
+
+def test_failed_runner_is_reported_with_its_error(tmp_path):
+    scenes = tmp_path / "scenes"
+    scenes.mkdir()
+    _scene(scenes, "task1_instant", 0.001)  # over before the first motion: refused
+    out = tmp_path / "run"
+    _harness("--scene-dirs", str(scenes), "--runner", "scripted", "--out", str(out), "--quiet")
+    (r,) = json.loads((out / "results.json").read_text())["runs"]
+    assert r["status"] == "failed" and not r["success"]
+    assert r["reason"].startswith("runner exited with code 1: [scripted] failed:")
+    assert "time limit" in r["reason"]
+    assert r["objects_total"] == 3  # the harness saved the log the runner did not

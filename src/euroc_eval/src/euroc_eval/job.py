@@ -63,6 +63,16 @@ def _newest_log(folder: Path) -> Path | None:
     return logs[-1] if logs else None
 
 
+def _last_line(path: Path) -> str:
+    """The last non-empty line of a log (what went wrong, usually), or where to look."""
+    try:
+        lines = [ln.strip() for ln in path.read_text(errors="replace").splitlines()]
+    except OSError:
+        return f"see {path}"
+    lines = [ln for ln in lines if ln]
+    return (lines[-1][:300] + f" (see {path})") if lines else f"see {path}"
+
+
 def _stop(proc: subprocess.Popen, grace: float = 5.0) -> None:
     if proc.poll() is not None:
         return
@@ -253,7 +263,7 @@ def run(spec: dict) -> dict:
     if hung:
         record["reason"] = hung
     elif code != 0:
-        record["reason"] = f"runner exited with code {code} (see {job_dir / 'runner.log'})"
+        record["reason"] = f"runner exited with code {code}: {_last_line(job_dir / 'runner.log')}"
     elif log is None:
         record["reason"] = "runner finished without a log"
     else:

@@ -28,17 +28,23 @@ class _Status:
     def __init__(self):
         import rospy
 
-        from euroc_msgs.msg import StateMachineStatus
-
+        self.state = ""
+        self.pub = None
+        try:
+            from euroc_msgs.msg import StateMachineStatus
+        except ImportError as exc:  # the run goes on without phases
+            print(f"[scripted] no status published: {exc}", file=sys.stderr, flush=True)
+            return
         self.msg_type = StateMachineStatus
         self.pub = rospy.Publisher(
             "/euroc_state_machine/status", StateMachineStatus, queue_size=10, latch=True
         )
-        self.state = ""
 
     def __call__(self, phase_name: str, state: str) -> None:
         import rospy
 
+        if self.pub is None:
+            return
         msg = self.msg_type(state=state, phase=getattr(self.msg_type, phase_name))
         msg.header.stamp = rospy.get_rostime()
         msg.last_transition_from, msg.last_transition_to = self.state, state
