@@ -1,0 +1,47 @@
+// Depth (+ RGB) images to a coloured cloud in the world frame.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "euroc_vision/types.h"
+
+namespace euroc_vision {
+
+struct Intrinsics {
+  int width = 0;
+  int height = 0;
+  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
+  bool valid() const { return width > 0 && height > 0 && fx > 0.0 && fy > 0.0; }
+};
+
+// Row-major depth along the optical z axis, metres; NaN (or <= 0) = no return.
+struct DepthImage {
+  int width = 0;
+  int height = 0;
+  std::vector<float> data;
+};
+
+// Row-major rgb8.
+struct RgbImage {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> data;
+};
+
+// Per-pixel mean of several frames of one camera; a pixel is kept if it has a return in at
+// least `min_valid` of them. Frames of another size than the first are ignored.
+DepthImage averageDepth(const std::vector<DepthImage>& frames, int min_valid);
+
+// Deprojects every pixel with a return within [min_range, max_range] into the world
+// (T_world_depth: the depth camera's optical frame in the world). With `rgb`, each point is
+// projected into the RGB camera (T_rgb_depth: depth optical frame in the RGB optical frame)
+// and takes the colour of its pixel if it is the nearest point seen there (within
+// `occlusion_tolerance`, a z-buffer test, so that the 4 cm baseline does not paint hidden
+// points); points without a colour are black (0, 0, 0). Returns an unorganised cloud.
+CloudRGB::Ptr depthToCloud(const DepthImage& depth, const Intrinsics& k_depth,
+                           const Eigen::Isometry3d& T_world_depth, const RgbImage* rgb,
+                           const Intrinsics* k_rgb, const Eigen::Isometry3d& T_rgb_depth,
+                           double min_range, double max_range, double occlusion_tolerance);
+
+}  // namespace euroc_vision

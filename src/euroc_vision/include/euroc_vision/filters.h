@@ -1,0 +1,81 @@
+// Cloud filters: robot self-filter, table separation, cropping, voxelization, HSV colour split.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "euroc_vision/description.h"
+#include "euroc_vision/types.h"
+
+namespace euroc_vision {
+
+// A collision primitive in the world frame (a robot link's geometry, a held object).
+struct Primitive {
+  Shape::Type type = Shape::BOX;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // primitive centre, world
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();          // BOX full edges
+  double radius = 0.0;                                     // CYLINDER, SPHERE
+  double length = 0.0;                                     // CYLINDER along local z
+};
+
+// True when p lies inside the primitive grown by `margin` on every side.
+bool insidePrimitive(const Primitive& prim, const Eigen::Vector3d& p, double margin);
+
+// The points outside every primitive (grown by margin).
+CloudRGB::Ptr removeInside(const CloudRGB& in, const std::vector<Primitive>& prims, double margin);
+
+// The points inside the axis-aligned box [lo, hi].
+CloudRGB::Ptr cropBox(const CloudRGB& in, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
+
+// Voxel-grid filter (centroid per occupied voxel of edge `leaf`); colours are averaged.
+CloudRGB::Ptr voxelize(const CloudRGB& in, double leaf);
+
+// The table top: the plane a*x + b*y + c*z + d = 0 (unit normal, c > 0).
+struct TablePlane {
+  Eigen::Vector4d coefficients{0.0, 0.0, 1.0, 0.0};
+  bool fitted = false;  // false: the nominal z = 0 was kept
+  size_t inliers = 0;
+};
+
+// Fits the table plane by RANSAC to the points within |z| < band of the nominal table top
+// (z = 0) and inside its extent (sx by sy around the origin); keeps z = 0 when fewer than
+// min_inliers fit or the fitted normal is more than max_tilt (rad) off vertical.
+TablePlane fitTablePlane(const CloudRGB& in, double sx, double sy, double band, double threshold,
+                         size_t min_inliers, double max_tilt);
+
+// Splits into the points more than `height` above the plane (above) and the rest within
+// the table's extent (+ margin) (table); points below the table plane outside its extent
+// go to `above` too (they are the floor or the robot, handled by the caller's bounds).
+void splitTable(const CloudRGB& in, const TablePlane& plane, double height, double sx, double sy,
+                CloudRGB* above, CloudRGB* table);
+
+// HSV with h in degrees [0, 360), s and v in [0, 1].
+struct Hsv {
+  double h, s, v;
+};
+Hsv rgbToHsv(uint8_t r, uint8_t g, uint8_t b);
+
+// A colour class: hue window around a target hue, minimum saturation and value.
+struct ColorClass {
+  std::string hex;
+  double hue = 0.0;
+  double hue_tolerance = 25.0;
+  double min_saturation = 0.45;
+  double min_value = 0.15;
+};
+
+// One class per distinct object colour of the description. The hue tolerance is the
+// smaller of `max_tolerance` and 0.45 x the hue gap to the nearest other class (or to the
+// nearest of the six named colours, whichever is nearer). Colours without saturation
+// (grey) get no class.
+std::map<std::string, ColorClass> colorClasses(const SceneDescription& desc, double max_tolerance,
+                                               double min_saturation, double min_value);
+
+bool inColorClass(const ColorClass& c, uint8_t r, uint8_t g, uint8_t b);
+
+// The cloud split by colour class (keyed by hex); points in no class are dropped.
+std::map<std::string, CloudRGB::Ptr> splitByColor(const CloudRGB& in,
+                                                  const std::map<std::string, ColorClass>& classes);
+
+}  // namespace euroc_vision

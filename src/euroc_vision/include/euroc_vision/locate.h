@@ -1,0 +1,65 @@
+// Locating one object of the description in a colour cloud: Euclidean clusters of its
+// colour, a size check against its shapes, FPFH + SampleConsensusPrerejective for the coarse
+// pose (plus upright seeds), ICP (point-to-plane) to refine, and a status that never
+// invents a pose.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "euroc_vision/description.h"
+#include "euroc_vision/shapes.h"
+#include "euroc_vision/types.h"
+
+namespace euroc_vision {
+
+struct LocateParams {
+  double leaf = 0.003;               // cloud and model spacing, m
+  double cluster_tolerance = 0.008;  // Euclidean clustering distance, m
+  int min_cluster_points = 25;       // smaller clusters are noise
+  double size_tolerance = 0.03;      // a cluster may exceed the shape's diameter by this
+  double normal_radius = 0.012;      // m
+  double feature_radius = 0.025;     // FPFH radius, m
+  double feature_spacing = 0.005;    // spacing of the clouds the features are computed on
+  int ransac_iterations = 4000;
+  int ransac_samples = 3;
+  int ransac_randomness = 5;
+  double ransac_similarity = 0.85;
+  double max_correspondence = 0.01;  // prerejective inlier distance, m
+  int icp_iterations = 40;
+  double icp_max_correspondence = 0.015;
+  double inlier_threshold = 0.004;   // a scene point within this of the model supports it
+  double min_inlier_ratio = 0.6;     // below: NOT_FOUND
+  double ambiguity_margin = 0.05;    // a second candidate within this score: AMBIGUOUS
+  double ambiguity_distance = 0.03;  // ... and at least this far from the best
+  int yaw_seeds = 8;                 // upright seeds over a quarter... full turn
+  unsigned seed = 0;                 // for the random sampling of the coarse alignment
+};
+
+struct LocateResult {
+  enum Status { NOT_FOUND = 0, FOUND = 1, AMBIGUOUS = 2 };
+  Status status = NOT_FOUND;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // object origin in the cloud frame
+  double fitness = 0.0;       // fraction of front-facing model points matched by the scene
+  double inlier_ratio = 0.0;  // fraction of the cluster's points within inlier_threshold
+  double rmse = 0.0;          // of the inliers, m
+  size_t point_count = 0;     // points of the chosen cluster
+  int candidates = 0;         // clusters that passed the size check
+  std::string message;
+};
+
+// Clusters (Euclidean) of the cloud; each at least min_points.
+std::vector<CloudRGB::Ptr> euclideanClusters(const CloudRGB& cloud, double tolerance,
+                                             int min_points);
+
+// Coarse + fine registration of a model (object frame; `coarse` sampled at
+// feature_spacing for the features, `model` densely for ICP and scoring) to a cluster
+// (world) seen from `viewpoint`. Returns the object pose, and its scores in the result.
+LocateResult alignModel(const CloudN& coarse, const CloudN& model, const CloudRGB& cluster,
+                        const Eigen::Vector3d& viewpoint, const LocateParams& params);
+
+// The whole pipeline on a cloud that holds the object's colour.
+LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,
+                          const Eigen::Vector3d& viewpoint, const LocateParams& params);
+
+}  // namespace euroc_vision

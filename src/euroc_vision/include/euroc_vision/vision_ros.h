@@ -1,0 +1,110 @@
+// The ROS layer of euroc_vision: parameters, topics and services wired to the core.
+#pragma once
+
+#include <euroc_msgs/ClearMapBox.h>
+#include <euroc_msgs/GripState.h>
+#include <euroc_msgs/LocateObject.h>
+#include <euroc_msgs/VisionCapture.h>
+#include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <std_msgs/String.h>
+#include <std_srvs/Trigger.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "euroc_vision/cloud.h"
+#include "euroc_vision/description.h"
+#include "euroc_vision/filters.h"
+#include "euroc_vision/locate.h"
+#include "euroc_vision/occupancy_map.h"
+#include "euroc_vision/shapes.h"
+
+namespace euroc_vision {
+
+// Per-sensor settings ("scene", "tcp").
+struct SensorConfig {
+  std::string rgb_camera, depth_camera;
+  int frames = 4;
+  double leaf = 0.004;
+  double table_height = 0.015;
+  double min_range = 0.05;
+  double max_range = 3.0;
+  double occlusion_tolerance = 0.02;
+  LocateParams locate;
+};
+
+// Views of one sensor merged since its last clear_previous.
+struct SensorCloud {
+  CloudRGB::Ptr cloud{new CloudRGB};
+  Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
+  ros::Time stamp;
+};
+
+// A link collision primitive in its link frame.
+struct LinkPrimitive {
+  std::string link;
+  Primitive local;
+};
+
+class VisionNode {
+ public:
+  VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh);
+
+ private:
+  void onDescription(const std_msgs::String::ConstPtr& msg);
+  void onGrip(const euroc_msgs::GripState::ConstPtr& msg);
+  bool onCapture(euroc_msgs::VisionCapture::Request& req, euroc_msgs::VisionCapture::Response& res);
+  bool onLocate(euroc_msgs::LocateObject::Request& req, euroc_msgs::LocateObject::Response& res);
+  bool onClearBox(euroc_msgs::ClearMapBox::Request& req, euroc_msgs::ClearMapBox::Response& res);
+  bool onReset(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
+
+  // Waits for `frames` depth frames and one RGB frame newer than now; false + why on timeout.
+  bool grab(const SensorConfig& sensor, int frames, double timeout, std::vector<DepthImage>* depth,
+            RgbImage* rgb, Intrinsics* k_depth, Intrinsics* k_rgb, ros::Time* stamp,
+            std::string* why);
+  void updateRobotModel();
+  std::vector<Primitive> robotPrimitives(const ros::Time& stamp);
+  std::vector<Primitive> heldPrimitives(const ros::Time& stamp);
+  bool lookup(const std::string& target, const std::string& source, const ros::Time& stamp,
+              Eigen::Isometry3d* T, std::string* why);
+  void publishMap(const ros::Time& stamp);
+  void publishCloud(const SensorCloud& sc);
+  void publishLocated(const std::string& name, const Eigen::Isometry3d& pose, const ObjectSpec& obj,
+                      const ros::Time& stamp, const std::array<uint8_t, 3>& rgb);
+
+  ros::NodeHandle nh_, pnh_;
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  ros::Subscriber description_sub_, grip_sub_;
+  ros::Publisher octomap_pub_, voxels_pub_, cloud_pub_, located_pub_, markers_pub_;
+  ros::ServiceServer capture_srv_, locate_srv_, clear_srv_, reset_srv_;
+
+  std::string world_frame_, camera_prefix_;
+  double frame_timeout_ = 5.0, wall_timeout_ = 20.0;
+  double self_margin_ = 0.02, held_margin_ = 0.02;
+  double hue_tolerance_ = 25.0, min_saturation_ = 0.45, min_value_ = 0.15;
+  double map_margin_ = 0.1, map_z_min_ = -0.05, map_z_max_ = 1.5, resolution_ = 0.01;
+  std::map<std::string, SensorConfig> sensors_;
+
+  std::mutex mutex_;  // guards everything below
+  bool have_description_ = false;
+  SceneDescription description_;
+  std::map<std::string, ColorClass> classes_;
+  std::map<std::string, Symmetries> symmetries_;
+  euroc_msgs::GripState grip_;
+  std::string robot_description_;
+  std::vector<LinkPrimitive> robot_links_;
+  std::unique_ptr<OccupancyMap> map_;
+  std::map<std::string, SensorCloud> clouds_;
+  std::string last_sensor_;
+  std::mutex capture_mutex_;  // one capture at a time
+};
+
+}  // namespace euroc_vision

@@ -1,0 +1,92 @@
+#include "euroc_vision/cloud.h"
+
+#include <cmath>
+#include <limits>
+
+namespace euroc_vision {
+
+DepthImage averageDepth(const std::vector<DepthImage>& frames, int min_valid) {
+  DepthImage out;
+  if (frames.empty()) return out;
+  out.width = frames[0].width;
+  out.height = frames[0].height;
+  const size_t n = static_cast<size_t>(out.width) * out.height;
+  std::vector<double> sum(n, 0.0);
+  std::vector<int> count(n, 0);
+  for (const auto& f : frames) {
+    if (f.width != out.width || f.height != out.height || f.data.size() != n) continue;
+    for (size_t i = 0; i < n; ++i) {
+      const float d = f.data[i];
+      if (std::isfinite(d) && d > 0.0f) {
+        sum[i] += d;
+        ++count[i];
+      }
+    }
+  }
+  out.data.assign(n, std::numeric_limits<float>::quiet_NaN());
+  for (size_t i = 0; i < n; ++i)
+    if (count[i] >= std::max(1, min_valid)) out.data[i] = static_cast<float>(sum[i] / count[i]);
+  return out;
+}
+
+CloudRGB::Ptr depthToCloud(const DepthImage& depth, const Intrinsics& kd,
+                           const Eigen::Isometry3d& T_world_depth, const RgbImage* rgb,
+                           const Intrinsics* kr, const Eigen::Isometry3d& T_rgb_depth,
+                           double min_range, double max_range, double occlusion_tolerance) {
+  CloudRGB::Ptr cloud(new CloudRGB);
+  if (!kd.valid() || depth.width != kd.width || depth.height != kd.height ||
+      depth.data.size() != static_cast<size_t>(depth.width) * depth.height)
+    return cloud;
+  const bool colour = rgb != nullptr && kr != nullptr && kr->valid() && rgb->width == kr->width &&
+                      rgb->height == kr->height &&
+                      rgb->data.size() == static_cast<size_t>(rgb->width) * rgb->height * 3;
+  std::vector<Eigen::Vector3d> pts;  // depth optical frame
+  pts.reserve(depth.data.size());
+  for (int v = 0; v < depth.height; ++v) {
+    for (int u = 0; u < depth.width; ++u) {
+      const float z = depth.data[static_cast<size_t>(v) * depth.width + u];
+      if (!std::isfinite(z) || z < min_range || z > max_range) continue;
+      pts.emplace_back((u - kd.cx) / kd.fx * z, (v - kd.cy) / kd.fy * z, z);
+    }
+  }
+  // Project into the RGB camera; a z-buffer keeps only the nearest point per RGB pixel.
+  std::vector<int> pix(pts.size(), -1);
+  std::vector<float> zbuf;
+  std::vector<double> zr(pts.size(), 0.0);
+  if (colour) {
+    zbuf.assign(static_cast<size_t>(kr->width) * kr->height, std::numeric_limits<float>::max());
+    for (size_t i = 0; i < pts.size(); ++i) {
+      const Eigen::Vector3d q = T_rgb_depth * pts[i];
+      if (q.z() <= 1e-6) continue;
+      const long u = std::lround(kr->fx * q.x() / q.z() + kr->cx);
+      const long v = std::lround(kr->fy * q.y() / q.z() + kr->cy);
+      if (u < 0 || v < 0 || u >= kr->width || v >= kr->height) continue;
+      pix[i] = static_cast<int>(v * kr->width + u);
+      zr[i] = q.z();
+      float& zb = zbuf[pix[i]];
+      if (q.z() < zb) zb = static_cast<float>(q.z());
+    }
+  }
+  cloud->reserve(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const Eigen::Vector3d w = T_world_depth * pts[i];
+    PointRGB p;
+    p.x = static_cast<float>(w.x());
+    p.y = static_cast<float>(w.y());
+    p.z = static_cast<float>(w.z());
+    p.r = p.g = p.b = 0;
+    if (colour && pix[i] >= 0 && zr[i] <= zbuf[pix[i]] + occlusion_tolerance) {
+      const uint8_t* c = &rgb->data[static_cast<size_t>(pix[i]) * 3];
+      p.r = c[0];
+      p.g = c[1];
+      p.b = c[2];
+    }
+    cloud->push_back(p);
+  }
+  cloud->width = static_cast<uint32_t>(cloud->size());
+  cloud->height = 1;
+  cloud->is_dense = true;
+  return cloud;
+}
+
+}  // namespace euroc_vision

@@ -1,0 +1,321 @@
+#include "euroc_vision/locate.h"
+
+#include <pcl/common/centroid.h>
+#include <pcl/common/common.h>
+#include <pcl/common/transforms.h>
+#include <pcl/features/fpfh_omp.h>
+#include <pcl/features/normal_3d_omp.h>
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/registration/icp.h>
+#include <pcl/registration/sample_consensus_prerejective.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+namespace euroc_vision {
+namespace {
+
+using Features = pcl::PointCloud<pcl::FPFHSignature33>;
+
+CloudN::Ptr withNormals(const CloudRGB& cloud, const Eigen::Vector3d& viewpoint, double radius) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
+  xyz->reserve(cloud.size());
+  for (const auto& p : cloud) xyz->emplace_back(p.x, p.y, p.z);
+  pcl::PointCloud<pcl::Normal> normals;
+  pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne(2);
+  ne.setInputCloud(xyz);
+  ne.setRadiusSearch(radius);
+  ne.setViewPoint(static_cast<float>(viewpoint.x()), static_cast<float>(viewpoint.y()),
+                  static_cast<float>(viewpoint.z()));
+  ne.compute(normals);
+  CloudN::Ptr out(new CloudN);
+  out->reserve(xyz->size());
+  for (size_t i = 0; i < xyz->size(); ++i) {
+    if (!std::isfinite(normals[i].normal_x)) continue;
+    PointN p;
+    p.x = (*xyz)[i].x;
+    p.y = (*xyz)[i].y;
+    p.z = (*xyz)[i].z;
+    p.normal_x = normals[i].normal_x;
+    p.normal_y = normals[i].normal_y;
+    p.normal_z = normals[i].normal_z;
+    p.curvature = normals[i].curvature;
+    out->push_back(p);
+  }
+  out->width = static_cast<uint32_t>(out->size());
+  out->height = 1;
+  return out;
+}
+
+Features::Ptr fpfh(const CloudN::Ptr& cloud, double radius) {
+  Features::Ptr f(new Features);
+  pcl::FPFHEstimationOMP<PointN, PointN, pcl::FPFHSignature33> est(2);
+  est.setInputCloud(cloud);
+  est.setInputNormals(cloud);
+  est.setRadiusSearch(radius);
+  est.compute(*f);
+  return f;
+}
+
+struct Score {
+  double inlier_ratio = 0.0, rmse = 0.0, fitness = 0.0, value = -1.0;
+};
+
+// scene_obj: scene points in the object frame; model in the object frame.
+Score score(const CloudN& scene_obj, const CloudN::Ptr& model,
+            const pcl::KdTreeFLANN<PointN>& model_tree, const Eigen::Vector3d& view_obj,
+            double threshold) {
+  Score s;
+  if (scene_obj.empty()) return s;
+  std::vector<int> idx(1);
+  std::vector<float> d2(1);
+  size_t inliers = 0;
+  double sq = 0.0;
+  std::vector<char> matched(model->size(), 0);
+  for (const auto& p : scene_obj) {
+    if (model_tree.nearestKSearch(p, 1, idx, d2) < 1) continue;
+    const auto& m = (*model)[idx[0]];
+    const double dot = p.normal_x * m.normal_x + p.normal_y * m.normal_y + p.normal_z * m.normal_z;
+    if (d2[0] <= threshold * threshold && dot > 0.3) {
+      ++inliers;
+      sq += d2[0];
+    }
+  }
+  // Model points facing the viewpoint with a scene point near them.
+  pcl::KdTreeFLANN<PointN> scene_tree;
+  CloudN::Ptr sc(new CloudN(scene_obj));
+  scene_tree.setInputCloud(sc);
+  size_t front = 0, seen = 0;
+  for (const auto& m : *model) {
+    const Eigen::Vector3d p(m.x, m.y, m.z), n(m.normal_x, m.normal_y, m.normal_z);
+    if (n.dot(view_obj - p) <= 0.0) continue;
+    ++front;
+    if (scene_tree.nearestKSearch(m, 1, idx, d2) == 1 && d2[0] <= 4 * threshold * threshold) ++seen;
+  }
+  s.inlier_ratio = static_cast<double>(inliers) / scene_obj.size();
+  s.rmse = inliers ? std::sqrt(sq / inliers) : 0.0;
+  s.fitness = front ? static_cast<double>(seen) / front : 0.0;
+  s.value = s.inlier_ratio + 0.25 * s.fitness;
+  return s;
+}
+
+// ICP of the scene (moved into the object frame by the hypothesis) onto the model; returns
+// the refined object pose in the world.
+Eigen::Isometry3d refine(const CloudN::Ptr& scene, const CloudN::Ptr& model,
+                         const Eigen::Isometry3d& T_world_obj, const LocateParams& params) {
+  Eigen::Isometry3d T = T_world_obj;
+  for (double dist : {params.icp_max_correspondence, params.icp_max_correspondence / 3}) {
+    CloudN::Ptr moved(new CloudN);
+    pcl::transformPointCloudWithNormals(*scene, *moved, T.inverse().matrix().cast<float>());
+    pcl::IterativeClosestPoint<PointN, PointN> icp;
+    icp.setInputSource(moved);
+    icp.setInputTarget(model);
+    icp.setMaxCorrespondenceDistance(dist);
+    icp.setMaximumIterations(params.icp_iterations);
+    icp.setTransformationEpsilon(1e-10);
+    icp.setEuclideanFitnessEpsilon(1e-12);
+    CloudN aligned;
+    icp.align(aligned);
+    if (!icp.hasConverged()) continue;
+    Eigen::Isometry3d D(icp.getFinalTransformation().cast<double>());
+    // D maps (T^-1 * scene) onto the model: the object pose becomes T * D^-1.
+    T = T * D.inverse();
+  }
+  Eigen::Quaterniond q(T.linear());
+  T.linear() = q.normalized().toRotationMatrix();
+  return T;
+}
+
+}  // namespace
+
+std::vector<CloudRGB::Ptr> euclideanClusters(const CloudRGB& cloud, double tolerance,
+                                             int min_points) {
+  std::vector<CloudRGB::Ptr> out;
+  if (cloud.empty()) return out;
+  CloudRGB::Ptr src(new CloudRGB(cloud));
+  pcl::search::KdTree<PointRGB>::Ptr tree(new pcl::search::KdTree<PointRGB>);
+  tree->setInputCloud(src);
+  std::vector<pcl::PointIndices> clusters;
+  pcl::EuclideanClusterExtraction<PointRGB> ec;
+  ec.setClusterTolerance(tolerance);
+  ec.setMinClusterSize(std::max(1, min_points));
+  ec.setMaxClusterSize(std::numeric_limits<int>::max());
+  ec.setSearchMethod(tree);
+  ec.setInputCloud(src);
+  ec.extract(clusters);
+  for (const auto& c : clusters) {
+    CloudRGB::Ptr part(new CloudRGB);
+    for (int i : c.indices) part->push_back((*src)[i]);
+    part->width = static_cast<uint32_t>(part->size());
+    part->height = 1;
+    out.push_back(part);
+  }
+  return out;
+}
+
+LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const CloudRGB& cluster,
+                        const Eigen::Vector3d& viewpoint, const LocateParams& params) {
+  LocateResult res;
+  res.point_count = cluster.size();
+  if (model_in.empty() || coarse_in.empty() || cluster.size() < 3) {
+    res.message = "empty model or cluster";
+    return res;
+  }
+  CloudN::Ptr model(new CloudN(model_in));
+  CloudN::Ptr coarse(new CloudN(coarse_in));
+  CloudN::Ptr scene = withNormals(cluster, viewpoint, params.normal_radius);
+  if (scene->size() < 3) {
+    res.message = "no normals on the cluster";
+    return res;
+  }
+  // Features on a sparser copy of the scene (as sparse as the coarse model).
+  CloudN::Ptr sparse(new CloudN);
+  {
+    pcl::VoxelGrid<PointN> grid;
+    grid.setInputCloud(scene);
+    const float s = static_cast<float>(params.feature_spacing);
+    grid.setLeafSize(s, s, s);
+    grid.filter(*sparse);
+    for (auto& p : *sparse) {
+      const Eigen::Vector3f n(p.normal_x, p.normal_y, p.normal_z);
+      const float len = n.norm();
+      if (len > 0) p.normal_x /= len, p.normal_y /= len, p.normal_z /= len;
+    }
+  }
+  pcl::KdTreeFLANN<PointN> model_tree;
+  model_tree.setInputCloud(model);
+
+  std::vector<Eigen::Isometry3d> hypotheses;
+  // Coarse: FPFH correspondences, prerejective RANSAC (model -> scene).
+  {
+    Features::Ptr fm = fpfh(coarse, params.feature_radius);
+    Features::Ptr fs = fpfh(sparse, params.feature_radius);
+    pcl::SampleConsensusPrerejective<PointN, PointN, pcl::FPFHSignature33> sac;
+    sac.setInputSource(coarse);
+    sac.setSourceFeatures(fm);
+    sac.setInputTarget(sparse);
+    sac.setTargetFeatures(fs);
+    sac.setMaximumIterations(params.ransac_iterations);
+    sac.setNumberOfSamples(params.ransac_samples);
+    sac.setCorrespondenceRandomness(params.ransac_randomness);
+    sac.setSimilarityThreshold(static_cast<float>(params.ransac_similarity));
+    sac.setMaxCorrespondenceDistance(params.max_correspondence);
+    sac.setInlierFraction(0.15f);
+    std::srand(params.seed);
+    CloudN aligned;
+    sac.align(aligned);
+    if (sac.hasConverged()) hypotheses.emplace_back(sac.getFinalTransformation().cast<double>());
+  }
+  // Seeds: the model's centre on the cluster's centroid, upright, turned about z; plus
+  // the cluster's principal axes.
+  Eigen::Vector4f c4;
+  pcl::compute3DCentroid(*scene, c4);
+  const Eigen::Vector3d centroid = c4.head<3>().cast<double>();
+  Eigen::Vector3d lo, hi;
+  {
+    lo = Eigen::Vector3d::Constant(1e9);
+    hi = -lo;
+    for (const auto& m : *model) {
+      lo = lo.cwiseMin(Eigen::Vector3d(m.x, m.y, m.z));
+      hi = hi.cwiseMax(Eigen::Vector3d(m.x, m.y, m.z));
+    }
+  }
+  const Eigen::Vector3d model_centre = (lo + hi) / 2;
+  // The visible surface lies nearer the sensor than the centre: move back along the view.
+  const Eigen::Vector3d view_dir = (centroid - viewpoint).normalized();
+  const double back = 0.25 * (hi - lo).minCoeff();
+  const int seeds = std::max(0, params.yaw_seeds);
+  for (int k = 0; k < seeds; ++k) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() =
+        Eigen::AngleAxisd(2 * M_PI * k / seeds, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T.translation() = centroid + back * view_dir - T.linear() * model_centre;
+    hypotheses.push_back(T);
+  }
+
+  Score best;
+  Eigen::Isometry3d best_T = Eigen::Isometry3d::Identity();
+  for (const auto& h : hypotheses) {
+    const Eigen::Isometry3d T = refine(scene, model, h, params);
+    CloudN obj;
+    pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
+    const Score s = score(obj, model, model_tree, T.inverse() * viewpoint, params.inlier_threshold);
+    if (s.value > best.value) {
+      best = s;
+      best_T = T;
+    }
+  }
+  res.pose = best_T;
+  res.inlier_ratio = best.inlier_ratio;
+  res.fitness = best.fitness;
+  res.rmse = best.rmse;
+  if (best.value < 0.0 || best.inlier_ratio < params.min_inlier_ratio) {
+    res.status = LocateResult::NOT_FOUND;
+    res.message =
+        "best fit explains only " + std::to_string(best.inlier_ratio) + " of the cluster's points";
+  } else {
+    res.status = LocateResult::FOUND;
+  }
+  return res;
+}
+
+LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,
+                          const Eigen::Vector3d& viewpoint, const LocateParams& params) {
+  LocateResult res;
+  if (object.shapes.empty()) {
+    res.message = "object '" + object.name + "' has no shapes";
+    return res;
+  }
+  if (color_cloud.empty()) {
+    res.message = "no points of colour " + object.color_hex;
+    return res;
+  }
+  const double diameter = shapeDiameter(object.shapes);
+  auto clusters =
+      euclideanClusters(color_cloud, params.cluster_tolerance, params.min_cluster_points);
+  std::vector<CloudRGB::Ptr> fitting;
+  for (auto& c : clusters) {
+    Eigen::Vector4f mn, mx;
+    pcl::getMinMax3D(*c, mn, mx);
+    const double extent = (mx - mn).head<3>().norm();
+    if (extent <= diameter + params.size_tolerance) fitting.push_back(c);
+  }
+  res.candidates = static_cast<int>(fitting.size());
+  if (fitting.empty()) {
+    res.message = std::to_string(clusters.size()) + " cluster(s) of colour " + object.color_hex +
+                  ", none of the size of '" + object.name + "'";
+    return res;
+  }
+  std::sort(fitting.begin(), fitting.end(),
+            [](const CloudRGB::Ptr& a, const CloudRGB::Ptr& b) { return a->size() > b->size(); });
+  if (fitting.size() > 4) fitting.resize(4);
+  CloudN::Ptr model = modelCloud(object.shapes, params.leaf * 0.5);
+  CloudN::Ptr coarse = modelCloud(object.shapes, params.feature_spacing);
+  std::vector<LocateResult> results;
+  for (const auto& c : fitting)
+    results.push_back(alignModel(*coarse, *model, *c, viewpoint, params));
+  size_t best = 0;
+  auto value = [](const LocateResult& r) { return r.inlier_ratio + 0.25 * r.fitness; };
+  for (size_t i = 1; i < results.size(); ++i)
+    if (value(results[i]) > value(results[best])) best = i;
+  LocateResult out = results[best];
+  out.candidates = res.candidates;
+  if (out.status == LocateResult::FOUND) {
+    for (size_t i = 0; i < results.size(); ++i) {
+      if (i == best || results[i].status != LocateResult::FOUND) continue;
+      const double dist = (results[i].pose.translation() - out.pose.translation()).norm();
+      if (value(results[i]) >= value(out) - params.ambiguity_margin &&
+          dist > params.ambiguity_distance) {
+        out.status = LocateResult::AMBIGUOUS;
+        out.message = std::to_string(results.size()) + " clusters fit about as well";
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace euroc_vision

@@ -1,0 +1,696 @@
+#include "euroc_vision/vision_ros.h"
+
+#include <euroc_msgs/Octomap.h>
+#include <euroc_msgs/VoxelGrid.h>
+#include <pcl_conversions/pcl_conversions.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <tf2_eigen/tf2_eigen.h>
+#include <urdf/model.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <chrono>
+#include <cstring>
+#include <sstream>
+
+namespace euroc_vision {
+namespace {
+
+const char* kLogger = "euroc_vision";
+
+Intrinsics toIntrinsics(const sensor_msgs::CameraInfo& info) {
+  Intrinsics k;
+  k.width = static_cast<int>(info.width);
+  k.height = static_cast<int>(info.height);
+  k.fx = info.K[0];
+  k.fy = info.K[4];
+  k.cx = info.K[2];
+  k.cy = info.K[5];
+  return k;
+}
+
+bool toDepth(const sensor_msgs::Image& img, DepthImage* out, std::string* why) {
+  if (img.encoding != "32FC1" || img.is_bigendian || img.step < img.width * 4 ||
+      img.data.size() < static_cast<size_t>(img.step) * img.height)
+    return (*why = "depth image must be 32FC1 little-endian, got '" + img.encoding + "'", false);
+  out->width = static_cast<int>(img.width);
+  out->height = static_cast<int>(img.height);
+  out->data.resize(static_cast<size_t>(img.width) * img.height);
+  for (uint32_t v = 0; v < img.height; ++v)
+    std::memcpy(&out->data[static_cast<size_t>(v) * img.width], &img.data[v * img.step],
+                img.width * 4);
+  return true;
+}
+
+bool toRgb(const sensor_msgs::Image& img, RgbImage* out, std::string* why) {
+  const bool bgr = img.encoding == "bgr8";
+  if ((img.encoding != "rgb8" && !bgr) || img.step < img.width * 3 ||
+      img.data.size() < static_cast<size_t>(img.step) * img.height)
+    return (*why = "colour image must be rgb8, got '" + img.encoding + "'", false);
+  out->width = static_cast<int>(img.width);
+  out->height = static_cast<int>(img.height);
+  out->data.resize(static_cast<size_t>(img.width) * img.height * 3);
+  for (uint32_t v = 0; v < img.height; ++v)
+    for (uint32_t u = 0; u < img.width; ++u)
+      for (int c = 0; c < 3; ++c)
+        out->data[(static_cast<size_t>(v) * img.width + u) * 3 + c] =
+            img.data[v * img.step + u * 3 + (bgr ? 2 - c : c)];
+  return true;
+}
+
+template <typename T>
+T param(const ros::NodeHandle& nh, const std::string& name, const T& fallback) {
+  T value;
+  nh.param<T>(name, value, fallback);
+  return value;
+}
+
+Primitive fromUrdf(const urdf::Geometry& g, const urdf::Pose& origin, bool* ok) {
+  Primitive p;
+  *ok = true;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(origin.position.x, origin.position.y, origin.position.z);
+  T.linear() =
+      Eigen::Quaterniond(origin.rotation.w, origin.rotation.x, origin.rotation.y, origin.rotation.z)
+          .toRotationMatrix();
+  p.pose = T;
+  if (g.type == urdf::Geometry::BOX) {
+    const auto& b = static_cast<const urdf::Box&>(g);
+    p.type = Shape::BOX;
+    p.size = Eigen::Vector3d(b.dim.x, b.dim.y, b.dim.z);
+  } else if (g.type == urdf::Geometry::CYLINDER) {
+    const auto& c = static_cast<const urdf::Cylinder&>(g);
+    p.type = Shape::CYLINDER;
+    p.radius = c.radius;
+    p.length = c.length;
+  } else if (g.type == urdf::Geometry::SPHERE) {
+    p.type = Shape::SPHERE;
+    p.radius = static_cast<const urdf::Sphere&>(g).radius;
+  } else {
+    *ok = false;
+  }
+  return p;
+}
+
+geometry_msgs::Pose toPoseMsg(const Eigen::Isometry3d& T) { return tf2::toMsg(T); }
+
+}  // namespace
+
+VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
+    : nh_(nh), pnh_(pnh), tf_buffer_(ros::Duration(30.0)), tf_listener_(tf_buffer_) {
+  world_frame_ = param<std::string>(pnh_, "world_frame", "world");
+  camera_prefix_ = param<std::string>(pnh_, "camera_prefix", "/euroc_interface_node/cameras");
+  frame_timeout_ = param(pnh_, "frame_timeout", 5.0);
+  wall_timeout_ = param(pnh_, "wall_timeout", 30.0);
+  self_margin_ = param(pnh_, "self_filter_margin", 0.02);
+  held_margin_ = param(pnh_, "held_object_margin", 0.02);
+  hue_tolerance_ = param(pnh_, "hue_tolerance", 25.0);
+  min_saturation_ = param(pnh_, "min_saturation", 0.45);
+  min_value_ = param(pnh_, "min_value", 0.15);
+  resolution_ = param(pnh_, "resolution", 0.01);
+  map_margin_ = param(pnh_, "map_margin", 0.1);
+  map_z_min_ = param(pnh_, "map_z_min", -0.05);
+  map_z_max_ = param(pnh_, "map_z_max", 1.5);
+  const int seed = param(pnh_, "seed", 0);
+  if (!(resolution_ > 0.0)) {
+    ROS_ERROR_NAMED(kLogger, "~resolution must be > 0; using 0.01");
+    resolution_ = 0.01;
+  }
+
+  for (const std::string name : {"scene", "tcp"}) {
+    const bool tcp = name == "tcp";
+    SensorConfig s;
+    s.rgb_camera = name + "_rgb_cam";
+    s.depth_camera = name + "_depth_cam";
+    ros::NodeHandle sn(pnh_, name);
+    s.frames = param(sn, "frames", tcp ? 6 : 6);
+    s.leaf = param(sn, "leaf", tcp ? 0.002 : 0.005);
+    s.table_height = param(sn, "table_height", tcp ? 0.006 : 0.015);
+    s.min_range = param(sn, "min_range", 0.05);
+    s.max_range = param(sn, "max_range", tcp ? 1.5 : 3.5);
+    s.occlusion_tolerance = param(sn, "occlusion_tolerance", tcp ? 0.008 : 0.025);
+    LocateParams& l = s.locate;
+    l.leaf = s.leaf;
+    l.cluster_tolerance = param(sn, "cluster_tolerance", tcp ? 0.006 : 0.015);
+    l.min_cluster_points = param(sn, "min_cluster_points", tcp ? 40 : 15);
+    l.size_tolerance = param(sn, "size_tolerance", tcp ? 0.02 : 0.04);
+    l.normal_radius = param(sn, "normal_radius", tcp ? 0.008 : 0.02);
+    l.feature_radius = param(sn, "feature_radius", tcp ? 0.02 : 0.04);
+    l.max_correspondence = param(sn, "max_correspondence", tcp ? 0.006 : 0.015);
+    l.icp_max_correspondence = param(sn, "icp_max_correspondence", tcp ? 0.012 : 0.03);
+    l.inlier_threshold = param(sn, "inlier_threshold", tcp ? 0.003 : 0.01);
+    l.min_inlier_ratio = param(sn, "min_inlier_ratio", 0.6);
+    l.ransac_iterations = param(sn, "ransac_iterations", 3000);
+    l.yaw_seeds = param(sn, "yaw_seeds", 8);
+    l.seed = static_cast<unsigned>(seed);
+    sensors_[name] = s;
+  }
+
+  MapConfig mc;
+  mc.resolution = resolution_;
+  map_.reset(new OccupancyMap(mc));
+
+  octomap_pub_ = pnh_.advertise<euroc_msgs::Octomap>("octomap", 1, true);
+  voxels_pub_ = pnh_.advertise<euroc_msgs::VoxelGrid>("voxels", 1, true);
+  cloud_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("cloud", 1, true);
+  located_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("located", 1, true);
+  markers_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("markers", 1, true);
+  description_sub_ = nh_.subscribe("/euroc/description", 1, &VisionNode::onDescription, this);
+  grip_sub_ = nh_.subscribe("/euroc_observer/grip", 1, &VisionNode::onGrip, this);
+  capture_srv_ = pnh_.advertiseService("capture", &VisionNode::onCapture, this);
+  locate_srv_ = pnh_.advertiseService("locate", &VisionNode::onLocate, this);
+  clear_srv_ = pnh_.advertiseService("clear_box", &VisionNode::onClearBox, this);
+  reset_srv_ = pnh_.advertiseService("reset", &VisionNode::onReset, this);
+  ROS_INFO_NAMED(kLogger, "euroc_vision ready (resolution %.3f m)", resolution_);
+}
+
+void VisionNode::onDescription(const std_msgs::String::ConstPtr& msg) {
+  SceneDescription desc;
+  std::string error;
+  if (!parseDescription(msg->data, &desc, &error)) {
+    ROS_ERROR_NAMED(kLogger, "ignoring the description: %s", error.c_str());
+    return;
+  }
+  std::map<std::string, Symmetries> sym;
+  for (const auto& kv : desc.objects) sym[kv.first] = findSymmetries(kv.second.shapes);
+  std::lock_guard<std::mutex> lock(mutex_);
+  description_ = desc;
+  have_description_ = true;
+  classes_ = colorClasses(desc, hue_tolerance_, min_saturation_, min_value_);
+  symmetries_ = sym;
+  MapConfig mc = map_->config();
+  mc.table_size_x = desc.table_size_x;
+  mc.table_size_y = desc.table_size_y;
+  const double r = resolution_;
+  mc.min = Eigen::Vector3d(std::floor((-desc.table_size_x / 2 - map_margin_) / r) * r,
+                           std::floor((-desc.table_size_y / 2 - map_margin_) / r) * r,
+                           std::floor(map_z_min_ / r) * r);
+  mc.max = Eigen::Vector3d(std::ceil((desc.table_size_x / 2 + map_margin_) / r) * r,
+                           std::ceil((desc.table_size_y / 2 + map_margin_) / r) * r,
+                           std::ceil(map_z_max_ / r) * r);
+  map_.reset(new OccupancyMap(mc));
+  clouds_.clear();
+  ROS_INFO_NAMED(kLogger, "description: %zu objects, %zu colour classes; map reset",
+                 desc.objects.size(), classes_.size());
+}
+
+void VisionNode::onGrip(const euroc_msgs::GripState::ConstPtr& msg) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  grip_ = *msg;
+}
+
+bool VisionNode::lookup(const std::string& target, const std::string& source,
+                        const ros::Time& stamp, Eigen::Isometry3d* T, std::string* why) {
+  try {
+    geometry_msgs::TransformStamped t;
+    if (tf_buffer_.canTransform(target, source, stamp, ros::Duration(1.0)))
+      t = tf_buffer_.lookupTransform(target, source, stamp);
+    else
+      t = tf_buffer_.lookupTransform(target, source, ros::Time(0));
+    *T = tf2::transformToEigen(t);
+    return true;
+  } catch (const tf2::TransformException& e) {
+    *why = "tf " + target + " <- " + source + ": " + e.what();
+    return false;
+  }
+}
+
+void VisionNode::updateRobotModel() {
+  std::string text;
+  if (!nh_.getParam("/robot_description", text) || text == robot_description_) return;
+  urdf::Model model;
+  if (!model.initString(text)) {
+    ROS_WARN_NAMED(kLogger, "cannot parse /robot_description; no robot self-filter");
+    return;
+  }
+  std::vector<LinkPrimitive> links;
+  for (const auto& kv : model.links_) {
+    for (const auto& c : kv.second->collision_array) {
+      if (!c || !c->geometry) continue;
+      bool ok = false;
+      Primitive p = fromUrdf(*c->geometry, c->origin, &ok);
+      if (ok) links.push_back({kv.first, p});
+    }
+  }
+  robot_description_ = text;
+  robot_links_ = links;
+  ROS_INFO_NAMED(kLogger, "robot self-filter: %zu primitives", links.size());
+}
+
+std::vector<Primitive> VisionNode::robotPrimitives(const ros::Time& stamp) {
+  std::vector<Primitive> out;
+  std::map<std::string, Eigen::Isometry3d> cache;
+  for (const auto& lp : robot_links_) {
+    auto it = cache.find(lp.link);
+    if (it == cache.end()) {
+      Eigen::Isometry3d T;
+      std::string why;
+      if (!lookup(world_frame_, lp.link, stamp, &T, &why)) continue;
+      it = cache.emplace(lp.link, T).first;
+    }
+    Primitive p = lp.local;
+    p.pose = it->second * lp.local.pose;
+    out.push_back(p);
+  }
+  return out;
+}
+
+std::vector<Primitive> VisionNode::heldPrimitives(const ros::Time& stamp) {
+  std::vector<Primitive> out;
+  euroc_msgs::GripState grip;
+  ObjectSpec obj;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    grip = grip_;
+    if (grip.state != euroc_msgs::GripState::GRIPPED) return out;
+    auto it = description_.objects.find(grip.object_name);
+    if (it == description_.objects.end()) return out;
+    obj = it->second;
+  }
+  Eigen::Isometry3d T_world_tcp;
+  std::string why;
+  if (!lookup(world_frame_, "tcp", stamp, &T_world_tcp, &why)) {
+    ROS_WARN_THROTTLE_NAMED(5.0, kLogger, "held object not filtered: %s", why.c_str());
+    return out;
+  }
+  Eigen::Isometry3d T_tcp_obj;
+  tf2::fromMsg(grip.object_in_tcp, T_tcp_obj);
+  for (const auto& s : obj.shapes) {
+    Primitive p;
+    p.type = s.type;
+    p.size = s.size;
+    p.radius = s.radius;
+    p.length = s.length;
+    p.pose = T_world_tcp * T_tcp_obj * s.pose;
+    out.push_back(p);
+  }
+  return out;
+}
+
+bool VisionNode::grab(const SensorConfig& sensor, int frames, double timeout,
+                      std::vector<DepthImage>* depth, RgbImage* rgb, Intrinsics* k_depth,
+                      Intrinsics* k_rgb, ros::Time* stamp, std::string* why) {
+  struct Inbox {
+    std::mutex m;
+    std::vector<sensor_msgs::Image::ConstPtr> depth;
+    sensor_msgs::Image::ConstPtr rgb;
+    sensor_msgs::CameraInfo::ConstPtr depth_info, rgb_info;
+  };
+  auto inbox = std::make_shared<Inbox>();
+  const ros::Time start = ros::Time::now();
+  const std::string d = camera_prefix_ + "/" + sensor.depth_camera;
+  const std::string c = camera_prefix_ + "/" + sensor.rgb_camera;
+  auto newer = [start](const std_msgs::Header& h) { return h.stamp > start; };
+  ros::Subscriber sd = nh_.subscribe<sensor_msgs::Image>(
+      d, 2, [inbox, newer](const sensor_msgs::Image::ConstPtr& m) {
+        std::lock_guard<std::mutex> l(inbox->m);
+        if (newer(m->header)) inbox->depth.push_back(m);
+      });
+  ros::Subscriber sc = nh_.subscribe<sensor_msgs::Image>(
+      c, 2, [inbox, newer](const sensor_msgs::Image::ConstPtr& m) {
+        std::lock_guard<std::mutex> l(inbox->m);
+        if (newer(m->header)) inbox->rgb = m;
+      });
+  ros::Subscriber sdi = nh_.subscribe<sensor_msgs::CameraInfo>(
+      d + "/camera_info", 1, [inbox](const sensor_msgs::CameraInfo::ConstPtr& m) {
+        std::lock_guard<std::mutex> l(inbox->m);
+        inbox->depth_info = m;
+      });
+  ros::Subscriber sci = nh_.subscribe<sensor_msgs::CameraInfo>(
+      c + "/camera_info", 1, [inbox](const sensor_msgs::CameraInfo::ConstPtr& m) {
+        std::lock_guard<std::mutex> l(inbox->m);
+        inbox->rgb_info = m;
+      });
+  const auto wall_start = std::chrono::steady_clock::now();
+  bool done = false;
+  while (ros::ok()) {
+    {
+      std::lock_guard<std::mutex> l(inbox->m);
+      done = static_cast<int>(inbox->depth.size()) >= frames && inbox->rgb && inbox->depth_info &&
+             inbox->rgb_info;
+    }
+    if (done) break;
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    if ((ros::Time::now() - start).toSec() > timeout || wall > wall_timeout_) break;
+    ros::WallDuration(0.005).sleep();
+  }
+  sd.shutdown();
+  sc.shutdown();
+  sdi.shutdown();
+  sci.shutdown();
+  std::lock_guard<std::mutex> l(inbox->m);
+  if (!done) {
+    std::ostringstream os;
+    os << "no frames from " << sensor.depth_camera << "/" << sensor.rgb_camera << " in time ("
+       << inbox->depth.size() << "/" << frames << " depth, " << (inbox->rgb ? 1 : 0) << " colour, "
+       << (inbox->depth_info ? 1 : 0) << (inbox->rgb_info ? 1 : 0) << " camera_info)";
+    *why = os.str();
+    return false;
+  }
+  depth->clear();
+  for (int i = 0; i < frames; ++i) {
+    DepthImage img;
+    if (!toDepth(*inbox->depth[i], &img, why)) return false;
+    depth->push_back(img);
+  }
+  if (!toRgb(*inbox->rgb, rgb, why)) return false;
+  *k_depth = toIntrinsics(*inbox->depth_info);
+  *k_rgb = toIntrinsics(*inbox->rgb_info);
+  if (!k_depth->valid() || !k_rgb->valid()) return (*why = "invalid camera_info", false);
+  *stamp = inbox->depth[frames - 1]->header.stamp;
+  return true;
+}
+
+bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
+                           euroc_msgs::VisionCapture::Response& res) {
+  res.success = false;
+  auto it = sensors_.find(req.sensor);
+  if (it == sensors_.end()) {
+    res.error_message = "unknown sensor '" + req.sensor + "' (expected 'scene' or 'tcp')";
+    return true;
+  }
+  if (!(req.timeout >= 0.0) || req.frames > 50) {
+    res.error_message = "timeout must be >= 0 and frames <= 50";
+    return true;
+  }
+  std::lock_guard<std::mutex> capture_lock(capture_mutex_);
+  const SensorConfig& sensor = it->second;
+  const int frames = req.frames ? static_cast<int>(req.frames) : sensor.frames;
+  const double timeout = req.timeout > 0.0 ? req.timeout : frame_timeout_;
+  std::vector<DepthImage> depth;
+  RgbImage rgb;
+  Intrinsics kd, kr;
+  ros::Time stamp;
+  std::string why;
+  if (!grab(sensor, frames, timeout, &depth, &rgb, &kd, &kr, &stamp, &why)) {
+    res.error_message = why;
+    return true;
+  }
+  Eigen::Isometry3d T_world_depth, T_rgb_depth;
+  if (!lookup(world_frame_, sensor.depth_camera + "_optical", stamp, &T_world_depth, &why) ||
+      !lookup(sensor.rgb_camera + "_optical", sensor.depth_camera + "_optical", stamp, &T_rgb_depth,
+              &why)) {
+    res.error_message = why;
+    return true;
+  }
+  updateRobotModel();
+  const std::vector<Primitive> robot = robotPrimitives(stamp);
+  const std::vector<Primitive> held = heldPrimitives(stamp);
+
+  const DepthImage avg = averageDepth(depth, (frames + 1) / 2);
+  CloudRGB::Ptr cloud =
+      depthToCloud(avg, kd, T_world_depth, &rgb, &kr, T_rgb_depth, sensor.min_range,
+                   sensor.max_range, sensor.occlusion_tolerance);
+  // Robot and held object: their rays clear space, they are not obstacles.
+  CloudRGB::Ptr free_robot = removeInside(*cloud, robot, self_margin_);
+  CloudRGB::Ptr scene = removeInside(*free_robot, held, held_margin_);
+  double sx, sy;
+  std::map<std::string, ColorClass> classes;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    sx = description_.table_size_x;
+    sy = description_.table_size_y;
+    classes = classes_;
+  }
+  const TablePlane plane = fitTablePlane(*scene, sx, sy, 0.05, sensor.table_height / 2, 200, 0.06);
+  CloudRGB above, table;
+  splitTable(*scene, plane, sensor.table_height, sx, sy, &above, &table);
+
+  std::vector<Eigen::Vector3d> hits, clear_only;
+  hits.reserve(above.size());
+  for (const auto& p : above) hits.emplace_back(p.x, p.y, p.z);
+  const Eigen::Vector3d origin = T_world_depth.translation();
+  // Table hits clear their ray up to the table plane (not to the noisy measured point).
+  const Eigen::Vector3d pn = plane.coefficients.head<3>();
+  for (const auto& p : table) {
+    const Eigen::Vector3d d = Eigen::Vector3d(p.x, p.y, p.z) - origin;
+    const double denom = pn.dot(d);
+    double t = 1.0;
+    if (std::abs(denom) > 1e-9) t = -(pn.dot(origin) + plane.coefficients.w()) / denom;
+    if (t > 0.0 && t < 1.5) clear_only.push_back(origin + t * d);
+  }
+
+  // The object cloud: coloured points above the table, voxelized.
+  CloudRGB::Ptr coloured(new CloudRGB);
+  for (const auto& p : above)
+    for (const auto& kv : classes)
+      if (inColorClass(kv.second, p.r, p.g, p.b)) {
+        coloured->push_back(p);
+        break;
+      }
+  CloudRGB::Ptr view = voxelize(*coloured, sensor.leaf);
+  std::map<std::string, size_t> counts;
+  for (const auto& p : *view)
+    for (const auto& kv : classes)
+      if (inColorClass(kv.second, p.r, p.g, p.b)) {
+        ++counts[kv.first];
+        break;
+      }
+
+  SensorCloud published;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (req.update_map) {
+      map_->insert(hits, clear_only, origin);
+      for (const auto& h : held) {
+        Eigen::Vector3d size = h.type == Shape::BOX ? h.size
+                               : h.type == Shape::CYLINDER
+                                   ? Eigen::Vector3d(2 * h.radius, 2 * h.radius, h.length)
+                                   : Eigen::Vector3d::Constant(2 * h.radius);
+        map_->clearBox(h.pose, size + Eigen::Vector3d::Constant(2 * held_margin_));
+      }
+    }
+    SensorCloud& sc = clouds_[req.sensor];
+    if (req.clear_previous) sc.cloud.reset(new CloudRGB);
+    *sc.cloud += *view;
+    if (!req.clear_previous && sc.cloud->size() != view->size())
+      sc.cloud = voxelize(*sc.cloud, sensor.leaf);
+    sc.viewpoint = origin;
+    sc.stamp = stamp;
+    last_sensor_ = req.sensor;
+    published = sc;
+    res.cloud_size = static_cast<uint32_t>(sc.cloud->size());
+  }
+  if (req.update_map) publishMap(stamp);
+  publishCloud(published);
+  res.point_count = static_cast<uint32_t>(view->size());
+  for (const auto& kv : counts)
+    res.color_counts.push_back(kv.first + ":" + std::to_string(kv.second));
+  res.success = true;
+  ROS_INFO_NAMED(kLogger, "capture %s: %zu points, %zu coloured, table %s (%zu), %zu robot prims",
+                 req.sensor.c_str(), cloud->size(), view->size(),
+                 plane.fitted ? "fitted" : "nominal", table.size(), robot.size());
+  return true;
+}
+
+bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
+                          euroc_msgs::LocateObject::Response& res) {
+  const auto t0 = std::chrono::steady_clock::now();
+  res.object.name = req.object_name;
+  res.object.status = euroc_msgs::ObjectPose::NOT_FOUND;
+  res.object.pose.pose.orientation.w = 1.0;
+  ObjectSpec obj;
+  ColorClass cls;
+  Symmetries sym;
+  SensorCloud sc;
+  std::string sensor_name = req.sensor;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!have_description_) {
+      res.error_message = "no task description received on /euroc/description yet";
+      return true;
+    }
+    auto it = description_.objects.find(req.object_name);
+    if (it == description_.objects.end()) {
+      res.error_message = "unknown object '" + req.object_name + "'";
+      return true;
+    }
+    obj = it->second;
+    auto ci = classes_.find(obj.color_hex);
+    if (ci == classes_.end()) {
+      res.error_message = "object '" + obj.name + "' has no colour class (grey?)";
+      return true;
+    }
+    cls = ci->second;
+    sym = symmetries_[obj.name];
+    if (sensor_name.empty()) sensor_name = last_sensor_;
+    if (sensors_.count(sensor_name) == 0) {
+      res.error_message =
+          sensor_name.empty() ? "nothing captured yet" : "unknown sensor '" + sensor_name + "'";
+      return true;
+    }
+    auto si = clouds_.find(sensor_name);
+    if (si != clouds_.end()) sc = si->second;
+  }
+  for (const auto& q : sym.discrete) {
+    geometry_msgs::Quaternion m;
+    m.x = q.x();
+    m.y = q.y();
+    m.z = q.z();
+    m.w = q.w();
+    res.object.discrete_symmetries.push_back(m);
+  }
+  res.object.continuous_symmetry_axis.x = sym.continuous_axis.x();
+  res.object.continuous_symmetry_axis.y = sym.continuous_axis.y();
+  res.object.continuous_symmetry_axis.z = sym.continuous_axis.z();
+  res.object.pose.header.frame_id = world_frame_;
+  res.object.pose.header.stamp = sc.stamp;
+
+  CloudRGB colour;
+  for (const auto& p : *sc.cloud)
+    if (inColorClass(cls, p.r, p.g, p.b)) colour.push_back(p);
+  const LocateResult r = locateObject(colour, obj, sc.viewpoint, sensors_[sensor_name].locate);
+  res.object.status = static_cast<uint8_t>(r.status);
+  res.object.point_count = static_cast<uint32_t>(r.status ? r.point_count : 0);
+  res.object.fitness = r.status ? r.fitness : 0.0;
+  res.inlier_ratio = r.inlier_ratio;
+  res.rmse = r.rmse;
+  res.candidates = static_cast<uint32_t>(r.candidates);
+  res.message = r.message;
+  if (r.status != LocateResult::NOT_FOUND) {
+    res.object.pose.pose = toPoseMsg(r.pose);
+    publishLocated(obj.name, r.pose, obj, sc.stamp, obj.rgb);
+  }
+  res.duration = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ROS_INFO_NAMED(kLogger, "locate %s (%s, %zu colour points): status %d, inliers %.2f, %.3f s %s",
+                 obj.name.c_str(), sensor_name.c_str(), colour.size(), r.status, r.inlier_ratio,
+                 res.duration, r.message.c_str());
+  return true;
+}
+
+bool VisionNode::onClearBox(euroc_msgs::ClearMapBox::Request& req,
+                            euroc_msgs::ClearMapBox::Response& res) {
+  const auto& s = req.size;
+  if (!(s.x > 0.0 && s.y > 0.0 && s.z > 0.0) || !std::isfinite(s.x + s.y + s.z)) {
+    res.error_message = "size must be three finite values > 0";
+    return true;
+  }
+  Eigen::Isometry3d T_box;
+  tf2::fromMsg(req.center.pose, T_box);
+  const auto& q = req.center.pose.orientation;
+  const double qn = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+  if (!(std::abs(qn - 1.0) < 1e-3) || !T_box.matrix().allFinite()) {
+    res.error_message = "center.pose must be finite with a unit quaternion";
+    return true;
+  }
+  const std::string frame =
+      req.center.header.frame_id.empty() ? world_frame_ : req.center.header.frame_id;
+  if (frame != world_frame_) {
+    Eigen::Isometry3d T;
+    std::string why;
+    if (!lookup(world_frame_, frame, ros::Time(0), &T, &why)) {
+      res.error_message = why;
+      return true;
+    }
+    T_box = T * T_box;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    res.cleared_cells =
+        static_cast<uint32_t>(map_->clearBox(T_box, Eigen::Vector3d(s.x, s.y, s.z)));
+  }
+  publishMap(ros::Time::now());
+  return true;
+}
+
+bool VisionNode::onReset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    map_.reset(new OccupancyMap(map_->config()));
+    clouds_.clear();
+    last_sensor_.clear();
+  }
+  publishMap(ros::Time::now());
+  res.success = true;
+  res.message = "map and object clouds cleared";
+  return true;
+}
+
+void VisionNode::publishMap(const ros::Time& stamp) {
+  euroc_msgs::Octomap om;
+  euroc_msgs::VoxelGrid vg;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    om.header.frame_id = world_frame_;
+    om.header.stamp = stamp;
+    om.binary = true;
+    om.id = "OcTree";
+    om.resolution = map_->config().resolution;
+    const std::string bytes = map_->binaryData();
+    om.data.assign(bytes.begin(), bytes.end());
+    Eigen::Vector3d origin;
+    std::array<uint32_t, 3> dims;
+    map_->toVoxelGrid(&origin, &dims, &vg.data);
+    vg.header = om.header;
+    vg.origin.x = origin.x();
+    vg.origin.y = origin.y();
+    vg.origin.z = origin.z();
+    vg.resolution = map_->config().resolution;
+    vg.size_x = dims[0];
+    vg.size_y = dims[1];
+    vg.size_z = dims[2];
+  }
+  octomap_pub_.publish(om);
+  voxels_pub_.publish(vg);
+}
+
+void VisionNode::publishCloud(const SensorCloud& sc) {
+  sensor_msgs::PointCloud2 msg;
+  pcl::toROSMsg(*sc.cloud, msg);
+  msg.header.frame_id = world_frame_;
+  msg.header.stamp = sc.stamp;
+  cloud_pub_.publish(msg);
+}
+
+void VisionNode::publishLocated(const std::string& name, const Eigen::Isometry3d& pose,
+                                const ObjectSpec& obj, const ros::Time& stamp,
+                                const std::array<uint8_t, 3>& rgb) {
+  CloudN::Ptr model = modelCloud(obj.shapes, 0.005);
+  CloudRGB world;
+  for (const auto& m : *model) {
+    const Eigen::Vector3d p = pose * Eigen::Vector3d(m.x, m.y, m.z);
+    PointRGB q;
+    q.x = static_cast<float>(p.x());
+    q.y = static_cast<float>(p.y());
+    q.z = static_cast<float>(p.z());
+    q.r = rgb[0];
+    q.g = rgb[1];
+    q.b = rgb[2];
+    world.push_back(q);
+  }
+  sensor_msgs::PointCloud2 msg;
+  pcl::toROSMsg(world, msg);
+  msg.header.frame_id = world_frame_;
+  msg.header.stamp = stamp;
+  located_pub_.publish(msg);
+
+  visualization_msgs::MarkerArray markers;
+  for (size_t i = 0; i < obj.shapes.size(); ++i) {
+    const Shape& s = obj.shapes[i];
+    visualization_msgs::Marker m;
+    m.header = msg.header;
+    m.ns = name;
+    m.id = static_cast<int>(i);
+    m.action = visualization_msgs::Marker::ADD;
+    m.type = s.type == Shape::BOX        ? visualization_msgs::Marker::CUBE
+             : s.type == Shape::CYLINDER ? visualization_msgs::Marker::CYLINDER
+                                         : visualization_msgs::Marker::SPHERE;
+    m.pose = toPoseMsg(pose * s.pose);
+    if (s.type == Shape::BOX) {
+      m.scale.x = s.size.x();
+      m.scale.y = s.size.y();
+      m.scale.z = s.size.z();
+    } else {
+      m.scale.x = m.scale.y = 2 * s.radius;
+      m.scale.z = s.type == Shape::CYLINDER ? s.length : 2 * s.radius;
+    }
+    m.color.r = rgb[0] / 255.0f;
+    m.color.g = rgb[1] / 255.0f;
+    m.color.b = rgb[2] / 255.0f;
+    m.color.a = 0.6f;
+    markers.markers.push_back(m);
+  }
+  markers_pub_.publish(markers);
+}
+
+}  // namespace euroc_vision

@@ -1,0 +1,414 @@
+// gtest on the ROS-free core of euroc_vision.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "euroc_vision/cloud.h"
+#include "euroc_vision/description.h"
+#include "euroc_vision/filters.h"
+#include "euroc_vision/locate.h"
+#include "euroc_vision/occupancy_map.h"
+#include "euroc_vision/shapes.h"
+
+using namespace euroc_vision;
+
+namespace {
+
+Intrinsics camera(int w, int h, double hfov) {
+  Intrinsics k;
+  k.width = w;
+  k.height = h;
+  k.fx = k.fy = w / (2 * std::tan(hfov / 2));
+  k.cx = w / 2.0;
+  k.cy = h / 2.0 - 1;
+  return k;
+}
+
+// Optical frame looking straight down from height h above (x0, y0): z_opt = -z_world.
+Eigen::Isometry3d lookingDown(double x0, double y0, double h) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  T.translation() = Eigen::Vector3d(x0, y0, h);
+  return T;
+}
+
+Shape box(double sx, double sy, double sz, const std::array<double, 6>& pose = {}) {
+  Shape s;
+  s.type = Shape::BOX;
+  s.size = Eigen::Vector3d(sx, sy, sz);
+  s.pose = poseFromXyzRpy(pose);
+  return s;
+}
+
+Shape cylinder(double r, double l, const std::array<double, 6>& pose = {}) {
+  Shape s;
+  s.type = Shape::CYLINDER;
+  s.radius = r;
+  s.length = l;
+  s.pose = poseFromXyzRpy(pose);
+  return s;
+}
+
+// The rotation angle (deg) between two orientations, minimised over the symmetries.
+double angleModulo(const Eigen::Matrix3d& Ra, const Eigen::Matrix3d& Rb, const Symmetries& sym) {
+  std::vector<Eigen::Matrix3d> group{Eigen::Matrix3d::Identity()};
+  for (const auto& q : sym.discrete) group.push_back(q.toRotationMatrix());
+  double best = 1e9;
+  for (const auto& S : group) {
+    const Eigen::Matrix3d D = Ra.transpose() * Rb * S;
+    double a;
+    if (sym.continuous_axis.norm() > 0.5) {
+      const Eigen::Vector3d ax = sym.continuous_axis;
+      a = std::acos(std::clamp((D * ax).dot(ax), -1.0, 1.0));
+    } else {
+      a = Eigen::AngleAxisd(D).angle();
+    }
+    best = std::min(best, a);
+  }
+  return best * 180.0 / M_PI;
+}
+
+// A noisy partial view of the model at T_world_obj from viewpoint: front-facing points
+// (exact visibility for a convex shape) with Gaussian noise along the line of sight.
+CloudRGB view(const std::vector<Shape>& shapes, const Eigen::Isometry3d& T,
+              const Eigen::Vector3d& viewpoint, double sigma, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, sigma);
+  CloudN::Ptr m = modelCloud(shapes, 0.002);
+  CloudRGB out;
+  for (const auto& p : *m) {
+    const Eigen::Vector3d w = T * Eigen::Vector3d(p.x, p.y, p.z);
+    const Eigen::Vector3d n = T.linear() * Eigen::Vector3d(p.normal_x, p.normal_y, p.normal_z);
+    const Eigen::Vector3d ray = (w - viewpoint).normalized();
+    if (n.dot(-ray) < 0.1) continue;
+    const Eigen::Vector3d q = w + noise(rng) * ray;
+    PointRGB pt;
+    pt.x = q.x();
+    pt.y = q.y();
+    pt.z = q.z();
+    pt.r = 255;
+    pt.g = pt.b = 0;
+    out.push_back(pt);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(DepthToCloud, PlaneDeprojectsOntoThePlane) {
+  const Intrinsics k = camera(64, 48, 1.047);
+  DepthImage d;
+  d.width = 64;
+  d.height = 48;
+  d.data.assign(64 * 48, 0.8f);
+  d.data[5] = std::nanf("");
+  const Eigen::Isometry3d T = lookingDown(0.1, -0.2, 0.8);
+  CloudRGB::Ptr c =
+      depthToCloud(d, k, T, nullptr, nullptr, Eigen::Isometry3d::Identity(), 0.05, 5.0, 0.01);
+  ASSERT_EQ(c->size(), 64u * 48 - 1);
+  for (const auto& p : *c) EXPECT_NEAR(p.z, 0.0, 1e-6);
+  // The principal point deprojects straight below the camera.
+  const auto& p = (*c)[static_cast<size_t>(k.cy) * 64 + static_cast<size_t>(k.cx) - 1];
+  EXPECT_NEAR(p.x, 0.1, 1e-6);
+  EXPECT_NEAR(p.y, -0.2, 1e-6);
+}
+
+TEST(DepthToCloud, ColourFromTheOffsetRgbCamera) {
+  // The RGB camera 4 cm beside the depth camera sees red where world x < 0, blue elsewhere.
+  const Intrinsics k = camera(160, 120, 1.047);
+  const Eigen::Isometry3d T_world_depth = lookingDown(0.0, 0.0, 0.6);
+  Eigen::Isometry3d T_depth_rgb = Eigen::Isometry3d::Identity();
+  T_depth_rgb.translation() = Eigen::Vector3d(0.04, 0.0, 0.0);
+  const Eigen::Isometry3d T_world_rgb = T_world_depth * T_depth_rgb;
+  RgbImage rgb;
+  rgb.width = 160;
+  rgb.height = 120;
+  rgb.data.resize(160 * 120 * 3);
+  for (int v = 0; v < 120; ++v)
+    for (int u = 0; u < 160; ++u) {
+      const Eigen::Vector3d ray((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+      const Eigen::Vector3d w = T_world_rgb * (ray * 0.6);
+      uint8_t* c = &rgb.data[(v * 160 + u) * 3];
+      c[0] = w.x() < 0 ? 255 : 0;
+      c[1] = 0;
+      c[2] = w.x() < 0 ? 0 : 255;
+    }
+  DepthImage d;
+  d.width = 160;
+  d.height = 120;
+  d.data.assign(160 * 120, 0.6f);
+  CloudRGB::Ptr c =
+      depthToCloud(d, k, T_world_depth, &rgb, &k, T_depth_rgb.inverse(), 0.05, 5.0, 0.01);
+  size_t coloured = 0, wrong = 0;
+  for (const auto& p : *c) {
+    if (p.r == 0 && p.b == 0) continue;
+    ++coloured;
+    if (std::abs(p.x) < 0.006) continue;  // one pixel at 0.6 m
+    if ((p.x < 0) != (p.r == 255)) ++wrong;
+  }
+  EXPECT_GT(coloured, c->size() * 8 / 10);
+  EXPECT_EQ(wrong, 0u);
+}
+
+TEST(DepthToCloud, AverageKeepsPixelsSeenOften) {
+  DepthImage a, b;
+  a.width = b.width = 2;
+  a.height = b.height = 1;
+  a.data = {1.0f, std::nanf("")};
+  b.data = {3.0f, 2.0f};
+  DepthImage m = averageDepth({a, b}, 2);
+  EXPECT_FLOAT_EQ(m.data[0], 2.0f);
+  EXPECT_TRUE(std::isnan(m.data[1]));
+}
+
+TEST(Colour, SplitByHsvClasses) {
+  SceneDescription desc;
+  const std::array<std::string, 3> hex{"ff0000", "ffff00", "0000ff"};
+  const std::array<std::array<uint8_t, 3>, 3> rgb{{{255, 0, 0}, {255, 255, 0}, {0, 0, 255}}};
+  for (int i = 0; i < 3; ++i) {
+    ObjectSpec o;
+    o.name = "o" + std::to_string(i);
+    o.color_hex = hex[i];
+    o.rgb = rgb[i];
+    desc.objects[o.name] = o;
+  }
+  auto classes = colorClasses(desc, 25.0, 0.45, 0.15);
+  ASSERT_EQ(classes.size(), 3u);
+  EXPECT_NEAR(classes["ffff00"].hue, 60.0, 1e-9);
+  CloudRGB c;
+  auto add = [&](uint8_t r, uint8_t g, uint8_t b) {
+    PointRGB p;
+    p.r = r;
+    p.g = g;
+    p.b = b;
+    c.push_back(p);
+  };
+  add(140, 12, 10);    // shaded red
+  add(250, 240, 20);   // yellow
+  add(15, 20, 200);    // blue
+  add(128, 128, 128);  // grey table
+  add(255, 128, 0);    // orange: between red and yellow, in neither
+  add(0, 255, 0);      // green: no object has it
+  auto split = splitByColor(c, classes);
+  EXPECT_EQ(split["ff0000"]->size(), 1u);
+  EXPECT_EQ(split["ffff00"]->size(), 1u);
+  EXPECT_EQ(split["0000ff"]->size(), 1u);
+  EXPECT_EQ(split.size(), 3u);
+}
+
+TEST(Description, ParsesObjectsAndRejectsBadShapes) {
+  const std::string yaml =
+      "table:\n  size: [1.5, 2.5]\nobjects:\n  red_cube:\n    color: 'FF0000'\n    shape:\n"
+      "      - {type: box, size: [0.05, 0.05, 0.05], pose: [0, 0, 0, 0, 0, 0]}\n"
+      "  blue_handle:\n    color: 0000ff\n    shape:\n      - type: cylinder\n        radius: "
+      "0.01\n"
+      "        length: 0.25\n        pose: [0.0, 0.0, 0.0, 0.0, 1.5707963267948966, 0.0]\n";
+  SceneDescription d;
+  std::string err;
+  ASSERT_TRUE(parseDescription(yaml, &d, &err)) << err;
+  EXPECT_DOUBLE_EQ(d.table_size_x, 1.5);
+  EXPECT_DOUBLE_EQ(d.table_size_y, 2.5);
+  ASSERT_EQ(d.objects.size(), 2u);
+  EXPECT_EQ(d.objects["red_cube"].color_hex, "ff0000");
+  EXPECT_EQ(d.objects["blue_handle"].rgb[2], 255);
+  const Eigen::Vector3d axis = d.objects["blue_handle"].shapes[0].pose.linear().col(2);
+  EXPECT_NEAR(axis.x(), 1.0, 1e-9);
+  EXPECT_FALSE(parseDescription("objects:\n  x:\n    color: red\n    shape: []\n", &d, &err));
+  EXPECT_NE(err.find("objects.x.color"), std::string::npos);
+  EXPECT_FALSE(
+      parseDescription("objects: {x: {color: '00ff00', shape: [{type: cone}]}}", &d, &err));
+  EXPECT_FALSE(parseDescription("[unclosed", &d, &err));
+}
+
+TEST(Model, CubeSurfaceAndNormals) {
+  CloudN::Ptr m = modelCloud({box(0.05, 0.05, 0.05)}, 0.002);
+  EXPECT_EQ(m->size(), 6u * 25 * 25);
+  for (const auto& p : *m) {
+    const Eigen::Vector3d q(p.x, p.y, p.z), n(p.normal_x, p.normal_y, p.normal_z);
+    EXPECT_NEAR(q.cwiseAbs().maxCoeff(), 0.025, 1e-6);
+    EXPECT_NEAR(n.norm(), 1.0, 1e-6);
+    EXPECT_GT(n.dot(q), 0.0);
+  }
+}
+
+TEST(Model, CompoundsDropHiddenFaces) {
+  // The handle: a bar of 2 cm, 25 cm long, between two 5 cm cubes.
+  std::vector<Shape> handle{cylinder(0.01, 0.25, {0, 0, 0, 0, M_PI / 2, 0}),
+                            box(0.05, 0.05, 0.05, {-0.15, 0, 0, 0, 0, 0}),
+                            box(0.05, 0.05, 0.05, {0.15, 0, 0, 0, 0, 0})};
+  CloudN::Ptr m = modelCloud(handle, 0.002);
+  for (const auto& p : *m) {
+    // Nothing on the cubes' inner faces where the bar enters, nothing inside a cube.
+    const bool in_cube =
+        std::abs(std::abs(p.x) - 0.15) < 0.0249 && std::abs(p.y) < 0.0249 && std::abs(p.z) < 0.0249;
+    EXPECT_FALSE(in_cube);
+    const bool on_bar_end = std::abs(std::abs(p.x) - 0.125) < 1e-6 && std::hypot(p.y, p.z) < 0.009;
+    EXPECT_FALSE(on_bar_end);
+  }
+  Eigen::Vector3d lo, hi;
+  shapeBounds(handle, &lo, &hi);
+  EXPECT_NEAR(hi.x(), 0.175, 1e-9);
+  EXPECT_NEAR(lo.z(), -0.025, 1e-9);
+  // Two puzzle cubes 1 mm apart: their facing faces disappear.
+  CloudN::Ptr two = modelCloud(
+      {box(0.049, 0.049, 0.049), box(0.049, 0.049, 0.049, {0.05, 0, 0, 0, 0, 0})}, 0.002);
+  for (const auto& p : *two) EXPECT_FALSE(p.x > 0.02 && p.x < 0.03 && std::abs(p.normal_x) > 0.5);
+}
+
+TEST(Model, Symmetries) {
+  EXPECT_EQ(findSymmetries({box(0.05, 0.05, 0.05)}).discrete.size(), 23u);
+  EXPECT_EQ(findSymmetries({box(0.05, 0.05, 0.1)}).discrete.size(), 7u);
+  const Symmetries cyl = findSymmetries({cylinder(0.025, 0.1)});
+  EXPECT_NEAR(std::abs(cyl.continuous_axis.z()), 1.0, 1e-9);
+  std::vector<Shape> handle{cylinder(0.01, 0.25, {0, 0, 0, 0, M_PI / 2, 0}),
+                            box(0.05, 0.05, 0.05, {-0.15, 0, 0, 0, 0, 0}),
+                            box(0.05, 0.05, 0.05, {0.15, 0, 0, 0, 0, 0})};
+  const Symmetries h = findSymmetries(handle);
+  EXPECT_EQ(h.discrete.size(), 7u);
+  EXPECT_EQ(h.continuous_axis.norm(), 0.0);
+  std::vector<Shape> part4{box(0.049, 0.049, 0.049),
+                           box(0.049, 0.049, 0.049, {0.05, 0, 0, 0, 0, 0}),
+                           box(0.049, 0.049, 0.049, {0.1, 0, 0, 0, 0, 0}),
+                           box(0.049, 0.049, 0.049, {0.1, 0, 0.05, 0, 0, 0})};
+  EXPECT_EQ(findSymmetries(part4).discrete.size(), 0u);
+}
+
+class Alignment : public ::testing::TestWithParam<int> {};
+
+TEST_P(Alignment, NoisyPartialViewToKnownPose) {
+  const int which = GetParam();
+  std::vector<Shape> shapes;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  if (which == 0) {
+    shapes = {box(0.05, 0.05, 0.05)};
+    T = poseFromXyzRpy({0.45, 0.3, 0.025, 0, 0, 0.3});
+  } else {
+    shapes = {cylinder(0.025, 0.1)};
+    T = poseFromXyzRpy({0.5, -0.25, 0.05, 0, 0, 0.0});
+  }
+  const Eigen::Vector3d viewpoint = T.translation() + Eigen::Vector3d(-0.12, 0.05, 0.3);
+  const unsigned seed = 7 + which;
+  CloudRGB scene = view(shapes, T, viewpoint, 0.001, seed);
+  // Some table clutter of another cluster far away does not matter.
+  LocateParams params;
+  params.seed = seed;
+  CloudRGB::Ptr scene_vox = voxelize(scene, params.leaf);
+  ObjectSpec obj;
+  obj.name = which == 0 ? "cube" : "cylinder";
+  obj.shapes = shapes;
+  const LocateResult r = locateObject(*scene_vox, obj, viewpoint, params);
+  ASSERT_EQ(r.status, LocateResult::FOUND) << r.message << " (seed " << seed << ")";
+  const double pos_mm = (r.pose.translation() - T.translation()).norm() * 1000;
+  const double ang = angleModulo(T.linear(), r.pose.linear(), findSymmetries(shapes));
+  EXPECT_LT(pos_mm, 2.0) << "seed " << seed;
+  EXPECT_LT(ang, 2.0) << "seed " << seed;
+  EXPECT_GT(r.inlier_ratio, 0.8);
+}
+
+INSTANTIATE_TEST_SUITE_P(CubeAndCylinder, Alignment, ::testing::Values(0, 1));
+
+TEST(Locate, StatusWithoutAPose) {
+  ObjectSpec obj;
+  obj.name = "cube";
+  obj.shapes = {box(0.05, 0.05, 0.05)};
+  LocateParams params;
+  EXPECT_EQ(locateObject(CloudRGB(), obj, Eigen::Vector3d::Zero(), params).status,
+            LocateResult::NOT_FOUND);
+  // A 30 cm long bar of the colour is no 5 cm cube.
+  CloudRGB bar;
+  for (int i = 0; i < 300; ++i) {
+    PointRGB p;
+    p.x = i * 0.001f;
+    p.y = p.z = 0.0f;
+    bar.push_back(p);
+  }
+  const LocateResult r = locateObject(bar, obj, Eigen::Vector3d(0, 0, 1), params);
+  EXPECT_EQ(r.status, LocateResult::NOT_FOUND);
+  EXPECT_NE(r.message.find("none of the size"), std::string::npos);
+}
+
+TEST(Filters, RobotPrimitivesAndTable) {
+  Primitive link;
+  link.type = Shape::CYLINDER;
+  link.radius = 0.05;
+  link.length = 0.2;
+  link.pose.translation() = Eigen::Vector3d(0, 0, 0.5);
+  EXPECT_TRUE(insidePrimitive(link, Eigen::Vector3d(0.06, 0, 0.5), 0.02));
+  EXPECT_FALSE(insidePrimitive(link, Eigen::Vector3d(0.08, 0, 0.5), 0.02));
+  CloudRGB c;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0.0, 0.002);
+  std::uniform_real_distribution<double> u(-0.9, 0.9);
+  for (int i = 0; i < 2000; ++i) {
+    PointRGB p;
+    p.x = u(rng);
+    p.y = u(rng);
+    p.z = n(rng);
+    c.push_back(p);
+  }
+  PointRGB top;
+  top.x = 0.3;
+  top.y = 0.1;
+  top.z = 0.05;
+  c.push_back(top);
+  PointRGB on_link;
+  on_link.x = 0.0;
+  on_link.y = 0.0;
+  on_link.z = 0.45;
+  c.push_back(on_link);
+  CloudRGB::Ptr free = removeInside(c, {link}, 0.02);
+  EXPECT_EQ(free->size(), c.size() - 1);
+  const TablePlane plane = fitTablePlane(*free, 2.0, 2.0, 0.05, 0.004, 100, 0.06);
+  EXPECT_TRUE(plane.fitted);
+  CloudRGB above, table;
+  splitTable(*free, plane, 0.01, 2.0, 2.0, &above, &table);
+  ASSERT_EQ(above.size(), 1u);
+  EXPECT_FLOAT_EQ(above[0].z, 0.05f);
+}
+
+TEST(Map, RaysClearHitsOccupyBoxClears) {
+  MapConfig cfg;
+  cfg.resolution = 0.01;
+  OccupancyMap map(cfg);
+  // Never observed: unknown; below the table: occupied.
+  EXPECT_EQ(map.cellAt({0.2, 0.2, 0.3}), OccupancyMap::UNKNOWN);
+  EXPECT_EQ(map.cellAt({0.2, 0.2, -0.02}), OccupancyMap::OCCUPIED);
+  const Eigen::Vector3d origin(0.0, 0.0, 1.0);
+  std::vector<Eigen::Vector3d> hits, table;
+  for (double x = 0.3; x < 0.36; x += 0.005)
+    for (double y = 0.3; y < 0.36; y += 0.005) hits.emplace_back(x, y, 0.055);
+  for (double x = -0.2; x < 0.2; x += 0.005) table.emplace_back(x, 0.005, 0.0);
+  for (int i = 0; i < 3; ++i) map.insert(hits, table, origin);
+  EXPECT_EQ(map.cellAt({0.325, 0.325, 0.055}), OccupancyMap::OCCUPIED);
+  EXPECT_EQ(map.cellAt({0.16, 0.16, 0.5}), OccupancyMap::FREE);           // on a ray to the box
+  EXPECT_EQ(map.cellAt({0.005, 0.005, 0.005}), OccupancyMap::FREE);       // just above the table
+  EXPECT_EQ(map.cellAt({0.005, 0.005, -0.005}), OccupancyMap::OCCUPIED);  // the table itself
+  EXPECT_EQ(map.cellAt({-0.5, 0.5, 0.5}), OccupancyMap::UNKNOWN);
+
+  Eigen::Vector3d grid_origin;
+  std::array<uint32_t, 3> dims;
+  std::vector<uint8_t> data;
+  map.toVoxelGrid(&grid_origin, &dims, &data);
+  EXPECT_EQ(dims[0], 220u);
+  EXPECT_EQ(dims[2], 155u);
+  auto at = [&](double x, double y, double z) {
+    const size_t ix = static_cast<size_t>((x - grid_origin.x()) / 0.01);
+    const size_t iy = static_cast<size_t>((y - grid_origin.y()) / 0.01);
+    const size_t iz = static_cast<size_t>((z - grid_origin.z()) / 0.01);
+    return data[ix + dims[0] * (iy + dims[1] * iz)];
+  };
+  EXPECT_EQ(at(0.325, 0.325, 0.055), OccupancyMap::OCCUPIED);
+  EXPECT_EQ(at(0.16, 0.16, 0.5), OccupancyMap::FREE);
+  EXPECT_EQ(at(-0.5, 0.5, 0.5), OccupancyMap::UNKNOWN);
+  EXPECT_EQ(at(0.5, -0.5, -0.03), OccupancyMap::OCCUPIED);
+
+  Eigen::Isometry3d box = Eigen::Isometry3d::Identity();
+  box.translation() = Eigen::Vector3d(0.33, 0.33, 0.05);
+  EXPECT_GT(map.clearBox(box, Eigen::Vector3d(0.1, 0.1, 0.1)), 0u);
+  EXPECT_EQ(map.cellAt({0.325, 0.325, 0.055}), OccupancyMap::FREE);
+  EXPECT_EQ(map.cellAt({0.325, 0.325, -0.005}), OccupancyMap::OCCUPIED);  // table kept
+  EXPECT_FALSE(map.binaryData().empty());
+  map.reset();
+  EXPECT_EQ(map.cellAt({0.16, 0.16, 0.5}), OccupancyMap::UNKNOWN);
+}
