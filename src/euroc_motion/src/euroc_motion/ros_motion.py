@@ -1,0 +1,592 @@
+"""The ROS layer of euroc_motion_node: topics, action servers, services, execution.
+
+Callbacks only store the latest message under a lock; the action callbacks (one thread
+each, actionlib's) copy out what they need. One motion executes at a time (a lock).
+move_along_joint_path blocks until the motion ends, so it runs in a worker thread while
+the action thread watches for a cancel (then it asks the observer to stop now).
+"""
+
+from __future__ import annotations
+
+import re
+import threading
+import time
+
+import actionlib
+import numpy as np
+import rospy
+from std_msgs.msg import String
+
+from euroc_c2_msgs.msg import CartesianLimits, Configuration, Limits, Telemetry
+from euroc_c2_msgs.srv import GetTimingAlongJointPath, MoveAlongJointPath
+from euroc_common.conversions import voxelgrid_to_numpy
+from euroc_description import robot
+from euroc_description.description import TaskDescription
+from euroc_description.errors import DescriptionError
+from euroc_description.poses import msg_to_matrix
+from euroc_msgs.msg import (
+    GripState,
+    MoveLinearAction,
+    MoveLinearFeedback,
+    MoveLinearResult,
+    MoveToJointsAction,
+    MoveToJointsFeedback,
+    MoveToJointsResult,
+    MoveToPoseAction,
+    MoveToPoseFeedback,
+    MoveToPoseResult,
+    ObserverEvent,
+    VoxelGrid,
+)
+from euroc_msgs.srv import (
+    ArmStopConditions,
+    ArmStopConditionsRequest,
+    CheckReachability,
+    CheckReachabilityResponse,
+    ComputeIK,
+    ComputeIKResponse,
+    StopNow,
+)
+
+from . import planning
+from .core import MotionCore
+from .errors import MotionError
+from .kinematics import GROUPS, PLAN_JOINTS
+
+IFACE = "/euroc_interface_node"
+R = MoveToPoseResult  # the status constants (equal in all three results)
+STATUS = {
+    planning.SUCCEEDED: R.SUCCEEDED,
+    "NO_IK": R.NO_IK,
+    planning.START_IN_COLLISION: R.START_IN_COLLISION,
+    planning.GOAL_IN_COLLISION: R.GOAL_IN_COLLISION,
+    planning.NO_PLAN: R.NO_PLAN,
+    planning.INVALID_REQUEST: R.INVALID_REQUEST,
+}
+_STOP_RE = re.compile(r"stop_condition\s*(\d+)")
+
+
+class Failure(Exception):
+    """An expected failure on the way to a motion: carries the result status."""
+
+    def __init__(self, status: int, message: str):
+        super().__init__(message)
+        self.status = status
+        self.message = message
+
+
+class MotionNode:
+    def __init__(self):
+        self.log = "euroc_motion"
+        p = rospy.get_param
+        self.params = dict(
+            margin=float(p("~clearance_margin", 0.015)),
+            self_margin=float(p("~self_margin", 0.005)),
+            via_delta=float(p("~via_delta", 0.01)),
+            plan_delta=float(p("~plan_delta", 0.02)),
+            seed=int(p("~seed", 0)),
+        )
+        self.default_planner = str(p("~planner", "RRTConnect"))
+        self.default_budget = float(p("~planning_time", 5.0))
+        self.max_wall = float(p("~max_wall_planning_time", 10.0))
+        self.require_observer = bool(p("~require_observer", False))
+        self.require_map = bool(p("~require_map", True))
+        self.execution_timeout = float(p("~execution_timeout", 120.0))
+        self._lock = threading.Lock()
+        self._motion_lock = threading.Lock()
+        self._core_lock = threading.RLock()  # the core is used by one thread at a time
+        self._description_yaml: str | None = None
+        self._core: MotionCore | None = None
+        self._core_yaml: str | None = None
+        self._map = None  # (grid, origin, resolution, stamp)
+        self._map_applied = None
+        self._grip: GripState | None = None
+        self._grip_applied = None
+        self._q12: np.ndarray | None = None
+        self._events: list[ObserverEvent] = []
+        self._warned_observer = False
+
+        rospy.Subscriber("/euroc/description", String, self._on_description, queue_size=1)
+        rospy.Subscriber(f"{IFACE}/telemetry", Telemetry, self._on_telemetry, queue_size=1)
+        rospy.Subscriber("/euroc_vision/voxels", VoxelGrid, self._on_voxels, queue_size=1)
+        rospy.Subscriber("/euroc_observer/grip", GripState, self._on_grip, queue_size=1)
+        rospy.Subscriber("/euroc_observer/events", ObserverEvent, self._on_event, queue_size=20)
+        self.servers = {}
+        for name, action, feedback, result in (
+            ("move_to_pose", MoveToPoseAction, MoveToPoseFeedback, MoveToPoseResult),
+            ("move_to_joints", MoveToJointsAction, MoveToJointsFeedback, MoveToJointsResult),
+            ("move_linear", MoveLinearAction, MoveLinearFeedback, MoveLinearResult),
+        ):
+            server = actionlib.SimpleActionServer(
+                f"~{name}",
+                action,
+                execute_cb=lambda goal, n=name, f=feedback, r=result: self._execute(n, goal, f, r),
+                auto_start=False,
+            )
+            self.servers[name] = server
+        rospy.Service("~compute_ik", ComputeIK, self._compute_ik)
+        rospy.Service("~check_reachability", CheckReachability, self._check_reachability)
+        for s in self.servers.values():
+            s.start()
+        rospy.loginfo("[%s] ready (planner %s)", self.log, self.default_planner)
+
+    # --- callbacks (store only) ----------------------------------------------------------
+    def _on_description(self, msg):
+        with self._lock:
+            self._description_yaml = msg.data
+
+    def _on_telemetry(self, msg):
+        try:
+            names = list(msg.joint_names)
+            pos = np.array([msg.measured.position[names.index(j)] for j in robot.JOINT_NAMES])
+        except (ValueError, IndexError):
+            rospy.logwarn_throttle(10.0, f"[{self.log}] telemetry without the 12 joints")
+            return
+        with self._lock:
+            self._q12 = pos
+
+    def _on_voxels(self, msg):
+        try:
+            grid, origin, resolution = voxelgrid_to_numpy(msg)
+        except Exception as exc:  # noqa: BLE001 (a bad message must not kill the node)
+            rospy.logwarn(f"[{self.log}] voxel grid refused: {exc}")
+            return
+        with self._lock:
+            self._map = (grid, origin, resolution, msg.header.stamp)
+
+    def _on_grip(self, msg):
+        with self._lock:
+            self._grip = msg
+
+    def _on_event(self, msg):
+        with self._lock:
+            self._events = (self._events + [msg])[-50:]
+
+    # --- state -------------------------------------------------------------------------
+    def _current(self) -> tuple[MotionCore, np.ndarray]:
+        """The core (rebuilt when the description changed, updated with the latest map and
+        grip) and the current q9; raises Failure when something is missing."""
+        with self._lock:
+            yaml_text, grid, grip, q12 = self._description_yaml, self._map, self._grip, self._q12
+        if yaml_text is None:
+            raise Failure(R.INVALID_REQUEST, "no task description on /euroc/description yet")
+        if q12 is None:
+            raise Failure(R.INVALID_REQUEST, "no telemetry yet")
+        if self._core is None or yaml_text != self._core_yaml:
+            try:
+                desc = TaskDescription.from_yaml(yaml_text, "/euroc/description")
+            except DescriptionError as exc:
+                raise Failure(R.INVALID_REQUEST, f"bad description: {exc}") from None
+            self._core = MotionCore(desc, **self.params)
+            self._core_yaml = yaml_text
+            self._map_applied = None
+            self._grip_applied = None
+        core = self._core
+        if grid is None and self.require_map:
+            raise Failure(R.INVALID_REQUEST, "no map on /euroc_vision/voxels yet")
+        if grid is not None and grid is not self._map_applied:
+            t0 = time.perf_counter()
+            core.set_map(grid[0], grid[1], grid[2])
+            self._map_applied = grid
+            rospy.loginfo(
+                "[%s] map %s at %.3f m: distance field in %.2f s",
+                self.log,
+                grid[0].shape,
+                grid[2],
+                time.perf_counter() - t0,
+            )
+        if grip is not self._grip_applied:
+            self._apply_grip(core, grip)
+            self._grip_applied = grip
+        core.set_gripper_opening(float(q12[robot.JOINT_INDEX[robot.GRIPPER_JOINT]]))
+        return core, q12[:9].copy()
+
+    def _apply_grip(self, core, grip):
+        if grip is None or grip.state != GripState.GRIPPED:
+            core.checker.set_held_object(None)
+            return
+        obj = core.description.objects.get(grip.object_name)
+        if obj is None:
+            rospy.logwarn(f"[{self.log}] gripped object {grip.object_name!r} not described")
+            core.checker.set_held_object(None)
+            return
+        core.checker.set_held_object(obj.shapes, msg_to_matrix(grip.object_in_tcp))
+        rospy.loginfo("[%s] holding %s", self.log, grip.object_name)
+
+    def _target_matrix(self, core, q9, pose_stamped) -> np.ndarray:
+        T = msg_to_matrix(pose_stamped.pose)
+        if not np.all(np.isfinite(T)):
+            raise Failure(R.INVALID_REQUEST, "target pose is not finite")
+        frame = pose_stamped.header.frame_id.lstrip("/")
+        if frame in ("", "world"):
+            return T
+        if frame == "lwr_base":
+            return core.kin.lwr_base(q9) @ T
+        raise Failure(R.INVALID_REQUEST, f"unknown frame {frame!r} (world or lwr_base)")
+
+    # --- actions -----------------------------------------------------------------------
+    def _execute(self, name, goal, feedback_cls, result_cls):
+        server = self.servers[name]
+        result = result_cls()
+        result.condition_index = -1
+        t0 = time.perf_counter()
+
+        def feedback(phase, progress):
+            server.publish_feedback(feedback_cls(phase=phase, progress=float(progress)))
+
+        if not self._motion_lock.acquire(timeout=1.0):
+            result.status, result.message = R.INVALID_REQUEST, "another motion is running"
+            server.set_aborted(result, result.message)
+            return
+        try:
+            feedback("planning", 0.0)
+            with self._core_lock:
+                core, q9 = self._current()
+                self._set_touch(core, goal)
+                try:
+                    paths = self._plan(name, core, q9, goal, server)
+                finally:
+                    core.checker.set_allowed_touch(None)
+            result.planning_time = time.perf_counter() - t0
+            for k, path in enumerate(paths):
+                if server.is_preempt_requested():
+                    raise Failure(R.CANCELLED, "cancelled before execution")
+                self._run(core, path, goal, server, feedback, result, k, len(paths))
+            result.status = R.SUCCEEDED
+        except Failure as f:
+            result.status, result.message = f.status, f.message
+        except MotionError as exc:
+            result.status, result.message = R.INVALID_REQUEST, str(exc)
+        except Exception as exc:  # noqa: BLE001 (a result, never a dead server)
+            rospy.logerr(f"[{self.log}] {name}: {exc!r}")
+            result.status, result.message = R.INVALID_REQUEST, f"internal error: {exc!r}"
+        finally:
+            self._motion_lock.release()
+        with self._lock:
+            q12 = self._q12
+        if q12 is not None:
+            result.final_configuration = [float(v) for v in q12[:9]]
+        if result.planning_time == 0.0:
+            result.planning_time = time.perf_counter() - t0
+        if result.status == R.SUCCEEDED:
+            server.set_succeeded(result, result.message)
+        elif result.status == R.CANCELLED:
+            server.set_preempted(result, result.message)
+        else:
+            rospy.logwarn("[%s] %s failed: %s", self.log, name, result.message)
+            server.set_aborted(result, result.message)
+
+    def _set_touch(self, core, goal):
+        lo = np.array(
+            [goal.allowed_touch_min.x, goal.allowed_touch_min.y, goal.allowed_touch_min.z]
+        )
+        hi = np.array(
+            [goal.allowed_touch_max.x, goal.allowed_touch_max.y, goal.allowed_touch_max.z]
+        )
+        if np.any(lo != 0) or np.any(hi != 0):
+            if np.any(hi < lo):
+                raise Failure(R.INVALID_REQUEST, "allowed_touch_max below allowed_touch_min")
+            core.checker.set_allowed_touch(lo, hi)
+        else:
+            core.checker.set_allowed_touch(None)
+
+    def _budget(self, goal, server):
+        budget = goal.planning_time if goal.planning_time > 0 else self.default_budget
+        sim_start = rospy.get_time()
+
+        def should_stop():
+            return server.is_preempt_requested() or rospy.get_time() - sim_start > budget
+
+        return min(budget, self.max_wall), should_stop
+
+    def _plan(self, name, core, q9, goal, server) -> list[np.ndarray]:
+        planner = goal.planner or self.default_planner
+        wall, should_stop = self._budget(goal, server)
+        if name == "move_linear":
+            group = goal.group or "arm"
+            T = self._target_matrix(core, q9, goal.target)
+            line = core.straight_line(q9, T, group)
+            if line.status != planning.SUCCEEDED:
+                raise Failure(STATUS.get(line.status, R.NO_PLAN), line.message)
+            return [line.path]
+        if name == "move_to_joints":
+            target, group = self._joint_goal(core, q9, goal)
+            res = core.plan_to_joints(q9, target, group, planner, wall, should_stop)
+            return [self._checked(res, server)]
+        group = goal.group or "all"
+        T = self._target_matrix(core, q9, goal.target)
+        if goal.via_transport and group == "all" and not core.kin.axes_locked:
+            return self._via_transport(core, q9, T, planner, wall, should_stop, server)
+        res = core.plan_to_pose(q9, T, group, planner, wall, should_stop)
+        return [self._checked(res, server)]
+
+    def _via_transport(self, core, q9, T, planner, wall, should_stop, server):
+        """Arm to transport, axes towards the goal, then the last leg in 9 DOF."""
+        t0 = time.perf_counter()
+        goals, why = core.goal_configurations(T, q9, "all", n=1)
+        if not goals:
+            raise Failure(R.NO_IK if "no IK" in why else R.GOAL_IN_COLLISION, why)
+        fold = core.transport_configuration(q9)
+        legs = []
+        res = core.plan_to_joints(q9, fold, "arm", planner, wall, should_stop)
+        legs.append(self._checked(res, server))
+        base = fold.copy()
+        base[:2] = goals[0][:2]
+        left = max(0.1, wall - (time.perf_counter() - t0))
+        res = core.plan_to_joints(fold, base, "axes", planner, left, should_stop)
+        legs.append(self._checked(res, server))
+        left = max(0.1, wall - (time.perf_counter() - t0))
+        res = core.plan_to_joints(base, goals[0], "all", planner, left, should_stop)
+        legs.append(self._checked(res, server))
+        return legs
+
+    def _checked(self, res, server) -> np.ndarray:
+        if server.is_preempt_requested():
+            raise Failure(R.CANCELLED, "cancelled while planning")
+        if not res.ok:
+            raise Failure(STATUS.get(res.status, R.NO_PLAN), res.message)
+        rospy.loginfo(
+            "[%s] planned %d via points (%d waypoints, length %.2f) in %.0f ms",
+            self.log,
+            len(res.path),
+            len(res.waypoints),
+            res.length,
+            res.planning_time * 1e3,
+        )
+        return res.path
+
+    def _joint_goal(self, core, q9, goal):
+        names = list(goal.joint_names)
+        if names == ["transport"] and not goal.positions:
+            return core.transport_configuration(q9), "arm"
+        if len(names) != len(goal.positions) or not names:
+            raise Failure(R.INVALID_REQUEST, "joint_names and positions must match, non-empty")
+        target = q9.copy()
+        moved = set()
+        for n, v in zip(names, goal.positions, strict=True):
+            if n not in PLAN_JOINTS:
+                raise Failure(R.INVALID_REQUEST, f"unknown joint {n!r}")
+            if not np.isfinite(v):
+                raise Failure(R.INVALID_REQUEST, f"{n}: value not finite")
+            target[PLAN_JOINTS.index(n)] = float(v)
+            moved.add(PLAN_JOINTS.index(n))
+        for g in ("axes", "arm", "all"):
+            if moved <= set(GROUPS[g]):
+                return target, g
+        return target, "all"
+
+    # --- execution ---------------------------------------------------------------------
+    def _arm_stop_conditions(self, goal):
+        name = "/euroc_observer/arm_stop_conditions"
+        try:
+            rospy.wait_for_service(name, timeout=0.2)
+        except rospy.ROSException:
+            if self.require_observer:
+                raise Failure(R.NO_OBSERVER, f"{name} not available") from None
+            if not self._warned_observer:
+                rospy.logwarn("[%s] %s absent: executing without stop conditions", self.log, name)
+                self._warned_observer = True
+            return
+        phase = goal.phase or ArmStopConditionsRequest.FREE_MOTION
+        try:
+            resp = rospy.ServiceProxy(name, ArmStopConditions)(
+                phase=phase, relaxation_level=goal.relaxation_level
+            )
+        except rospy.ServiceException as exc:
+            raise Failure(R.NO_OBSERVER, f"arm_stop_conditions failed: {exc}") from None
+        if resp.error_message:
+            raise Failure(R.NO_OBSERVER, f"arm_stop_conditions: {resp.error_message}")
+        if resp.abort_recommended:
+            raise Failure(R.NO_OBSERVER, "observer recommends to abort (relaxation exhausted)")
+
+    def _stop_now(self, reason: str):
+        name = "/euroc_observer/stop_now"
+        try:
+            rospy.wait_for_service(name, timeout=0.2)
+            rospy.ServiceProxy(name, StopNow)(reason=reason)
+        except (rospy.ROSException, rospy.ServiceException):
+            rospy.logwarn("[%s] %s absent: the motion runs to its end", self.log, name)
+
+    def _run(self, core, path, goal, server, feedback, result, leg, n_legs):
+        with self._lock:
+            q12 = self._q12
+        names = list(PLAN_JOINTS)
+        idx = list(range(9))
+        if core.kin.axes_locked:
+            names, idx = names[2:], idx[2:]
+        moving = [i for i in idx if np.ptp(path[:, i]) > 1e-9] or idx[-1:]
+        joints = [PLAN_JOINTS[i] for i in moving]
+        scale = goal.speed_scale if goal.speed_scale > 0 else 1.0
+        v, a = core.execution_limits(scale)
+        limits = [Limits(max_velocity=float(v[i]), max_acceleration=float(a[i])) for i in moving]
+        via = [Configuration(q=[float(x) for x in p[moving]]) for p in path[1:]]
+        if not via:
+            return
+        # the path must start where the robot is
+        if q12 is not None and np.max(np.abs(q12[moving] - path[0, moving])) > 0.02:
+            raise Failure(R.INVALID_REQUEST, "the robot moved away from the planned start")
+        self._arm_stop_conditions(goal)
+        expected = self._expected_duration(joints, path[0, moving], via, limits)
+        result.path = list(result.path) + [float(x) for x in path.reshape(-1)]
+        answer = {}
+
+        def worker():
+            try:
+                resp = rospy.ServiceProxy(f"{IFACE}/move_along_joint_path", MoveAlongJointPath)(
+                    joint_names=joints,
+                    path=via,
+                    joint_limits=limits,
+                    tcp_limits=CartesianLimits(),
+                )
+                answer["resp"] = resp
+            except (rospy.ServiceException, rospy.ROSException) as exc:
+                answer["error"] = str(exc)
+
+        sim0 = rospy.get_time()
+        thread = threading.Thread(target=worker, daemon=True)
+        thread.start()
+        cancelled = False
+        while thread.is_alive():
+            thread.join(0.05)
+            elapsed = rospy.get_time() - sim0
+            if expected > 0:
+                feedback("executing", (leg + min(1.0, elapsed / expected)) / n_legs)
+            if server.is_preempt_requested() and not cancelled:
+                cancelled = True
+                self._stop_now("cancelled by euroc_motion")
+            if elapsed > self.execution_timeout and not cancelled:
+                cancelled = True
+                self._stop_now("execution timeout")
+        result.execution_time += rospy.get_time() - sim0
+        if "error" in answer:
+            raise Failure(R.REJECTED_BY_SIMULATOR, answer["error"])
+        resp = answer["resp"]
+        result.stop_reason = resp.stop_reason
+        if resp.error_message:
+            raise Failure(R.REJECTED_BY_SIMULATOR, resp.error_message)
+        if "path finished" in resp.stop_reason and not cancelled:
+            return
+        m = _STOP_RE.search(resp.stop_reason)
+        if cancelled:
+            raise Failure(R.CANCELLED, f"cancelled ({resp.stop_reason})")
+        if m:
+            i = int(m.group(1))
+            result.condition_index = i
+            result.condition_meaning = self._meaning(i)
+            raise Failure(
+                R.STOPPED_BY_CONDITION,
+                f"stop_condition {i}: {result.condition_meaning or 'meaning unknown'}",
+            )
+        if "path finished" in resp.stop_reason:
+            return
+        raise Failure(R.REJECTED_BY_SIMULATOR, resp.stop_reason)
+
+    def _meaning(self, index: int) -> str:
+        deadline = time.monotonic() + 0.5
+        while time.monotonic() < deadline:
+            with self._lock:
+                events = list(self._events)
+            for e in reversed(events):
+                if e.condition_index == index:
+                    return e.meaning
+            time.sleep(0.05)
+        return ""
+
+    def _expected_duration(self, joints, start, via, limits) -> float:
+        try:
+            rospy.wait_for_service(f"{IFACE}/get_timing_along_joint_path", timeout=1.0)
+            resp = rospy.ServiceProxy(
+                f"{IFACE}/get_timing_along_joint_path", GetTimingAlongJointPath
+            )(
+                joint_names=joints,
+                start_pose=Configuration(q=[float(x) for x in start]),
+                path=via,
+                joint_limits=limits,
+                tcp_limits=CartesianLimits(),
+            )
+        except (rospy.ROSException, rospy.ServiceException):
+            return 0.0
+        if resp.error_message or not resp.time_at_via_point:
+            return 0.0
+        return resp.time_at_via_point[-1].to_sec()
+
+    # --- services ----------------------------------------------------------------------
+    def _seed(self, q9, seed):
+        if len(seed) == 0:
+            return q9
+        if len(seed) != 9 or not np.all(np.isfinite(seed)):
+            raise Failure(R.INVALID_REQUEST, "seed needs 9 finite values (or none)")
+        return np.array(seed, dtype=float)
+
+    def _compute_ik(self, req):
+        resp = ComputeIKResponse(joint_names=list(PLAN_JOINTS))
+        try:
+            with self._core_lock:
+                core, q9 = self._current()
+                seed = self._seed(q9, req.seed)
+                T = self._target_matrix(core, seed, req.target)
+                n = max(1, int(req.n_solutions))
+                group = req.group or "all"
+                if req.check_collision:
+                    sols, why = core.goal_configurations(T, seed, group, n=n)
+                else:
+                    sols = core.kin.ik(T, seed, group, n_solutions=n, seed=core.seed, restarts=48)
+                    why = "" if sols else "no IK solution within the joint limits"
+            resp.solutions = [float(x) for s in sols for x in s]
+            resp.n_solutions = len(sols)
+            resp.reason = why
+        except Failure as f:
+            resp.error_message = f.message
+        except MotionError as exc:
+            resp.error_message = str(exc)
+        except Exception as exc:  # noqa: BLE001 (answer, never die)
+            rospy.logerr(f"[{self.log}] compute_ik: {exc!r}")
+            resp.error_message = f"internal error: {exc!r}"
+        return resp
+
+    def _check_reachability(self, req):
+        resp = CheckReachabilityResponse(joint_names=list(PLAN_JOINTS))
+        try:
+            with self._core_lock:
+                self._reachability(req, resp)
+        except Failure as f:
+            resp.error_message = f.message
+        except MotionError as exc:
+            resp.error_message = str(exc)
+        except Exception as exc:  # noqa: BLE001 (answer, never die)
+            rospy.logerr(f"[{self.log}] check_reachability: {exc!r}")
+            resp.error_message = f"internal error: {exc!r}"
+        return resp
+
+    def _reachability(self, req, resp):
+        core, q9 = self._current()
+        seed = self._seed(q9, req.seed)
+        frame = req.header.frame_id.lstrip("/")
+        if frame not in ("", "world", "lwr_base"):
+            raise Failure(R.INVALID_REQUEST, f"unknown frame {frame!r} (world or lwr_base)")
+        base = core.kin.lwr_base(seed) if frame == "lwr_base" else np.eye(4)
+        Ts = []
+        for i, p in enumerate(req.poses):
+            T = msg_to_matrix(p)
+            if not np.all(np.isfinite(T)):
+                raise Failure(R.INVALID_REQUEST, f"poses[{i}] not finite")
+            Ts.append(base @ T)
+        self._set_touch(core, req)
+        try:
+            answers = core.reachability(Ts, seed, req.group or "all")
+        finally:
+            core.checker.set_allowed_touch(None)
+        for a in answers:
+            q = a.q9 if a.q9 is not None else np.zeros(9)
+            resp.reachable.append(a.reachable)
+            resp.solutions.extend([float(x) for x in q])
+            resp.reasons.append(a.reason)
+
+
+def main():
+    rospy.init_node("euroc_motion_node")
+    MotionNode()
+    rospy.spin()
+
+
+__all__ = ["MotionNode", "main"]
