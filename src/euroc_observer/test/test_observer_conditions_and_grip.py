@@ -15,8 +15,11 @@ def test_levels_relax_monotonically_up_to_ninety_percent(phase):
     previous = None
     for level in range(top + 1):
         conds = sc.phase_conditions(phase, level)
-        assert len(conds) == len(robot.ARM_JOINTS) + 1
-        for c, j in zip(conds, robot.ARM_JOINTS, strict=False):
+        has_force = phase in (sc.APPROACH, sc.GRASP, sc.PLACE)
+        assert len(conds) == len(robot.ARM_JOINTS) + int(has_force)
+        if has_force:
+            assert conds[0].condition_type == sc.TOOL_FORCE
+        for c, j in zip(conds[int(has_force) :], robot.ARM_JOINTS, strict=True):
             assert c.joint_name == j and c.operator == "|>"
             assert 0.5 * robot.TORQUE_LIMITS[j] - 1e-9 <= c.threshold
             assert c.threshold <= 0.9 * robot.TORQUE_LIMITS[j] + 1e-9
@@ -101,3 +104,16 @@ def test_loss_watcher_needs_consecutive_evidence():
     # Holding steady (the declared load compensates the weight) is not a loss.
     w3 = gc.LossWatcher(grip_width=0.05, mass=0.25, cfg=cfg)
     assert all(w3.update(0.05, 0.041, 0.1) is None for _ in range(10))
+
+
+def test_conditions_that_hold_already_are_not_watched_until_the_next_arming():
+    plain = sc.phase_conditions(sc.FREE_MOTION, 0)
+    present = [0.0] * len(plain)
+    present[1] = -120.0  # lwr_joint_2 pressing (threshold 88 Nm)
+    book = sc.ConditionBook()
+    conds = book.arm(sc.FREE_MOTION, 0, present=present)
+    assert conds[1].threshold >= 1e9 and "not watched" in conds[1].meaning
+    for c in conds[:1] + conds[2:]:
+        assert c.threshold == pytest.approx(0.9 * robot.TORQUE_LIMITS[c.joint_name])
+    assert book.explain(1)[0] == conds[1]
+    assert book.arm(sc.FREE_MOTION, 0, present=[0.0] * len(plain)) == plain

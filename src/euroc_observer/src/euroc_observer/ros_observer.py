@@ -81,7 +81,8 @@ class Observer:
         self.load_mass = 0.0
         self.moving = False
         self.segment = 0
-        self.reported_segment = -1
+        self.generation = 0  # counts armings
+        self.reported = (-1, -1)  # (generation, segment) of the last event
         self.stop_now_segment = -1
 
         self.event_pub = rospy.Publisher("/euroc_observer/events", ObserverEvent, queue_size=20)
@@ -223,18 +224,18 @@ class Observer:
             self.telemetry = t
             self.recent.append(t)
             started = moving and not self.moving
-            stopped = self.moving and not moving
             self.moving = moving
             if started:
                 self.segment += 1
             segment = self.segment
             conds = list(self.book.armed)
             phase, level = self.book.phase, self.book.level
-            reported = self.reported_segment == segment or self.stop_now_segment == segment
+            key = (self.generation, segment)
+            reported = self.reported == key or self.stop_now_segment == segment
             watcher = self.watcher
             armed_phase = self.armed_phase
             recent = list(self.recent)
-        if conds and (moving or stopped) and not reported:
+        if conds and not reported:
             best = None
             for sample in recent[-3:]:
                 vals = self._condition_values(sample, conds)
@@ -244,7 +245,7 @@ class Observer:
                         best = (i, v)
             if best is not None:
                 with self.lock:
-                    self.reported_segment = segment
+                    self.reported = key
                 self._event(best[0], conds[best[0]], phase, level, best[1])
         if watcher is not None and armed_phase in WATCH_PHASES:
             fz = self._world_force_from_telemetry(t)
@@ -286,8 +287,12 @@ class Observer:
             resp.abort_recommended = True
             return resp
         with self.send_lock:
+            with self.lock:
+                t = self.telemetry
             trial = ConditionBook()
-            conds = trial.arm(req.phase, req.relaxation_level)
+            plain = stop_conditions.phase_conditions(req.phase, req.relaxation_level)
+            present = None if t is None else self._condition_values(t, plain)
+            conds = trial.arm(req.phase, req.relaxation_level, present=present)
             try:
                 err = self._send(conds)
             except (rospy.ROSException, rospy.ServiceException) as exc:
@@ -297,8 +302,14 @@ class Observer:
                 return resp
             with self.lock:
                 self.book = trial
+                self.generation += 1
+                self.recent.clear()
                 self.armed_phase, self.level = req.phase, int(req.relaxation_level)
         resp.armed = [c.describe() for c in conds]
+        for c in conds:
+            if "not watched" in c.meaning:
+                rospy.loginfo("[observer] %s", c.describe())
+        rospy.logdebug("[observer] armed %s level %d", req.phase, req.relaxation_level)
         return resp
 
     def _stop_now(self, req):

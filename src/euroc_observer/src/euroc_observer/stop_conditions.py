@@ -1,12 +1,18 @@
 """The observer's stop conditions: per phase and relaxation level, with what each means.
 
-A phase arms one condition per arm joint (external torque, ``|>``, a fraction of the
-joint's torque limit ``robot.TORQUE_LIMITS``) and one on the tool force (magnitude of the
-force at the TCP, ``|>``, newtons). The winning team used thresholds of 50–90 % of the
-torque limits; here each phase starts at its base fraction and each relaxation level adds
-``step`` until 90 % is reached: that level is the phase's last, and asking for more
-recommends aborting (return home). The tool force threshold grows by ``force_step`` of
-its base per level.
+A phase arms, in the phases near the table first (index 0), a condition on the tool
+force, then one condition per arm joint (external torque, ``|>``, a fraction of the
+joint's torque limit ``robot.TORQUE_LIMITS``) and, in the phases near the table
+(approach, grasp, place), one on the tool force (magnitude of the force at the TCP,
+``|>``, newtons). Free motion and transport arm no tool force: the force at the TCP is
+solved from the joint torques through the Jacobian, and near the straight-up home pose
+(a singular configuration) the torque noise alone reads as kilonewtons. The winning team
+used thresholds of 50–90 % of the torque limits; here each phase starts at its base
+fraction and each relaxation level adds ``step`` until 90 % is reached: that level is
+the phase's last, and asking for more recommends aborting (return home). A threshold
+that the present value already exceeds (the arm still presses where a stop left it) is
+not watched until the next arming, so that the motion out of the contact can start. The
+tool force threshold grows by ``force_step`` of its base per level.
 
 Stop now: the armed list plus one condition that always holds (an external torque below
 1e9 Nm), so that the indices of the armed conditions keep their meaning and the extra
@@ -43,7 +49,7 @@ class ConditionError(ObserverError):
 @dataclass(frozen=True)
 class PhasePolicy:
     joint_fraction: float  # level 0: fraction of each joint's torque limit
-    tool_force: float  # level 0: N, magnitude at the TCP
+    tool_force: float | None  # level 0: N, magnitude at the TCP; None: not armed
     joint_meaning: str
     force_meaning: str
     step: float = 0.1  # fraction added per level
@@ -55,16 +61,14 @@ class PhasePolicy:
 
 
 DEFAULT_POLICIES: dict[str, PhasePolicy] = {
-    FREE_MOTION: PhasePolicy(0.5, 40.0, "collision during free motion", "collision at the gripper"),
+    FREE_MOTION: PhasePolicy(0.5, None, "collision during free motion", ""),
     APPROACH: PhasePolicy(
         0.5, 20.0, "contact of the arm on approach", "gripper touched something on approach"
     ),
     GRASP: PhasePolicy(
         0.6, 40.0, "arm pushed while grasping or lifting", "gripper pushed while grasping"
     ),
-    TRANSPORT: PhasePolicy(
-        0.5, 40.0, "collision while carrying the object", "held object or gripper hit something"
-    ),
+    TRANSPORT: PhasePolicy(0.5, None, "collision while carrying the object", ""),
     PLACE: PhasePolicy(
         0.5, 15.0, "contact of the arm while placing", "touch-down or contact while placing"
     ),
@@ -99,6 +103,18 @@ def phase_conditions(phase: str, level: int, policies=None) -> list[Condition]:
         raise ConditionError(f"phase {phase}: level {level} outside 0..{p.max_level}")
     frac = min(MAX_FRACTION, p.joint_fraction + p.step * level)
     out = []
+    if p.tool_force is not None:
+        force = p.tool_force * (1.0 + p.force_step * level)
+        out.append(
+            Condition(
+                TOOL_FORCE,
+                "",
+                "|>",
+                force,
+                (0.0, 0.0, 0.0),
+                f"{p.force_meaning} (tool force above {force:.0f} N; {phase}, level {level})",
+            )
+        )
     for j in robot.ARM_JOINTS:
         limit = robot.TORQUE_LIMITS[j]
         out.append(
@@ -112,17 +128,49 @@ def phase_conditions(phase: str, level: int, policies=None) -> list[Condition]:
                 f"{phase}, level {level})",
             )
         )
-    force = p.tool_force * (1.0 + p.force_step * level)
-    out.append(
-        Condition(
-            TOOL_FORCE,
-            "",
-            "|>",
-            force,
-            (0.0, 0.0, 0.0),
-            f"{p.force_meaning} (tool force above {force:.0f} N; {phase}, level {level})",
-        )
-    )
+    return out
+
+
+def above_present(conditions, values):
+    """Conditions that do not hold already. When the arm still presses where a stop left
+    it (some present value above its threshold; the motor may even saturate, and the
+    other joints' external torques swing as the contact unloads), every joint threshold is
+    raised to ``MAX_FRACTION`` of its limit and the conditions that hold are not watched
+    until the next arming (threshold 1e9, so that the indices keep their meaning)."""
+    conditions = list(conditions)
+    holding = [
+        c.operator == "|>" and math.isfinite(v) and abs(v) >= c.threshold
+        for c, v in zip(conditions, values, strict=True)
+    ]
+    if not any(holding):
+        return conditions
+    out = []
+    for c, v, h in zip(conditions, values, holding, strict=True):
+        if h:
+            out.append(
+                Condition(
+                    c.condition_type,
+                    c.joint_name,
+                    c.operator,
+                    ALWAYS_THRESHOLD,
+                    c.direction,
+                    f"{c.meaning}; not watched: {abs(v):.3g} present at arming",
+                )
+            )
+        elif c.condition_type == JOINT_TORQUE:
+            t = max(c.threshold, MAX_FRACTION * robot.TORQUE_LIMITS[c.joint_name])
+            out.append(
+                Condition(
+                    c.condition_type,
+                    c.joint_name,
+                    c.operator,
+                    t,
+                    c.direction,
+                    f"{c.meaning}; at {MAX_FRACTION * 100:.0f} %: contact at arming",
+                )
+            )
+        else:
+            out.append(c)
     return out
 
 
@@ -174,8 +222,12 @@ class ConditionBook:
         self.stop_now_index: int | None = None
         self.stop_now_reason = ""
 
-    def arm(self, phase: str, level: int, policies=None) -> list[Condition]:
+    def arm(self, phase: str, level: int, policies=None, present=None) -> list[Condition]:
+        """Arm a phase; ``present`` (one value per condition, or None) raises thresholds
+        that the present values already exceed (see `above_present`)."""
         conds = phase_conditions(phase, level, policies)
+        if present is not None:
+            conds = above_present(conds, present)
         self.phase, self.level, self.armed = phase, int(level), conds
         self.stop_now_index = None
         return conds
