@@ -13,6 +13,7 @@ import sys
 
 BENCHMARKS = {
     "sim": "euroc_eval.bench_sim",
+    "planning": "euroc_eval.bench_planning",
     "scenes": "euroc_eval.harness",
 }
 # Run only by name (not by a bare `python -m euroc_eval.bench`): the scene runs take long.

@@ -254,11 +254,31 @@ class CollisionChecker:
         self.static_a = np.array(a).reshape(-1, 3)
         self.static_b = np.array(b).reshape(-1, 3)
         self.static_radii = np.array(r)
+        if len(r):
+            rr = self.static_radii[:, None]
+            ends = np.vstack([self.static_a - rr, self.static_b - rr])
+            ends_hi = np.vstack([self.static_a + rr, self.static_b + rr])
+            self._static_lo, self._static_hi = ends.min(axis=0), ends_hi.max(axis=0)
 
     def _static_distance(self, P) -> np.ndarray:
         """Gap (N,S) between sphere centres P (N,S,3) and the nearest static capsule
         surface (sphere radii not subtracted)."""
         flat = P.reshape(-1, 3)
+        best = np.full(flat.shape[0], np.inf)
+        # far from the bounding box of every capsule: the distance to the box bounds it
+        gap = np.linalg.norm(
+            np.maximum(np.maximum(self._static_lo - flat, flat - self._static_hi), 0.0), axis=1
+        )
+        best = np.minimum(best, np.where(gap > 0.3, gap, np.inf))
+        idx_near = np.flatnonzero(gap <= 0.3)
+        if idx_near.size == 0:
+            return best.reshape(P.shape[:2])
+        sub = flat[idx_near]
+        sub_best = self._capsule_distance(sub)
+        best[idx_near] = sub_best
+        return best.reshape(P.shape[:2])
+
+    def _capsule_distance(self, flat) -> np.ndarray:
         best = np.full(flat.shape[0], np.inf)
         for a, b, r in zip(self.static_a, self.static_b, self.static_radii, strict=True):
             ab = b - a
@@ -275,7 +295,7 @@ class CollisionChecker:
             t = np.clip(((q - a) @ ab) / L2, 0.0, 1.0) if L2 > 0 else np.zeros(near.size)
             exact = np.linalg.norm(q - (a + t[:, None] * ab), axis=1) - r
             best[near] = np.minimum(best[near], exact)
-        return best.reshape(P.shape[:2])
+        return best
 
     def _adjacent(self) -> set[tuple[str, str]]:
         """Link pairs next to each other in the tree (skipping frames without spheres)."""
@@ -492,13 +512,21 @@ class CollisionChecker:
         move = float(np.sum(np.abs(np.asarray(qb) - np.asarray(qa)) * self.lever_arms()))
         return max(1, math.ceil(move / delta))
 
-    def check_motion(self, qa, qb, delta: float = 0.005) -> bool:
+    def check_motion(self, qa, qb, delta: float = 0.005, include_start: bool = True) -> bool:
         """The straight joint-space segment, sampled so that no sphere moves more than
-        delta between samples (both ends included)."""
+        delta between samples; a coarse subset of the samples first (invalid motions are
+        found early), then the rest."""
         n = self.motion_steps(qa, qb, delta)
-        t = np.linspace(0.0, 1.0, n + 1)[:, None]
-        Q = np.asarray(qa)[None] * (1 - t) + np.asarray(qb)[None] * t
-        return bool(np.all(self.check(Q)))
+        t = np.linspace(0.0, 1.0, n + 1)
+        if not include_start:
+            t = t[1:]
+        Q = np.asarray(qa)[None] * (1 - t[:, None]) + np.asarray(qb)[None] * t[:, None]
+        stride = max(1, Q.shape[0] // 8)
+        first = np.arange(Q.shape[0] - 1, -1, -stride)
+        if not np.all(self.check(Q[first])):
+            return False
+        rest = np.setdiff1d(np.arange(Q.shape[0]), first)
+        return bool(rest.size == 0 or np.all(self.check(Q[rest])))
 
     def first_invalid(self, Q) -> int:
         """Index of the first invalid configuration of Q, or -1."""

@@ -115,12 +115,14 @@ class Planner:
         seed: int = 0,
         plan_delta: float = 0.02,
         via_delta: float = 0.01,
+        planner_range: float = 0.0,
     ):
         self.checker = checker
         self.kin = checker.kin
         self.seed = int(seed)
         self.plan_delta = float(plan_delta)
         self.via_delta = float(via_delta)
+        self.planner_range = float(planner_range)  # rad (joint-space step; 0 = OMPL's)
         seed_ompl(self.seed)
         self._queries = 0
 
@@ -258,6 +260,8 @@ class Planner:
             g[k] = float(goal[j])
         pdef.setStartAndGoalStates(s, g)
         planner = make_planner(planner_name, si)
+        if self.planner_range > 0 and hasattr(planner, "setRange"):
+            planner.setRange(self.planner_range)
         planner.setProblemDefinition(pdef)
         planner.setup()
         status = planner.solve(ob.PlannerTerminationCondition(stop))
@@ -309,9 +313,7 @@ class Planner:
         return np.array(keep)
 
     def _segment_ok(self, qa, qb, lever) -> bool:
-        n = max(1, math.ceil(float(np.sum(np.abs(qb - qa) * lever)) / self.plan_delta))
-        t = np.linspace(0.0, 1.0, n + 1)[:, None]
-        return bool(np.all(self.checker.check(qa * (1 - t) + qb * t)))
+        return self.checker.check_motion(qa, qb, self.plan_delta)
 
 
 def _make_validator_class():
@@ -328,10 +330,9 @@ def _make_validator_class():
             self.lever = checker.lever_arms()
 
         def checkMotion(self, s1, s2, *rest):  # noqa: N802 (OMPL's name)
-            qa, qb = self.full(s1), self.full(s2)
-            n = max(1, math.ceil(float(np.sum(np.abs(qb - qa) * self.lever)) / self.delta))
-            t = np.linspace(0.0, 1.0, n + 1)[1:, None]
-            return bool(np.all(self.checker.check(qa * (1 - t) + qb * t)))
+            return self.checker.check_motion(
+                self.full(s1), self.full(s2), self.delta, include_start=False
+            )
 
     return _BatchMotionValidator
 

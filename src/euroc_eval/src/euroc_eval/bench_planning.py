@@ -1,0 +1,470 @@
+"""Planning benchmark: euroc_motion's planners against plain OMPL over pybullet checks.
+
+For each scene (task 3 and task 4 maps), seeded queries in 9 DOF: a chain of TCP goals
+above the table (gripper down), each solved by euroc_motion's collision-free IK, and
+planned from the previous goal. Planners RRTConnect, LBKPIECE1 and BKPIECE1 of
+euroc_motion (sphere model + distance field over a VoxelGrid built from the true
+obstacles and objects, since vision may not publish one yet) run side by side with the
+baseline: plain OMPL RRTConnect with its default motion checks (resolution 0.005 of the
+space) over pybullet collision checks of the true geometry, simplified by OMPL.
+
+Per planner: success, planning time (median, p95; simplification and dense re-check
+included), joint-space path length, collision checks per second, penetration of the
+executed curve (the host's trajectory law sampled at <= 1 mm of motion, checked in
+pybullet against the true obstacles, the table and the true robot base from the
+evaluation service), the executed duration from get_timing_along_joint_path against
+time-optimal references of the same path, and for RRTConnect the real execution
+(collisions in the host's log).
+
+    python -m euroc_eval.bench planning [--queries 10] [--quick] [--no-write]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import tempfile
+import time
+
+import numpy as np
+import yaml
+
+from euroc_eval.report import machine, table, write_section
+
+SCENES = ("task3_v1", "task4_v1_2", "task4_v2_1")
+PLANNERS = ("RRTConnect", "LBKPIECE1", "BKPIECE1")
+BUDGET = 2.0
+BASELINE_BUDGET = 10.0
+DOWN = np.diag([1.0, -1.0, -1.0])
+
+
+# --- the truth -------------------------------------------------------------------------
+def true_boxes(world_state: dict) -> list[tuple[np.ndarray, np.ndarray]]:
+    from euroc_description.poses import pose_to_matrix
+
+    out = []
+    for group in ("obstacles", "objects"):
+        for body in (world_state.get(group) or {}).values():
+            T = pose_to_matrix(body["pose"])
+            for s in body["shape"]:
+                M = T @ pose_to_matrix(s.get("pose", [0.0] * 6))
+                if s["type"] == "box":
+                    out.append((M, np.asarray(s["size"], dtype=float)))
+                else:
+                    r, h = float(s["radius"]), float(s["length"])
+                    out.append((M, np.array([2 * r, 2 * r, h])))
+    return out
+
+
+class PybulletWorld:
+    """The robot (URDF of the description, at the true base) and the true boxes and
+    table in a DIRECT client: the baseline's checker and the penetration re-check."""
+
+    def __init__(self, description, boxes, T_base_correction=None):
+        import pybullet as pb
+
+        from euroc_description.poses import matrix_to_position_quaternion
+        from euroc_description.urdf import generate_urdf
+
+        self.pb = pb
+        self.cid = pb.connect(pb.DIRECT)
+        fd, path = tempfile.mkstemp(suffix=".urdf")
+        with os.fdopen(fd, "w") as f:
+            f.write(generate_urdf(description))
+        C = np.eye(4) if T_base_correction is None else T_base_correction
+        p, q = matrix_to_position_quaternion(C)
+        self.robot = pb.loadURDF(
+            path, p.tolist(), q.tolist(), useFixedBase=True, physicsClientId=self.cid
+        )
+        os.unlink(path)
+        self.index = {}
+        for j in range(pb.getNumJoints(self.robot, physicsClientId=self.cid)):
+            info = pb.getJointInfo(self.robot, j, physicsClientId=self.cid)
+            self.index[info[1].decode()] = j
+            self.index["link:" + info[12].decode()] = j
+        self.joints = [
+            self.index[n] for n in ("axis_x", "axis_y", *[f"lwr_joint_{i}" for i in range(1, 8)])
+        ]
+        for n in ("gripper_finger_left_joint", "gripper_finger_right_joint"):
+            if n in self.index:
+                pb.resetJointState(self.robot, self.index[n], 0.035, physicsClientId=self.cid)
+        self.obstacles = []
+        sx, sy = description.table.size
+        for T, size in [*boxes, (_translation(0, 0, -0.375), np.array([sx, sy, 0.75]))]:
+            shape = pb.createCollisionShape(
+                pb.GEOM_BOX, halfExtents=(size / 2).tolist(), physicsClientId=self.cid
+            )
+            p, q = matrix_to_position_quaternion(T)
+            self.obstacles.append(
+                pb.createMultiBody(0, shape, -1, p.tolist(), q.tolist(), physicsClientId=self.cid)
+            )
+        self.table = self.obstacles[-1]
+        self.base_link = self.index["link:lwr_base"]
+        self.checks = 0
+
+    def penetration(self, q9) -> float:
+        """Deepest penetration (m, > 0 inside) of the robot into a box or the table."""
+        pb = self.pb
+        for j, v in zip(self.joints, q9, strict=True):
+            pb.resetJointState(self.robot, j, float(v), physicsClientId=self.cid)
+        pb.performCollisionDetection(physicsClientId=self.cid)
+        self.checks += 1
+        worst = -1.0
+        for c in pb.getContactPoints(bodyA=self.robot, physicsClientId=self.cid):
+            if c[2] == self.table and c[3] == self.base_link:
+                continue  # the arm's base stands on the table
+            worst = max(worst, -c[8])
+        return worst
+
+    def valid(self, q9) -> bool:
+        return self.penetration(q9) <= 0.0
+
+    def close(self):
+        self.pb.disconnect(self.cid)
+
+
+def _translation(x, y, z):
+    T = np.eye(4)
+    T[:3, 3] = [x, y, z]
+    return T
+
+
+# --- queries ---------------------------------------------------------------------------
+def make_queries(core, start9, n, seed):
+    """A chain of n collision-free goals (IK of seeded TCP poses, gripper down)."""
+    rng = np.random.default_rng(seed)
+    goals = []
+    prev = np.asarray(start9, dtype=float)
+    tries = 0
+    while len(goals) < n and tries < 40 * n:
+        tries += 1
+        T = np.eye(4)
+        yaw = rng.uniform(-math.pi, math.pi)
+        Rz = np.array(
+            [[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]]
+        )
+        T[:3, :3] = Rz @ DOWN
+        T[:3, 3] = [rng.uniform(-0.8, 0.8), rng.uniform(-0.8, 0.8), rng.uniform(0.08, 0.35)]
+        sols, _ = core.goal_configurations(T, prev, "all", n=1)
+        if sols:
+            goals.append(sols[0])
+            prev = sols[0]
+    starts = [np.asarray(start9, dtype=float), *goals[:-1]]
+    return list(zip(starts, goals, strict=True))
+
+
+# --- planners --------------------------------------------------------------------------
+def baseline_plan(world, kin, start, goal, budget):
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    space = ob.RealVectorStateSpace(9)
+    bounds = ob.RealVectorBounds(9)
+    for i in range(9):
+        bounds.setLow(i, float(kin.lower[i]))
+        bounds.setHigh(i, float(kin.upper[i]))
+    space.setBounds(bounds)
+    ss = og.SimpleSetup(space)
+    ss.setStateValidityChecker(lambda s: world.valid([s[i] for i in range(9)]))
+    ss.getSpaceInformation().setStateValidityCheckingResolution(0.005)
+    ss.setPlanner(og.RRTConnect(ss.getSpaceInformation()))
+    a, b = space.allocState(), space.allocState()
+    for i in range(9):
+        a[i], b[i] = float(start[i]), float(goal[i])
+    ss.setStartAndGoalStates(a, b)
+    checks0 = world.checks
+    t0 = time.perf_counter()
+    status = ss.solve(budget)
+    ok = ss.haveExactSolutionPath() and "Exact" in str(status)
+    path = None
+    if ok:
+        ss.simplifySolution(1.0)
+        p = ss.getSolutionPath()
+        path = np.array([[p.getState(k)[i] for i in range(9)] for k in range(p.getStateCount())])
+    dt = time.perf_counter() - t0
+    return ok, dt, path, world.checks - checks0
+
+
+def executed_curve(path, v, a, step=0.001, lever=None):
+    """Samples of the host's trajectory law through the via points (<= step of motion)."""
+    from euroc_sim.trajectory import plan_trajectory
+
+    traj = plan_trajectory(path[0], path[1:], v, a)
+    lever = np.ones(path.shape[1]) if lever is None else lever
+    motion = float(np.sum(np.abs(np.diff(path, axis=0)) * lever))
+    n = max(2, int(math.ceil(motion / step)) * 2)
+    t = np.linspace(0.0, traj.duration, n)
+    return traj, traj.sample(t)[0]
+
+
+def polyline_time(P, v, a) -> float:
+    """Exact time-optimal duration along a polyline at rest at every vertex (straight
+    segments, rest-to-rest: triangle or trapezoid profile per segment)."""
+    total = 0.0
+    for d in np.diff(P, axis=0):
+        moving = np.abs(d) > 1e-12
+        if not np.any(moving):
+            continue
+        vs = float(np.min(v[moving] / np.abs(d[moving])))
+        acc = float(np.min(a[moving] / np.abs(d[moving])))
+        if vs * vs / acc >= 1.0:  # triangle
+            total += 2.0 * math.sqrt(1.0 / acc)
+        else:
+            total += 1.0 / vs + vs / acc
+    return total
+
+
+# --- main ------------------------------------------------------------------------------
+def run(scenes, n_queries, seed, log_dir, execute=True):
+    import rospy
+    from euroc_motion.core import MotionCore
+    from euroc_motion.maps import grid_from_boxes
+
+    from euroc_c2_msgs.msg import CartesianLimits, Configuration, Limits
+    from euroc_c2_msgs.srv import GetTimingAlongJointPath
+    from euroc_description.description import TaskDescription
+    from euroc_description.poses import pose_to_matrix
+    from euroc_eval.client import ChallengeClient
+    from euroc_eval.session import RosSession
+    from euroc_sim.srv import GetWorldState
+
+    rows = {}
+    with RosSession(log_dir) as session:
+        session.launch(
+            "sim.launch", real_time_factor=0, evaluation="true", log_dir=log_dir, seed=seed
+        )
+        rospy.init_node("bench_planning", anonymous=True, disable_signals=True)
+        client = ChallengeClient("bench_planning")
+        rospy.wait_for_service("/euroc_c2_task_selector/start_simulator", timeout=60)
+        for scene in scenes:
+            desc = TaskDescription.from_yaml(client.start(scene), scene)
+            rospy.wait_for_service("/euroc_sim_eval/world_state", timeout=30)
+            ws = yaml.safe_load(
+                rospy.ServiceProxy("/euroc_sim_eval/world_state", GetWorldState)().world_state_yaml
+            )
+            boxes = true_boxes(ws)
+            core = MotionCore(desc, seed=seed)
+            core.set_map(*grid_from_boxes(boxes, resolution=0.02))
+            joints = ws["robot"]["joints"]
+            start = np.array(
+                [joints[n] for n in ("axis_x", "axis_y", *[f"lwr_joint_{i}" for i in range(1, 8)])]
+            )
+            T_true = pose_to_matrix(ws["robot"]["frames"]["axes_base"])
+            correction = T_true @ np.linalg.inv(pose_to_matrix(desc.robot.pose))
+            world = PybulletWorld(desc, boxes, correction)
+            queries = make_queries(core, start, n_queries, seed)
+            v, a = core.execution_limits(1.0)
+            timing = rospy.ServiceProxy(
+                "/euroc_interface_node/get_timing_along_joint_path", GetTimingAlongJointPath
+            )
+            names = ["axis_x", "axis_y", *[f"lwr_joint_{i}" for i in range(1, 8)]]
+            limits = [
+                Limits(max_velocity=float(x), max_acceleration=float(y))
+                for x, y in zip(v, a, strict=True)
+            ]
+            results = {p: [] for p in (*PLANNERS, "baseline")}
+            for qi, (qs, qg) in enumerate(queries):
+                for name in PLANNERS:
+                    res = core.plan_to_joints(qs, qg, "all", name, BUDGET)
+                    rec = dict(
+                        ok=res.ok,
+                        time=res.planning_time,
+                        checks=res.checks,
+                        length=res.length,
+                        path=res.path,
+                        way=res.waypoints,
+                        query=qi,
+                    )
+                    results[name].append(rec)
+                ok, dt, path, checks = baseline_plan(world, core.kin, qs, qg, BASELINE_BUDGET)
+                length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) if ok else 0
+                results["baseline"].append(
+                    dict(
+                        ok=ok, time=dt, checks=checks, length=length, path=path, way=path, query=qi
+                    )
+                )
+                print(
+                    f"{scene} query {qi}: "
+                    + ", ".join(
+                        f"{k} {'ok' if r[-1]['ok'] else 'FAIL'} {r[-1]['time'] * 1e3:.0f} ms"
+                        for k, r in results.items()
+                    ),
+                    flush=True,
+                )
+            # penetration and timing of every successful path
+            for recs in results.values():
+                for rec in recs:
+                    if not rec["ok"]:
+                        continue
+                    P = rec["path"]
+                    traj, curve = executed_curve(P, v, a, 0.001, core.checker.lever_arms())
+                    rec["penetration"] = max(world.penetration(q) for q in curve)
+                    resp = timing(
+                        joint_names=names,
+                        start_pose=Configuration(q=list(P[0])),
+                        path=[Configuration(q=list(p)) for p in P[1:]],
+                        joint_limits=limits,
+                        tcp_limits=CartesianLimits(),
+                    )
+                    executed = resp.time_at_via_point[-1].to_sec() if resp.time_at_via_point else 0
+                    rec["duration"] = executed
+                    rec["law"] = traj.duration
+                    rec["polyline"] = polyline_time(rec["way"], v, a)
+            # execute the RRTConnect chain in the simulator
+            executed, collisions = 0, None
+            if execute:
+                for rec in results["RRTConnect"]:
+                    if not rec["ok"]:
+                        break
+                    P = rec["path"]
+                    reason = client.move(names, P[1:], limits)
+                    if "path finished" not in reason:
+                        print(f"{scene}: execution stopped: {reason}")
+                        break
+                    executed += 1
+                client.save_log()
+                log_path = os.path.join(log_dir, _log_name(desc, scene))
+                with open(log_path, encoding="utf-8") as f:
+                    import json
+
+                    collisions = json.load(f)["collisions"]
+            client.stop()
+            world.close()
+            rows[scene] = dict(
+                results=results, executed=executed, collisions=collisions, n=len(queries)
+            )
+    return rows
+
+
+def _log_name(desc, scene):
+    import re
+
+    raw = desc.log_filename or f"{scene}.log"
+    base = re.sub(r"[^A-Za-z0-9._-]", "_", os.path.basename(raw)).lstrip(".") or scene
+    return f"{os.path.splitext(base)[0]}.json"
+
+
+def _count(collisions) -> str:
+    return "n/a" if collisions is None else str(len(collisions))
+
+
+def summarise(rows):
+    out = []
+    goals = {"median_9dof_ms": [], "baseline_solved_we_missed": 0, "penetrations": 0, "ratio": []}
+    for scene, r in rows.items():
+        base = r["results"]["baseline"]
+        for name, recs in r["results"].items():
+            ok = [x for x in recs if x["ok"]]
+            times = np.array([x["time"] for x in recs if x["ok"]]) * 1e3
+            checks = sum(x["checks"] for x in recs)
+            total = sum(x["time"] for x in recs)
+            pen = [x["penetration"] for x in ok]
+            dur = [x["duration"] for x in ok]
+            ratio_law = [x["duration"] / x["law"] for x in ok if x["law"] > 0]
+            ratio_poly = [x["duration"] / x["polyline"] for x in ok if x["polyline"] > 0]
+            if name != "baseline":
+                goals["median_9dof_ms"].extend(times.tolist())
+                for x, b in zip(recs, base, strict=True):
+                    if b["ok"] and b["time"] <= 10.0 and not (x["ok"] and x["time"] <= 2.0):
+                        goals["baseline_solved_we_missed"] += 1
+                goals["ratio"].extend(ratio_law)
+            key = "baseline_penetrations" if name == "baseline" else "penetrations"
+            goals[key] += sum(1 for p in pen if p > 0.0)
+            out.append(
+                [
+                    scene,
+                    name,
+                    f"{len(ok)}/{len(recs)}",
+                    float(np.median(times)) if len(times) else float("nan"),
+                    float(np.percentile(times, 95)) if len(times) else float("nan"),
+                    float(np.median([x["length"] for x in ok])) if ok else float("nan"),
+                    checks / total if total > 0 else 0.0,
+                    max(pen) * 1e3 if pen else float("nan"),
+                    float(np.median(dur)) if dur else float("nan"),
+                    float(np.median(ratio_law)) if ratio_law else float("nan"),
+                    float(np.median(ratio_poly)) if ratio_poly else float("nan"),
+                ]
+            )
+    return out, goals
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--queries", type=int, default=8, help="queries per scene")
+    parser.add_argument("--quick", action="store_true", help="3 queries, two scenes")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--no-execute", action="store_true")
+    parser.add_argument("--no-write", action="store_true", help="do not touch docs/benchmarks.md")
+    args = parser.parse_args(argv)
+    scenes = SCENES[:2] if args.quick else SCENES
+    n = 3 if args.quick else args.queries
+    with tempfile.TemporaryDirectory(prefix="bench_planning_") as log_dir:
+        rows = run(scenes, n, args.seed, log_dir, execute=not args.no_execute)
+    lines, goals = summarise(rows)
+    headers = [
+        "scene",
+        "planner",
+        "solved",
+        "plan ms median",
+        "plan ms p95",
+        "path length (rad, m)",
+        "checks/s",
+        "max penetration mm",
+        "executed s (median)",
+        "executed / law optimum",
+        "executed / polyline optimum",
+    ]
+    text = table(headers, lines)
+    med = float(np.median(goals["median_9dof_ms"])) if goals["median_9dof_ms"] else float("nan")
+    worst_ratio = max(goals["ratio"]) if goals["ratio"] else float("nan")
+    exec_lines = [
+        f"- {s}: executed {r['executed']}/{r['n']} RRTConnect paths in the simulator; "
+        f"collisions in the host's log: {_count(r['collisions'])}"
+        for s, r in rows.items()
+    ]
+    verdict = [
+        f"- 9-DOF median planning time (ours, all three planners): {med:.0f} ms "
+        f"(goal <= 50 ms: {'met' if med <= 50 else 'NOT met'})",
+        f"- queries the baseline solved in 10 s that ours missed within 2 s: "
+        f"{goals['baseline_solved_we_missed']} (goal 0: "
+        f"{'met' if goals['baseline_solved_we_missed'] == 0 else 'NOT met'})",
+        f"- executed curves of ours with a penetration (1 mm re-check, true obstacles and "
+        f"base): {goals['penetrations']} (goal 0: "
+        f"{'met' if goals['penetrations'] == 0 else 'NOT met'}); the baseline's: "
+        f"{goals['baseline_penetrations']}",
+        f"- executed / time-optimal of the same curve (worst, ours): {worst_ratio:.3f} "
+        f"(goal <= 1.2: {'met' if worst_ratio <= 1.2 else 'NOT met'})",
+    ]
+    body = "\n".join(
+        [
+            f"Machine: {machine()}. Seed {args.seed}, {n} queries per scene (9 DOF, a chain of "
+            "TCP goals above the table, gripper down, collision-free IK goals). Ours: "
+            f"euroc_motion (sphere model, distance field of a 2 cm VoxelGrid from the true "
+            f"obstacles and objects, margin 1.5 cm), budget {BUDGET} s, simplification and dense "
+            "re-check included. Baseline: plain OMPL RRTConnect over pybullet checks of the true "
+            f"geometry (resolution 0.005, environment only, no self-collision), budget "
+            f"{BASELINE_BUDGET} s, OMPL's simplifier. Penetration: the host's trajectory law "
+            "through the via points sampled at <= 1 mm of motion, checked in pybullet against "
+            "the true boxes, table and robot base (evaluation service); negative = clear "
+            "(-1000 mm = no contact within pybullet's margin). 'executed / law optimum': "
+            "get_timing_along_joint_path over the time-optimal profile of the same via-point "
+            "curve (euroc_sim.trajectory); 'executed / polyline optimum': over the exact "
+            "rest-at-every-vertex optimum of the straight segments.",
+            "",
+            text,
+            "",
+            *exec_lines,
+            "",
+            "Goals:",
+            *verdict,
+        ]
+    )
+    print(body)
+    if not args.no_write:
+        write_section("planning", "Motion planning (euroc_motion)", body)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
