@@ -12,11 +12,12 @@
     <param name="map_z_min" value="-0.05"/>
     <param name="map_z_max" value="1.5"/>
     <param name="frame_timeout" value="5.0"/>
-    <param name="self_filter_margin" value="0.02"/>
+    <param name="scene/self_filter_margin" value="0.05"/>
+    <param name="tcp/self_filter_margin" value="0.02"/>
     <param name="held_object_margin" value="0.02"/>
     <param name="scene/frames" value="6"/>
     <param name="scene/leaf" value="0.005"/>
     <param name="tcp/frames" value="6"/>
-    <param name="tcp/leaf" value="0.002"/>
+    <param name="tcp/leaf" value="0.003"/>
   </node>
 </launch>

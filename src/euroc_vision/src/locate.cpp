@@ -106,9 +106,10 @@ Score score(const CloudN& scene_obj, const CloudN::Ptr& model,
 // ICP of the scene (moved into the object frame by the hypothesis) onto the model; returns
 // the refined object pose in the world.
 Eigen::Isometry3d refine(const CloudN::Ptr& scene, const CloudN::Ptr& model,
-                         const Eigen::Isometry3d& T_world_obj, const LocateParams& params) {
+                         const Eigen::Isometry3d& T_world_obj, const LocateParams& params,
+                         const std::vector<double>& distances) {
   Eigen::Isometry3d T = T_world_obj;
-  for (double dist : {params.icp_max_correspondence, params.icp_max_correspondence / 3}) {
+  for (double dist : distances) {
     CloudN::Ptr moved(new CloudN);
     pcl::transformPointCloudWithNormals(*scene, *moved, T.inverse().matrix().cast<float>());
     pcl::IterativeClosestPoint<PointN, PointN> icp;
@@ -131,6 +132,25 @@ Eigen::Isometry3d refine(const CloudN::Ptr& scene, const CloudN::Ptr& model,
 }
 
 }  // namespace
+
+double clusterDiameter(const CloudRGB& c) {
+  if (c.empty()) return 0.0;
+  // Two sweeps: the point farthest from the centroid, then the point farthest from it.
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+  for (const auto& p : c) centroid += p.getVector3fMap();
+  centroid /= static_cast<float>(c.size());
+  auto farthest = [&c](const Eigen::Vector3f& from) {
+    Eigen::Vector3f best = from;
+    float d = -1.0f;
+    for (const auto& p : c) {
+      const float e = (p.getVector3fMap() - from).squaredNorm();
+      if (e > d) d = e, best = p.getVector3fMap();
+    }
+    return best;
+  };
+  const Eigen::Vector3f a = farthest(centroid);
+  return (farthest(a) - a).norm();
+}
 
 std::vector<CloudRGB::Ptr> euclideanClusters(const CloudRGB& cloud, double tolerance,
                                              int min_points) {
@@ -210,37 +230,51 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     sac.align(aligned);
     if (sac.hasConverged()) hypotheses.emplace_back(sac.getFinalTransformation().cast<double>());
   }
-  // Seeds: the model's centre on the cluster's centroid, upright, turned about z; plus
-  // the cluster's principal axes.
   Eigen::Vector4f c4;
   pcl::compute3DCentroid(*scene, c4);
   const Eigen::Vector3d centroid = c4.head<3>().cast<double>();
-  Eigen::Vector3d lo, hi;
-  {
-    lo = Eigen::Vector3d::Constant(1e9);
-    hi = -lo;
-    for (const auto& m : *model) {
-      lo = lo.cwiseMin(Eigen::Vector3d(m.x, m.y, m.z));
-      hi = hi.cwiseMax(Eigen::Vector3d(m.x, m.y, m.z));
-    }
-  }
-  const Eigen::Vector3d model_centre = (lo + hi) / 2;
-  // The visible surface lies nearer the sensor than the centre: move back along the view.
+  // Seeds: upright, turned about z, placed so that the centroid of the model's part that
+  // faces the sensor lies on the cluster's centroid.
   const Eigen::Vector3d view_dir = (centroid - viewpoint).normalized();
-  const double back = 0.25 * (hi - lo).minCoeff();
   const int seeds = std::max(0, params.yaw_seeds);
   for (int k = 0; k < seeds; ++k) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() =
         Eigen::AngleAxisd(2 * M_PI * k / seeds, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    T.translation() = centroid + back * view_dir - T.linear() * model_centre;
+    Eigen::Vector3d front = Eigen::Vector3d::Zero();
+    size_t n = 0;
+    for (const auto& m : *coarse) {
+      const Eigen::Vector3d nrm = T.linear() * Eigen::Vector3d(m.normal_x, m.normal_y, m.normal_z);
+      if (nrm.dot(-view_dir) < 0.3) continue;
+      front += T.linear() * Eigen::Vector3d(m.x, m.y, m.z);
+      ++n;
+    }
+    if (n == 0) continue;
+    T.translation() = centroid - front / static_cast<double>(n);
     hypotheses.push_back(T);
   }
 
+  // Every hypothesis refined on the sparse clouds; the two best refined densely.
+  pcl::KdTreeFLANN<PointN> coarse_tree;
+  coarse_tree.setInputCloud(coarse);
+  const double coarse_threshold = std::max(params.inlier_threshold, params.feature_spacing);
+  std::vector<std::pair<double, Eigen::Isometry3d>> ranked;
+  for (const auto& h : hypotheses) {
+    const Eigen::Isometry3d T = refine(sparse, coarse, h, params, {params.icp_max_correspondence});
+    CloudN obj;
+    pcl::transformPointCloudWithNormals(*sparse, obj, T.inverse().matrix().cast<float>());
+    const Score s = score(obj, coarse, coarse_tree, T.inverse() * viewpoint, coarse_threshold);
+    ranked.emplace_back(s.value, T);
+  }
+  std::sort(ranked.begin(), ranked.end(),
+            [](const auto& a, const auto& b) { return a.first > b.first; });
+  if (ranked.size() > 2) ranked.resize(2);
   Score best;
   Eigen::Isometry3d best_T = Eigen::Isometry3d::Identity();
-  for (const auto& h : hypotheses) {
-    const Eigen::Isometry3d T = refine(scene, model, h, params);
+  for (const auto& h : ranked) {
+    const Eigen::Isometry3d T =
+        refine(scene, model, h.second, params,
+               {params.icp_max_correspondence / 2, params.icp_max_correspondence / 4});
     CloudN obj;
     pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
     const Score s = score(obj, model, model_tree, T.inverse() * viewpoint, params.inlier_threshold);
@@ -279,9 +313,7 @@ LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,
       euclideanClusters(color_cloud, params.cluster_tolerance, params.min_cluster_points);
   std::vector<CloudRGB::Ptr> fitting;
   for (auto& c : clusters) {
-    Eigen::Vector4f mn, mx;
-    pcl::getMinMax3D(*c, mn, mx);
-    const double extent = (mx - mn).head<3>().norm();
+    const double extent = clusterDiameter(*c);
     if (extent <= diameter + params.size_tolerance) fitting.push_back(c);
   }
   res.candidates = static_cast<int>(fitting.size());
@@ -293,7 +325,7 @@ LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,
   std::sort(fitting.begin(), fitting.end(),
             [](const CloudRGB::Ptr& a, const CloudRGB::Ptr& b) { return a->size() > b->size(); });
   if (fitting.size() > 4) fitting.resize(4);
-  CloudN::Ptr model = modelCloud(object.shapes, params.leaf * 0.5);
+  CloudN::Ptr model = modelCloud(object.shapes, params.model_spacing);
   CloudN::Ptr coarse = modelCloud(object.shapes, params.feature_spacing);
   std::vector<LocateResult> results;
   for (const auto& c : fitting)

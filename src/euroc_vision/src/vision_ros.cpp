@@ -101,7 +101,6 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   camera_prefix_ = param<std::string>(pnh_, "camera_prefix", "/euroc_interface_node/cameras");
   frame_timeout_ = param(pnh_, "frame_timeout", 5.0);
   wall_timeout_ = param(pnh_, "wall_timeout", 30.0);
-  self_margin_ = param(pnh_, "self_filter_margin", 0.02);
   held_margin_ = param(pnh_, "held_object_margin", 0.02);
   hue_tolerance_ = param(pnh_, "hue_tolerance", 25.0);
   min_saturation_ = param(pnh_, "min_saturation", 0.45);
@@ -123,11 +122,13 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     s.depth_camera = name + "_depth_cam";
     ros::NodeHandle sn(pnh_, name);
     s.frames = param(sn, "frames", tcp ? 6 : 6);
-    s.leaf = param(sn, "leaf", tcp ? 0.002 : 0.005);
+    s.leaf = param(sn, "leaf", tcp ? 0.003 : 0.005);
     s.table_height = param(sn, "table_height", tcp ? 0.006 : 0.015);
     s.min_range = param(sn, "min_range", 0.05);
     s.max_range = param(sn, "max_range", tcp ? 1.5 : 3.5);
     s.occlusion_tolerance = param(sn, "occlusion_tolerance", tcp ? 0.008 : 0.025);
+    // The scene cameras see the robot from afar, through the mast's calibration error.
+    s.self_filter_margin = param(sn, "self_filter_margin", tcp ? 0.02 : 0.05);
     LocateParams& l = s.locate;
     l.leaf = s.leaf;
     l.cluster_tolerance = param(sn, "cluster_tolerance", tcp ? 0.006 : 0.015);
@@ -141,6 +142,8 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     l.min_inlier_ratio = param(sn, "min_inlier_ratio", 0.6);
     l.ransac_iterations = param(sn, "ransac_iterations", 3000);
     l.yaw_seeds = param(sn, "yaw_seeds", 8);
+    l.feature_spacing = param(sn, "feature_spacing", tcp ? 0.004 : 0.006);
+    l.model_spacing = param(sn, "model_spacing", 0.002);
     l.seed = static_cast<unsigned>(seed);
     sensors_[name] = s;
   }
@@ -402,7 +405,7 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
       depthToCloud(avg, kd, T_world_depth, &rgb, &kr, T_rgb_depth, sensor.min_range,
                    sensor.max_range, sensor.occlusion_tolerance);
   // Robot and held object: their rays clear space, they are not obstacles.
-  CloudRGB::Ptr free_robot = removeInside(*cloud, robot, self_margin_);
+  CloudRGB::Ptr free_robot = removeInside(*cloud, robot, sensor.self_filter_margin);
   CloudRGB::Ptr scene = removeInside(*free_robot, held, held_margin_);
   double sx, sy;
   std::map<std::string, ColorClass> classes;
@@ -414,7 +417,7 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   }
   const TablePlane plane = fitTablePlane(*scene, sx, sy, 0.05, sensor.table_height / 2, 200, 0.06);
   CloudRGB above, table;
-  splitTable(*scene, plane, sensor.table_height, sx, sy, &above, &table);
+  splitTable(*scene, plane, sensor.table_height, sx + 0.04, sy + 0.04, &above, &table);
 
   std::vector<Eigen::Vector3d> hits, clear_only;
   hits.reserve(above.size());

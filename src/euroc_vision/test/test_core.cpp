@@ -412,3 +412,16 @@ TEST(Map, RaysClearHitsOccupyBoxClears) {
   map.reset();
   EXPECT_EQ(map.cellAt({0.16, 0.16, 0.5}), OccupancyMap::UNKNOWN);
 }
+
+TEST(Locate, ClusterDiameterDoesNotDependOnOrientation) {
+  CloudRGB bar;
+  for (int i = 0; i <= 330; ++i) {
+    PointRGB p;
+    const double t = i * 0.001 - 0.165;
+    p.x = static_cast<float>(t * std::cos(0.6));
+    p.y = static_cast<float>(t * std::sin(0.6));
+    p.z = 0.0f;
+    bar.push_back(p);
+  }
+  EXPECT_NEAR(clusterDiameter(bar), 0.33, 1e-4);
+}

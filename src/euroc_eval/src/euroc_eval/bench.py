@@ -14,6 +14,7 @@ import sys
 BENCHMARKS = {
     "sim": "euroc_eval.bench_sim",
     "planning": "euroc_eval.bench_planning",
+    "vision": "euroc_eval.bench_vision",
     "scenes": "euroc_eval.harness",
 }
 # Run only by name (not by a bare `python -m euroc_eval.bench`): the scene runs take long.

@@ -21,6 +21,7 @@ struct LocateParams {
   double normal_radius = 0.012;      // m
   double feature_radius = 0.025;     // FPFH radius, m
   double feature_spacing = 0.005;    // spacing of the clouds the features are computed on
+  double model_spacing = 0.002;      // spacing of the dense model (ICP, scores)
   int ransac_iterations = 4000;
   int ransac_samples = 3;
   int ransac_randomness = 5;
@@ -51,6 +52,10 @@ struct LocateResult {
 // Clusters (Euclidean) of the cloud; each at least min_points.
 std::vector<CloudRGB::Ptr> euclideanClusters(const CloudRGB& cloud, double tolerance,
                                              int min_points);
+
+// Largest distance between two points of the cluster (two farthest-point sweeps: a lower
+// bound within a few percent; independent of the cluster's orientation).
+double clusterDiameter(const CloudRGB& cluster);
 
 // Coarse + fine registration of a model (object frame; `coarse` sampled at
 // feature_spacing for the features, `model` densely for ICP and scoring) to a cluster

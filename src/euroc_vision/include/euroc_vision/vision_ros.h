@@ -37,6 +37,7 @@ struct SensorConfig {
   double min_range = 0.05;
   double max_range = 3.0;
   double occlusion_tolerance = 0.02;
+  double self_filter_margin = 0.02;
   LocateParams locate;
 };
 
@@ -88,7 +89,7 @@ class VisionNode {
 
   std::string world_frame_, camera_prefix_;
   double frame_timeout_ = 5.0, wall_timeout_ = 20.0;
-  double self_margin_ = 0.02, held_margin_ = 0.02;
+  double held_margin_ = 0.02;
   double hue_tolerance_ = 25.0, min_saturation_ = 0.45, min_value_ = 0.15;
   double map_margin_ = 0.1, map_z_min_ = -0.05, map_z_max_ = 1.5, resolution_ = 0.01;
   std::map<std::string, SensorConfig> sensors_;

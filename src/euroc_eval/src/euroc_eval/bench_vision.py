@@ -1,0 +1,719 @@
+"""Vision benchmark: every object of every scene of tasks 1-5, located by euroc_vision from
+scene-camera views and from close-range TCP views, against the simulator's ground truth
+(evaluation-only service), beside Open3D's FPFH + RANSAC + ICP on the same clouds; and the
+OctoMap of each scene against the true bodies.
+
+    python -m euroc_eval.bench vision [--scenes task1_v1,task4_v1_1] [--no-open3d]
+
+One ROS session (own master) runs the simulator (evaluation:=true, real_time_factor 0),
+framework.launch and vision.launch; the benchmark starts each scene, publishes its public
+description, drives the pan-tilt and the arm through the challenge interface
+(search_ik_solution, move_along_joint_path) and calls /euroc_vision/capture and /locate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from euroc_eval.client import ARM
+from euroc_eval.report import machine, table, write_section
+from euroc_eval.session import RosSession
+
+TASKS = ("task1", "task2", "task3", "task4", "task5")
+# (pan, tilt) of the scene-camera views: the table centre, the far corners, the near half.
+SCENE_VIEWS = ((0.0, 0.85), (0.42, 0.68), (-0.42, 0.68), (0.3, 1.2), (-0.3, 1.2))
+TCP_DISTANCE = 0.28  # m from the TCP depth camera to the object's top (more for long ones)
+# The TCP depth camera relative to the TCP, in the TCP frame (description defaults).
+CAM_IN_TCP = np.array([-0.055 + 0.0, 0.02 - 0.04, 0.03 - 0.093])
+DOWN = (1.0, 0.0, 0.0, 0.0)  # TCP z pointing down (x, y, z, w)
+SEED7 = [0.0, 0.6, 0.0, -1.2, 0.0, 1.0, 0.0]
+HOME7 = [0.0, 0.0, 0.0, -1.6, 0.0, 0.0, 0.0]
+
+
+# --------------------------------------------------------------------------- geometry
+def pose6_to_matrix(p):
+    from euroc_description.poses import pose_to_matrix
+
+    return np.asarray(pose_to_matrix(list(p)), dtype=float)
+
+
+def msg_to_matrix(pose):
+    from euroc_common.conversions import quaternion_to_matrix
+
+    t = np.eye(4)
+    t[:3, :3] = quaternion_to_matrix(pose.orientation)
+    t[:3, 3] = [pose.position.x, pose.position.y, pose.position.z]
+    return t
+
+
+def errors(t_est, t_true, discrete, axis):
+    """Position error (mm) and orientation error (deg) modulo the shape's symmetries."""
+    from euroc_common.conversions import nearest_equivalent
+
+    _, angle = nearest_equivalent(t_est, t_true, discrete, axis)
+    return float(np.linalg.norm(t_est[:3, 3] - t_true[:3, 3]) * 1000.0), math.degrees(angle)
+
+
+def _shape_sdf(shape, t_world_shape, pts):
+    """Signed distance of world points to one primitive (box/cylinder/sphere)."""
+    inv = np.linalg.inv(t_world_shape)
+    q = pts @ inv[:3, :3].T + inv[:3, 3]
+    kind = shape["type"]
+    if kind == "box":
+        h = np.asarray(shape["size"], dtype=float) / 2
+        d = np.abs(q) - h
+        return np.linalg.norm(np.maximum(d, 0), axis=1) + np.minimum(d.max(axis=1), 0)
+    if kind == "cylinder":
+        r, half = float(shape["radius"]), float(shape["length"]) / 2
+        d = np.stack([np.linalg.norm(q[:, :2], axis=1) - r, np.abs(q[:, 2]) - half], axis=1)
+        return np.linalg.norm(np.maximum(d, 0), axis=1) + np.minimum(d.max(axis=1), 0)
+    return np.linalg.norm(q, axis=1) - float(shape["radius"])
+
+
+def body_distance(bodies, pts):
+    """Distance of world points to the nearest of the bodies [(T_world_body, shapes)]."""
+    d = np.full(len(pts), np.inf)
+    for t_body, shapes in bodies:
+        for s in shapes:
+            d = np.minimum(
+                d, np.maximum(_shape_sdf(s, t_body @ pose6_to_matrix(s["pose"]), pts), 0)
+            )
+    return d
+
+
+def sample_surface(shapes, spacing):
+    """Points and outward normals on the shapes' surfaces, object frame (for Open3D)."""
+    pts, nrm = [], []
+    for s in shapes:
+        t = pose6_to_matrix(s["pose"])
+        p, n = [], []
+        if s["type"] == "box":
+            size = np.asarray(s["size"], dtype=float)
+            for ax in range(3):
+                a, b = (ax + 1) % 3, (ax + 2) % 3
+                ua = np.linspace(-size[a] / 2, size[a] / 2, max(2, int(size[a] / spacing) + 1))
+                ub = np.linspace(-size[b] / 2, size[b] / 2, max(2, int(size[b] / spacing) + 1))
+                ga, gb = np.meshgrid(ua, ub)
+                for sign in (-1.0, 1.0):
+                    q = np.zeros((ga.size, 3))
+                    q[:, ax] = sign * size[ax] / 2
+                    q[:, a], q[:, b] = ga.ravel(), gb.ravel()
+                    m = np.zeros_like(q)
+                    m[:, ax] = sign
+                    p.append(q)
+                    n.append(m)
+        elif s["type"] == "cylinder":
+            r, length = float(s["radius"]), float(s["length"])
+            k = max(8, int(2 * math.pi * r / spacing))
+            ang = np.linspace(0, 2 * math.pi, k, endpoint=False)
+            zs = np.linspace(-length / 2, length / 2, max(2, int(length / spacing) + 1))
+            ga, gz = np.meshgrid(ang, zs)
+            p.append(np.stack([r * np.cos(ga.ravel()), r * np.sin(ga.ravel()), gz.ravel()], 1))
+            n.append(np.stack([np.cos(ga.ravel()), np.sin(ga.ravel()), 0 * gz.ravel()], 1))
+            for sign in (-1.0, 1.0):
+                for rr in np.arange(spacing / 2, r, spacing):
+                    kk = max(4, int(2 * math.pi * rr / spacing))
+                    aa = np.linspace(0, 2 * math.pi, kk, endpoint=False)
+                    p.append(
+                        np.stack([rr * np.cos(aa), rr * np.sin(aa), sign * length / 2 + 0 * aa], 1)
+                    )
+                    n.append(np.tile([0.0, 0.0, sign], (kk, 1)))
+        else:
+            continue
+        q, m = np.concatenate(p), np.concatenate(n)
+        pts.append(q @ t[:3, :3].T + t[:3, 3])
+        nrm.append(m @ t[:3, :3].T)
+    return np.concatenate(pts), np.concatenate(nrm)
+
+
+# --------------------------------------------------------------------------- Open3D
+def open3d_locate(points, shapes, viewpoint, leaf, seed):
+    """Open3D's FPFH + RANSAC + point-to-plane ICP of the model onto the cluster; returns
+    (T_world_obj or None, seconds)."""
+    import open3d as o3d
+
+    start = time.perf_counter()
+    o3d.utility.random.seed(seed)
+    scene = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    if len(points) > 10:
+        labels = np.asarray(scene.cluster_dbscan(eps=3 * leaf, min_points=5))
+        if labels.size and labels.max() >= 0:
+            biggest = np.bincount(labels[labels >= 0]).argmax()
+            scene = scene.select_by_index(np.flatnonzero(labels == biggest))
+    if len(scene.points) < 10:
+        return None, time.perf_counter() - start
+    fs = max(leaf, 0.004)
+    scene_d = scene.voxel_down_sample(fs)
+    scene_d.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=4 * fs, max_nn=30))
+    scene_d.orient_normals_towards_camera_location(np.asarray(viewpoint, dtype=float))
+    mp, mn = sample_surface(shapes, fs)
+    model = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(mp))
+    model.normals = o3d.utility.Vector3dVector(mn)
+    param = o3d.geometry.KDTreeSearchParamHybrid(radius=5 * fs, max_nn=100)
+    f_model = o3d.pipelines.registration.compute_fpfh_feature(model, param)
+    f_scene = o3d.pipelines.registration.compute_fpfh_feature(scene_d, param)
+    reg = o3d.pipelines.registration
+    coarse = reg.registration_ransac_based_on_feature_matching(
+        model,
+        scene_d,
+        f_model,
+        f_scene,
+        True,
+        2 * fs,
+        reg.TransformationEstimationPointToPoint(False),
+        3,
+        [
+            reg.CorrespondenceCheckerBasedOnEdgeLength(0.9),
+            reg.CorrespondenceCheckerBasedOnDistance(2 * fs),
+        ],
+        reg.RANSACConvergenceCriteria(100000, 0.999),
+    )
+    fine = reg.registration_icp(
+        model, scene_d, 2 * fs, coarse.transformation, reg.TransformationEstimationPointToPlane()
+    )
+    return np.asarray(fine.transformation), time.perf_counter() - start
+
+
+# --------------------------------------------------------------------------- the run
+class Runner:
+    def __init__(self, args):
+        import rospy
+        import tf2_ros
+
+        from euroc_eval.client import ChallengeClient
+
+        self.args = args
+        self.rospy = rospy
+        rospy.init_node("bench_vision", anonymous=True, disable_signals=True)
+        self.client = ChallengeClient("bench_vision")
+        self.tf = tf2_ros.Buffer(cache_time=rospy.Duration(60.0))
+        self.listener = tf2_ros.TransformListener(self.tf)
+        from std_msgs.msg import String
+
+        self.desc_pub = rospy.Publisher("/euroc/description", String, latch=True, queue_size=1)
+        self.cloud_msg = None
+        from sensor_msgs.msg import PointCloud2
+
+        rospy.Subscriber("/euroc_vision/cloud", PointCloud2, self._on_cloud, queue_size=1)
+
+    def _on_cloud(self, msg):
+        self.cloud_msg = msg
+
+    def srv(self, name, kind):
+        self.rospy.wait_for_service(name, timeout=60.0)
+        return self.rospy.ServiceProxy(name, kind)
+
+    def world_state(self):
+        import yaml
+
+        from euroc_sim.srv import GetWorldState
+
+        return yaml.safe_load(
+            self.srv("/euroc_sim_eval/world_state", GetWorldState)().world_state_yaml
+        )
+
+    def lookup(self, parent, child, timeout=5.0):
+        rospy = self.rospy
+        t = self.tf.lookup_transform(
+            parent, child, rospy.Time(0), rospy.Duration(timeout)
+        ).transform
+        from types import SimpleNamespace
+
+        return msg_to_matrix(SimpleNamespace(position=t.translation, orientation=t.rotation))
+
+    def wait_tf(self, timeout=60.0):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            try:
+                self.lookup("world", "tcp_depth_cam_optical", 1.0)
+                self.lookup("world", "scene_depth_cam_optical", 1.0)
+                return True
+            except Exception:  # noqa: BLE001 - tf not there yet
+                time.sleep(0.5)
+        return False
+
+    def capture(self, sensor, update_map, clear):
+        from euroc_msgs.srv import VisionCapture
+
+        self.cloud_msg = None
+        r = self.srv("/euroc_vision/capture", VisionCapture)(
+            sensor=sensor, frames=0, update_map=update_map, clear_previous=clear, timeout=0.0
+        )
+        return r
+
+    def locate(self, name, sensor):
+        from euroc_msgs.srv import LocateObject
+
+        return self.srv("/euroc_vision/locate", LocateObject)(object_name=name, sensor=sensor)
+
+    def colour_points(self, rgb):
+        """Points of the latest published object cloud whose hue is the object's."""
+        import colorsys
+
+        from sensor_msgs import point_cloud2
+
+        deadline = time.monotonic() + 5.0
+        while self.cloud_msg is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        if self.cloud_msg is None:
+            return np.zeros((0, 3))
+        pts = np.array(
+            list(point_cloud2.read_points(self.cloud_msg, ("x", "y", "z", "rgb"))), dtype=float
+        )
+        if pts.size == 0:
+            return np.zeros((0, 3))
+        packed = pts[:, 3].astype(np.float32).view(np.uint32)
+        cols = np.stack([(packed >> 16) & 255, (packed >> 8) & 255, packed & 255], 1) / 255.0
+        h0 = colorsys.rgb_to_hsv(*[c / 255.0 for c in rgb])[0] * 360
+        hue = np.array([colorsys.rgb_to_hsv(*c)[0] * 360 for c in cols])
+        dh = np.abs((hue - h0 + 180) % 360 - 180)
+        return pts[dh < 25, :3]
+
+    # ------------------------------------------------------------------ one scene
+    def run_scene(self, scene):
+        from std_msgs.msg import String
+        from std_srvs.srv import Trigger
+
+        from euroc_description.description import TaskDescription
+
+        rows, maps = [], []
+        desc_yaml = self.client.start(scene)
+        desc = TaskDescription.from_yaml(desc_yaml, scene)
+        self.desc_pub.publish(String(data=desc_yaml))
+        time.sleep(1.0)
+        if not self.wait_tf():
+            print(f"[bench vision] {scene}: no tf", file=sys.stderr)
+            self.client.stop()
+            return rows, maps
+        self.srv("/euroc_vision/reset", Trigger)()
+        truth = self.world_state()
+        calib = bool(truth.get("calibration_errors"))
+        public = __import__("yaml").safe_load(desc_yaml)
+        # 1. scene camera views, merged
+        for pan, tilt in SCENE_VIEWS:
+            self.client.move(["cam_pan", "cam_tilt"], [[pan, tilt]])
+            r = self.capture("scene", True, False)
+            if not r.success:
+                print(f"[bench vision] {scene}: capture failed: {r.error_message}", file=sys.stderr)
+        view_origin = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
+        for name, obj in truth["objects"].items():
+            rows.append(
+                self._evaluate(scene, "scene", name, obj, public, calib, None, None, view_origin)
+            )
+        maps.append(self._map_stats(scene, truth, public))
+        # 2. close range, above each object
+        seed = list(SEED7)
+        for name, obj in truth["objects"].items():
+            q = self._reach(desc, obj, public["objects"][name]["shape"], seed)
+            if q is None:
+                rows.append(
+                    {
+                        "scene": scene,
+                        "mode": "tcp",
+                        "object": name,
+                        "calib": calib,
+                        "status": "unreachable",
+                    }
+                )
+                continue
+            seed = q
+            time.sleep(0.3)
+            r = self.capture("tcp", False, True)
+            if not r.success:
+                rows.append(
+                    {
+                        "scene": scene,
+                        "mode": "tcp",
+                        "object": name,
+                        "calib": calib,
+                        "status": "no capture",
+                    }
+                )
+                continue
+            time.sleep(0.5)
+            t_tcp_belief = self.lookup("world", "tcp")
+            state = self.world_state()
+            t_tcp_true = pose6_to_matrix(state["robot"]["frames"]["tcp"])
+            print(
+                f"[bench vision] tcp belief {np.round(t_tcp_belief[:3, 3], 4)} true "
+                f"{np.round(t_tcp_true[:3, 3], 4)} axes {state['robot']['joints'].get('axis_x')}"
+                f" {state['robot']['joints'].get('axis_y')}",
+                flush=True,
+            )
+            origin = self.lookup("world", "tcp_depth_cam_optical")[:3, 3]
+            rows.append(
+                self._evaluate(
+                    scene,
+                    "tcp",
+                    name,
+                    state["objects"][name],
+                    public,
+                    calib,
+                    t_tcp_belief,
+                    t_tcp_true,
+                    origin,
+                )
+            )
+        self.client.move(ARM, [HOME7])
+        self.client.stop()
+        return rows, maps
+
+    def _reach(self, desc, obj, shapes, seed):
+        """Moves the arm (and the axes if enabled) so that the TCP depth camera looks down at
+        the object from TCP_DISTANCE; returns the arm configuration or None."""
+        t_obj = pose6_to_matrix(obj["pose"])
+        extent = max(float(np.ptp(sample_surface(shapes, 0.01)[0], axis=0).max()), 0.05)
+        dist = TCP_DISTANCE + max(0.0, extent - 0.1) * 0.6
+        top = t_obj[2, 3] + 0.03
+        cam_target = np.array([t_obj[0, 3], t_obj[1, 3], top + dist])
+        # Camera offset in the world for a TCP pointing down (TCP x = world x, y = -y, z = -z).
+        r_down = np.diag([1.0, -1.0, -1.0])
+        tcp_pos = cam_target - r_down @ CAM_IN_TCP
+        if not desc.axes_locked:
+            xy = tcp_pos[:2]
+            reach = np.linalg.norm(xy)
+            target = xy * max(0.0, reach - 0.45) / reach if reach > 0 else xy
+            target = np.clip(target, -0.9, 0.9)
+            self.client.move(["axis_x", "axis_y"], [list(target)])
+            time.sleep(0.2)
+        from geometry_msgs.msg import Point, Pose, Quaternion
+
+        t_base = self.lookup("world", "lwr_base")
+        p_base = np.linalg.inv(t_base) @ np.append(tcp_pos, 1.0)
+        r_base = t_base[:3, :3].T @ r_down
+        from euroc_description.poses import matrix_to_quaternion
+
+        qx, qy, qz, qw = matrix_to_quaternion(
+            np.block([[r_base, np.zeros((3, 1))], [np.zeros((1, 3)), np.ones((1, 1))]])
+        )
+        pose = Pose(Point(*p_base[:3]), Quaternion(qx, qy, qz, qw))
+        for start in (
+            seed,
+            SEED7,
+            [0.5, 0.6, 0.0, -1.2, 0.0, 1.0, 0.0],
+            [-0.5, 0.6, 0.0, -1.2, 0.0, 1.0, 0.0],
+        ):
+            try:
+                q = self.client.ik(start, pose)
+            except Exception:  # noqa: BLE001 - no solution from this start
+                continue
+            reason = self.client.move(ARM, [q])
+            if "finish" in reason or reason == "":
+                return q
+        return None
+
+    def _evaluate(self, scene, mode, name, obj, public, calib, t_tcp_belief, t_tcp_true, viewpoint):
+        r = self.locate(name, mode)
+        row = {"scene": scene, "mode": mode, "object": name, "calib": calib, "time": r.duration}
+        status = {0: "not found", 1: "found", 2: "ambiguous"}.get(r.object.status, "?")
+        row["status"] = status if not r.error_message else "error"
+        if r.message or r.error_message:
+            row["message"] = r.message or r.error_message
+        t_true = pose6_to_matrix(obj["pose"])
+        disc = [np.array([q.x, q.y, q.z, q.w]) for q in r.object.discrete_symmetries]
+        ax = r.object.continuous_symmetry_axis
+        axis = np.array([ax.x, ax.y, ax.z])
+        if r.object.status:
+            t_est = msg_to_matrix(r.object.pose.pose)
+            row["pos_mm"], row["ang_deg"] = errors(t_est, t_true, disc, axis)
+            if t_tcp_belief is not None:
+                rel_est = np.linalg.inv(t_tcp_belief) @ t_est
+                rel_true = np.linalg.inv(t_tcp_true) @ t_true
+                row["rel_pos_mm"], row["rel_ang_deg"] = errors(rel_est, rel_true, disc, axis)
+        if self.args.open3d and r.object.status:
+            rgb = [int(public["objects"][name]["color"][i : i + 2], 16) for i in (0, 2, 4)]
+            pts = self.colour_points(rgb)
+            t_o3d, secs = open3d_locate(
+                pts,
+                public["objects"][name]["shape"],
+                viewpoint,
+                0.003 if mode == "tcp" else 0.005,
+                0,
+            )
+            row["o3d_time"] = secs
+            if t_o3d is not None:
+                row["o3d_pos_mm"], row["o3d_ang_deg"] = errors(t_o3d, t_true, disc, axis)
+        print(
+            f"[bench vision] {scene} {mode} {name}: "
+            + ", ".join(
+                f"{k}={v:.2f}" if isinstance(v, float) else f"{k}={v}"
+                for k, v in row.items()
+                if k not in ("scene", "mode", "object")
+            ),
+            flush=True,
+        )
+        return row
+
+    def _map_stats(self, scene, truth, public):
+        from euroc_common.conversions import voxelgrid_to_numpy
+        from euroc_msgs.msg import VoxelGrid
+
+        msg = self.rospy.wait_for_message("/euroc_vision/voxels", VoxelGrid, timeout=20.0)
+        grid, origin, res = voxelgrid_to_numpy(msg)
+        bodies = [(pose6_to_matrix(o["pose"]), o["shape"]) for o in truth["objects"].values()]
+        size = public.get("table", {}).get("size", [2.0, 2.0])
+        table_shape = {"type": "box", "size": [size[0], size[1], 0.05], "pose": [0, 0, 0, 0, 0, 0]}
+        bodies.append((pose6_to_matrix([0, 0, -0.025, 0, 0, 0]), [table_shape]))
+        hidden = [
+            (pose6_to_matrix(o["pose"]), o["shape"]) for o in truth.get("obstacles", {}).values()
+        ]
+        fixture = public.get("puzzle_fixture")
+        if fixture:
+            bodies.append((pose6_to_matrix(fixture["pose"]), fixture["shape"]))
+        idx = np.argwhere(grid == 1)
+        centres = origin + (idx + 0.5) * res
+        above = centres[:, 2] > 0.0
+        centres = centres[above]
+        d = body_distance(bodies + hidden, centres) if len(centres) else np.zeros(0)
+        far_mask = d > res * (1.0 + math.sqrt(3) / 2)
+        far = int(np.sum(far_mask))
+        if far:
+            cells, counts = np.unique(np.round(centres[far_mask], 1), axis=0, return_counts=True)
+            top = np.argsort(-counts)[:8]
+            print(
+                f"[bench vision] {scene} far cells near (0.1 m bins): "
+                + "; ".join(f"{cells[i].tolist()}x{counts[i]}" for i in top),
+                flush=True,
+            )
+        # Hidden obstacles: cells on their surface facing a scene view, not occluded
+        # (judged by the map: the cell in front of it along the ray is free) -> must be occupied.
+        cam = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
+        missing = seen = 0
+        for t_body, shapes in hidden:
+            pts, nrm = sample_surface(shapes, res / 2)
+            pts = pts @ t_body[:3, :3].T + t_body[:3, 3]
+            nrm = nrm @ t_body[:3, :3].T
+            ray = cam - pts
+            ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+            face = np.sum(nrm * ray, axis=1) > 0.2
+            for p, v in zip(pts[face], ray[face], strict=True):
+                cell = np.floor((p - origin) / res).astype(int)
+                front = np.floor((p + 1.5 * res * v - origin) / res).astype(int)
+                if (
+                    np.any(cell < 0)
+                    or np.any(cell >= grid.shape)
+                    or np.any(front < 0)
+                    or np.any(front >= grid.shape)
+                ):
+                    continue
+                if grid[tuple(front)] != 0:
+                    continue  # not in view
+                seen += 1
+                if grid[tuple(cell)] != 1:
+                    # A neighbour cell occupied counts (the surface lies on a cell boundary).
+                    lo, hi = np.maximum(cell - 1, 0), np.minimum(cell + 2, grid.shape)
+                    if not np.any(grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] == 1):
+                        missing += 1
+        stats = {
+            "scene": scene,
+            "occupied": int(len(centres)),
+            "far": far,
+            "far_pct": 100.0 * far / max(1, len(centres)),
+            "hidden_seen": seen,
+            "hidden_missing": missing,
+            "unknown_pct": 100.0 * float(np.mean(grid == 2)),
+        }
+        print(f"[bench vision] {scene} map: {stats}", flush=True)
+        return stats
+
+
+def _summary(rows, mode, calib, key_pos, key_ang):
+    sel = [r for r in rows if r["mode"] == mode and r["calib"] == calib]
+    found = [r for r in sel if r.get("status") in ("found", "ambiguous")]
+    pos = [r[key_pos] for r in found if key_pos in r]
+    ang = [r[key_ang] for r in found if key_ang in r]
+    times = [r["time"] for r in found if "time" in r]
+
+    def med(v):
+        return statistics.median(v) if v else float("nan")
+
+    return [
+        mode,
+        "yes" if calib else "no",
+        f"{len(found)}/{len(sel)}",
+        med(pos),
+        max(pos) if pos else float("nan"),
+        med(ang),
+        max(ang) if ang else float("nan"),
+        med(times),
+        max(times) if times else float("nan"),
+    ]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenes", default="", help="comma-separated scenes (default: tasks 1-5)")
+    parser.add_argument("--no-open3d", dest="open3d", action="store_false")
+    parser.add_argument(
+        "--no-write", dest="write", action="store_false", help="do not touch docs/benchmarks.md"
+    )
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    if args.open3d:
+        try:
+            import open3d  # noqa: F401
+        except ImportError:
+            print("[bench vision] open3d not installed: no baseline", file=sys.stderr)
+            args.open3d = False
+    from euroc_sim.scenes import SceneLibrary
+
+    if args.scenes:
+        scenes = [s.strip() for s in args.scenes.split(",") if s.strip()]
+    else:
+        scenes = [s for s in SceneLibrary().names() if s.split("_")[0] in TASKS]
+    rows, maps = [], []
+    started = time.monotonic()
+    with tempfile.TemporaryDirectory(prefix="bench_vision_") as tmp, RosSession(tmp) as session:
+        session.launch(
+            "sim.launch",
+            real_time_factor=0,
+            evaluation="true",
+            seed=args.seed,
+            log_dir=Path(tmp) / "simlogs",
+        )
+        session.launch("framework.launch")
+        session.launch("vision.launch", seed=args.seed, output="log")
+        runner = Runner(args)
+        for scene in scenes:
+            try:
+                r, m = runner.run_scene(scene)
+            except Exception as exc:  # noqa: BLE001 - one scene's failure is a row, not the end
+                print(f"[bench vision] {scene} failed: {exc}", file=sys.stderr)
+                try:
+                    runner.client.stop()
+                except Exception:  # noqa: BLE001
+                    pass
+                rows.append(
+                    {
+                        "scene": scene,
+                        "mode": "scene",
+                        "object": "?",
+                        "calib": True,
+                        "status": "error",
+                    }
+                )
+                continue
+            rows += r
+            maps += m
+    wall = time.monotonic() - started
+    head = [
+        "view",
+        "calib. errors",
+        "found",
+        "pos. median mm",
+        "pos. max mm",
+        "ang. median °",
+        "ang. max °",
+        "time median s",
+        "time max s",
+    ]
+    body_rows = []
+    for mode in ("scene", "tcp"):
+        for calib in (False, True):
+            if any(r["mode"] == mode and r["calib"] == calib for r in rows):
+                body_rows.append(_summary(rows, mode, calib, "pos_mm", "ang_deg"))
+    rel_rows = (
+        [_summary(rows, "tcp", True, "rel_pos_mm", "rel_ang_deg")[:7]]
+        if any(r["mode"] == "tcp" and r["calib"] for r in rows)
+        else []
+    )
+    o3d_rows = []
+    if args.open3d:
+        for mode in ("scene", "tcp"):
+            for calib in (False, True):
+                sel = [
+                    r for r in rows if r["mode"] == mode and r["calib"] == calib and "o3d_time" in r
+                ]
+                if sel:
+                    s = _summary(
+                        [
+                            dict(
+                                r,
+                                time=r["o3d_time"],
+                                status="found" if "o3d_pos_mm" in r else "not found",
+                            )
+                            for r in sel
+                        ],
+                        mode,
+                        calib,
+                        "o3d_pos_mm",
+                        "o3d_ang_deg",
+                    )
+                    o3d_rows.append(s)
+    detail = [
+        [
+            r["scene"],
+            r["mode"],
+            r["object"],
+            r.get("status", "?"),
+            r.get("pos_mm", float("nan")),
+            r.get("ang_deg", float("nan")),
+            r.get("rel_pos_mm", float("nan")),
+            r.get("rel_ang_deg", float("nan")),
+            r.get("time", float("nan")),
+            r.get("o3d_pos_mm", float("nan")),
+            r.get("o3d_ang_deg", float("nan")),
+        ]
+        for r in rows
+    ]
+    map_rows = [
+        [
+            m["scene"],
+            m["occupied"],
+            m["far_pct"],
+            m["hidden_seen"],
+            m["hidden_missing"],
+            m["unknown_pct"],
+        ]
+        for m in maps
+    ]
+    map_head = ["scene", "occupied cells", "far %", "hidden seen", "hidden missing", "unknown %"]
+    detail_head = ["scene", "view", "object", "status", "pos mm", "ang °", "rel. pos mm"]
+    detail_head += ["rel. ang °", "time s", "o3d pos mm", "o3d ang °"]
+    views = list(SCENE_VIEWS)
+    body = f"""Machine: {machine()}. Scenes: {", ".join(scenes)} ({wall:.0f} s wall).
+`python -m euroc_eval.bench vision [--scenes a,b]`: the simulator with evaluation:=true
+(calibration errors as the scene says), five merged scene-camera views (pan, tilt) {views},
+then for each object a close-range view from the TCP cameras ~{TCP_DISTANCE} m above it
+(6 averaged depth frames).
+Errors against /euroc_sim_eval/world_state; angles modulo the symmetries that the node reports.
+Time: wall seconds per locate call (the capture is not included).
+
+### euroc_vision (FPFH + SampleConsensusPrerejective + ICP)
+{table(head, body_rows)}
+
+With calibration errors, the object's pose relative to the TCP (estimate relative to the TCP in tf,
+truth relative to the true TCP), close range:
+{table(head[:7], rel_rows) if rel_rows else "(no scene with calibration errors in this run)"}
+
+### Open3D 0.20 FPFH + RANSAC + ICP on the same clouds (baseline)
+{table(head, o3d_rows) if o3d_rows else "(not run)"}
+
+### OctoMap (1 cm) after the scene views
+"far" = occupied cells above z = 0 more than one cell (centre distance > 1.87 cells) from every
+true body (objects, hidden obstacles, fixture, table); "hidden seen/missing" = cells on the faces
+of hidden obstacles that face the scene camera with a free cell in front (in view), and of
+those the ones with no occupied cell within one cell.
+{table(map_head, map_rows)}
+
+<details><summary>Every estimate</summary>
+
+{table(detail_head, detail)}
+</details>
+"""
+    print(body)
+    if args.write:
+        write_section("vision", "Vision (euroc_vision)", body)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
