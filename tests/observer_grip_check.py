@@ -24,6 +24,7 @@ from std_msgs.msg import String
 
 from euroc_c2_msgs.msg import CartesianLimits, Configuration, Limits, Telemetry
 from euroc_c2_msgs.srv import MoveAlongJointPath, SearchIkSolution
+from euroc_description import robot
 from euroc_description.description import TaskDescription
 from euroc_description.model import build_model
 from euroc_description.poses import invert_transform, msg_to_matrix, pose_to_matrix, to_pose_msg
@@ -104,8 +105,10 @@ class ObserverGripTest(unittest.TestCase):
         q, _ = self.q12()
         T_base = self.model.forward(q)["lwr_base"]
         T = invert_transform(T_base) @ T_world_tcp
+        lim = np.array([robot.POSITION_LIMITS[j][1] for j in robot.ARM_JOINTS]) - 1e-6
+        start = np.clip(np.asarray(start7, float), -lim, lim)  # measured may pass a limit
         r = self.ik(
-            start=Configuration(q=[float(v) for v in start7]), tcp_frame=to_pose_msg(T, Pose)
+            start=Configuration(q=[float(v) for v in start]), tcp_frame=to_pose_msg(T, Pose)
         )
         self.assertEqual(r.error_message, "", f"IK: {r.error_message}")
         return list(r.solution.q)
