@@ -338,16 +338,10 @@ class Runner:
                     }
                 )
                 continue
-            time.sleep(0.5)
-            t_tcp_belief = self.lookup("world", "tcp")
+            t_tcp_belief = None  # looked up at the stamp of the estimate
             state = self.world_state()
             t_tcp_true = pose6_to_matrix(state["robot"]["frames"]["tcp"])
-            print(
-                f"[bench vision] tcp belief {np.round(t_tcp_belief[:3, 3], 4)} true "
-                f"{np.round(t_tcp_true[:3, 3], 4)} axes {state['robot']['joints'].get('axis_x')}"
-                f" {state['robot']['joints'].get('axis_y')}",
-                flush=True,
-            )
+
             origin = self.lookup("world", "tcp_depth_cam_optical")[:3, 3]
             rows.append(
                 self._evaluate(
@@ -424,7 +418,9 @@ class Runner:
         if r.object.status:
             t_est = msg_to_matrix(r.object.pose.pose)
             row["pos_mm"], row["ang_deg"] = errors(t_est, t_true, disc, axis)
-            if t_tcp_belief is not None:
+            if t_tcp_true is not None:
+                # The TCP in tf at the time of the frames the estimate came from.
+                t_tcp_belief = self.lookup("world", "tcp", stamp=r.object.pose.header.stamp)
                 rel_est = np.linalg.inv(t_tcp_belief) @ t_est
                 rel_true = np.linalg.inv(t_tcp_true) @ t_true
                 row["rel_pos_mm"], row["rel_ang_deg"] = errors(rel_est, rel_true, disc, axis)
