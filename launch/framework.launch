@@ -1,14 +1,24 @@
 <?xml version="1.0"?>
-<!-- The framework (the challenger application). It grows with each module; for now the
-     robot as tf: the URDF from /euroc/description set as /robot_description,
-     robot_state_publisher (started by robot_model), and the telemetry relayed to
-     /joint_states. Starting a scene is separate: the state machine (later) or a test
-     runs euroc_state_machine's scene_starter, which publishes /euroc/description. -->
+<!-- The framework (the challenger application), every module of the paper's Fig. 3:
+     the robot as tf (robot_model, joint_state_relay), the state observer, vision, motion
+     planning and grasping. The state machine itself is started by the task launch files
+     (launch/task<N>.launch), which also start the scene. Every node runs on simulation
+     time. None of them reads a scene file or the simulator's evaluation service. -->
 <launch>
-  <!-- Every node runs on simulation time (/clock from the simulator). -->
   <arg name="use_sim_time" default="true"/>
+  <arg name="seed" default="0" doc="seed of the framework's random choices"/>
+  <arg name="planner" default="RRTConnect" doc="OMPL planner (by name)"/>
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
 
   <node pkg="euroc_observer" type="robot_model" name="robot_model" output="screen" required="false"/>
   <node pkg="euroc_observer" type="joint_state_relay" name="joint_state_relay" output="screen"/>
+  <include file="$(dirname)/observer.launch"/>
+  <include file="$(dirname)/vision.launch">
+    <arg name="seed" value="$(arg seed)"/>
+  </include>
+  <include file="$(dirname)/motion.launch">
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="planner" value="$(arg planner)"/>
+  </include>
+  <include file="$(dirname)/grasping.launch"/>
 </launch>

@@ -3,5 +3,5 @@ project(euroc_state_machine)
 find_package(catkin REQUIRED)
 catkin_python_setup()
 catkin_package()
-catkin_install_python(PROGRAMS nodes/scene_starter
-  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# Nodes run from nodes/ with '#!/usr/bin/env python3' (the venv when env.sh is sourced);
+# catkin's devel relays would pin /usr/bin/python3, which does not see the venv.

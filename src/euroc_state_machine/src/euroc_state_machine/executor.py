@@ -1,0 +1,284 @@
+"""What each step of the scheduler does (paper, Alg. 1-3), over the modules' interfaces.
+
+`Executor.run(step)` carries out one step through a `Modules` object — vision, motion,
+grasping, observer and the challenge interface behind one duck-typed facade (the ROS
+layer implements it in `ros_modules.py`; the tests use a fake) — and returns the
+`Outcome` that the scheduler's rules act on, a reason, and what it learnt. Nothing here
+imports ROS; every pose is a 4x4 in `world`.
+
+Per task (the strategy): where the linear axes are locked the arm plans alone (7 DOF);
+where they move, long moves go in the transport configuration with the axes alone (the
+paper's C-space adaptation) and the last approach uses all nine.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from euroc_state_machine import views
+from euroc_state_machine.scheduler import Outcome, Step
+
+LIFT_HEIGHT = 0.12  # m the object is lifted after the grip, before the check
+NEAR_DISTANCE = 0.55  # m: within this XY distance of the arm base the arm plans alone
+SPEED_PER_RELAXATION = 0.6  # each relaxation level multiplies the speed by this
+OPEN_WIDTH = 0.07
+
+
+@dataclass
+class Result:
+    ok: bool
+    status: str = ""  # a module's status name, e.g. NO_PLAN, STOPPED_BY_CONDITION
+    message: str = ""
+
+
+@dataclass
+class Located:
+    found: bool
+    pose: np.ndarray | None = None
+    message: str = ""
+    raw: object = None  # the module's own message, handed back to grasping
+
+
+@dataclass
+class Grasp:
+    """One grasp with the place that goes with it (TCP poses in world)."""
+
+    pre_grasp: np.ndarray
+    grasp: np.ndarray
+    retreat: np.ndarray
+    opening: float  # commanded closing width, m
+    open_width: float = 0.07
+    object_in_tcp: np.ndarray | None = None
+    pre_place: np.ndarray | None = None
+    place: np.ndarray | None = None
+    post_place: np.ndarray | None = None
+    label: str = ""
+
+
+@dataclass
+class ObjectMemory:
+    pose: np.ndarray | None = None
+    located: Located | None = None
+    grasps: list[Grasp] = field(default_factory=list)
+    grasp_used: int | None = None
+
+
+def motion_outcome(r: Result) -> Outcome:
+    if r.ok:
+        return Outcome.SUCCESS
+    if r.status in ("STOPPED_BY_CONDITION", "STOPPED"):
+        return Outcome.STOPPED
+    if r.status in ("NO_IK", "NO_PLAN", "START_IN_COLLISION", "GOAL_IN_COLLISION"):
+        return Outcome.NO_PLAN
+    return Outcome.FAILED
+
+
+class Executor:
+    def __init__(self, modules, description):
+        self.m = modules
+        self.d = description
+        self.memory = {name: ObjectMemory() for name in description.objects}
+        self.primary, self.secondary = views.tcp_view_sets(description)
+        self.scene_views = views.scene_views(description)
+        self.nine_dof = not description.axes_locked
+
+    # --- helpers ---------------------------------------------------------------------
+    def speed(self, step: Step) -> float:
+        return SPEED_PER_RELAXATION**step.relaxation
+
+    def group_for(self, target: np.ndarray) -> str:
+        if not self.nine_dof:
+            return "arm"
+        base = np.asarray(self.d.robot.pose[:2])
+        return "arm" if np.linalg.norm(target[:2, 3] - base) < NEAR_DISTANCE else "all"
+
+    def _move(self, T, step: Step, phase: str, linear: bool = False, obj: str = "") -> Result:
+        """A motion of the TCP to T: straight lines with the arm; free motions with the
+        arm where the axes are locked or the target is near, else through the transport
+        configuration with the axes and then all nine joints (C-space adaptation)."""
+        speed = self.speed(step)
+        if linear:
+            return self.m.move_linear(
+                T, phase=phase, relaxation=step.relaxation, speed=speed, allowed_object=obj
+            )
+        group = self.group_for(T)
+        return self.m.move_to_pose(
+            T,
+            group=group,
+            phase=phase,
+            relaxation=step.relaxation,
+            speed=speed,
+            allowed_object=obj,
+            via_transport=group == "all",
+        )
+
+    def target_of(self, obj: str) -> str:
+        """Where the object goes: its zone's name, or "puzzle" for a puzzle part."""
+        if obj in self.d.relative_puzzle_part_target_poses:
+            return "puzzle"
+        for name, z in self.d.target_zones.items():
+            if z.expected_object == obj:
+                return name
+        return ""
+
+    # --- steps -----------------------------------------------------------------------
+    def run(self, step: Step) -> tuple[Outcome, str, dict]:
+        handler = getattr(self, f"_{step.kind.value}")
+        return handler(step)
+
+    def _scan(self, step: Step):
+        """Alg. 3: the scene camera over the table, then TCP views of the primary set and,
+        from the second round on, of the secondary set."""
+        captured = 0
+        if step.scan_round == 0:
+            # the first view from where the cameras stand gives the first map, without
+            # which nothing may move
+            captured += int(self.m.capture("scene").ok)
+            for v in self.scene_views:
+                if self.m.move_pan_tilt(v.pan, v.tilt).ok and self.m.capture("scene").ok:
+                    captured += 1
+        view_set = self.primary if step.scan_round <= 1 else self.secondary
+        offset = step.scan_round * 3
+        ordered = (
+            view_set[offset % max(len(view_set), 1) :] + view_set[: offset % max(len(view_set), 1)]
+        )
+        taken = 0
+        for v in ordered:
+            if taken >= 4:
+                break
+            r = self._move(v.tcp_pose(), step, "free_motion")
+            if not r.ok:
+                continue  # an unreachable view: the next one
+            if self.m.capture("tcp").ok:
+                captured += 1
+                taken += 1
+        if captured == 0:
+            return Outcome.FAILED, "no view could be captured", {}
+        return Outcome.SUCCESS, f"{captured} views", {}
+
+    def _locate(self, step: Step):
+        mem = self.memory[step.obj]
+        if step.close_range and mem.pose is not None:
+            view = views.close_range_view(mem.pose[:3, 3])
+            r = self._move(view.tcp_pose(), step, "free_motion")
+            if not r.ok or not self.m.capture("tcp", fresh=True).ok:
+                return Outcome.NOT_FOUND, f"no close view: {r.status} {r.message}", {}
+        located = self.m.locate(step.obj, close_range=step.close_range)
+        if not located.found:
+            return Outcome.NOT_FOUND, located.message or "not found", {}
+        mem.pose, mem.located = located.pose, located
+        return Outcome.SUCCESS, "found", {}
+
+    def _plan_grasps(self, step: Step):
+        mem = self.memory[step.obj]
+        if mem.located is None:
+            return Outcome.NO_GRASP, "no pose to plan from", {}
+        grasps = self.m.plan_grasps(step.obj, mem.located, self.target_of(step.obj))
+        mem.grasps = list(grasps)
+        if not mem.grasps:
+            return Outcome.NO_GRASP, "no feasible grasp", {"grasps": 0}
+        return Outcome.SUCCESS, f"{len(mem.grasps)} grasps", {"grasps": len(mem.grasps)}
+
+    def _grasp(self, step: Step) -> Grasp | None:
+        grasps = self.memory[step.obj].grasps
+        return grasps[step.grasp_index] if step.grasp_index < len(grasps) else None
+
+    def _move_to_object(self, step: Step):
+        g = self._grasp(step)
+        if g is None:
+            return Outcome.NO_PLAN, f"no grasp {step.grasp_index}", {}
+        self.m.gripper(g.open_width)
+        r = self._move(g.pre_grasp, step, "free_motion", obj=step.obj)
+        if not r.ok:
+            return motion_outcome(r), f"pre-grasp: {r.status} {r.message}", {}
+        self.m.clear_object(step.obj)
+        r = self._move(g.grasp, step, "approach", linear=True, obj=step.obj)
+        if not r.ok:
+            return motion_outcome(r), f"approach: {r.status} {r.message}", {}
+        self.memory[step.obj].grasp_used = step.grasp_index
+        return Outcome.SUCCESS, "at the grasp pose", {}
+
+    def _grip(self, step: Step):
+        """Alg. 2: close, lift and hold still, check through the observer."""
+        g = self._grasp(step)
+        if g is None:
+            return Outcome.NOT_GRIPPED, "no grasp", {}
+        r = self.m.gripper(g.opening, step.obj)
+        if not r.ok and r.status != "STOPPED_BY_CONDITION":
+            return Outcome.FAILED, f"gripper: {r.message}", {}
+        r = self._move(g.retreat, step, "grasp", linear=True, obj=step.obj)
+        if not r.ok:
+            return motion_outcome(r), f"lift: {r.status} {r.message}", {}
+        check = self.m.check_grip(step.obj, g)
+        if not check.ok:
+            self.m.gripper(OPEN_WIDTH)
+            self.m.release(step.obj)
+            return Outcome.NOT_GRIPPED, check.message, {}
+        return Outcome.SUCCESS, check.message or "gripped", {}
+
+    def _move_to_zone(self, step: Step):
+        g = self._grasp(replace_grasp(step, self.memory[step.obj].grasp_used))
+        if g is None or g.pre_place is None:
+            return Outcome.FAILED, "no place pose for the grasp held", {}
+        r = self._move(g.pre_place, step, "transport", obj=step.obj)
+        if self.m.grip_state(step.obj) == "LOST":
+            return Outcome.DROPPED, "the observer lost the object in transport", {}
+        if not r.ok:
+            return motion_outcome(r), f"transport: {r.status} {r.message}", {}
+        return Outcome.SUCCESS, "above the zone", {}
+
+    def _place(self, step: Step):
+        g = self._grasp(replace_grasp(step, self.memory[step.obj].grasp_used))
+        if g is None or g.place is None:
+            return Outcome.FAILED, "no place pose", {}
+        r = self._move(g.place, step, "place", linear=True, obj=step.obj)
+        if not r.ok and motion_outcome(r) != Outcome.STOPPED:
+            return motion_outcome(r), f"set down: {r.status} {r.message}", {}
+        # a stop by the force guard while setting down means the object touched down
+        self.m.gripper(g.open_width, step.obj)
+        self.m.release(step.obj)
+        up = g.post_place if g.post_place is not None else g.place.copy()
+        if g.post_place is None:
+            up[2, 3] += LIFT_HEIGHT
+        r = self._move(up, step, "free_motion", linear=True, obj=step.obj)
+        if not r.ok:
+            return Outcome.SUCCESS, f"released; retreat: {r.status} {r.message}", {}
+        return Outcome.SUCCESS, "released", {}
+
+    def _check_placed(self, step: Step):
+        zone = next(
+            (z for z in self.d.target_zones.values() if z.expected_object == step.obj), None
+        )
+        if zone is None:
+            return Outcome.SUCCESS, "no zone to check", {}
+        self.m.capture("tcp", fresh=True)
+        located = self.m.locate(step.obj, close_range=True)
+        if not located.found:
+            return Outcome.NOT_IN_ZONE, "not seen after placing", {}
+        self.memory[step.obj].pose = located.pose
+        self.memory[step.obj].located = located
+        d = math.dist(located.pose[:2, 3], zone.target_position[:2])
+        if d > zone.max_distance:
+            return Outcome.NOT_IN_ZONE, f"{d:.3f} m from the zone centre", {}
+        return Outcome.SUCCESS, f"in zone ({d:.3f} m)", {}
+
+    def _home(self, step: Step):
+        r = self.m.move_home(relaxation=step.relaxation, speed=self.speed(step))
+        return motion_outcome(r), r.message or r.status, {}
+
+    def _save_log(self, step: Step):
+        r = self.m.save_log()
+        return (Outcome.SUCCESS if r.ok else Outcome.FAILED), r.message, {}
+
+    def _stop(self, step: Step):
+        r = self.m.stop_scene()
+        return (Outcome.SUCCESS if r.ok else Outcome.FAILED), r.message, {}
+
+
+def replace_grasp(step: Step, index: int | None) -> Step:
+    from dataclasses import replace
+
+    return replace(step, grasp_index=index if index is not None else step.grasp_index)

@@ -1,0 +1,353 @@
+"""The modules behind one facade for the executor: vision, motion, grasping, observer and
+the challenge interface, over ROS.
+
+Every method blocks until its module answers (the state machine calls them from its
+worker thread, never from its main loop) and returns the executor's plain results
+(`executor.Result`, `Located`, `Grasp`); ROS failures become results with a status, not
+exceptions. Motions go through the motion node's actions, so that `cancel()` can stop
+the robot at any moment from the main loop.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import actionlib
+import numpy as np
+import rospy
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Vector3
+from std_msgs.msg import Header
+
+from euroc_c2_msgs.srv import SaveLog, StopSimulator
+from euroc_description.poses import matrix_to_position_quaternion, msg_to_matrix
+from euroc_msgs.msg import (
+    GripState,
+    MoveLinearAction,
+    MoveLinearGoal,
+    MoveToJointsAction,
+    MoveToJointsGoal,
+    MoveToPoseAction,
+    MoveToPoseGoal,
+    ObjectPose,
+)
+from euroc_msgs.srv import (
+    CheckGrip,
+    ClearMapBox,
+    ComputeGrasps,
+    LocateObject,
+    ReleaseObject,
+    VisionCapture,
+)
+from euroc_state_machine.executor import Grasp, Located, Result
+
+IFACE = "/euroc_interface_node"
+SELECTOR = "/euroc_c2_task_selector"
+VISION = "/euroc_vision"
+MOTION = "/euroc_motion_node"
+GRASPING = "/euroc_grasping_node"
+OBSERVER = "/euroc_observer_node"
+MOTION_STATUS = {
+    0: "SUCCEEDED",
+    1: "NO_IK",
+    2: "START_IN_COLLISION",
+    3: "GOAL_IN_COLLISION",
+    4: "NO_PLAN",
+    5: "STOPPED_BY_CONDITION",
+    6: "REJECTED_BY_SIMULATOR",
+    7: "CANCELLED",
+    8: "INVALID_REQUEST",
+    9: "NO_OBSERVER",
+}
+HOME_ARM = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+ARM = tuple(f"lwr_joint_{i}" for i in range(1, 8))
+TOUCH_MARGIN = 0.03  # m around the object to be gripped that the fingers may touch
+CLEAR_MARGIN = 0.03  # m around an object cleared from the map before grasping it
+
+
+def pose_msg(T: np.ndarray) -> Pose:
+    p, q = matrix_to_position_quaternion(T)
+    return Pose(position=Point(*p.tolist()), orientation=Quaternion(*q.tolist()))
+
+
+def stamped(T: np.ndarray) -> PoseStamped:
+    return PoseStamped(header=Header(frame_id="world", stamp=rospy.Time.now()), pose=pose_msg(T))
+
+
+class RosModules:
+    def __init__(self, description, timeout: float = 60.0, planning_time: float = 5.0):
+        self.d = description
+        self.timeout = timeout
+        self.planning_time = planning_time
+        self.lock = threading.Lock()
+        self._grip = GripState()
+        self._active = None  # the action client of the running motion
+        self.poses: dict[str, np.ndarray] = {}
+        rospy.Subscriber("/euroc_observer/grip", GripState, self._on_grip, queue_size=1)
+        self.pose_client = actionlib.SimpleActionClient(f"{MOTION}/move_to_pose", MoveToPoseAction)
+        self.joints_client = actionlib.SimpleActionClient(
+            f"{MOTION}/move_to_joints", MoveToJointsAction
+        )
+        self.linear_client = actionlib.SimpleActionClient(f"{MOTION}/move_linear", MoveLinearAction)
+
+    # --- readiness -------------------------------------------------------------------
+    def wait_ready(self, timeout: float = 60.0) -> list[str]:
+        """Waits (wall time, bounded) for every module; returns what is missing."""
+        missing = []
+        for c, name in (
+            (self.pose_client, "motion move_to_pose"),
+            (self.joints_client, "motion move_to_joints"),
+            (self.linear_client, "motion move_linear"),
+        ):
+            if not c.wait_for_server(rospy.Duration(timeout)):
+                missing.append(name)
+        for srv in (
+            f"{VISION}/capture",
+            f"{VISION}/locate",
+            f"{GRASPING}/compute_grasps",
+            f"{OBSERVER}/check_grip",
+            f"{IFACE}/save_log",
+        ):
+            try:
+                rospy.wait_for_service(srv, timeout=timeout)
+            except rospy.ROSException:
+                missing.append(srv)
+        return missing
+
+    def _on_grip(self, msg: GripState) -> None:
+        with self.lock:
+            self._grip = msg
+
+    def _call(self, name, srv_type, **kwargs):
+        try:
+            rospy.wait_for_service(name, timeout=self.timeout)
+            resp = rospy.ServiceProxy(name, srv_type)(**kwargs)
+        except (rospy.ROSException, rospy.ServiceException) as exc:
+            return None, f"{name}: {exc}"
+        err = getattr(resp, "error_message", "")
+        return resp, err
+
+    # --- vision ----------------------------------------------------------------------
+    def capture(self, sensor: str, fresh: bool = False) -> Result:
+        resp, err = self._call(
+            f"{VISION}/capture",
+            VisionCapture,
+            sensor=sensor,
+            frames=0,
+            update_map=True,
+            clear_previous=fresh,
+            timeout=0.0,
+        )
+        if resp is None or err or not resp.success:
+            return Result(False, "CAPTURE_FAILED", err or "no points")
+        return Result(True, "", f"{resp.point_count} points")
+
+    def locate(self, obj: str, close_range: bool) -> Located:
+        resp, err = self._call(
+            f"{VISION}/locate",
+            LocateObject,
+            object_name=obj,
+            sensor="tcp" if close_range else "scene",
+        )
+        if resp is None or err:
+            return Located(False, message=err)
+        if resp.object.status != ObjectPose.FOUND:
+            return Located(False, message=resp.message or "not found")
+        T = msg_to_matrix(resp.object.pose.pose)
+        self.poses[obj] = T
+        return Located(True, T, f"inliers {resp.inlier_ratio:.2f}", raw=resp.object)
+
+    def clear_object(self, obj: str) -> Result:
+        T = self.poses.get(obj)
+        if T is None:
+            return Result(False, "UNKNOWN", "no pose")
+        lo, hi = self.d.objects[obj].extents
+        size = np.asarray(hi) - np.asarray(lo) + 2 * CLEAR_MARGIN
+        center = T.copy()
+        center[:3, 3] = T[:3, :3] @ ((np.asarray(lo) + np.asarray(hi)) / 2) + T[:3, 3]
+        resp, err = self._call(
+            f"{VISION}/clear_box",
+            ClearMapBox,
+            center=stamped(center),
+            size=Vector3(*size.tolist()),
+        )
+        return Result(resp is not None and not err, "", err)
+
+    # --- motion ----------------------------------------------------------------------
+    def _touch_box(self, obj: str):
+        T = self.poses.get(obj)
+        if not obj or T is None:
+            return Point(), Point()
+        lo, hi = self.d.objects[obj].extents
+        corners = np.array(
+            [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+        )
+        world = corners @ T[:3, :3].T + T[:3, 3]
+        a = world.min(axis=0) - TOUCH_MARGIN
+        b = world.max(axis=0) + TOUCH_MARGIN
+        return Point(*a.tolist()), Point(*b.tolist())
+
+    def _run_action(self, client, goal) -> Result:
+        with self.lock:
+            self._active = client
+        try:
+            client.send_goal(goal)
+            if not client.wait_for_result(rospy.Duration(self.timeout * 4)):
+                client.cancel_goal()
+                client.wait_for_result(rospy.Duration(10.0))
+                return Result(False, "TIMEOUT", "the motion did not end in time")
+            res = client.get_result()
+        finally:
+            with self.lock:
+                self._active = None
+        if res is None:
+            return Result(False, "CANCELLED", "no result")
+        status = MOTION_STATUS.get(res.status, str(res.status))
+        message = res.message
+        if res.condition_meaning:
+            message = f"{message} ({res.condition_meaning})"
+        return Result(status == "SUCCEEDED", status, message)
+
+    def cancel(self) -> None:
+        with self.lock:
+            client = self._active
+        if client is not None:
+            client.cancel_goal()
+
+    def move_to_pose(
+        self,
+        T,
+        group="arm",
+        phase="free_motion",
+        relaxation=0,
+        speed=1.0,
+        allowed_object="",
+        via_transport=False,
+    ) -> Result:
+        lo, hi = self._touch_box(allowed_object)
+        goal = MoveToPoseGoal(
+            target=stamped(T),
+            group=group,
+            via_transport=via_transport,
+            planner="",
+            planning_time=self.planning_time,
+            speed_scale=speed,
+            phase=phase,
+            relaxation_level=relaxation,
+            allowed_touch_min=lo,
+            allowed_touch_max=hi,
+        )
+        return self._run_action(self.pose_client, goal)
+
+    def move_linear(
+        self, T, phase="approach", relaxation=0, speed=1.0, allowed_object="", group="arm"
+    ) -> Result:
+        lo, hi = self._touch_box(allowed_object)
+        goal = MoveLinearGoal(
+            target=stamped(T),
+            group=group,
+            planner="",
+            planning_time=self.planning_time,
+            speed_scale=speed,
+            phase=phase,
+            relaxation_level=relaxation,
+            allowed_touch_min=lo,
+            allowed_touch_max=hi,
+        )
+        return self._run_action(self.linear_client, goal)
+
+    def move_joints(
+        self, names, positions, phase="free_motion", relaxation=0, speed=1.0, allowed_object=""
+    ) -> Result:
+        lo, hi = self._touch_box(allowed_object)
+        goal = MoveToJointsGoal(
+            joint_names=list(names),
+            positions=[float(v) for v in positions],
+            planner="",
+            planning_time=self.planning_time,
+            speed_scale=speed,
+            phase=phase,
+            relaxation_level=relaxation,
+            allowed_touch_min=lo,
+            allowed_touch_max=hi,
+        )
+        return self._run_action(self.joints_client, goal)
+
+    def move_pan_tilt(self, pan: float, tilt: float) -> Result:
+        return self.move_joints(["cam_pan", "cam_tilt"], [pan, tilt])
+
+    def gripper(self, width: float, obj: str = "") -> Result:
+        return self.move_joints(["gripper"], [width], phase="grasp", allowed_object=obj)
+
+    def move_home(self, relaxation=0, speed=1.0) -> Result:
+        names, values = list(ARM), list(HOME_ARM)
+        return self.move_joints(names, values, relaxation=relaxation, speed=speed)
+
+    # --- grasping --------------------------------------------------------------------
+    def plan_grasps(self, obj: str, located: Located, target: str) -> list[Grasp]:
+        resp, err = self._call(
+            f"{GRASPING}/compute_grasps",
+            ComputeGrasps,
+            object_name=obj,
+            object_pose=located.raw,
+            target=target,
+            max_grasps=0,
+            skip_reachability=False,
+        )
+        if resp is None or err:
+            rospy.logwarn("grasp planning for %s failed: %s", obj, err)
+            return []
+        out = []
+        for g in resp.grasps:
+            place = g.places[0] if g.places else None
+            out.append(
+                Grasp(
+                    pre_grasp=msg_to_matrix(g.pre_grasp),
+                    grasp=msg_to_matrix(g.grasp),
+                    retreat=msg_to_matrix(g.retreat),
+                    opening=g.close_width,
+                    open_width=g.open_width,
+                    object_in_tcp=msg_to_matrix(g.object_in_tcp),
+                    pre_place=msg_to_matrix(place.pre_place) if place else None,
+                    place=msg_to_matrix(place.place) if place else None,
+                    post_place=msg_to_matrix(place.retreat) if place else None,
+                    label=g.label,
+                )
+            )
+        if not out:
+            reasons = sorted({d.reason for d in resp.dropped})[:5]
+            rospy.logwarn("no grasp for %s: %s", obj, "; ".join(reasons))
+        return out
+
+    # --- observer --------------------------------------------------------------------
+    def check_grip(self, obj: str, grasp: Grasp) -> Result:
+        resp, err = self._call(
+            f"{OBSERVER}/check_grip",
+            CheckGrip,
+            object_name=obj,
+            object_in_tcp=pose_msg(grasp.object_in_tcp),
+            samples=0,
+        )
+        if resp is None or err:
+            return Result(False, "OBSERVER", err)
+        ok = resp.state == GripState.GRIPPED
+        return Result(ok, "GRIPPED" if ok else "EMPTY", resp.reason)
+
+    def release(self, obj: str = "") -> Result:
+        resp, err = self._call(f"{OBSERVER}/release_object", ReleaseObject)
+        return Result(resp is not None and not err, "", err)
+
+    def grip_state(self, obj: str = "") -> str:
+        with self.lock:
+            g = self._grip
+        return {GripState.EMPTY: "EMPTY", GripState.GRIPPED: "GRIPPED", GripState.LOST: "LOST"}.get(
+            g.state, "EMPTY"
+        )
+
+    # --- the challenge interface -----------------------------------------------------
+    def save_log(self) -> Result:
+        resp, err = self._call(f"{IFACE}/save_log", SaveLog)
+        return Result(resp is not None and not err, "", err)
+
+    def stop_scene(self) -> Result:
+        resp, err = self._call(f"{SELECTOR}/stop_simulator", StopSimulator)
+        return Result(resp is not None and not err, "", err)

@@ -1,0 +1,176 @@
+"""ROS layer of the state machine: starts the scene, runs the scheduler's steps in a
+worker thread, reacts at any time (observer events, the time limit), publishes its
+introspection, and ends with a summary of each object's outcome.
+
+The main loop never blocks: a step runs in the worker thread (its motions are actionlib
+goals the main loop can cancel); the loop watches the worker, the clock and the
+observer, reports each outcome to the scheduler and publishes
+`/euroc_state_machine/status` (euroc_msgs/StateMachineStatus) on every transition and
+once a second.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import traceback
+
+import rospy
+from std_msgs.msg import Header
+
+from euroc_description.description import TaskDescription
+from euroc_msgs.msg import ObserverEvent, StateMachineStatus
+from euroc_state_machine.executor import Executor
+from euroc_state_machine.ros_modules import RosModules
+from euroc_state_machine.ros_scene_starter import RosSceneStarter
+from euroc_state_machine.scheduler import PHASES, Limits, Outcome, Scheduler
+
+LOG = "euroc_state_machine"
+
+
+class Worker:
+    """Runs one step at a time in a thread; the main loop polls `result`."""
+
+    def __init__(self):
+        self.thread: threading.Thread | None = None
+        self.step = None
+        self.result = None
+        self.started = 0.0
+
+    @property
+    def busy(self) -> bool:
+        return self.thread is not None and self.thread.is_alive()
+
+    def start(self, executor: Executor, step) -> None:
+        self.step, self.result, self.started = step, None, rospy.get_time()
+
+        def run():
+            try:
+                self.result = executor.run(step)
+            except Exception as exc:  # noqa: BLE001 - a failed step is an outcome, not a crash
+                rospy.logerr("%s failed:\n%s", step, traceback.format_exc())
+                self.result = (Outcome.FAILED, f"{type(exc).__name__}: {exc}", {})
+
+        self.thread = threading.Thread(target=run, name=f"step {step}", daemon=True)
+        self.thread.start()
+
+
+class StateMachineNode:
+    def __init__(self):
+        self.scene = str(rospy.get_param("~scene", "task1_v1"))
+        self.user_id = str(rospy.get_param("~user_id", "am-robotics-repro"))
+        self.time_reserve = float(rospy.get_param("~time_reserve", 25.0))
+        self.module_timeout = float(rospy.get_param("~module_timeout", 60.0))
+        self.planning_time = float(rospy.get_param("~planning_time", 5.0))
+        self.status_pub = rospy.Publisher(
+            "/euroc_state_machine/status", StateMachineStatus, queue_size=10, latch=True
+        )
+        rospy.Subscriber("/euroc_observer/events", ObserverEvent, self._on_event, queue_size=20)
+        self.starter = RosSceneStarter(service_timeout=self.module_timeout)
+        self.last = ("", "", "")
+        self.scheduler: Scheduler | None = None
+
+    def _on_event(self, ev: ObserverEvent) -> None:
+        rospy.logwarn(
+            "[%s] observer: condition %d (%s %s) fired in %s at level %d: %s",
+            LOG,
+            ev.condition_index,
+            ev.condition_type,
+            ev.joint_name,
+            ev.phase,
+            ev.relaxation_level,
+            ev.meaning,
+        )
+
+    def publish(self, step=None) -> None:
+        s = self.scheduler
+        msg = StateMachineStatus(header=Header(stamp=rospy.Time.now()))
+        if step is not None:
+            msg.state = str(step)
+            msg.phase = getattr(StateMachineStatus, PHASES[step.kind], StateMachineStatus.IDLE)
+            msg.current_object = step.obj
+        else:
+            msg.state = "done" if s is not None and s.finished else "idle"
+            msg.phase = StateMachineStatus.DONE if s is not None and s.finished else 0
+        if s is not None:
+            msg.pending = s.pending()
+            msg.recoveries_used = s.recoveries_used
+        msg.last_transition_from, msg.last_transition_to, msg.last_transition_reason = self.last
+        self.status_pub.publish(msg)
+
+    def run(self) -> int:
+        self.starter.wait_for_task_selector()
+        description: TaskDescription = self.starter.start_scene(self.scene, user_id=self.user_id)
+        rospy.loginfo("[%s] scene %s started: %s", LOG, self.scene, description.description)
+        modules = RosModules(description, self.module_timeout, self.planning_time)
+        missing = modules.wait_ready(self.module_timeout)
+        if missing:
+            rospy.logerr("[%s] modules missing: %s", LOG, ", ".join(missing))
+        executor = Executor(modules, description)
+        limits = Limits(time_reserve=self.time_reserve)
+        self.scheduler = sched = Scheduler(list(description.objects), limits=limits)
+        worker = Worker()
+        rate = rospy.Rate(20)
+        last_status = 0.0
+        while not rospy.is_shutdown():
+            now = rospy.get_time()
+            remaining = description.time_limit - now
+            if remaining < limits.time_reserve and not getattr(self, "_time_called", False):
+                self._time_called = True
+                rospy.logwarn("[%s] %.0f s left: finishing (save the log, stop)", LOG, remaining)
+                modules.cancel()
+                sched.time_running_out(f"time limit near ({remaining:.0f} s left)")
+            if worker.busy:
+                if time.monotonic() - last_status > 1.0:
+                    self.publish(worker.step)
+                    last_status = time.monotonic()
+                rate.sleep()
+                continue
+            if worker.step is not None and worker.result is not None:
+                self._report(sched, worker)
+            step = sched.next_step()
+            if step is None:
+                break
+            rospy.loginfo("[%s] -> %s", LOG, step)
+            self.publish(step)
+            worker.start(executor, step)
+        self.publish(None)
+        self._summary(sched)
+        return 0
+
+    def _report(self, sched: Scheduler, worker: Worker) -> None:
+        step = worker.step
+        outcome, reason, info = worker.result
+        worker.step, worker.result = None, None
+        took = rospy.get_time() - worker.started
+        if sched.next_step() != step:
+            rospy.loginfo("[%s] %s ended (%s) after the plan changed", LOG, step, outcome.value)
+            return
+        t = sched.report(step, outcome, reason, **info)
+        nxt = str(t.next_step) if t.next_step is not None else "end"
+        self.last = (str(step), nxt, f"{outcome.value}: {reason}")
+        log = rospy.loginfo if outcome == Outcome.SUCCESS else rospy.logwarn
+        log("[%s] %s -> %s (%.1f s): %s; next: %s", LOG, step, outcome.value, took, reason, nxt)
+
+    def _summary(self, sched: Scheduler) -> None:
+        lines = [f"[{LOG}] summary of {self.scene}:"]
+        for r in sched.summary():
+            reason = f" — {r['reason']}" if r["reason"] else ""
+            lines.append(
+                f"  {r['object']}: {r['outcome']} after {r['attempts']} attempt(s), "
+                f"{r['recoveries']} recoveries{reason}"
+            )
+        rospy.loginfo("\n".join(lines))
+        print("\n".join(lines), flush=True)
+
+
+def main() -> None:
+    rospy.init_node("euroc_state_machine")
+    node = StateMachineNode()
+    try:
+        code = node.run()
+    except Exception as exc:  # noqa: BLE001 - say why the run could not go on, then end
+        rospy.logfatal("[%s] the run failed: %s\n%s", LOG, exc, traceback.format_exc())
+        code = 1
+    rospy.signal_shutdown("state machine finished")
+    raise SystemExit(code)
