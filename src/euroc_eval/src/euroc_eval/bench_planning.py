@@ -351,7 +351,13 @@ def _count(collisions) -> str:
 
 def summarise(rows):
     out = []
-    goals = {"median_9dof_ms": [], "baseline_solved_we_missed": 0, "penetrations": 0, "ratio": []}
+    goals = {
+        "median_9dof_ms": [],
+        "baseline_solved_we_missed": 0,
+        "penetrations": 0,
+        "baseline_penetrations": 0,
+        "ratio": [],
+    }
     for scene, r in rows.items():
         base = r["results"]["baseline"]
         for name, recs in r["results"].items():
