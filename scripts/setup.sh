@@ -38,11 +38,18 @@ if [ ! -x .venv/bin/python ] || [ "$(cat .stamps/venv 2>/dev/null)" != "$req_has
 fi
 
 # 3. catkin build (Release); catkin_make must see /usr/bin/python3 first
-log "catkin_make (Release)"
-PATH=/usr/bin:$PATH catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=Release \
-  -DCATKIN_ENABLE_TESTING=OFF > .stamps/catkin_make.log 2>&1 || {
+# message files are globbed when cmake configures: a new or removed one needs a new
+# configure, which --force-cmake does
+files_hash=$(find src -path '*/msg/*.msg' -o -path '*/srv/*.srv' -o -path '*/action/*.action' \
+  -o -name CMakeLists.txt -o -name package.xml | sort | sha256sum | cut -c1-16)
+force=()
+[ "$(cat .stamps/catkin_files 2>/dev/null)" = "$files_hash" ] || force=(--force-cmake)
+log "catkin_make (Release)${force:+ ${force[*]}}"
+PATH=/usr/bin:$PATH catkin_make "${force[@]}" -DPYTHON_EXECUTABLE=/usr/bin/python3 \
+  -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=OFF > .stamps/catkin_make.log 2>&1 || {
   tail -n 60 .stamps/catkin_make.log >&2
   echo "[setup] error: catkin_make failed; full log in .stamps/catkin_make.log" >&2
   exit 1
 }
+echo "$files_hash" > .stamps/catkin_files
 log "build ready; 'source env.sh' for a ROS shell"

@@ -66,6 +66,14 @@ STATUS = {
 _STOP_RE = re.compile(r"stop_condition\s*(\d+)")
 
 
+# Joints outside the planning space: moving them moves no arm link through space.
+TOOL_JOINTS = (robot.GRIPPER_JOINT, *robot.CAMERA_JOINTS)
+
+
+def _tools_only(names) -> bool:
+    return bool(names) and set(names) <= set(TOOL_JOINTS)
+
+
 class Failure(Exception):
     """An expected failure on the way to a motion: carries the result status."""
 
@@ -239,19 +247,10 @@ class MotionNode:
             server.set_aborted(result, result.message)
             return
         try:
-            feedback("planning", 0.0)
-            with self._core_lock:
-                core, q9 = self._current()
-                self._set_touch(core, goal)
-                try:
-                    paths = self._plan(name, core, q9, goal, server)
-                finally:
-                    core.checker.set_allowed_touch(None)
-            result.planning_time = time.perf_counter() - t0
-            for k, path in enumerate(paths):
-                if server.is_preempt_requested():
-                    raise Failure(R.CANCELLED, "cancelled before execution")
-                self._run(core, path, goal, server, feedback, result, k, len(paths))
+            if name == "move_to_joints" and _tools_only(goal.joint_names):
+                self._run_tools(goal, server, feedback, result)
+            else:
+                self._plan_and_run(name, goal, server, feedback, result, t0)
             result.status = R.SUCCEEDED
         except Failure as f:
             result.status, result.message = f.status, f.message
@@ -275,6 +274,21 @@ class MotionNode:
         else:
             rospy.logwarn("[%s] %s failed: %s", self.log, name, result.message)
             server.set_aborted(result, result.message)
+
+    def _plan_and_run(self, name, goal, server, feedback, result, t0) -> None:
+        feedback("planning", 0.0)
+        with self._core_lock:
+            core, q9 = self._current()
+            self._set_touch(core, goal)
+            try:
+                paths = self._plan(name, core, q9, goal, server)
+            finally:
+                core.checker.set_allowed_touch(None)
+        result.planning_time = time.perf_counter() - t0
+        for k, path in enumerate(paths):
+            if server.is_preempt_requested():
+                raise Failure(R.CANCELLED, "cancelled before execution")
+            self._run(core, path, goal, server, feedback, result, k, len(paths))
 
     def _set_touch(self, core, goal):
         lo = np.array(
@@ -425,9 +439,46 @@ class MotionNode:
         # the path must start where the robot is
         if q12 is not None and np.max(np.abs(q12[moving] - path[0, moving])) > 0.02:
             raise Failure(R.INVALID_REQUEST, "the robot moved away from the planned start")
-        self._arm_stop_conditions(goal)
-        expected = self._expected_duration(joints, path[0, moving], via, limits)
         result.path = list(result.path) + [float(x) for x in path.reshape(-1)]
+        self._execute_path(
+            joints, path[0, moving], via, limits, goal, server, feedback, result, leg, n_legs
+        )
+
+    def _run_tools(self, goal, server, feedback, result) -> None:
+        """Gripper and pan-tilt joints alone: nothing to plan (they move no link of the
+        arm through space), executed directly within the scene's limits."""
+        with self._lock:
+            q12, yaml_text = self._q12, self._description_yaml
+        if q12 is None or yaml_text is None:
+            raise Failure(R.INVALID_REQUEST, "no telemetry or description yet")
+        desc = TaskDescription.from_yaml(yaml_text, "/euroc/description")
+        names = list(goal.joint_names)
+        if len(names) != len(goal.positions) or len(set(names)) != len(names):
+            raise Failure(R.INVALID_REQUEST, "joint_names and positions must match, no repeats")
+        scale = goal.speed_scale if goal.speed_scale > 0 else 1.0
+        target, limits = [], []
+        for n, v in zip(names, goal.positions, strict=True):
+            lim = desc.joint_limits[n]
+            if not np.isfinite(v) or not lim.lower <= v <= lim.upper:
+                raise Failure(
+                    R.INVALID_REQUEST, f"{n} = {v} outside [{lim.lower:g}, {lim.upper:g}]"
+                )
+            target.append(float(v))
+            limits.append(
+                Limits(
+                    max_velocity=lim.velocity * scale, max_acceleration=lim.acceleration * scale**2
+                )
+            )
+        start = np.array([q12[robot.JOINT_INDEX[n]] for n in names])
+        via = [Configuration(q=target)]
+        self._execute_path(names, start, via, limits, goal, server, feedback, result, 0, 1)
+
+    def _execute_path(
+        self, joints, start, via, limits, goal, server, feedback, result, leg, n_legs
+    ) -> None:
+        """move_along_joint_path in a worker thread, cancellable; the answer as a status."""
+        self._arm_stop_conditions(goal)
+        expected = self._expected_duration(joints, start, via, limits)
         answer = {}
 
         def worker():
