@@ -220,14 +220,19 @@ class Runner:
             self.srv("/euroc_sim_eval/world_state", GetWorldState)().world_state_yaml
         )
 
-    def lookup(self, parent, child, timeout=5.0):
+    def lookup(self, parent, child, timeout=5.0, stamp=None):
         rospy = self.rospy
-        t = self.tf.lookup_transform(
-            parent, child, rospy.Time(0), rospy.Duration(timeout)
-        ).transform
+        when = rospy.Time(0) if stamp is None else stamp
+        t = self.tf.lookup_transform(parent, child, when, rospy.Duration(timeout)).transform
         from types import SimpleNamespace
 
         return msg_to_matrix(SimpleNamespace(position=t.translation, orientation=t.rotation))
+
+    def believed(self, frame, state=None):
+        """A frame as the framework believes it: the description's model at the measured
+        joints (what robot_state_publisher puts into tf), without a listener's lag."""
+        state = state or self.world_state()
+        return np.asarray(self.model.forward(state["robot"]["joints"])[frame], dtype=float)
 
     def wait_tf(self, timeout=60.0):
         deadline = time.monotonic() + timeout
@@ -287,6 +292,9 @@ class Runner:
         rows, maps = [], []
         desc_yaml = self.client.start(scene)
         desc = TaskDescription.from_yaml(desc_yaml, scene)
+        from euroc_description.model import build_model
+
+        self.model = build_model(desc)
         self.desc_pub.publish(String(data=desc_yaml))
         time.sleep(1.0)
         if not self.wait_tf():
@@ -304,6 +312,7 @@ class Runner:
             if not r.success:
                 print(f"[bench vision] {scene}: capture failed: {r.error_message}", file=sys.stderr)
         view_origin = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
+        truth = self.world_state()  # objects may have rolled since the start
         for name, obj in truth["objects"].items():
             rows.append(
                 self._evaluate(scene, "scene", name, obj, public, calib, None, None, view_origin)
@@ -338,11 +347,10 @@ class Runner:
                     }
                 )
                 continue
-            t_tcp_belief = None  # looked up at the stamp of the estimate
             state = self.world_state()
             t_tcp_true = pose6_to_matrix(state["robot"]["frames"]["tcp"])
-
-            origin = self.lookup("world", "tcp_depth_cam_optical")[:3, 3]
+            t_tcp_belief = self.believed("tcp", state)
+            origin = self.believed("tcp_depth_cam_optical", state)[:3, 3]
             rows.append(
                 self._evaluate(
                     scene,
@@ -354,6 +362,7 @@ class Runner:
                     t_tcp_belief,
                     t_tcp_true,
                     origin,
+                    state,
                 )
             )
         self.client.move(ARM, [HOME7])
@@ -380,7 +389,7 @@ class Runner:
             time.sleep(0.2)
         from geometry_msgs.msg import Point, Pose, Quaternion
 
-        t_base = self.lookup("world", "lwr_base")
+        t_base = self.believed("lwr_base")
         p_base = np.linalg.inv(t_base) @ np.append(tcp_pos, 1.0)
         r_base = t_base[:3, :3].T @ r_down
         from euroc_description.poses import matrix_to_quaternion
@@ -404,7 +413,9 @@ class Runner:
                 return q
         return None
 
-    def _evaluate(self, scene, mode, name, obj, public, calib, t_tcp_belief, t_tcp_true, viewpoint):
+    def _evaluate(
+        self, scene, mode, name, obj, public, calib, t_tcp_belief, t_tcp_true, viewpoint, state=None
+    ):
         r = self.locate(name, mode)
         row = {"scene": scene, "mode": mode, "object": name, "calib": calib, "time": r.duration}
         status = {0: "not found", 1: "found", 2: "ambiguous"}.get(r.object.status, "?")
@@ -419,8 +430,6 @@ class Runner:
             t_est = msg_to_matrix(r.object.pose.pose)
             row["pos_mm"], row["ang_deg"] = errors(t_est, t_true, disc, axis)
             if t_tcp_true is not None:
-                # The TCP in tf at the time of the frames the estimate came from.
-                t_tcp_belief = self.lookup("world", "tcp", stamp=r.object.pose.header.stamp)
                 rel_est = np.linalg.inv(t_tcp_belief) @ t_est
                 rel_true = np.linalg.inv(t_tcp_true) @ t_true
                 row["rel_pos_mm"], row["rel_ang_deg"] = errors(rel_est, rel_true, disc, axis)
