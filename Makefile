@@ -30,7 +30,8 @@ test: build
 unit: build
 	@$(ENV) && python -m pytest src $(PYTEST_ARGS)
 
-bench: build
+bench:
+	@bash scripts/setup.sh --bench
 	@$(ENV) && python -m euroc_eval.bench $(BENCH) $(ARGS)
 
 clean:

@@ -27,17 +27,30 @@ if ((${#missing[@]})); then
   apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
-# 2. the venv
-req_hash=$(sha256sum requirements.txt | cut -c1-16)
-if [ ! -x .venv/bin/python ] || [ "$(cat .stamps/venv 2>/dev/null)" != "$req_hash" ]; then
-  log "creating .venv (PyPI packages from requirements.txt)"
-  [ -x .venv/bin/python ] || /usr/bin/python3 -m venv --system-site-packages .venv
-  .venv/bin/pip install -q --disable-pip-version-check -r requirements.txt 2>&1 | grep -v "^WARNING: Location" || true
-  .venv/bin/python -c "import pybullet, numpy, scipy, pytest" || { echo "[setup] error: the venv lacks packages" >&2; exit 1; }
-  echo "$req_hash" > .stamps/venv
-fi
+# 2. the venv (with --bench also the benchmarks' extra packages); one stamp per file
+reqs=(requirements.txt)
+[ "${1:-}" = "--bench" ] && reqs+=(requirements-bench.txt)
+[ -x .venv/bin/python ] || {
+  log "creating .venv"
+  /usr/bin/python3 -m venv --system-site-packages .venv
+  rm -f .stamps/venv-*
+}
+for r in "${reqs[@]}"; do
+  h=$(sha256sum "$r" | cut -c1-16)
+  [ "$(cat ".stamps/venv-$r" 2>/dev/null)" = "$h" ] && continue
+  log "installing the PyPI packages of $r"
+  .venv/bin/pip install -q --disable-pip-version-check -r "$r" > .stamps/pip.log 2>&1 || {
+    grep -v "^WARNING: Location" .stamps/pip.log | tail -n 20 >&2
+    echo "[setup] error: pip could not install $r (log: .stamps/pip.log)" >&2
+    exit 1
+  }
+  echo "$h" > ".stamps/venv-$r"
+done
+.venv/bin/python -c "import pybullet, numpy, scipy, pytest, ompl" > /dev/null || {
+  echo "[setup] error: the venv lacks packages" >&2
+  exit 1
+}
 
-# 3. catkin build (Release); catkin_make must see /usr/bin/python3 first
 # message files are globbed when cmake configures: a new or removed one needs a new
 # configure, which --force-cmake does
 files_hash=$(find src -path '*/msg/*.msg' -o -path '*/srv/*.srv' -o -path '*/action/*.action' \

@@ -29,6 +29,24 @@ DepthImage averageDepth(const std::vector<DepthImage>& frames, int min_valid) {
   return out;
 }
 
+std::vector<Eigen::Vector3d> missingRayEnds(const DepthImage& depth, const Intrinsics& kd,
+                                            const Eigen::Isometry3d& T_world_depth,
+                                            double max_range, int stride) {
+  std::vector<Eigen::Vector3d> ends;
+  if (!kd.valid() || depth.width != kd.width || depth.height != kd.height || stride < 1 ||
+      depth.data.size() != static_cast<size_t>(depth.width) * depth.height)
+    return ends;
+  for (int v = 0; v < depth.height; v += stride) {
+    for (int u = 0; u < depth.width; u += stride) {
+      const float z = depth.data[static_cast<size_t>(v) * depth.width + u];
+      if (std::isfinite(z) && z <= max_range) continue;
+      const Eigen::Vector3d dir((u - kd.cx) / kd.fx, (v - kd.cy) / kd.fy, 1.0);
+      ends.push_back(T_world_depth * (dir.normalized() * max_range));
+    }
+  }
+  return ends;
+}
+
 CloudRGB::Ptr depthToCloud(const DepthImage& depth, const Intrinsics& kd,
                            const Eigen::Isometry3d& T_world_depth, const RgbImage* rgb,
                            const Intrinsics* kr, const Eigen::Isometry3d& T_rgb_depth,

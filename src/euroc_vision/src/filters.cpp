@@ -26,7 +26,8 @@ bool insidePrimitive(const Primitive& prim, const Eigen::Vector3d& p, double mar
   return false;
 }
 
-CloudRGB::Ptr removeInside(const CloudRGB& in, const std::vector<Primitive>& prims, double margin) {
+CloudRGB::Ptr removeInside(const CloudRGB& in, const std::vector<Primitive>& prims, double margin,
+                           CloudRGB* inside_points) {
   CloudRGB::Ptr out(new CloudRGB);
   out->reserve(in.size());
   // A cheap bounding-sphere test first: most points are far from most links.
@@ -45,7 +46,10 @@ CloudRGB::Ptr removeInside(const CloudRGB& in, const std::vector<Primitive>& pri
       if ((p - prims[i].pose.translation()).squaredNorm() > reach[i] * reach[i]) continue;
       inside = insidePrimitive(prims[i], p, margin);
     }
-    if (!inside) out->push_back(pt);
+    if (!inside)
+      out->push_back(pt);
+    else if (inside_points != nullptr)
+      inside_points->push_back(pt);
   }
   out->width = static_cast<uint32_t>(out->size());
   out->height = 1;

@@ -102,6 +102,8 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   frame_timeout_ = param(pnh_, "frame_timeout", 5.0);
   wall_timeout_ = param(pnh_, "wall_timeout", 30.0);
   held_margin_ = param(pnh_, "held_object_margin", 0.02);
+  robot_clear_margin_ = param(pnh_, "robot_clear_margin", 0.06);
+  free_ray_stride_ = param(pnh_, "free_ray_stride", 4);
   hue_tolerance_ = param(pnh_, "hue_tolerance", 25.0);
   min_saturation_ = param(pnh_, "min_saturation", 0.45);
   min_value_ = param(pnh_, "min_value", 0.15);
@@ -405,7 +407,8 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
       depthToCloud(avg, kd, T_world_depth, &rgb, &kr, T_rgb_depth, sensor.min_range,
                    sensor.max_range, sensor.occlusion_tolerance);
   // Robot and held object: their rays clear space, they are not obstacles.
-  CloudRGB::Ptr free_robot = removeInside(*cloud, robot, sensor.self_filter_margin);
+  CloudRGB on_robot;  // their rays clear space up to the robot
+  CloudRGB::Ptr free_robot = removeInside(*cloud, robot, sensor.self_filter_margin, &on_robot);
   CloudRGB::Ptr scene = removeInside(*free_robot, held, held_margin_);
   double sx, sy;
   std::map<std::string, ColorClass> classes;
@@ -432,6 +435,10 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     if (std::abs(denom) > 1e-9) t = -(pn.dot(origin) + plane.coefficients.w()) / denom;
     if (t > 0.0 && t < 1.5) clear_only.push_back(origin + t * d);
   }
+  for (const auto& p : on_robot) clear_only.emplace_back(p.x, p.y, p.z);
+  const std::vector<Eigen::Vector3d> missing =
+      missingRayEnds(avg, kd, T_world_depth, sensor.max_range, free_ray_stride_);
+  clear_only.insert(clear_only.end(), missing.begin(), missing.end());
 
   // The object cloud: coloured points above the table, voxelized.
   CloudRGB::Ptr coloured(new CloudRGB);
@@ -455,13 +462,20 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     std::lock_guard<std::mutex> lock(mutex_);
     if (req.update_map) {
       map_->insert(hits, clear_only, origin);
-      for (const auto& h : held) {
-        Eigen::Vector3d size = h.type == Shape::BOX ? h.size
-                               : h.type == Shape::CYLINDER
-                                   ? Eigen::Vector3d(2 * h.radius, 2 * h.radius, h.length)
-                                   : Eigen::Vector3d::Constant(2 * h.radius);
-        map_->clearBox(h.pose, size + Eigen::Vector3d::Constant(2 * held_margin_));
-      }
+      // The space the robot and the object it holds fill now holds nothing else: free,
+      // even where no ray reached it (else the planner would find the robot in collision
+      // with its own unseen volume).
+      const auto clear_primitives = [this](const std::vector<Primitive>& prims, double margin) {
+        for (const auto& h : prims) {
+          Eigen::Vector3d size = h.type == Shape::BOX ? h.size
+                                 : h.type == Shape::CYLINDER
+                                     ? Eigen::Vector3d(2 * h.radius, 2 * h.radius, h.length)
+                                     : Eigen::Vector3d::Constant(2 * h.radius);
+          map_->clearBox(h.pose, size + Eigen::Vector3d::Constant(2 * margin));
+        }
+      };
+      clear_primitives(robot, robot_clear_margin_);
+      clear_primitives(held, held_margin_);
     }
     SensorCloud& sc = clouds_[req.sensor];
     if (req.clear_previous) sc.cloud.reset(new CloudRGB);

@@ -60,6 +60,8 @@ class GraspingNode:
             "~reachability_service", "/euroc_motion_node/check_reachability"
         )
         self.reach_timeout = float(rospy.get_param("~reachability_timeout", 0.5))
+        self.touch_margin = float(rospy.get_param("~touch_margin", 0.02))
+        self.touch_above = float(rospy.get_param("~touch_above", 0.06))
         self.lock = threading.Lock()
         self.description = None
         self.model = None
@@ -203,7 +205,13 @@ class GraspingNode:
             obstacles = planner.obstacles(solid, T_wo, *voxels)
 
         pts = solid.world_points(T_wo)
-        touch = (pts.min(axis=0) - 0.005, pts.max(axis=0) + 0.005)
+        # The box the fingers may touch: the object, a margin around it, and the space just
+        # above it that depth noise on its top face speckles with cells (a top grasp's
+        # gripper body sits there).
+        lo = pts.min(axis=0) - self.touch_margin
+        hi = pts.max(axis=0) + self.touch_margin
+        hi[2] = pts.max(axis=0)[2] + self.touch_above
+        touch = (lo, hi)
         reach = None
         if not req.skip_reachability:
             reach = self._motion_reach(touch)

@@ -30,6 +30,7 @@ from .kinematics import group_indices
 
 SUCCEEDED = "SUCCEEDED"
 START_IN_COLLISION = "START_IN_COLLISION"
+START_LIMIT_TOLERANCE = 0.01  # rad or m a measured start may lie beyond a limit
 GOAL_IN_COLLISION = "GOAL_IN_COLLISION"
 NO_PLAN = "NO_PLAN"
 INVALID_REQUEST = "INVALID_REQUEST"
@@ -171,6 +172,10 @@ class Planner:
         if np.max(np.abs(goal[fixed] - start[fixed]), initial=0.0) > 1e-6:
             return PlanResult(INVALID_REQUEST, f"goal moves joints outside group {group!r}")
         lo, hi = self.kin.lower, self.kin.upper
+        # a measured start may overshoot a limit it was driven to by a hair: clip it
+        near = (start >= lo - START_LIMIT_TOLERANCE) & (start <= hi + START_LIMIT_TOLERANCE)
+        if np.all(near[idx]):
+            start = np.where(near, np.clip(start, lo, hi), start)
         for name, q in (("start", start), ("goal", goal)):
             if np.any(q[idx] < lo[idx] - 1e-9) or np.any(q[idx] > hi[idx] + 1e-9):
                 return PlanResult(INVALID_REQUEST, f"{name} outside the joint limits")

@@ -37,6 +37,7 @@ FRICTION_TABLE = 0.6
 FRICTION_OBJECT = 1.0  # Bullet multiplies both bodies' coefficients: object x table = 0.6
 FRICTION_FINGER = 1.0  # finger x object = 1.0 (finger on aluminium)
 FRICTION_ROBOT = 0.6
+ROLLING_FRICTION = 0.002  # m: a lying cylinder stays put instead of rolling off on jitter
 REST_SPEED = 0.005  # m/s: below this an object counts as at rest
 TORQUE_NOISE = 0.02  # Nm, Gaussian, on each measured arm joint torque
 ARM_POSITION_GAIN = 0.1
@@ -153,7 +154,7 @@ class World:
             -1,
             lateralFriction=friction,
             spinningFriction=0.001,
-            rollingFriction=0.0,
+            rollingFriction=ROLLING_FRICTION,
             physicsClientId=self.cid,
         )
         self.bodies[uid] = info

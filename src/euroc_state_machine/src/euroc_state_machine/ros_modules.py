@@ -314,8 +314,13 @@ class RosModules:
                 )
             )
         if not out:
-            reasons = sorted({d.reason for d in resp.dropped})[:5]
-            rospy.logwarn("no grasp for %s: %s", obj, "; ".join(reasons))
+            by_reason: dict[str, list[str]] = {}
+            for dropped in resp.dropped:
+                by_reason.setdefault(dropped.reason, []).append(dropped.detail)
+            why = "; ".join(
+                f"{len(v)} {k} (e.g. {v[0]})" for k, v in sorted(by_reason.items())
+            )
+            rospy.logwarn("no grasp for %s: %s", obj, why)
         return out
 
     # --- observer --------------------------------------------------------------------

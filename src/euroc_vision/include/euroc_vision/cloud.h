@@ -33,6 +33,13 @@ struct RgbImage {
 // least `min_valid` of them. Frames of another size than the first are ignored.
 DepthImage averageDepth(const std::vector<DepthImage>& frames, int min_valid);
 
+// Free-space ray ends (world) of the pixels without a return within [0, max_range] (NaN, or
+// beyond max_range): the sensor saw nothing there up to max_range, so the ray is free up to
+// it (as OctoMap's max-range truncation). Every `stride`-th pixel in u and v.
+std::vector<Eigen::Vector3d> missingRayEnds(const DepthImage& depth, const Intrinsics& k_depth,
+                                            const Eigen::Isometry3d& T_world_depth,
+                                            double max_range, int stride);
+
 // Deprojects every pixel with a return within [min_range, max_range] into the world
 // (T_world_depth: the depth camera's optical frame in the world). With `rgb`, each point is
 // projected into the RGB camera (T_rgb_depth: depth optical frame in the RGB optical frame)

@@ -22,8 +22,9 @@ struct Primitive {
 // True when p lies inside the primitive grown by `margin` on every side.
 bool insidePrimitive(const Primitive& prim, const Eigen::Vector3d& p, double margin);
 
-// The points outside every primitive (grown by margin).
-CloudRGB::Ptr removeInside(const CloudRGB& in, const std::vector<Primitive>& prims, double margin);
+// The points outside every primitive (grown by margin); those inside go to `inside` if given.
+CloudRGB::Ptr removeInside(const CloudRGB& in, const std::vector<Primitive>& prims, double margin,
+                           CloudRGB* inside = nullptr);
 
 // The points inside the axis-aligned box [lo, hi].
 CloudRGB::Ptr cropBox(const CloudRGB& in, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);

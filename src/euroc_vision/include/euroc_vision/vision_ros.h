@@ -90,6 +90,8 @@ class VisionNode {
   std::string world_frame_, camera_prefix_;
   double frame_timeout_ = 5.0, wall_timeout_ = 20.0;
   double held_margin_ = 0.02;
+  double robot_clear_margin_ = 0.06;
+  int free_ray_stride_ = 4;
   double hue_tolerance_ = 25.0, min_saturation_ = 0.45, min_value_ = 0.15;
   double map_margin_ = 0.1, map_z_min_ = -0.05, map_z_max_ = 1.5, resolution_ = 0.01;
   std::map<std::string, SensorConfig> sensors_;
