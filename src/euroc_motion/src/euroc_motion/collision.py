@@ -360,7 +360,12 @@ class CollisionChecker:
         self.field = field
         self._touch_field = None
         if field is not None and self.allowed_box is not None:
-            self._touch_field = field.without_box(*self.allowed_box)
+            # the box's column down to the grid's bottom: the map's cells below the table top
+            # are the table, which the table model (exempt inside the box) already stands for
+            lo, hi = self.allowed_box
+            lo = lo.copy()
+            lo[2] = min(lo[2], 0.0) - 1.0
+            self._touch_field = field.without_box(lo, hi)
 
     def set_held_object(self, shapes=None, T_tcp_object=None) -> None:
         """Attach an object (description shapes, placed by T_tcp_object) or detach (None)."""

@@ -67,7 +67,25 @@ class MotionCore:
 
     # --- world ---------------------------------------------------------------------------
     def set_map(self, grid, origin, resolution) -> None:
-        self.checker.set_map(None if grid is None else DistanceField(grid, origin, resolution))
+        """The voxel map; its cells below the table top within the table's extent are the
+        table itself, which the checker's table model stands for (with its own margin and
+        its exemption inside the allowed-touch box), so they are taken out of the map."""
+        if grid is None:
+            self.checker.set_map(None)
+            return
+        grid = np.array(grid, copy=True)
+        res = float(resolution)
+        origin = np.asarray(origin, dtype=float)
+        centres_z = origin[2] + (np.arange(grid.shape[2]) + 0.5) * res
+        centres_x = origin[0] + (np.arange(grid.shape[0]) + 0.5) * res
+        centres_y = origin[1] + (np.arange(grid.shape[1]) + 0.5) * res
+        hx, hy = (np.asarray(self.description.table.size, dtype=float) / 2).tolist()
+        ix = np.flatnonzero(np.abs(centres_x) <= hx)
+        iy = np.flatnonzero(np.abs(centres_y) <= hy)
+        iz = np.flatnonzero(centres_z < 0.0)
+        if ix.size and iy.size and iz.size:
+            grid[np.ix_(ix, iy, iz)] = 0
+        self.checker.set_map(DistanceField(grid, origin, res))
 
     def set_gripper_opening(self, opening: float) -> None:
         self.kin.set_gripper_opening(opening)
