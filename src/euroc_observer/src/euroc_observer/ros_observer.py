@@ -40,6 +40,7 @@ from euroc_observer.stop_conditions import JOINT_TORQUE, ConditionBook, Conditio
 
 ARM_IDX = [robot.JOINT_INDEX[j] for j in robot.ARM_JOINTS]
 GRIPPER_IDX = robot.JOINT_INDEX[robot.GRIPPER_JOINT]
+REST_VELOCITY = 1e-3  # rad/s or m/s of the commanded axes and arm joints: at rest
 # Phases during which a held object is watched for loss (touch-down on approach and place
 # takes the load off on purpose).
 WATCH_PHASES = (
@@ -248,7 +249,10 @@ class Observer:
                     self.reported = key
                 self._event(best[0], conds[best[0]], phase, level, best[1])
         if watcher is not None and armed_phase in WATCH_PHASES:
-            fz = self._world_force_from_telemetry(t)
+            # the load is judged at rest only: while the arm accelerates, the held object's
+            # inertia and the tracking error read as forces the static load model lacks
+            moving = any(abs(v) > REST_VELOCITY for v in t.commanded.velocity[:9])
+            fz = None if moving else self._world_force_from_telemetry(t)
             reason = watcher.update(
                 t.measured.position[GRIPPER_IDX],
                 t.commanded.position[GRIPPER_IDX],
