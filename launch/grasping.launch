@@ -10,7 +10,7 @@
     <param name="reachability_service" value="$(arg reachability_service)"/>
     <param name="reachability_timeout" value="0.5"/>
     <param name="max_grasps" value="$(arg max_grasps)"/>
-    <param name="max_reach_checks" value="60"/>
+    <param name="max_reach_checks" value="24"/>
     <param name="pregrasp_distance" value="0.10"/>
     <param name="retreat_height" value="0.10"/>
     <param name="stroke_margin" value="0.005"/>

@@ -60,7 +60,8 @@ class GraspConfig:
     tilt_angles_deg: tuple[float, ...] = (30.0,)  # box variants turned about the closing line
     cylinder_angles: int = 12  # angles around a cylinder's axis (even: twins included)
     table_z: float = 0.0
-    table_clearance: float = 0.002  # lowest gripper point above the table
+    table_clearance: float = 0.015  # lowest gripper point above the table
+    max_raise: float = 0.03  # a top grasp may move up the object this much to keep it
     top_angle_deg: float = 30.0  # approach within this of straight down counts as top
     side_angle_deg: float = 20.0  # within this of horizontal counts as side
     friction: float = 1.0
@@ -396,6 +397,19 @@ class GraspPlanner:
                 return Dropped(prop.label, fam, COLLISION, f"{b.name} inside the object", T)
         corners = np.vstack([b.corners() for b in boxes]) @ T[:3, :3].T + T[:3, 3]
         low = float(corners[:, 2].min()) - cfg.table_z
+        up = -T[2, 2]  # how much backing off along the approach raises the gripper
+        if low < cfg.table_clearance and up > 0.5:
+            # from above: grip higher on the object, as long as the fingers still hold it
+            back = (cfg.table_clearance - low) / up
+            T_up = T @ translation(z=-back)
+            P_up = (pts - T_up[:3, 3]) @ T_up[:3, :3]
+            if back <= cfg.max_raise and np.count_nonzero(
+                g.contact_slab().inside(P_up, tol=-1e-9)
+            ) >= 0.5 * np.count_nonzero(slab):
+                T, P = T_up, P_up
+                slab = g.contact_slab().inside(P, tol=-1e-9)
+                corners = np.vstack([b.corners() for b in boxes]) @ T[:3, :3].T + T[:3, 3]
+                low = float(corners[:, 2].min()) - cfg.table_z
         if low < cfg.table_clearance:
             return Dropped(prop.label, fam, COLLISION, f"gripper {low:.4f} m from the table", T)
         clearance = min(low, 0.1)

@@ -62,6 +62,7 @@ HOME_ARM = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 ARM = tuple(f"lwr_joint_{i}" for i in range(1, 8))
 TOUCH_MARGIN = 0.03  # m around the object to be gripped that the fingers may touch
 CLEAR_MARGIN = 0.03  # m around an object cleared from the map before grasping it
+MAX_GRASPS = 4  # ranked grasps asked for: enough to move on when one has no plan
 
 
 def pose_msg(T: np.ndarray) -> Pose:
@@ -290,7 +291,7 @@ class RosModules:
             object_name=obj,
             object_pose=located.raw,
             target=target,
-            max_grasps=0,
+            max_grasps=MAX_GRASPS,
             skip_reachability=False,
         )
         if resp is None or err:
