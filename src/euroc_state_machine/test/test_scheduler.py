@@ -65,15 +65,15 @@ def test_grasps_exhausted_relocates_close_range():
     s = Scheduler(["a"])
     steps = run(s, {(Kind.MOVE_TO_OBJECT, "a"): [Outcome.NO_PLAN] * 3})
     locates = [st for st in steps if st.kind == Kind.LOCATE]
-    assert [lc.close_range for lc in locates] == [False, True]
+    assert [lc.close_range for lc in locates] == [False, True, True]
 
 
 def test_grip_failure_relocates_close_range_and_grips_again():
     s = Scheduler(["a"])
     steps = run(s, {(Kind.GRIP, "a"): [Outcome.NOT_GRIPPED]})
     k = kinds(steps, "a")
-    assert k.count(Kind.GRIP) == 2 and k.count(Kind.LOCATE) == 2
-    assert [st.close_range for st in steps if st.kind == Kind.LOCATE] == [False, True]
+    assert k.count(Kind.GRIP) == 2 and k.count(Kind.LOCATE) == 3
+    assert [st.close_range for st in steps if st.kind == Kind.LOCATE] == [False, True, True]
 
 
 def test_stop_condition_relaxes_then_aborts_and_homes():
@@ -96,7 +96,7 @@ def test_dropped_and_not_in_zone_pick_again():
             (Kind.CHECK_PLACED, "a"): [Outcome.NOT_IN_ZONE],
         },
     )
-    assert kinds(steps, "a").count(Kind.LOCATE) == 3
+    assert kinds(steps, "a").count(Kind.LOCATE) == 6  # each pick: from the scan, then close
     assert s.summary()[0]["attempts"] == 3
 
 

@@ -165,12 +165,21 @@ class Executor:
             view = views.close_range_view(mem.pose[:3, 3])
             r = self._move(view.tcp_pose(), step, "free_motion")
             if not r.ok or not self.m.capture("tcp", fresh=True).ok:
-                return Outcome.NOT_FOUND, f"no close view: {r.status} {r.message}", {}
+                return self._keep_estimate(mem, f"no close view ({r.status} {r.message})")
         located = self.m.locate(step.obj, close_range=step.close_range)
         if not located.found:
+            if step.close_range:
+                return self._keep_estimate(mem, f"not seen close ({located.message})")
             return Outcome.NOT_FOUND, located.message or "not found", {}
         mem.pose, mem.located = located.pose, located
-        return Outcome.SUCCESS, "found", {}
+        return Outcome.SUCCESS, f"found {located.message}", {}
+
+    @staticmethod
+    def _keep_estimate(mem: ObjectMemory, why: str):
+        """A close look that failed keeps the scan's estimate, if there is one."""
+        if mem.located is None:
+            return Outcome.NOT_FOUND, why, {}
+        return Outcome.SUCCESS, f"{why}; the scan's estimate kept", {}
 
     def _plan_grasps(self, step: Step):
         mem = self.memory[step.obj]

@@ -155,7 +155,9 @@ class RosModules:
             return Located(False, message=resp.message or "not found")
         T = msg_to_matrix(resp.object.pose.pose)
         self.poses[obj] = T
-        return Located(True, T, f"inliers {resp.inlier_ratio:.2f}", raw=resp.object)
+        x, y, z = T[:3, 3]
+        where = f"at ({x:.3f}, {y:.3f}, {z:.3f}), inliers {resp.inlier_ratio:.2f}"
+        return Located(True, T, where, raw=resp.object)
 
     def clear_object(self, obj: str) -> Result:
         T = self.poses.get(obj)
@@ -318,9 +320,7 @@ class RosModules:
             by_reason: dict[str, list[str]] = {}
             for dropped in resp.dropped:
                 by_reason.setdefault(dropped.reason, []).append(dropped.detail)
-            why = "; ".join(
-                f"{len(v)} {k} (e.g. {v[0]})" for k, v in sorted(by_reason.items())
-            )
+            why = "; ".join(f"{len(v)} {k} (e.g. {v[0]})" for k, v in sorted(by_reason.items()))
             rospy.logwarn("no grasp for %s: %s", obj, why)
         return out
 

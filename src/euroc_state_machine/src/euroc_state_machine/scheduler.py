@@ -70,7 +70,8 @@ PHASES = {
 }
 MOTION_STEPS = {Kind.MOVE_TO_OBJECT, Kind.GRIP, Kind.MOVE_TO_ZONE, Kind.PLACE, Kind.HOME}
 PICK_SEQUENCE = (
-    Kind.LOCATE,
+    Kind.LOCATE,  # from what the scan saw
+    Kind.LOCATE,  # at close range with the TCP camera (Alg. 2, line 3)
     Kind.PLAN_GRASPS,
     Kind.MOVE_TO_OBJECT,
     Kind.GRIP,
@@ -153,9 +154,11 @@ class Scheduler:
     def _queue_pick(self, obj: str, close_range: bool = False) -> None:
         rec = self.records[obj]
         rec.attempts += 1
-        self.queue.extend(
-            Step(k, obj, close_range=close_range and k == Kind.LOCATE) for k in PICK_SEQUENCE
-        )
+        steps = [Step(k, obj) for k in PICK_SEQUENCE]
+        steps[1] = Step(Kind.LOCATE, obj, close_range=True)
+        if close_range:  # a retry starts at close range from the last estimate
+            steps = steps[1:]
+        self.queue.extend(steps)
 
     def _queue_next_object(self) -> None:
         for name in self.objects:
