@@ -10,8 +10,7 @@
   <arg name="planner" default="RRTConnect" doc="OMPL planner (by name)"/>
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
 
-  <node pkg="euroc_observer" type="robot_model" name="robot_model" output="screen" required="false"/>
-  <node pkg="euroc_observer" type="joint_state_relay" name="joint_state_relay" output="screen"/>
+  <include file="$(dirname)/robot.launch"/>
   <include file="$(dirname)/observer.launch"/>
   <include file="$(dirname)/vision.launch">
     <arg name="seed" value="$(arg seed)"/>

@@ -121,7 +121,10 @@ def test_msg_round_trip(p):
     assert isinstance(msg.position.x, float)
     assert np.allclose(poses.msg_to_matrix(msg), poses.pose_to_matrix(p), atol=1e-9)
     plain = poses.to_pose_msg(poses.pose_to_matrix(p))
-    assert np.allclose(poses.msg_to_pose(plain), poses.matrix_to_pose(poses.pose_to_matrix(p)))
+    # compared as matrices: rpy is not unique at roll = +-pi or at gimbal lock
+    assert np.allclose(
+        poses.pose_to_matrix(poses.msg_to_pose(plain)), poses.pose_to_matrix(p), atol=1e-9
+    )
 
 
 def test_transform_like_msg_and_errors():

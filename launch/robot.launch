@@ -1,0 +1,7 @@
+<?xml version="1.0"?>
+<!-- The robot as tf: robot_model sets /robot_description from /euroc/description and runs
+     robot_state_publisher; joint_state_relay turns the telemetry into /joint_states. -->
+<launch>
+  <node pkg="euroc_observer" type="robot_model" name="robot_model" output="screen" required="false"/>
+  <node pkg="euroc_observer" type="joint_state_relay" name="joint_state_relay" output="screen"/>
+</launch>
