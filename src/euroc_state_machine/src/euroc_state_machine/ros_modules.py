@@ -216,6 +216,19 @@ class RosModules:
         if client is not None:
             client.cancel_goal()
 
+    def _goal_fields(self, phase, relaxation, speed, allowed_object) -> dict:
+        """What every motion goal carries besides its target."""
+        lo, hi = self._touch_box(allowed_object)
+        return {
+            "planner": "",
+            "planning_time": self.planning_time,
+            "speed_scale": speed,
+            "phase": phase,
+            "relaxation_level": relaxation,
+            "allowed_touch_min": lo,
+            "allowed_touch_max": hi,
+        }
+
     def move_to_pose(
         self,
         T,
@@ -226,52 +239,31 @@ class RosModules:
         allowed_object="",
         via_transport=False,
     ) -> Result:
-        lo, hi = self._touch_box(allowed_object)
         goal = MoveToPoseGoal(
             target=stamped(T),
             group=group,
             via_transport=via_transport,
-            planner="",
-            planning_time=self.planning_time,
-            speed_scale=speed,
-            phase=phase,
-            relaxation_level=relaxation,
-            allowed_touch_min=lo,
-            allowed_touch_max=hi,
+            **self._goal_fields(phase, relaxation, speed, allowed_object),
         )
         return self._run_action(self.pose_client, goal)
 
     def move_linear(
         self, T, phase="approach", relaxation=0, speed=1.0, allowed_object="", group="arm"
     ) -> Result:
-        lo, hi = self._touch_box(allowed_object)
         goal = MoveLinearGoal(
             target=stamped(T),
             group=group,
-            planner="",
-            planning_time=self.planning_time,
-            speed_scale=speed,
-            phase=phase,
-            relaxation_level=relaxation,
-            allowed_touch_min=lo,
-            allowed_touch_max=hi,
+            **self._goal_fields(phase, relaxation, speed, allowed_object),
         )
         return self._run_action(self.linear_client, goal)
 
     def move_joints(
         self, names, positions, phase="free_motion", relaxation=0, speed=1.0, allowed_object=""
     ) -> Result:
-        lo, hi = self._touch_box(allowed_object)
         goal = MoveToJointsGoal(
             joint_names=list(names),
             positions=[float(v) for v in positions],
-            planner="",
-            planning_time=self.planning_time,
-            speed_scale=speed,
-            phase=phase,
-            relaxation_level=relaxation,
-            allowed_touch_min=lo,
-            allowed_touch_max=hi,
+            **self._goal_fields(phase, relaxation, speed, allowed_object),
         )
         return self._run_action(self.joints_client, goal)
 
