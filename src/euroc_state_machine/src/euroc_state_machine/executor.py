@@ -95,14 +95,21 @@ class Executor:
         base = np.asarray(self.d.robot.pose[:2])
         return "arm" if np.linalg.norm(target[:2, 3] - base) < NEAR_DISTANCE else "all"
 
-    def _move(self, T, step: Step, phase: str, linear: bool = False, obj: str = "") -> Result:
+    def _move(
+        self, T, step: Step, phase: str, linear: bool = False, obj: str = "", object_at=None
+    ) -> Result:
         """A motion of the TCP to T: straight lines with the arm; free motions with the
         arm where the axes are locked or the target is near, else through the transport
         configuration with the axes and then all nine joints (C-space adaptation)."""
         speed = self.speed(step)
         if linear:
             return self.m.move_linear(
-                T, phase=phase, relaxation=step.relaxation, speed=speed, allowed_object=obj
+                T,
+                phase=phase,
+                relaxation=step.relaxation,
+                speed=speed,
+                allowed_object=obj,
+                object_at=object_at,
             )
         group = self.group_for(T)
         return self.m.move_to_pose(
@@ -243,7 +250,8 @@ class Executor:
         g = self._grasp(replace_grasp(step, self.memory[step.obj].grasp_used))
         if g is None or g.place is None:
             return Outcome.FAILED, "no place pose", {}
-        r = self._move(g.place, step, "place", linear=True, obj=step.obj)
+        placed = g.place @ g.object_in_tcp if g.object_in_tcp is not None else None
+        r = self._move(g.place, step, "place", linear=True, obj=step.obj, object_at=placed)
         if not r.ok and motion_outcome(r) != Outcome.STOPPED:
             return motion_outcome(r), f"set down: {r.status} {r.message}", {}
         # a stop by the force guard while setting down means the object touched down
@@ -252,7 +260,7 @@ class Executor:
         up = g.post_place if g.post_place is not None else g.place.copy()
         if g.post_place is None:
             up[2, 3] += LIFT_HEIGHT
-        r = self._move(up, step, "free_motion", linear=True, obj=step.obj)
+        r = self._move(up, step, "free_motion", linear=True, obj=step.obj, object_at=placed)
         if not r.ok:
             return Outcome.SUCCESS, f"released; retreat: {r.status} {r.message}", {}
         return Outcome.SUCCESS, "released", {}

@@ -176,8 +176,10 @@ class RosModules:
         return Result(resp is not None and not err, "", err)
 
     # --- motion ----------------------------------------------------------------------
-    def _touch_box(self, obj: str):
-        T = self.poses.get(obj)
+    def _touch_box(self, obj: str, at: np.ndarray | None = None):
+        """The box the gripper (and the held object) may touch: the object where it lies,
+        or where it is about to be set down (`at`, its pose there)."""
+        T = self.poses.get(obj) if at is None else at
         if not obj or T is None:
             return Point(), Point()
         lo, hi = self.d.objects[obj].extents
@@ -216,9 +218,9 @@ class RosModules:
         if client is not None:
             client.cancel_goal()
 
-    def _goal_fields(self, phase, relaxation, speed, allowed_object) -> dict:
+    def _goal_fields(self, phase, relaxation, speed, allowed_object, at=None) -> dict:
         """What every motion goal carries besides its target."""
-        lo, hi = self._touch_box(allowed_object)
+        lo, hi = self._touch_box(allowed_object, at)
         return {
             "planner": "",
             "planning_time": self.planning_time,
@@ -248,12 +250,19 @@ class RosModules:
         return self._run_action(self.pose_client, goal)
 
     def move_linear(
-        self, T, phase="approach", relaxation=0, speed=1.0, allowed_object="", group="arm"
+        self,
+        T,
+        phase="approach",
+        relaxation=0,
+        speed=1.0,
+        allowed_object="",
+        group="arm",
+        object_at=None,
     ) -> Result:
         goal = MoveLinearGoal(
             target=stamped(T),
             group=group,
-            **self._goal_fields(phase, relaxation, speed, allowed_object),
+            **self._goal_fields(phase, relaxation, speed, allowed_object, object_at),
         )
         return self._run_action(self.linear_client, goal)
 
