@@ -26,6 +26,7 @@ from euroc_state_machine.ros_scene_starter import RosSceneStarter
 from euroc_state_machine.scheduler import PHASES, Limits, Outcome, Scheduler
 
 LOG = "euroc_state_machine"
+LOOP_PERIOD = 0.05  # s (wall) between two looks of the main loop
 
 
 class Worker:
@@ -110,7 +111,6 @@ class StateMachineNode:
         limits = Limits(time_reserve=self.time_reserve)
         self.scheduler = sched = Scheduler(list(description.objects), limits=limits)
         worker = Worker()
-        rate = rospy.Rate(20)
         last_status = 0.0
         while not rospy.is_shutdown():
             now = rospy.get_time()
@@ -124,7 +124,8 @@ class StateMachineNode:
                 if time.monotonic() - last_status > 1.0:
                     self.publish(worker.step)
                     last_status = time.monotonic()
-                rate.sleep()
+                # wall time: once the scene is stopped /clock stands still
+                time.sleep(LOOP_PERIOD)
                 continue
             if worker.step is not None and worker.result is not None:
                 self._report(sched, worker)
