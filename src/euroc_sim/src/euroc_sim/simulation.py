@@ -153,7 +153,7 @@ class Simulation:
     def external(self) -> tuple[np.ndarray, np.ndarray]:
         """External torques of the 7 arm joints and the wrench at the TCP (TCP frame)."""
         q, _, tau = self.world.measured()
-        model = self.world.model_torques()
+        model = self.world.model_torques(self.commanded_acceleration)
         F = self.world.model.forward(q)
         T_tcp = F["tcp"]
         R_base = F["lwr_base"][:3, :3]

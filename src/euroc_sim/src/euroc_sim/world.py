@@ -117,8 +117,6 @@ class World:
         self.target_position = np.array([START_CONFIGURATION[j] for j in robot.JOINT_NAMES])
         self.target_velocity = np.zeros(robot.N_JOINTS)
         self.torque_noise = np.zeros(len(robot.ARM_JOINTS))
-        self._dof_velocity = np.zeros(len(self.dofs))
-        self.dof_acceleration = np.zeros(len(self.dofs))
         self.set_configuration(self.target_position)
 
     # --- construction ------------------------------------------------------------------
@@ -317,22 +315,19 @@ class World:
         tau[[robot.JOINT_INDEX[j] for j in robot.ARM_JOINTS]] += self.torque_noise
         return q, qd, tau
 
-    def model_torques(self) -> np.ndarray:
-        """The arm's 7 joint torques the robot's own model needs for its present motion:
-        measured positions and velocities, and the acceleration measured over the last
-        step (the robot's own inertia, so that only what acts from outside remains)."""
+    def model_torques(self, qdd12) -> np.ndarray:
+        """The arm's 7 joint torques the robot's own model needs for its present state
+        (measured positions and velocities) and the commanded accelerations."""
         states = pb.getJointStates(self.robot, self.dofs, physicsClientId=self.cid)
         pos = [s[0] for s in states]
         vel = [s[1] for s in states]
-        acc = self.dof_acceleration.tolist()
+        acc = [0.0] * len(self.dofs)
+        for name, value in zip(robot.JOINT_NAMES, qdd12, strict=True):
+            i = self.joint_index[name]
+            if i in self.dofs and name != robot.GRIPPER_JOINT:
+                acc[self.dofs.index(i)] = float(value)
         tau = pb.calculateInverseDynamics(self.robot, pos, vel, acc, physicsClientId=self.cid)
         return np.array([tau[self.dofs.index(i)] for i in self.arm_idx])
-
-    def _measure_acceleration(self) -> None:
-        states = pb.getJointStates(self.robot, self.dofs, physicsClientId=self.cid)
-        vel = np.array([s[1] for s in states])
-        self.dof_acceleration = (vel - self._dof_velocity) / self.time_step
-        self._dof_velocity = vel
 
     def gripper_width(self) -> float:
         fingers = pb.getJointStates(self.robot, self.fingers, physicsClientId=self.cid)
@@ -379,7 +374,6 @@ class World:
             if self.conveyor is not None:
                 self.conveyor.drive()
             pb.stepSimulation(physicsClientId=self.cid)
-            self._measure_acceleration()
             self.torque_noise = self.rng.normal(0.0, TORQUE_NOISE, len(robot.ARM_JOINTS))
             self.steps += 1
             self.time = self.steps * self.time_step
