@@ -46,14 +46,18 @@ def _scripted_run(scene: str) -> None:
 
 def _follow(log_file: Path, proc, started: float, wall_cap: float) -> None:
     """Prints the state machine's transitions while the task runs; stops it at the cap."""
-    seen = 0
+    seen, in_summary = 0, False
     while proc.poll() is None and time.monotonic() - started < wall_cap:
         time.sleep(2.0)
         if log_file.exists():
             lines = log_file.read_text(errors="replace").splitlines()
             for line in lines[seen:]:
-                if "[euroc_state_machine]" in line or "summary" in line or line.startswith("  "):
-                    print(line[line.find("[euroc_state_machine]") :] if "[euroc" in line else line)
+                tag = line.find("[euroc_state_machine]")
+                if tag >= 0:
+                    in_summary = "summary of" in line
+                    print(line[tag:])
+                elif in_summary and line.startswith("  "):
+                    print(line)
             seen = len(lines)
     if proc.poll() is None:
         print(f"[demo] stopped after {wall_cap:.0f} s of wall time", file=sys.stderr)
