@@ -14,7 +14,7 @@ paper's C-space adaptation) and the last approach uses all nine.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -25,6 +25,7 @@ LIFT_HEIGHT = 0.12  # m the object is lifted after the grip, before the check
 NEAR_DISTANCE = 0.55  # m: within this XY distance of the arm base the arm plans alone
 SPEED_PER_RELAXATION = 0.6  # each relaxation level multiplies the speed by this
 OPEN_WIDTH = 0.07
+PLACE_RETRIES = 2  # relaxed repeats of a set-down stopped on the way
 
 
 @dataclass
@@ -251,8 +252,19 @@ class Executor:
         if g is None or g.place is None:
             return Outcome.FAILED, "no place pose", {}
         placed = g.place @ g.object_in_tcp if g.object_in_tcp is not None else None
-        r = self._move(g.place, step, "place", linear=True, obj=step.obj, object_at=placed)
-        if not r.ok and motion_outcome(r) != Outcome.STOPPED:
+        # a stop on the way down may be the force guard feeling the table, or a force the
+        # motion itself reads: go on down, relaxed, before letting go (a release in the air
+        # is a drop)
+        stopped = False
+        for extra in range(PLACE_RETRIES + 1):
+            tried = replace(step, relaxation=step.relaxation + extra)
+            r = self._move(g.place, tried, "place", linear=True, obj=step.obj, object_at=placed)
+            if r.ok:
+                break
+            if motion_outcome(r) != Outcome.STOPPED:
+                break
+            stopped = True
+        if not r.ok and not stopped:
             return motion_outcome(r), f"set down: {r.status} {r.message}", {}
         # a stop by the force guard while setting down means the object touched down
         self.m.gripper(g.open_width, step.obj)
@@ -296,6 +308,4 @@ class Executor:
 
 
 def replace_grasp(step: Step, index: int | None) -> Step:
-    from dataclasses import replace
-
     return replace(step, grasp_index=index if index is not None else step.grasp_index)
