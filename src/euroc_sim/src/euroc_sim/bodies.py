@@ -9,7 +9,6 @@ true inertia of compound bodies such as handles and puzzle parts.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -105,27 +104,3 @@ def body_urdf(
         parts.append(f"<collision>{origin}<geometry>{geometry}</geometry></collision>")
     parts.append("</link></robot>")
     return "".join(parts)
-
-
-def shape_points(shapes: list[dict], spacing: float = 0.01) -> np.ndarray:
-    """Points on the surfaces of the shapes (body frame), for geometric checks."""
-    pts = []
-    for shape in shapes:
-        T = pose_to_matrix(shape.get("pose", [0, 0, 0, 0, 0, 0]))
-        if shape["type"] == "box":
-            half = np.asarray(shape["size"], dtype=float) / 2
-            axes = [np.linspace(-h, h, max(2, int(2 * h / spacing) + 1)) for h in half]
-            grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-            on_surface = np.any(np.isclose(np.abs(grid), half), axis=1)
-            local = grid[on_surface]
-        else:
-            r, h = shape["radius"], shape["length"]
-            n = max(8, int(2 * math.pi * r / spacing))
-            ang = np.linspace(0, 2 * math.pi, n, endpoint=False)
-            zs = np.linspace(-h / 2, h / 2, max(2, int(h / spacing) + 1))
-            ring = np.stack([r * np.cos(ang), r * np.sin(ang)], axis=1)
-            side = np.array([[x, y, z] for z in zs for x, y in ring])
-            caps = np.array([[x, y, s * h / 2] for s in (-1, 1) for x, y in ring])
-            local = np.vstack([side, caps, [[0, 0, -h / 2], [0, 0, h / 2]]])
-        pts.append(local @ T[:3, :3].T + T[:3, 3])
-    return np.vstack(pts)
