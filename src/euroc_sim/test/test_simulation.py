@@ -549,6 +549,23 @@ def test_free_arm_reads_no_external_torque(make_sim):
     assert np.linalg.norm(world_force(sim)) < 1.0
 
 
+def test_arm_at_its_joint_limits_reads_no_external_torque(make_sim):
+    """A configuration at the interface's limits does not rest on the mechanical stops."""
+    sim = make_sim("task1_v1", calibration_errors=False)
+    # an IK solution that the host's search_ik_solution returned (lwr_joint_3 at its limit;
+    # gravity presses it on)
+    q = np.array([0.7133, 0.7788, 0.0, 1.6337, 0.181, -0.745, -1.4161])
+    q[2] = sim.limits["lwr_joint_3"].upper
+    a = run(sim, ARM, [q], limits(sim, ARM, 1.0))
+    assert a.stop_reason == "path finished"
+    peak = 0.0
+    for _ in range(300):
+        sim.advance(1)
+        peak = max(peak, float(np.abs(sim.external()[0]).max()))
+    assert abs(arm_q(sim)[2] - q[2]) < 1e-3
+    assert peak < 0.5
+
+
 def test_held_cube_weight_and_object_load(make_sim):
     sim = make_sim("task1_v1")
     w = sim.world

@@ -324,6 +324,8 @@ class InterfaceNode:
             if rospy.is_shutdown() or self._stop.is_set():
                 self.sim.cancel_path("simulator stopped")
         reason = active.stop_reason
+        if reason.startswith("stop_condition"):
+            rospy.loginfo("%s: %s", reason, json.dumps(self.sim.last_stop))
         ok = reason in (STOP_REASON_FINISHED, STOP_REASON_AT_TARGET) or reason.startswith(
             "stop_condition"
         )

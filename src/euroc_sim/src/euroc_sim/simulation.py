@@ -84,6 +84,7 @@ class Simulation:
         self.last_score: dict = {}
         self.commanded_acceleration = np.zeros(robot.N_JOINTS)
         self.conditions: list[forces.StopCondition] = []
+        self.last_stop: dict = {}  # what the last condition to fire saw (the node logs it)
         self.load_mass = 0.0
         self.load_cog = np.zeros(3)
         self._arm = [robot.JOINT_INDEX[j] for j in robot.ARM_JOINTS]
@@ -148,12 +149,24 @@ class Simulation:
         ext = dict(zip(robot.ARM_JOINTS, tau_ext, strict=True))
         fired = forces.first_holding(self.conditions, ext, wrench[:3])
         if fired is not None:
+            q, qd, _ = self.world.measured()
+            self.last_stop = {
+                "time": round(self.time, 4),
+                "condition": int(fired),
+                "external_torque": [round(float(v), 3) for v in tau_ext],
+                "tcp_force": [round(float(v), 3) for v in wrench[:3]],
+                "velocity": [round(float(v), 4) for v in qd],
+                "position": [round(float(v), 4) for v in q],
+                "acceleration": [round(float(v), 2) for v in self.world.dof_acceleration],
+                "target": [round(float(v), 4) for v in self.world.target_position],
+                "steps_on_path": int(round((self.time - self.path.start_time) / self.world.time_step)),
+            }
             self._stop_path(f"stop_condition {fired}")
 
     def external(self) -> tuple[np.ndarray, np.ndarray]:
         """External torques of the 7 arm joints and the wrench at the TCP (TCP frame)."""
         q, _, tau = self.world.measured()
-        model = self.world.model_torques(self.commanded_acceleration)
+        model = self.world.model_torques()
         F = self.world.model.forward(q)
         T_tcp = F["tcp"]
         R_base = F["lwr_base"][:3, :3]

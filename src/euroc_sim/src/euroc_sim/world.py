@@ -54,6 +54,9 @@ CALIBRATION_FRAMES = {
     "tcp_depth_cam": "tcp_depth_cam",
 }
 
+# How far beyond the interface's joint limits the mechanical stops lie (rad, m).
+MECHANICAL_STOP_MARGIN = (0.05, 0.02)
+
 # The robot's configuration when a scene starts (our choice: arm upright, gripper open).
 START_CONFIGURATION = {
     **{j: 0.0 for j in robot.JOINT_NAMES},
@@ -117,6 +120,8 @@ class World:
         self.target_position = np.array([START_CONFIGURATION[j] for j in robot.JOINT_NAMES])
         self.target_velocity = np.zeros(robot.N_JOINTS)
         self.torque_noise = np.zeros(len(robot.ARM_JOINTS))
+        self._dof_velocity = np.zeros(len(self.dofs))
+        self.dof_acceleration = np.zeros(len(self.dofs))
         self.set_configuration(self.target_position)
 
     # --- construction ------------------------------------------------------------------
@@ -230,6 +235,21 @@ class World:
             if pb.getJointInfo(self.robot, i, physicsClientId=self.cid)[2] != pb.JOINT_FIXED
         ]
         self.arm_idx = [self.joint_index[j] for j in robot.ARM_JOINTS]
+        # The mechanical stops lie a little beyond the limits that the interface enforces
+        # (as on the real LWR): a configuration at a limit must not rest against pybullet's
+        # joint-limit constraint, whose force no motor torque shows and which would read
+        # as an external torque of tens of Nm.
+        for name in (*robot.ARM_JOINTS, *robot.AXIS_JOINTS):
+            i = self.joint_index[name]
+            info = pb.getJointInfo(self.robot, i, physicsClientId=self.cid)
+            margin = MECHANICAL_STOP_MARGIN[info[2] == pb.JOINT_PRISMATIC]
+            pb.changeDynamics(
+                self.robot,
+                i,
+                jointLowerLimit=info[8] - margin,
+                jointUpperLimit=info[9] + margin,
+                physicsClientId=self.cid,
+            )
         self.fingers = [self.joint_index[j] for j in robot.FINGER_JOINTS]
         self.finger_links = set(self.fingers)  # a joint's child link has the joint's index
         for i in self.fingers:
@@ -315,19 +335,22 @@ class World:
         tau[[robot.JOINT_INDEX[j] for j in robot.ARM_JOINTS]] += self.torque_noise
         return q, qd, tau
 
-    def model_torques(self, qdd12) -> np.ndarray:
-        """The arm's 7 joint torques the robot's own model needs for its present state
-        (measured positions and velocities) and the commanded accelerations."""
+    def model_torques(self) -> np.ndarray:
+        """The arm's 7 joint torques the robot's own model needs for its present motion:
+        measured positions and velocities, and the acceleration measured over the last
+        step (the robot's own inertia, so that only what acts from outside remains)."""
         states = pb.getJointStates(self.robot, self.dofs, physicsClientId=self.cid)
         pos = [s[0] for s in states]
         vel = [s[1] for s in states]
-        acc = [0.0] * len(self.dofs)
-        for name, value in zip(robot.JOINT_NAMES, qdd12, strict=True):
-            i = self.joint_index[name]
-            if i in self.dofs and name != robot.GRIPPER_JOINT:
-                acc[self.dofs.index(i)] = float(value)
+        acc = self.dof_acceleration.tolist()
         tau = pb.calculateInverseDynamics(self.robot, pos, vel, acc, physicsClientId=self.cid)
         return np.array([tau[self.dofs.index(i)] for i in self.arm_idx])
+
+    def _measure_acceleration(self) -> None:
+        states = pb.getJointStates(self.robot, self.dofs, physicsClientId=self.cid)
+        vel = np.array([s[1] for s in states])
+        self.dof_acceleration = (vel - self._dof_velocity) / self.time_step
+        self._dof_velocity = vel
 
     def gripper_width(self) -> float:
         fingers = pb.getJointStates(self.robot, self.fingers, physicsClientId=self.cid)
@@ -374,6 +397,7 @@ class World:
             if self.conveyor is not None:
                 self.conveyor.drive()
             pb.stepSimulation(physicsClientId=self.cid)
+            self._measure_acceleration()
             self.torque_noise = self.rng.normal(0.0, TORQUE_NOISE, len(robot.ARM_JOINTS))
             self.steps += 1
             self.time = self.steps * self.time_step
