@@ -157,9 +157,9 @@ class Simulation:
                 "tcp_force": [round(float(v), 3) for v in wrench[:3]],
                 "velocity": [round(float(v), 4) for v in qd],
                 "position": [round(float(v), 4) for v in q],
-                "acceleration": [round(float(v), 2) for v in self.world.dof_acceleration],
+                "dof_acceleration": [round(float(v), 2) for v in self.world.dof_acceleration],
                 "target": [round(float(v), 4) for v in self.world.target_position],
-                "steps_on_path": int(round((self.time - self.path.start_time) / self.world.time_step)),
+                "time_on_path": round(self.time - self.path.start_time, 4),
             }
             self._stop_path(f"stop_condition {fired}")
 
