@@ -10,6 +10,8 @@
   <arg name="real_time_factor" default="1.0" doc="1 = as the challenge; 0 = as fast as possible"/>
   <arg name="log_dir" default="$(env HOME)/.ros/euroc_logs" doc="where the simulator writes the log"/>
   <arg name="sim" default="true" doc="start the simulator too (the harness runs its own)"/>
+  <arg name="exit_when_done" default="true"
+       doc="end the launch when the state machine ends (false: a rostest's checker decides)"/>
   <include if="$(arg sim)" file="$(dirname)/sim.launch">
     <arg name="scene_dirs" value="$(arg scene_dirs)"/>
     <arg name="seed" value="$(arg seed)"/>
@@ -20,7 +22,7 @@
     <arg name="seed" value="$(arg seed)"/>
   </include>
   <node pkg="euroc_state_machine" type="state_machine" name="euroc_state_machine"
-        output="screen" required="true">
+        output="screen" required="$(arg exit_when_done)">
     <param name="scene" value="$(arg scene)"/>
   </node>
 </launch>

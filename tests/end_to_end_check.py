@@ -1,0 +1,125 @@
+#!/usr/bin/env python3
+"""End to end: a task launch runs a staged scene to its end with no input.
+
+The scene file was written into ``~scene_dir`` by ``stage_scene.py`` when the launch
+was parsed; this check deletes that directory as soon as the simulator has loaded the
+scene (the description is on ``/euroc/description``), so that the framework solves a
+scene whose file no longer exists. Then it waits for the state machine to finish and
+reads the simulator's log (the test may; the framework never does): the run ended by
+itself, in time, with no collision, no refused request, and at least ``~min_in_zone``
+objects in their zones by the host's rule. The evaluation-only service must not exist.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import threading
+import time
+import unittest
+from pathlib import Path
+
+import rospy
+import rostest
+from std_msgs.msg import String
+
+from euroc_msgs.msg import StateMachineStatus
+
+EVAL_SERVICE = "/euroc_sim_eval/world_state"
+
+
+class EndToEnd(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("end_to_end_check", anonymous=True)
+        cls.scene_dir = Path(rospy.get_param("~scene_dir"))
+        cls.log_dir = Path(rospy.get_param("~log_dir"))
+        cls.min_in_zone = int(rospy.get_param("~min_in_zone", 1))
+        cls.run_timeout = float(rospy.get_param("~run_timeout", 1500.0))  # wall s
+        cls.lock = threading.Lock()
+        cls.description = None
+        cls.status = None
+        rospy.Subscriber("/euroc/description", String, cls._on_description, queue_size=1)
+        rospy.Subscriber(
+            "/euroc_state_machine/status", StateMachineStatus, cls._on_status, queue_size=10
+        )
+
+    @classmethod
+    def _on_description(cls, msg):
+        with cls.lock:
+            cls.description = msg.data
+
+    @classmethod
+    def _on_status(cls, msg):
+        with cls.lock:
+            cls.status = msg
+
+    def wait_for(self, what, predicate, timeout):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and not rospy.is_shutdown():
+            with self.lock:
+                if predicate():
+                    return True
+            time.sleep(0.2)
+        self.fail(f"no {what} within {timeout:.0f} s")
+
+    def test_runs_a_scene_whose_file_is_gone(self):
+        self.assertTrue(self.scene_dir.is_dir(), f"the staged scene dir {self.scene_dir} is missing")
+        self.wait_for("description on /euroc/description", lambda: self.description, 180.0)
+        shutil.rmtree(self.scene_dir)
+        self.assertFalse(self.scene_dir.exists())
+        rospy.loginfo("end_to_end: the scene started; %s deleted", self.scene_dir)
+
+        last = [None]
+
+        def done():
+            s = self.status
+            if s is not None and s.state != last[0]:
+                last[0] = s.state
+                rospy.loginfo("end_to_end: state machine at %s", s.state)
+            return s is not None and s.phase == StateMachineStatus.DONE
+
+        self.wait_for("end of the run (status DONE)", done, self.run_timeout)
+        self.assertFalse(
+            any(name == EVAL_SERVICE for name in _services()),
+            "the evaluation-only service runs in a task launch",
+        )
+        logs = []
+        deadline = time.monotonic() + 120.0
+        while not logs and time.monotonic() < deadline:
+            logs = sorted(self.log_dir.glob("*.json"))
+            time.sleep(0.5)
+        self.assertTrue(logs, f"no log in {self.log_dir}")
+        log = json.loads(logs[-1].read_text())
+        lines = [f"end_to_end: {log['scene']}: {log['score']}"]
+        for o in log["objects"]:
+            lines.append(
+                f"  {o['name']}: in_zone={o['in_zone']} distance={o.get('distance')} "
+                f"reasons={o.get('reasons')}"
+            )
+        rospy.loginfo("\n".join(lines))
+        print("\n".join(lines), file=sys.stderr)
+        self.assertFalse(log["timed_out"], "the run hit the time limit")
+        self.assertEqual(log["collision_count"], 0, f"collisions: {log['collisions']}")
+        self.assertEqual(
+            log["refused_request_count"], 0, f"refused requests: {log['refused_requests']}"
+        )
+        self.assertGreaterEqual(
+            log["score"]["objects_in_zone"],
+            self.min_in_zone,
+            f"objects in zone: {log['score']}; {lines[1:]}",
+        )
+
+
+def _services():
+    try:
+        import rosservice
+
+        return rosservice.get_service_list()
+    except Exception:  # noqa: BLE001 - the master is gone: nothing runs
+        return []
+
+
+if __name__ == "__main__":
+    rostest.rosrun("euroc_tests", "end_to_end", EndToEnd)
