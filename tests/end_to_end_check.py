@@ -65,7 +65,7 @@ class EndToEnd(unittest.TestCase):
         self.fail(f"no {what} within {timeout:.0f} s")
 
     def test_runs_a_scene_whose_file_is_gone(self):
-        self.assertTrue(self.scene_dir.is_dir(), f"the staged scene dir {self.scene_dir} is missing")
+        self.assertTrue(self.scene_dir.is_dir(), f"no staged scene dir {self.scene_dir}")
         self.wait_for("description on /euroc/description", lambda: self.description, 180.0)
         shutil.rmtree(self.scene_dir)
         self.assertFalse(self.scene_dir.exists())
