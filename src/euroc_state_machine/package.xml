@@ -9,6 +9,8 @@
   <exec_depend>rospy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>actionlib</exec_depend>
+  <exec_depend>tf2_ros</exec_depend>
   <exec_depend>euroc_c2_msgs</exec_depend>
   <exec_depend>euroc_msgs</exec_depend>
   <exec_depend>euroc_description</exec_depend>

@@ -76,15 +76,84 @@ def test_grip_failure_relocates_close_range_and_grips_again():
     assert [st.close_range for st in steps if st.kind == Kind.LOCATE] == [False, True, True]
 
 
-def test_stop_condition_relaxes_then_aborts_and_homes():
+def test_stop_condition_relaxes_then_aborts_puts_down_and_homes():
     s = Scheduler(["a"], limits=Limits(max_relaxation=2))
     script = {(Kind.MOVE_TO_ZONE, "a"): [Outcome.STOPPED] * 3}
     steps = run(s, script)
     zone = [st for st in steps if st.kind == Kind.MOVE_TO_ZONE]
     assert [z.relaxation for z in zone][:3] == [0, 1, 2]
     i = [j for j, st in enumerate(steps) if st.kind == Kind.MOVE_TO_ZONE][2]
-    assert steps[i + 1].kind == Kind.HOME and steps[i + 2].kind == Kind.LOCATE
+    # held: set it down where it is, home, then the pick again from a close look
+    assert [st.kind for st in steps[i + 1 : i + 4]] == [Kind.PUT_DOWN, Kind.HOME, Kind.LOCATE]
+    assert steps[i + 3].close_range
     assert s.summary()[0]["outcome"] == "placed"
+
+
+def test_stop_condition_past_the_last_level_before_the_grip_homes_without_put_down():
+    s = Scheduler(["a"], limits=Limits(max_relaxation=1))
+    steps = run(s, {(Kind.MOVE_TO_OBJECT, "a"): [Outcome.STOPPED] * 2})
+    i = [j for j, st in enumerate(steps) if st.kind == Kind.MOVE_TO_OBJECT][1]
+    assert [st.kind for st in steps[i + 1 : i + 3]] == [Kind.HOME, Kind.LOCATE]
+    assert Kind.PUT_DOWN not in kinds(steps)
+
+
+def test_no_plan_to_the_zone_looks_there_then_puts_down_and_picks_again():
+    s = Scheduler(["a"])
+    steps = run(s, {(Kind.MOVE_TO_ZONE, "a"): [Outcome.NO_PLAN] * 2})
+    k = kinds(steps, "a")
+    i = k.index(Kind.MOVE_TO_ZONE)
+    assert k[i : i + 5] == [
+        Kind.MOVE_TO_ZONE,
+        Kind.LOOK_AT_ZONE,
+        Kind.MOVE_TO_ZONE,
+        Kind.PUT_DOWN,
+        Kind.LOCATE,
+    ]
+    relocate = [st for st in steps if st.kind == Kind.LOCATE][2]
+    assert relocate.close_range  # from where it was set down
+    assert s.summary()[0]["outcome"] == "placed"
+
+
+def test_a_second_no_plan_to_the_zone_after_a_look_puts_down_at_once():
+    s = Scheduler(["a"])
+    steps = run(s, {(Kind.MOVE_TO_ZONE, "a"): [Outcome.NO_PLAN, Outcome.NO_PLAN, Outcome.NO_PLAN]})
+    k = kinds(steps, "a")
+    assert k.count(Kind.LOOK_AT_ZONE) == 1
+    assert k.count(Kind.PUT_DOWN) == 2
+    assert s.summary()[0]["outcome"] == "placed"
+
+
+def test_place_failure_puts_the_object_down_and_picks_it_again():
+    s = Scheduler(["a"])
+    steps = run(s, {(Kind.PLACE, "a"): [Outcome.FAILED]})
+    k = kinds(steps, "a")
+    i = k.index(Kind.PLACE)
+    assert k[i + 1 : i + 3] == [Kind.PUT_DOWN, Kind.LOCATE]
+
+
+def test_giving_up_sets_a_held_object_down_first():
+    s = Scheduler(["a", "b"], limits=Limits(max_recoveries=1))
+    steps = run(s, {(Kind.MOVE_TO_ZONE, "a"): [Outcome.FAILED, Outcome.FAILED]})
+    summary = {r["object"]: r for r in s.summary()}
+    assert summary["a"]["outcome"] == "given up"
+    assert summary["b"]["outcome"] == "placed"
+    k = kinds(steps)
+    last_a = max(j for j, st in enumerate(steps) if st.obj == "a")
+    assert steps[last_a].kind == Kind.PUT_DOWN and k[last_a + 1] == Kind.HOME
+
+
+def test_a_failed_put_down_of_an_object_given_up_changes_nothing():
+    s = Scheduler(["a", "b"], limits=Limits(max_recoveries=1))
+    run(
+        s,
+        {
+            (Kind.MOVE_TO_ZONE, "a"): [Outcome.FAILED, Outcome.FAILED],
+            (Kind.PUT_DOWN, "a"): [Outcome.SUCCESS, Outcome.FAILED],
+        },
+    )
+    summary = {r["object"]: r for r in s.summary()}
+    assert summary["a"]["outcome"] == "given up"
+    assert summary["b"]["outcome"] == "placed"
 
 
 def test_dropped_and_not_in_zone_pick_again():

@@ -43,3 +43,30 @@ def test_axes_widen_the_reachable_views():
     assert not views.reachable_xy(locked, (0.9, 0.9))
     assert views.reachable_xy(moving, (0.9, 0.9))
     assert len(views.tcp_view_sets(moving)[1]) > len(views.tcp_view_sets(locked)[1])
+
+
+def test_the_views_shadowed_by_the_arm_lie_behind_its_base_from_the_mast():
+    d = LIB.load("task1_v1").description
+    all_views = views.scene_views(d)
+    shadow = views.shadowed_by_the_arm(d, all_views)
+    assert shadow and len(shadow) < len(all_views)
+    head = build_model(d).forward()["pan_tilt_base"][:2, 3]
+    base = np.asarray(d.robot.pose[:2])
+    for v in shadow:
+        t = np.asarray(v.target[:2])
+        # not nearer to the head than the base is, less the band's width
+        assert np.linalg.norm(t - head) > np.linalg.norm(base - head) - views.ARM_SHADOW_WIDTH
+    for v in all_views:
+        if v not in shadow:
+            t = np.asarray(v.target[:2])
+            axis = (base - head) / np.linalg.norm(base - head)
+            along = (t - head) @ axis
+            across = abs((t - head)[0] * axis[1] - (t - head)[1] * axis[0])
+            assert along <= np.linalg.norm(base - head) - views.ARM_SHADOW_WIDTH or across >= 0.35
+
+
+def test_primary_tcp_views_begin_with_the_target_zones():
+    d = LIB.load("task1_v1").description
+    primary, _ = views.tcp_view_sets(d)
+    zones = [tuple(z.target_position[:2]) for z in d.target_zones.values()]
+    assert [tuple(v.target[:2]) for v in primary[: len(zones)]] == zones

@@ -26,6 +26,8 @@ NEAR_DISTANCE = 0.55  # m: within this XY distance of the arm base the arm plans
 SPEED_PER_RELAXATION = 0.6  # each relaxation level multiplies the speed by this
 OPEN_WIDTH = 0.07
 PLACE_RETRIES = 2  # relaxed repeats of a set-down stopped on the way
+TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
+PUT_DOWN_CLEARANCE = 0.005  # m above the pick height where a put-down ends (guarded)
 
 
 @dataclass
@@ -150,19 +152,29 @@ class Executor:
                     captured += 1
         view_set = self.primary if step.scan_round <= 1 else self.secondary
         offset = step.scan_round * 3
-        ordered = (
-            view_set[offset % max(len(view_set), 1) :] + view_set[: offset % max(len(view_set), 1)]
-        )
+        n = max(len(view_set), 1)
+        pending = view_set[offset % n :] + view_set[: offset % n]
+        skipped: list = []
+        shadow_done = step.scan_round > 0
         taken = 0
-        for v in ordered:
-            if taken >= 4:
-                break
+        while pending and taken < TCP_VIEWS_PER_ROUND:
+            v = pending.pop(0)
             r = self._move(v.tcp_pose(), step, "free_motion")
             if not r.ok:
+                if not shadow_done:
+                    skipped.append(v)  # perhaps behind the arm's shadow: once more later
                 continue  # an unreachable view: the next one
             if self.m.capture("tcp").ok:
                 captured += 1
                 taken += 1
+            if not shadow_done:
+                # the arm stands away from home now: what it hid from the mast is seen
+                for sv in views.shadowed_by_the_arm(self.d, self.scene_views):
+                    if self.m.move_pan_tilt(sv.pan, sv.tilt).ok and self.m.capture("scene").ok:
+                        captured += 1
+                shadow_done = True
+                pending = skipped + pending
+                skipped = []
         if captured == 0:
             return Outcome.FAILED, "no view could be captured", {}
         return Outcome.SUCCESS, f"{captured} views", {}
@@ -293,6 +305,57 @@ class Executor:
         if d > zone.max_distance:
             return Outcome.NOT_IN_ZONE, f"{d:.3f} m from the zone centre", {}
         return Outcome.SUCCESS, f"in zone ({d:.3f} m)", {}
+
+    def _look_at_zone(self, step: Step):
+        """Maps the way to the object's zone: the scene camera at the zone and at the
+        space between the arm and the zone (the arm, where it is now, no longer shadows
+        what it hid from the mast at home)."""
+        zone = next(
+            (z for z in self.d.target_zones.values() if z.expected_object == step.obj), None
+        )
+        if zone is None:
+            return Outcome.SUCCESS, "no zone to look at", {}
+        base = np.asarray(self.d.robot.pose[:3], dtype=float)
+        goal = np.asarray(zone.target_position, dtype=float)
+        points = [goal, (goal + base) / 2, goal + np.array([0.0, 0.0, 0.3])]
+        captured = 0
+        for p in points:
+            v = views.pan_tilt_towards(self.d, tuple(float(c) for c in p))
+            if self.m.move_pan_tilt(v.pan, v.tilt).ok and self.m.capture("scene").ok:
+                captured += 1
+        for v in views.shadowed_by_the_arm(self.d, self.scene_views):
+            if self.m.move_pan_tilt(v.pan, v.tilt).ok and self.m.capture("scene").ok:
+                captured += 1
+        if captured == 0:
+            return Outcome.FAILED, "no view of the zone could be captured", {}
+        return Outcome.SUCCESS, f"{captured} views towards the zone", {}
+
+    def _put_down(self, step: Step):
+        """Sets a held object down where the gripper is: straight down, with the place
+        phase's force guard, to the height at which it was picked, then releases it and
+        goes up. Nothing held: nothing to do."""
+        if self.m.grip_state(step.obj) != "GRIPPED":
+            return Outcome.SUCCESS, "nothing held", {}
+        mem = self.memory[step.obj]
+        g = self._grasp(replace_grasp(step, mem.grasp_used))
+        T = self.m.tcp_pose()
+        if g is None or T is None:
+            return Outcome.FAILED, "no grasp or no TCP pose to set the object down from", {}
+        down = T.copy()
+        down[2, 3] = g.grasp[2, 3] + PUT_DOWN_CLEARANCE
+        at = down @ g.object_in_tcp if g.object_in_tcp is not None else None
+        r = self._move(down, step, "place", linear=True, obj=step.obj, object_at=at)
+        if not r.ok and motion_outcome(r) != Outcome.STOPPED:
+            return motion_outcome(r), f"put down: {r.status} {r.message}", {}
+        self.m.gripper(g.open_width, step.obj)
+        self.m.release(step.obj)
+        if at is not None:  # where it will be looked for first
+            mem.pose = at
+        up = down.copy()
+        up[2, 3] += LIFT_HEIGHT
+        r = self._move(up, step, "free_motion", linear=True, obj=step.obj, object_at=at)
+        how = "set down where it was" if r.ok else f"set down; retreat: {r.status}"
+        return Outcome.SUCCESS, how, {}
 
     def _home(self, step: Step):
         r = self.m.move_home(relaxation=step.relaxation, speed=self.speed(step))

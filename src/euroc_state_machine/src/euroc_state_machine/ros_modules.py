@@ -15,11 +15,16 @@ import threading
 import actionlib
 import numpy as np
 import rospy
+import tf2_ros
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Vector3
 from std_msgs.msg import Header
 
 from euroc_c2_msgs.srv import SaveLog, StopSimulator
-from euroc_description.poses import matrix_to_position_quaternion, msg_to_matrix
+from euroc_description.poses import (
+    matrix_to_position_quaternion,
+    msg_to_matrix,
+    position_quaternion_to_matrix,
+)
 from euroc_msgs.msg import (
     GripState,
     MoveLinearAction,
@@ -84,6 +89,8 @@ class RosModules:
         self._active = None  # the action client of the running motion
         self.poses: dict[str, np.ndarray] = {}
         rospy.Subscriber("/euroc_observer/grip", GripState, self._on_grip, queue_size=1)
+        self.tf = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
+        self._tf_listener = tf2_ros.TransformListener(self.tf)
         self.pose_client = actionlib.SimpleActionClient(f"{MOTION}/move_to_pose", MoveToPoseAction)
         self.joints_client = actionlib.SimpleActionClient(
             f"{MOTION}/move_to_joints", MoveToJointsAction
@@ -285,6 +292,21 @@ class RosModules:
     def move_home(self, relaxation=0, speed=1.0) -> Result:
         names, values = list(ARM), list(HOME_ARM)
         return self.move_joints(names, values, relaxation=relaxation, speed=speed)
+
+    def tcp_pose(self) -> np.ndarray | None:
+        """The TCP in world now (tf from the observer's joint states), or None."""
+        try:
+            t = self.tf.lookup_transform("world", "tcp", rospy.Time(0), rospy.Duration(2.0))
+        except (
+            tf2_ros.LookupException,
+            tf2_ros.ExtrapolationException,
+            tf2_ros.ConnectivityException,
+            tf2_ros.TimeoutException,
+        ) as exc:
+            rospy.logwarn("no TCP pose from tf: %s", exc)
+            return None
+        p, q = t.transform.translation, t.transform.rotation
+        return position_quaternion_to_matrix([p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
 
     # --- grasping --------------------------------------------------------------------
     def plan_grasps(self, obj: str, located: Located, target: str) -> list[Grasp]:

@@ -10,6 +10,9 @@ which applies the recovery rule of that step and outcome:
 | grasp planning: no grasp    | locate again at close range, then plan again                |
 | move to object: no plan     | the next grasp; when none is left, locate and plan again    |
 | grip: not gripped           | locate again at close range and take the next grasp         |
+| transport: no plan, held    | look at the zone (the map may not know it yet), try again;  |
+|                             | then put the object down where it is and pick it again      |
+| transport / place: other    | put the held object down where it is, pick it again         |
 | transport: object dropped   | locate it again (it fell somewhere) and pick it again       |
 | check: not in its zone      | locate and pick it again                                    |
 | any motion: stop condition  | repeat the same step relaxed and slower; past the last      |
@@ -37,6 +40,8 @@ class Kind(StrEnum):
     MOVE_TO_ZONE = "move_to_zone"
     PLACE = "place"
     CHECK_PLACED = "check_placed"
+    LOOK_AT_ZONE = "look_at_zone"  # map the way to an object's zone (scene and TCP cameras)
+    PUT_DOWN = "put_down"  # set a held object down where the gripper is, release it
     HOME = "home"
     SAVE_LOG = "save_log"
     STOP = "stop"
@@ -64,11 +69,20 @@ PHASES = {
     Kind.MOVE_TO_ZONE: "EXECUTION",
     Kind.PLACE: "PLACE",
     Kind.CHECK_PLACED: "LOCATE",
+    Kind.LOOK_AT_ZONE: "SCAN",
+    Kind.PUT_DOWN: "RECOVERY",
     Kind.HOME: "RECOVERY",
     Kind.SAVE_LOG: "DONE",
     Kind.STOP: "DONE",
 }
-MOTION_STEPS = {Kind.MOVE_TO_OBJECT, Kind.GRIP, Kind.MOVE_TO_ZONE, Kind.PLACE, Kind.HOME}
+MOTION_STEPS = {
+    Kind.MOVE_TO_OBJECT,
+    Kind.GRIP,
+    Kind.MOVE_TO_ZONE,
+    Kind.PLACE,
+    Kind.PUT_DOWN,
+    Kind.HOME,
+}
 PICK_SEQUENCE = (
     Kind.LOCATE,  # from what the scan saw
     Kind.LOCATE,  # at close range with the TCP camera (Alg. 2, line 3)
@@ -195,6 +209,8 @@ class Scheduler:
         rec = self.records.get(step.obj)
         if outcome == Outcome.SUCCESS:
             self._on_success(step, rec, info)
+        elif rec is not None and rec.given_up:
+            pass  # the put-down of an object given up: reported, nothing more to try
         elif rec is not None:
             rec.recoveries += 1
             if rec.recoveries > self.limits.max_recoveries or self._attempts_exhausted(
@@ -242,15 +258,21 @@ class Scheduler:
         self._drop_object_steps(rec.name)
         if not any(s.kind == Kind.HOME for s in self.queue):
             self.queue.appendleft(Step(Kind.HOME))
+        # if it is still held, it is set down first (the executor does nothing otherwise)
+        self.queue.appendleft(Step(Kind.PUT_DOWN, rec.name))
         self._queue_next_object()
 
     def _drop_object_steps(self, obj: str) -> None:
         self.queue = deque(s for s in self.queue if s.obj != obj)
 
-    def _restart_object(self, obj: str, close_range: bool = False, home: bool = False) -> None:
+    def _restart_object(
+        self, obj: str, close_range: bool = False, home: bool = False, put_down: bool = False
+    ) -> None:
         self._drop_object_steps(obj)
         rest = list(self.queue)
         self.queue.clear()
+        if put_down:
+            self.queue.append(Step(Kind.PUT_DOWN, obj))
         if home:
             self.queue.append(Step(Kind.HOME))
         self._queue_pick(obj, close_range=close_range)
@@ -266,7 +288,8 @@ class Scheduler:
             if step.relaxation < self.limits.max_relaxation:
                 self._push_front([replace(step, relaxation=step.relaxation + 1)])
             else:
-                self._restart_object(obj, home=True)
+                held = k in (Kind.MOVE_TO_ZONE, Kind.PLACE)
+                self._restart_object(obj, close_range=held, home=True, put_down=held)
             return
         if k == Kind.LOCATE and outcome == Outcome.NOT_FOUND:
             rounds = [s.scan_round for t in self.history for s in [t.step] if s.kind == Kind.SCAN]
@@ -300,8 +323,30 @@ class Scheduler:
         if outcome in (Outcome.DROPPED, Outcome.NOT_IN_ZONE):
             self._restart_object(obj)
             return
-        # move to zone / place without a plan, or any other failure: start the pick over
-        self._restart_object(obj, home=k in (Kind.MOVE_TO_ZONE, Kind.PLACE))
+        if k == Kind.MOVE_TO_ZONE and outcome == Outcome.NO_PLAN and not self._looked(obj):
+            # the object is held; the way to its zone may lie in space the map has not
+            # seen: look there and try again
+            self._push_front([Step(Kind.LOOK_AT_ZONE, obj), step])
+            return
+        if k == Kind.PUT_DOWN:
+            # could not even set it down: home with it, then the pick from the start
+            self._restart_object(obj, home=True)
+            return
+        # transport or place failed with the object held (or any other failure): set it
+        # down where it is, then the pick again from a close look
+        if k in (Kind.MOVE_TO_ZONE, Kind.PLACE):
+            self._restart_object(obj, close_range=True, put_down=True)
+            return
+        self._restart_object(obj)
+
+    def _looked(self, obj: str) -> bool:
+        """Whether the zone of obj was looked at since its last pick started."""
+        for t in reversed(self.history):
+            if t.step.obj == obj and t.step.kind == Kind.LOOK_AT_ZONE:
+                return True
+            if t.step.obj == obj and t.step.kind == Kind.LOCATE and not t.step.close_range:
+                return False
+        return False
 
     def _drop_steps_of_kind(self, obj: str, kinds) -> None:
         self.queue = deque(s for s in self.queue if not (s.obj == obj and s.kind in kinds))

@@ -23,6 +23,7 @@ TCP_VIEW_HEIGHT = 0.45  # m above the table top: the TCP cameras see about 0.5 m
 SCENE_GRID = 3  # scene-camera views per table side
 TCP_GRID_SPACING = 0.4  # m between TCP views of the secondary set
 ARM_COMFORT_RADIUS = (0.3, 0.7)  # m from the arm base: where top-down views are easy
+ARM_SHADOW_WIDTH = 0.35  # m: half-width of the band behind the arm that it hides at home
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,28 @@ def scene_views(description, grid: int = SCENE_GRID) -> list[PanTilt]:
     return views
 
 
+def shadowed_by_the_arm(description, views, width: float = ARM_SHADOW_WIDTH) -> list[PanTilt]:
+    """The scene-camera views whose target lies in the shadow of the arm at home (the
+    column above the arm base), seen from the pan-tilt head: beyond the base from the
+    head, within `width` of the line head → base. Captured again once the arm stands
+    elsewhere, they map what the arm hid."""
+    head = np.asarray(build_model(description).forward()["pan_tilt_base"][:2, 3])
+    base = _arm_base_xy(description)
+    axis = base - head
+    length = float(np.linalg.norm(axis))
+    if length < 1e-6:
+        return []
+    axis /= length
+    out = []
+    for v in views:
+        d = np.asarray(v.target[:2]) - head
+        along = float(d @ axis)
+        across = abs(float(d[0] * axis[1] - d[1] * axis[0]))
+        if along > length - width and across < width:
+            out.append(v)
+    return out
+
+
 def _arm_base_xy(description) -> np.ndarray:
     return np.asarray(description.robot.pose[:2], dtype=float)
 
@@ -90,7 +113,7 @@ def reachable_xy(description, xy, margin: float = 0.0) -> bool:
 
 
 def tcp_view_sets(description) -> tuple[list[TcpView], list[TcpView]]:
-    """Primary set: a ring around the arm base and the target zones; secondary: a grid."""
+    """Primary set: the target zones and a ring around the arm base; secondary: a grid."""
     base = _arm_base_xy(description)
     r = sum(ARM_COMFORT_RADIUS) / 2
     ring = [
@@ -98,7 +121,8 @@ def tcp_view_sets(description) -> tuple[list[TcpView], list[TcpView]]:
         for a in np.linspace(0, 2 * math.pi, 8, endpoint=False)
     ]
     zones = [tuple(z.target_position[:2]) for z in description.target_zones.values()]
-    primary = [TcpView((x, y, 0.0)) for x, y in ring + zones if reachable_xy(description, (x, y))]
+    # the zones first: the arm goes there with every object
+    primary = [TcpView((x, y, 0.0)) for x, y in zones + ring if reachable_xy(description, (x, y))]
     sx, sy = description.table.size
     xs = np.arange(-sx / 2 + 0.2, sx / 2 - 0.2 + 1e-9, TCP_GRID_SPACING)
     ys = np.arange(-sy / 2 + 0.2, sy / 2 - 0.2 + 1e-9, TCP_GRID_SPACING)
