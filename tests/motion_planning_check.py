@@ -123,6 +123,25 @@ class MotionPlanningTest(unittest.TestCase):
         self.assertEqual(reach.error_message, "")
         self.assertEqual(list(reach.reachable), [True, False], list(reach.reasons))
         self.assertIn("collides", reach.reasons[1])
+        self.assertEqual(len(reach.solutions), 18)
+        # one batch: a far pose is rejected without IK; bad requests answer in error_message
+        far = goal_T.copy()
+        far[:3, 3] = [0.0, 0.0, 2.5]
+        check = proxy(f"{NODE}/check_reachability", CheckReachability)
+        r = check(header=Header(frame_id="world"), poses=[pose_msg(far), pose_msg(goal_T)])
+        self.assertEqual(r.error_message, "")
+        self.assertEqual(list(r.reachable), [False, True], list(r.reasons))
+        self.assertIn("reach", r.reasons[0])
+        nan = pose_msg(goal_T)
+        nan.position.x = float("nan")
+        for bad in (
+            dict(poses=[nan]),
+            dict(poses=[pose_msg(goal_T)], group="legs"),
+            dict(poses=[pose_msg(goal_T)], seed=[0.0] * 3),
+            dict(poses=[pose_msg(goal_T)], header=Header(frame_id="moon")),
+        ):
+            r = check(**bad)
+            self.assertNotEqual(r.error_message, "", bad)
 
         client = actionlib.SimpleActionClient(f"{NODE}/move_to_pose", MoveToPoseAction)
         self.assertTrue(client.wait_for_server(rospy.Duration(30)))

@@ -353,3 +353,44 @@ def test_obstacles_empty_without_a_map():
 
 def test_translation_helper():
     assert np.allclose(translation(1, 2, 3)[:3, 3], [1, 2, 3])
+
+
+def test_reachability_is_one_batch_and_places_one_more():
+    """plan() asks the reachability of all checked candidates in one call (through
+    BatchReach), and the place poses of the grasps it may return in one more; the answers
+    decide which grasps are returned, and their solutions are kept."""
+    from euroc_grasping.places import pose_list
+    from euroc_grasping.reach import BatchReach
+
+    solid = box_solid((0.05, 0.05, 0.05))
+    T = make_transform(np.eye(3), (0.4, 0.0, 0.025))
+    calls = []
+
+    def check(poses):
+        calls.append(len(poses))
+        # "reachable" when the TCP points down-ish: side grasps fail
+        return [(bool(P[2, 2] < -0.5), np.full(9, float(k))) for k, P in enumerate(poses)]
+
+    reach = BatchReach(check)
+    places = PlacePlanner()
+    cfg = GraspConfig(max_grasps=4)
+    planner = GraspPlanner(cfg, G)
+
+    def place_fn(gr):
+        return places.zone(solid, gr.T_obj_in_tcp, T, "z", (-0.4, 0.3, 0.0), gr.width, None, reach)
+
+    def place_poses_fn(gr):
+        return pose_list(
+            places.zone_candidates(solid, gr.T_obj_in_tcp, T, "z", (-0.4, 0.3, 0.0), gr.width)
+        )
+
+    grasps, dropped = planner.plan(solid, T, (), None, reach, place_fn, place_poses_fn)
+    assert len(calls) == 2
+    assert 0 < len(grasps) <= 4
+    for gr in grasps:
+        assert gr.reachable and gr.family == "top"
+        assert gr.q_grasp is not None and gr.q_pre is not None
+        assert gr.places
+    assert any(x.reason == "unreachable" for x in dropped)
+    # the same poses again: answered from the cache
+    assert reach([grasps[0].T_grasp]) == [True] and len(calls) == 2

@@ -136,3 +136,58 @@ def test_time_parameterisation_within_limits(core):
         assert np.all(t.max_abs_velocity() <= v * 1.01)
         assert np.all(t.max_abs_acceleration() <= a * 1.05)
         assert t.duration > 0
+
+
+def test_batch_reachability_agrees_with_known_configurations(core):
+    """Poses of random collision-free configurations are reachable with a collision-free
+    solution at the pose; poses far from the robot are rejected by the wrist check; bad
+    entries get a reason; one batch answers them all in order."""
+    rng = np.random.default_rng(11)
+    print("seed 11")
+    kin = core.kin
+    Q = rng.uniform(kin.lower, kin.upper, size=(400, 9))
+    Q = Q[core.checker.check(Q)][:12]
+    assert len(Q) >= 6
+    poses = [kin.tcp_one(q) for q in Q]
+    far = target((0.0, 0.0), z=2.5)
+    nan = np.full((4, 4), np.nan)
+    answers = core.reachability([*poses, far, nan], START)
+    assert len(answers) == len(poses) + 2
+    found = 0
+    for T, a in zip(poses, answers, strict=False):
+        if a.reachable:
+            found += 1
+            dp, da = kin.pose_error(a.q9, T)
+            assert dp < 1e-4 and da < 1e-3
+            assert core.checker.is_valid(a.q9)
+            assert np.all(a.q9 >= kin.lower - 1e-9) and np.all(a.q9 <= kin.upper + 1e-9)
+        else:
+            assert a.reason
+    assert found >= len(poses) - 1
+    assert not answers[-2].reachable and "reach" in answers[-2].reason
+    assert not answers[-1].reachable and "finite" in answers[-1].reason
+    assert core.reachability([], START) == []
+
+
+def test_reach_model_never_rejects_a_reachable_pose(core):
+    rng = np.random.default_rng(12)
+    print("seed 12")
+    kin = core.kin
+    assert core.reach_model.enabled
+    Q = rng.uniform(kin.lower, kin.upper, size=(500, 9))
+    assert not np.any(core.reach_model.out_of_reach(kin.tcp(Q), START, True))
+    Q[:, :2] = START[:2]  # the axes where the seed has them
+    assert not np.any(core.reach_model.out_of_reach(kin.tcp(Q), START, False))
+    # the arm on its axes at the origin does not reach 1.2 m away, but the axes do
+    T1 = target((1.2 + 0.0, 0.0), z=0.3)
+    assert core.reach_model.out_of_reach(T1[None], np.zeros(9), False)[0]
+    assert not core.reach_model.out_of_reach(T1[None], np.zeros(9), True)[0]
+
+
+def test_batch_reachability_time_budget(core):
+    """With no time at all every pose is still answered (undecided = not reachable)."""
+    poses = [target((0.4, 0.3)), target((0.3, -0.4))]
+    answers = core.reachability(poses, START, time_per_pose=0.0)
+    assert len(answers) == 2
+    for a in answers:
+        assert a.reachable is False and "time budget" in a.reason

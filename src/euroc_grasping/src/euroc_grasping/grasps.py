@@ -495,12 +495,17 @@ class GraspPlanner:
         obstacles=None,
         reach=None,
         place_fn=None,
+        place_poses_fn=None,
     ):
         """Ranked grasps and every dropped candidate.
 
-        ``reach(poses) -> list[bool]`` checks TCP poses (None: not checked);
-        ``place_fn(grasp) -> list`` gives a grasp's place poses (None: no target; a grasp
-        whose list is empty is dropped).
+        ``reach(poses) -> list[bool]`` checks TCP poses (None: not checked); it is called
+        once for the pre-grasp, grasp and retreat of all the (at most
+        ``max_reach_checks``) best feasible candidates. If it has ``prefetch(poses)``
+        (``reach.BatchReach``) and ``place_poses_fn(grasp) -> poses`` is given, the place
+        poses of all the reachable grasps that may be returned are prefetched in one call
+        per round before ``place_fn`` asks for them. ``place_fn(grasp) -> list`` gives a
+        grasp's place poses (None: no target; a grasp whose list is empty is dropped).
         """
         cfg = self.cfg
         dropped: list[Dropped] = []
@@ -511,54 +516,66 @@ class GraspPlanner:
             r = self.evaluate(solid, T_world_obj, p, pts, obstacles)
             (feasible if isinstance(r, Grasp) else dropped).append(r)
         feasible.sort(key=lambda gr: (gr.score, gr.label))
-        out = []
-        checked = 0
-        for gr in feasible:
-            if (cfg.max_grasps and len(out) >= cfg.max_grasps) or (
-                reach is not None and checked >= cfg.max_reach_checks
-            ):
+        checked = feasible if reach is None else feasible[: max(0, cfg.max_reach_checks)]
+        rest = feasible[len(checked) :]
+        answers = {}
+        if reach is not None and checked:
+            ok = reach([T for gr in checked for T in (gr.T_pre, gr.T_grasp, gr.T_retreat)])
+            solution = getattr(reach, "solution", None)
+            for k, gr in enumerate(checked):
+                three = answers[id(gr)] = list(ok[3 * k : 3 * k + 3])
+                gr.reachable = bool(all(three))
+                if gr.reachable and solution is not None:
+                    gr.q_pre, gr.q_grasp = solution(gr.T_pre), solution(gr.T_grasp)
+        reachable = []
+        for gr in checked:
+            if gr.reachable is False:
+                which = [
+                    n
+                    for n, k in zip(("pre-grasp", "grasp", "retreat"), answers[id(gr)], strict=True)
+                    if not k
+                ]
                 dropped.append(
                     Dropped(
                         gr.label,
                         gr.family,
-                        NOT_CHECKED,
-                        f"ranked below the {len(out)} grasps returned",
+                        UNREACHABLE,
+                        "no collision-free IK solution for the " + ", ".join(which),
                         gr.T_grasp,
                     )
                 )
-                continue
-            if reach is not None:
-                checked += 1
-                ok = reach([gr.T_pre, gr.T_grasp, gr.T_retreat])
-                gr.reachable = bool(all(ok))
-                if not gr.reachable:
-                    which = [
-                        n
-                        for n, k in zip(("pre-grasp", "grasp", "retreat"), ok, strict=True)
-                        if not k
-                    ]
-                    dropped.append(
-                        Dropped(
-                            gr.label,
-                            gr.family,
-                            UNREACHABLE,
-                            "no IK solution for the " + ", ".join(which),
-                            gr.T_grasp,
+            else:
+                reachable.append(gr)
+        out = []
+        pending = list(reachable)
+        while pending and not (cfg.max_grasps and len(out) >= cfg.max_grasps):
+            n = (cfg.max_grasps - len(out)) if cfg.max_grasps else len(pending)
+            batch, pending = pending[:n], pending[n:]
+            if place_fn is not None and place_poses_fn is not None and hasattr(reach, "prefetch"):
+                reach.prefetch([T for gr in batch for T in place_poses_fn(gr)])
+            for gr in batch:
+                if place_fn is not None:
+                    gr.places = place_fn(gr)
+                    if not gr.places:
+                        dropped.append(
+                            Dropped(
+                                gr.label,
+                                gr.family,
+                                NO_PLACE,
+                                "no collision-free, reachable place pose",
+                                gr.T_grasp,
+                            )
                         )
-                    )
-                    continue
-            if place_fn is not None:
-                gr.places = place_fn(gr)
-                if not gr.places:
-                    dropped.append(
-                        Dropped(
-                            gr.label,
-                            gr.family,
-                            NO_PLACE,
-                            "no collision-free, reachable place pose",
-                            gr.T_grasp,
-                        )
-                    )
-                    continue
-            out.append(gr)
+                        continue
+                out.append(gr)
+        for gr in [*pending, *rest]:
+            dropped.append(
+                Dropped(
+                    gr.label,
+                    gr.family,
+                    NOT_CHECKED,
+                    f"ranked below the {len(out)} grasps returned",
+                    gr.T_grasp,
+                )
+            )
         return out, dropped

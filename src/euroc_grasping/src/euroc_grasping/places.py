@@ -104,6 +104,39 @@ class PlacePlanner:
             return False
         return reach is None or all(reach([pose.T_pre, pose.T_place, pose.T_retreat]))
 
+    def _accepted(self, candidates, reach):
+        out = []
+        for pose in candidates:
+            if self._accept(pose, reach):
+                out.append(pose)
+                if len(out) >= self.cfg.max_places:
+                    break
+        return out
+
+    def zone_candidates(
+        self,
+        solid,
+        T_obj_in_tcp,
+        T_world_obj_held,
+        zone_name,
+        zone_position,
+        width,
+        obstacles: Obstacles | None = None,
+    ):
+        """Every collision-free place pose on a target zone, in yaw order (unchecked for
+        reachability)."""
+        out = []
+        R_held = np.asarray(T_world_obj_held, float)[:3, :3]
+        zx, zy, zz = (float(v) for v in zone_position)
+        for yaw in yaw_order(self.cfg.yaw_steps):
+            R = rpy_to_matrix(0.0, 0.0, yaw) @ R_held
+            h = resting_height(solid, R)
+            T_obj = make_transform(R, (zx, zy, zz + h + self.cfg.release_height))
+            pose = self._pose_set(zone_name, T_obj, T_obj_in_tcp, width, yaw, zz, obstacles)
+            if pose is not None:
+                out.append(pose)
+        return out
+
     def zone(
         self,
         solid,
@@ -116,18 +149,34 @@ class PlacePlanner:
         reach=None,
     ):
         """Place poses on a target zone (see the module docstring), best first."""
+        cands = self.zone_candidates(
+            solid, T_obj_in_tcp, T_world_obj_held, zone_name, zone_position, width, obstacles
+        )
+        return self._accepted(cands, reach)
+
+    def puzzle_candidates(
+        self,
+        solid,
+        T_obj_in_tcp,
+        part_name,
+        fixture_pose,
+        relative_pose,
+        width,
+        symmetries=(),
+        obstacles: Obstacles | None = None,
+    ):
+        """Every collision-free place pose of a puzzle part into its fixture target (the
+        target and its equivalents under the symmetries), unchecked for reachability."""
+        T_target = pose_to_matrix(fixture_pose) @ pose_to_matrix(relative_pose)
         out = []
-        R_held = np.asarray(T_world_obj_held, float)[:3, :3]
-        zx, zy, zz = (float(v) for v in zone_position)
-        for yaw in yaw_order(self.cfg.yaw_steps):
-            R = rpy_to_matrix(0.0, 0.0, yaw) @ R_held
-            h = resting_height(solid, R)
-            T_obj = make_transform(R, (zx, zy, zz + h + self.cfg.release_height))
-            pose = self._pose_set(zone_name, T_obj, T_obj_in_tcp, width, yaw, zz, obstacles)
-            if self._accept(pose, reach):
+        for S in [np.eye(3), *[np.asarray(s, float) for s in symmetries]]:
+            T_obj = T_target.copy()
+            T_obj[:3, :3] = T_target[:3, :3] @ S
+            T_obj = translation(z=self.cfg.release_height) @ T_obj
+            surface = T_target[2, 3] - resting_height(solid, T_obj[:3, :3])
+            pose = self._pose_set(part_name, T_obj, T_obj_in_tcp, width, 0.0, surface, obstacles)
+            if pose is not None:
                 out.append(pose)
-                if len(out) >= self.cfg.max_places:
-                    break
         return out
 
     def puzzle(
@@ -143,16 +192,19 @@ class PlacePlanner:
         reach=None,
     ):
         """Place poses of a puzzle part into its fixture target, best first."""
-        T_target = pose_to_matrix(fixture_pose) @ pose_to_matrix(relative_pose)
-        out = []
-        for S in [np.eye(3), *[np.asarray(s, float) for s in symmetries]]:
-            T_obj = T_target.copy()
-            T_obj[:3, :3] = T_target[:3, :3] @ S
-            T_obj = translation(z=self.cfg.release_height) @ T_obj
-            surface = T_target[2, 3] - resting_height(solid, T_obj[:3, :3])
-            pose = self._pose_set(part_name, T_obj, T_obj_in_tcp, width, 0.0, surface, obstacles)
-            if self._accept(pose, reach):
-                out.append(pose)
-                if len(out) >= self.cfg.max_places:
-                    break
-        return out
+        cands = self.puzzle_candidates(
+            solid,
+            T_obj_in_tcp,
+            part_name,
+            fixture_pose,
+            relative_pose,
+            width,
+            symmetries,
+            obstacles,
+        )
+        return self._accepted(cands, reach)
+
+
+def pose_list(places) -> list[np.ndarray]:
+    """The TCP poses a list of place candidates asks to be reachable."""
+    return [T for p in places for T in (p.T_pre, p.T_place, p.T_retreat)]

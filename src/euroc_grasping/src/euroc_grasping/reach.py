@@ -1,7 +1,8 @@
-"""Reachability from the kinematics alone: a small damped-least-squares IK.
+"""Reachability: ``BatchReach`` (a cache in front of one batch check of many poses), and
+the kinematics alone (``KinematicReach``), a small damped-least-squares IK.
 
-Used only when the motion module's batch reachability service is absent. It answers
-"is there an arm configuration within the joint limits whose TCP is at this pose"
+``KinematicReach`` is used only when the motion module's batch reachability service is
+absent. It answers "is there an arm configuration within the joint limits whose TCP is at this pose"
 (position within 1 mm, orientation within 0.01 rad) from a few seeds, with the linear
 axes where they stand (or, when they are free, also at a point between the robot base
 and the target). It ignores collisions of the arm: that is the motion module's job.
@@ -115,3 +116,49 @@ class KinematicReach:
             s = None if seeds is None else seeds[i]
             out.append(self.check_one(T, s))
         return out
+
+
+def _key(T) -> bytes:
+    return np.round(np.asarray(T, float), 9).tobytes()
+
+
+class BatchReach:
+    """``reach(poses) -> list[bool]`` in front of a batch checker.
+
+    ``check(poses)`` answers many TCP poses in one call, each answer a bool or
+    ``(bool, q9 or None)``. Answers are cached by pose, so a ``prefetch`` of every pose
+    that may be asked later (all grasp candidates, all place candidates) costs one call
+    and the later calls cost none. ``calls`` and ``checked`` count the checker's calls and
+    poses; ``solution(T)`` is the configuration found for T (None if unknown)."""
+
+    def __init__(self, check):
+        self._check = check
+        self._cache: dict[bytes, tuple[bool, np.ndarray | None]] = {}
+        self.calls = 0
+        self.checked = 0
+
+    def prefetch(self, poses) -> None:
+        missing, seen = [], set()
+        for T in poses:
+            k = _key(T)
+            if k not in self._cache and k not in seen:
+                seen.add(k)
+                missing.append(np.asarray(T, float))
+        if not missing:
+            return
+        self.calls += 1
+        self.checked += len(missing)
+        answers = list(self._check(missing))
+        if len(answers) != len(missing):
+            answers = [False] * len(missing)
+        for T, a in zip(missing, answers, strict=True):
+            ok, q = (a[0], a[1]) if isinstance(a, tuple) else (a, None)
+            self._cache[_key(T)] = (bool(ok), None if q is None else np.asarray(q, float))
+
+    def __call__(self, poses) -> list[bool]:
+        self.prefetch(poses)
+        return [self._cache[_key(T)][0] for T in poses]
+
+    def solution(self, T):
+        hit = self._cache.get(_key(T))
+        return None if hit is None else hit[1]

@@ -8,6 +8,7 @@ else the kinematics alone (`reach.KinematicReach`). See README.md.
 from __future__ import annotations
 
 import threading
+import time
 import traceback
 
 import numpy as np
@@ -22,8 +23,8 @@ from euroc_description.description import TaskDescription
 from euroc_description.model import build_model
 from euroc_description.poses import msg_to_matrix, to_pose_msg
 from euroc_grasping.grasps import GraspConfig, GraspPlanner
-from euroc_grasping.places import PlaceConfig, PlacePlanner
-from euroc_grasping.reach import KinematicReach
+from euroc_grasping.places import PlaceConfig, PlacePlanner, pose_list
+from euroc_grasping.reach import BatchReach, KinematicReach
 from euroc_grasping.solid import GripperModel, ObjectSolid
 from euroc_msgs.msg import DroppedGrasp, Grasp, PlacePose, VoxelGrid
 from euroc_msgs.srv import ComputeGrasps, ComputeGraspsResponse
@@ -109,7 +110,8 @@ class GraspingNode:
 
     # ------------------------------------------------------------------ reachability
     def _motion_reach(self, touch_box):
-        """A batch checker through motion's service, or None when it is absent."""
+        """A batch checker through motion's service (one call for many poses, answers
+        ``(reachable, q9 or None)``), or None when the service is absent."""
         try:
             rospy.wait_for_service(self.reach_service, timeout=self.reach_timeout)
             from euroc_msgs.srv import CheckReachability
@@ -134,7 +136,12 @@ class GraspingNode:
             if r.error_message or len(r.reachable) != len(poses):
                 rospy.logwarn_throttle(5.0, f"[grasping] reachability: {r.error_message}")
                 return [False] * len(poses)
-            return [bool(x) for x in r.reachable]
+            q = np.asarray(r.solutions, float)
+            q = q.reshape(len(poses), 9) if q.size == 9 * len(poses) else None
+            return [
+                (bool(x), q[i] if (x and q is not None) else None)
+                for i, x in enumerate(r.reachable)
+            ]
 
         return check
 
@@ -147,7 +154,7 @@ class GraspingNode:
             out, s = [], seed
             for T in poses:
                 ok, q = kin.check_one(T, s)
-                out.append(ok)
+                out.append((ok, q))
                 if ok:
                     s = q[2:]
             return out
@@ -220,8 +227,9 @@ class GraspingNode:
             else:
                 reach = self._kinematic_reach(model, d, q12)
                 resp.reachability_source = "kinematics"
+            reach = BatchReach(reach)
 
-        place_fn = None
+        place_fn = place_poses_fn = None
         target = req.target
         if target == "puzzle":
             if d.puzzle_fixture is None or name not in d.relative_puzzle_part_target_poses:
@@ -240,6 +248,20 @@ class GraspingNode:
                     syms,
                     obstacles,
                     reach,
+                )
+
+            def place_poses_fn(gr):
+                return pose_list(
+                    places.puzzle_candidates(
+                        solid,
+                        gr.T_obj_in_tcp,
+                        name,
+                        d.puzzle_fixture.pose,
+                        rel,
+                        gr.width,
+                        syms,
+                        obstacles,
+                    )
                 )
         elif target:
             if target not in d.target_zones:
@@ -262,7 +284,24 @@ class GraspingNode:
                     reach,
                 )
 
-        grasps, dropped = planner.plan(solid, T_wo, syms, obstacles, reach, place_fn)
+            def place_poses_fn(gr):
+                return pose_list(
+                    places.zone_candidates(
+                        solid,
+                        gr.T_obj_in_tcp,
+                        T_wo,
+                        target,
+                        zone.target_position,
+                        gr.width,
+                        obstacles,
+                    )
+                )
+
+        t0 = time.perf_counter()
+        grasps, dropped = planner.plan(
+            solid, T_wo, syms, obstacles, reach, place_fn, place_poses_fn
+        )
+        elapsed = time.perf_counter() - t0
         for g in grasps:
             m = Grasp(
                 object_name=name,
@@ -281,6 +320,8 @@ class GraspingNode:
                 approach_angle=g.approach_angle,
                 clearance=g.clearance,
                 reachability_checked=bool(g.reachable),
+                pre_grasp_configuration=[] if g.q_pre is None else [float(v) for v in g.q_pre],
+                grasp_configuration=[] if g.q_grasp is None else [float(v) for v in g.q_grasp],
             )
             for p in g.places:
                 m.places.append(
@@ -300,11 +341,14 @@ class GraspingNode:
             m.grasp = _pose(x.T_grasp if x.T_grasp is not None else np.eye(4))
             resp.dropped.append(m)
         rospy.loginfo(
-            "[grasping] %s: %d grasps, %d dropped (reachability: %s)",
+            "[grasping] %s: %d grasps, %d dropped in %.2f s (reachability: %s, %d calls, %d poses)",
             name,
             len(resp.grasps),
             len(resp.dropped),
+            elapsed,
             resp.reachability_source,
+            0 if reach is None else reach.calls,
+            0 if reach is None else reach.checked,
         )
         return resp
 

@@ -16,10 +16,14 @@ from euroc_description import robot
 from . import planning
 from .collision import CollisionChecker, DistanceField
 from .errors import MotionError
-from .kinematics import PLAN_JOINTS, Kinematics, group_indices, rotation_log
+from .kinematics import PLAN_JOINTS, Kinematics, ReachModel, group_indices, rotation_log
 from .planning import Planner, PlanResult, densify, path_length
 
 NO_IK = "NO_IK"
+OUT_OF_REACH = "no IK solution within the joint limits (wrist centre out of the arm's reach)"
+REACH_RESTARTS = (8, 24, 24)  # seeded IK restarts per pose in the rounds of reachability()
+REACH_TIME_PER_POSE = 0.05  # wall s per pose for one reachability() batch
+REACH_NEIGHBOUR = 0.25  # m: solved poses this near seed the later rounds
 
 # The transport configuration: the arm folded over its base with the gripper pointing
 # down, the elbow high, so that the axes can carry it across the table: J2 forward
@@ -62,6 +66,7 @@ class MotionCore:
         self.kin = Kinematics(description, gripper_opening)
         self.checker = CollisionChecker(self.kin, margin, self_margin, seed)
         self.planner = Planner(self.checker, seed, plan_delta, via_delta)
+        self.reach_model = ReachModel(self.kin)
         self.seed = int(seed)
         self._ik_calls = 0
 
@@ -125,16 +130,104 @@ class MotionCore:
             return [], "no IK solution within the joint limits"
         return [], f"every IK solution collides (first: {first_why})"
 
-    def reachability(self, poses, seed9, group: str = "all") -> list[Reachability]:
-        """For each candidate TCP pose (4x4 world): reachable, a joint solution, reason."""
-        out = []
-        for T in poses:
-            try:
-                sols, why = self.goal_configurations(T, seed9, group, n=1, restarts=24, rounds=2)
-            except MotionError as exc:
-                out.append(Reachability(False, None, str(exc)))
+    def reachability(
+        self,
+        poses,
+        seed9,
+        group: str = "all",
+        restarts: tuple[int, ...] = REACH_RESTARTS,
+        time_per_pose: float = REACH_TIME_PER_POSE,
+    ) -> list[Reachability]:
+        """For each candidate TCP pose (4x4 world): reachable, a joint solution, reason.
+
+        One batch for all poses, cheapest rejections first: (1) the wrist centre out of
+        the arm's reach from every shoulder position the group allows (no IK at all);
+        (2) IK of every remaining pose at once, from the seed and ``restarts[0]`` seeded
+        restarts per pose; (3) one collision check of all converged solutions; (4) for
+        the poses still without a collision-free solution, rounds with the solutions of
+        solved poses nearby as seeds plus ``restarts[k]`` new restarts. The batch stops
+        after ``time_per_pose`` wall seconds per pose; poses undecided then are answered
+        unreachable ("time budget ...")."""
+        import time
+
+        t0 = time.perf_counter()
+        seed9 = np.asarray(seed9, dtype=float).reshape(-1)
+        if seed9.size != 9 or not np.all(np.isfinite(seed9)):
+            raise MotionError("seed configuration needs 9 finite values")
+        idx = np.array(group_indices(group))
+        if self.kin.axes_locked:
+            if group == "axes":
+                raise MotionError("the axes are locked in this scene")
+            idx = idx[idx >= 2]
+        out: list[Reachability | None] = [None] * len(poses)
+        Ts = []
+        for i, T in enumerate(poses):
+            T = np.asarray(T, dtype=float)
+            if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+                out[i] = Reachability(False, None, "target must be a finite 4x4 transform")
+                T = np.eye(4)
+            Ts.append(T)
+        if not poses:
+            return []
+        Ts = np.array(Ts)
+        deadline = t0 + max(0.0, float(time_per_pose)) * len(poses)
+        # (1) the wrist centre against the arm's reach
+        if group != "axes":
+            far = self.reach_model.out_of_reach(Ts, seed9, 0 in idx)
+            for i in np.flatnonzero(far):
+                if out[i] is None:
+                    out[i] = Reachability(False, None, OUT_OF_REACH)
+        self._ik_calls += 1
+        rng = np.random.default_rng(self.seed * 7919 + self._ik_calls * 31)
+        lo, hi = self.kin.lower, self.kin.upper
+        base = np.clip(seed9, lo, hi)
+        rounds = np.zeros(len(poses), dtype=int)
+        first_bad: dict[int, np.ndarray] = {}
+        for round_, k in enumerate(restarts):
+            todo = [i for i in range(len(poses)) if out[i] is None]
+            if not todo or time.perf_counter() > deadline:
+                break
+            rows, tgt = [], []
+            solved = [i for i in range(len(poses)) if out[i] is not None and out[i].reachable]
+            for i in todo:
+                seeds = [base] if round_ == 0 else []
+                if round_ > 0 and solved:  # solved neighbours (pre-grasp, grasp, retreat)
+                    d = np.linalg.norm(Ts[solved, :3, 3] - Ts[i, :3, 3], axis=1)
+                    for j in np.argsort(d)[:2]:
+                        if d[j] < REACH_NEIGHBOUR:
+                            seeds.append(out[solved[j]].q9)
+                R = np.repeat(base[None], int(k), axis=0)
+                R[:, idx] = rng.uniform(lo[idx], hi[idx], size=(int(k), idx.size))
+                seeds.extend(R)
+                rows.extend(seeds)
+                tgt.extend([i] * len(seeds))
+            rounds[todo] += 1
+            Q, done = self.kin.ik_rows(
+                Ts, np.array(rows), np.array(tgt), group, need=2, deadline=deadline
+            )
+            tgt = np.array(tgt)
+            if not np.any(done):
                 continue
-            out.append(Reachability(bool(sols), sols[0] if sols else None, why))
+            Qd, td = Q[done], tgt[done]
+            valid = self.checker.check(Qd)
+            for i in np.unique(td):
+                mine = td == i
+                good = Qd[mine & valid] if np.any(valid[mine]) else None
+                if good is None:
+                    first_bad.setdefault(int(i), Qd[mine][0])
+                    continue
+                order = np.argsort(np.max(np.abs(good - seed9), axis=1))
+                out[int(i)] = Reachability(True, good[order[0]].copy(), "")
+        for i in range(len(poses)):
+            if out[i] is not None:
+                continue
+            if i in first_bad:
+                why = f"every IK solution collides (first: {self.checker.explain(first_bad[i])})"
+            elif rounds[i] < len(restarts) or time.perf_counter() > deadline:
+                why = f"undecided: time budget of the batch ({time_per_pose:g} s per pose) spent"
+            else:
+                why = "no IK solution within the joint limits"
+            out[i] = Reachability(False, None, why)
         return out
 
     # --- planning --------------------------------------------------------------------

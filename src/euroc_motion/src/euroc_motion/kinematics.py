@@ -287,9 +287,150 @@ class Kinematics:
                 break
         return out
 
+    def ik_rows(
+        self,
+        targets: np.ndarray,
+        Q0: np.ndarray,
+        row_target: np.ndarray,
+        group: str = "all",
+        need: int = 1,
+        iterations: int = IK_ITERATIONS,
+        deadline: float | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Damped least squares for many targets at once: row r of Q0 (R,9) iterates
+        towards targets[row_target[r]] (targets (M,4,4) in world), within the limits,
+        moving the group's joints. Rows stop when they converge; the remaining rows of a
+        target stop once ``need`` of its rows converged, rows that stall stop early, and
+        everything stops at ``deadline`` (time.perf_counter). Returns (Q (R,9),
+        converged (R,) bool)."""
+        import time
+
+        targets = np.asarray(targets, dtype=float).reshape(-1, 4, 4)
+        Q = np.array(Q0, dtype=float).reshape(-1, 9)
+        tgt = np.asarray(row_target, dtype=int).reshape(-1)
+        if tgt.size != Q.shape[0]:
+            raise MotionError("row_target needs one target index per row")
+        idx = np.array(group_indices(group))
+        if self.axes_locked:
+            if group == "axes":
+                raise MotionError("the axes are locked in this scene")
+            idx = idx[idx >= 2]
+        lo, hi = self.lower, self.upper
+        Q[:, idx] = np.clip(Q[:, idx], lo[idx], hi[idx])
+        rows = np.array([0, 1]) if group == "axes" else np.arange(6)
+        lam2 = IK_DAMPING**2
+        done = np.zeros(Q.shape[0], dtype=bool)
+        active = np.ones(Q.shape[0], dtype=bool)
+        best = np.full(Q.shape[0], np.inf)  # the smallest error norm seen
+        since = np.zeros(Q.shape[0], dtype=int)  # iterations without a 10 % improvement
+        n_targets = targets.shape[0]
+        for _ in range(int(iterations)):
+            a = np.flatnonzero(active)
+            if a.size == 0 or (deadline is not None and time.perf_counter() > deadline):
+                break
+            Ta = targets[tgt[a]]
+            T, J = self.jacobian(Q[a])
+            err = np.zeros((a.size, 6))
+            err[:, :3] = Ta[:, :3, 3] - T[:, :3, 3]
+            err[:, 3:] = rotation_log(Ta[:, :3, :3] @ np.transpose(T[:, :3, :3], (0, 2, 1)))
+            pos = np.linalg.norm(err[:, rows[rows < 3]], axis=1)
+            ang = np.zeros(a.size) if group == "axes" else np.linalg.norm(err[:, 3:], axis=1)
+            ok = (pos < IK_POSITION_TOLERANCE) & (ang < IK_ANGLE_TOLERANCE)
+            done[a[ok]] = True
+            active[a[ok]] = False
+            # stalled rows (clamped at a limit, or circling): no 10 % gain in 15 steps
+            e = pos + 0.1 * ang
+            better = e < 0.9 * best[a]
+            best[a] = np.where(better, e, best[a])
+            since[a] = np.where(better, 0, since[a] + 1)
+            active[a[since[a] > 15]] = False
+            # targets with enough converged rows stop their other rows
+            count = np.bincount(tgt[done], minlength=n_targets)
+            active &= count[tgt] < need
+            step_rows = ~ok & active[a]
+            if not np.any(step_rows):
+                continue
+            b = a[step_rows]
+            Jg = J[step_rows][:, rows][:, :, idx]
+            eb = err[step_rows][:, rows]
+            JJt = Jg @ np.transpose(Jg, (0, 2, 1)) + lam2 * np.eye(rows.size)
+            dq = np.einsum("nji,nj->ni", Jg, np.linalg.solve(JJt, eb[:, :, None])[:, :, 0])
+            step = np.max(np.abs(dq), axis=1, keepdims=True)
+            dq *= np.minimum(1.0, IK_MAX_STEP / np.maximum(step, 1e-300))
+            Q[np.ix_(b, idx)] = np.clip(Q[np.ix_(b, idx)] + dq, lo[idx], hi[idx])
+        return Q, done
+
     def pose_error(self, q9, target: np.ndarray) -> tuple[float, float]:
         """(position error m, angle error rad) of q9's TCP against target."""
         T = self.tcp_one(q9)
         dp = float(np.linalg.norm(target[:3, 3] - T[:3, 3]))
         da = float(np.linalg.norm(rotation_log((target[:3, :3] @ T[:3, :3].T)[None])[0]))
         return dp, da
+
+
+class ReachModel:
+    """The cheapest rejection of a TCP pose: the LWR's wrist centre (origin of
+    ``lwr_link_6``, fixed in the TCP frame) must lie within the arm's reach (the
+    distances it can take from the shoulder, origin of ``lwr_link_2``, whose position
+    depends on the axes only). Both facts are checked on the model at construction
+    (random configurations); if either fails, the model rejects nothing."""
+
+    SLACK = 0.005  # m added to the reach interval on either side
+
+    def __init__(self, kin: Kinematics, samples: int = 2000, seed: int = 0):
+        self.enabled = False
+        frames = set(kin.robot_frames)
+        if not {"lwr_link_2", "lwr_link_6", "tcp"} <= frames:
+            return
+        rng = np.random.default_rng(seed)
+        Q = rng.uniform(kin.lower, kin.upper, size=(samples, 9))
+        F = kin.frames(Q)
+        w_tcp = np.linalg.solve(F["tcp"], F["lwr_link_6"][:, :, 3:])[:, :3, 0]
+        self.wrist_in_tcp = w_tcp.mean(axis=0)
+        # the shoulder: affine in the axes (s0 + A @ axes), the same for every arm pose
+        sh = F["lwr_link_2"][:, :3, 3]
+        Z = np.zeros((3, 9))
+        Z[1, 0] = Z[2, 1] = 1.0
+        S = kin.frames(Z)["lwr_link_2"][:, :3, 3]
+        self.s0 = S[0]
+        self.A = np.stack([S[1] - S[0], S[2] - S[0]], axis=1)  # (3, 2)
+        pred = self.s0 + Q[:, :2] @ self.A.T
+        A = self.A
+        orthogonal = abs(float(A[:, 0] @ A[:, 1])) < 1e-9 and np.all(np.linalg.norm(A, axis=0) > 0)
+        # the reach: extreme distances over J4 (the elbow) with the other joints at zero
+        q = np.zeros((3, 9))
+        q[1, 5], q[2, 5] = kin.lower[5], kin.upper[5]
+        G = kin.frames(q)
+        d_fix = np.linalg.norm(G["lwr_link_6"][:, :3, 3] - G["lwr_link_2"][:, :3, 3], axis=1)
+        d = np.linalg.norm(F["lwr_link_6"][:, :3, 3] - sh, axis=1)
+        self.d_min = float(d_fix.min()) - self.SLACK
+        self.d_max = float(d_fix.max()) + self.SLACK
+        self.lo, self.hi = kin.lower[:2].copy(), kin.upper[:2].copy()
+        self.enabled = bool(
+            np.max(np.std(w_tcp, axis=0)) < 1e-9
+            and np.max(np.abs(pred - sh)) < 1e-9
+            and orthogonal
+            and np.all(d >= self.d_min)
+            and np.all(d <= self.d_max)
+        )
+
+    def out_of_reach(self, T_world_tcp: np.ndarray, seed9, axes_move: bool) -> np.ndarray:
+        """(M,) True where no configuration (axes at seed9's, or anywhere within their
+        limits if ``axes_move``) can put the wrist centre where the pose needs it."""
+        T = np.asarray(T_world_tcp, dtype=float).reshape(-1, 4, 4)
+        if not self.enabled:
+            return np.zeros(T.shape[0], dtype=bool)
+        w = T[:, :3, :3] @ self.wrist_in_tcp + T[:, :3, 3]
+        if axes_move:
+            # nearest and farthest shoulder positions over the axes' box
+            A = self.A
+            n2 = np.sum(A * A, axis=0)
+            u = ((w - self.s0) @ A) / n2  # unconstrained nearest, per axis (orthogonal A)
+            near = np.clip(u, self.lo, self.hi)
+            far = np.where(u < (self.lo + self.hi) / 2, self.hi, self.lo)
+            dn = np.linalg.norm(self.s0 + near @ A.T - w, axis=1)
+            df = np.linalg.norm(self.s0 + far @ A.T - w, axis=1)
+            return (dn > self.d_max) | (df < self.d_min)
+        s = self.s0 + np.asarray(seed9, dtype=float)[:2] @ self.A.T
+        d = np.linalg.norm(w - s, axis=1)
+        return (d > self.d_max) | (d < self.d_min)

@@ -49,11 +49,12 @@ from euroc_msgs.srv import (
 )
 
 from . import planning
-from .core import MotionCore
+from .core import REACH_TIME_PER_POSE, MotionCore
 from .errors import MotionError
 from .kinematics import GROUPS, PLAN_JOINTS
 
 IFACE = "/euroc_interface_node"
+MAX_REACH_POSES = 5000  # poses in one check_reachability request
 R = MoveToPoseResult  # the status constants (equal in all three results)
 STATUS = {
     planning.SUCCEEDED: R.SUCCEEDED,
@@ -100,6 +101,7 @@ class MotionNode:
         self.require_observer = bool(p("~require_observer", False))
         self.require_map = bool(p("~require_map", True))
         self.execution_timeout = float(p("~execution_timeout", 120.0))
+        self.reach_time_per_pose = float(p("~reach_time_per_pose", REACH_TIME_PER_POSE))
         self._lock = threading.Lock()
         self._motion_lock = threading.Lock()
         self._core_lock = threading.RLock()  # the core is used by one thread at a time
@@ -616,6 +618,10 @@ class MotionNode:
         if frame not in ("", "world", "lwr_base"):
             raise Failure(R.INVALID_REQUEST, f"unknown frame {frame!r} (world or lwr_base)")
         base = core.kin.lwr_base(seed) if frame == "lwr_base" else np.eye(4)
+        if len(req.poses) > MAX_REACH_POSES:
+            raise Failure(
+                R.INVALID_REQUEST, f"{len(req.poses)} poses; at most {MAX_REACH_POSES} per call"
+            )
         Ts = []
         for i, p in enumerate(req.poses):
             T = msg_to_matrix(p)
@@ -624,7 +630,9 @@ class MotionNode:
             Ts.append(base @ T)
         self._set_touch(core, req)
         try:
-            answers = core.reachability(Ts, seed, req.group or "all")
+            answers = core.reachability(
+                Ts, seed, req.group or "all", time_per_pose=self.reach_time_per_pose
+            )
         finally:
             core.checker.set_allowed_touch(None)
         for a in answers:
