@@ -36,6 +36,7 @@ class EndToEnd(unittest.TestCase):
         cls.scene_dir = Path(rospy.get_param("~scene_dir"))
         cls.log_dir = Path(rospy.get_param("~log_dir"))
         cls.min_in_zone = int(rospy.get_param("~min_in_zone", 1))
+        cls.expected_scene = rospy.get_param("~expected_scene", "")
         cls.run_timeout = float(rospy.get_param("~run_timeout", 1500.0))  # wall s
         cls.lock = threading.Lock()
         cls.description = None
@@ -66,6 +67,9 @@ class EndToEnd(unittest.TestCase):
 
     def test_runs_a_scene_whose_file_is_gone(self):
         self.assertTrue(self.scene_dir.is_dir(), f"no staged scene dir {self.scene_dir}")
+        staged = rospy.get_param("/end_to_end/staged_scene", "")
+        self.assertEqual(staged, self.expected_scene, "stage_scene.py staged another scene")
+        self.assertTrue((self.scene_dir / f"{staged}.yml").is_file())
         self.wait_for("description on /euroc/description", lambda: self.description, 180.0)
         shutil.rmtree(self.scene_dir)
         self.assertFalse(self.scene_dir.exists())

@@ -23,10 +23,13 @@ from euroc_msgs.msg import ObserverEvent, StateMachineStatus
 from euroc_state_machine.executor import Executor
 from euroc_state_machine.ros_modules import RosModules
 from euroc_state_machine.ros_scene_starter import RosSceneStarter
-from euroc_state_machine.scheduler import PHASES, Limits, Outcome, Scheduler
+from euroc_state_machine.scheduler import PHASES, Kind, Limits, Outcome, Scheduler
 
 LOG = "euroc_state_machine"
 LOOP_PERIOD = 0.05  # s (wall) between two looks of the main loop
+
+
+ABANDON_AFTER = 3.0  # wall s a step may go on once the time limit is near
 
 
 class Worker:
@@ -112,14 +115,26 @@ class StateMachineNode:
         self.scheduler = sched = Scheduler(list(description.objects), limits=limits)
         worker = Worker()
         last_status = 0.0
+        finishing_since = None  # wall time at which the time limit came near
         while not rospy.is_shutdown():
             now = rospy.get_time()
             remaining = description.time_limit - now
-            if remaining < limits.time_reserve and not getattr(self, "_time_called", False):
-                self._time_called = True
+            if remaining < limits.time_reserve and finishing_since is None:
+                finishing_since = time.monotonic()
                 rospy.logwarn("[%s] %.0f s left: finishing (save the log, stop)", LOG, remaining)
                 modules.cancel()
                 sched.time_running_out(f"time limit near ({remaining:.0f} s left)")
+            if (
+                worker.busy
+                and finishing_since is not None
+                and worker.step is not None
+                and worker.step.kind not in (Kind.SAVE_LOG, Kind.STOP)
+                and time.monotonic() - finishing_since > ABANDON_AFTER
+            ):
+                # a call that cannot be cancelled (grasp planning, a locate) must not cost
+                # the log: its result is dropped, and the log saved from a fresh worker
+                rospy.logwarn("[%s] %s abandoned: the time is up", LOG, worker.step)
+                worker = Worker()
             if worker.busy:
                 if time.monotonic() - last_status > 1.0:
                     self.publish(worker.step)
