@@ -14,7 +14,7 @@ What a variant changes (ranges are the ``Limits`` defaults):
   keeps resting on the same face); scaled as a whole (box sizes, cylinder radius and
   length, the shape offsets inside a compound) by a factor in [0.9, 1.1], capped so that
   its grippable width (the narrowest box side or cylinder diameter of its shapes) stays
-  within the gripper's opening minus 5 mm and its mass (densities kept) within 0.6 kg;
+  within the gripper's opening minus 5 mm and its mass (densities kept) within 0.05-0.6 kg;
   the start z follows so that the lowest point is on the table top; the colours are a
   random assignment of distinct palette colours (``euroc_description.colors``), never an
   obstacle's or the table's; the colour word of the object's name and description and
@@ -25,8 +25,8 @@ What a variant changes (ranges are the ``Limits`` defaults):
 A candidate is rejected and drawn again (at most ``Limits.max_tries`` times, then a
 ``VariantError``) unless, on footprint circles (each shape's footprint covered by a chain
 of circles), objects keep > 3 cm from each other, > 2 cm from every target zone and
-≥ 0.2 m from obstacles; every footprint lies on the table (2 cm in from its edge) and
-> 0.25 m from the arm base; zones stay on the table, > 0.3 m apart, ≥ 0.2 m from
+≥ 0.25 m from obstacles; every footprint lies on the table (2 cm in from its edge) and
+> 0.25 m from the arm base; zones stay on the table, > 0.3 m apart, ≥ 0.25 m from
 obstacles; every object can still be set down in its zone at some yaw clear of the
 others; with locked axes every start and zone centre is 0.3-0.75 m from the arm base.
 Every written file is loaded back with ``load_scene_file`` before it is kept.
@@ -82,10 +82,10 @@ class Limits:
     zone_shift: float = 0.03  # target zone x, y: ± this
     obstacle_shift: float = 0.02  # obstacle x, y: ± this
     grip_margin: float = 0.005  # grippable width <= GRIPPER_MAX_OPENING - this
-    mass_max: float = 0.6
+    mass_range: tuple[float, float] = (0.05, 0.6)  # an object's mass (kg)
     object_gap: float = 0.03  # between two objects' footprints
     zone_gap: float = 0.02  # between an object's footprint and a zone circle
-    obstacle_gap: float = 0.2  # between an obstacle and an object footprint or a zone
+    obstacle_gap: float = 0.25  # between an obstacle and an object footprint or a zone
     place_gap: float = 0.02  # an object set down in its zone vs the others
     table_margin: float = 0.02  # footprints this far inside the table's edge
     base_clearance: float = 0.25  # footprints this far from the arm base
@@ -229,6 +229,9 @@ def check_layout(public: dict, internal: dict, limits: Limits = DEFAULT_LIMITS) 
         width = grippable_width(o["shape"])
         if width > robot.GRIPPER_MAX_OPENING - limits.grip_margin + 1e-9:
             bad.append(f"{n}: grippable width {width:.4f} m too wide for the gripper")
+        mass = shapes_mass(o["shape"])
+        if not limits.mass_range[0] - 1e-9 <= mass <= limits.mass_range[1] + 1e-9:
+            bad.append(f"{n}: mass {mass:.3f} kg outside {limits.mass_range}")
     for n, fp in obj_fp.items():
         if not _on_table(fp, hx, hy, limits.table_margin):
             bad.append(f"{n}: leaves the table")
@@ -370,8 +373,10 @@ def _renamed(name: str, old: str | None, new: str | None) -> str:
 def _scale_cap(shapes: list[dict], limits: Limits) -> tuple[float, float]:
     lo, hi = limits.scale_range
     cap = (robot.GRIPPER_MAX_OPENING - limits.grip_margin) / grippable_width(shapes)
-    cap = min(cap, (limits.mass_max / shapes_mass(shapes)) ** (1.0 / 3.0))
+    mass = shapes_mass(shapes)
+    cap = min(cap, (limits.mass_range[1] / mass) ** (1.0 / 3.0))
     hi = min(hi, math.floor(cap * 1000.0) / 1000.0)
+    lo = max(lo, math.ceil((limits.mass_range[0] / mass) ** (1.0 / 3.0) * 1000.0) / 1000.0)
     return min(lo, hi), hi
 
 
