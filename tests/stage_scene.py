@@ -7,7 +7,7 @@ Without ``--seed`` (or with ``--identity``) it writes the identity copy
 ``<scene>_identity.yml`` (includes flattened, only task_name and log_filename changed);
 with ``--seed N`` the variant ``<scene>_var<N>.yml`` of ``euroc_eval.variants``. The
 folder is created. It prints only the new scene's name on stdout, without a newline, so
-that a roslaunch ``<param name="scene" command="$(find tests)/stage_scene.py ..."/>``
+that a roslaunch ``<param name="scene" command="$(find euroc_tests)/stage_scene.py ..."/>``
 gets exactly the name; errors go to stderr with exit code 1.
 """
 
