@@ -279,8 +279,9 @@ class Executor:
         if not r.ok and not stopped:
             return motion_outcome(r), f"set down: {r.status} {r.message}", {}
         # a stop by the force guard while setting down means the object touched down
-        self.m.gripper(g.open_width, step.obj)
+        # the observer first, so that the opening is not judged a loss of the load
         self.m.release(step.obj)
+        self.m.gripper(g.open_width, step.obj)
         up = g.post_place if g.post_place is not None else g.place.copy()
         if g.post_place is None:
             up[2, 3] += LIFT_HEIGHT
@@ -347,8 +348,9 @@ class Executor:
         r = self._move(down, step, "place", linear=True, obj=step.obj, object_at=at)
         if not r.ok and motion_outcome(r) != Outcome.STOPPED:
             return motion_outcome(r), f"put down: {r.status} {r.message}", {}
-        self.m.gripper(g.open_width, step.obj)
+        # the observer first, so that the opening is not judged a loss of the load
         self.m.release(step.obj)
+        self.m.gripper(g.open_width, step.obj)
         if at is not None:  # where it will be looked for first
             mem.pose = at
         up = down.copy()

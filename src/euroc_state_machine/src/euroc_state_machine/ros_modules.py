@@ -339,11 +339,13 @@ class RosModules:
                     label=g.label,
                 )
             )
-        if not out:
-            by_reason: dict[str, list[str]] = {}
-            for dropped in resp.dropped:
-                by_reason.setdefault(dropped.reason, []).append(dropped.detail)
-            why = "; ".join(f"{len(v)} {k} (e.g. {v[0]})" for k, v in sorted(by_reason.items()))
+        by_reason: dict[str, list[str]] = {}
+        for dropped in resp.dropped:
+            by_reason.setdefault(dropped.reason, []).append(f"{dropped.label}: {dropped.detail}")
+        why = "; ".join(f"{len(v)} {k} (e.g. {v[0]})" for k, v in sorted(by_reason.items()))
+        if out:
+            rospy.loginfo("grasps for %s: %s first; dropped: %s", obj, out[0].label, why)
+        else:
             rospy.logwarn("no grasp for %s: %s", obj, why)
         return out
 
