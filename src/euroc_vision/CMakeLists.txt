@@ -59,6 +59,9 @@ add_dependencies(euroc_vision_ros euroc_vision_visualization_msgs ${catkin_EXPOR
 
 add_executable(vision_node src/vision_node.cpp)
 target_link_libraries(vision_node euroc_vision_ros)
+# The node's locate on clouds saved by the vision benchmark (--dump), without ROS.
+add_executable(locate_offline src/locate_offline.cpp)
+target_link_libraries(locate_offline euroc_vision_core)
 
 # gtest on the core, as an ordinary target (CATKIN_ENABLE_TESTING is off in our build);
 # test/test_gtest.py runs it under pytest.

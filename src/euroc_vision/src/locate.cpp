@@ -133,6 +133,25 @@ Eigen::Isometry3d refine(const CloudN::Ptr& scene, const CloudN::Ptr& model,
 
 }  // namespace
 
+LocateParams defaultLocateParams(bool tcp) {
+  LocateParams l;
+  l.leaf = tcp ? 0.003 : 0.005;
+  l.cluster_tolerance = tcp ? 0.006 : 0.015;
+  l.min_cluster_points = tcp ? 40 : 15;
+  l.size_tolerance = tcp ? 0.02 : 0.04;
+  l.normal_radius = tcp ? 0.008 : 0.02;
+  l.feature_radius = tcp ? 0.02 : 0.04;
+  l.max_correspondence = tcp ? 0.006 : 0.015;
+  l.icp_max_correspondence = tcp ? 0.012 : 0.03;
+  l.inlier_threshold = tcp ? 0.003 : 0.01;
+  l.min_inlier_ratio = 0.6;
+  l.ransac_iterations = 3000;
+  l.yaw_seeds = 8;
+  l.feature_spacing = tcp ? 0.004 : 0.006;
+  l.model_spacing = 0.002;
+  return l;
+}
+
 double clusterDiameter(const CloudRGB& c) {
   if (c.empty()) return 0.0;
   // Two sweeps: the point farthest from the centroid, then the point farthest from it.

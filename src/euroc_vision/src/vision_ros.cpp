@@ -132,20 +132,22 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     // The scene cameras see the robot from afar, through the mast's calibration error.
     s.self_filter_margin = param(sn, "self_filter_margin", tcp ? 0.02 : 0.05);
     LocateParams& l = s.locate;
+    const LocateParams d = defaultLocateParams(tcp);
+    l = d;
     l.leaf = s.leaf;
-    l.cluster_tolerance = param(sn, "cluster_tolerance", tcp ? 0.006 : 0.015);
-    l.min_cluster_points = param(sn, "min_cluster_points", tcp ? 40 : 15);
-    l.size_tolerance = param(sn, "size_tolerance", tcp ? 0.02 : 0.04);
-    l.normal_radius = param(sn, "normal_radius", tcp ? 0.008 : 0.02);
-    l.feature_radius = param(sn, "feature_radius", tcp ? 0.02 : 0.04);
-    l.max_correspondence = param(sn, "max_correspondence", tcp ? 0.006 : 0.015);
-    l.icp_max_correspondence = param(sn, "icp_max_correspondence", tcp ? 0.012 : 0.03);
-    l.inlier_threshold = param(sn, "inlier_threshold", tcp ? 0.003 : 0.01);
-    l.min_inlier_ratio = param(sn, "min_inlier_ratio", 0.6);
-    l.ransac_iterations = param(sn, "ransac_iterations", 3000);
-    l.yaw_seeds = param(sn, "yaw_seeds", 8);
-    l.feature_spacing = param(sn, "feature_spacing", tcp ? 0.004 : 0.006);
-    l.model_spacing = param(sn, "model_spacing", 0.002);
+    l.cluster_tolerance = param(sn, "cluster_tolerance", d.cluster_tolerance);
+    l.min_cluster_points = param(sn, "min_cluster_points", d.min_cluster_points);
+    l.size_tolerance = param(sn, "size_tolerance", d.size_tolerance);
+    l.normal_radius = param(sn, "normal_radius", d.normal_radius);
+    l.feature_radius = param(sn, "feature_radius", d.feature_radius);
+    l.max_correspondence = param(sn, "max_correspondence", d.max_correspondence);
+    l.icp_max_correspondence = param(sn, "icp_max_correspondence", d.icp_max_correspondence);
+    l.inlier_threshold = param(sn, "inlier_threshold", d.inlier_threshold);
+    l.min_inlier_ratio = param(sn, "min_inlier_ratio", d.min_inlier_ratio);
+    l.ransac_iterations = param(sn, "ransac_iterations", d.ransac_iterations);
+    l.yaw_seeds = param(sn, "yaw_seeds", d.yaw_seeds);
+    l.feature_spacing = param(sn, "feature_spacing", d.feature_spacing);
+    l.model_spacing = param(sn, "model_spacing", d.model_spacing);
     l.seed = static_cast<unsigned>(seed);
     sensors_[name] = s;
   }

@@ -5,9 +5,9 @@ OctoMap of each scene against the true bodies.
 
     python -m euroc_eval.bench vision [--scenes task1_v1,task4_v1_1] [--no-open3d]
 
-One ROS session (own master) runs the simulator (evaluation:=true, real_time_factor 0),
-framework.launch and vision.launch; the benchmark starts each scene, publishes its public
-description, drives the pan-tilt and the arm through the challenge interface
+One ROS session (own master) runs the simulator (evaluation:=true, real_time_factor 0)
+and framework.launch (which includes vision.launch); the benchmark starts each scene,
+publishes its public description, drives the pan-tilt and the arm through the challenge interface
 (search_ik_solution, move_along_joint_path) and calls /euroc_vision/capture and /locate.
 """
 
@@ -30,6 +30,7 @@ from euroc_eval.session import RosSession
 TASKS = ("task1", "task2", "task3", "task4", "task5")
 # (pan, tilt) of the scene-camera views: the table centre, the far corners, the near half.
 SCENE_VIEWS = ((0.0, 0.85), (0.42, 0.68), (-0.42, 0.68), (0.3, 1.2), (-0.3, 1.2))
+SM_TCP_HEIGHT = 0.3  # m, the state machine's close-range view (views.close_range_view)
 TCP_DISTANCE = 0.28  # m from the TCP depth camera to the object's top (more for long ones)
 # The TCP depth camera relative to the TCP, in the TCP frame (description defaults).
 CAM_IN_TCP = np.array([-0.055 + 0.0, 0.02 - 0.04, 0.03 - 0.093])
@@ -296,6 +297,9 @@ class Runner:
 
         self.model = build_model(desc)
         self.desc_pub.publish(String(data=desc_yaml))
+        if self.args.dump:
+            Path(self.args.dump).mkdir(parents=True, exist_ok=True)
+            (Path(self.args.dump) / f"{scene}.yaml").write_text(desc_yaml, encoding="utf-8")
         time.sleep(1.0)
         if not self.wait_tf():
             print(f"[bench vision] {scene}: no tf", file=sys.stderr)
@@ -313,15 +317,17 @@ class Runner:
                 print(f"[bench vision] {scene}: capture failed: {r.error_message}", file=sys.stderr)
         view_origin = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
         truth = self.world_state()  # objects may have rolled since the start
+        scan = {}
         for name, obj in truth["objects"].items():
             rows.append(
                 self._evaluate(scene, "scene", name, obj, public, calib, None, None, view_origin)
             )
+            scan[name] = rows[-1].pop("_t_est", None)
         maps.append(self._map_stats(scene, truth, public))
         # 2. close range, above each object
         seed = list(SEED7)
         for name, obj in truth["objects"].items():
-            q = self._reach(desc, obj, public["objects"][name]["shape"], seed)
+            q = self._reach(desc, obj, public["objects"][name]["shape"], seed, scan.get(name))
             if q is None:
                 rows.append(
                     {
@@ -369,17 +375,24 @@ class Runner:
         self.client.stop()
         return rows, maps
 
-    def _reach(self, desc, obj, shapes, seed):
+    def _reach(self, desc, obj, shapes, seed, t_scan=None):
         """Moves the arm (and the axes if enabled) so that the TCP depth camera looks down at
-        the object from TCP_DISTANCE; returns the arm configuration or None."""
+        the object from TCP_DISTANCE; returns the arm configuration or None. With
+        --close-view tcp: the state machine's close-range view instead (the TCP
+        SM_TCP_HEIGHT above the scan's estimate of the object's origin, or the truth's when
+        the scan found nothing)."""
         t_obj = pose6_to_matrix(obj["pose"])
-        extent = max(float(np.ptp(sample_surface(shapes, 0.01)[0], axis=0).max()), 0.05)
-        dist = TCP_DISTANCE + max(0.0, extent - 0.1) * 0.6
-        top = t_obj[2, 3] + 0.03
-        cam_target = np.array([t_obj[0, 3], t_obj[1, 3], top + dist])
         # Camera offset in the world for a TCP pointing down (TCP x = world x, y = -y, z = -z).
         r_down = np.diag([1.0, -1.0, -1.0])
-        tcp_pos = cam_target - r_down @ CAM_IN_TCP
+        if self.args.close_view == "tcp":
+            at = (t_scan if t_scan is not None else t_obj)[:3, 3]
+            tcp_pos = at + np.array([0.0, 0.0, SM_TCP_HEIGHT])
+        else:
+            extent = max(float(np.ptp(sample_surface(shapes, 0.01)[0], axis=0).max()), 0.05)
+            dist = TCP_DISTANCE + max(0.0, extent - 0.1) * 0.6
+            top = t_obj[2, 3] + 0.03
+            cam_target = np.array([t_obj[0, 3], t_obj[1, 3], top + dist])
+            tcp_pos = cam_target - r_down @ CAM_IN_TCP
         if not desc.axes_locked:
             xy = tcp_pos[:2]
             reach = np.linalg.norm(xy)
@@ -413,10 +426,48 @@ class Runner:
                 return q
         return None
 
+    def _dump(self, scene, mode, name, viewpoint, t_true, extra):
+        """The sensor's object cloud (ASCII PCD, x y z rgb) and what the estimate is judged
+        against, for offline runs of the node's library (euroc_vision's locate_offline)."""
+        import json
+
+        from sensor_msgs import point_cloud2
+
+        out = Path(self.args.dump)
+        out.mkdir(parents=True, exist_ok=True)
+        pts = []
+        if self.cloud_msg is not None:
+            pts = list(point_cloud2.read_points(self.cloud_msg, ("x", "y", "z", "rgb")))
+        stem = f"{scene}__{mode}__{name}"
+        with open(out / f"{stem}.pcd", "w", encoding="utf-8") as f:
+            f.write("VERSION .7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n")
+            f.write(f"WIDTH {len(pts)}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\n")
+            f.write(f"POINTS {len(pts)}\nDATA ascii\n")
+            for x, y, z, rgb in pts:
+                f.write(f"{x:.6f} {y:.6f} {z:.6f} {rgb!r}\n")
+        meta = {
+            "scene": scene,
+            "mode": mode,
+            "object": name,
+            "viewpoint": list(map(float, viewpoint)),
+            "truth": np.asarray(t_true).tolist(),
+            **{k: np.asarray(v).tolist() for k, v in extra.items() if v is not None},
+        }
+        (out / f"{stem}.json").write_text(json.dumps(meta), encoding="utf-8")
+
     def _evaluate(
         self, scene, mode, name, obj, public, calib, t_tcp_belief, t_tcp_true, viewpoint, state=None
     ):
         r = self.locate(name, mode)
+        if self.args.dump:
+            self._dump(
+                scene,
+                mode,
+                name,
+                viewpoint,
+                pose6_to_matrix(obj["pose"]),
+                {"tcp_belief": t_tcp_belief, "tcp_true": t_tcp_true},
+            )
         row = {"scene": scene, "mode": mode, "object": name, "calib": calib, "time": r.duration}
         status = {0: "not found", 1: "found", 2: "ambiguous"}.get(r.object.status, "?")
         row["status"] = status if not r.error_message else "error"
@@ -428,6 +479,7 @@ class Runner:
         axis = np.array([ax.x, ax.y, ax.z])
         if r.object.status:
             t_est = msg_to_matrix(r.object.pose.pose)
+            row["_t_est"] = t_est
             row["pos_mm"], row["ang_deg"] = errors(t_est, t_true, disc, axis)
             if t_tcp_true is not None:
                 rel_est = np.linalg.inv(t_tcp_belief) @ t_est
@@ -451,7 +503,7 @@ class Runner:
             + ", ".join(
                 f"{k}={v:.2f}" if isinstance(v, float) else f"{k}={v}"
                 for k, v in row.items()
-                if k not in ("scene", "mode", "object")
+                if k not in ("scene", "mode", "object") and not k.startswith("_")
             ),
             flush=True,
         )
@@ -561,6 +613,13 @@ def main(argv=None) -> int:
         "--no-write", dest="write", action="store_false", help="do not touch docs/benchmarks.md"
     )
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--close-view",
+        choices=("camera", "tcp"),
+        default="camera",
+        help="camera: the TCP camera above the true object; tcp: the state machine's view",
+    )
+    parser.add_argument("--dump", default="", help="save each located cloud + truth here")
     args = parser.parse_args(argv)
     if args.open3d:
         try:
@@ -584,8 +643,7 @@ def main(argv=None) -> int:
             seed=args.seed,
             log_dir=Path(tmp) / "simlogs",
         )
-        session.launch("framework.launch")
-        session.launch("vision.launch", seed=args.seed, output="log")
+        session.launch("framework.launch", seed=args.seed)  # includes vision.launch
         runner = Runner(args)
         for scene in scenes:
             try:

@@ -49,6 +49,10 @@ struct LocateResult {
   std::string message;
 };
 
+// The node's defaults for one sensor pair (`tcp`: the close-range TCP cameras, else the
+// scene cameras); ~<sensor>/... parameters override them.
+LocateParams defaultLocateParams(bool tcp);
+
 // Clusters (Euclidean) of the cloud; each at least min_points.
 std::vector<CloudRGB::Ptr> euclideanClusters(const CloudRGB& cloud, double tolerance,
                                              int min_points);

@@ -1,0 +1,76 @@
+// locate_offline: the node's locate on a saved object cloud, without ROS (for iterating on
+// clouds that the vision benchmark dumped with --dump).
+//   locate_offline DESCRIPTION.yaml CLOUD.pcd OBJECT scene|tcp VX VY VZ
+// CLOUD.pcd: ASCII PCD with fields x y z rgb (rgb a packed float). Prints one line:
+//   status inlier_ratio fitness seconds m00 m01 ... m23 (row-major 3x4 of the pose)
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "euroc_vision/filters.h"
+#include "euroc_vision/locate.h"
+
+using namespace euroc_vision;
+
+int main(int argc, char** argv) {
+  if (argc != 8) {
+    std::cerr << "usage: locate_offline DESCRIPTION.yaml CLOUD.pcd OBJECT scene|tcp VX VY VZ\n";
+    return 2;
+  }
+  std::ifstream fd(argv[1]);
+  std::stringstream text;
+  text << fd.rdbuf();
+  SceneDescription desc;
+  std::string error;
+  if (!parseDescription(text.str(), &desc, &error)) {
+    std::cerr << error << "\n";
+    return 1;
+  }
+  auto it = desc.objects.find(argv[3]);
+  if (it == desc.objects.end()) {
+    std::cerr << "unknown object\n";
+    return 1;
+  }
+  const auto classes = colorClasses(desc, 25.0, 0.45, 0.15);
+  const ColorClass& cls = classes.at(it->second.color_hex);
+  std::ifstream fc(argv[2]);
+  std::string line;
+  bool data = false;
+  CloudRGB colour;
+  while (std::getline(fc, line)) {
+    if (!data) {
+      data = line.rfind("DATA", 0) == 0;
+      continue;
+    }
+    std::istringstream is(line);
+    float x, y, z;
+    std::string token;
+    if (!(is >> x >> y >> z >> token)) continue;
+    // strtof, not >>: a packed colour is often a denormal float, which >> rejects.
+    const float rgbf = std::strtof(token.c_str(), nullptr);
+    uint32_t rgb;
+    std::memcpy(&rgb, &rgbf, 4);
+    PointRGB p;
+    p.x = x;
+    p.y = y;
+    p.z = z;
+    p.r = (rgb >> 16) & 255;
+    p.g = (rgb >> 8) & 255;
+    p.b = rgb & 255;
+    if (inColorClass(cls, p.r, p.g, p.b)) colour.push_back(p);
+  }
+  const bool tcp = std::string(argv[4]) == "tcp";
+  const Eigen::Vector3d view(std::atof(argv[5]), std::atof(argv[6]), std::atof(argv[7]));
+  const auto t0 = std::chrono::steady_clock::now();
+  const LocateResult r = locateObject(colour, it->second, view, defaultLocateParams(tcp));
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::cout << r.status << " " << r.inlier_ratio << " " << r.fitness << " " << secs;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 4; ++j) std::cout << " " << r.pose.matrix()(i, j);
+  std::cout << "\n";
+  std::cerr << colour.size() << " colour points; " << r.message << "\n";
+  return 0;
+}
