@@ -1,5 +1,6 @@
 #include "euroc_vision/cloud.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -105,6 +106,46 @@ CloudRGB::Ptr depthToCloud(const DepthImage& depth, const Intrinsics& kd,
   cloud->height = 1;
   cloud->is_dense = true;
   return cloud;
+}
+
+}  // namespace euroc_vision
+
+namespace euroc_vision {
+
+CloudRGB::Ptr removeSeenThrough(const CloudRGB& cloud, const DepthImage& depth,
+                                const Intrinsics& kd, const Eigen::Isometry3d& T_world_depth,
+                                double min_range, double max_range, double tolerance, double margin,
+                                size_t* dropped) {
+  CloudRGB::Ptr out(new CloudRGB);
+  out->reserve(cloud.size());
+  const Eigen::Isometry3d T_depth_world = T_world_depth.inverse();
+  size_t n_dropped = 0;
+  for (const auto& p : cloud) {
+    const Eigen::Vector3d q = T_depth_world * Eigen::Vector3d(p.x, p.y, p.z);
+    bool stale = false;
+    if (q.z() > min_range && q.z() < max_range && kd.valid() && depth.width == kd.width) {
+      const long u = std::lround(kd.fx * q.x() / q.z() + kd.cx);
+      const long v = std::lround(kd.fy * q.y() / q.z() + kd.cy);
+      const long r = std::max(1L, static_cast<long>(std::ceil(margin * kd.fx / q.z())));
+      if (u >= r && v >= r && u < depth.width - r && v < depth.height - r) {
+        stale = true;  // until a neighbour pixel sees the point or something in front of it
+        for (long dv = -r; dv <= r && stale; ++dv)
+          for (long du = -r; du <= r && stale; ++du) {
+            const float d = depth.data[static_cast<size_t>(v + dv) * depth.width + (u + du)];
+            const bool no_return = !std::isfinite(d) || d <= 0.0f || d > max_range;
+            if (!no_return && d <= q.z() + tolerance) stale = false;
+          }
+      }
+    }
+    if (stale)
+      ++n_dropped;
+    else
+      out->push_back(p);
+  }
+  out->width = static_cast<uint32_t>(out->size());
+  out->height = 1;
+  if (dropped) *dropped = n_dropped;
+  return out;
 }
 
 }  // namespace euroc_vision

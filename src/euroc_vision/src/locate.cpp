@@ -13,13 +13,29 @@
 #include <pcl/segmentation/extract_clusters.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <map>
+#include <mutex>
 
 namespace euroc_vision {
 namespace {
 
 using Features = pcl::PointCloud<pcl::FPFHSignature33>;
+
+// EUROC_VISION_TIMING=1: stage times on stderr (for tuning; off by default).
+struct StageTimer {
+  bool on = std::getenv("EUROC_VISION_TIMING") != nullptr;
+  std::chrono::steady_clock::time_point t = std::chrono::steady_clock::now();
+  void lap(const char* what) {
+    if (!on) return;
+    const auto now = std::chrono::steady_clock::now();
+    std::fprintf(stderr, "  %-12s %.3f s\n", what, std::chrono::duration<double>(now - t).count());
+    t = now;
+  }
+};
 
 CloudN::Ptr withNormals(const CloudRGB& cloud, const Eigen::Vector3d& viewpoint, double radius) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
@@ -104,8 +120,10 @@ Score score(const CloudN& scene_obj, const CloudN::Ptr& model,
 }
 
 // ICP of the scene (moved into the object frame by the hypothesis) onto the model; returns
-// the refined object pose in the world.
+// the refined object pose in the world. `model_tree`: a search tree over `model`, built once
+// per model (not once per ICP run).
 Eigen::Isometry3d refine(const CloudN::Ptr& scene, const CloudN::Ptr& model,
+                         const pcl::search::KdTree<PointN>::Ptr& model_tree,
                          const Eigen::Isometry3d& T_world_obj, const LocateParams& params,
                          const std::vector<double>& distances) {
   Eigen::Isometry3d T = T_world_obj;
@@ -115,9 +133,12 @@ Eigen::Isometry3d refine(const CloudN::Ptr& scene, const CloudN::Ptr& model,
     pcl::IterativeClosestPoint<PointN, PointN> icp;
     icp.setInputSource(moved);
     icp.setInputTarget(model);
+    icp.setSearchMethodTarget(model_tree, true);
     icp.setMaxCorrespondenceDistance(dist);
     icp.setMaximumIterations(params.icp_iterations);
-    icp.setTransformationEpsilon(1e-10);
+    // Stop when an iteration moves less than ~0.03 mm / ~0.03 degrees.
+    icp.setTransformationEpsilon(1e-9);
+    icp.setTransformationRotationEpsilon(1.0 - 1e-7);
     icp.setEuclideanFitnessEpsilon(1e-12);
     CloudN aligned;
     icp.align(aligned);
@@ -129,6 +150,23 @@ Eigen::Isometry3d refine(const CloudN::Ptr& scene, const CloudN::Ptr& model,
   Eigen::Quaterniond q(T.linear());
   T.linear() = q.normalized().toRotationMatrix();
   return T;
+}
+
+// FPFH of model clouds, computed once per (cloud, radius): the model of an object is the
+// same at every call.
+Features::Ptr cachedModelFeatures(const CloudN::Ptr& model, double radius) {
+  static std::mutex mutex;
+  static std::map<std::pair<size_t, std::pair<double, double>>, Features::Ptr> cache;
+  double sum = radius;
+  for (const auto& p : *model) sum += 0.37 * p.x + 0.59 * p.y + 0.71 * p.z + 0.13 * p.normal_x;
+  const auto key = std::make_pair(model->size(), std::make_pair(sum, radius));
+  std::lock_guard<std::mutex> lock(mutex);
+  auto it = cache.find(key);
+  if (it != cache.end()) return it->second;
+  if (cache.size() > 64) cache.clear();
+  Features::Ptr f = fpfh(model, radius);
+  cache[key] = f;
+  return f;
 }
 
 }  // namespace
@@ -204,9 +242,11 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     res.message = "empty model or cluster";
     return res;
   }
+  StageTimer timer;
   CloudN::Ptr model(new CloudN(model_in));
   CloudN::Ptr coarse(new CloudN(coarse_in));
   CloudN::Ptr scene = withNormals(cluster, viewpoint, params.normal_radius);
+  timer.lap("normals");
   if (scene->size() < 3) {
     res.message = "no normals on the cluster";
     return res;
@@ -231,7 +271,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   std::vector<Eigen::Isometry3d> hypotheses;
   // Coarse: FPFH correspondences, prerejective RANSAC (model -> scene).
   {
-    Features::Ptr fm = fpfh(coarse, params.feature_radius);
+    Features::Ptr fm = cachedModelFeatures(coarse, params.feature_radius);
     Features::Ptr fs = fpfh(sparse, params.feature_radius);
     pcl::SampleConsensusPrerejective<PointN, PointN, pcl::FPFHSignature33> sac;
     sac.setInputSource(coarse);
@@ -248,6 +288,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     CloudN aligned;
     sac.align(aligned);
     if (sac.hasConverged()) hypotheses.emplace_back(sac.getFinalTransformation().cast<double>());
+    timer.lap("ransac");
   }
   Eigen::Vector4f c4;
   pcl::compute3DCentroid(*scene, c4);
@@ -276,15 +317,31 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   // Every hypothesis refined on the sparse clouds; the two best refined densely.
   pcl::KdTreeFLANN<PointN> coarse_tree;
   coarse_tree.setInputCloud(coarse);
+  pcl::search::KdTree<PointN>::Ptr coarse_search(new pcl::search::KdTree<PointN>);
+  coarse_search->setInputCloud(coarse);
+  pcl::search::KdTree<PointN>::Ptr model_search(new pcl::search::KdTree<PointN>);
+  model_search->setInputCloud(model);
   const double coarse_threshold = std::max(params.inlier_threshold, params.feature_spacing);
   std::vector<std::pair<double, Eigen::Isometry3d>> ranked;
+  // The coarse ICP runs on at most max_icp_points of the sparse scene, with half the
+  // iterations: it only has to bring a hypothesis into the basin of the dense stage.
+  CloudN::Ptr thin(new CloudN);
+  {
+    const size_t step = std::max<size_t>(
+        1, (sparse->size() + params.max_icp_points - 1) / std::max(1, params.max_icp_points));
+    for (size_t i = 0; i < sparse->size(); i += step) thin->push_back((*sparse)[i]);
+  }
+  LocateParams coarse_params = params;
+  coarse_params.icp_iterations = std::max(5, params.icp_iterations / 2);
   for (const auto& h : hypotheses) {
-    const Eigen::Isometry3d T = refine(sparse, coarse, h, params, {params.icp_max_correspondence});
+    const Eigen::Isometry3d T =
+        refine(thin, coarse, coarse_search, h, coarse_params, {params.icp_max_correspondence});
     CloudN obj;
     pcl::transformPointCloudWithNormals(*sparse, obj, T.inverse().matrix().cast<float>());
     const Score s = score(obj, coarse, coarse_tree, T.inverse() * viewpoint, coarse_threshold);
     ranked.emplace_back(s.value, T);
   }
+  timer.lap("sparse icp");
   std::sort(ranked.begin(), ranked.end(),
             [](const auto& a, const auto& b) { return a.first > b.first; });
   if (ranked.size() > 2) ranked.resize(2);
@@ -292,7 +349,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   Eigen::Isometry3d best_T = Eigen::Isometry3d::Identity();
   for (const auto& h : ranked) {
     const Eigen::Isometry3d T =
-        refine(scene, model, h.second, params,
+        refine(scene, model, model_search, h.second, params,
                {params.icp_max_correspondence / 2, params.icp_max_correspondence / 4});
     CloudN obj;
     pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
@@ -302,14 +359,21 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
       best_T = T;
     }
   }
+  timer.lap("dense icp");
   res.pose = best_T;
   res.inlier_ratio = best.inlier_ratio;
   res.fitness = best.fitness;
   res.rmse = best.rmse;
   if (best.value < 0.0 || best.inlier_ratio < params.min_inlier_ratio) {
     res.status = LocateResult::NOT_FOUND;
-    res.message =
-        "best fit explains only " + std::to_string(best.inlier_ratio) + " of the cluster's points";
+    res.message = "best fit explains only " + std::to_string(best.inlier_ratio) +
+                  " of the cluster's points (fitness " + std::to_string(best.fitness) + ")";
+  } else if (best.fitness < params.min_fitness) {
+    // The cluster lies on the model, but the model's visible side is mostly unseen: the
+    // pose is not pinned down (a part seen alone fits in several places).
+    res.status = LocateResult::AMBIGUOUS;
+    res.message = "fitness " + std::to_string(best.fitness) + " < " +
+                  std::to_string(params.min_fitness) + ": too little of the object seen";
   } else {
     res.status = LocateResult::FOUND;
   }
@@ -344,8 +408,10 @@ LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,
   std::sort(fitting.begin(), fitting.end(),
             [](const CloudRGB::Ptr& a, const CloudRGB::Ptr& b) { return a->size() > b->size(); });
   if (fitting.size() > 4) fitting.resize(4);
+  StageTimer timer;
   CloudN::Ptr model = modelCloud(object.shapes, params.model_spacing);
   CloudN::Ptr coarse = modelCloud(object.shapes, params.feature_spacing);
+  timer.lap("models");
   std::vector<LocateResult> results;
   for (const auto& c : fitting)
     results.push_back(alignModel(*coarse, *model, *c, viewpoint, params));

@@ -131,6 +131,8 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     s.occlusion_tolerance = param(sn, "occlusion_tolerance", tcp ? 0.008 : 0.025);
     // The scene cameras see the robot from afar, through the mast's calibration error.
     s.self_filter_margin = param(sn, "self_filter_margin", tcp ? 0.02 : 0.05);
+    s.stale_tolerance = param(sn, "stale_tolerance", tcp ? 0.015 : 0.03);
+    s.stale_margin = param(sn, "stale_margin", tcp ? 0.006 : 0.02);
     LocateParams& l = s.locate;
     const LocateParams d = defaultLocateParams(tcp);
     l = d;
@@ -144,6 +146,8 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     l.icp_max_correspondence = param(sn, "icp_max_correspondence", d.icp_max_correspondence);
     l.inlier_threshold = param(sn, "inlier_threshold", d.inlier_threshold);
     l.min_inlier_ratio = param(sn, "min_inlier_ratio", d.min_inlier_ratio);
+    l.min_fitness = param(sn, "min_fitness", d.min_fitness);
+    l.max_icp_points = param(sn, "max_icp_points", d.max_icp_points);
     l.ransac_iterations = param(sn, "ransac_iterations", d.ransac_iterations);
     l.yaw_seeds = param(sn, "yaw_seeds", d.yaw_seeds);
     l.feature_spacing = param(sn, "feature_spacing", d.feature_spacing);
@@ -460,6 +464,7 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
       }
 
   SensorCloud published;
+  size_t stale = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (req.update_map) {
@@ -480,7 +485,14 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
       clear_primitives(held, held_margin_);
     }
     SensorCloud& sc = clouds_[req.sensor];
-    if (req.clear_previous) sc.cloud.reset(new CloudRGB);
+    if (req.clear_previous) {
+      sc.cloud.reset(new CloudRGB);
+    } else if (!sc.cloud->empty()) {
+      // What this view sees past has moved away (picked, pushed): forget it.
+      sc.cloud =
+          removeSeenThrough(*sc.cloud, avg, kd, T_world_depth, sensor.min_range, sensor.max_range,
+                            sensor.stale_tolerance, sensor.stale_margin, &stale);
+    }
     *sc.cloud += *view;
     if (!req.clear_previous && sc.cloud->size() != view->size())
       sc.cloud = voxelize(*sc.cloud, sensor.leaf);
@@ -496,9 +508,11 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   for (const auto& kv : counts)
     res.color_counts.push_back(kv.first + ":" + std::to_string(kv.second));
   res.success = true;
-  ROS_INFO_NAMED(kLogger, "capture %s: %zu points, %zu coloured, table %s (%zu), %zu robot prims",
+  ROS_INFO_NAMED(kLogger,
+                 "capture %s: %zu points, %zu coloured, table %s (%zu), %zu robot prims, %zu "
+                 "stale object points dropped",
                  req.sensor.c_str(), cloud->size(), view->size(),
-                 plane.fitted ? "fitted" : "nominal", table.size(), robot.size());
+                 plane.fitted ? "fitted" : "nominal", table.size(), robot.size(), stale);
   return true;
 }
 
@@ -561,7 +575,7 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   const LocateResult r = locateObject(colour, obj, sc.viewpoint, sensors_[sensor_name].locate);
   res.object.status = static_cast<uint8_t>(r.status);
   res.object.point_count = static_cast<uint32_t>(r.status ? r.point_count : 0);
-  res.object.fitness = r.status ? r.fitness : 0.0;
+  res.object.fitness = r.status ? r.fitness : 0.0;  // NOT_FOUND: in `message`
   res.inlier_ratio = r.inlier_ratio;
   res.rmse = r.rmse;
   res.candidates = static_cast<uint32_t>(r.candidates);
@@ -603,11 +617,23 @@ bool VisionNode::onClearBox(euroc_msgs::ClearMapBox::Request& req,
     }
     T_box = T * T_box;
   }
+  size_t removed = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     res.cleared_cells =
         static_cast<uint32_t>(map_->clearBox(T_box, Eigen::Vector3d(s.x, s.y, s.z)));
+    // The object cloud points in the box go too: what lay there is about to be moved.
+    Primitive box;
+    box.type = Shape::BOX;
+    box.pose = T_box;
+    box.size = Eigen::Vector3d(s.x, s.y, s.z);
+    for (auto& kv : clouds_) {
+      CloudRGB inside;
+      kv.second.cloud = removeInside(*kv.second.cloud, {box}, 0.0, &inside);
+      removed += inside.size();
+    }
   }
+  ROS_INFO_NAMED(kLogger, "clear_box: %u cells, %zu object points", res.cleared_cells, removed);
   publishMap(ros::Time::now());
   return true;
 }

@@ -114,6 +114,47 @@ TEST(DepthToCloud, PlaneDeprojectsOntoThePlane) {
   EXPECT_NEAR(p.y, -0.2, 1e-6);
 }
 
+TEST(DepthToCloud, StalePointsSeenThroughAreDropped) {
+  // A camera 0.8 m above the table sees the bare table (z = 0) now; an earlier cloud holds a
+  // point 5 cm above the table in view (the object has gone: dropped), one on the table
+  // (confirmed: kept), one under a new 0.3 m high box (hidden behind it: kept) and one
+  // outside the view (kept).
+  const Intrinsics k = camera(64, 48, 1.047);
+  DepthImage d;
+  d.width = 64;
+  d.height = 48;
+  d.data.assign(64 * 48, 0.8f);
+  for (int v = 0; v < 48; ++v)
+    for (int u = 0; u < 20; ++u) d.data[v * 64 + u] = 0.5f;  // the box, left part of the image
+  const Eigen::Isometry3d T = lookingDown(0.0, 0.0, 0.8);
+  auto pointAt = [&](int u, int v, double z) {
+    const double depth = 0.8 - z;
+    const Eigen::Vector3d q((u - k.cx) / k.fx * depth, (v - k.cy) / k.fy * depth, depth);
+    const Eigen::Vector3d w = T * q;
+    PointRGB p;
+    p.x = w.x();
+    p.y = w.y();
+    p.z = w.z();
+    return p;
+  };
+  CloudRGB old;
+  old.push_back(pointAt(40, 24, 0.05));  // seen through
+  old.push_back(pointAt(45, 30, 0.0));   // on the table
+  old.push_back(pointAt(8, 24, 0.05));   // behind the box
+  PointRGB far;
+  far.x = 3.0;
+  far.y = 0.0;
+  far.z = 0.0;
+  old.push_back(far);
+  size_t dropped = 0;
+  CloudRGB::Ptr kept = removeSeenThrough(old, d, k, T, 0.05, 1.5, 0.015, 0.005, &dropped);
+  EXPECT_EQ(dropped, 1u);
+  ASSERT_EQ(kept->size(), 3u);
+  EXPECT_NEAR((*kept)[0].z, 0.0, 1e-6);
+  EXPECT_NEAR((*kept)[1].z, 0.05, 1e-6);
+  EXPECT_NEAR((*kept)[2].x, 3.0, 1e-6);
+}
+
 TEST(DepthToCloud, ColourFromTheOffsetRgbCamera) {
   // The RGB camera 4 cm beside the depth camera sees red where world x < 0, blue elsewhere.
   const Intrinsics k = camera(160, 120, 1.047);

@@ -52,3 +52,19 @@ CloudRGB::Ptr depthToCloud(const DepthImage& depth, const Intrinsics& k_depth,
                            double min_range, double max_range, double occlusion_tolerance);
 
 }  // namespace euroc_vision
+
+namespace euroc_vision {
+
+// The points of an earlier object cloud (world) that a new depth view contradicts: the
+// view sees past them (every pixel within `margin` (m, lateral at the point's depth, at
+// least one pixel) of the point's pixel has a return more than `tolerance` beyond the
+// point, or no return within max_range) where
+// the point lies in the view's frustum between min_range and max_range. What is left
+// (the points the view confirms, does not see, or sees behind something nearer) is
+// returned; `dropped` (if given) counts the rest. The object that was there has moved.
+CloudRGB::Ptr removeSeenThrough(const CloudRGB& cloud, const DepthImage& depth,
+                                const Intrinsics& k_depth, const Eigen::Isometry3d& T_world_depth,
+                                double min_range, double max_range, double tolerance, double margin,
+                                size_t* dropped = nullptr);
+
+}  // namespace euroc_vision

@@ -28,9 +28,11 @@ struct LocateParams {
   double ransac_similarity = 0.85;
   double max_correspondence = 0.01;  // prerejective inlier distance, m
   int icp_iterations = 40;
+  int max_icp_points = 400;  // scene points in the coarse (per hypothesis) ICP
   double icp_max_correspondence = 0.015;
   double inlier_threshold = 0.004;   // a scene point within this of the model supports it
   double min_inlier_ratio = 0.6;     // below: NOT_FOUND
+  double min_fitness = 0.25;         // below (little of the visible side seen): AMBIGUOUS
   double ambiguity_margin = 0.05;    // a second candidate within this score: AMBIGUOUS
   double ambiguity_distance = 0.03;  // ... and at least this far from the best
   int yaw_seeds = 8;                 // upright seeds over a quarter... full turn

@@ -38,6 +38,10 @@ struct SensorConfig {
   double max_range = 3.0;
   double occlusion_tolerance = 0.02;
   double self_filter_margin = 0.02;
+  // A point of the object cloud that a new view sees past (depth beyond it by more than
+  // stale_tolerance all around within stale_margin) is dropped before the merge.
+  double stale_tolerance = 0.03;
+  double stale_margin = 0.02;
   LocateParams locate;
 };
 
