@@ -135,6 +135,29 @@ class VisionScan(unittest.TestCase):
         self.assertFalse(r.success)
         self.assertIn("unknown sensor", r.error_message)
 
+    def test_z_clear_box_forgets_the_object(self):
+        # Runs last (unittest sorts by name): clear_box around the red cube (the object about
+        # to be picked) frees its cells and drops its points from the object clouds, so that
+        # a later locate cannot find it where it was; the other objects stay.
+        from geometry_msgs.msg import PoseStamped, Vector3
+
+        from euroc_msgs.srv import ClearMapBox
+
+        rospy.wait_for_service("/euroc_vision/clear_box", timeout=WAIT)
+        clear = rospy.ServiceProxy("/euroc_vision/clear_box", ClearMapBox)
+        box = PoseStamped()
+        box.header.frame_id = "world"
+        x, y, z = self.truth["objects"]["red_cube"]["pose"][:3]
+        box.pose.position.x, box.pose.position.y, box.pose.position.z = x, y, z
+        box.pose.orientation.w = 1.0
+        r = clear(center=box, size=Vector3(0.12, 0.12, 0.12))
+        self.assertEqual(r.error_message, "")
+        self.assertGreater(r.cleared_cells, 0)
+        gone = self.locate(object_name="red_cube", sensor="scene")
+        self.assertEqual(gone.object.status, gone.object.NOT_FOUND, gone.message)
+        kept = self.locate(object_name="green_cylinder", sensor="scene")
+        self.assertEqual(kept.object.status, kept.object.FOUND, kept.message)
+
 
 if __name__ == "__main__":
     rostest.rosrun(PKG, "vision_scan", VisionScan)

@@ -742,10 +742,15 @@ def main(argv=None) -> int:
     detail_head = ["scene", "view", "object", "status", "pos mm", "ang °", "rel. pos mm"]
     detail_head += ["rel. ang °", "time s", "o3d pos mm", "o3d ang °"]
     views = list(SCENE_VIEWS)
+    close_view = (
+        f"the state machine's view: the TCP {SM_TCP_HEIGHT} m above the scan's estimate"
+        if args.close_view == "tcp"
+        else f"the depth camera ~{TCP_DISTANCE} m above the true object"
+    )
     body = f"""Machine: {machine()}. Scenes: {", ".join(scenes)} ({wall:.0f} s wall).
 `python -m euroc_eval.bench vision [--scenes a,b]`: the simulator with evaluation:=true
 (calibration errors as the scene says), five merged scene-camera views (pan, tilt) {views},
-then for each object a close-range view from the TCP cameras ~{TCP_DISTANCE} m above it
+then for each object a close-range view from the TCP cameras ({close_view})
 (6 averaged depth frames).
 Errors against /euroc_sim_eval/world_state; angles modulo the symmetries that the node reports.
 Time: wall seconds per locate call (the capture is not included).
