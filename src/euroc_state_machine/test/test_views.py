@@ -70,3 +70,16 @@ def test_primary_tcp_views_begin_with_the_target_zones():
     primary, _ = views.tcp_view_sets(d)
     zones = [tuple(z.target_position[:2]) for z in d.target_zones.values()]
     assert [tuple(v.target[:2]) for v in primary[: len(zones)]] == zones
+
+
+def test_close_range_view_centres_the_tcp_cameras_over_the_object():
+    d = LIB.load("task1_v1").description
+    offset = views.tcp_camera_offset(d)
+    assert np.linalg.norm(offset[:2]) > 0.03  # the cameras sit beside the TCP
+    obj = (0.4, -0.2, 0.025)
+    T = views.close_range_view(obj, camera_offset=offset).tcp_pose()
+    cam = T @ np.array([*offset, 1.0])
+    assert np.allclose(cam[:2], obj[:2], atol=1e-9)
+    assert cam[2] > obj[2] + views.CLOSE_RANGE_HEIGHT  # the cameras above the TCP
+    tall = views.close_range_view(obj, size=0.35, camera_offset=offset).tcp_pose()
+    assert tall[2, 3] == pytest.approx(T[2, 3] + 0.15)

@@ -26,6 +26,7 @@ NEAR_DISTANCE = 0.55  # m: within this XY distance of the arm base the arm plans
 SPEED_PER_RELAXATION = 0.6  # each relaxation level multiplies the speed by this
 OPEN_WIDTH = 0.07
 PLACE_RETRIES = 2  # relaxed repeats of a set-down stopped on the way
+SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
 TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
 PUT_DOWN_CLEARANCE = 0.005  # m above the pick height where a put-down ends (guarded)
 
@@ -87,6 +88,7 @@ class Executor:
         self.primary, self.secondary = views.tcp_view_sets(description)
         self.scene_views = views.scene_views(description)
         self.nine_dof = not description.axes_locked
+        self.camera_offset = views.tcp_camera_offset(description)
 
     # --- helpers ---------------------------------------------------------------------
     def speed(self, step: Step) -> float:
@@ -182,8 +184,14 @@ class Executor:
     def _locate(self, step: Step):
         mem = self.memory[step.obj]
         if step.close_range and mem.pose is not None:
-            view = views.close_range_view(mem.pose[:3, 3])
+            lo, hi = self.d.objects[step.obj].extents
+            size = float(np.max(np.asarray(hi) - np.asarray(lo)))
+            view = views.close_range_view(
+                mem.pose[:3, 3], size=size, camera_offset=self.camera_offset
+            )
             r = self._move(view.tcp_pose(), step, "free_motion")
+            if r.ok:
+                self.m.wait(SETTLE_TIME)  # the arm still, before the frames are averaged
             if not r.ok or not self.m.capture("tcp", fresh=True).ok:
                 return self._keep_estimate(mem, f"no close view ({r.status} {r.message})")
         located = self.m.locate(step.obj, close_range=step.close_range)

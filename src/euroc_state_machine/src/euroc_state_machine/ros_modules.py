@@ -293,6 +293,11 @@ class RosModules:
         names, values = list(ARM), list(HOME_ARM)
         return self.move_joints(names, values, relaxation=relaxation, speed=speed)
 
+    def wait(self, seconds: float) -> None:
+        """Simulation time passes (the robot stands still)."""
+        if seconds > 0:
+            rospy.sleep(seconds)
+
     def tcp_pose(self) -> np.ndarray | None:
         """The TCP in world now (tf from the observer's joint states), or None."""
         try:

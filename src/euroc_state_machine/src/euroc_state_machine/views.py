@@ -23,6 +23,8 @@ TCP_VIEW_HEIGHT = 0.45  # m above the table top: the TCP cameras see about 0.5 m
 SCENE_GRID = 3  # scene-camera views per table side
 TCP_GRID_SPACING = 0.4  # m between TCP views of the secondary set
 ARM_COMFORT_RADIUS = (0.3, 0.7)  # m from the arm base: where top-down views are easy
+CLOSE_RANGE_HEIGHT = 0.3  # m of the TCP above an object's estimate for a close look
+CLOSE_RANGE_SIZE = 0.2  # m: longer objects are looked at from higher, by the excess
 ARM_SHADOW_WIDTH = 0.35  # m: half-width of the band behind the arm that it hides at home
 
 
@@ -136,6 +138,27 @@ def tcp_view_sets(description) -> tuple[list[TcpView], list[TcpView]]:
     return primary, secondary
 
 
-def close_range_view(position, height: float = 0.3) -> TcpView:
-    """A view straight down onto an object's estimated position (Alg. 2, line 3)."""
-    return TcpView((float(position[0]), float(position[1]), float(position[2])), height=height)
+def tcp_camera_offset(description) -> np.ndarray:
+    """Where the TCP cameras sit in the TCP frame (the middle of RGB and depth), from the
+    model of the description."""
+    F = build_model(description).forward()
+    inv = invert_transform(F["tcp"])
+    cams = [inv @ F[name] for name in ("tcp_rgb_cam", "tcp_depth_cam") if name in F]
+    if not cams:
+        return np.zeros(3)
+    return np.mean([T[:3, 3] for T in cams], axis=0)
+
+
+def close_range_view(
+    position, height: float = CLOSE_RANGE_HEIGHT, size: float = 0.0, camera_offset=None
+) -> TcpView:
+    """A view straight down onto an object's estimated position (Alg. 2, line 3): the TCP
+    cameras (``camera_offset`` in the TCP frame) centred over it, higher for an object
+    longer than ``CLOSE_RANGE_SIZE`` so that all of it is in the picture."""
+    x, y, z = (float(v) for v in position)
+    h = height + max(0.0, float(size) - CLOSE_RANGE_SIZE)
+    if camera_offset is not None:
+        cx, cy = float(camera_offset[0]), float(camera_offset[1])
+        # yaw 0: TCP x = world x, TCP y = -world y (see TcpView.tcp_pose)
+        x, y = x - cx, y + cy
+    return TcpView((x, y, z), height=h)
