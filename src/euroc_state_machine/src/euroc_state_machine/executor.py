@@ -26,6 +26,8 @@ NEAR_DISTANCE = 0.55  # m: within this XY distance of the arm base the arm plans
 SPEED_PER_RELAXATION = 0.6  # each relaxation level multiplies the speed by this
 OPEN_WIDTH = 0.07
 PLACE_RETRIES = 2  # relaxed repeats of a set-down stopped on the way
+TABLE_TOP_Z = 0.0  # m: the table top in world (euroc_description: the table's top at z = 0)
+TABLE_SNAP = 0.03  # m: an estimate this near to lying on the table is set on it
 SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
 TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
 PUT_DOWN_CLEARANCE = 0.005  # m above the pick height where a put-down ends (guarded)
@@ -186,10 +188,12 @@ class Executor:
         if step.close_range and mem.pose is not None:
             lo, hi = self.d.objects[step.obj].extents
             size = float(np.max(np.asarray(hi) - np.asarray(lo)))
-            view = views.close_range_view(
+            for view in views.close_range_views(
                 mem.pose[:3, 3], size=size, camera_offset=self.camera_offset
-            )
-            r = self._move(view.tcp_pose(), step, "free_motion")
+            ):
+                r = self._move(view.tcp_pose(), step, "free_motion")
+                if r.ok or motion_outcome(r) != Outcome.NO_PLAN:
+                    break
             if r.ok:
                 self.m.wait(SETTLE_TIME)  # the arm still, before the frames are averaged
             if not r.ok or not self.m.capture("tcp", fresh=True).ok:
@@ -199,8 +203,10 @@ class Executor:
             if step.close_range:
                 return self._keep_estimate(mem, f"not seen close ({located.message})")
             return Outcome.NOT_FOUND, located.message or "not found", {}
+        located.pose, snapped = rest_on_table(self.d, step.obj, located.pose)
         mem.pose, mem.located = located.pose, located
-        return Outcome.SUCCESS, f"found {located.message}", {}
+        note = f"; set on the table ({snapped * 1000:+.0f} mm)" if snapped else ""
+        return Outcome.SUCCESS, f"found {located.message}{note}", {}
 
     @staticmethod
     def _keep_estimate(mem: ObjectMemory, why: str):
@@ -378,6 +384,23 @@ class Executor:
     def _stop(self, step: Step):
         r = self.m.stop_scene()
         return (Outcome.SUCCESS if r.ok else Outcome.FAILED), r.message, {}
+
+
+def rest_on_table(description, obj: str, T: np.ndarray) -> tuple[np.ndarray, float]:
+    """An estimate whose lowest point lies within ``TABLE_SNAP`` of the table top is an
+    object lying on the table (as every object starts and is set down): its height is
+    set so that it does. Returns the pose and the shift (0 when left alone)."""
+    lo, hi = (np.asarray(v, dtype=float) for v in description.objects[obj].extents)
+    corners = np.array(
+        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    )
+    lowest = float((corners @ T[:3, :3].T + T[:3, 3])[:, 2].min())
+    gap = lowest - TABLE_TOP_Z
+    if abs(gap) > TABLE_SNAP or abs(gap) < 1e-4:
+        return T, 0.0
+    out = np.array(T, dtype=float)
+    out[2, 3] -= gap
+    return out, -gap
 
 
 def replace_grasp(step: Step, index: int | None) -> Step:

@@ -10,6 +10,7 @@ the robot at any moment from the main loop.
 
 from __future__ import annotations
 
+import copy
 import threading
 
 import actionlib
@@ -315,11 +316,14 @@ class RosModules:
 
     # --- grasping --------------------------------------------------------------------
     def plan_grasps(self, obj: str, located: Located, target: str) -> list[Grasp]:
+        object_pose = copy.deepcopy(located.raw)
+        object_pose.pose.pose = pose_msg(located.pose)  # as the executor refined it
+        self.poses[obj] = located.pose
         resp, err = self._call(
             f"{GRASPING}/compute_grasps",
             ComputeGrasps,
             object_name=obj,
-            object_pose=located.raw,
+            object_pose=object_pose,
             target=target,
             max_grasps=MAX_GRASPS,
             skip_reachability=False,

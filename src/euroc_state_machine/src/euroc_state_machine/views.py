@@ -23,6 +23,7 @@ TCP_VIEW_HEIGHT = 0.45  # m above the table top: the TCP cameras see about 0.5 m
 SCENE_GRID = 3  # scene-camera views per table side
 TCP_GRID_SPACING = 0.4  # m between TCP views of the secondary set
 ARM_COMFORT_RADIUS = (0.3, 0.7)  # m from the arm base: where top-down views are easy
+SCENE_VIEW_HEIGHTS = (0.0, 0.5)  # m above the table top of the scene views' targets
 CLOSE_RANGE_HEIGHT = 0.3  # m of the TCP above an object's estimate for a close look
 CLOSE_RANGE_SIZE = 0.2  # m: longer objects are looked at from higher, by the excess
 ARM_SHADOW_WIDTH = 0.35  # m: half-width of the band behind the arm that it hides at home
@@ -67,13 +68,20 @@ def pan_tilt_towards(description, point) -> PanTilt:
     )
 
 
-def scene_views(description, grid: int = SCENE_GRID) -> list[PanTilt]:
-    """Pan/tilt views on a grid over the table, nearest the mast first."""
+def scene_views(description, grid: int = SCENE_GRID, heights=SCENE_VIEW_HEIGHTS) -> list[PanTilt]:
+    """Pan/tilt views on a grid over the table, at the table top and then at points above
+    it: the rays of the raised views cross the space the arm moves through above the far
+    side of the table (and end on the floor beyond), which the table-top views never
+    cross; space never observed is not free for the planner."""
     sx, sy = description.table.size
     xs = np.linspace(-sx / 2 * 0.7, sx / 2 * 0.7, grid)
     ys = np.linspace(-sy / 2 * 0.7, sy / 2 * 0.7, grid)
-    views = [pan_tilt_towards(description, (float(x), float(y), 0.0)) for x in xs for y in ys]
-    return views
+    return [
+        pan_tilt_towards(description, (float(x), float(y), float(h)))
+        for h in heights
+        for x in xs
+        for y in ys
+    ]
 
 
 def shadowed_by_the_arm(description, views, width: float = ARM_SHADOW_WIDTH) -> list[PanTilt]:
@@ -149,8 +157,31 @@ def tcp_camera_offset(description) -> np.ndarray:
     return np.mean([T[:3, 3] for T in cams], axis=0)
 
 
+def close_range_views(position, size: float = 0.0, camera_offset=None) -> list[TcpView]:
+    """The close look and its alternatives, in order: the TCP turned about the vertical
+    (0, 180, 90, -90 degrees), then from 10 cm higher: when the arm cannot take one (no
+    IK, or the map not known around it) the next may do."""
+    out = []
+    for extra in (0.0, 0.1):
+        for yaw in (0.0, math.pi, math.pi / 2, -math.pi / 2):
+            out.append(
+                close_range_view(
+                    position,
+                    height=CLOSE_RANGE_HEIGHT + extra,
+                    size=size,
+                    camera_offset=camera_offset,
+                    yaw=yaw,
+                )
+            )
+    return out
+
+
 def close_range_view(
-    position, height: float = CLOSE_RANGE_HEIGHT, size: float = 0.0, camera_offset=None
+    position,
+    height: float = CLOSE_RANGE_HEIGHT,
+    size: float = 0.0,
+    camera_offset=None,
+    yaw: float = 0.0,
 ) -> TcpView:
     """A view straight down onto an object's estimated position (Alg. 2, line 3): the TCP
     cameras (``camera_offset`` in the TCP frame) centred over it, higher for an object
@@ -159,6 +190,8 @@ def close_range_view(
     h = height + max(0.0, float(size) - CLOSE_RANGE_SIZE)
     if camera_offset is not None:
         cx, cy = float(camera_offset[0]), float(camera_offset[1])
-        # yaw 0: TCP x = world x, TCP y = -world y (see TcpView.tcp_pose)
-        x, y = x - cx, y + cy
-    return TcpView((x, y, z), height=h)
+        c, s = math.cos(yaw), math.sin(yaw)
+        # TCP x = (c, s, 0), TCP y = (s, -c, 0) in world (see TcpView.tcp_pose)
+        x -= cx * c + cy * s
+        y -= cx * s - cy * c
+    return TcpView((x, y, z), height=h, yaw=yaw)
