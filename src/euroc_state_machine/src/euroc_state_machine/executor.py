@@ -151,9 +151,14 @@ class Executor:
             # the first view from where the cameras stand gives the first map, without
             # which nothing may move
             captured += int(self.m.capture("scene").ok)
-            for v in self.scene_views:
-                if self.m.move_pan_tilt(v.pan, v.tilt).ok and self.m.capture("scene").ok:
-                    captured += 1
+            scene_views = self.scene_views
+        else:
+            # later rounds look again at the table top: objects move, and a box cleared
+            # before an approach took the object's points with it
+            scene_views = [v for v in self.scene_views if v.target[2] == 0.0]
+        for v in scene_views:
+            if self.m.move_pan_tilt(v.pan, v.tilt).ok and self.m.capture("scene").ok:
+                captured += 1
         view_set = self.primary if step.scan_round <= 1 else self.secondary
         offset = step.scan_round * 3
         n = max(len(view_set), 1)
