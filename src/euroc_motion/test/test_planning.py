@@ -191,3 +191,29 @@ def test_batch_reachability_time_budget(core):
     assert len(answers) == 2
     for a in answers:
         assert a.reachable is False and "time budget" in a.reason
+
+
+def test_transport_takes_an_alternative_where_the_first_fold_is_unknown(task4):
+    """The space just behind the base, hidden from the mast by the arm at home, may still
+    be unknown: the fold that leans back is then refused, the upright one taken."""
+    from euroc_motion.core import TRANSPORT_ARM
+
+    desc, boxes = task4
+    grid, origin, res = grid_from_boxes(boxes)
+    centres = [origin[k] + (np.arange(grid.shape[k]) + 0.5) * res for k in range(3)]
+    ix = np.flatnonzero((centres[0] > -0.2) & (centres[0] < -0.13))
+    iy = np.flatnonzero(np.abs(centres[1]) < 0.05)
+    iz = np.flatnonzero((centres[2] > 0.45) & (centres[2] < 0.6))
+    grid = grid.copy()
+    grid[np.ix_(ix, iy, iz)] = 2  # UNKNOWN
+    m = MotionCore(desc, seed=7)
+    m.set_map(grid, origin, res)
+    leaning = START.copy()
+    leaning[2:] = TRANSPORT_ARM
+    assert not m.checker.is_valid(leaning)
+    fold = m.transport_configuration(START, at_xy=(0.6, -0.6))
+    assert m.checker.is_valid(fold)
+    assert not np.allclose(fold[2:], TRANSPORT_ARM)
+    there = fold.copy()
+    there[:2] = (0.6, -0.6)
+    assert m.checker.is_valid(there)

@@ -32,6 +32,10 @@ REACH_NEIGHBOUR = 0.25  # m: solved poses this near seed the later rounds
 # ahead of the base and 0.7 m above the table, the arm inside a cylinder of radius
 # ~0.35 m around the base axis.
 TRANSPORT_ARM = np.array([0.0, -0.4, 0.0, -2.0, 0.0, 1.54, 0.0])
+# Taken when the first collides where the arm stands (e.g. the space just behind the
+# base, which the arm at home hides from the mast, is still unknown): the upper arm
+# upright in the base's own column, the TCP lower and further ahead.
+TRANSPORT_ARM_ALTERNATIVES = (np.array([0.0, 0.0, 0.0, -2.0, 0.0, 1.54, 0.0]),)
 
 
 @dataclass
@@ -95,11 +99,22 @@ class MotionCore:
     def set_gripper_opening(self, opening: float) -> None:
         self.kin.set_gripper_opening(opening)
 
-    def transport_configuration(self, q9) -> np.ndarray:
-        """q9 with the arm in the transport configuration (axes unchanged)."""
-        q = np.asarray(q9, dtype=float).copy()
-        q[2:] = np.clip(TRANSPORT_ARM, self.kin.lower[2:], self.kin.upper[2:])
-        return q
+    def transport_configuration(self, q9, at_xy=None) -> np.ndarray:
+        """q9 with the arm in the transport configuration (axes unchanged): the first of
+        TRANSPORT_ARM and its alternatives that is collision-free here and, if given,
+        with the axes at ``at_xy`` (where the arm will be carried); TRANSPORT_ARM when
+        none is."""
+        first = None
+        for arm in (TRANSPORT_ARM, *TRANSPORT_ARM_ALTERNATIVES):
+            q = np.asarray(q9, dtype=float).copy()
+            q[2:] = np.clip(arm, self.kin.lower[2:], self.kin.upper[2:])
+            first = q if first is None else first
+            there = q.copy()
+            if at_xy is not None:
+                there[:2] = at_xy
+            if self.checker.is_valid(q) and self.checker.is_valid(there):
+                return q
+        return first
 
     # --- IK --------------------------------------------------------------------------
     def goal_configurations(

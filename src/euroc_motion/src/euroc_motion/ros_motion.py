@@ -342,7 +342,7 @@ class MotionNode:
         goals, why = core.goal_configurations(T, q9, "all", n=1)
         if not goals:
             raise Failure(R.NO_IK if "no IK" in why else R.GOAL_IN_COLLISION, why)
-        fold = core.transport_configuration(q9)
+        fold = core.transport_configuration(q9, at_xy=goals[0][:2])
         legs = []
         res = core.plan_to_joints(q9, fold, "arm", planner, wall, should_stop)
         legs.append(self._checked(res, server))
