@@ -217,3 +217,24 @@ def test_transport_takes_an_alternative_where_the_first_fold_is_unknown(task4):
     there = fold.copy()
     there[:2] = (0.6, -0.6)
     assert m.checker.is_valid(there)
+
+
+def test_a_start_the_map_puts_in_collision_is_left_through_its_own_volume(task4):
+    """Unknown cells where the robot stands (space it hid from the cameras, a stale cell
+    of what it holds) are its own volume: the plan starts there all the same."""
+    desc, boxes = task4
+    grid, origin, res = grid_from_boxes(boxes)
+    m = MotionCore(desc, seed=7)
+    m.set_map(grid, origin, res)
+    P = m.checker._world_centres(START[None])[0]
+    k = int(np.argmax(P[:, 2]))  # a sphere high on the arm, far from the table
+    grid = grid.copy()
+    i = np.floor((P[k] - origin) / res).astype(int)
+    grid[i[0] - 2 : i[0] + 3, i[1] - 2 : i[1] + 3, i[2] - 2 : i[2] + 3] = 2  # UNKNOWN
+    m.set_map(grid, origin, res)
+    assert not m.checker.is_valid(START)
+    goal = START.copy()
+    goal[3] += 0.3
+    res_plan = m.plan_to_joints(START, goal, "arm", budget=5.0)
+    assert res_plan.ok, res_plan.message
+    assert m.checker.is_valid(START)

@@ -73,6 +73,7 @@ class MotionCore:
         self.reach_model = ReachModel(self.kin)
         self.seed = int(seed)
         self._ik_calls = 0
+        self._map = None  # (grid, origin, resolution) as set, for free_robot_volume
 
     # --- world ---------------------------------------------------------------------------
     def set_map(self, grid, origin, resolution) -> None:
@@ -80,6 +81,7 @@ class MotionCore:
         table itself, which the checker's table model stands for (with its own margin and
         its exemption inside the allowed-touch box), so they are taken out of the map."""
         if grid is None:
+            self._map = None
             self.checker.set_map(None)
             return
         grid = np.array(grid, copy=True)
@@ -94,7 +96,35 @@ class MotionCore:
         iz = np.flatnonzero(centres_z < 0.0)
         if ix.size and iy.size and iz.size:
             grid[np.ix_(ix, iy, iz)] = 0
+        self._map = (grid, origin, res)
         self.checker.set_map(DistanceField(grid, origin, res))
+
+    def free_robot_volume(self, q9) -> int:
+        """Marks free the map cells that the robot (and the object it holds) fills at q9,
+        with the clearance margin: it stands there, so nothing else can. A start that the
+        map (unknown space, a stale cell of the held object) puts in collision can then be
+        left. Returns how many cells changed; the distance field is rebuilt if any."""
+        if getattr(self, "_map", None) is None:
+            return 0
+        grid, origin, res = self._map
+        P = self.checker._world_centres(np.asarray(q9, dtype=float)[None])[0]
+        r = self.checker.radii + self.checker.margin + res
+        changed = 0
+        for c, rad in zip(P, r, strict=True):
+            lo = np.maximum(np.floor((c - rad - origin) / res).astype(int), 0)
+            hi = np.minimum(np.ceil((c + rad - origin) / res).astype(int) + 1, grid.shape)
+            if np.any(hi <= lo):
+                continue
+            axes = [origin[k] + (np.arange(lo[k], hi[k]) + 0.5) * res for k in range(3)]
+            X, Y, Z = np.meshgrid(*axes, indexing="ij")
+            inside = (X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2 <= rad**2
+            block = grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
+            hit = inside & (block != 0)
+            changed += int(hit.sum())
+            block[hit] = 0
+        if changed:
+            self.checker.set_map(DistanceField(grid, origin, res))
+        return changed
 
     def set_gripper_opening(self, opening: float) -> None:
         self.kin.set_gripper_opening(opening)
@@ -249,7 +279,24 @@ class MotionCore:
     def plan_to_joints(
         self, start9, goal9, group="all", planner="RRTConnect", budget=2.0, should_stop=None
     ) -> PlanResult:
-        return self.planner.plan(start9, goal9, group, planner, budget, should_stop)
+        res = self.planner.plan(start9, goal9, group, planner, budget, should_stop)
+        if self._repair_start(start9, res):
+            res = self.planner.plan(start9, goal9, group, planner, budget, should_stop)
+        return res
+
+    def _repair_start(self, start9, res: PlanResult) -> bool:
+        """A start in collision with the map only: its own volume is set free (see
+        free_robot_volume); True if the query should be tried again."""
+        if res.status != planning.START_IN_COLLISION:
+            return False
+        c = self.checker.clearances(np.asarray(start9, dtype=float))
+        if not (
+            float(c["table"][0]) >= self.checker.margin
+            and float(c["mast"][0]) >= self.checker.margin
+            and float(c["self"][0]) >= self.checker.self_margin
+        ):
+            return False
+        return self.free_robot_volume(start9) > 0
 
     def plan_to_pose(
         self,
@@ -279,6 +326,8 @@ class MotionCore:
             if left <= 0:
                 break
             last = self.planner.plan(start9, g, group, planner, left, should_stop)
+            if self._repair_start(start9, last):
+                last = self.planner.plan(start9, g, group, planner, left, should_stop)
             if last.ok or last.status == planning.START_IN_COLLISION:
                 return last
         return last or PlanResult(planning.NO_PLAN, "no time left for planning")
@@ -312,6 +361,10 @@ class MotionCore:
             path.append(q.copy())
         dense = densify(np.array(path), self.checker.lever_arms(), self.planner.via_delta)
         ok = self.checker.check(dense)
+        if not ok[0] and self._repair_start(
+            start9, PlanResult(planning.START_IN_COLLISION, "line start")
+        ):
+            ok = self.checker.check(dense)
         if not np.all(ok):
             k = int(np.flatnonzero(~ok)[0])
             return LineResult(

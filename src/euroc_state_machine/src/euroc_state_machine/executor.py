@@ -110,12 +110,15 @@ class Executor:
         configuration with the axes and then all nine joints (C-space adaptation)."""
         speed = self.speed(step)
         if linear:
+            # where the axes move, a straight line may use them too (at a corner of the
+            # table the arm alone often runs out of reach half-way down)
             return self.m.move_linear(
                 T,
                 phase=phase,
                 relaxation=step.relaxation,
                 speed=speed,
                 allowed_object=obj,
+                group="all" if self.nine_dof else "arm",
                 object_at=object_at,
             )
         group = self.group_for(T)
