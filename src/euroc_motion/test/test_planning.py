@@ -238,3 +238,13 @@ def test_a_start_the_map_puts_in_collision_is_left_through_its_own_volume(task4)
     res_plan = m.plan_to_joints(START, goal, "arm", budget=5.0)
     assert res_plan.ok, res_plan.message
     assert m.checker.is_valid(START)
+
+
+def test_straight_lines_keep_the_smaller_line_margin_from_the_map(core):
+    from euroc_motion.core import LINE_MAP_MARGIN
+
+    c = core.checker.clearances(START)
+    d = float(c["map"][0])
+    assert core.checker.check(START, map_margin=d - 1e-6)[0]
+    assert not core.checker.check(START, map_margin=d + 1e-6)[0]
+    assert LINE_MAP_MARGIN < core.checker.margin

@@ -448,12 +448,14 @@ class CollisionChecker:
             out["self"] = np.full(n, np.inf)
         return out
 
-    def check(self, Q) -> np.ndarray:
-        """Valid (N,) bool for configurations Q (N,9) or one q9."""
+    def check(self, Q, map_margin: float | None = None) -> np.ndarray:
+        """Valid (N,) bool for configurations Q (N,9) or one q9 (``map_margin``: another
+        clearance to the map than the checker's margin)."""
         c = self.clearances(Q)
         self.checks += c["map"].size
+        mm = self.margin if map_margin is None else float(map_margin)
         return (
-            (c["map"] >= self.margin)
+            (c["map"] >= mm)
             & (c["table"] >= self.margin)
             & (c["mast"] >= self.margin)
             & (c["self"] >= self.self_margin)

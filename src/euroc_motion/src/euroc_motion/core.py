@@ -32,6 +32,8 @@ REACH_NEIGHBOUR = 0.25  # m: solved poses this near seed the later rounds
 # ahead of the base and 0.7 m above the table, the arm inside a cylinder of radius
 # ~0.35 m around the base axis.
 TRANSPORT_ARM = np.array([0.0, -0.4, 0.0, -2.0, 0.0, 1.54, 0.0])
+# The map clearance that straight lines keep (m); the planner keeps its margin.
+LINE_MAP_MARGIN = 0.005
 # Taken when the first collides where the arm stands (e.g. the space just behind the
 # base, which the arm at home hides from the mast, is still unknown): the upper arm
 # upright in the base's own column, the TCP lower and further ahead.
@@ -291,8 +293,8 @@ class MotionCore:
             return False
         c = self.checker.clearances(np.asarray(start9, dtype=float))
         if not (
-            float(c["table"][0]) >= self.checker.margin
-            and float(c["mast"][0]) >= self.checker.margin
+            float(c["table"][0]) >= 0.0
+            and float(c["mast"][0]) >= 0.0
             and float(c["self"][0]) >= self.checker.self_margin
         ):
             return False
@@ -360,11 +362,14 @@ class MotionCore:
             q = sols[0]
             path.append(q.copy())
         dense = densify(np.array(path), self.checker.lever_arms(), self.planner.via_delta)
-        ok = self.checker.check(dense)
+        # straight lines are the short, slow, force-guarded moves near the table (approach,
+        # set down, lift): they keep LINE_MAP_MARGIN from the map, not the planner's margin
+        line_margin = min(self.checker.margin, LINE_MAP_MARGIN)
+        ok = self.checker.check(dense, map_margin=line_margin)
         if not ok[0] and self._repair_start(
             start9, PlanResult(planning.START_IN_COLLISION, "line start")
         ):
-            ok = self.checker.check(dense)
+            ok = self.checker.check(dense, map_margin=line_margin)
         if not np.all(ok):
             k = int(np.flatnonzero(~ok)[0])
             return LineResult(
