@@ -195,3 +195,14 @@ def test_report_must_match_the_next_step():
         assert "next step" in str(exc)
     else:
         raise AssertionError("a report out of order must be refused")
+
+
+def test_a_put_down_that_cannot_move_lets_go_as_a_last_resort():
+    s = Scheduler(["a"])
+    steps = run(s, {(Kind.PLACE, "a"): [Outcome.NO_PLAN], (Kind.PUT_DOWN, "a"): [Outcome.NO_PLAN]})
+    puts = [st for st in steps if st.kind == Kind.PUT_DOWN]
+    assert [p.last_resort for p in puts] == [False, True]
+    k = kinds(steps, "a")
+    i = max(j for j, kk in enumerate(k) if kk == Kind.PUT_DOWN)
+    assert k[i + 1] == Kind.LOCATE
+    assert s.summary()[0]["outcome"] == "placed"

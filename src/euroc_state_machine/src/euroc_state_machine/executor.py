@@ -360,6 +360,15 @@ class Executor:
         if self.m.grip_state(step.obj) != "GRIPPED":
             return Outcome.SUCCESS, "nothing held", {}
         mem = self.memory[step.obj]
+        if step.last_resort:
+            self.m.release(step.obj)
+            self.m.gripper(OPEN_WIDTH, step.obj)
+            T = self.m.tcp_pose()
+            if T is not None and mem.grasps and mem.grasp_used is not None:
+                g = mem.grasps[mem.grasp_used]
+                if g.object_in_tcp is not None:
+                    mem.pose = T @ g.object_in_tcp
+            return Outcome.SUCCESS, "let go where it was (no way down)", {}
         g = self._grasp(replace_grasp(step, mem.grasp_used))
         T = self.m.tcp_pose()
         if g is None or T is None:

@@ -103,6 +103,7 @@ class Step:
     grasp_index: int = 0
     relaxation: int = 0  # stop-condition relaxation level; also slows the motion
     scan_round: int = 0
+    last_resort: bool = False  # put down: let go where it is (nothing else could move)
 
     def __str__(self) -> str:
         parts = [self.kind.value]
@@ -116,6 +117,8 @@ class Step:
             parts.append(f"relaxed {self.relaxation}")
         if self.kind == Kind.SCAN:
             parts.append(f"round {self.scan_round}")
+        if self.last_resort:
+            parts.append("last resort")
         return " ".join(parts)
 
 
@@ -329,7 +332,11 @@ class Scheduler:
             self._push_front([Step(Kind.LOOK_AT_ZONE, obj), step])
             return
         if k == Kind.PUT_DOWN:
-            # could not even set it down: home with it, then the pick from the start
+            if not step.last_resort:
+                # no way down: held, nothing else can move; let go where it is (a drop
+                # from low above the table), then home and the pick from the start
+                self._push_front([replace(step, last_resort=True, relaxation=0)])
+                return
             self._restart_object(obj, home=True)
             return
         # transport or place failed with the object held (or any other failure): set it
