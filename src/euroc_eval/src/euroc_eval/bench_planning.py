@@ -198,6 +198,74 @@ def executed_curve(path, v, a, step=0.001, lever=None):
     return traj, traj.sample(t)[0]
 
 
+def _pchip_path(P, v):
+    """The host's geometric curve through the via points P (as docs/trajectory_and_scoring.md
+    defines it): a PCHIP of the moving joints over the chord length of q / vmax. Returns
+    (scipy PchipInterpolator, moving mask), or (None, mask) when nothing moves."""
+    from scipy.interpolate import PchipInterpolator
+
+    P = np.asarray(P, dtype=float)
+    moving = np.max(np.abs(P - P[0]), axis=0) > 1e-9
+    keep = [0]
+    for i in range(1, len(P)):
+        if np.max(np.abs(P[i, moving] - P[keep[-1], moving]), initial=0.0) > 1e-9:
+            keep.append(i)
+    if len(keep) < 2:
+        return None, moving
+    y = P[keep][:, moving]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(y / v[moving], axis=0), axis=1))])
+    return PchipInterpolator(s, y, axis=0), moving
+
+
+def toppra_time(P, v, a, per_segment: int = 20, max_step: float = 0.005):
+    """Duration of TOPP-RA's time-optimal parameterisation of the host's curve through P
+    under the same joint velocity and acceleration limits (at rest at both ends); None
+    when toppra is not installed (requirements-bench.txt) or fails."""
+    try:
+        import toppra
+        import toppra.algorithm
+        import toppra.constraint
+        from toppra.interpolator import AbstractGeometricPath
+    except ImportError:
+        return None
+    curve, moving = _pchip_path(P, v)
+    if curve is None:
+        return 0.0
+    knots = curve.x
+
+    class Curve(AbstractGeometricPath):
+        def __call__(self, ss, order=0):
+            return curve(ss, nu=order) if order else curve(ss)
+
+        @property
+        def dof(self):
+            return int(np.count_nonzero(moving))
+
+        @property
+        def path_interval(self):
+            return np.array([knots[0], knots[-1]])
+
+    grid = [knots[:1]]
+    for k in range(len(knots) - 1):
+        n = max(per_segment, int(math.ceil((knots[k + 1] - knots[k]) / max_step)))
+        grid.append(np.linspace(knots[k], knots[k + 1], n + 1)[1:])
+    vm, am = v[moving], a[moving]
+    try:
+        inst = toppra.algorithm.TOPPRA(
+            [
+                toppra.constraint.JointVelocityConstraint(np.stack([-vm, vm], axis=1)),
+                toppra.constraint.JointAccelerationConstraint(np.stack([-am, am], axis=1)),
+            ],
+            Curve(),
+            gridpoints=np.concatenate(grid),
+            parametrizer="ParametrizeConstAccel",
+        )
+        traj = inst.compute_trajectory(0.0, 0.0)
+    except Exception:  # noqa: BLE001 (a reference that failed is reported as missing)
+        return None
+    return None if traj is None else float(traj.duration)
+
+
 def polyline_time(P, v, a) -> float:
     """Exact time-optimal duration along a polyline at rest at every vertex (straight
     segments, rest-to-rest: triangle or trapezoid profile per segment)."""
@@ -213,6 +281,82 @@ def polyline_time(P, v, a) -> float:
         else:
             total += 1.0 / vs + vs / acc
     return total
+
+
+# --- grasp planning with motion's reachability -------------------------------------------
+def grasp_timing(scene_name="task1_v1", seed=1):
+    """Grasp planning (euroc_grasping, target zone places) with MotionCore.reachability
+    on a 2 cm map of the true objects (no ROS): one batch for the candidates and one for
+    their places, against one reachability call per pose. Rows: object, mode, seconds,
+    calls, poses, grasps."""
+    from euroc_grasping.grasps import GraspConfig, GraspPlanner
+    from euroc_grasping.places import PlaceConfig, PlacePlanner, pose_list
+    from euroc_grasping.reach import BatchReach
+    from euroc_grasping.solid import GripperModel, ObjectSolid
+    from euroc_motion.core import MotionCore
+    from euroc_motion.maps import boxes_of_shapes, grid_from_boxes
+
+    from euroc_description.description import TaskDescription
+    from euroc_description.poses import pose_to_matrix
+    from euroc_sim.scenes import SceneLibrary
+    from euroc_sim.world import START_CONFIGURATION
+
+    scene = SceneLibrary().load(scene_name)
+    desc = TaskDescription.from_yaml(scene.public_yaml, scene_name)
+    poses = {n: pose_to_matrix(o["start_pose"]) for n, o in scene.internal["objects"].items()}
+    boxes = [b for n, o in desc.objects.items() for b in boxes_of_shapes(o.shapes, poses[n])]
+    core = MotionCore(desc, seed=seed)
+    core.set_map(*grid_from_boxes(boxes, resolution=0.02))
+    q9 = np.array(
+        [
+            START_CONFIGURATION[j]
+            for j in ("axis_x", "axis_y", *[f"lwr_joint_{i}" for i in range(1, 8)])
+        ]
+    )
+    gripper = GripperModel(desc.robot.gripper_tcp)
+    zone = next(iter(desc.target_zones.values()))
+    rows = []
+    for name, obj in desc.objects.items():
+        T_wo = poses[name]
+        solid = ObjectSolid.from_description(obj, GraspConfig().point_spacing)
+        pts = solid.world_points(T_wo)
+        lo, hi = pts.min(axis=0) - 0.02, pts.max(axis=0) + 0.02
+        hi[2] = pts.max(axis=0)[2] + 0.06
+        for mode in ("one call per pose", "batch"):
+
+            def check(ps, lo=lo, hi=hi, mode=mode):
+                core.checker.set_allowed_touch(lo, hi)
+                try:
+                    if mode == "batch":
+                        return [(a.reachable, a.q9) for a in core.reachability(ps, q9)]
+                    return [(a.reachable, a.q9) for T in ps for a in core.reachability([T], q9)]
+                finally:
+                    core.checker.set_allowed_touch(None)
+
+            reach = BatchReach(check)
+            places = PlacePlanner(PlaceConfig(), gripper)
+
+            def place_fn(g, reach=reach, places=places, solid=solid, T_wo=T_wo):
+                return places.zone(
+                    solid, g.T_obj_in_tcp, T_wo, "zone", zone.target_position, g.width, None, reach
+                )
+
+            def place_poses_fn(g, places=places, solid=solid, T_wo=T_wo):
+                return pose_list(
+                    places.zone_candidates(
+                        solid, g.T_obj_in_tcp, T_wo, "zone", zone.target_position, g.width
+                    )
+                )
+
+            t0 = time.perf_counter()
+            grasps, _ = GraspPlanner(GraspConfig(), gripper).plan(
+                solid, T_wo, (), None, reach, place_fn, place_poses_fn
+            )
+            dt = time.perf_counter() - t0
+            calls = reach.calls if mode == "batch" else reach.checked
+            rows.append([name, mode, dt, calls, reach.checked, len(grasps)])
+            print(f"grasps {name} ({mode}): {dt:.2f} s, {len(grasps)} grasps", flush=True)
+    return rows
 
 
 # --- main ------------------------------------------------------------------------------
@@ -311,6 +455,7 @@ def run(scenes, n_queries, seed, log_dir, execute=True):
                     rec["duration"] = executed
                     rec["law"] = traj.duration
                     rec["polyline"] = polyline_time(rec["way"], v, a)
+                    rec["toppra"] = toppra_time(P, v, a)
             # execute the RRTConnect chain in the simulator
             executed, collisions = 0, None
             if execute:
@@ -357,6 +502,7 @@ def summarise(rows):
         "penetrations": 0,
         "baseline_penetrations": 0,
         "ratio": [],
+        "toppra": {},
     }
     for scene, r in rows.items():
         base = r["results"]["baseline"]
@@ -369,6 +515,8 @@ def summarise(rows):
             dur = [x["duration"] for x in ok]
             ratio_law = [x["duration"] / x["law"] for x in ok if x["law"] > 0]
             ratio_poly = [x["duration"] / x["polyline"] for x in ok if x["polyline"] > 0]
+            ratio_topp = [x["duration"] / x["toppra"] for x in ok if x.get("toppra")]
+            goals["toppra"].setdefault(name, []).extend(ratio_topp)
             if name != "baseline":
                 goals["median_9dof_ms"].extend(times.tolist())
                 for x, b in zip(recs, base, strict=True):
@@ -390,6 +538,8 @@ def summarise(rows):
                     float(np.median(dur)) if dur else float("nan"),
                     float(np.median(ratio_law)) if ratio_law else float("nan"),
                     float(np.median(ratio_poly)) if ratio_poly else float("nan"),
+                    float(np.median(ratio_topp)) if ratio_topp else float("nan"),
+                    float(np.max(ratio_topp)) if ratio_topp else float("nan"),
                 ]
             )
     return out, goals
@@ -405,6 +555,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     scenes = SCENES[:2] if args.quick else SCENES
     n = 3 if args.quick else args.queries
+    grasp_rows = grasp_timing("task1_v1", args.seed)
     with tempfile.TemporaryDirectory(prefix="bench_planning_") as log_dir:
         rows = run(scenes, n, args.seed, log_dir, execute=not args.no_execute)
     lines, goals = summarise(rows)
@@ -420,10 +571,18 @@ def main(argv=None) -> int:
         "executed s (median)",
         "executed / law optimum",
         "executed / polyline optimum",
+        "executed / TOPP-RA (median)",
+        "executed / TOPP-RA (max)",
     ]
     text = table(headers, lines)
     med = float(np.median(goals["median_9dof_ms"])) if goals["median_9dof_ms"] else float("nan")
     worst_ratio = max(goals["ratio"]) if goals["ratio"] else float("nan")
+    topp = {k: v for k, v in goals["toppra"].items() if v}
+    ours_topp = [r for k, v in topp.items() if k != "baseline" for r in v]
+    worst_topp = max(ours_topp) if ours_topp else float("nan")
+    topp_line = ", ".join(
+        f"{k} median {np.median(v):.3f} (range {min(v):.3f}-{max(v):.3f})" for k, v in topp.items()
+    )
     exec_lines = [
         f"- {s}: executed {r['executed']}/{r['n']} RRTConnect paths in the simulator; "
         f"collisions in the host's log: {_count(r['collisions'])}"
@@ -439,9 +598,17 @@ def main(argv=None) -> int:
         f"base): {goals['penetrations']} (goal 0: "
         f"{'met' if goals['penetrations'] == 0 else 'NOT met'}); the baseline's: "
         f"{goals['baseline_penetrations']}",
-        f"- executed / time-optimal of the same curve (worst, ours): {worst_ratio:.3f} "
-        f"(goal <= 1.2: {'met' if worst_ratio <= 1.2 else 'NOT met'})",
+        f"- executed / TOPP-RA optimum of the same curve under the same limits (worst, ours): "
+        f"{worst_topp:.3f} (goal <= 1.2: {'met' if worst_topp <= 1.2 else 'NOT met'}); per "
+        f"planner: {topp_line or 'toppra not installed'}. The host's law is itself a "
+        f"time-optimal profile along that curve (executed / law optimum, worst "
+        f"{worst_ratio:.3f}), so the ratio only measures how closely two discretisations "
+        "of the same optimum agree: it says nothing about how fast the path itself is.",
     ]
+    grasp_text = table(
+        ["object", "reachability", "grasp planning s", "checker calls", "poses checked", "grasps"],
+        grasp_rows,
+    )
     body = "\n".join(
         [
             f"Machine: {machine()}. Seed {args.seed}, {n} queries per scene (9 DOF, a chain of "
@@ -456,7 +623,10 @@ def main(argv=None) -> int:
             "(-1000 mm = no contact within pybullet's margin). 'executed / law optimum': "
             "get_timing_along_joint_path over the time-optimal profile of the same via-point "
             "curve (euroc_sim.trajectory); 'executed / polyline optimum': over the exact "
-            "rest-at-every-vertex optimum of the straight segments.",
+            "rest-at-every-vertex optimum of the straight segments; 'executed / TOPP-RA': over "
+            "toppra 0.6.10's time-optimal parameterisation (constant-acceleration "
+            "parametrizer, the host's grid density) of the host's PCHIP curve through the "
+            "same via points under the same joint velocity and acceleration limits.",
             "",
             text,
             "",
@@ -464,6 +634,16 @@ def main(argv=None) -> int:
             "",
             "Goals:",
             *verdict,
+            "",
+            "Grasp planning on task1_v1 (true object poses, target zone places, "
+            "MotionCore.reachability on a 2 cm map of the objects, no ROS): the batch (one "
+            "call for all candidates' pre-grasp, grasp and retreat, one for their places) "
+            "against the same checker called once per pose. Before the batch (one call per "
+            "candidate, one 24-restart IK search per pose) the same three objects took "
+            "9.5 / 21.4 / 10.0 s "
+            "(measured once on the previous commit, same machine).",
+            "",
+            grasp_text,
         ]
     )
     print(body)

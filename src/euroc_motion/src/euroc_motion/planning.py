@@ -124,6 +124,8 @@ class Planner:
         self.plan_delta = float(plan_delta)
         self.via_delta = float(via_delta)
         self.planner_range = float(planner_range)  # rad (joint-space step; 0 = OMPL's)
+        self.ranges: dict[str, float] = {}  # per planner name, overrides planner_range
+        self.timing = {"ompl": 0.0, "simplify": 0.0, "verify": 0.0}  # wall s, cumulative
         seed_ompl(self.seed)
         self._queries = 0
 
@@ -200,12 +202,18 @@ class Planner:
         message = "no plan within the budget"
         while not stop():
             attempts += 1
+            ta = time.perf_counter()
             raw = self._ompl_plan(start, goal, idx, planner, stop, delta)
+            tb = time.perf_counter()
+            self.timing["ompl"] += tb - ta
             if raw is None:
                 break
             way = self._simplify(raw, idx, stop) if simplify else raw
+            tc = time.perf_counter()
+            self.timing["simplify"] += tc - tb
             dense = densify(way, self.checker.lever_arms(), self.via_delta)
             ok, why = self.verify(dense)
+            self.timing["verify"] += time.perf_counter() - tc
             if ok:
                 return self._result(raw, way, dense, t0, checks0, attempts)
             message = f"re-check failed ({why}); replanning finer"
@@ -265,8 +273,9 @@ class Planner:
             g[k] = float(goal[j])
         pdef.setStartAndGoalStates(s, g)
         planner = make_planner(planner_name, si)
-        if self.planner_range > 0 and hasattr(planner, "setRange"):
-            planner.setRange(self.planner_range)
+        rng = self.ranges.get(planner_name, self.planner_range)
+        if rng > 0 and hasattr(planner, "setRange"):
+            planner.setRange(rng)
         planner.setProblemDefinition(pdef)
         planner.setup()
         status = planner.solve(ob.PlannerTerminationCondition(stop))
@@ -284,13 +293,18 @@ class Planner:
         rng = np.random.default_rng(self.seed * 1_000_003 + self._queries)
         P = [q for q in raw]
         lever = self.checker.lever_arms()
-        # vertex reduction: try to connect each vertex to the farthest reachable one
+        # vertex reduction: from each vertex, jump to a far vertex that it sees (the last
+        # one, else halving the jump: O(n log n) segment checks for KPIECE's long raw
+        # paths); stops with the budget (the remaining vertices are kept)
         out = [P[0]]
         i = 0
         while i < len(P) - 1:
+            if stop():
+                out.extend(P[i + 1 :])
+                break
             j = len(P) - 1
             while j > i + 1 and not self._segment_ok(P[i], P[j], lever):
-                j -= 1
+                j = i + max(1, (j - i) // 2)
             out.append(P[j])
             i = j
         P = out
