@@ -33,6 +33,7 @@ START_IN_COLLISION = "START_IN_COLLISION"
 START_LIMIT_TOLERANCE = 0.01  # rad or m a measured start may lie beyond a limit
 GOAL_IN_COLLISION = "GOAL_IN_COLLISION"
 NO_PLAN = "NO_PLAN"
+KPIECE_RANGE = 1.0  # rad: OMPL range of KPIECE1, BKPIECE1, LBKPIECE1
 INVALID_REQUEST = "INVALID_REQUEST"
 
 PLANNER_NAMES = (
@@ -124,7 +125,12 @@ class Planner:
         self.plan_delta = float(plan_delta)
         self.via_delta = float(via_delta)
         self.planner_range = float(planner_range)  # rad (joint-space step; 0 = OMPL's)
-        self.ranges: dict[str, float] = {}  # per planner name, overrides planner_range
+        # per planner name, overrides planner_range: the KPIECE family's extensions with
+        # OMPL's default range (0.2 x the extent, 2.85 rad in 9 D) are long motions, each
+        # ~250 samples and mostly invalid; 1 rad doubled their success (README)
+        self.ranges: dict[str, float] = {
+            n: KPIECE_RANGE for n in ("KPIECE1", "BKPIECE1", "LBKPIECE1")
+        }
         self.timing = {"ompl": 0.0, "simplify": 0.0, "verify": 0.0}  # wall s, cumulative
         seed_ompl(self.seed)
         self._queries = 0
