@@ -34,6 +34,7 @@ START_LIMIT_TOLERANCE = 0.01  # rad or m a measured start may lie beyond a limit
 GOAL_IN_COLLISION = "GOAL_IN_COLLISION"
 NO_PLAN = "NO_PLAN"
 KPIECE_RANGE = 1.0  # rad: OMPL range of KPIECE1, BKPIECE1, LBKPIECE1
+OMPL_SHARE = 0.8  # of the budget for OMPL; the rest for simplification and the re-check
 INVALID_REQUEST = "INVALID_REQUEST"
 
 PLANNER_NAMES = (
@@ -193,9 +194,14 @@ class Planner:
             return PlanResult(GOAL_IN_COLLISION, self.checker.explain(goal))
         self._queries += 1
         deadline = t0 + float(budget)
+        # OMPL stops early enough to leave time for simplification and the dense re-check
+        ompl_deadline = t0 + float(budget) * OMPL_SHARE
 
         def stop() -> bool:
             return time.perf_counter() > deadline or bool(should_stop and should_stop())
+
+        def ompl_stop() -> bool:
+            return time.perf_counter() > ompl_deadline or stop()
 
         # The straight segment first: often enough for short moves.
         direct = np.vstack([start, goal])
@@ -206,10 +212,10 @@ class Planner:
             return self._result(direct, direct, dense, t0, checks0, attempts)
         delta = self.plan_delta
         message = "no plan within the budget"
-        while not stop():
+        while not ompl_stop():
             attempts += 1
             ta = time.perf_counter()
-            raw = self._ompl_plan(start, goal, idx, planner, stop, delta)
+            raw = self._ompl_plan(start, goal, idx, planner, ompl_stop, delta)
             tb = time.perf_counter()
             self.timing["ompl"] += tb - ta
             if raw is None:
