@@ -33,6 +33,8 @@ START_IN_COLLISION = "START_IN_COLLISION"
 START_LIMIT_TOLERANCE = 0.01  # rad or m a measured start may lie beyond a limit
 GOAL_IN_COLLISION = "GOAL_IN_COLLISION"
 NO_PLAN = "NO_PLAN"
+KPIECE_RANGE = 1.0  # rad: OMPL range of KPIECE1, BKPIECE1, LBKPIECE1
+OMPL_SHARE = 0.8  # of the budget for OMPL; the rest for simplification and the re-check
 INVALID_REQUEST = "INVALID_REQUEST"
 
 PLANNER_NAMES = (
@@ -124,6 +126,13 @@ class Planner:
         self.plan_delta = float(plan_delta)
         self.via_delta = float(via_delta)
         self.planner_range = float(planner_range)  # rad (joint-space step; 0 = OMPL's)
+        # per planner name, overrides planner_range: the KPIECE family's extensions with
+        # OMPL's default range (0.2 x the extent, 2.85 rad in 9 D) are long motions, each
+        # ~250 samples and mostly invalid; 1 rad doubled their success (README)
+        self.ranges: dict[str, float] = {
+            n: KPIECE_RANGE for n in ("KPIECE1", "BKPIECE1", "LBKPIECE1")
+        }
+        self.timing = {"ompl": 0.0, "simplify": 0.0, "verify": 0.0}  # wall s, cumulative
         seed_ompl(self.seed)
         self._queries = 0
 
@@ -185,9 +194,14 @@ class Planner:
             return PlanResult(GOAL_IN_COLLISION, self.checker.explain(goal))
         self._queries += 1
         deadline = t0 + float(budget)
+        # OMPL stops early enough to leave time for simplification and the dense re-check
+        ompl_deadline = t0 + float(budget) * OMPL_SHARE
 
         def stop() -> bool:
             return time.perf_counter() > deadline or bool(should_stop and should_stop())
+
+        def ompl_stop() -> bool:
+            return time.perf_counter() > ompl_deadline or stop()
 
         # The straight segment first: often enough for short moves.
         direct = np.vstack([start, goal])
@@ -198,14 +212,20 @@ class Planner:
             return self._result(direct, direct, dense, t0, checks0, attempts)
         delta = self.plan_delta
         message = "no plan within the budget"
-        while not stop():
+        while not ompl_stop():
             attempts += 1
-            raw = self._ompl_plan(start, goal, idx, planner, stop, delta)
+            ta = time.perf_counter()
+            raw = self._ompl_plan(start, goal, idx, planner, ompl_stop, delta)
+            tb = time.perf_counter()
+            self.timing["ompl"] += tb - ta
             if raw is None:
                 break
             way = self._simplify(raw, idx, stop) if simplify else raw
+            tc = time.perf_counter()
+            self.timing["simplify"] += tc - tb
             dense = densify(way, self.checker.lever_arms(), self.via_delta)
             ok, why = self.verify(dense)
+            self.timing["verify"] += time.perf_counter() - tc
             if ok:
                 return self._result(raw, way, dense, t0, checks0, attempts)
             message = f"re-check failed ({why}); replanning finer"
@@ -265,8 +285,9 @@ class Planner:
             g[k] = float(goal[j])
         pdef.setStartAndGoalStates(s, g)
         planner = make_planner(planner_name, si)
-        if self.planner_range > 0 and hasattr(planner, "setRange"):
-            planner.setRange(self.planner_range)
+        rng = self.ranges.get(planner_name, self.planner_range)
+        if rng > 0 and hasattr(planner, "setRange"):
+            planner.setRange(rng)
         planner.setProblemDefinition(pdef)
         planner.setup()
         status = planner.solve(ob.PlannerTerminationCondition(stop))
@@ -284,13 +305,18 @@ class Planner:
         rng = np.random.default_rng(self.seed * 1_000_003 + self._queries)
         P = [q for q in raw]
         lever = self.checker.lever_arms()
-        # vertex reduction: try to connect each vertex to the farthest reachable one
+        # vertex reduction: from each vertex, jump to a far vertex that it sees (the last
+        # one, else halving the jump: O(n log n) segment checks for KPIECE's long raw
+        # paths); stops with the budget (the remaining vertices are kept)
         out = [P[0]]
         i = 0
         while i < len(P) - 1:
+            if stop():
+                out.extend(P[i + 1 :])
+                break
             j = len(P) - 1
             while j > i + 1 and not self._segment_ok(P[i], P[j], lever):
-                j -= 1
+                j = i + max(1, (j - i) // 2)
             out.append(P[j])
             i = j
         P = out
