@@ -435,7 +435,10 @@ class MotionNode:
         scale = goal.speed_scale if goal.speed_scale > 0 else 1.0
         v, a = core.execution_limits(scale)
         limits = [Limits(max_velocity=float(v[i]), max_acceleration=float(a[i])) for i in moving]
-        via = [Configuration(q=[float(x) for x in p[moving]]) for p in path[1:]]
+        # IK and interpolation may end a hair beyond a limit the path runs along, which
+        # the simulator refuses: the via points are clipped to the limits
+        lo, hi = core.kin.lower, core.kin.upper
+        via = [Configuration(q=[float(x) for x in np.clip(p, lo, hi)[moving]]) for p in path[1:]]
         if not via:
             return
         # the path must start where the robot is
