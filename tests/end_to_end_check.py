@@ -104,16 +104,18 @@ class EndToEnd(unittest.TestCase):
             )
         rospy.loginfo("\n".join(lines))
         print("\n".join(lines), file=sys.stderr)
-        self.assertFalse(log["timed_out"], "the run hit the time limit")
-        self.assertEqual(log["collision_count"], 0, f"collisions: {log['collisions']}")
-        self.assertEqual(
-            log["refused_request_count"], 0, f"refused requests: {log['refused_requests']}"
-        )
-        self.assertGreaterEqual(
-            log["score"]["objects_in_zone"],
-            self.min_in_zone,
-            f"objects in zone: {log['score']}; {lines[1:]}",
-        )
+        problems = []
+        if log["timed_out"]:
+            problems.append("the run hit the time limit")
+        if log["collision_count"]:
+            problems.append(f"collisions: {log['collisions']}")
+        if log["refused_request_count"]:
+            problems.append(f"refused requests: {log['refused_requests']}")
+        if log["score"]["objects_in_zone"] < self.min_in_zone:
+            problems.append(
+                f"objects in zone {log['score']['objects_in_zone']} < {self.min_in_zone}"
+            )
+        self.assertFalse(problems, "; ".join(problems) + "\n" + "\n".join(lines))
 
 
 def _services():

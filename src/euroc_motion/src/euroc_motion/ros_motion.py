@@ -549,6 +549,16 @@ class MotionNode:
         return ""
 
     def _expected_duration(self, joints, start, via, limits) -> float:
+        # the measured start may lie a hair beyond a limit the robot was driven to, which
+        # get_timing_along_joint_path refuses: clipped to the description's limits
+        with self._lock:
+            yaml_text = self._description_yaml
+        if yaml_text is not None:
+            lims = TaskDescription.from_yaml(yaml_text, "/euroc/description").joint_limits
+            start = [
+                float(np.clip(v, lims[n].lower, lims[n].upper)) if n in lims else float(v)
+                for n, v in zip(joints, start, strict=True)
+            ]
         try:
             rospy.wait_for_service(f"{IFACE}/get_timing_along_joint_path", timeout=1.0)
             resp = rospy.ServiceProxy(
