@@ -168,6 +168,13 @@ class Executor:
         pending = view_set[offset % n :] + view_set[: offset % n]
         skipped: list = []
         shadow_done = step.scan_round > 0
+        if not shadow_done and pending:
+            # the first TCP view towards the mast: the arm then stands out of the way of
+            # the mast's rays to what it hid at home, which are captured again next
+            head = views.mast_head_xy(self.d)
+            first = min(pending, key=lambda v: math.dist(v.target[:2], head))
+            pending.remove(first)
+            pending.insert(0, first)
         taken = 0
         while pending and taken < TCP_VIEWS_PER_ROUND:
             v = pending.pop(0)

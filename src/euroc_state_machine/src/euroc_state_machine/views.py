@@ -84,12 +84,17 @@ def scene_views(description, grid: int = SCENE_GRID, heights=SCENE_VIEW_HEIGHTS)
     ]
 
 
+def mast_head_xy(description) -> np.ndarray:
+    """Where the pan-tilt head of the scene cameras stands (world x, y)."""
+    return np.asarray(build_model(description).forward()["pan_tilt_base"][:2, 3], dtype=float)
+
+
 def shadowed_by_the_arm(description, views, width: float = ARM_SHADOW_WIDTH) -> list[PanTilt]:
     """The scene-camera views whose target lies in the shadow of the arm at home (the
     column above the arm base), seen from the pan-tilt head: beyond the base from the
     head, within `width` of the line head → base. Captured again once the arm stands
     elsewhere, they map what the arm hid."""
-    head = np.asarray(build_model(description).forward()["pan_tilt_base"][:2, 3])
+    head = mast_head_xy(description)
     base = _arm_base_xy(description)
     axis = base - head
     length = float(np.linalg.norm(axis))
