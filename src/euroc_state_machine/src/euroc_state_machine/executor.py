@@ -364,7 +364,8 @@ class Executor:
         """Sets a held object down where the gripper is: straight down, with the place
         phase's force guard, to the height at which it was picked, then releases it and
         goes up. Nothing held: nothing to do."""
-        if self.m.grip_state(step.obj) != "GRIPPED":
+        if self.m.grip_state(step.obj) == "EMPTY":
+            # (LOST may still be in the fingers: a load misjudged in motion)
             return Outcome.SUCCESS, "nothing held", {}
         mem = self.memory[step.obj]
         if step.last_resort:
