@@ -68,6 +68,8 @@ target_link_libraries(locate_offline euroc_vision_core)
 if(GTest_FOUND)
   add_executable(euroc_vision_gtest test/test_core.cpp)
   target_link_libraries(euroc_vision_gtest euroc_vision_core GTest::gtest_main)
+  target_compile_definitions(euroc_vision_gtest PRIVATE
+    EUROC_VISION_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/test/data")
   set_target_properties(euroc_vision_gtest PROPERTIES RUNTIME_OUTPUT_DIRECTORY
     ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()

@@ -12,6 +12,7 @@
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -142,7 +143,7 @@ Eigen::Isometry3d refine(const CloudN::Ptr& scene, const CloudN::Ptr& model,
     icp.setEuclideanFitnessEpsilon(1e-12);
     CloudN aligned;
     icp.align(aligned);
-    if (!icp.hasConverged()) continue;
+    if (!icp.hasConverged() || !icp.getFinalTransformation().allFinite()) continue;
     Eigen::Isometry3d D(icp.getFinalTransformation().cast<double>());
     // D maps (T^-1 * scene) onto the model: the object pose becomes T * D^-1.
     T = T * D.inverse();
@@ -167,6 +168,91 @@ Features::Ptr cachedModelFeatures(const CloudN::Ptr& model, double radius) {
   Features::Ptr f = fpfh(model, radius);
   cache[key] = f;
   return f;
+}
+
+// Principal axis (unit) of points, with the ratio of its variance to the next one's.
+Eigen::Vector3d principalAxis(const std::vector<Eigen::Vector3d>& pts, double* elongation,
+                              Eigen::Vector3d* mean) {
+  Eigen::Vector3d m = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) m += p;
+  m /= std::max<size_t>(1, pts.size());
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (const auto& p : pts) C += (p - m) * (p - m).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  const Eigen::Vector3d ev = es.eigenvalues();  // ascending
+  *elongation = ev(1) > 1e-12 ? ev(2) / ev(1) : 1e9;
+  if (mean) *mean = m;
+  return es.eigenvectors().col(2);
+}
+
+// Seeds for elongated objects seen in part (a handle whose far end is out of view, a
+// cylinder lying down): the model's long axis on the cluster's, both ways, turned about it
+// in quarter turns (the first keeping the object's z as near world z as it can), and slid
+// along it so that the model's near end, far end or middle meets the cluster's.
+std::vector<Eigen::Isometry3d> axisSeeds(const CloudN& coarse, const CloudN& scene,
+                                         const Eigen::Vector3d& viewpoint) {
+  std::vector<Eigen::Isometry3d> out;
+  std::vector<Eigen::Vector3d> mp, sp;
+  for (const auto& p : coarse) mp.emplace_back(p.x, p.y, p.z);
+  for (const auto& p : scene) sp.emplace_back(p.x, p.y, p.z);
+  double me = 0.0, se = 0.0;
+  Eigen::Vector3d scene_mean;
+  const Eigen::Vector3d am = principalAxis(mp, &me, nullptr);
+  const Eigen::Vector3d as = principalAxis(sp, &se, &scene_mean);
+  if (me < 2.0 || se < 2.0) return out;  // neither is clearly elongated
+  auto extent = [](const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& a, double* lo,
+                   double* hi) {
+    *lo = 1e9;
+    *hi = -1e9;
+    for (const auto& p : pts) {
+      const double t = a.dot(p);
+      *lo = std::min(*lo, t);
+      *hi = std::max(*hi, t);
+    }
+  };
+  double slo, shi;
+  extent(sp, as, &slo, &shi);
+  const Eigen::Vector3d view_dir = (scene_mean - viewpoint).normalized();
+  for (const double sign : {1.0, -1.0}) {
+    const Eigen::Vector3d target = sign * as;
+    const Eigen::Matrix3d R0 = Eigen::Quaterniond::FromTwoVectors(am, target).toRotationMatrix();
+    // The turn about the axis that brings the object's z nearest to world z.
+    const Eigen::Vector3d z = R0 * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d up = Eigen::Vector3d::UnitZ() - target * target.z();
+    const Eigen::Vector3d zp = z - target * target.dot(z);
+    double phi0 = 0.0;
+    if (up.norm() > 1e-6 && zp.norm() > 1e-6)
+      phi0 = std::atan2(target.dot(zp.cross(up)), zp.dot(up));
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Matrix3d R =
+          Eigen::AngleAxisd(phi0 + k * M_PI / 2, target).toRotationMatrix() * R0;
+      // The model's part that faces the sensor, rotated (origin at the object origin).
+      std::vector<Eigen::Vector3d> front;
+      for (const auto& m : coarse) {
+        const Eigen::Vector3d n = R * Eigen::Vector3d(m.normal_x, m.normal_y, m.normal_z);
+        if (n.dot(-view_dir) >= 0.3) front.push_back(R * Eigen::Vector3d(m.x, m.y, m.z));
+      }
+      if (front.empty()) continue;
+      Eigen::Vector3d fc = Eigen::Vector3d::Zero();
+      for (const auto& f : front) fc += f;
+      fc /= static_cast<double>(front.size());
+      double flo, fhi;
+      extent(front, as, &flo, &fhi);
+      // Across the axis: the front part's centroid on the cluster's; along it: three ways.
+      const Eigen::Vector3d across = (scene_mean - fc) - as * as.dot(scene_mean - fc);
+      std::vector<double> shifts{slo - flo, shi - fhi, 0.5 * (slo + shi) - 0.5 * (flo + fhi)};
+      for (size_t i = 0; i < shifts.size(); ++i) {
+        bool dup = false;
+        for (size_t j = 0; j < i; ++j) dup = dup || std::abs(shifts[i] - shifts[j]) < 0.01;
+        if (dup) continue;
+        Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+        T.linear() = R;
+        T.translation() = across + as * shifts[i];
+        out.push_back(T);
+      }
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -268,33 +354,13 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   pcl::KdTreeFLANN<PointN> model_tree;
   model_tree.setInputCloud(model);
 
-  std::vector<Eigen::Isometry3d> hypotheses;
-  // Coarse: FPFH correspondences, prerejective RANSAC (model -> scene).
-  {
-    Features::Ptr fm = cachedModelFeatures(coarse, params.feature_radius);
-    Features::Ptr fs = fpfh(sparse, params.feature_radius);
-    pcl::SampleConsensusPrerejective<PointN, PointN, pcl::FPFHSignature33> sac;
-    sac.setInputSource(coarse);
-    sac.setSourceFeatures(fm);
-    sac.setInputTarget(sparse);
-    sac.setTargetFeatures(fs);
-    sac.setMaximumIterations(params.ransac_iterations);
-    sac.setNumberOfSamples(params.ransac_samples);
-    sac.setCorrespondenceRandomness(params.ransac_randomness);
-    sac.setSimilarityThreshold(static_cast<float>(params.ransac_similarity));
-    sac.setMaxCorrespondenceDistance(params.max_correspondence);
-    sac.setInlierFraction(0.15f);
-    std::srand(params.seed);
-    CloudN aligned;
-    sac.align(aligned);
-    if (sac.hasConverged()) hypotheses.emplace_back(sac.getFinalTransformation().cast<double>());
-    timer.lap("ransac");
-  }
   Eigen::Vector4f c4;
   pcl::compute3DCentroid(*scene, c4);
   const Eigen::Vector3d centroid = c4.head<3>().cast<double>();
   // Seeds: upright, turned about z, placed so that the centroid of the model's part that
-  // faces the sensor lies on the cluster's centroid.
+  // faces the sensor lies on the cluster's centroid; and for elongated shapes, the model's
+  // long axis on the cluster's (axisSeeds).
+  std::vector<Eigen::Isometry3d> hypotheses;
   const Eigen::Vector3d view_dir = (centroid - viewpoint).normalized();
   const int seeds = std::max(0, params.yaw_seeds);
   for (int k = 0; k < seeds; ++k) {
@@ -313,8 +379,11 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     T.translation() = centroid - front / static_cast<double>(n);
     hypotheses.push_back(T);
   }
+  if (params.axis_seeds)
+    for (const auto& T : axisSeeds(*coarse, *sparse, viewpoint)) hypotheses.push_back(T);
+  timer.lap("seeds");
 
-  // Every hypothesis refined on the sparse clouds; the two best refined densely.
+  // Every hypothesis refined on the sparse clouds; the best ones refined densely.
   pcl::KdTreeFLANN<PointN> coarse_tree;
   coarse_tree.setInputCloud(coarse);
   pcl::search::KdTree<PointN>::Ptr coarse_search(new pcl::search::KdTree<PointN>);
@@ -322,7 +391,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   pcl::search::KdTree<PointN>::Ptr model_search(new pcl::search::KdTree<PointN>);
   model_search->setInputCloud(model);
   const double coarse_threshold = std::max(params.inlier_threshold, params.feature_spacing);
-  std::vector<std::pair<double, Eigen::Isometry3d>> ranked;
+  std::vector<std::pair<Score, Eigen::Isometry3d>> ranked;
   // The coarse ICP runs on at most max_icp_points of the sparse scene, with half the
   // iterations: it only has to bring a hypothesis into the basin of the dense stage.
   CloudN::Ptr thin(new CloudN);
@@ -333,23 +402,85 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   }
   LocateParams coarse_params = params;
   coarse_params.icp_iterations = std::max(5, params.icp_iterations / 2);
-  for (const auto& h : hypotheses) {
+  auto coarseFit = [&](const Eigen::Isometry3d& h) {
     const Eigen::Isometry3d T =
         refine(thin, coarse, coarse_search, h, coarse_params, {params.icp_max_correspondence});
     CloudN obj;
     pcl::transformPointCloudWithNormals(*sparse, obj, T.inverse().matrix().cast<float>());
-    const Score s = score(obj, coarse, coarse_tree, T.inverse() * viewpoint, coarse_threshold);
-    ranked.emplace_back(s.value, T);
+    ranked.emplace_back(score(obj, coarse, coarse_tree, T.inverse() * viewpoint, coarse_threshold),
+                        T);
+  };
+  // Many seeds: only the most promising (scored as they are, with a loose threshold, on the
+  // thinned scene) go through the coarse ICP.
+  if (params.seed_keep > 0 && static_cast<int>(hypotheses.size()) > params.seed_keep) {
+    std::vector<std::pair<double, size_t>> pre;
+    for (size_t i = 0; i < hypotheses.size(); ++i) {
+      CloudN obj;
+      pcl::transformPointCloudWithNormals(*thin, obj,
+                                          hypotheses[i].inverse().matrix().cast<float>());
+      pre.emplace_back(score(obj, coarse, coarse_tree, hypotheses[i].inverse() * viewpoint,
+                             params.icp_max_correspondence)
+                           .value,
+                       i);
+    }
+    std::sort(pre.begin(), pre.end(),
+              [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::vector<Eigen::Isometry3d> kept;
+    for (int i = 0; i < params.seed_keep; ++i) kept.push_back(hypotheses[pre[i].second]);
+    hypotheses.swap(kept);
+    timer.lap("seed prescore");
   }
-  timer.lap("sparse icp");
+  for (const auto& h : hypotheses) coarseFit(h);
+  auto bestCoarse = [&ranked]() {
+    Score b;
+    for (const auto& r : ranked)
+      if (r.first.value > b.value) b = r.first;
+    return b;
+  };
+  timer.lap("seed icp");
+  // Coarse-to-fine: FPFH + prerejective RANSAC (model -> scene) only when no seed fits well.
+  const Score seeded = bestCoarse();
+  if (seeded.inlier_ratio < params.seed_accept_inliers ||
+      seeded.fitness < params.seed_accept_fitness) {
+    Features::Ptr fm = cachedModelFeatures(coarse, params.feature_radius);
+    Features::Ptr fs = fpfh(sparse, params.feature_radius);
+    pcl::SampleConsensusPrerejective<PointN, PointN, pcl::FPFHSignature33> sac;
+    sac.setInputSource(coarse);
+    sac.setSourceFeatures(fm);
+    sac.setInputTarget(sparse);
+    sac.setTargetFeatures(fs);
+    sac.setMaximumIterations(params.ransac_iterations);
+    sac.setNumberOfSamples(params.ransac_samples);
+    sac.setCorrespondenceRandomness(params.ransac_randomness);
+    sac.setSimilarityThreshold(static_cast<float>(params.ransac_similarity));
+    sac.setMaxCorrespondenceDistance(params.max_correspondence);
+    sac.setInlierFraction(0.15f);
+    std::srand(params.seed);
+    CloudN aligned;
+    sac.align(aligned);
+    if (sac.hasConverged())
+      coarseFit(Eigen::Isometry3d(sac.getFinalTransformation().cast<double>()));
+    timer.lap("ransac");
+  }
   std::sort(ranked.begin(), ranked.end(),
-            [](const auto& a, const auto& b) { return a.first > b.first; });
+            [](const auto& a, const auto& b) { return a.first.value > b.first.value; });
+  // The dense stage: the best, and the runner-up only when it scored about as well.
+  if (ranked.size() > 1 && ranked[1].first.value < ranked[0].first.value - params.dense_margin)
+    ranked.resize(1);
   if (ranked.size() > 2) ranked.resize(2);
   Score best;
   Eigen::Isometry3d best_T = Eigen::Isometry3d::Identity();
+  // The dense ICP on at most max_dense_points of the scene (all of them are scored).
+  CloudN::Ptr dense = scene;
+  if (params.max_dense_points > 0 && static_cast<int>(scene->size()) > params.max_dense_points) {
+    dense.reset(new CloudN);
+    const double step = static_cast<double>(scene->size()) / params.max_dense_points;
+    for (double i = 0; i < scene->size(); i += step)
+      dense->push_back((*scene)[static_cast<size_t>(i)]);
+  }
   for (const auto& h : ranked) {
     const Eigen::Isometry3d T =
-        refine(scene, model, model_search, h.second, params,
+        refine(dense, model, model_search, h.second, params,
                {params.icp_max_correspondence / 2, params.icp_max_correspondence / 4});
     CloudN obj;
     pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());

@@ -104,6 +104,8 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   held_margin_ = param(pnh_, "held_object_margin", 0.02);
   robot_clear_margin_ = param(pnh_, "robot_clear_margin", 0.06);
   free_ray_stride_ = param(pnh_, "free_ray_stride", 4);
+  still_translation_ = param(pnh_, "still_translation", 0.001);
+  still_rotation_ = param(pnh_, "still_rotation", 0.002);
   hue_tolerance_ = param(pnh_, "hue_tolerance", 25.0);
   min_saturation_ = param(pnh_, "min_saturation", 0.45);
   min_value_ = param(pnh_, "min_value", 0.15);
@@ -152,6 +154,11 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     l.yaw_seeds = param(sn, "yaw_seeds", d.yaw_seeds);
     l.feature_spacing = param(sn, "feature_spacing", d.feature_spacing);
     l.model_spacing = param(sn, "model_spacing", d.model_spacing);
+    l.axis_seeds = param(sn, "axis_seeds", d.axis_seeds);
+    l.seed_keep = param(sn, "seed_keep", d.seed_keep);
+    l.seed_accept_inliers = param(sn, "seed_accept_inliers", d.seed_accept_inliers);
+    l.seed_accept_fitness = param(sn, "seed_accept_fitness", d.seed_accept_fitness);
+    l.max_dense_points = param(sn, "max_dense_points", d.max_dense_points);
     l.seed = static_cast<unsigned>(seed);
     sensors_[name] = s;
   }
@@ -299,27 +306,34 @@ std::vector<Primitive> VisionNode::heldPrimitives(const ros::Time& stamp) {
 
 bool VisionNode::grab(const SensorConfig& sensor, int frames, double timeout,
                       std::vector<DepthImage>* depth, RgbImage* rgb, Intrinsics* k_depth,
-                      Intrinsics* k_rgb, ros::Time* stamp, std::string* why) {
+                      Intrinsics* k_rgb, ros::Time* stamp, GrabReport* report, std::string* why) {
   struct Inbox {
     std::mutex m;
-    std::vector<sensor_msgs::Image::ConstPtr> depth;
-    sensor_msgs::Image::ConstPtr rgb;
+    std::vector<sensor_msgs::Image::ConstPtr> depth, rgb;
     sensor_msgs::CameraInfo::ConstPtr depth_info, rgb_info;
+    int received = 0;  // depth frames
   };
   auto inbox = std::make_shared<Inbox>();
   const ros::Time start = ros::Time::now();
   const std::string d = camera_prefix_ + "/" + sensor.depth_camera;
   const std::string c = camera_prefix_ + "/" + sensor.rgb_camera;
   auto newer = [start](const std_msgs::Header& h) { return h.stamp > start; };
+  // Frames older than these many are of no use (a window slides over the stream).
+  const size_t keep = static_cast<size_t>(frames) + 2;
   ros::Subscriber sd = nh_.subscribe<sensor_msgs::Image>(
-      d, 2, [inbox, newer](const sensor_msgs::Image::ConstPtr& m) {
+      d, 2, [inbox, newer, keep](const sensor_msgs::Image::ConstPtr& m) {
         std::lock_guard<std::mutex> l(inbox->m);
-        if (newer(m->header)) inbox->depth.push_back(m);
+        if (!newer(m->header)) return;
+        ++inbox->received;
+        inbox->depth.push_back(m);
+        if (inbox->depth.size() > 4 * keep) inbox->depth.erase(inbox->depth.begin());
       });
   ros::Subscriber sc = nh_.subscribe<sensor_msgs::Image>(
-      c, 2, [inbox, newer](const sensor_msgs::Image::ConstPtr& m) {
+      c, 2, [inbox, newer, keep](const sensor_msgs::Image::ConstPtr& m) {
         std::lock_guard<std::mutex> l(inbox->m);
-        if (newer(m->header)) inbox->rgb = m;
+        if (!newer(m->header)) return;
+        inbox->rgb.push_back(m);
+        if (inbox->rgb.size() > 4 * keep) inbox->rgb.erase(inbox->rgb.begin());
       });
   ros::Subscriber sdi = nh_.subscribe<sensor_msgs::CameraInfo>(
       d + "/camera_info", 1, [inbox](const sensor_msgs::CameraInfo::ConstPtr& m) {
@@ -331,13 +345,84 @@ bool VisionNode::grab(const SensorConfig& sensor, int frames, double timeout,
         std::lock_guard<std::mutex> l(inbox->m);
         inbox->rgb_info = m;
       });
+  const std::string optical = sensor.depth_camera + "_optical";
+  const bool check_still = still_translation_ > 0.0 && still_rotation_ > 0.0;
+  // The depth camera's pose at a stamp; false while tf has not reached it yet.
+  auto poseAt = [this, &optical](const ros::Time& t, Eigen::Isometry3d* T) {
+    try {
+      if (!tf_buffer_.canTransform(world_frame_, optical, t)) return false;
+      *T = tf2::transformToEigen(tf_buffer_.lookupTransform(world_frame_, optical, t));
+      return true;
+    } catch (const tf2::TransformException&) {
+      return false;
+    }
+  };
+  std::vector<sensor_msgs::Image::ConstPtr> window;
+  sensor_msgs::Image::ConstPtr colour;
+  double moved = 0.0, turned = 0.0;  // the last rejected window's motion
+  bool unchecked = false;            // enough frames, but tf never reached their stamps
+  bool rejected = false;             // some window was seen moving
+  int before = 0;                    // depth frames received before the chosen window
   const auto wall_start = std::chrono::steady_clock::now();
   bool done = false;
   while (ros::ok()) {
+    std::vector<sensor_msgs::Image::ConstPtr> dq, cq;
+    bool infos = false;
+    int received = 0;
     {
       std::lock_guard<std::mutex> l(inbox->m);
-      done = static_cast<int>(inbox->depth.size()) >= frames && inbox->rgb && inbox->depth_info &&
-             inbox->rgb_info;
+      dq = inbox->depth;
+      cq = inbox->rgb;
+      infos = inbox->depth_info && inbox->rgb_info;
+      received = inbox->received;
+    }
+    // The newest window of `frames` consecutive depth frames whose stamps tf has reached.
+    for (int end = static_cast<int>(dq.size()); infos && !cq.empty() && end >= frames && !done;
+         --end) {
+      std::vector<sensor_msgs::Image::ConstPtr> w(dq.begin() + (end - frames), dq.begin() + end);
+      const ros::Time first = w.front()->header.stamp, last = w.back()->header.stamp;
+      // The colour frame nearest to the window's last depth frame, not before the window.
+      sensor_msgs::Image::ConstPtr col;
+      for (const auto& m : cq)
+        if (m->header.stamp >= first && (!col || std::abs((m->header.stamp - last).toSec()) <
+                                                     std::abs((col->header.stamp - last).toSec())))
+          col = m;
+      if (!col) continue;
+      window = w;
+      colour = col;
+      before = received - static_cast<int>(dq.size()) + (end - frames);
+      if (!check_still) {
+        done = true;
+        break;
+      }
+      // Still: the depth camera's pose at every frame of the window and at the colour frame
+      // within the tolerances of its pose at the last frame (tf interpolates; no
+      // extrapolation past what it has received).
+      Eigen::Isometry3d T_last;
+      bool known = poseAt(last, &T_last);
+      double dmax = 0.0, amax = 0.0;
+      std::vector<ros::Time> stamps;
+      for (const auto& m : w) stamps.push_back(m->header.stamp);
+      stamps.push_back(col->header.stamp);
+      for (const ros::Time& t : stamps) {
+        Eigen::Isometry3d T;
+        if (!known || !poseAt(t, &T)) {
+          known = false;
+          break;
+        }
+        dmax = std::max(dmax, (T.translation() - T_last.translation()).norm());
+        amax = std::max(amax, Eigen::AngleAxisd(T_last.linear().transpose() * T.linear()).angle());
+      }
+      unchecked = !known;
+      if (!known) continue;  // tf not there yet: an older window
+      if (dmax <= still_translation_ && amax <= still_rotation_) {
+        done = true;
+      } else {
+        rejected = true;
+        moved = dmax;
+        turned = amax;
+      }
+      break;  // the newest checkable window decides; wait for newer frames
     }
     if (done) break;
     const double wall =
@@ -350,25 +435,41 @@ bool VisionNode::grab(const SensorConfig& sensor, int frames, double timeout,
   sdi.shutdown();
   sci.shutdown();
   std::lock_guard<std::mutex> l(inbox->m);
+  report->dropped_frames = done && rejected ? std::max(0, before) : 0;
+  report->moved = moved;
+  report->turned = turned;
+  if (!done && unchecked && static_cast<int>(window.size()) == frames && colour) {
+    // Frames enough, but tf never covered their stamps: take them as before (tf at the
+    // nearest time it has), and say so.
+    ROS_WARN_NAMED(kLogger, "capture %s: tf does not reach the frames' stamps; motion unchecked",
+                   sensor.depth_camera.c_str());
+    done = true;
+  }
   if (!done) {
     std::ostringstream os;
-    os << "no frames from " << sensor.depth_camera << "/" << sensor.rgb_camera << " in time ("
-       << inbox->depth.size() << "/" << frames << " depth, " << (inbox->rgb ? 1 : 0) << " colour, "
-       << (inbox->depth_info ? 1 : 0) << (inbox->rgb_info ? 1 : 0) << " camera_info)";
+    if (rejected) {
+      os << sensor.depth_camera << " kept moving during the capture (" << moved * 1000.0 << " mm, "
+         << turned * 180.0 / M_PI << " deg over the last " << frames << " frames; tolerance "
+         << still_translation_ * 1000.0 << " mm, " << still_rotation_ * 180.0 / M_PI << " deg)";
+    } else {
+      os << "no frames from " << sensor.depth_camera << "/" << sensor.rgb_camera << " in time ("
+         << inbox->depth.size() << "/" << frames << " depth, " << inbox->rgb.size() << " colour, "
+         << (inbox->depth_info ? 1 : 0) << (inbox->rgb_info ? 1 : 0) << " camera_info)";
+    }
     *why = os.str();
     return false;
   }
   depth->clear();
-  for (int i = 0; i < frames; ++i) {
+  for (const auto& m : window) {
     DepthImage img;
-    if (!toDepth(*inbox->depth[i], &img, why)) return false;
+    if (!toDepth(*m, &img, why)) return false;
     depth->push_back(img);
   }
-  if (!toRgb(*inbox->rgb, rgb, why)) return false;
+  if (!toRgb(*colour, rgb, why)) return false;
   *k_depth = toIntrinsics(*inbox->depth_info);
   *k_rgb = toIntrinsics(*inbox->rgb_info);
   if (!k_depth->valid() || !k_rgb->valid()) return (*why = "invalid camera_info", false);
-  *stamp = inbox->depth[frames - 1]->header.stamp;
+  *stamp = window.back()->header.stamp;
   return true;
 }
 
@@ -393,10 +494,18 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   Intrinsics kd, kr;
   ros::Time stamp;
   std::string why;
-  if (!grab(sensor, frames, timeout, &depth, &rgb, &kd, &kr, &stamp, &why)) {
+  GrabReport grabbed;
+  if (!grab(sensor, frames, timeout, &depth, &rgb, &kd, &kr, &stamp, &grabbed, &why)) {
     res.error_message = why;
+    ROS_WARN_NAMED(kLogger, "capture %s failed: %s", req.sensor.c_str(), why.c_str());
     return true;
   }
+  if (grabbed.dropped_frames > 0)
+    ROS_WARN_NAMED(kLogger,
+                   "capture %s: the camera moved (%.1f mm, %.2f deg within %d frames): dropped "
+                   "%d frames until it was still",
+                   req.sensor.c_str(), grabbed.moved * 1000.0, grabbed.turned * 180.0 / M_PI,
+                   frames, grabbed.dropped_frames);
   Eigen::Isometry3d T_world_depth, T_rgb_depth;
   if (!lookup(world_frame_, sensor.depth_camera + "_optical", stamp, &T_world_depth, &why) ||
       !lookup(sensor.rgb_camera + "_optical", sensor.depth_camera + "_optical", stamp, &T_rgb_depth,

@@ -2,7 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <random>
+#include <sstream>
+#include <string>
 
 #include "euroc_vision/cloud.h"
 #include "euroc_vision/description.h"
@@ -348,6 +351,85 @@ TEST_P(Alignment, NoisyPartialViewToKnownPose) {
 }
 
 INSTANTIATE_TEST_SUITE_P(CubeAndCylinder, Alignment, ::testing::Values(0, 1));
+
+// A handle seen from close range with one end out of the view (the TCP camera 0.3 m above
+// it sees about 30 cm): the partial cluster still gives the pose (axis seeds).
+TEST(Alignment, HandleWithOneEndOutOfView) {
+  std::vector<Shape> handle{cylinder(0.01, 0.27, {0, 0, 0, 0, M_PI / 2, 0}),
+                            box(0.05, 0.05, 0.05, {-0.16, 0, 0, 0, 0, 0}),
+                            box(0.05, 0.05, 0.05, {0.16, 0, 0, 0, 0, 0})};
+  for (const double yaw : {0.4, -1.2}) {
+    const Eigen::Isometry3d T = poseFromXyzRpy({0.45, -0.5, 0.025, 0, 0, yaw});
+    const Eigen::Vector3d axis = T.linear() * Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d viewpoint = T.translation() - 0.06 * axis + Eigen::Vector3d(0, 0, 0.33);
+    CloudRGB full = view(handle, T, viewpoint, 0.001, 11);
+    CloudRGB cut;  // the part with x_obj < 0.105 (the +x cube is out of view)
+    for (const auto& p : full)
+      if (axis.dot(Eigen::Vector3d(p.x, p.y, p.z) - T.translation()) < 0.105) cut.push_back(p);
+    LocateParams params = defaultLocateParams(true);
+    ObjectSpec obj;
+    obj.name = "handle";
+    obj.shapes = handle;
+    const LocateResult r = locateObject(*voxelize(cut, params.leaf), obj, viewpoint, params);
+    ASSERT_EQ(r.status, LocateResult::FOUND) << r.message << " (yaw " << yaw << ")";
+    EXPECT_LT((r.pose.translation() - T.translation()).norm() * 1000, 2.0) << "yaw " << yaw;
+    EXPECT_LT(angleModulo(T.linear(), r.pose.linear(), findSymmetries(handle)), 2.0);
+  }
+}
+
+// Recorded close-range views (bench dumps) where the far cube of a handle lies outside the
+// image: the estimate failed (inlier ratio 0.53 / 0.34) before the axis seeds.
+// Parameter: the file and the handle's bar length (the cubes of 5 cm sit at its ends).
+using RecordedView = std::pair<std::string, double>;
+class RecordedHandle : public ::testing::TestWithParam<RecordedView> {};
+
+TEST_P(RecordedHandle, FoundWithinTwoMillimetres) {
+  std::ifstream in(std::string(EUROC_VISION_TEST_DATA) + "/" + GetParam().first);
+  ASSERT_TRUE(in.good()) << GetParam().first;
+  const double bar = GetParam().second, end = bar / 2 + 0.025;
+  std::string line;
+  Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
+  CloudRGB cloud;
+  while (std::getline(in, line)) {
+    std::istringstream is(line);
+    if (line.rfind("# viewpoint", 0) == 0) {
+      std::string a, b;
+      is >> a >> b >> viewpoint.x() >> viewpoint.y() >> viewpoint.z();
+    } else if (line.rfind("# pose", 0) == 0) {
+      std::string word;
+      while (is >> word && word != "cloud)") {
+      }
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 4; ++j) is >> truth.matrix()(i, j);
+    } else if (!line.empty() && line[0] != '#') {
+      PointRGB p;
+      is >> p.x >> p.y >> p.z;
+      p.r = 255;
+      p.g = p.b = 0;
+      cloud.push_back(p);
+    }
+  }
+  ASSERT_GT(cloud.size(), 1000u);
+  std::vector<Shape> handle{cylinder(0.01, bar, {0, 0, 0, 0, M_PI / 2, 0}),
+                            box(0.05, 0.05, 0.05, {-end, 0, 0, 0, 0, 0}),
+                            box(0.05, 0.05, 0.05, {end, 0, 0, 0, 0, 0})};
+  ObjectSpec obj;
+  obj.name = "handle";
+  obj.shapes = handle;
+  const LocateResult r = locateObject(cloud, obj, viewpoint, defaultLocateParams(true));
+  ASSERT_EQ(r.status, LocateResult::FOUND) << r.message;
+  EXPECT_LT((r.pose.translation() - truth.translation()).norm() * 1000, 2.0);
+  EXPECT_LT(angleModulo(truth.linear(), r.pose.linear(), findSymmetries(handle)), 2.0);
+  EXPECT_GT(r.inlier_ratio, 0.9);
+}
+
+INSTANTIATE_TEST_SUITE_P(FarEndOutOfView, RecordedHandle,
+                         ::testing::Values(RecordedView{"task1_v1_tcp_blue_handle.xyz", 0.25},
+                                           RecordedView{"task4_v2_1_tcp_green_handle.xyz", 0.27}),
+                         [](const ::testing::TestParamInfo<RecordedView>& info) {
+                           return info.param.first.substr(0, info.param.first.find("_tcp"));
+                         });
 
 TEST(Locate, StatusWithoutAPose) {
   ObjectSpec obj;

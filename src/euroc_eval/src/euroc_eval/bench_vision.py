@@ -327,7 +327,7 @@ class Runner:
         # 2. close range, above each object
         seed = list(SEED7)
         for name, obj in truth["objects"].items():
-            q = self._reach(desc, obj, public["objects"][name]["shape"], seed, scan.get(name))
+            q = self._reach(desc, name, obj, public["objects"][name]["shape"], seed, scan.get(name))
             if q is None:
                 rows.append(
                     {
@@ -375,18 +375,26 @@ class Runner:
         self.client.stop()
         return rows, maps
 
-    def _reach(self, desc, obj, shapes, seed, t_scan=None):
+    def _reach(self, desc, name, obj, shapes, seed, t_scan=None):
         """Moves the arm (and the axes if enabled) so that the TCP depth camera looks down at
         the object from TCP_DISTANCE; returns the arm configuration or None. With
-        --close-view tcp: the state machine's close-range view instead (the TCP
-        SM_TCP_HEIGHT above the scan's estimate of the object's origin, or the truth's when
-        the scan found nothing)."""
+        --close-view tcp: the state machine's close-range view instead
+        (euroc_state_machine.views.close_range_view: the TCP cameras centred over the scan's
+        estimate of the object's origin, or the truth's when the scan found nothing, the TCP
+        SM_TCP_HEIGHT above it, higher by the object's size beyond 0.2 m)."""
         t_obj = pose6_to_matrix(obj["pose"])
         # Camera offset in the world for a TCP pointing down (TCP x = world x, y = -y, z = -z).
         r_down = np.diag([1.0, -1.0, -1.0])
         if self.args.close_view == "tcp":
+            from euroc_state_machine import views
+
             at = (t_scan if t_scan is not None else t_obj)[:3, 3]
-            tcp_pos = at + np.array([0.0, 0.0, SM_TCP_HEIGHT])
+            lo, hi = desc.objects[name].extents
+            size = float(np.max(np.asarray(hi) - np.asarray(lo)))
+            view = views.close_range_view(
+                at, size=size, camera_offset=views.tcp_camera_offset(desc)
+            )
+            tcp_pos = view.tcp_pose()[:3, 3]
         else:
             extent = max(float(np.ptp(sample_surface(shapes, 0.01)[0], axis=0).max()), 0.05)
             dist = TCP_DISTANCE + max(0.0, extent - 0.1) * 0.6
@@ -436,6 +444,9 @@ class Runner:
         out = Path(self.args.dump)
         out.mkdir(parents=True, exist_ok=True)
         pts = []
+        deadline = time.monotonic() + 5.0
+        while self.cloud_msg is None and time.monotonic() < deadline:
+            time.sleep(0.05)
         if self.cloud_msg is not None:
             pts = list(point_cloud2.read_points(self.cloud_msg, ("x", "y", "z", "rgb")))
         stem = f"{scene}__{mode}__{name}"
@@ -666,6 +677,14 @@ def main(argv=None) -> int:
                 continue
             rows += r
             maps += m
+        # The node's own account of its captures (framework.launch's log).
+        log = Path(tmp) / "framework.log"
+        text = log.read_text(encoding="utf-8", errors="replace") if log.exists() else ""
+        moved = [ln for ln in text.splitlines() if "the camera moved" in ln]
+        captures = sum(1 for ln in text.splitlines() if ": capture " in ln and " points, " in ln)
+        failed_still = sum(1 for ln in text.splitlines() if "kept moving" in ln)
+        for ln in moved:
+            print(f"[bench vision] {ln.strip()}", flush=True)
     wall = time.monotonic() - started
     head = [
         "view",
@@ -743,7 +762,8 @@ def main(argv=None) -> int:
     detail_head += ["rel. ang °", "time s", "o3d pos mm", "o3d ang °"]
     views = list(SCENE_VIEWS)
     close_view = (
-        f"the state machine's view: the TCP {SM_TCP_HEIGHT} m above the scan's estimate"
+        f"the state machine's view: the TCP cameras centred {SM_TCP_HEIGHT} m above the scan's"
+        " estimate, higher by the object's size beyond 0.2 m"
         if args.close_view == "tcp"
         else f"the depth camera ~{TCP_DISTANCE} m above the true object"
     )
@@ -753,7 +773,9 @@ def main(argv=None) -> int:
 then for each object a close-range view from the TCP cameras ({close_view})
 (6 averaged depth frames).
 Errors against /euroc_sim_eval/world_state; angles modulo the symmetries that the node reports.
-Time: wall seconds per locate call (the capture is not included).
+Time: wall seconds per locate call (the capture is not included), on the shared machine.
+Captures: {captures}; with frames dropped because the camera still moved: {len(moved)}; failed
+because it never stood still: {failed_still}.
 
 ### euroc_vision (FPFH + SampleConsensusPrerejective + ICP)
 {table(head, body_rows)}

@@ -36,7 +36,14 @@ struct LocateParams {
   double ambiguity_margin = 0.05;    // a second candidate within this score: AMBIGUOUS
   double ambiguity_distance = 0.03;  // ... and at least this far from the best
   int yaw_seeds = 8;                 // upright seeds over a quarter... full turn
-  unsigned seed = 0;                 // for the random sampling of the coarse alignment
+  bool axis_seeds = true;            // elongated shapes: long axis on the cluster's
+  // A seed whose coarse fit reaches both (inlier ratio, fitness) skips the RANSAC stage.
+  double seed_accept_inliers = 0.85;
+  double seed_accept_fitness = 0.5;
+  int max_dense_points = 1500;  // scene points in the dense ICP (all are scored)
+  int seed_keep = 10;           // seeds (best scored as they are) that get the coarse ICP
+  double dense_margin = 0.1;    // the runner-up is refined densely if within this score
+  unsigned seed = 0;            // for the random sampling of the coarse alignment
 };
 
 struct LocateResult {

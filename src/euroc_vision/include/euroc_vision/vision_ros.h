@@ -52,6 +52,12 @@ struct SensorCloud {
   ros::Time stamp;
 };
 
+// What grab() had to discard: windows of frames during which the camera moved.
+struct GrabReport {
+  int dropped_frames = 0;            // depth frames received before the still window
+  double moved = 0.0, turned = 0.0;  // m, rad: the last discarded window's motion
+};
+
 // A link collision primitive in its link frame.
 struct LinkPrimitive {
   std::string link;
@@ -70,10 +76,13 @@ class VisionNode {
   bool onClearBox(euroc_msgs::ClearMapBox::Request& req, euroc_msgs::ClearMapBox::Response& res);
   bool onReset(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
 
-  // Waits for `frames` depth frames and one RGB frame newer than now; false + why on timeout.
+  // Waits for `frames` consecutive depth frames (and an RGB frame among them) newer than now
+  // during which the depth camera was still (tf at each frame's stamp within
+  // still_translation / still_rotation of the last one); frames taken while it moved are
+  // dropped (counted in `report`). False + why on timeout.
   bool grab(const SensorConfig& sensor, int frames, double timeout, std::vector<DepthImage>* depth,
             RgbImage* rgb, Intrinsics* k_depth, Intrinsics* k_rgb, ros::Time* stamp,
-            std::string* why);
+            GrabReport* report, std::string* why);
   void updateRobotModel();
   std::vector<Primitive> robotPrimitives(const ros::Time& stamp);
   std::vector<Primitive> heldPrimitives(const ros::Time& stamp);
@@ -96,6 +105,9 @@ class VisionNode {
   double held_margin_ = 0.02;
   double robot_clear_margin_ = 0.06;
   int free_ray_stride_ = 4;
+  // A capture uses frames during which the depth camera moved at most this much (m, rad)
+  // relative to its pose at the last frame; <= 0 disables the check.
+  double still_translation_ = 0.001, still_rotation_ = 0.002;
   double hue_tolerance_ = 25.0, min_saturation_ = 0.45, min_value_ = 0.15;
   double map_margin_ = 0.1, map_z_min_ = -0.05, map_z_max_ = 1.5, resolution_ = 0.01;
   std::map<std::string, SensorConfig> sensors_;
