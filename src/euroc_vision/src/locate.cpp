@@ -26,6 +26,11 @@ namespace {
 
 using Features = pcl::PointCloud<pcl::FPFHSignature33>;
 
+// A seed's "sensor-facing part": model points whose normal is within ~60 degrees of the
+// line of sight (grazing faces are seen poorly or not at all; counting them would pull
+// the seed off the cluster, e.g. down the sides of a block seen from straight above).
+constexpr double kSeedFacing = 0.5;
+
 // EUROC_VISION_TIMING=1: stage times on stderr (for tuning; off by default).
 struct StageTimer {
   bool on = std::getenv("EUROC_VISION_TIMING") != nullptr;
@@ -230,7 +235,7 @@ std::vector<Eigen::Isometry3d> axisSeeds(const CloudN& coarse, const CloudN& sce
       std::vector<Eigen::Vector3d> front;
       for (const auto& m : coarse) {
         const Eigen::Vector3d n = R * Eigen::Vector3d(m.normal_x, m.normal_y, m.normal_z);
-        if (n.dot(-view_dir) >= 0.3) front.push_back(R * Eigen::Vector3d(m.x, m.y, m.z));
+        if (n.dot(-view_dir) >= kSeedFacing) front.push_back(R * Eigen::Vector3d(m.x, m.y, m.z));
       }
       if (front.empty()) continue;
       Eigen::Vector3d fc = Eigen::Vector3d::Zero();
@@ -371,13 +376,45 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     size_t n = 0;
     for (const auto& m : *coarse) {
       const Eigen::Vector3d nrm = T.linear() * Eigen::Vector3d(m.normal_x, m.normal_y, m.normal_z);
-      if (nrm.dot(-view_dir) < 0.3) continue;
+      if (nrm.dot(-view_dir) < kSeedFacing) continue;
       front += T.linear() * Eigen::Vector3d(m.x, m.y, m.z);
       ++n;
     }
     if (n == 0) continue;
     T.translation() = centroid - front / static_cast<double>(n);
     hypotheses.push_back(T);
+  }
+  if (params.box_yaw_seeds) {
+    // The yaw at which the cluster's footprint has the smallest axis-aligned rectangle
+    // (a box's edges, a handle's bar), in four quarter turns: a box seen from above is
+    // pinned in yaw by a few side points only, and ICP from 22.5 degrees off stops short.
+    double best_area = 1e18, best_yaw = 0.0;
+    for (int k = 0; k < 90; ++k) {
+      const double a = k * M_PI / 180.0, c = std::cos(a), s = std::sin(a);
+      double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+      for (const auto& p : *sparse) {
+        const double x = c * p.x + s * p.y, y = -s * p.x + c * p.y;
+        x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+      }
+      if ((x1 - x0) * (y1 - y0) < best_area) best_area = (x1 - x0) * (y1 - y0), best_yaw = a;
+    }
+    for (int k = 0; k < 4; ++k) {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() =
+          Eigen::AngleAxisd(best_yaw + k * M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      Eigen::Vector3d front = Eigen::Vector3d::Zero();
+      size_t n = 0;
+      for (const auto& m : *coarse) {
+        const Eigen::Vector3d nrm =
+            T.linear() * Eigen::Vector3d(m.normal_x, m.normal_y, m.normal_z);
+        if (nrm.dot(-view_dir) < kSeedFacing) continue;
+        front += T.linear() * Eigen::Vector3d(m.x, m.y, m.z);
+        ++n;
+      }
+      if (n == 0) continue;
+      T.translation() = centroid - front / static_cast<double>(n);
+      hypotheses.push_back(T);
+    }
   }
   if (params.axis_seeds)
     for (const auto& T : axisSeeds(*coarse, *sparse, viewpoint)) hypotheses.push_back(T);
@@ -438,10 +475,10 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     return b;
   };
   timer.lap("seed icp");
-  // Coarse-to-fine: FPFH + prerejective RANSAC (model -> scene) only when no seed fits well.
-  const Score seeded = bestCoarse();
-  if (seeded.inlier_ratio < params.seed_accept_inliers ||
-      seeded.fitness < params.seed_accept_fitness) {
+  // FPFH + prerejective RANSAC (model -> scene): one more hypothesis, coarse-fitted.
+  bool ransac_done = false;
+  auto ransac = [&]() {
+    ransac_done = true;
     Features::Ptr fm = cachedModelFeatures(coarse, params.feature_radius);
     Features::Ptr fs = fpfh(sparse, params.feature_radius);
     pcl::SampleConsensusPrerejective<PointN, PointN, pcl::FPFHSignature33> sac;
@@ -458,18 +495,17 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     std::srand(params.seed);
     CloudN aligned;
     sac.align(aligned);
-    if (sac.hasConverged())
-      coarseFit(Eigen::Isometry3d(sac.getFinalTransformation().cast<double>()));
+    const bool ok = sac.hasConverged();
+    if (ok) coarseFit(Eigen::Isometry3d(sac.getFinalTransformation().cast<double>()));
     timer.lap("ransac");
-  }
-  std::sort(ranked.begin(), ranked.end(),
-            [](const auto& a, const auto& b) { return a.first.value > b.first.value; });
-  // The dense stage: the best, and the runner-up only when it scored about as well.
-  if (ranked.size() > 1 && ranked[1].first.value < ranked[0].first.value - params.dense_margin)
-    ranked.resize(1);
-  if (ranked.size() > 2) ranked.resize(2);
-  Score best;
-  Eigen::Isometry3d best_T = Eigen::Isometry3d::Identity();
+    return ok;
+  };
+  auto good = [&params](const Score& sc) {
+    return sc.inlier_ratio >= params.seed_accept_inliers &&
+           sc.fitness >= params.seed_accept_fitness;
+  };
+  // Coarse-to-fine: RANSAC only when no seed fits well (coarse here, dense below).
+  if (!good(bestCoarse())) ransac();
   // The dense ICP on at most max_dense_points of the scene (all of them are scored).
   CloudN::Ptr dense = scene;
   if (params.max_dense_points > 0 && static_cast<int>(scene->size()) > params.max_dense_points) {
@@ -478,17 +514,34 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     for (double i = 0; i < scene->size(); i += step)
       dense->push_back((*scene)[static_cast<size_t>(i)]);
   }
-  for (const auto& h : ranked) {
-    const Eigen::Isometry3d T =
-        refine(dense, model, model_search, h.second, params,
-               {params.icp_max_correspondence / 2, params.icp_max_correspondence / 4});
-    CloudN obj;
-    pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
-    const Score s = score(obj, model, model_tree, T.inverse() * viewpoint, params.inlier_threshold);
-    if (s.value > best.value) {
-      best = s;
-      best_T = T;
+  Score best;
+  Eigen::Isometry3d best_T = Eigen::Isometry3d::Identity();
+  auto denseStage = [&](std::vector<std::pair<Score, Eigen::Isometry3d>> cands) {
+    std::sort(cands.begin(), cands.end(),
+              [](const auto& a, const auto& b) { return a.first.value > b.first.value; });
+    // The best, and the runner-up only when it scored about as well.
+    if (cands.size() > 1 && cands[1].first.value < cands[0].first.value - params.dense_margin)
+      cands.resize(1);
+    if (cands.size() > 2) cands.resize(2);
+    for (const auto& h : cands) {
+      const Eigen::Isometry3d T =
+          refine(dense, model, model_search, h.second, params,
+                 {params.icp_max_correspondence / 2, params.icp_max_correspondence / 4});
+      CloudN obj;
+      pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
+      const Score sc =
+          score(obj, model, model_tree, T.inverse() * viewpoint, params.inlier_threshold);
+      if (sc.value > best.value) {
+        best = sc;
+        best_T = T;
+      }
     }
+  };
+  denseStage(ranked);
+  // A seed that looked good coarsely but not densely: RANSAC's hypothesis after all.
+  if (!good(best) && !ransac_done) {
+    const size_t before = ranked.size();
+    if (ransac()) denseStage({ranked.begin() + before, ranked.end()});
   }
   timer.lap("dense icp");
   res.pose = best_T;
@@ -538,6 +591,31 @@ LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,
   }
   std::sort(fitting.begin(), fitting.end(),
             [](const CloudRGB::Ptr& a, const CloudRGB::Ptr& b) { return a->size() > b->size(); });
+  // Parts of one object that the view sees apart (the tops of a stepped puzzle part seen
+  // from above, the two cubes of a handle whose bar is hidden) are separate clusters:
+  // clusters whose union still fits the shape's size are merged (greedily, biggest first).
+  {
+    std::vector<CloudRGB::Ptr> groups;
+    std::vector<bool> used(fitting.size(), false);
+    for (size_t i = 0; i < fitting.size(); ++i) {
+      if (used[i]) continue;
+      used[i] = true;
+      CloudRGB::Ptr group(new CloudRGB(*fitting[i]));
+      for (size_t j = i + 1; j < fitting.size(); ++j) {
+        if (used[j]) continue;
+        CloudRGB::Ptr merged(new CloudRGB(*group));
+        *merged += *fitting[j];
+        if (clusterDiameter(*merged) <= diameter + params.size_tolerance) {
+          group = merged;
+          used[j] = true;
+        }
+      }
+      groups.push_back(group);
+    }
+    fitting.swap(groups);
+    std::sort(fitting.begin(), fitting.end(),
+              [](const CloudRGB::Ptr& a, const CloudRGB::Ptr& b) { return a->size() > b->size(); });
+  }
   if (fitting.size() > 4) fitting.resize(4);
   StageTimer timer;
   CloudN::Ptr model = modelCloud(object.shapes, params.model_spacing);

@@ -1,6 +1,8 @@
 // locate_offline: the node's locate on a saved object cloud, without ROS (for iterating on
 // clouds that the vision benchmark dumped with --dump).
-//   locate_offline DESCRIPTION.yaml CLOUD.pcd OBJECT scene|tcp VX VY VZ
+//   locate_offline DESCRIPTION.yaml CLOUD.pcd OBJECT scene|tcp VX VY VZ [NAME=VALUE ...]
+// NAME=VALUE overrides a LocateParams field (yaw_seeds, seed_keep, seed_accept_inliers,
+// seed_accept_fitness, max_dense_points, icp_iterations, axis_seeds, ransac_iterations).
 // CLOUD.pcd: ASCII PCD with fields x y z rgb (rgb a packed float). Prints one line:
 //   status inlier_ratio fitness seconds m00 m01 ... m23 (row-major 3x4 of the pose)
 #include <chrono>
@@ -16,7 +18,7 @@
 using namespace euroc_vision;
 
 int main(int argc, char** argv) {
-  if (argc != 8) {
+  if (argc < 8) {
     std::cerr << "usage: locate_offline DESCRIPTION.yaml CLOUD.pcd OBJECT scene|tcp VX VY VZ\n";
     return 2;
   }
@@ -65,7 +67,35 @@ int main(int argc, char** argv) {
   const bool tcp = std::string(argv[4]) == "tcp";
   const Eigen::Vector3d view(std::atof(argv[5]), std::atof(argv[6]), std::atof(argv[7]));
   const auto t0 = std::chrono::steady_clock::now();
-  const LocateResult r = locateObject(colour, it->second, view, defaultLocateParams(tcp));
+  LocateParams params = defaultLocateParams(tcp);
+  for (int i = 8; i < argc; ++i) {
+    const std::string kv = argv[i];
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos) continue;
+    const std::string k = kv.substr(0, eq);
+    const double v = std::atof(kv.c_str() + eq + 1);
+    if (k == "yaw_seeds")
+      params.yaw_seeds = static_cast<int>(v);
+    else if (k == "seed_keep")
+      params.seed_keep = static_cast<int>(v);
+    else if (k == "seed_accept_inliers")
+      params.seed_accept_inliers = v;
+    else if (k == "seed_accept_fitness")
+      params.seed_accept_fitness = v;
+    else if (k == "max_dense_points")
+      params.max_dense_points = static_cast<int>(v);
+    else if (k == "icp_iterations")
+      params.icp_iterations = static_cast<int>(v);
+    else if (k == "axis_seeds")
+      params.axis_seeds = v != 0.0;
+    else if (k == "box_yaw_seeds")
+      params.box_yaw_seeds = v != 0.0;
+    else if (k == "ransac_iterations")
+      params.ransac_iterations = static_cast<int>(v);
+    else
+      std::cerr << "unknown parameter " << k << "\n";
+  }
+  const LocateResult r = locateObject(colour, it->second, view, params);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << r.status << " " << r.inlier_ratio << " " << r.fitness << " " << secs;
   for (int i = 0; i < 3; ++i)

@@ -2,6 +2,7 @@
 
 #include <euroc_msgs/Octomap.h>
 #include <euroc_msgs/VoxelGrid.h>
+#include <pcl/common/transforms.h>
 #include <pcl_conversions/pcl_conversions.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_eigen/tf2_eigen.h>
@@ -135,6 +136,14 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     s.self_filter_margin = param(sn, "self_filter_margin", tcp ? 0.02 : 0.05);
     s.stale_tolerance = param(sn, "stale_tolerance", tcp ? 0.015 : 0.03);
     s.stale_margin = param(sn, "stale_margin", tcp ? 0.006 : 0.02);
+    // Experimental, off (README): the table would fix each view's height, roll and pitch,
+    // the robot x, y and yaw too.
+    s.correct_view = param(sn, "correct_view", false);
+    s.correct_with_robot = param(sn, "correct_with_robot", false);
+    s.correction.robot_band = param(sn, "correction_robot_band", s.correction.robot_band);
+    s.correction.max_translation =
+        param(sn, "correction_max_translation", s.correction.max_translation);
+    s.correction.max_rotation = param(sn, "correction_max_rotation", s.correction.max_rotation);
     LocateParams& l = s.locate;
     const LocateParams d = defaultLocateParams(tcp);
     l = d;
@@ -207,6 +216,7 @@ void VisionNode::onDescription(const std_msgs::String::ConstPtr& msg) {
                            std::ceil(map_z_max_ / r) * r);
   map_.reset(new OccupancyMap(mc));
   clouds_.clear();
+  corrections_.clear();
   ROS_INFO_NAMED(kLogger, "description: %zu objects, %zu colour classes; map reset",
                  desc.objects.size(), classes_.size());
 }
@@ -521,18 +531,46 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   CloudRGB::Ptr cloud =
       depthToCloud(avg, kd, T_world_depth, &rgb, &kr, T_rgb_depth, sensor.min_range,
                    sensor.max_range, sensor.occlusion_tolerance);
-  // Robot and held object: their rays clear space, they are not obstacles.
-  CloudRGB on_robot;  // their rays clear space up to the robot
-  CloudRGB::Ptr free_robot = removeInside(*cloud, robot, sensor.self_filter_margin, &on_robot);
-  CloudRGB::Ptr scene = removeInside(*free_robot, held, held_margin_);
   double sx, sy;
   std::map<std::string, ColorClass> classes;
+  Eigen::Isometry3d prior = Eigen::Isometry3d::Identity();
   {
     std::lock_guard<std::mutex> lock(mutex_);
     sx = description_.table_size_x;
     sy = description_.table_size_y;
     classes = classes_;
+    auto ci = corrections_.find(req.sensor);
+    if (ci != corrections_.end()) prior = ci->second;
   }
+  std::string corrected = "off";
+  if (sensor.correct_view) {
+    // The camera's believed pose is off by the calibration errors: the table and the robot
+    // in this view tell by how much (kept for the next view where they do not).
+    const ViewCorrection vc =
+        fitViewCorrection(*cloud, sensor.correct_with_robot ? robot : std::vector<Primitive>{}, sx,
+                          sy, prior, sensor.correction);
+    const Eigen::Isometry3d C = vc.ok ? vc.correction : prior;
+    if (vc.ok) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      corrections_[req.sensor] = C;
+    }
+    pcl::transformPointCloud(*cloud, *cloud, C.matrix().cast<float>());
+    T_world_depth = C * T_world_depth;
+    std::ostringstream os;
+    os.precision(3);
+    os << (vc.ok ? "" : "kept (") << (vc.ok ? "" : vc.why) << (vc.ok ? "" : ") ")
+       << C.translation().norm() * 1000.0 << " mm, "
+       << Eigen::AngleAxisd(C.linear()).angle() * 180.0 / M_PI << " deg; robot " << vc.robot_points
+       << " pts rms " << vc.robot_rms_before * 1000.0 << " -> " << vc.robot_rms_after * 1000.0
+       << " mm, table rms " << vc.table_rms_before * 1000.0 << " -> " << vc.table_rms_after * 1000.0
+       << " mm" << (vc.ok && !vc.why.empty() ? " (" : "") << (vc.ok ? vc.why : "")
+       << (vc.ok && !vc.why.empty() ? ")" : "");
+    corrected = os.str();
+  }
+  // Robot and held object: their rays clear space, they are not obstacles.
+  CloudRGB on_robot;  // their rays clear space up to the robot
+  CloudRGB::Ptr free_robot = removeInside(*cloud, robot, sensor.self_filter_margin, &on_robot);
+  CloudRGB::Ptr scene = removeInside(*free_robot, held, held_margin_);
   const TablePlane plane = fitTablePlane(*scene, sx, sy, 0.05, sensor.table_height / 2, 200, 0.06);
   CloudRGB above, table;
   splitTable(*scene, plane, sensor.table_height, sx + 0.04, sy + 0.04, &above, &table);
@@ -618,10 +656,11 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     res.color_counts.push_back(kv.first + ":" + std::to_string(kv.second));
   res.success = true;
   ROS_INFO_NAMED(kLogger,
-                 "capture %s: %zu points, %zu coloured, table %s (%zu), %zu robot prims, %zu "
-                 "stale object points dropped",
+                 "capture %s: %zu points, %zu coloured, table %s (%zu), %zu robot prims (%zu "
+                 "points), %zu stale object points dropped; view correction %s",
                  req.sensor.c_str(), cloud->size(), view->size(),
-                 plane.fitted ? "fitted" : "nominal", table.size(), robot.size(), stale);
+                 plane.fitted ? "fitted" : "nominal", table.size(), robot.size(), on_robot.size(),
+                 stale, corrected.c_str());
   return true;
 }
 
@@ -752,6 +791,7 @@ bool VisionNode::onReset(std_srvs::Trigger::Request&, std_srvs::Trigger::Respons
     std::lock_guard<std::mutex> lock(mutex_);
     map_.reset(new OccupancyMap(map_->config()));
     clouds_.clear();
+    corrections_.clear();
     last_sensor_.clear();
   }
   publishMap(ros::Time::now());

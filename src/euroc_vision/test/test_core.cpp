@@ -431,6 +431,90 @@ INSTANTIATE_TEST_SUITE_P(FarEndOutOfView, RecordedHandle,
                            return info.param.first.substr(0, info.param.first.find("_tcp"));
                          });
 
+// A stepped puzzle part seen from straight above shows only its tops, 5 cm apart in height:
+// separate clusters, merged because together they still fit the part's size.
+TEST(Alignment, SteppedPartSeenFromAboveInTwoClusters) {
+  const double e = 0.049;
+  std::vector<Shape> part{box(e, e, e, {0, 0.05, 0, 0, 0, 0}),
+                          box(e, e, e, {0.05, 0.05, 0, 0, 0, 0}), box(e, e, e, {0, 0, 0, 0, 0, 0}),
+                          box(e, e, e, {0, 0.05, 0.05, 0, 0, 0}),
+                          box(e, e, e, {0, 0, 0.05, 0, 0, 0})};
+  const Eigen::Isometry3d T = poseFromXyzRpy({-0.05, 0.55, 0.0245, 0, 0, -0.3});
+  const Eigen::Vector3d viewpoint = T * Eigen::Vector3d(0.0, 0.045, 0.36);
+  LocateParams params = defaultLocateParams(true);
+  CloudRGB::Ptr cloud = voxelize(view(part, T, viewpoint, 0.001, 5), params.leaf);
+  ASSERT_GE(euclideanClusters(*cloud, params.cluster_tolerance, params.min_cluster_points).size(),
+            2u);
+  ObjectSpec obj;
+  obj.name = "puzzle_part_5";
+  obj.shapes = part;
+  const LocateResult r = locateObject(*cloud, obj, viewpoint, params);
+  ASSERT_EQ(r.status, LocateResult::FOUND) << r.message;
+  // Tops only: x and y rest on the squares' edges.
+  EXPECT_LT((r.pose.translation() - T.translation()).norm() * 1000, 3.0);
+  EXPECT_LT(angleModulo(T.linear(), r.pose.linear(), findSymmetries(part)), 2.0);
+}
+
+// A view whose camera pose is believed 3 cm / 1 degree off: the table (z = 0) and a robot
+// link seen in it give the correction back; with the table alone only z, roll and pitch.
+TEST(ViewCorrection, TableAndRobotGiveTheCameraError) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.002);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Primitive link;
+  link.type = Shape::BOX;
+  link.size = Eigen::Vector3d(0.12, 0.12, 0.5);
+  link.pose.translation() = Eigen::Vector3d(0.0, -0.8, 0.25);
+  Primitive upper = link;
+  upper.type = Shape::CYLINDER;
+  upper.radius = 0.06;
+  upper.length = 0.4;
+  upper.pose = Eigen::Translation3d(0.15, -0.8, 0.55) *
+               Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY());
+  std::vector<Eigen::Vector3d> truth;
+  for (int i = 0; i < 6000; ++i) truth.emplace_back(0.9 * u(rng), 0.9 * u(rng), noise(rng));
+  // Points on the link's faces that a camera at (0.8, 0, 1.2) sees (x+, y+, top) and on the
+  // cylinder's upper half.
+  for (int i = 0; i < 1500; ++i) {
+    const double a = 0.06 * u(rng), b = 0.06 * u(rng), c = 0.25 * u(rng);
+    truth.push_back(link.pose * Eigen::Vector3d(0.06 + noise(rng), a, c));
+    truth.push_back(link.pose * Eigen::Vector3d(a, 0.06 + noise(rng), c));
+    truth.push_back(link.pose * Eigen::Vector3d(a, b, 0.25 + noise(rng)));
+    const double phi = M_PI / 2 * u(rng) - M_PI / 2;  // the side facing up (+x local is down)
+    truth.push_back(upper.pose * Eigen::Vector3d((0.06 + noise(rng)) * std::cos(phi),
+                                                 (0.06 + noise(rng)) * std::sin(phi),
+                                                 0.2 * u(rng)));
+  }
+  const Eigen::Isometry3d E = Eigen::Translation3d(0.02, -0.015, 0.012) *
+                              Eigen::AngleAxisd(0.012, Eigen::Vector3d(0.3, -0.5, 1).normalized());
+  CloudRGB seen;  // what the believed camera pose makes of it: E^-1 * truth
+  for (const auto& p : truth) {
+    const Eigen::Vector3d q = E.inverse() * p;
+    PointRGB pt;
+    pt.x = q.x();
+    pt.y = q.y();
+    pt.z = q.z();
+    seen.push_back(pt);
+  }
+  ViewCorrectionParams params;
+  const ViewCorrection vc =
+      fitViewCorrection(seen, {link, upper}, 2.0, 2.0, Eigen::Isometry3d::Identity(), params);
+  ASSERT_TRUE(vc.ok) << vc.why;
+  EXPECT_GT(vc.robot_points, 1000);
+  const Eigen::Isometry3d D = vc.correction * E.inverse();  // identity when exact
+  EXPECT_LT(D.translation().norm(), 0.003);
+  EXPECT_LT(Eigen::AngleAxisd(D.linear()).angle(), 0.002);
+  EXPECT_LT(vc.robot_rms_after, vc.robot_rms_before);
+  // Without the robot: the table fixes z, roll and pitch; x, y and yaw stay at the prior.
+  const ViewCorrection table_only =
+      fitViewCorrection(seen, {}, 2.0, 2.0, Eigen::Isometry3d::Identity(), params);
+  ASSERT_TRUE(table_only.ok);
+  const Eigen::Isometry3d Dt = table_only.correction * E.inverse();
+  EXPECT_LT(std::abs(Dt.translation().z()), 0.003);
+  EXPECT_LT(std::abs((Dt.linear() * Eigen::Vector3d::UnitZ()).head<2>().norm()), 0.003);
+  EXPECT_LT(table_only.correction.translation().head<2>().norm(), 0.005);
+}
+
 TEST(Locate, StatusWithoutAPose) {
   ObjectSpec obj;
   obj.name = "cube";

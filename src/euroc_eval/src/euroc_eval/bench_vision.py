@@ -555,6 +555,7 @@ class Runner:
         # (judged by the map: the cell in front of it along the ray is free) -> must be occupied.
         cam = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
         missing = seen = 0
+        lost = []  # (point, state of its cell) of the missing ones
         for t_body, shapes in hidden:
             pts, nrm = sample_surface(shapes, res / 2)
             pts = pts @ t_body[:3, :3].T + t_body[:3, 3]
@@ -580,6 +581,21 @@ class Runner:
                     lo, hi = np.maximum(cell - 1, 0), np.minimum(cell + 2, grid.shape)
                     if not np.any(grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] == 1):
                         missing += 1
+                        lost.append((p, grid[tuple(cell)]))
+        if lost:
+            pts = np.array([p for p, _ in lost])
+            states = np.array([c for _, c in lost])
+            zs, zc = np.unique(np.floor(pts[:, 2] / res).astype(int), return_counts=True)
+            cells, counts = np.unique(np.round(pts, 1), axis=0, return_counts=True)
+            top = np.argsort(-counts)[:8]
+            print(
+                f"[bench vision] {scene} hidden missing: free {int(np.sum(states == 0))}, "
+                f"unknown {int(np.sum(states == 2))}; by z cell: "
+                + ", ".join(f"{z}:{c}" for z, c in zip(zs, zc, strict=True))
+                + "; near (0.1 m bins): "
+                + "; ".join(f"{cells[i].tolist()}x{counts[i]}" for i in top),
+                flush=True,
+            )
         stats = {
             "scene": scene,
             "occupied": int(len(centres)),
@@ -631,6 +647,12 @@ def main(argv=None) -> int:
         help="camera: the TCP camera above the true object; tcp: the state machine's view",
     )
     parser.add_argument("--dump", default="", help="save each located cloud + truth here")
+    parser.add_argument(
+        "--no-calibration-errors",
+        dest="calibration_errors",
+        action="store_false",
+        help="the simulator without its hidden calibration errors (diagnosis)",
+    )
     args = parser.parse_args(argv)
     if args.open3d:
         try:
@@ -651,6 +673,7 @@ def main(argv=None) -> int:
             "sim.launch",
             real_time_factor=0,
             evaluation="true",
+            calibration_errors="true" if args.calibration_errors else "false",
             seed=args.seed,
             log_dir=Path(tmp) / "simlogs",
         )
@@ -677,14 +700,18 @@ def main(argv=None) -> int:
                 continue
             rows += r
             maps += m
-        # The node's own account of its captures (framework.launch's log).
-        log = Path(tmp) / "framework.log"
-        text = log.read_text(encoding="utf-8", errors="replace") if log.exists() else ""
+        # The node's own account of its captures (rosout's log: the nodes' stdout is
+        # buffered and may be cut off at the end).
+        logs = sorted(Path(tmp).glob("ros_home/log/**/rosout*.log*"))
+        text = "".join(p.read_text(encoding="utf-8", errors="replace") for p in logs)
+        text = "\n".join(ln for ln in text.splitlines() if "euroc_vision" in ln)
         moved = [ln for ln in text.splitlines() if "the camera moved" in ln]
         captures = sum(1 for ln in text.splitlines() if ": capture " in ln and " points, " in ln)
         failed_still = sum(1 for ln in text.splitlines() if "kept moving" in ln)
         for ln in moved:
             print(f"[bench vision] {ln.strip()}", flush=True)
+        if args.dump:
+            (Path(args.dump) / "vision.log").write_text(text, encoding="utf-8")
     wall = time.monotonic() - started
     head = [
         "view",

@@ -51,6 +51,38 @@ TablePlane fitTablePlane(const CloudRGB& in, double sx, double sy, double band, 
 void splitTable(const CloudRGB& in, const TablePlane& plane, double height, double sx, double sy,
                 CloudRGB* above, CloudRGB* table);
 
+// Signed distance of p to the primitive's surface (negative inside).
+double primitiveDistance(const Primitive& prim, const Eigen::Vector3d& p);
+
+// A rigid correction of a view's world frame (what the camera's believed pose is off by)
+// from what the view sees of bodies it knows: the table top (z = 0) and the robot's
+// primitives at tf. Robust Gauss-Newton with damping towards `prior` (so that what the
+// view does not constrain, e.g. x, y and yaw when it sees no robot, stays as before).
+struct ViewCorrectionParams {
+  double robot_band = 0.08;    // m: points this near the believed robot are robot points
+  double table_band = 0.03;    // m: points with |z| below this (inside the table) are table
+  double table_inset = 0.05;   // m: table points only this far inside its edges
+  double trim = 0.02;          // m: residuals beyond are outliers (after the first steps)
+  int max_points = 3000;       // of each kind
+  int min_robot_points = 300;  // fewer: the robot does not constrain the correction
+  int iterations = 15;
+  double max_translation = 0.12;  // m: a correction moving the workspace more is refused
+  double max_rotation = 0.1;      // rad
+  double min_improvement = 0.8;   // robot rms after / before must be below this
+  double max_robot_rms = 0.007;   // m: and the robot's rms after below this
+};
+struct ViewCorrection {
+  Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();  // world <- believed world
+  bool ok = false;
+  int robot_points = 0, table_points = 0;
+  double robot_rms_before = 0.0, robot_rms_after = 0.0;  // of the inliers, m
+  double table_rms_before = 0.0, table_rms_after = 0.0;
+  std::string why;
+};
+ViewCorrection fitViewCorrection(const CloudRGB& cloud, const std::vector<Primitive>& robot,
+                                 double table_sx, double table_sy, const Eigen::Isometry3d& prior,
+                                 const ViewCorrectionParams& params);
+
 // HSV with h in degrees [0, 360), s and v in [0, 1].
 struct Hsv {
   double h, s, v;

@@ -36,6 +36,7 @@ struct LocateParams {
   double ambiguity_margin = 0.05;    // a second candidate within this score: AMBIGUOUS
   double ambiguity_distance = 0.03;  // ... and at least this far from the best
   int yaw_seeds = 8;                 // upright seeds over a quarter... full turn
+  bool box_yaw_seeds = true;         // yaw of the footprint's smallest rectangle, 4 turns
   bool axis_seeds = true;            // elongated shapes: long axis on the cluster's
   // A seed whose coarse fit reaches both (inlier ratio, fitness) skips the RANSAC stage.
   double seed_accept_inliers = 0.85;

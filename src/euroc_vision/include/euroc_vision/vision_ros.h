@@ -42,6 +42,10 @@ struct SensorConfig {
   // stale_tolerance all around within stale_margin) is dropped before the merge.
   double stale_tolerance = 0.03;
   double stale_margin = 0.02;
+  // Correct each view's world frame by the table and the robot it sees (fitViewCorrection).
+  bool correct_view = false;
+  bool correct_with_robot = false;
+  ViewCorrectionParams correction;
   LocateParams locate;
 };
 
@@ -122,6 +126,8 @@ class VisionNode {
   std::vector<LinkPrimitive> robot_links_;
   std::unique_ptr<OccupancyMap> map_;
   std::map<std::string, SensorCloud> clouds_;
+  // Per sensor: the latest accepted view correction (world <- believed world).
+  std::map<std::string, Eigen::Isometry3d> corrections_;
   std::string last_sensor_;
   std::mutex capture_mutex_;  // one capture at a time
 };
