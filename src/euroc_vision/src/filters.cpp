@@ -4,6 +4,7 @@
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -152,10 +153,15 @@ ViewCorrection fitViewCorrection(const CloudRGB& cloud, const std::vector<Primit
     const double wt = nt ? 1.0 / nt : 0.0, wr = nr ? 1.0 / nr : 0.0;
     for (const auto& q : tr) add(q.first, q.second, Eigen::Vector3d::UnitZ(), wt);
     for (size_t i = 0; i < rr.size(); ++i) add(rr[i].first, rr[i].second, rg[i], wr);
-    // Damping: directions the data do not constrain stay at the prior.
-    const double lambda = 1e-6 + 1e-4 * H.trace() / 6;
-    const Eigen::Matrix<double, 6, 1> x =
-        (H + lambda * Eigen::Matrix<double, 6, 6>::Identity()).ldlt().solve(-b);
+    // Only the directions the data pin down move (eigenvalues of H within 1e-3 of the
+    // largest; rotations in metres at 1 m): the rest stay at the prior -- e.g. the yaw
+    // about a vertical arm link, or x, y and yaw with the table alone.
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(H);
+    const Eigen::Matrix<double, 6, 1> ev = es.eigenvalues();
+    Eigen::Matrix<double, 6, 1> x = Eigen::Matrix<double, 6, 1>::Zero();
+    for (int k = 0; k < 6; ++k)
+      if (ev(k) > 1e-3 * ev(5) && ev(k) > 1e-12)
+        x -= es.eigenvectors().col(k) * (es.eigenvectors().col(k).dot(b) / ev(k));
     if (!x.allFinite()) break;
     Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
     const double angle = x.head<3>().norm();

@@ -136,10 +136,9 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     s.self_filter_margin = param(sn, "self_filter_margin", tcp ? 0.02 : 0.05);
     s.stale_tolerance = param(sn, "stale_tolerance", tcp ? 0.015 : 0.03);
     s.stale_margin = param(sn, "stale_margin", tcp ? 0.006 : 0.02);
-    // Experimental, off (README): the table would fix each view's height, roll and pitch,
-    // the robot x, y and yaw too.
-    s.correct_view = param(sn, "correct_view", false);
-    s.correct_with_robot = param(sn, "correct_with_robot", false);
+    // The scene views are corrected by the table and the robot they see (README).
+    s.correct_view = param(sn, "correct_view", !tcp);
+    s.correct_with_robot = param(sn, "correct_with_robot", !tcp);
     s.correction.robot_band = param(sn, "correction_robot_band", s.correction.robot_band);
     s.correction.max_translation =
         param(sn, "correction_max_translation", s.correction.max_translation);
@@ -553,6 +552,12 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     if (vc.ok) {
       std::lock_guard<std::mutex> lock(mutex_);
       corrections_[req.sensor] = C;
+      // The earlier views of this sensor's object cloud were put into the world with the
+      // prior: moved by the change, they stay consistent with this one.
+      SensorCloud& sc = clouds_[req.sensor];
+      if (!req.clear_previous && !sc.cloud->empty())
+        pcl::transformPointCloud(*sc.cloud, *sc.cloud,
+                                 (C * prior.inverse()).matrix().cast<float>());
     }
     pcl::transformPointCloud(*cloud, *cloud, C.matrix().cast<float>());
     T_world_depth = C * T_world_depth;

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -648,6 +649,12 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--dump", default="", help="save each located cloud + truth here")
     parser.add_argument(
+        "--vision-param",
+        action="append",
+        default=[],
+        help="NAME=VALUE: a private parameter of euroc_vision (e.g. scene/correct_view=false)",
+    )
+    parser.add_argument(
         "--no-calibration-errors",
         dest="calibration_errors",
         action="store_false",
@@ -677,6 +684,11 @@ def main(argv=None) -> int:
             seed=args.seed,
             log_dir=Path(tmp) / "simlogs",
         )
+        for kv in args.vision_param:  # before the node starts (it reads them once)
+            name, _, value = kv.partition("=")
+            subprocess.run(
+                ["rosparam", "set", f"/euroc_vision/{name}", value], env=session.env, check=True
+            )
         session.launch("framework.launch", seed=args.seed)  # includes vision.launch
         runner = Runner(args)
         for scene in scenes:

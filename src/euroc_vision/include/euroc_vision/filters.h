@@ -66,10 +66,10 @@ struct ViewCorrectionParams {
   int max_points = 3000;       // of each kind
   int min_robot_points = 300;  // fewer: the robot does not constrain the correction
   int iterations = 15;
-  double max_translation = 0.12;  // m: a correction moving the workspace more is refused
-  double max_rotation = 0.1;      // rad
-  double min_improvement = 0.8;   // robot rms after / before must be below this
-  double max_robot_rms = 0.007;   // m: and the robot's rms after below this
+  double max_translation = 0.2;  // m: a correction moving the workspace more is refused
+  double max_rotation = 0.1;     // rad
+  double min_improvement = 0.8;  // robot rms after / before must be below this
+  double max_robot_rms = 0.007;  // m: and the robot's rms after below this
 };
 struct ViewCorrection {
   Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();  // world <- believed world
