@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import statistics
 import subprocess
 import sys
@@ -718,7 +719,7 @@ def main(argv=None) -> int:
         text = "".join(p.read_text(encoding="utf-8", errors="replace") for p in logs)
         text = "\n".join(ln for ln in text.splitlines() if "euroc_vision" in ln)
         moved = [ln for ln in text.splitlines() if "the camera moved" in ln]
-        captures = sum(1 for ln in text.splitlines() if ": capture " in ln and " points, " in ln)
+        captures = len(re.findall(r"capture (?:scene|tcp): \d+ points,", text))
         failed_still = sum(1 for ln in text.splitlines() if "kept moving" in ln)
         for ln in moved:
             print(f"[bench vision] {ln.strip()}", flush=True)
