@@ -2,6 +2,7 @@
 
 #include <euroc_msgs/Octomap.h>
 #include <euroc_msgs/VoxelGrid.h>
+#include <pcl/common/transforms.h>
 #include <pcl_conversions/pcl_conversions.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_eigen/tf2_eigen.h>
@@ -104,6 +105,8 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   held_margin_ = param(pnh_, "held_object_margin", 0.02);
   robot_clear_margin_ = param(pnh_, "robot_clear_margin", 0.06);
   free_ray_stride_ = param(pnh_, "free_ray_stride", 4);
+  still_translation_ = param(pnh_, "still_translation", 0.001);
+  still_rotation_ = param(pnh_, "still_rotation", 0.002);
   hue_tolerance_ = param(pnh_, "hue_tolerance", 25.0);
   min_saturation_ = param(pnh_, "min_saturation", 0.45);
   min_value_ = param(pnh_, "min_value", 0.15);
@@ -133,6 +136,13 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     s.self_filter_margin = param(sn, "self_filter_margin", tcp ? 0.02 : 0.05);
     s.stale_tolerance = param(sn, "stale_tolerance", tcp ? 0.015 : 0.03);
     s.stale_margin = param(sn, "stale_margin", tcp ? 0.006 : 0.02);
+    // The scene views are corrected by the table and the robot they see (README).
+    s.correct_view = param(sn, "correct_view", !tcp);
+    s.correct_with_robot = param(sn, "correct_with_robot", !tcp);
+    s.correction.robot_band = param(sn, "correction_robot_band", s.correction.robot_band);
+    s.correction.max_translation =
+        param(sn, "correction_max_translation", s.correction.max_translation);
+    s.correction.max_rotation = param(sn, "correction_max_rotation", s.correction.max_rotation);
     LocateParams& l = s.locate;
     const LocateParams d = defaultLocateParams(tcp);
     l = d;
@@ -152,6 +162,11 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     l.yaw_seeds = param(sn, "yaw_seeds", d.yaw_seeds);
     l.feature_spacing = param(sn, "feature_spacing", d.feature_spacing);
     l.model_spacing = param(sn, "model_spacing", d.model_spacing);
+    l.axis_seeds = param(sn, "axis_seeds", d.axis_seeds);
+    l.seed_keep = param(sn, "seed_keep", d.seed_keep);
+    l.seed_accept_inliers = param(sn, "seed_accept_inliers", d.seed_accept_inliers);
+    l.seed_accept_fitness = param(sn, "seed_accept_fitness", d.seed_accept_fitness);
+    l.max_dense_points = param(sn, "max_dense_points", d.max_dense_points);
     l.seed = static_cast<unsigned>(seed);
     sensors_[name] = s;
   }
@@ -200,6 +215,7 @@ void VisionNode::onDescription(const std_msgs::String::ConstPtr& msg) {
                            std::ceil(map_z_max_ / r) * r);
   map_.reset(new OccupancyMap(mc));
   clouds_.clear();
+  corrections_.clear();
   ROS_INFO_NAMED(kLogger, "description: %zu objects, %zu colour classes; map reset",
                  desc.objects.size(), classes_.size());
 }
@@ -299,27 +315,34 @@ std::vector<Primitive> VisionNode::heldPrimitives(const ros::Time& stamp) {
 
 bool VisionNode::grab(const SensorConfig& sensor, int frames, double timeout,
                       std::vector<DepthImage>* depth, RgbImage* rgb, Intrinsics* k_depth,
-                      Intrinsics* k_rgb, ros::Time* stamp, std::string* why) {
+                      Intrinsics* k_rgb, ros::Time* stamp, GrabReport* report, std::string* why) {
   struct Inbox {
     std::mutex m;
-    std::vector<sensor_msgs::Image::ConstPtr> depth;
-    sensor_msgs::Image::ConstPtr rgb;
+    std::vector<sensor_msgs::Image::ConstPtr> depth, rgb;
     sensor_msgs::CameraInfo::ConstPtr depth_info, rgb_info;
+    int received = 0;  // depth frames
   };
   auto inbox = std::make_shared<Inbox>();
   const ros::Time start = ros::Time::now();
   const std::string d = camera_prefix_ + "/" + sensor.depth_camera;
   const std::string c = camera_prefix_ + "/" + sensor.rgb_camera;
   auto newer = [start](const std_msgs::Header& h) { return h.stamp > start; };
+  // Frames older than these many are of no use (a window slides over the stream).
+  const size_t keep = static_cast<size_t>(frames) + 2;
   ros::Subscriber sd = nh_.subscribe<sensor_msgs::Image>(
-      d, 2, [inbox, newer](const sensor_msgs::Image::ConstPtr& m) {
+      d, 2, [inbox, newer, keep](const sensor_msgs::Image::ConstPtr& m) {
         std::lock_guard<std::mutex> l(inbox->m);
-        if (newer(m->header)) inbox->depth.push_back(m);
+        if (!newer(m->header)) return;
+        ++inbox->received;
+        inbox->depth.push_back(m);
+        if (inbox->depth.size() > 4 * keep) inbox->depth.erase(inbox->depth.begin());
       });
   ros::Subscriber sc = nh_.subscribe<sensor_msgs::Image>(
-      c, 2, [inbox, newer](const sensor_msgs::Image::ConstPtr& m) {
+      c, 2, [inbox, newer, keep](const sensor_msgs::Image::ConstPtr& m) {
         std::lock_guard<std::mutex> l(inbox->m);
-        if (newer(m->header)) inbox->rgb = m;
+        if (!newer(m->header)) return;
+        inbox->rgb.push_back(m);
+        if (inbox->rgb.size() > 4 * keep) inbox->rgb.erase(inbox->rgb.begin());
       });
   ros::Subscriber sdi = nh_.subscribe<sensor_msgs::CameraInfo>(
       d + "/camera_info", 1, [inbox](const sensor_msgs::CameraInfo::ConstPtr& m) {
@@ -331,13 +354,84 @@ bool VisionNode::grab(const SensorConfig& sensor, int frames, double timeout,
         std::lock_guard<std::mutex> l(inbox->m);
         inbox->rgb_info = m;
       });
+  const std::string optical = sensor.depth_camera + "_optical";
+  const bool check_still = still_translation_ > 0.0 && still_rotation_ > 0.0;
+  // The depth camera's pose at a stamp; false while tf has not reached it yet.
+  auto poseAt = [this, &optical](const ros::Time& t, Eigen::Isometry3d* T) {
+    try {
+      if (!tf_buffer_.canTransform(world_frame_, optical, t)) return false;
+      *T = tf2::transformToEigen(tf_buffer_.lookupTransform(world_frame_, optical, t));
+      return true;
+    } catch (const tf2::TransformException&) {
+      return false;
+    }
+  };
+  std::vector<sensor_msgs::Image::ConstPtr> window;
+  sensor_msgs::Image::ConstPtr colour;
+  double moved = 0.0, turned = 0.0;  // the last rejected window's motion
+  bool unchecked = false;            // enough frames, but tf never reached their stamps
+  bool rejected = false;             // some window was seen moving
+  int before = 0;                    // depth frames received before the chosen window
   const auto wall_start = std::chrono::steady_clock::now();
   bool done = false;
   while (ros::ok()) {
+    std::vector<sensor_msgs::Image::ConstPtr> dq, cq;
+    bool infos = false;
+    int received = 0;
     {
       std::lock_guard<std::mutex> l(inbox->m);
-      done = static_cast<int>(inbox->depth.size()) >= frames && inbox->rgb && inbox->depth_info &&
-             inbox->rgb_info;
+      dq = inbox->depth;
+      cq = inbox->rgb;
+      infos = inbox->depth_info && inbox->rgb_info;
+      received = inbox->received;
+    }
+    // The newest window of `frames` consecutive depth frames whose stamps tf has reached.
+    for (int end = static_cast<int>(dq.size()); infos && !cq.empty() && end >= frames && !done;
+         --end) {
+      std::vector<sensor_msgs::Image::ConstPtr> w(dq.begin() + (end - frames), dq.begin() + end);
+      const ros::Time first = w.front()->header.stamp, last = w.back()->header.stamp;
+      // The colour frame nearest to the window's last depth frame, not before the window.
+      sensor_msgs::Image::ConstPtr col;
+      for (const auto& m : cq)
+        if (m->header.stamp >= first && (!col || std::abs((m->header.stamp - last).toSec()) <
+                                                     std::abs((col->header.stamp - last).toSec())))
+          col = m;
+      if (!col) continue;
+      window = w;
+      colour = col;
+      before = received - static_cast<int>(dq.size()) + (end - frames);
+      if (!check_still) {
+        done = true;
+        break;
+      }
+      // Still: the depth camera's pose at every frame of the window and at the colour frame
+      // within the tolerances of its pose at the last frame (tf interpolates; no
+      // extrapolation past what it has received).
+      Eigen::Isometry3d T_last;
+      bool known = poseAt(last, &T_last);
+      double dmax = 0.0, amax = 0.0;
+      std::vector<ros::Time> stamps;
+      for (const auto& m : w) stamps.push_back(m->header.stamp);
+      stamps.push_back(col->header.stamp);
+      for (const ros::Time& t : stamps) {
+        Eigen::Isometry3d T;
+        if (!known || !poseAt(t, &T)) {
+          known = false;
+          break;
+        }
+        dmax = std::max(dmax, (T.translation() - T_last.translation()).norm());
+        amax = std::max(amax, Eigen::AngleAxisd(T_last.linear().transpose() * T.linear()).angle());
+      }
+      unchecked = !known;
+      if (!known) continue;  // tf not there yet: an older window
+      if (dmax <= still_translation_ && amax <= still_rotation_) {
+        done = true;
+      } else {
+        rejected = true;
+        moved = dmax;
+        turned = amax;
+      }
+      break;  // the newest checkable window decides; wait for newer frames
     }
     if (done) break;
     const double wall =
@@ -350,25 +444,41 @@ bool VisionNode::grab(const SensorConfig& sensor, int frames, double timeout,
   sdi.shutdown();
   sci.shutdown();
   std::lock_guard<std::mutex> l(inbox->m);
+  report->dropped_frames = done && rejected ? std::max(0, before) : 0;
+  report->moved = moved;
+  report->turned = turned;
+  if (!done && unchecked && static_cast<int>(window.size()) == frames && colour) {
+    // Frames enough, but tf never covered their stamps: take them as before (tf at the
+    // nearest time it has), and say so.
+    ROS_WARN_NAMED(kLogger, "capture %s: tf does not reach the frames' stamps; motion unchecked",
+                   sensor.depth_camera.c_str());
+    done = true;
+  }
   if (!done) {
     std::ostringstream os;
-    os << "no frames from " << sensor.depth_camera << "/" << sensor.rgb_camera << " in time ("
-       << inbox->depth.size() << "/" << frames << " depth, " << (inbox->rgb ? 1 : 0) << " colour, "
-       << (inbox->depth_info ? 1 : 0) << (inbox->rgb_info ? 1 : 0) << " camera_info)";
+    if (rejected) {
+      os << sensor.depth_camera << " kept moving during the capture (" << moved * 1000.0 << " mm, "
+         << turned * 180.0 / M_PI << " deg over the last " << frames << " frames; tolerance "
+         << still_translation_ * 1000.0 << " mm, " << still_rotation_ * 180.0 / M_PI << " deg)";
+    } else {
+      os << "no frames from " << sensor.depth_camera << "/" << sensor.rgb_camera << " in time ("
+         << inbox->depth.size() << "/" << frames << " depth, " << inbox->rgb.size() << " colour, "
+         << (inbox->depth_info ? 1 : 0) << (inbox->rgb_info ? 1 : 0) << " camera_info)";
+    }
     *why = os.str();
     return false;
   }
   depth->clear();
-  for (int i = 0; i < frames; ++i) {
+  for (const auto& m : window) {
     DepthImage img;
-    if (!toDepth(*inbox->depth[i], &img, why)) return false;
+    if (!toDepth(*m, &img, why)) return false;
     depth->push_back(img);
   }
-  if (!toRgb(*inbox->rgb, rgb, why)) return false;
+  if (!toRgb(*colour, rgb, why)) return false;
   *k_depth = toIntrinsics(*inbox->depth_info);
   *k_rgb = toIntrinsics(*inbox->rgb_info);
   if (!k_depth->valid() || !k_rgb->valid()) return (*why = "invalid camera_info", false);
-  *stamp = inbox->depth[frames - 1]->header.stamp;
+  *stamp = window.back()->header.stamp;
   return true;
 }
 
@@ -393,10 +503,18 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   Intrinsics kd, kr;
   ros::Time stamp;
   std::string why;
-  if (!grab(sensor, frames, timeout, &depth, &rgb, &kd, &kr, &stamp, &why)) {
+  GrabReport grabbed;
+  if (!grab(sensor, frames, timeout, &depth, &rgb, &kd, &kr, &stamp, &grabbed, &why)) {
     res.error_message = why;
+    ROS_WARN_NAMED(kLogger, "capture %s failed: %s", req.sensor.c_str(), why.c_str());
     return true;
   }
+  if (grabbed.dropped_frames > 0)
+    ROS_WARN_NAMED(kLogger,
+                   "capture %s: the camera moved (%.1f mm, %.2f deg within %d frames): dropped "
+                   "%d frames until it was still",
+                   req.sensor.c_str(), grabbed.moved * 1000.0, grabbed.turned * 180.0 / M_PI,
+                   frames, grabbed.dropped_frames);
   Eigen::Isometry3d T_world_depth, T_rgb_depth;
   if (!lookup(world_frame_, sensor.depth_camera + "_optical", stamp, &T_world_depth, &why) ||
       !lookup(sensor.rgb_camera + "_optical", sensor.depth_camera + "_optical", stamp, &T_rgb_depth,
@@ -412,18 +530,52 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   CloudRGB::Ptr cloud =
       depthToCloud(avg, kd, T_world_depth, &rgb, &kr, T_rgb_depth, sensor.min_range,
                    sensor.max_range, sensor.occlusion_tolerance);
-  // Robot and held object: their rays clear space, they are not obstacles.
-  CloudRGB on_robot;  // their rays clear space up to the robot
-  CloudRGB::Ptr free_robot = removeInside(*cloud, robot, sensor.self_filter_margin, &on_robot);
-  CloudRGB::Ptr scene = removeInside(*free_robot, held, held_margin_);
   double sx, sy;
   std::map<std::string, ColorClass> classes;
+  Eigen::Isometry3d prior = Eigen::Isometry3d::Identity();
   {
     std::lock_guard<std::mutex> lock(mutex_);
     sx = description_.table_size_x;
     sy = description_.table_size_y;
     classes = classes_;
+    auto ci = corrections_.find(req.sensor);
+    if (ci != corrections_.end()) prior = ci->second;
   }
+  std::string corrected = "off";
+  if (sensor.correct_view) {
+    // The camera's believed pose is off by the calibration errors: the table and the robot
+    // in this view tell by how much (kept for the next view where they do not).
+    const ViewCorrection vc =
+        fitViewCorrection(*cloud, sensor.correct_with_robot ? robot : std::vector<Primitive>{}, sx,
+                          sy, prior, sensor.correction);
+    const Eigen::Isometry3d C = vc.ok ? vc.correction : prior;
+    if (vc.ok) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      corrections_[req.sensor] = C;
+      // The earlier views of this sensor's object cloud were put into the world with the
+      // prior: moved by the change, they stay consistent with this one.
+      SensorCloud& sc = clouds_[req.sensor];
+      if (!req.clear_previous && !sc.cloud->empty())
+        pcl::transformPointCloud(*sc.cloud, *sc.cloud,
+                                 (C * prior.inverse()).matrix().cast<float>());
+    }
+    pcl::transformPointCloud(*cloud, *cloud, C.matrix().cast<float>());
+    T_world_depth = C * T_world_depth;
+    std::ostringstream os;
+    os.precision(3);
+    os << (vc.ok ? "" : "kept (") << (vc.ok ? "" : vc.why) << (vc.ok ? "" : ") ")
+       << C.translation().norm() * 1000.0 << " mm, "
+       << Eigen::AngleAxisd(C.linear()).angle() * 180.0 / M_PI << " deg; robot " << vc.robot_points
+       << " pts rms " << vc.robot_rms_before * 1000.0 << " -> " << vc.robot_rms_after * 1000.0
+       << " mm, table rms " << vc.table_rms_before * 1000.0 << " -> " << vc.table_rms_after * 1000.0
+       << " mm" << (vc.ok && !vc.why.empty() ? " (" : "") << (vc.ok ? vc.why : "")
+       << (vc.ok && !vc.why.empty() ? ")" : "");
+    corrected = os.str();
+  }
+  // Robot and held object: their rays clear space, they are not obstacles.
+  CloudRGB on_robot;  // their rays clear space up to the robot
+  CloudRGB::Ptr free_robot = removeInside(*cloud, robot, sensor.self_filter_margin, &on_robot);
+  CloudRGB::Ptr scene = removeInside(*free_robot, held, held_margin_);
   const TablePlane plane = fitTablePlane(*scene, sx, sy, 0.05, sensor.table_height / 2, 200, 0.06);
   CloudRGB above, table;
   splitTable(*scene, plane, sensor.table_height, sx + 0.04, sy + 0.04, &above, &table);
@@ -509,10 +661,11 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     res.color_counts.push_back(kv.first + ":" + std::to_string(kv.second));
   res.success = true;
   ROS_INFO_NAMED(kLogger,
-                 "capture %s: %zu points, %zu coloured, table %s (%zu), %zu robot prims, %zu "
-                 "stale object points dropped",
+                 "capture %s: %zu points, %zu coloured, table %s (%zu), %zu robot prims (%zu "
+                 "points), %zu stale object points dropped; view correction %s",
                  req.sensor.c_str(), cloud->size(), view->size(),
-                 plane.fitted ? "fitted" : "nominal", table.size(), robot.size(), stale);
+                 plane.fitted ? "fitted" : "nominal", table.size(), robot.size(), on_robot.size(),
+                 stale, corrected.c_str());
   return true;
 }
 
@@ -643,6 +796,7 @@ bool VisionNode::onReset(std_srvs::Trigger::Request&, std_srvs::Trigger::Respons
     std::lock_guard<std::mutex> lock(mutex_);
     map_.reset(new OccupancyMap(map_->config()));
     clouds_.clear();
+    corrections_.clear();
     last_sensor_.clear();
   }
   publishMap(ros::Time::now());

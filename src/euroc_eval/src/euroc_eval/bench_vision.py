@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -327,7 +329,7 @@ class Runner:
         # 2. close range, above each object
         seed = list(SEED7)
         for name, obj in truth["objects"].items():
-            q = self._reach(desc, obj, public["objects"][name]["shape"], seed, scan.get(name))
+            q = self._reach(desc, name, obj, public["objects"][name]["shape"], seed, scan.get(name))
             if q is None:
                 rows.append(
                     {
@@ -375,18 +377,26 @@ class Runner:
         self.client.stop()
         return rows, maps
 
-    def _reach(self, desc, obj, shapes, seed, t_scan=None):
+    def _reach(self, desc, name, obj, shapes, seed, t_scan=None):
         """Moves the arm (and the axes if enabled) so that the TCP depth camera looks down at
         the object from TCP_DISTANCE; returns the arm configuration or None. With
-        --close-view tcp: the state machine's close-range view instead (the TCP
-        SM_TCP_HEIGHT above the scan's estimate of the object's origin, or the truth's when
-        the scan found nothing)."""
+        --close-view tcp: the state machine's close-range view instead
+        (euroc_state_machine.views.close_range_view: the TCP cameras centred over the scan's
+        estimate of the object's origin, or the truth's when the scan found nothing, the TCP
+        SM_TCP_HEIGHT above it, higher by the object's size beyond 0.2 m)."""
         t_obj = pose6_to_matrix(obj["pose"])
         # Camera offset in the world for a TCP pointing down (TCP x = world x, y = -y, z = -z).
         r_down = np.diag([1.0, -1.0, -1.0])
         if self.args.close_view == "tcp":
+            from euroc_state_machine import views
+
             at = (t_scan if t_scan is not None else t_obj)[:3, 3]
-            tcp_pos = at + np.array([0.0, 0.0, SM_TCP_HEIGHT])
+            lo, hi = desc.objects[name].extents
+            size = float(np.max(np.asarray(hi) - np.asarray(lo)))
+            view = views.close_range_view(
+                at, size=size, camera_offset=views.tcp_camera_offset(desc)
+            )
+            tcp_pos = view.tcp_pose()[:3, 3]
         else:
             extent = max(float(np.ptp(sample_surface(shapes, 0.01)[0], axis=0).max()), 0.05)
             dist = TCP_DISTANCE + max(0.0, extent - 0.1) * 0.6
@@ -436,6 +446,9 @@ class Runner:
         out = Path(self.args.dump)
         out.mkdir(parents=True, exist_ok=True)
         pts = []
+        deadline = time.monotonic() + 5.0
+        while self.cloud_msg is None and time.monotonic() < deadline:
+            time.sleep(0.05)
         if self.cloud_msg is not None:
             pts = list(point_cloud2.read_points(self.cloud_msg, ("x", "y", "z", "rgb")))
         stem = f"{scene}__{mode}__{name}"
@@ -544,6 +557,7 @@ class Runner:
         # (judged by the map: the cell in front of it along the ray is free) -> must be occupied.
         cam = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
         missing = seen = 0
+        lost = []  # (point, state of its cell) of the missing ones
         for t_body, shapes in hidden:
             pts, nrm = sample_surface(shapes, res / 2)
             pts = pts @ t_body[:3, :3].T + t_body[:3, 3]
@@ -569,6 +583,21 @@ class Runner:
                     lo, hi = np.maximum(cell - 1, 0), np.minimum(cell + 2, grid.shape)
                     if not np.any(grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] == 1):
                         missing += 1
+                        lost.append((p, grid[tuple(cell)]))
+        if lost:
+            pts = np.array([p for p, _ in lost])
+            states = np.array([c for _, c in lost])
+            zs, zc = np.unique(np.floor(pts[:, 2] / res).astype(int), return_counts=True)
+            cells, counts = np.unique(np.round(pts, 1), axis=0, return_counts=True)
+            top = np.argsort(-counts)[:8]
+            print(
+                f"[bench vision] {scene} hidden missing: free {int(np.sum(states == 0))}, "
+                f"unknown {int(np.sum(states == 2))}; by z cell: "
+                + ", ".join(f"{z}:{c}" for z, c in zip(zs, zc, strict=True))
+                + "; near (0.1 m bins): "
+                + "; ".join(f"{cells[i].tolist()}x{counts[i]}" for i in top),
+                flush=True,
+            )
         stats = {
             "scene": scene,
             "occupied": int(len(centres)),
@@ -620,6 +649,18 @@ def main(argv=None) -> int:
         help="camera: the TCP camera above the true object; tcp: the state machine's view",
     )
     parser.add_argument("--dump", default="", help="save each located cloud + truth here")
+    parser.add_argument(
+        "--vision-param",
+        action="append",
+        default=[],
+        help="NAME=VALUE: a private parameter of euroc_vision (e.g. scene/correct_view=false)",
+    )
+    parser.add_argument(
+        "--no-calibration-errors",
+        dest="calibration_errors",
+        action="store_false",
+        help="the simulator without its hidden calibration errors (diagnosis)",
+    )
     args = parser.parse_args(argv)
     if args.open3d:
         try:
@@ -640,9 +681,15 @@ def main(argv=None) -> int:
             "sim.launch",
             real_time_factor=0,
             evaluation="true",
+            calibration_errors="true" if args.calibration_errors else "false",
             seed=args.seed,
             log_dir=Path(tmp) / "simlogs",
         )
+        for kv in args.vision_param:  # before the node starts (it reads them once)
+            name, _, value = kv.partition("=")
+            subprocess.run(
+                ["rosparam", "set", f"/euroc_vision/{name}", value], env=session.env, check=True
+            )
         session.launch("framework.launch", seed=args.seed)  # includes vision.launch
         runner = Runner(args)
         for scene in scenes:
@@ -666,6 +713,18 @@ def main(argv=None) -> int:
                 continue
             rows += r
             maps += m
+        # The node's own account of its captures (rosout's log: the nodes' stdout is
+        # buffered and may be cut off at the end).
+        logs = sorted(Path(tmp).glob("ros_home/log/**/rosout*.log*"))
+        text = "".join(p.read_text(encoding="utf-8", errors="replace") for p in logs)
+        text = "\n".join(ln for ln in text.splitlines() if "euroc_vision" in ln)
+        moved = [ln for ln in text.splitlines() if "the camera moved" in ln]
+        captures = len(re.findall(r"capture (?:scene|tcp): \d+ points,", text))
+        failed_still = sum(1 for ln in text.splitlines() if "kept moving" in ln)
+        for ln in moved:
+            print(f"[bench vision] {ln.strip()}", flush=True)
+        if args.dump:
+            (Path(args.dump) / "vision.log").write_text(text, encoding="utf-8")
     wall = time.monotonic() - started
     head = [
         "view",
@@ -743,7 +802,8 @@ def main(argv=None) -> int:
     detail_head += ["rel. ang °", "time s", "o3d pos mm", "o3d ang °"]
     views = list(SCENE_VIEWS)
     close_view = (
-        f"the state machine's view: the TCP {SM_TCP_HEIGHT} m above the scan's estimate"
+        f"the state machine's view: the TCP cameras centred {SM_TCP_HEIGHT} m above the scan's"
+        " estimate, higher by the object's size beyond 0.2 m"
         if args.close_view == "tcp"
         else f"the depth camera ~{TCP_DISTANCE} m above the true object"
     )
@@ -753,7 +813,9 @@ def main(argv=None) -> int:
 then for each object a close-range view from the TCP cameras ({close_view})
 (6 averaged depth frames).
 Errors against /euroc_sim_eval/world_state; angles modulo the symmetries that the node reports.
-Time: wall seconds per locate call (the capture is not included).
+Time: wall seconds per locate call (the capture is not included), on the shared machine.
+Captures: {captures}; with frames dropped because the camera still moved: {len(moved)}; failed
+because it never stood still: {failed_still}.
 
 ### euroc_vision (FPFH + SampleConsensusPrerejective + ICP)
 {table(head, body_rows)}

@@ -42,6 +42,10 @@ struct SensorConfig {
   // stale_tolerance all around within stale_margin) is dropped before the merge.
   double stale_tolerance = 0.03;
   double stale_margin = 0.02;
+  // Correct each view's world frame by the table and the robot it sees (fitViewCorrection).
+  bool correct_view = false;
+  bool correct_with_robot = false;
+  ViewCorrectionParams correction;
   LocateParams locate;
 };
 
@@ -50,6 +54,12 @@ struct SensorCloud {
   CloudRGB::Ptr cloud{new CloudRGB};
   Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
   ros::Time stamp;
+};
+
+// What grab() had to discard: windows of frames during which the camera moved.
+struct GrabReport {
+  int dropped_frames = 0;            // depth frames received before the still window
+  double moved = 0.0, turned = 0.0;  // m, rad: the last discarded window's motion
 };
 
 // A link collision primitive in its link frame.
@@ -70,10 +80,13 @@ class VisionNode {
   bool onClearBox(euroc_msgs::ClearMapBox::Request& req, euroc_msgs::ClearMapBox::Response& res);
   bool onReset(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
 
-  // Waits for `frames` depth frames and one RGB frame newer than now; false + why on timeout.
+  // Waits for `frames` consecutive depth frames (and an RGB frame among them) newer than now
+  // during which the depth camera was still (tf at each frame's stamp within
+  // still_translation / still_rotation of the last one); frames taken while it moved are
+  // dropped (counted in `report`). False + why on timeout.
   bool grab(const SensorConfig& sensor, int frames, double timeout, std::vector<DepthImage>* depth,
             RgbImage* rgb, Intrinsics* k_depth, Intrinsics* k_rgb, ros::Time* stamp,
-            std::string* why);
+            GrabReport* report, std::string* why);
   void updateRobotModel();
   std::vector<Primitive> robotPrimitives(const ros::Time& stamp);
   std::vector<Primitive> heldPrimitives(const ros::Time& stamp);
@@ -96,6 +109,9 @@ class VisionNode {
   double held_margin_ = 0.02;
   double robot_clear_margin_ = 0.06;
   int free_ray_stride_ = 4;
+  // A capture uses frames during which the depth camera moved at most this much (m, rad)
+  // relative to its pose at the last frame; <= 0 disables the check.
+  double still_translation_ = 0.001, still_rotation_ = 0.002;
   double hue_tolerance_ = 25.0, min_saturation_ = 0.45, min_value_ = 0.15;
   double map_margin_ = 0.1, map_z_min_ = -0.05, map_z_max_ = 1.5, resolution_ = 0.01;
   std::map<std::string, SensorConfig> sensors_;
@@ -110,6 +126,8 @@ class VisionNode {
   std::vector<LinkPrimitive> robot_links_;
   std::unique_ptr<OccupancyMap> map_;
   std::map<std::string, SensorCloud> clouds_;
+  // Per sensor: the latest accepted view correction (world <- believed world).
+  std::map<std::string, Eigen::Isometry3d> corrections_;
   std::string last_sensor_;
   std::mutex capture_mutex_;  // one capture at a time
 };
