@@ -227,7 +227,7 @@ def publish(
     if readme:
         text = readme_md.read_text(encoding="utf-8") if readme_md.exists() else ""
         if "<!-- section:results -->" in text:
-            write_section("results", "Results", body, path=readme_md)
+            write_section("results", "End-to-end table", body, path=readme_md)
             written.append(readme_md)
         else:
             print(
