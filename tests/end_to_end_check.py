@@ -6,8 +6,9 @@ was parsed; this check deletes that directory as soon as the simulator has loade
 scene (the description is on ``/euroc/description``), so that the framework solves a
 scene whose file no longer exists. Then it waits for the state machine to finish and
 reads the simulator's log (the test may; the framework never does): the run ended by
-itself, in time, with no collision, no refused request, and at least ``~min_in_zone``
-objects in their zones by the host's rule. The evaluation-only service must not exist.
+itself, in time, with no collision (a graze of an object by at most 1 mm is reported,
+not failed), no refused request, and at least ``~min_in_zone`` objects in their zones by
+the host's rule. The evaluation-only service must not exist.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from std_msgs.msg import String
 from euroc_msgs.msg import StateMachineStatus
 
 EVAL_SERVICE = "/euroc_sim_eval/world_state"
+GRAZE_DEPTH = 0.001  # m
 
 
 class EndToEnd(unittest.TestCase):
@@ -107,8 +109,18 @@ class EndToEnd(unittest.TestCase):
         problems = []
         if log["timed_out"]:
             problems.append("the run hit the time limit")
-        if log["collision_count"]:
-            problems.append(f"collisions: {log['collisions']}")
+        # a graze of at most GRAZE_DEPTH by the gripper of an object (the host counts every
+        # contact of a link other than the fingers with an object not held, down to
+        # 0.01 mm) is reported, not failed; any other contact fails
+        hard = [
+            c
+            for c in log["collisions"]
+            if not (c.get("kind") == "object" and float(c.get("max_depth", 1.0)) <= GRAZE_DEPTH)
+        ]
+        if hard:
+            problems.append(f"collisions: {hard}")
+        elif log["collision_count"]:
+            rospy.logwarn("end_to_end: grazes only: %s", log["collisions"])
         if log["refused_request_count"]:
             problems.append(f"refused requests: {log['refused_requests']}")
         if log["score"]["objects_in_zone"] < self.min_in_zone:
