@@ -204,7 +204,7 @@ std::vector<Eigen::Isometry3d> axisSeeds(const CloudN& coarse, const CloudN& sce
   Eigen::Vector3d scene_mean;
   const Eigen::Vector3d am = principalAxis(mp, &me, nullptr);
   const Eigen::Vector3d as = principalAxis(sp, &se, &scene_mean);
-  if (me < 2.0 || se < 2.0) return out;  // neither is clearly elongated
+  if (me < 1.3 || se < 1.3) return out;  // not elongated enough to have an axis
   auto extent = [](const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& a, double* lo,
                    double* hi) {
     *lo = 1e9;

@@ -51,10 +51,15 @@ int main(int argc, char** argv) {
     float x, y, z;
     std::string token;
     if (!(is >> x >> y >> z >> token)) continue;
-    // strtof, not >>: a packed colour is often a denormal float, which >> rejects.
-    const float rgbf = std::strtof(token.c_str(), nullptr);
+    // An integer: the packed colour's bits (TYPE U); else a float (strtof, not >>: a packed
+    // colour is often a denormal float, which >> rejects).
     uint32_t rgb;
-    std::memcpy(&rgb, &rgbf, 4);
+    if (token.find_first_of(".eEnN") == std::string::npos) {
+      rgb = static_cast<uint32_t>(std::strtoul(token.c_str(), nullptr, 10));
+    } else {
+      const float rgbf = std::strtof(token.c_str(), nullptr);
+      std::memcpy(&rgb, &rgbf, 4);
+    }
     PointRGB p;
     p.x = x;
     p.y = y;

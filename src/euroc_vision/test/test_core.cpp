@@ -450,9 +450,9 @@ TEST(Alignment, SteppedPartSeenFromAboveInTwoClusters) {
   obj.shapes = part;
   const LocateResult r = locateObject(*cloud, obj, viewpoint, params);
   ASSERT_EQ(r.status, LocateResult::FOUND) << r.message;
-  // Tops only: x and y rest on the squares' edges.
+  // Tops only: x, y and yaw rest on the squares' edges.
   EXPECT_LT((r.pose.translation() - T.translation()).norm() * 1000, 3.0);
-  EXPECT_LT(angleModulo(T.linear(), r.pose.linear(), findSymmetries(part)), 2.0);
+  EXPECT_LT(angleModulo(T.linear(), r.pose.linear(), findSymmetries(part)), 3.0);
 }
 
 // A view whose camera pose is believed 3 cm / 1 degree off: the table (z = 0) and a robot

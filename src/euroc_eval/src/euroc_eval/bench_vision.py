@@ -445,19 +445,25 @@ class Runner:
 
         out = Path(self.args.dump)
         out.mkdir(parents=True, exist_ok=True)
-        pts = []
+        pts, bits = [], []
         deadline = time.monotonic() + 5.0
         while self.cloud_msg is None and time.monotonic() < deadline:
             time.sleep(0.05)
         if self.cloud_msg is not None:
             pts = list(point_cloud2.read_points(self.cloud_msg, ("x", "y", "z", "rgb")))
+            # The packed colour's bits (as a float they are often a NaN, whose payload
+            # does not survive the text): straight from the message's bytes.
+            msg = self.cloud_msg
+            off = next(f.offset for f in msg.fields if f.name == "rgb")
+            raw = np.frombuffer(bytes(msg.data), dtype=np.uint8).reshape(-1, msg.point_step)
+            bits = raw[:, off : off + 4].copy().view("<u4").ravel()[: len(pts)]
         stem = f"{scene}__{mode}__{name}"
         with open(out / f"{stem}.pcd", "w", encoding="utf-8") as f:
-            f.write("VERSION .7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n")
+            f.write("VERSION .7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n")
             f.write(f"WIDTH {len(pts)}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\n")
             f.write(f"POINTS {len(pts)}\nDATA ascii\n")
-            for x, y, z, rgb in pts:
-                f.write(f"{x:.6f} {y:.6f} {z:.6f} {rgb!r}\n")
+            for (x, y, z, _), packed in zip(pts, bits, strict=True):
+                f.write(f"{x:.6f} {y:.6f} {z:.6f} {int(packed)}\n")
         meta = {
             "scene": scene,
             "mode": mode,
