@@ -411,14 +411,19 @@ class Executor:
         return (Outcome.SUCCESS if r.ok else Outcome.FAILED), r.message, {}
 
 
+def extent_corners(extents) -> np.ndarray:
+    """The 8 corners (object frame) of an object's (lo, hi) extents."""
+    lo, hi = (np.asarray(v, dtype=float) for v in extents)
+    return np.array(
+        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    )
+
+
 def rest_on_table(description, obj: str, T: np.ndarray) -> tuple[np.ndarray, float]:
     """An estimate whose lowest point lies within ``TABLE_SNAP`` of the table top is an
     object lying on the table (as every object starts and is set down): its height is
     set so that it does. Returns the pose and the shift (0 when left alone)."""
-    lo, hi = (np.asarray(v, dtype=float) for v in description.objects[obj].extents)
-    corners = np.array(
-        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
-    )
+    corners = extent_corners(description.objects[obj].extents)
     lowest = float((corners @ T[:3, :3].T + T[:3, 3])[:, 2].min())
     gap = lowest - TABLE_TOP_Z
     if abs(gap) > TABLE_SNAP or abs(gap) < 1e-4:

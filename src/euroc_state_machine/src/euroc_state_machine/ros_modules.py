@@ -44,7 +44,7 @@ from euroc_msgs.srv import (
     ReleaseObject,
     VisionCapture,
 )
-from euroc_state_machine.executor import Grasp, Located, Result
+from euroc_state_machine.executor import Grasp, Located, Result, extent_corners
 
 IFACE = "/euroc_interface_node"
 SELECTOR = "/euroc_c2_task_selector"
@@ -190,10 +190,7 @@ class RosModules:
         T = self.poses.get(obj) if at is None else at
         if not obj or T is None:
             return Point(), Point()
-        lo, hi = self.d.objects[obj].extents
-        corners = np.array(
-            [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
-        )
+        corners = extent_corners(self.d.objects[obj].extents)
         world = corners @ T[:3, :3].T + T[:3, 3]
         a = world.min(axis=0) - TOUCH_MARGIN
         b = world.max(axis=0) + TOUCH_MARGIN
