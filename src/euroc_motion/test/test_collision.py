@@ -104,3 +104,35 @@ def test_batch_equals_single(task4):
     batch = c.check(Q)
     assert 0 < batch.sum() < 200
     assert list(batch) == [c.is_valid(q) for q in Q]
+
+
+def test_the_base_sees_what_lies_on_the_table_not_its_noise_nor_unknown_space(task4):
+    desc, _ = task4
+    kin = Kinematics(desc, 0.07)
+    c = CollisionChecker(kin, margin=0.01)
+    foot = kin.lwr_base(UP)[:3, 3]
+    beside = np.eye(4)
+    beside[:3, 3] = foot + [0.12, 0.0, 0.02]  # a fallen bar 4 cm high, 12 cm from the axis
+    lo, hi = foot - [0.5, 0.5, 0.2], foot + [0.5, 0.5, 1.6]
+    grid, origin, res = grid_from_boxes([(beside, [0.06, 0.2, 0.04])], lo, hi, 0.01)
+    c.set_map(DistanceField(grid, origin, res))
+    assert not c.is_valid(UP)
+    assert "lwr_base" in c.explain(UP)
+    # the same bar as a 1 cm layer on the table top (noise) does not block the base
+    flat = beside.copy()
+    flat[2, 3] = foot[2] + 0.005
+    grid, origin, res = grid_from_boxes([(flat, [0.06, 0.2, 0.01])], lo, hi, 0.01)
+    c.set_map(DistanceField(grid, origin, res))
+    assert c.is_valid(UP)
+    # unknown space around the foot (no camera sees it) does not block the base
+    X, Y, Z = np.meshgrid(
+        *[origin[k] + (np.arange(grid.shape[k]) + 0.5) * res - foot[k] for k in range(3)],
+        indexing="ij",
+    )
+    ring = (np.hypot(X, Y) > 0.09) & (np.hypot(X, Y) < 0.2) & (Z > 0.02) & (Z < 0.035)
+    grid[ring] = 2
+    c.set_map(DistanceField(grid, origin, res))
+    assert c.is_valid(UP)
+    grid[ring] = 1  # the same cells seen occupied do
+    c.set_map(DistanceField(grid, origin, res))
+    assert "lwr_base" in c.explain(UP)

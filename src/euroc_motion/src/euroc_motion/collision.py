@@ -13,9 +13,11 @@ free cells gives, at each cell centre, the distance to the nearest obstacle cell
 bound on the distance from p to any point of an obstacle cell.
 
 A configuration is valid when every sphere keeps ``margin`` from the map, the table top
-(a box of ``table.size`` below z = 0) and the mast (the arm's base, which stands on the
-table, is exempt from the map and the table), and non-adjacent robot links keep
-``self_margin`` from each other. A held object (shapes in the TCP frame) is part of the
+(a box of ``table.size`` below z = 0) and the mast, and non-adjacent robot links keep
+``self_margin`` from each other. The arm's base stands on the table (and slides on it with
+the linear axes): it is exempt from the table, and it sees only the map's occupied cells
+from ``BASE_MAP_FLOOR`` up (what lies on the table; not the table-top noise, nor the space
+unknown around its own foot, which no camera can see). A held object (shapes in the TCP frame) is part of the
 robot. The "allowed touch" box lets the gripper and the held object touch what lies
 inside it (the object to be gripped): their spheres (and the flange's) see the map with
 the box's cells freed, and those whose centres lie in the box are not checked against
@@ -47,6 +49,7 @@ GRIPPER_FRAMES = (
 HELD = "held_object"
 ALWAYS_COLLIDING = 0.9  # pairs in collision in this fraction of random samples are ignored
 TABLE_THICKNESS = 0.75
+BASE_MAP_FLOOR = 0.02  # m above the table top: the map cells below it do not block the base
 
 
 def box_spheres(size, origin=None, cell: float = BOX_CELL, coarse: bool = False):
@@ -142,6 +145,13 @@ class DistanceField:
         grid[a[0] : b[0], a[1] : b[1], a[2] : b[2]] = 0
         return DistanceField(grid, self.origin, self.resolution)
 
+    def occupied_above(self, z: float) -> DistanceField:
+        """The field of the same grid's occupied cells whose centres lie at or above z
+        (unknown cells and those below z free)."""
+        centres_z = self.origin[2] + (np.arange(self.shape[2]) + 0.5) * self.resolution
+        grid = np.where((self._grid == 1) & (centres_z >= z)[None, None, :], 1, 0)
+        return DistanceField(grid.astype(np.uint8), self.origin, self.resolution)
+
     def distance(self, points: np.ndarray) -> np.ndarray:
         """Lower bound (m) of the distance from each point (M,3) to an obstacle."""
         idx = np.floor((np.asarray(points) - self.origin) / self.resolution).astype(np.int64) + 1
@@ -170,6 +180,7 @@ class CollisionChecker:
         self.self_margin = float(self_margin)
         self.field: DistanceField | None = None
         self._touch_field: DistanceField | None = None
+        self._base_field: DistanceField | None = None
         self.allowed_box: tuple[np.ndarray, np.ndarray] | None = None
         self.checks = 0
         d = kinematics.description
@@ -223,6 +234,7 @@ class CollisionChecker:
         self.self_owner = np.concatenate([np.full(r.size, i) for i, r in enumerate(self_r)])
         self.n_spheres = self.radii.size
         self._on_table_exempt = self.owner == frames.index("lwr_base")
+        self._base_idx = np.flatnonzero(self._on_table_exempt)
         gripperish = {f for f in frames if f in GRIPPER_FRAMES or f in (HELD, "lwr_link_7")}
         self._touch_ok = np.isin(self.owner, [frames.index(f) for f in gripperish])
         if hasattr(self, "_pair_links"):
@@ -359,6 +371,7 @@ class CollisionChecker:
     def set_map(self, field: DistanceField | None) -> None:
         self.field = field
         self._touch_field = None
+        self._base_field = None if field is None else field.occupied_above(BASE_MAP_FLOOR)
         if field is not None and self.allowed_box is not None:
             # the box's column down to the grid's bottom: the map's cells below the table top
             # are the table, which the table model (exempt inside the box) already stands for
@@ -421,11 +434,7 @@ class CollisionChecker:
             exempt = inside & self._touch_ok[None, :]
         out = {}
         if self.field is not None:
-            dm = self.field.distance(P.reshape(-1, 3)).reshape(n, -1) - r
-            if self._touch_field is not None:
-                k = np.flatnonzero(self._touch_ok)
-                dm[:, k] = self._touch_field.distance(P[:, k].reshape(-1, 3)).reshape(n, -1) - r[k]
-            out["map"] = np.where(self._on_table_exempt[None, :], np.inf, dm).min(axis=1)
+            out["map"] = self._map_gaps(P).min(axis=1)
         else:
             out["map"] = np.full(n, np.inf)
         h = np.concatenate([self.table_half, [TABLE_THICKNESS / 2]])
@@ -447,6 +456,20 @@ class CollisionChecker:
         else:
             out["self"] = np.full(n, np.inf)
         return out
+
+    def _map_gaps(self, P) -> np.ndarray:
+        """(N,S) gap of each sphere to the map: the touch field for the gripper's spheres
+        when a box is allowed, the base's own field (see the module doc) for the base's."""
+        n = P.shape[0]
+        r = self.radii
+        dm = self.field.distance(P.reshape(-1, 3)).reshape(n, -1) - r
+        for k, f in (
+            (np.flatnonzero(self._touch_ok), self._touch_field),
+            (self._base_idx, self._base_field),
+        ):
+            if f is not None and k.size:
+                dm[:, k] = f.distance(P[:, k].reshape(-1, 3)).reshape(n, -1) - r[k]
+        return dm
 
     def check(self, Q, map_margin: float | None = None) -> np.ndarray:
         """Valid (N,) bool for configurations Q (N,9) or one q9 (``map_margin``: another
@@ -478,10 +501,7 @@ class CollisionChecker:
     def _worst(self, q9, kind: str) -> str:
         P = self._world_centres(np.asarray(q9, float)[None])[0]
         if kind == "map" and self.field is not None:
-            d = self.field.distance(P) - self.radii
-            if self._touch_field is not None:
-                d = np.where(self._touch_ok, self._touch_field.distance(P) - self.radii, d)
-            d = np.where(self._on_table_exempt, np.inf, d)
+            d = self._map_gaps(P[None])[0]
         elif kind == "table":
             h = np.concatenate([self.table_half, [TABLE_THICKNESS / 2]])
             d = np.linalg.norm(np.maximum(np.abs(P - [0, 0, -TABLE_THICKNESS / 2]) - h, 0), axis=1)
