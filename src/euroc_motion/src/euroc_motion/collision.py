@@ -12,16 +12,16 @@ free cells gives, at each cell centre, the distance to the nearest obstacle cell
 ``DistanceField.distance(p)`` returns ``edt(cell of p) - sqrt(3) * resolution``, a lower
 bound on the distance from p to any point of an obstacle cell.
 
-A configuration is valid when every sphere keeps ``margin`` from the map, the table top
-(a box of ``table.size`` below z = 0) and the mast, and non-adjacent robot links keep
+A configuration is valid when every sphere keeps ``margin`` from the map, the table top (a
+box of ``table.size`` below z = 0) and the mast, and non-adjacent robot links keep
 ``self_margin`` from each other. The arm's base stands on the table (and slides on it with
 the linear axes): it is exempt from the table, and it sees only the map's occupied cells
 from ``BASE_MAP_FLOOR`` up (what lies on the table; not the table-top noise, nor the space
-unknown around its own foot, which no camera can see). A held object (shapes in the TCP frame) is part of the
-robot. The "allowed touch" box lets the gripper and the held object touch what lies
-inside it (the object to be gripped): their spheres (and the flange's) see the map with
-the box's cells freed, and those whose centres lie in the box are not checked against
-the table.
+unknown around its own foot, which no camera can see). A held object (shapes in the TCP
+frame) is part of the robot. The "allowed touch" box lets the gripper and the held object
+touch what lies inside it (the object to be gripped): their spheres (and the flange's) see
+the map with the box's cells freed, and those whose centres lie in the box are not checked
+against the table.
 """
 
 from __future__ import annotations
