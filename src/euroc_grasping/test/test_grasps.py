@@ -359,7 +359,6 @@ def test_reachability_is_one_batch_and_places_one_more():
     """plan() asks the reachability of all checked candidates in one call (through
     BatchReach), and the place poses of the grasps it may return in one more; the answers
     decide which grasps are returned, and their solutions are kept."""
-    from euroc_grasping.places import pose_list
     from euroc_grasping.reach import BatchReach
 
     solid = box_solid((0.05, 0.05, 0.05))
@@ -376,15 +375,8 @@ def test_reachability_is_one_batch_and_places_one_more():
     cfg = GraspConfig(max_grasps=4)
     planner = GraspPlanner(cfg, G)
 
-    def place_fn(gr):
-        return places.zone(solid, gr.T_obj_in_tcp, T, "z", (-0.4, 0.3, 0.0), gr.width, None, reach)
-
-    def place_poses_fn(gr):
-        return pose_list(
-            places.zone_candidates(solid, gr.T_obj_in_tcp, T, "z", (-0.4, 0.3, 0.0), gr.width)
-        )
-
-    grasps, dropped = planner.plan(solid, T, (), None, reach, place_fn, place_poses_fn)
+    target = places.zone_target(solid, T, "z", (-0.4, 0.3, 0.0))
+    grasps, dropped = planner.plan(solid, T, (), None, reach, target)
     assert len(calls) == 2
     assert 0 < len(grasps) <= 4
     for gr in grasps:

@@ -290,7 +290,7 @@ def grasp_timing(scene_name="task1_v1", seed=1):
     their places, against one reachability call per pose. Rows: object, mode, seconds,
     calls, poses, grasps."""
     from euroc_grasping.grasps import GraspConfig, GraspPlanner
-    from euroc_grasping.places import PlaceConfig, PlacePlanner, pose_list
+    from euroc_grasping.places import PlaceConfig, PlacePlanner
     from euroc_grasping.reach import BatchReach
     from euroc_grasping.solid import GripperModel, ObjectSolid
     from euroc_motion.core import MotionCore
@@ -336,21 +336,10 @@ def grasp_timing(scene_name="task1_v1", seed=1):
             reach = BatchReach(check)
             places = PlacePlanner(PlaceConfig(), gripper)
 
-            def place_fn(g, reach=reach, places=places, solid=solid, T_wo=T_wo):
-                return places.zone(
-                    solid, g.T_obj_in_tcp, T_wo, "zone", zone.target_position, g.width, None, reach
-                )
-
-            def place_poses_fn(g, places=places, solid=solid, T_wo=T_wo):
-                return pose_list(
-                    places.zone_candidates(
-                        solid, g.T_obj_in_tcp, T_wo, "zone", zone.target_position, g.width
-                    )
-                )
-
+            target = places.zone_target(solid, T_wo, "zone", zone.target_position)
             t0 = time.perf_counter()
             grasps, _ = GraspPlanner(GraspConfig(), gripper).plan(
-                solid, T_wo, (), None, reach, place_fn, place_poses_fn
+                solid, T_wo, (), None, reach, target
             )
             dt = time.perf_counter() - t0
             calls = reach.calls if mode == "batch" else reach.checked

@@ -494,18 +494,17 @@ class GraspPlanner:
         symmetries=(),
         obstacles=None,
         reach=None,
-        place_fn=None,
-        place_poses_fn=None,
+        place_target=None,
     ):
         """Ranked grasps and every dropped candidate.
 
         ``reach(poses) -> list[bool]`` checks TCP poses (None: not checked); it is called
         once for the pre-grasp, grasp and retreat of all the (at most
-        ``max_reach_checks``) best feasible candidates. If it has ``prefetch(poses)``
-        (``reach.BatchReach``) and ``place_poses_fn(grasp) -> poses`` is given, the place
-        poses of all the reachable grasps that may be returned are prefetched in one call
-        per round before ``place_fn`` asks for them. ``place_fn(grasp) -> list`` gives a
-        grasp's place poses (None: no target; a grasp whose list is empty is dropped).
+        ``max_reach_checks``) best feasible candidates. ``place_target``
+        (``places.PlaceTarget``, None: no target) gives each grasp its place poses; a grasp
+        left without one is dropped. If reach has ``prefetch(poses)`` (``reach.BatchReach``)
+        the place poses of all the grasps that may be returned are checked in one call per
+        round.
         """
         cfg = self.cfg
         dropped: list[Dropped] = []
@@ -551,11 +550,21 @@ class GraspPlanner:
         while pending and not (cfg.max_grasps and len(out) >= cfg.max_grasps):
             n = (cfg.max_grasps - len(out)) if cfg.max_grasps else len(pending)
             batch, pending = pending[:n], pending[n:]
-            if place_fn is not None and place_poses_fn is not None and hasattr(reach, "prefetch"):
-                reach.prefetch([T for gr in batch for T in place_poses_fn(gr)])
+            cands = {}
+            if place_target is not None:
+                cands = {id(gr): place_target.candidates(gr) for gr in batch}
+                if hasattr(reach, "prefetch"):
+                    reach.prefetch(
+                        [
+                            T
+                            for c in cands.values()
+                            for p in c
+                            for T in (p.T_pre, p.T_place, p.T_retreat)
+                        ]
+                    )
             for gr in batch:
-                if place_fn is not None:
-                    gr.places = place_fn(gr)
+                if place_target is not None:
+                    gr.places = place_target.accepted(cands[id(gr)], reach)
                     if not gr.places:
                         dropped.append(
                             Dropped(

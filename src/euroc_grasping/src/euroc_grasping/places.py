@@ -19,6 +19,7 @@ along the TCP's -z by ``retreat_distance``, the way the open fingers came in).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,6 +49,20 @@ class PlacePose:
     T_object: np.ndarray
     release_height: float
     yaw: float
+
+
+@dataclass
+class PlaceTarget:
+    """Where a grasp's object is to be set down: ``candidates(grasp)`` gives its
+    collision-free place poses, best first, unchecked for reachability;
+    ``accepted(candidates, reach)`` keeps the first ``max_places`` reachable ones. The
+    grasp planner asks once per grasp and checks all the grasps' poses in one batch."""
+
+    planner: PlacePlanner
+    candidates: Callable[[object], list[PlacePose]]
+
+    def accepted(self, candidates, reach=None) -> list[PlacePose]:
+        return self.planner.accepted(candidates, reach)
 
 
 def resting_height(solid: ObjectSolid, R_world_obj) -> float:
@@ -104,7 +119,8 @@ class PlacePlanner:
             return False
         return reach is None or all(reach([pose.T_pre, pose.T_place, pose.T_retreat]))
 
-    def _accepted(self, candidates, reach):
+    def accepted(self, candidates, reach=None):
+        """The first ``max_places`` of candidates whose three poses reach answers yes."""
         out = []
         for pose in candidates:
             if self._accept(pose, reach):
@@ -137,6 +153,41 @@ class PlacePlanner:
                 out.append(pose)
         return out
 
+    def zone_target(
+        self, solid, T_world_obj_held, zone_name, zone_position, obstacles=None
+    ) -> PlaceTarget:
+        """The target zone as a PlaceTarget for the grasp planner."""
+        return PlaceTarget(
+            self,
+            lambda gr: self.zone_candidates(
+                solid,
+                gr.T_obj_in_tcp,
+                T_world_obj_held,
+                zone_name,
+                zone_position,
+                gr.width,
+                obstacles,
+            ),
+        )
+
+    def puzzle_target(
+        self, solid, part_name, fixture_pose, relative_pose, symmetries=(), obstacles=None
+    ) -> PlaceTarget:
+        """A puzzle part's fixture target as a PlaceTarget for the grasp planner."""
+        return PlaceTarget(
+            self,
+            lambda gr: self.puzzle_candidates(
+                solid,
+                gr.T_obj_in_tcp,
+                part_name,
+                fixture_pose,
+                relative_pose,
+                gr.width,
+                symmetries,
+                obstacles,
+            ),
+        )
+
     def zone(
         self,
         solid,
@@ -152,7 +203,7 @@ class PlacePlanner:
         cands = self.zone_candidates(
             solid, T_obj_in_tcp, T_world_obj_held, zone_name, zone_position, width, obstacles
         )
-        return self._accepted(cands, reach)
+        return self.accepted(cands, reach)
 
     def puzzle_candidates(
         self,
@@ -202,9 +253,4 @@ class PlacePlanner:
             symmetries,
             obstacles,
         )
-        return self._accepted(cands, reach)
-
-
-def pose_list(places) -> list[np.ndarray]:
-    """The TCP poses a list of place candidates asks to be reachable."""
-    return [T for p in places for T in (p.T_pre, p.T_place, p.T_retreat)]
+        return self.accepted(cands, reach)

@@ -23,7 +23,7 @@ from euroc_description.description import TaskDescription
 from euroc_description.model import build_model
 from euroc_description.poses import msg_to_matrix, to_pose_msg
 from euroc_grasping.grasps import GraspConfig, GraspPlanner
-from euroc_grasping.places import PlaceConfig, PlacePlanner, pose_list
+from euroc_grasping.places import PlaceConfig, PlacePlanner
 from euroc_grasping.reach import BatchReach, KinematicReach
 from euroc_grasping.solid import GripperModel, ObjectSolid
 from euroc_msgs.msg import DroppedGrasp, Grasp, PlacePose, VoxelGrid
@@ -229,40 +229,20 @@ class GraspingNode:
                 resp.reachability_source = "kinematics"
             reach = BatchReach(reach)
 
-        place_fn = place_poses_fn = None
+        place_target = None
         target = req.target
         if target == "puzzle":
             if d.puzzle_fixture is None or name not in d.relative_puzzle_part_target_poses:
                 resp.error_message = f"no puzzle target for {name!r} in the description"
                 return resp
-            rel = d.relative_puzzle_part_target_poses[name]
-
-            def place_fn(gr):
-                return places.puzzle(
-                    solid,
-                    gr.T_obj_in_tcp,
-                    name,
-                    d.puzzle_fixture.pose,
-                    rel,
-                    gr.width,
-                    syms,
-                    obstacles,
-                    reach,
-                )
-
-            def place_poses_fn(gr):
-                return pose_list(
-                    places.puzzle_candidates(
-                        solid,
-                        gr.T_obj_in_tcp,
-                        name,
-                        d.puzzle_fixture.pose,
-                        rel,
-                        gr.width,
-                        syms,
-                        obstacles,
-                    )
-                )
+            place_target = places.puzzle_target(
+                solid,
+                name,
+                d.puzzle_fixture.pose,
+                d.relative_puzzle_part_target_poses[name],
+                syms,
+                obstacles,
+            )
         elif target:
             if target not in d.target_zones:
                 resp.error_message = (
@@ -270,37 +250,12 @@ class GraspingNode:
                     f"{', '.join(sorted(d.target_zones))}, or 'puzzle')"
                 )
                 return resp
-            zone = d.target_zones[target]
-
-            def place_fn(gr):
-                return places.zone(
-                    solid,
-                    gr.T_obj_in_tcp,
-                    T_wo,
-                    target,
-                    zone.target_position,
-                    gr.width,
-                    obstacles,
-                    reach,
-                )
-
-            def place_poses_fn(gr):
-                return pose_list(
-                    places.zone_candidates(
-                        solid,
-                        gr.T_obj_in_tcp,
-                        T_wo,
-                        target,
-                        zone.target_position,
-                        gr.width,
-                        obstacles,
-                    )
-                )
+            place_target = places.zone_target(
+                solid, T_wo, target, d.target_zones[target].target_position, obstacles
+            )
 
         t0 = time.perf_counter()
-        grasps, dropped = planner.plan(
-            solid, T_wo, syms, obstacles, reach, place_fn, place_poses_fn
-        )
+        grasps, dropped = planner.plan(solid, T_wo, syms, obstacles, reach, place_target)
         elapsed = time.perf_counter() - t0
         for g in grasps:
             m = Grasp(
