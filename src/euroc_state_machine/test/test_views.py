@@ -83,3 +83,16 @@ def test_close_range_view_centres_the_tcp_cameras_over_the_object():
     assert cam[2] > obj[2] + views.CLOSE_RANGE_HEIGHT  # the cameras above the TCP
     tall = views.close_range_view(obj, size=0.35, camera_offset=offset).tcp_pose()
     assert tall[2, 3] == pytest.approx(T[2, 3] + 0.15)
+
+
+def test_the_raised_scene_views_are_the_far_row_from_the_mast():
+    d = LIB.load("task1_v1").description
+    vs = views.scene_views(d)
+    level = [v for v in vs if v.target[2] == 0.0]
+    raised = [v for v in vs if v.target[2] > 0.0]
+    assert len(level) == views.SCENE_GRID**2 and len(raised) == views.SCENE_GRID
+    head = views.mast_head_xy(d)
+    near = min(np.linalg.norm(np.asarray(v.target[:2]) - head) for v in raised)
+    # every raised target lies beyond the table centre from the head, the farthest row
+    assert near > np.linalg.norm(head)
+    assert all(abs(v.target[0] - raised[0].target[0]) < 1e-9 for v in raised)

@@ -69,19 +69,26 @@ def pan_tilt_towards(description, point) -> PanTilt:
 
 
 def scene_views(description, grid: int = SCENE_GRID, heights=SCENE_VIEW_HEIGHTS) -> list[PanTilt]:
-    """Pan/tilt views on a grid over the table, at the table top and then at points above
-    it: the rays of the raised views cross the space the arm moves through above the far
-    side of the table (and end on the floor beyond), which the table-top views never
-    cross; space never observed is not free for the planner."""
+    """Pan/tilt views on a grid over the table at the table top, then the far row of the
+    grid (seen from the mast) again at points above it: the rays of the raised views cross
+    the space the arm moves through above the far side of the table (and end on the floor
+    beyond), which the table-top views never cross; space never observed is not free for
+    the planner. Above the near rows the table-top views' own rays already pass (each view
+    costs seconds of simulated time, which the task's time limit counts)."""
     sx, sy = description.table.size
     xs = np.linspace(-sx / 2 * 0.7, sx / 2 * 0.7, grid)
     ys = np.linspace(-sy / 2 * 0.7, sy / 2 * 0.7, grid)
-    return [
-        pan_tilt_towards(description, (float(x), float(y), float(h)))
-        for h in heights
-        for x in xs
-        for y in ys
-    ]
+    targets = [(float(x), float(y)) for x in xs for y in ys]
+    head = mast_head_xy(description)
+    axis = -head / max(float(np.linalg.norm(head)), 1e-9)  # from the head over the centre
+    along = [float((np.asarray(t) - head) @ axis) for t in targets]
+    far = max(along) - 1e-6
+    out = []
+    for h in heights:
+        for t, a in zip(targets, along, strict=True):
+            if h == 0.0 or a >= far:
+                out.append(pan_tilt_towards(description, (t[0], t[1], float(h))))
+    return out
 
 
 def mast_head_xy(description) -> np.ndarray:
