@@ -132,7 +132,7 @@ def test_place_failure_puts_the_object_down_and_picks_it_again():
 
 
 def test_giving_up_sets_a_held_object_down_first():
-    s = Scheduler(["a", "b"], limits=Limits(max_recoveries=1))
+    s = Scheduler(["a", "b"], limits=Limits(max_recoveries=1, max_passes=1))
     steps = run(s, {(Kind.MOVE_TO_ZONE, "a"): [Outcome.FAILED, Outcome.FAILED]})
     summary = {r["object"]: r for r in s.summary()}
     assert summary["a"]["outcome"] == "given up"
@@ -143,7 +143,7 @@ def test_giving_up_sets_a_held_object_down_first():
 
 
 def test_a_failed_put_down_of_an_object_given_up_changes_nothing():
-    s = Scheduler(["a", "b"], limits=Limits(max_recoveries=1))
+    s = Scheduler(["a", "b"], limits=Limits(max_recoveries=1, max_passes=1))
     run(
         s,
         {
@@ -175,6 +175,32 @@ def test_attempt_budget_gives_up():
     summary = {r["object"]: r for r in s.summary()}
     assert summary["a"]["outcome"] == "given up"
     assert summary["b"]["outcome"] == "placed"
+
+
+def test_an_object_given_up_gets_one_more_pass_after_the_others():
+    s = Scheduler(["a", "b"], limits=Limits(max_recoveries=1))
+    steps = run(s, {(Kind.GRIP, "a"): [Outcome.NOT_GRIPPED] * 2})
+    summary = {r["object"]: r for r in s.summary()}
+    assert summary["a"]["outcome"] == "placed" and summary["a"]["passes"] == 2
+    assert summary["b"]["outcome"] == "placed"
+    # b is placed before a's second pass starts
+    b_done = max(j for j, st in enumerate(steps) if st.obj == "b")
+    a_grips = [j for j, st in enumerate(steps) if st.obj == "a" and st.kind == Kind.GRIP]
+    assert a_grips[-1] > b_done
+    # and a second give-up is final, with both reasons
+    s = Scheduler(["a"], limits=Limits(max_recoveries=1))
+    run(s, {(Kind.GRIP, "a"): [Outcome.NOT_GRIPPED] * 10})
+    r = s.summary()[0]
+    assert r["outcome"] == "given up" and r["passes"] == 2 and "; then " in r["reason"]
+    assert s.recoveries_used == 4
+
+
+def test_time_running_out_gives_no_further_pass():
+    s = Scheduler(["a", "b"])
+    s.report(s.next_step(), Outcome.SUCCESS)
+    s.time_running_out()
+    s._queue_next_object()
+    assert [st.kind for st in s.queue if st.obj] == []
 
 
 def test_time_running_out_finishes_with_the_log():

@@ -173,8 +173,8 @@ class StateMachineNode:
         for r in sched.summary():
             reason = f" — {r['reason']}" if r["reason"] else ""
             lines.append(
-                f"  {r['object']}: {r['outcome']} after {r['attempts']} attempt(s), "
-                f"{r['recoveries']} recoveries{reason}"
+                f"  {r['object']}: {r['outcome']} after {r['attempts']} attempt(s) in "
+                f"{r['passes']} pass(es), {r['recoveries']} recoveries{reason}"
             )
         rospy.loginfo("\n".join(lines))
         print("\n".join(lines), flush=True)

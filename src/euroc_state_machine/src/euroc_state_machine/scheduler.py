@@ -20,7 +20,10 @@ which applies the recovery rule of that step and outcome:
 | any step: time limit near   | drop what is left, save the log, stop                       |
 
 Each object has a budget of attempts; an object that exhausts it is given up (with the
-reason) and the next one is taken. Budgets are in simulation time. Nothing here talks to
+reason) and the next one is taken. When no object is left, each one given up (for any
+reason but the time limit) gets one more pass with a fresh budget: the others have moved
+out of its way, later views may show it, and a grasp that failed may work from where it
+was set down. Budgets are in simulation time. Nothing here talks to
 ROS: steps are data, outcomes are data, and the rules are tested with pytest alone.
 """
 
@@ -131,6 +134,10 @@ class ObjectRecord:
     given_up: bool = False
     reason: str = ""
     grasps_available: int = 0
+    passes: int = 1  # pick passes started (a pass ends when the object is given up)
+    timed_out: bool = False  # the time limit ended it: no further pass
+    pass_start: int = 0  # recoveries before this pass
+    earlier: list[str] = field(default_factory=list)  # why the earlier passes gave up
 
 
 @dataclass(frozen=True)
@@ -139,6 +146,7 @@ class Limits:
     max_recoveries: int = 12  # recoveries per object, all kinds
     max_relaxation: int = 2  # the observer's last level before abort-and-home
     max_scan_rounds: int = 3
+    max_passes: int = 2  # passes per object (see the module doc)
     time_reserve: float = 20.0  # s of simulation time kept for homing and the log
 
 
@@ -183,6 +191,16 @@ class Scheduler:
             if not rec.done and not rec.given_up:
                 self._queue_pick(name)
                 return
+        for name in self.objects:
+            rec = self.records[name]
+            if rec.given_up and rec.passes < self.limits.max_passes and not rec.timed_out:
+                rec.earlier.append(rec.reason)
+                rec.given_up, rec.reason = False, ""
+                rec.passes += 1
+                rec.attempts = 0
+                rec.pass_start = rec.recoveries
+                self._queue_pick(name)
+                return
         self._queue_finish()
 
     def _queue_finish(self) -> None:
@@ -216,8 +234,9 @@ class Scheduler:
             pass  # the put-down of an object given up: reported, nothing more to try
         elif rec is not None:
             rec.recoveries += 1
-            if rec.recoveries > self.limits.max_recoveries or self._attempts_exhausted(
-                step, outcome, rec
+            if (
+                rec.recoveries - rec.pass_start > self.limits.max_recoveries
+                or self._attempts_exhausted(step, outcome, rec)
             ):
                 self._give_up(rec, f"{step}: {outcome.value} ({reason})" if reason else str(step))
             else:
@@ -235,6 +254,7 @@ class Scheduler:
         for rec in self.records.values():
             if not rec.done and not rec.given_up:
                 rec.given_up, rec.reason = True, reason
+            rec.timed_out = not rec.done
         self.finishing = False
         if keep:
             self.queue.extend(keep)
@@ -375,7 +395,8 @@ class Scheduler:
                 "outcome": "placed" if r.done else ("given up" if r.given_up else "pending"),
                 "attempts": r.attempts,
                 "recoveries": r.recoveries,
-                "reason": r.reason,
+                "passes": r.passes,
+                "reason": "; then ".join([*r.earlier, r.reason]) if r.earlier else r.reason,
             }
             for r in self.records.values()
         ]
