@@ -139,3 +139,16 @@ def test_the_base_sees_what_lies_on_the_table_not_its_noise_nor_unknown_space(ta
     grid[ring] = 1  # the same cells seen occupied do
     c.set_map(DistanceField(grid, origin, res))
     assert "lwr_base" in c.explain(UP)
+
+
+def test_a_base_that_never_moves_is_exempt_from_the_map(task1):
+    desc = task1
+    kin = Kinematics(desc, 0.07)
+    c = CollisionChecker(kin, margin=0.01)
+    foot = kin.lwr_base(UP)[:3, 3]
+    beside = np.eye(4)
+    beside[:3, 3] = foot + [0.12, 0.0, 0.02]
+    lo, hi = foot - [0.5, 0.5, 0.05], foot + [0.5, 0.5, 1.6]
+    grid, origin, res = grid_from_boxes([(beside, [0.06, 0.2, 0.04])], lo, hi, 0.01)
+    c.set_map(DistanceField(grid, origin, res))
+    assert c.is_valid(UP)

@@ -17,7 +17,8 @@ box of ``table.size`` below z = 0) and the mast, and non-adjacent robot links ke
 ``self_margin`` from each other. The arm's base stands on the table (and slides on it with
 the linear axes): it is exempt from the table, and it sees only the map's occupied cells
 from ``BASE_MAP_FLOOR`` up (what lies on the table; not the table-top noise, nor the space
-unknown around its own foot, which no camera can see). A held object (shapes in the TCP
+unknown around its own foot, which no camera can see) where the axes move; where they are
+locked it never moves and is exempt from the map. A held object (shapes in the TCP
 frame) is part of the robot. The "allowed touch" box lets the gripper and the held object
 touch what lies inside it (the object to be gripped): their spheres (and the flange's) see
 the map with the box's cells freed, and those whose centres lie in the box are not checked
@@ -146,19 +147,29 @@ class DistanceField:
         grid[a[0] : b[0], a[1] : b[1], a[2] : b[2]] = 0
         return DistanceField(grid, self.origin, self.resolution)
 
-    def base_layer(self, floor: float, ceiling: float, below: float = 0.2) -> DistanceField:
+    def base_layer(
+        self, floor: float, ceiling: float, xy_lo=None, xy_hi=None, below: float = 0.2
+    ) -> DistanceField:
         """The field of the grid's occupied cells whose centres lie in [floor, ceiling]
-        (unknown cells free), over the grid's layers up to ceiling and ``below`` m of free
-        layers added under it (so that the grid's bottom is no obstacle to what stands on
-        the table)."""
-        centres_z = self.origin[2] + (np.arange(self.shape[2]) + 0.5) * self.resolution
+        (unknown cells free), over the grid's layers up to ceiling (and its columns within
+        [xy_lo, xy_hi], if given) with ``below`` m of free layers added under it, so that
+        the grid's bottom is no obstacle to what stands on the table."""
+        res = self.resolution
+        centres_z = self.origin[2] + (np.arange(self.shape[2]) + 0.5) * res
         keep = centres_z <= ceiling
         band = (centres_z >= floor) & keep
-        sub = (self._grid[:, :, keep] == 1) & band[keep][None, None, :]
-        pad = max(0, math.ceil(below / self.resolution))
+        a = np.zeros(2, dtype=int)
+        b = self.shape[:2].copy()
+        if xy_lo is not None:
+            a = np.clip(np.floor((np.asarray(xy_lo) - self.origin[:2]) / res), 0, b).astype(int)
+        if xy_hi is not None:
+            b = np.clip(np.ceil((np.asarray(xy_hi) - self.origin[:2]) / res), a, b).astype(int)
+        sub = self._grid[a[0] : b[0], a[1] : b[1], keep] == 1
+        sub &= band[keep][None, None, :]
+        pad = max(0, math.ceil(below / res))
         sub = np.concatenate([np.zeros((*sub.shape[:2], pad), dtype=bool), sub], axis=2)
-        origin = self.origin - [0.0, 0.0, pad * self.resolution]
-        return DistanceField(sub.astype(np.uint8), origin, self.resolution)
+        origin = self.origin + [a[0] * res, a[1] * res, -pad * res]
+        return DistanceField(sub.astype(np.uint8), origin, res)
 
     def distance(self, points: np.ndarray) -> np.ndarray:
         """Lower bound (m) of the distance from each point (M,3) to an obstacle."""
@@ -194,6 +205,13 @@ class CollisionChecker:
         d = kinematics.description
         self.table_half = np.array([d.table.size[0] / 2, d.table.size[1] / 2])
         self._held: tuple[np.ndarray, np.ndarray] | None = None
+        # where the base can stand (the axes' whole range), and room around it; where the
+        # axes are locked it never moves, and nothing on the map can come its way
+        self._base_xy = None
+        if not kinematics.axes_locked:
+            pad = 0.3
+            ends = [kinematics.lwr_base(q)[:2, 3] for q in (kinematics.lower, kinematics.upper)]
+            self._base_xy = (np.minimum(*ends) - pad, np.maximum(*ends) + pad)
         self._build_robot_spheres()
         self._build_static()
         self._build_pairs(seed)
@@ -379,9 +397,9 @@ class CollisionChecker:
     def set_map(self, field: DistanceField | None) -> None:
         self.field = field
         self._touch_field = None
-        self._base_field = (
-            None if field is None else field.base_layer(BASE_MAP_FLOOR, BASE_MAP_CEILING)
-        )
+        self._base_field = None
+        if field is not None and self._base_xy is not None:
+            self._base_field = field.base_layer(BASE_MAP_FLOOR, BASE_MAP_CEILING, *self._base_xy)
         if field is not None and self.allowed_box is not None:
             # the box's column down to the grid's bottom: the map's cells below the table top
             # are the table, which the table model (exempt inside the box) already stands for
@@ -479,6 +497,8 @@ class CollisionChecker:
         ):
             if f is not None and k.size:
                 dm[:, k] = f.distance(P[:, k].reshape(-1, 3)).reshape(n, -1) - r[k]
+        if self._base_field is None:
+            dm[:, self._base_idx] = np.inf  # a base that never moves: exempt
         return dm
 
     def check(self, Q, map_margin: float | None = None) -> np.ndarray:
