@@ -201,5 +201,6 @@ OPTICAL_RPY: tuple[float, float, float] = (-math.pi / 2.0, 0.0, -math.pi / 2.0)
 
 # --- world ------------------------------------------------------------------------------
 TABLE_SIZE_DEFAULT: tuple[float, float] = (2.0, 2.0)
+TABLE_TOP_Z: float = 0.0  # the table top in world (challenge interface: "the table top is z = 0")
 TIME_LIMIT_DEFAULT: float = 600.0
 GRAVITY: float = 9.8

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from euroc_description import robot
 from euroc_description.poses import invert_transform, make_transform, rpy_to_matrix
 from euroc_grasping import squeeze
 from euroc_grasping.errors import GraspingError
@@ -59,7 +60,7 @@ class GraspConfig:
     min_contact_below_axis: float = 0.005  # finger tip beyond a cylinder's axis line
     tilt_angles_deg: tuple[float, ...] = (30.0,)  # box variants turned about the closing line
     cylinder_angles: int = 12  # angles around a cylinder's axis (even: twins included)
-    table_z: float = 0.0
+    table_z: float = robot.TABLE_TOP_Z
     table_clearance: float = 0.015  # lowest gripper point above the table
     max_raise: float = 0.03  # a top grasp may move up the object this much to keep it
     top_angle_deg: float = 30.0  # approach within this of straight down counts as top

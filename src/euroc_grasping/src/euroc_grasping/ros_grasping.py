@@ -201,7 +201,6 @@ class GraspingNode:
             return resp
         solid = solids[name]
         cfg = GraspConfig(**vars(self.grasp_cfg))
-        cfg.table_z = 0.0
         if req.max_grasps:
             cfg.max_grasps = int(req.max_grasps)
         gripper = GripperModel(d.robot.gripper_tcp)

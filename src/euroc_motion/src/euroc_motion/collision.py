@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
+from euroc_description import robot
 from euroc_description.poses import pose_to_matrix
 
 from .errors import MotionError
@@ -399,13 +400,16 @@ class CollisionChecker:
         self._touch_field = None
         self._base_field = None
         if field is not None and self._base_xy is not None:
-            self._base_field = field.base_layer(BASE_MAP_FLOOR, BASE_MAP_CEILING, *self._base_xy)
+            z0 = robot.TABLE_TOP_Z
+            self._base_field = field.base_layer(
+                z0 + BASE_MAP_FLOOR, z0 + BASE_MAP_CEILING, *self._base_xy
+            )
         if field is not None and self.allowed_box is not None:
             # the box's column down to the grid's bottom: the map's cells below the table top
             # are the table, which the table model (exempt inside the box) already stands for
             lo, hi = self.allowed_box
             lo = lo.copy()
-            lo[2] = min(lo[2], 0.0) - 1.0
+            lo[2] = min(lo[2], robot.TABLE_TOP_Z) - 1.0
             self._touch_field = field.without_box(lo, hi)
 
     def set_held_object(self, shapes=None, T_tcp_object=None) -> None:
@@ -465,8 +469,7 @@ class CollisionChecker:
             out["map"] = self._map_gaps(P).min(axis=1)
         else:
             out["map"] = np.full(n, np.inf)
-        h = np.concatenate([self.table_half, [TABLE_THICKNESS / 2]])
-        c = np.array([0.0, 0.0, -TABLE_THICKNESS / 2])
+        c, h = self._table_box()
         excess = np.maximum(np.abs(P - c) - h, 0.0)
         dt = np.linalg.norm(excess, axis=2) - r
         dt = np.where(exempt | self._on_table_exempt[None, :], np.inf, dt)
@@ -484,6 +487,11 @@ class CollisionChecker:
         else:
             out["self"] = np.full(n, np.inf)
         return out
+
+    def _table_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """Centre and half edges of the table model: its top at the table top, its size."""
+        h = np.concatenate([self.table_half, [TABLE_THICKNESS / 2]])
+        return np.array([0.0, 0.0, robot.TABLE_TOP_Z - TABLE_THICKNESS / 2]), h
 
     def _map_gaps(self, P) -> np.ndarray:
         """(N,S) gap of each sphere to the map: the touch field for the gripper's spheres
@@ -533,8 +541,8 @@ class CollisionChecker:
         if kind == "map" and self.field is not None:
             d = self._map_gaps(P[None])[0]
         elif kind == "table":
-            h = np.concatenate([self.table_half, [TABLE_THICKNESS / 2]])
-            d = np.linalg.norm(np.maximum(np.abs(P - [0, 0, -TABLE_THICKNESS / 2]) - h, 0), axis=1)
+            c, h = self._table_box()
+            d = np.linalg.norm(np.maximum(np.abs(P - c) - h, 0), axis=1)
             d = np.where(self._on_table_exempt, np.inf, d - self.radii)
         else:
             d = self._static_distance(P[None])[0] - self.radii

@@ -95,7 +95,7 @@ class MotionCore:
         hx, hy = (np.asarray(self.description.table.size, dtype=float) / 2).tolist()
         ix = np.flatnonzero(np.abs(centres_x) <= hx)
         iy = np.flatnonzero(np.abs(centres_y) <= hy)
-        iz = np.flatnonzero(centres_z < 0.0)
+        iz = np.flatnonzero(centres_z < robot.TABLE_TOP_Z)
         if ix.size and iy.size and iz.size:
             grid[np.ix_(ix, iy, iz)] = 0
         self._map = (grid, origin, res)

@@ -172,13 +172,13 @@ class World:
         table_shape = [
             {"type": "box", "size": [*self.table_size, TABLE_THICKNESS], "pose": [0] * 6}
         ]
-        pose = [0, 0, -TABLE_THICKNESS / 2, 0, 0, 0]
+        pose = [0, 0, robot.TABLE_TOP_Z - TABLE_THICKNESS / 2, 0, 0, 0]
         grey = (0.55, 0.5, 0.45, 1.0)
         self.table = self._load_body(
             "table", "table", table_shape, grey, pose, True, FRICTION_TABLE
         )
         floor_shape = [{"type": "box", "size": [10.0, 10.0, 0.1], "pose": [0] * 6}]
-        floor_pose = [0, 0, -TABLE_HEIGHT - 0.05, 0, 0, 0]
+        floor_pose = [0, 0, robot.TABLE_TOP_Z - TABLE_HEIGHT - 0.05, 0, 0, 0]
         self.floor = self._load_body(
             "floor", "floor", floor_shape, (0.3, 0.3, 0.3, 1), floor_pose, True, FRICTION_TABLE
         )

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from euroc_description import robot
 from euroc_state_machine import views
 from euroc_state_machine.scheduler import Outcome, Step
 
@@ -26,7 +27,6 @@ NEAR_DISTANCE = 0.55  # m: within this XY distance of the arm base the arm plans
 SPEED_PER_RELAXATION = 0.6  # each relaxation level multiplies the speed by this
 OPEN_WIDTH = 0.07
 PLACE_RETRIES = 2  # relaxed repeats of a set-down stopped on the way
-TABLE_TOP_Z = 0.0  # m: the table top in world (euroc_description: the table's top at z = 0)
 TABLE_SNAP = 0.03  # m: an estimate this near to lying on the table is set on it
 SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
 TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
@@ -425,7 +425,7 @@ def rest_on_table(description, obj: str, T: np.ndarray) -> tuple[np.ndarray, flo
     set so that it does. Returns the pose and the shift (0 when left alone)."""
     corners = extent_corners(description.objects[obj].extents)
     lowest = float((corners @ T[:3, :3].T + T[:3, 3])[:, 2].min())
-    gap = lowest - TABLE_TOP_Z
+    gap = lowest - robot.TABLE_TOP_Z
     if abs(gap) > TABLE_SNAP or abs(gap) < 1e-4:
         return T, 0.0
     out = np.array(T, dtype=float)
