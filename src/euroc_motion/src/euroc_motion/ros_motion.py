@@ -107,6 +107,7 @@ class MotionNode:
         self._core_lock = threading.RLock()  # the core is used by one thread at a time
         self._description_yaml: str | None = None
         self._core: MotionCore | None = None
+        self._parsed_cache: tuple[str, TaskDescription] | None = None
         self._core_yaml: str | None = None
         self._map = None  # (grid, origin, resolution, stamp)
         self._map_applied = None
@@ -173,6 +174,16 @@ class MotionNode:
             self._events = (self._events + [msg])[-50:]
 
     # --- state -------------------------------------------------------------------------
+    def _parsed(self, yaml_text: str) -> TaskDescription:
+        """The description parsed from yaml_text, parsed once per text (raises
+        DescriptionError)."""
+        cached = self._parsed_cache
+        if cached is not None and cached[0] == yaml_text:
+            return cached[1]
+        desc = TaskDescription.from_yaml(yaml_text, "/euroc/description")
+        self._parsed_cache = (yaml_text, desc)
+        return desc
+
     def _current(self) -> tuple[MotionCore, np.ndarray]:
         """The core (rebuilt when the description changed, updated with the latest map and
         grip) and the current q9; raises Failure when something is missing."""
@@ -184,7 +195,7 @@ class MotionNode:
             raise Failure(R.INVALID_REQUEST, "no telemetry yet")
         if self._core is None or yaml_text != self._core_yaml:
             try:
-                desc = TaskDescription.from_yaml(yaml_text, "/euroc/description")
+                desc = self._parsed(yaml_text)
             except DescriptionError as exc:
                 raise Failure(R.INVALID_REQUEST, f"bad description: {exc}") from None
             self._core = MotionCore(desc, **self.params)
@@ -456,7 +467,7 @@ class MotionNode:
             q12, yaml_text = self._q12, self._description_yaml
         if q12 is None or yaml_text is None:
             raise Failure(R.INVALID_REQUEST, "no telemetry or description yet")
-        desc = TaskDescription.from_yaml(yaml_text, "/euroc/description")
+        desc = self._parsed(yaml_text)
         names = list(goal.joint_names)
         if len(names) != len(goal.positions) or len(set(names)) != len(names):
             raise Failure(R.INVALID_REQUEST, "joint_names and positions must match, no repeats")
@@ -554,7 +565,7 @@ class MotionNode:
         with self._lock:
             yaml_text = self._description_yaml
         if yaml_text is not None:
-            lims = TaskDescription.from_yaml(yaml_text, "/euroc/description").joint_limits
+            lims = self._parsed(yaml_text).joint_limits
             start = [
                 float(np.clip(v, lims[n].lower, lims[n].upper)) if n in lims else float(v)
                 for n, v in zip(joints, start, strict=True)
