@@ -7,7 +7,7 @@ sphere per cell of a grid over it, each sphere large enough to cover its piece, 
 a sphere model that is free of an obstacle means the primitives are free of it.
 
 The map is a ``VoxelGrid`` array (0 free, 1 occupied, 2 unknown; unknown and everything
-outside the grid count as obstacles). ``scipy.ndimage.distance_transform_edt`` over the
+outside the grid count as obstacles). The Euclidean distance transform (``edt``) over the
 free cells gives, at each cell centre, the distance to the nearest obstacle cell centre;
 ``DistanceField.distance(p)`` returns ``edt(cell of p) - sqrt(3) * resolution``, a lower
 bound on the distance from p to any point of an obstacle cell.
@@ -31,7 +31,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import distance_transform_edt
+import edt
 
 from euroc_description import robot
 from euroc_description.poses import pose_to_matrix
@@ -135,8 +135,10 @@ class DistanceField:
         free[1:-1, 1:-1, 1:-1] = grid == 0
         self.n_obstacle_cells = int(np.count_nonzero(grid != 0))
         self._grid = grid
-        edt = distance_transform_edt(free).astype(np.float32) * self.resolution
-        self._field = edt - np.float32(math.sqrt(3.0) * self.resolution)
+        # the exact Euclidean distance transform (edt: 3-4x faster than scipy.ndimage's on
+        # the task maps; docs/benchmarks.md, planning); the padding is the border
+        d = edt.edt(free, black_border=False, parallel=1).astype(np.float32, copy=False)
+        self._field = d * np.float32(self.resolution) - np.float32(math.sqrt(3.0) * self.resolution)
 
     def without_box(self, lo, hi) -> DistanceField:
         """The field of the same grid with every cell that meets the box [lo, hi] free."""
