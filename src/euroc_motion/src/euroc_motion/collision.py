@@ -30,8 +30,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
 import edt
+import numpy as np
 
 from euroc_description import robot
 from euroc_description.poses import pose_to_matrix
