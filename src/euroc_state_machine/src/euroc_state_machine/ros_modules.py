@@ -45,6 +45,7 @@ from euroc_msgs.srv import (
     VisionCapture,
 )
 from euroc_state_machine.executor import Grasp, Located, Result, extent_corners
+from euroc_state_machine.timing import CallTimes
 
 IFACE = "/euroc_interface_node"
 SELECTOR = "/euroc_c2_task_selector"
@@ -88,6 +89,7 @@ class RosModules:
         self.lock = threading.Lock()
         self._grip = GripState()
         self._active = None  # the action client of the running motion
+        self.times = CallTimes(rospy.get_time)  # per kind of call: sim and wall seconds
         self.poses: dict[str, np.ndarray] = {}
         rospy.Subscriber("/euroc_observer/grip", GripState, self._on_grip, queue_size=1)
         self.tf = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
@@ -128,8 +130,9 @@ class RosModules:
 
     def _call(self, name, srv_type, **kwargs):
         try:
-            rospy.wait_for_service(name, timeout=self.timeout)
-            resp = rospy.ServiceProxy(name, srv_type)(**kwargs)
+            with self.times.measure(name.rsplit("/", 1)[-1]):
+                rospy.wait_for_service(name, timeout=self.timeout)
+                resp = rospy.ServiceProxy(name, srv_type)(**kwargs)
         except (rospy.ROSException, rospy.ServiceException) as exc:
             return None, f"{name}: {exc}"
         err = getattr(resp, "error_message", "")
@@ -197,15 +200,19 @@ class RosModules:
         return Point(*a.tolist()), Point(*b.tolist())
 
     def _run_action(self, client, goal) -> Result:
+        name = client.action_client.ns.rsplit("/", 1)[-1]
+        if list(getattr(goal, "joint_names", [])) == ["cam_pan", "cam_tilt"]:
+            name = "pan_tilt"
         with self.lock:
             self._active = client
         try:
-            client.send_goal(goal)
-            if not client.wait_for_result(rospy.Duration(self.timeout * 4)):
-                client.cancel_goal()
-                client.wait_for_result(rospy.Duration(10.0))
-                return Result(False, "TIMEOUT", "the motion did not end in time")
-            res = client.get_result()
+            with self.times.measure(name):
+                client.send_goal(goal)
+                if not client.wait_for_result(rospy.Duration(self.timeout * 4)):
+                    client.cancel_goal()
+                    client.wait_for_result(rospy.Duration(10.0))
+                    return Result(False, "TIMEOUT", "the motion did not end in time")
+                res = client.get_result()
         finally:
             with self.lock:
                 self._active = None

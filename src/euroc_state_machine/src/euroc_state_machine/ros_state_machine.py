@@ -24,6 +24,7 @@ from euroc_state_machine.executor import Executor
 from euroc_state_machine.ros_modules import RosModules
 from euroc_state_machine.ros_scene_starter import RosSceneStarter
 from euroc_state_machine.scheduler import PHASES, Kind, Limits, Outcome, Scheduler
+from euroc_state_machine.timing import describe
 
 LOG = "euroc_state_machine"
 LOOP_PERIOD = 0.05  # s (wall) between two looks of the main loop
@@ -40,13 +41,15 @@ class Worker:
         self.step = None
         self.result = None
         self.started = 0.0
+        self.calls_before: dict = {}  # the module call times when the step started
 
     @property
     def busy(self) -> bool:
         return self.thread is not None and self.thread.is_alive()
 
-    def start(self, executor: Executor, step) -> None:
+    def start(self, executor: Executor, step, calls_before: dict) -> None:
         self.step, self.result, self.started = step, None, rospy.get_time()
+        self.calls_before = calls_before
 
         def run():
             try:
@@ -143,18 +146,18 @@ class StateMachineNode:
                 time.sleep(LOOP_PERIOD)
                 continue
             if worker.step is not None and worker.result is not None:
-                self._report(sched, worker)
+                self._report(sched, worker, describe(modules.times.since(worker.calls_before)))
             step = sched.next_step()
             if step is None:
                 break
             rospy.loginfo("[%s] -> %s", LOG, step)
             self.publish(step)
-            worker.start(executor, step)
+            worker.start(executor, step, modules.times.snapshot())
         self.publish(None)
         self._summary(sched)
         return 0
 
-    def _report(self, sched: Scheduler, worker: Worker) -> None:
+    def _report(self, sched: Scheduler, worker: Worker, spent: str = "") -> None:
         step = worker.step
         outcome, reason, info = worker.result
         worker.step, worker.result = None, None
@@ -166,7 +169,16 @@ class StateMachineNode:
         nxt = str(t.next_step) if t.next_step is not None else "end"
         self.last = (str(step), nxt, f"{outcome.value}: {reason}")
         log = rospy.loginfo if outcome == Outcome.SUCCESS else rospy.logwarn
-        log("[%s] %s -> %s (%.1f s): %s; next: %s", LOG, step, outcome.value, took, reason, nxt)
+        log(
+            "[%s] %s -> %s (%.1f s): %s; next: %s; time: %s",
+            LOG,
+            step,
+            outcome.value,
+            took,
+            reason,
+            nxt,
+            spent,
+        )
 
     def _summary(self, sched: Scheduler) -> None:
         lines = [f"[{LOG}] summary of {self.scene}:"]
