@@ -14,6 +14,7 @@ import sys
 BENCHMARKS = {
     "sim": "euroc_eval.bench_sim",
     "planning": "euroc_eval.bench_planning",
+    "field": "euroc_eval.bench_field",
     "vision": "euroc_eval.bench_vision",
     "scenes": "euroc_eval.harness",
 }

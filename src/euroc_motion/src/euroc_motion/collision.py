@@ -135,7 +135,7 @@ class DistanceField:
         free[1:-1, 1:-1, 1:-1] = grid == 0
         self.n_obstacle_cells = int(np.count_nonzero(grid != 0))
         self._grid = grid
-        # the exact Euclidean distance transform (edt: 3-4x faster than scipy.ndimage's on
+        # the exact Euclidean distance transform (edt: 2.4-4.5x faster than scipy.ndimage's on
         # the task maps; docs/benchmarks.md, planning); the padding is the border
         d = edt.edt(free, black_border=False, parallel=1).astype(np.float32, copy=False)
         self._field = d * np.float32(self.resolution) - np.float32(math.sqrt(3.0) * self.resolution)
