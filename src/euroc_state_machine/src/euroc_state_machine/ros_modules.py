@@ -20,7 +20,7 @@ import tf2_ros
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Vector3
 from std_msgs.msg import Header
 
-from euroc_c2_msgs.srv import SaveLog, StopSimulator
+from euroc_c2_msgs.srv import SaveLog, SetSensorUpdateDivisor, StopSimulator
 from euroc_description.poses import (
     matrix_to_position_quaternion,
     msg_to_matrix,
@@ -388,6 +388,23 @@ class RosModules:
         )
 
     # --- the challenge interface -----------------------------------------------------
+    def set_camera_divisor(self, divisor: int) -> list[str]:
+        """Every camera of the description at update_rate / divisor (the host's default is
+        5 Hz: six averaged frames then cost 1.2 s of simulated time per capture, against
+        0.2 s at 30 Hz; the host renders a stream only while it is captured). Returns the
+        errors, one per camera that refused."""
+        errors = []
+        for name in self.d.sensors:
+            resp, err = self._call(
+                f"{IFACE}/set_sensor_update_divisor",
+                SetSensorUpdateDivisor,
+                sensor_name=name,
+                update_divisor=int(divisor),
+            )
+            if resp is None or err:
+                errors.append(f"{name}: {err or 'no answer'}")
+        return errors
+
     def save_log(self) -> Result:
         resp, err = self._call(f"{IFACE}/save_log", SaveLog)
         return Result(resp is not None and not err, "", err)

@@ -69,6 +69,7 @@ class StateMachineNode:
         self.time_reserve = float(rospy.get_param("~time_reserve", 25.0))
         self.module_timeout = float(rospy.get_param("~module_timeout", 60.0))
         self.planning_time = float(rospy.get_param("~planning_time", 5.0))
+        self.camera_divisor = int(rospy.get_param("~camera_update_divisor", 1))
         self.status_pub = rospy.Publisher(
             "/euroc_state_machine/status", StateMachineStatus, queue_size=10, latch=True
         )
@@ -113,6 +114,12 @@ class StateMachineNode:
         missing = modules.wait_ready(self.module_timeout)
         if missing:
             rospy.logerr("[%s] modules missing: %s", LOG, ", ".join(missing))
+        if self.camera_divisor > 0:
+            errors = modules.set_camera_divisor(self.camera_divisor)
+            if errors:
+                rospy.logwarn("[%s] camera rate not set: %s", LOG, "; ".join(errors))
+            else:
+                rospy.loginfo("[%s] cameras at update_rate / %d", LOG, self.camera_divisor)
         executor = Executor(modules, description)
         limits = Limits(time_reserve=self.time_reserve)
         self.scheduler = sched = Scheduler(list(description.objects), limits=limits)
