@@ -125,10 +125,23 @@ def test_a_second_no_plan_to_the_zone_after_a_look_puts_down_at_once():
 
 def test_place_failure_puts_the_object_down_and_picks_it_again():
     s = Scheduler(["a"])
+    steps = run(
+        s, {(Kind.PLACE, "a"): [Outcome.FAILED], (Kind.CHECK_PLACED, "a"): [Outcome.NOT_IN_ZONE]}
+    )
+    k = kinds(steps, "a")
+    i = k.index(Kind.PLACE)
+    assert k[i + 1 : i + 4] == [Kind.PUT_DOWN, Kind.CHECK_PLACED, Kind.LOCATE]
+    assert s.summary()[0]["outcome"] == "placed"
+
+
+def test_an_object_set_down_over_its_zone_that_lies_in_it_is_not_picked_again():
+    s = Scheduler(["a", "b"])
     steps = run(s, {(Kind.PLACE, "a"): [Outcome.FAILED]})
     k = kinds(steps, "a")
     i = k.index(Kind.PLACE)
-    assert k[i + 1 : i + 3] == [Kind.PUT_DOWN, Kind.LOCATE]
+    assert k[i + 1 :] == [Kind.PUT_DOWN, Kind.CHECK_PLACED]
+    assert kinds(steps, "b") == list(PICK_SEQUENCE)
+    assert all(r["outcome"] == "placed" for r in s.summary())
 
 
 def test_giving_up_sets_a_held_object_down_first():
@@ -230,5 +243,15 @@ def test_a_put_down_that_cannot_move_lets_go_as_a_last_resort():
     assert [p.last_resort for p in puts] == [False, True]
     k = kinds(steps, "a")
     i = max(j for j, kk in enumerate(k) if kk == Kind.PUT_DOWN)
+    assert k[i + 1] == Kind.CHECK_PLACED  # let go over its zone: it may lie in it
+    assert s.summary()[0]["outcome"] == "placed"
+    # let go on the way (transport failed): picked again
+    s = Scheduler(["a"])
+    steps = run(
+        s, {(Kind.MOVE_TO_ZONE, "a"): [Outcome.FAILED], (Kind.PUT_DOWN, "a"): [Outcome.NO_PLAN]}
+    )
+    k = kinds(steps, "a")
+    i = max(j for j, kk in enumerate(k) if kk == Kind.PUT_DOWN)
+    assert steps[[j for j, st in enumerate(steps) if st.obj == "a"][i]].last_resort
     assert k[i + 1] == Kind.LOCATE
     assert s.summary()[0]["outcome"] == "placed"

@@ -12,7 +12,8 @@ which applies the recovery rule of that step and outcome:
 | grip: not gripped           | locate again at close range and take the next grasp         |
 | transport: no plan, held    | look at the zone (the map may not know it yet), try again;  |
 |                             | then put the object down where it is and pick it again      |
-| transport / place: other    | put the held object down where it is, pick it again         |
+| transport / place: other    | put the held object down where it is, pick it again (after  |
+|                             | a place: unless the cameras see it in its zone already)     |
 | transport: object dropped   | locate it again (it fell somewhere) and pick it again       |
 | check: not in its zone      | locate and pick it again                                    |
 | any motion: stop condition  | repeat the same step relaxed and slower; past the last      |
@@ -268,6 +269,7 @@ class Scheduler:
             rec.grasps_available = int(info.get("grasps", 0))
         if step.kind == Kind.CHECK_PLACED and rec is not None:
             rec.done = True
+            self._drop_object_steps(rec.name)  # a check after a put-down: no pick again
             self._queue_next_object()
 
     def _attempts_exhausted(self, step: Step, outcome: Outcome, rec: ObjectRecord) -> bool:
@@ -289,13 +291,23 @@ class Scheduler:
         self.queue = deque(s for s in self.queue if s.obj != obj)
 
     def _restart_object(
-        self, obj: str, close_range: bool = False, home: bool = False, put_down: bool = False
+        self,
+        obj: str,
+        close_range: bool = False,
+        home: bool = False,
+        put_down: bool = False,
+        check: bool = False,
     ) -> None:
+        """The pick of obj again (from a close look if close_range), after setting it
+        down where it is (put_down), checking whether that put it in its zone (check: the
+        pick is then dropped) and going home (home)."""
         self._drop_object_steps(obj)
         rest = list(self.queue)
         self.queue.clear()
         if put_down:
             self.queue.append(Step(Kind.PUT_DOWN, obj))
+        if check:
+            self.queue.append(Step(Kind.CHECK_PLACED, obj))
         if home:
             self.queue.append(Step(Kind.HOME))
         self._queue_pick(obj, close_range=close_range)
@@ -312,7 +324,9 @@ class Scheduler:
                 self._push_front([replace(step, relaxation=step.relaxation + 1)])
             else:
                 held = k in (Kind.MOVE_TO_ZONE, Kind.PLACE)
-                self._restart_object(obj, close_range=held, home=True, put_down=held)
+                self._restart_object(
+                    obj, close_range=held, home=True, put_down=held, check=k == Kind.PLACE
+                )
             return
         if k == Kind.LOCATE and outcome == Outcome.NOT_FOUND:
             rounds = [s.scan_round for t in self.history for s in [t.step] if s.kind == Kind.SCAN]
@@ -362,7 +376,8 @@ class Scheduler:
         # transport or place failed with the object held (or any other failure): set it
         # down where it is, then the pick again from a close look
         if k in (Kind.MOVE_TO_ZONE, Kind.PLACE):
-            self._restart_object(obj, close_range=True, put_down=True)
+            # set down over its zone, it may lie there already: the cameras tell
+            self._restart_object(obj, close_range=True, put_down=True, check=k == Kind.PLACE)
             return
         self._restart_object(obj)
 
