@@ -328,13 +328,33 @@ class Executor:
         self.m.capture("tcp", fresh=True)
         located = self.m.locate(step.obj, close_range=True)
         if not located.found:
-            return Outcome.NOT_IN_ZONE, "not seen after placing", {}
+            # from where the retreat ended the object may lie at the image's edge or too
+            # near: a close look at the zone, as before a grip
+            located = self._look_closer_at(step, np.asarray(zone.target_position, dtype=float))
+        if not located.found:
+            return Outcome.NOT_IN_ZONE, "not seen after placing (nor from a close look)", {}
         self.memory[step.obj].pose = located.pose
         self.memory[step.obj].located = located
         d = math.dist(located.pose[:2, 3], zone.target_position[:2])
         if d > zone.max_distance:
             return Outcome.NOT_IN_ZONE, f"{d:.3f} m from the zone centre", {}
         return Outcome.SUCCESS, f"in zone ({d:.3f} m)", {}
+
+    def _look_closer_at(self, step: Step, point) -> Located:
+        """The TCP cameras over point (the first close-range view the arm reaches), a
+        fresh capture and a locate; not found if no view could be reached or captured."""
+        lo, hi = self.d.objects[step.obj].extents
+        size = float(np.max(np.asarray(hi) - np.asarray(lo)))
+        for view in views.close_range_views(point, size=size, camera_offset=self.camera_offset):
+            r = self._move(view.tcp_pose(), step, "free_motion")
+            if r.ok:
+                self.m.wait(SETTLE_TIME)
+                if self.m.capture("tcp", fresh=True).ok:
+                    return self.m.locate(step.obj, close_range=True)
+                break
+            if motion_outcome(r) != Outcome.NO_PLAN:
+                break
+        return Located(False, message="no close view")
 
     def _look_at_zone(self, step: Step):
         """Maps the way to the object's zone: the scene camera at the zone and at the

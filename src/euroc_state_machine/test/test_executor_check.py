@@ -1,0 +1,57 @@
+"""The check after placing, with stand-in modules (no ROS)."""
+
+import numpy as np
+
+from euroc_sim.scenes import SceneLibrary
+from euroc_state_machine.executor import Executor, Located, Result
+from euroc_state_machine.scheduler import Kind, Outcome, Step
+
+
+class Modules:
+    """Sees the object only after a move (the retreat's view missed it)."""
+
+    def __init__(self, at, seen_from_where_it_is=False):
+        self.at, self.moved, self.calls = at, False, []
+        self.seen_now = seen_from_where_it_is
+
+    def capture(self, sensor, fresh=False):
+        self.calls.append("capture")
+        return Result(True)
+
+    def locate(self, obj, close_range):
+        self.calls.append("locate")
+        if self.moved or self.seen_now:
+            T = np.eye(4)
+            T[:3, 3] = self.at
+            return Located(True, T, "found")
+        return Located(False, message="no points")
+
+    def move_to_pose(self, T, **kw):
+        self.calls.append("move_to_pose")
+        self.moved = True
+        return Result(True, "SUCCEEDED")
+
+    def wait(self, seconds):
+        pass
+
+
+def _zone(d, obj):
+    return next(z for z in d.target_zones.values() if z.expected_object == obj)
+
+
+def test_an_object_missed_from_the_retreat_is_looked_for_closer():
+    d = SceneLibrary().load("task1_v1").description
+    obj = next(iter(d.objects))
+    zone = np.asarray(_zone(d, obj).target_position, dtype=float)
+    m = Modules(zone + [0.01, 0.0, 0.02])
+    outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
+    assert outcome == Outcome.SUCCESS, reason
+    assert m.calls == ["capture", "locate", "move_to_pose", "capture", "locate"]
+    # seen at once: no move
+    m = Modules(zone, seen_from_where_it_is=True)
+    assert Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))[0] == Outcome.SUCCESS
+    assert "move_to_pose" not in m.calls
+    # seen, but out of its zone
+    m = Modules(zone + [0.5, 0.0, 0.0])
+    outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
+    assert outcome == Outcome.NOT_IN_ZONE and "from the zone centre" in reason
