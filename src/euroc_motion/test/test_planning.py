@@ -248,3 +248,36 @@ def test_straight_lines_keep_the_smaller_line_margin_from_the_map(core):
     assert core.checker.check(START, map_margin=d - 1e-6)[0]
     assert not core.checker.check(START, map_margin=d + 1e-6)[0]
     assert LINE_MAP_MARGIN < core.checker.margin
+
+
+def test_a_line_may_graze_the_unseen_surroundings_of_the_arm_not_what_the_gripper_meets(task4):
+    from euroc_motion.core import ARM_CLEAR_MARGIN
+
+    desc, _ = task4
+    m = MotionCore(desc, seed=7)
+    lo, hi = np.array([-1.1, -1.1, -0.05]), np.array([1.1, 1.1, 1.5])
+    res = 0.02
+    shape = np.ceil((hi - lo) / res).astype(int)
+    axes = [lo[k] + (np.arange(shape[k]) + 0.5) * res for k in range(3)]
+    C = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    P = m.checker._world_centres(START[None])[0]
+    arm = ~m.checker._touch_ok
+    d = np.full(len(C), np.inf)
+    for c, r in zip(P[arm], m.checker.radii[arm], strict=True):
+        d = np.minimum(d, np.linalg.norm(C - c, axis=1) - r)
+    grid = np.zeros(tuple(shape), dtype=np.uint8)
+    # a shell of unknown cells around the arm's links (never seen: the arm hid it)
+    grid.reshape(-1)[(d > 0.035) & (d < ARM_CLEAR_MARGIN - 0.005)] = 2
+    T0 = m.kin.tcp_one(START)
+    T1 = T0.copy()
+    T1[0, 3] += 0.15  # a line that swings the upper arm out into its shell
+    m.set_map(grid, lo, res)
+    line = m.straight_line(START, T1, "arm")
+    assert line.status == planning.SUCCEEDED, line.message
+    # an obstacle in the gripper's way still blocks
+    block = np.eye(4)
+    block[:3, 3] = T1[:3, 3]
+    g2, o2, r2 = grid_from_boxes([(block, [0.04, 0.04, 0.04])], lo, hi, res)
+    g2[grid == 2] = 2
+    m.set_map(g2, o2, r2)
+    assert m.straight_line(START, T1, "arm").status != planning.SUCCEEDED

@@ -527,13 +527,14 @@ class CollisionChecker:
     def is_valid(self, q9) -> bool:
         return bool(self.check(q9)[0])
 
-    def explain(self, q9) -> str:
+    def explain(self, q9, map_margin: float | None = None) -> str:
         """Why q9 is invalid ('' if valid): which check and which link."""
         c = {k: float(v[0]) for k, v in self.clearances(q9).items()}
         bad = []
         for k in ("map", "table", "mast"):
-            if c[k] < self.margin:
-                bad.append(f"{k} clearance {c[k]:.3f} m < {self.margin:.3f} ({self._worst(q9, k)})")
+            m = self.margin if k != "map" or map_margin is None else float(map_margin)
+            if c[k] < m:
+                bad.append(f"{k} clearance {c[k]:.3f} m < {m:.3f} ({self._worst(q9, k)})")
         if c["self"] < self.self_margin:
             bad.append(f"self-collision {self._worst_pair(q9)} (gap {c['self']:.3f} m)")
         return "; ".join(bad)

@@ -34,6 +34,10 @@ REACH_NEIGHBOUR = 0.25  # m: solved poses this near seed the later rounds
 TRANSPORT_ARM = np.array([0.0, -0.4, 0.0, -2.0, 0.0, 1.54, 0.0])
 # The map clearance that straight lines keep (m); the planner keeps its margin.
 LINE_MAP_MARGIN = 0.005
+# m around the arm's links (not the gripper) that a straight line may take as free where
+# the arm stands: what euroc_vision clears after each capture (robot_clear_margin), which
+# a line started where no capture was taken has not had cleared
+ARM_CLEAR_MARGIN = 0.06
 # Taken when the first collides where the arm stands (e.g. the space just behind the
 # base, which the arm at home hides from the mast, is still unknown): the upper arm
 # upright in the base's own column, the TCP lower and further ahead.
@@ -101,16 +105,22 @@ class MotionCore:
         self._map = (grid, origin, res)
         self.checker.set_map(DistanceField(grid, origin, res))
 
-    def free_robot_volume(self, q9) -> int:
+    def free_robot_volume(self, q9, margin: float | None = None, arm_only: bool = False) -> int:
         """Marks free the map cells that the robot (and the object it holds) fills at q9,
-        with the clearance margin: it stands there, so nothing else can. A start that the
-        map (unknown space, a stale cell of the held object) puts in collision can then be
-        left. Returns how many cells changed; the distance field is rebuilt if any."""
+        with the clearance margin (or ``margin``): it stands there, so nothing else can. A
+        start that the map (unknown space, a stale cell of the held object) puts in
+        collision can then be left. ``arm_only``: the links but the gripper and a held
+        object (whose surroundings hold what is to be gripped or set down on). Returns how
+        many cells changed; the distance field is rebuilt if any."""
         if getattr(self, "_map", None) is None:
             return 0
         grid, origin, res = self._map
         P = self.checker._world_centres(np.asarray(q9, dtype=float)[None])[0]
-        r = self.checker.radii + self.checker.margin + res
+        m = self.checker.margin if margin is None else float(margin)
+        r = self.checker.radii + m + res
+        if arm_only:
+            keep = ~self.checker._touch_ok
+            P, r = P[keep], r[keep]
         changed = 0
         for c, rad in zip(P, r, strict=True):
             lo = np.maximum(np.floor((c - rad - origin) / res).astype(int), 0)
@@ -370,11 +380,15 @@ class MotionCore:
             start9, PlanResult(planning.START_IN_COLLISION, "line start")
         ):
             ok = self.checker.check(dense, map_margin=line_margin)
+        if not np.all(ok) and self.free_robot_volume(start9, ARM_CLEAR_MARGIN, arm_only=True):
+            # the arm's own surroundings where it stands, as the vision node clears them
+            # after each capture: a line that only grazes their unseen cells may go
+            ok = self.checker.check(dense, map_margin=line_margin)
         if not np.all(ok):
             k = int(np.flatnonzero(~ok)[0])
             return LineResult(
                 planning.GOAL_IN_COLLISION if k == len(dense) - 1 else planning.NO_PLAN,
-                f"line blocked: {self.checker.explain(dense[k])}",
+                f"line blocked: {self.checker.explain(dense[k], map_margin=line_margin)}",
                 dense[:k],
                 k / len(dense),
             )
