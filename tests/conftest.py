@@ -8,7 +8,9 @@ folder are rostest nodes, not pytest modules.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import subprocess
 import tempfile
 import xml.etree.ElementTree as ET
@@ -35,22 +37,42 @@ class RostestFailure(Exception):
     pass
 
 
+def _stop_group(proc: subprocess.Popen, home: str) -> None:
+    """SIGINT to rostest's process group (roslaunch shuts its nodes down), then SIGKILL to
+    the group and to any process still naming the run's ROS_HOME (a node that left it)."""
+    for sig, wait in ((signal.SIGINT, 15.0), (signal.SIGKILL, 5.0)):
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, sig)
+        try:
+            proc.communicate(timeout=wait)
+            break
+        except subprocess.TimeoutExpired:
+            continue
+    subprocess.run(["pkill", "-9", "-f", home], check=False)
+
+
 class RostestItem(pytest.Item):
     def runtest(self):
         with tempfile.TemporaryDirectory(prefix="rostest_") as home:
             env = dict(os.environ, ROS_HOME=home)
             env.pop("ROS_MASTER_URI", None)
             cmd = ["rostest", str(self.path)]
+            # its own session: on a timeout every node it launched goes with it (killing
+            # rostest alone leaves them running, and their load fails the tests after it)
+            proc = subprocess.Popen(
+                cmd,
+                env=env,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+                start_new_session=True,
+            )
             try:
-                proc = subprocess.run(
-                    cmd,
-                    env=env,
-                    capture_output=True,
-                    text=True,
-                    timeout=ROSTEST_TIMEOUT,
-                )
+                out, err = proc.communicate(timeout=ROSTEST_TIMEOUT)
             except subprocess.TimeoutExpired as exc:
+                _stop_group(proc, home)
                 raise RostestFailure(f"rostest timed out after {ROSTEST_TIMEOUT:.0f} s") from exc
+            proc.stdout, proc.stderr = out, err
             cases, failures = _read_results(Path(home) / "test_results")
             self.user_properties.append(("rostest_cases", cases))
             if proc.returncode != 0 or failures or cases == 0:
