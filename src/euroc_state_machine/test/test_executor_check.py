@@ -55,3 +55,36 @@ def test_an_object_missed_from_the_retreat_is_looked_for_closer():
     m = Modules(zone + [0.5, 0.0, 0.0])
     outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
     assert outcome == Outcome.NOT_IN_ZONE and "from the zone centre" in reason
+
+
+class ViewModules:
+    """The first yaw of every TCP view collides; turned, it is reachable."""
+
+    def __init__(self):
+        self.poses = []
+
+    def capture(self, sensor, fresh=False):
+        return Result(True)
+
+    def move_pan_tilt(self, pan, tilt):
+        return Result(True)
+
+    def move_to_pose(self, T, **kw):
+        self.poses.append(T)
+        if len(self.poses) % 2 == 1:
+            return Result(False, "GOAL_IN_COLLISION", "every IK solution collides")
+        return Result(True, "SUCCEEDED")
+
+    def wait(self, seconds):
+        pass
+
+
+def test_a_scan_view_the_arm_cannot_take_is_tried_turned():
+    d = SceneLibrary().load("task1_v1").description
+    m = ViewModules()
+    outcome, reason, _ = Executor(m, d).run(Step(Kind.SCAN))
+    assert outcome == Outcome.SUCCESS, reason
+    first, turned = m.poses[0], m.poses[1]
+    assert np.allclose(first[:3, 3], turned[:3, 3])  # the same view point
+    assert abs(float(first[:3, 0] @ turned[:3, 0])) < 1e-9  # turned by 90 degrees
+    assert np.allclose(turned[:3, 2], [0.0, 0.0, -1.0])

@@ -30,6 +30,7 @@ PLACE_RETRIES = 2  # relaxed repeats of a set-down stopped on the way
 TABLE_SNAP = 0.03  # m: an estimate this near to lying on the table is set on it
 SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
 TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
+SCAN_VIEW_TURNS = (0.0, math.pi / 2, math.pi)  # TCP yaws tried for a scan view, in order
 PUT_DOWN_CLEARANCE = 0.005  # m above the pick height where a put-down ends (guarded)
 
 
@@ -178,7 +179,7 @@ class Executor:
         taken = 0
         while pending and taken < TCP_VIEWS_PER_ROUND:
             v = pending.pop(0)
-            r = self._move(v.tcp_pose(), step, "free_motion")
+            r = self._reach_view(v, step)
             if not r.ok:
                 if not shadow_done:
                     skipped.append(v)  # perhaps behind the arm's shadow: once more later
@@ -197,6 +198,16 @@ class Executor:
         if captured == 0:
             return Outcome.FAILED, "no view could be captured", {}
         return Outcome.SUCCESS, f"{captured} views", {}
+
+    def _reach_view(self, v, step: Step) -> Result:
+        """The TCP to a scan view, turned about the vertical when the arm cannot take it
+        as it is (no IK, or every IK solution collides: the TCP camera against the
+        wrist, often): the view covers about the same square either way."""
+        for turn in SCAN_VIEW_TURNS:
+            r = self._move(replace(v, yaw=v.yaw + turn).tcp_pose(), step, "free_motion")
+            if r.ok or r.status not in ("NO_IK", "GOAL_IN_COLLISION"):
+                return r
+        return r
 
     def _locate(self, step: Step):
         mem = self.memory[step.obj]
