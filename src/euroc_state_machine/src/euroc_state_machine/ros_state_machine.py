@@ -70,8 +70,8 @@ class StateMachineNode:
         self.module_timeout = float(rospy.get_param("~module_timeout", 60.0))
         self.planning_time = float(rospy.get_param("~planning_time", 5.0))
         # 0: the host's rate. 1 (30 Hz) should make a capture's six frames cost 0.2 s of
-        # simulated time instead of 1.2 s, but on a loaded 2-core machine captures took
-        # about twice as long (the host renders and sends 2 MB frames six times as often)
+        # simulated time instead of 1.2 s; not measured yet on an idle machine (on the
+        # loaded one the two rates' capture times varied with the load more than by rate)
         self.camera_divisor = int(rospy.get_param("~camera_update_divisor", 0))
         self.status_pub = rospy.Publisher(
             "/euroc_state_machine/status", StateMachineStatus, queue_size=10, latch=True
