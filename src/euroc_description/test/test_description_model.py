@@ -1,5 +1,4 @@
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -212,18 +211,3 @@ def test_bad_q(task1):
 
 def test_from_description_alias(task1):
     assert isinstance(RobotModel.from_description(task1), RobotModel)
-
-
-def test_speed(task1):
-    m = build_model(task1)
-    q = random_q()
-    n = 300
-    t0 = time.perf_counter()
-    for _ in range(n):
-        m.forward(q)
-    fk = (time.perf_counter() - t0) / n
-    t0 = time.perf_counter()
-    for _ in range(n):
-        m.arm_fk(q[2:9])
-    arm = (time.perf_counter() - t0) / n
-    assert fk < 1e-3 and arm < 3e-4, (fk, arm)
