@@ -311,12 +311,33 @@ class Runner:
         truth = self.world_state()
         calib = bool(truth.get("calibration_errors"))
         public = __import__("yaml").safe_load(desc_yaml)
+        from euroc_state_machine import views
+
         # 1. scene camera views, merged
         for pan, tilt in SCENE_VIEWS:
             self.client.move(["cam_pan", "cam_tilt"], [[pan, tilt]])
             r = self.capture("scene", True, False)
             if not r.success:
                 print(f"[bench vision] {scene}: capture failed: {r.error_message}", file=sys.stderr)
+        # What the arm hid at home (an object right behind it, seen from the mast): the
+        # state machine's scan moves the arm away for its first TCP view (the one nearest
+        # the mast) and captures the scene views in the arm's shadow again; so here.
+        shadowed = views.shadowed_by_the_arm(desc, views.scene_views(desc))
+        if shadowed:
+            head = views.mast_head_xy(desc)
+            primary = views.tcp_view_sets(desc)[0]
+            if primary:
+                first = min(primary, key=lambda v: math.dist(v.target[:2], head))
+                if self._go(desc, first.tcp_pose(), list(SEED7)) is not None:
+                    for v in shadowed:
+                        self.client.move(["cam_pan", "cam_tilt"], [[v.pan, v.tilt]])
+                        r = self.capture("scene", True, False)
+                        if not r.success:
+                            print(
+                                f"[bench vision] {scene}: capture failed: {r.error_message}",
+                                file=sys.stderr,
+                            )
+                    self.client.move(ARM, [HOME7])
         view_origin = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
         truth = self.world_state()  # objects may have rolled since the start
         scan = {}
@@ -326,10 +347,34 @@ class Runner:
             )
             scan[name] = rows[-1].pop("_t_est", None)
         maps.append(self._map_stats(scene, truth, public))
-        # 2. close range, above each object
+        # 2. close range, above each object: aimed at the truth (--close-view camera) or at
+        # the scan's estimate (--close-view tcp); an object that the scan did not find is
+        # first searched for as the state machine's scan does (TCP views over the target
+        # zones, around the arm base, then over the rest of the table), and the close look is
+        # aimed at that estimate: the truth never aims a camera at an object the framework
+        # has not found.
         seed = list(SEED7)
-        for name, obj in truth["objects"].items():
-            q = self._reach(desc, name, obj, public["objects"][name]["shape"], seed, scan.get(name))
+        for name, obj in truth["objects"].items() if self.args.close_range else ():
+            shapes = public["objects"][name]["shape"]
+            t_at, by_estimate = scan.get(name), self.args.close_view == "tcp"
+            if t_at is None:
+                t_at, seed = self._survey(scene, desc, name, seed)
+                by_estimate = True
+                if t_at is None:
+                    rows.append(
+                        {
+                            "scene": scene,
+                            "mode": "tcp",
+                            "object": name,
+                            "calib": calib,
+                            "status": "not found",
+                            "message": "not found by the scan nor by the TCP survey",
+                        }
+                    )
+                    continue
+            if not by_estimate:
+                t_at = pose6_to_matrix(obj["pose"])
+            q = self._reach(desc, name, shapes, seed, t_at, by_estimate)
             if q is None:
                 rows.append(
                     {
@@ -377,32 +422,77 @@ class Runner:
         self.client.stop()
         return rows, maps
 
-    def _reach(self, desc, name, obj, shapes, seed, t_scan=None):
-        """Moves the arm (and the axes if enabled) so that the TCP depth camera looks down at
-        the object from TCP_DISTANCE; returns the arm configuration or None. With
-        --close-view tcp: the state machine's close-range view instead
-        (euroc_state_machine.views.close_range_view: the TCP cameras centred over the scan's
-        estimate of the object's origin, or the truth's when the scan found nothing, the TCP
-        SM_TCP_HEIGHT above it, higher by the object's size beyond 0.2 m)."""
-        t_obj = pose6_to_matrix(obj["pose"])
+    def _survey(self, scene, desc, name, seed):
+        """The state machine's TCP scan views (euroc_state_machine.views.tcp_view_sets:
+        the target zones and a ring around the arm base, then a grid over the rest of the
+        table), one after the other into one TCP cloud, until `name` is found in it;
+        returns (its pose in world or None, the arm configuration)."""
+        from euroc_state_machine import views
+
+        primary, secondary = views.tcp_view_sets(desc)
+        fresh = True
+        for i, view in enumerate(primary + secondary):
+            q = self._go(desc, view.tcp_pose(), seed)
+            if q is None:
+                continue
+            seed = q
+            time.sleep(0.3)
+            if not self.capture("tcp", False, fresh).success:
+                continue
+            fresh = False
+            r = self.locate(name, "tcp")
+            if r.object.status:
+                print(
+                    f"[bench vision] {scene} {name}: found by the TCP survey at view {i + 1} "
+                    f"above {tuple(round(float(v), 2) for v in view.target[:2])}",
+                    flush=True,
+                )
+                return msg_to_matrix(r.object.pose.pose), seed
+        print(f"[bench vision] {scene} {name}: not found by the TCP survey", flush=True)
+        return None, seed
+
+    def _reach(self, desc, name, shapes, seed, t_at, by_estimate):
+        """Moves the arm (and the axes if enabled) for the close look at `t_at` (the truth,
+        or an estimate: `by_estimate`); returns the arm configuration or None. At the truth
+        (--close-view camera): the TCP depth camera looks down at the object from
+        TCP_DISTANCE. At an estimate: the state machine's close-range view
+        (euroc_state_machine.views.close_range_view: the TCP cameras centred over the
+        estimate of the object's origin, the TCP SM_TCP_HEIGHT above it, higher by the
+        object's size beyond 0.2 m)."""
         # Camera offset in the world for a TCP pointing down (TCP x = world x, y = -y, z = -z).
         r_down = np.diag([1.0, -1.0, -1.0])
-        if self.args.close_view == "tcp":
+        if by_estimate:
             from euroc_state_machine import views
 
-            at = (t_scan if t_scan is not None else t_obj)[:3, 3]
             lo, hi = desc.objects[name].extents
             size = float(np.max(np.asarray(hi) - np.asarray(lo)))
             view = views.close_range_view(
-                at, size=size, camera_offset=views.tcp_camera_offset(desc)
+                t_at[:3, 3], size=size, camera_offset=views.tcp_camera_offset(desc)
             )
-            tcp_pos = view.tcp_pose()[:3, 3]
+            t_tcp = view.tcp_pose()
         else:
             extent = max(float(np.ptp(sample_surface(shapes, 0.01)[0], axis=0).max()), 0.05)
             dist = TCP_DISTANCE + max(0.0, extent - 0.1) * 0.6
-            top = t_obj[2, 3] + 0.03
-            cam_target = np.array([t_obj[0, 3], t_obj[1, 3], top + dist])
-            tcp_pos = cam_target - r_down @ CAM_IN_TCP
+            top = t_at[2, 3] + 0.03
+            cam_target = np.array([t_at[0, 3], t_at[1, 3], top + dist])
+            t_tcp = np.eye(4)
+            t_tcp[:3, :3] = r_down
+            t_tcp[:3, 3] = cam_target - r_down @ CAM_IN_TCP
+        return self._go(desc, t_tcp, seed)
+
+    def _go(self, desc, t_tcp, seed):
+        """Moves the TCP to t_tcp (world, pointing down): the arm folds home first, the
+        axes (where they move) go below the view, then the arm unfolds into the IK
+        solution. There is no planner here: folding first keeps the arm out of what stands
+        on the table between two views (a direct joint-space path from one view to the
+        next swept through task4_v2_2's hidden block). Returns the arm configuration or
+        None."""
+        from geometry_msgs.msg import Point, Pose, Quaternion
+
+        from euroc_description.poses import matrix_to_quaternion
+
+        tcp_pos = t_tcp[:3, 3]
+        self.client.move(ARM, [HOME7])
         if not desc.axes_locked:
             xy = tcp_pos[:2]
             reach = np.linalg.norm(xy)
@@ -410,17 +500,14 @@ class Runner:
             target = np.clip(target, -0.9, 0.9)
             self.client.move(["axis_x", "axis_y"], [list(target)])
             time.sleep(0.2)
-        from geometry_msgs.msg import Point, Pose, Quaternion
-
         t_base = self.believed("lwr_base")
         p_base = np.linalg.inv(t_base) @ np.append(tcp_pos, 1.0)
-        r_base = t_base[:3, :3].T @ r_down
-        from euroc_description.poses import matrix_to_quaternion
-
+        r_base = t_base[:3, :3].T @ t_tcp[:3, :3]
         qx, qy, qz, qw = matrix_to_quaternion(
             np.block([[r_base, np.zeros((3, 1))], [np.zeros((1, 3)), np.ones((1, 1))]])
         )
         pose = Pose(Point(*p_base[:3]), Quaternion(qx, qy, qz, qw))
+        reasons = []
         for start in (
             seed,
             SEED7,
@@ -434,6 +521,10 @@ class Runner:
             reason = self.client.move(ARM, [q])
             if "finish" in reason or reason == "":
                 return q
+            reasons.append(reason)
+            self.client.move(ARM, [HOME7])
+        if reasons:
+            print(f"[bench vision] the arm did not reach a view: {reasons}", flush=True)
         return None
 
     def _dump(self, scene, mode, name, viewpoint, t_true, extra):
@@ -564,6 +655,7 @@ class Runner:
         cam = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
         missing = seen = 0
         lost = []  # (point, state of its cell) of the missing ones
+        on_edge = 0  # of the missing ones, those on an edge of their body
         for t_body, shapes in hidden:
             pts, nrm = sample_surface(shapes, res / 2)
             pts = pts @ t_body[:3, :3].T + t_body[:3, 3]
@@ -590,6 +682,16 @@ class Runner:
                     if not np.any(grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] == 1):
                         missing += 1
                         lost.append((p, grid[tuple(cell)]))
+                        # on an edge of the body: within a cell of two of its box's faces
+                        for sh in shapes:
+                            if sh["type"] != "box":
+                                continue
+                            t_s = t_body @ pose6_to_matrix(sh["pose"])
+                            q = np.linalg.inv(t_s) @ np.append(p, 1.0)
+                            near = np.abs(q[:3]) > np.asarray(sh["size"], dtype=float) / 2 - res
+                            if np.all(np.abs(q[:3]) <= np.asarray(sh["size"]) / 2 + 1e-6):
+                                on_edge += int(np.sum(near) >= 2)
+                                break
         if lost:
             pts = np.array([p for p, _ in lost])
             states = np.array([c for _, c in lost])
@@ -598,7 +700,7 @@ class Runner:
             top = np.argsort(-counts)[:8]
             print(
                 f"[bench vision] {scene} hidden missing: free {int(np.sum(states == 0))}, "
-                f"unknown {int(np.sum(states == 2))}; by z cell: "
+                f"unknown {int(np.sum(states == 2))}, on an edge {on_edge}; by z cell: "
                 + ", ".join(f"{z}:{c}" for z, c in zip(zs, zc, strict=True))
                 + "; near (0.1 m bins): "
                 + "; ".join(f"{cells[i].tolist()}x{counts[i]}" for i in top),
@@ -653,6 +755,12 @@ def main(argv=None) -> int:
         choices=("camera", "tcp"),
         default="camera",
         help="camera: the TCP camera above the true object; tcp: the state machine's view",
+    )
+    parser.add_argument(
+        "--no-close-range",
+        dest="close_range",
+        action="store_false",
+        help="the scene views and the map only (diagnosis of the map)",
     )
     parser.add_argument("--dump", default="", help="save each located cloud + truth here")
     parser.add_argument(
@@ -815,9 +923,13 @@ def main(argv=None) -> int:
     )
     body = f"""Machine: {machine()}. Scenes: {", ".join(scenes)} ({wall:.0f} s wall).
 `python -m euroc_eval.bench vision [--scenes a,b]`: the simulator with evaluation:=true
-(calibration errors as the scene says), five merged scene-camera views (pan, tilt) {views},
+(calibration errors as the scene says), five merged scene-camera views (pan, tilt) {views}
+(and, with the arm moved to the state machine's first TCP view, the state machine's scene views
+of what the arm hid at home),
 then for each object a close-range view from the TCP cameras ({close_view})
-(6 averaged depth frames).
+(6 averaged depth frames); an object that the scene views did not find is first searched for
+with the state machine's TCP scan views (target zones, a ring around the arm base, a grid),
+and its close look is aimed at that estimate. Between two TCP views the arm folds home.
 Errors against /euroc_sim_eval/world_state; angles modulo the symmetries that the node reports.
 Time: wall seconds per locate call (the capture is not included), on the shared machine.
 Captures: {captures}; with frames dropped because the camera still moved: {len(moved)}; failed
