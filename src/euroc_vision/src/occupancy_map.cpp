@@ -1,5 +1,6 @@
 #include "euroc_vision/occupancy_map.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -69,8 +70,23 @@ void OccupancyMap::insert(const std::vector<Eigen::Vector3d>& hits,
     cast(p);
     if (inBounds(p)) free_cells.insert(key);  // computeRayKeys leaves out the end cell
   }
+  // The neighbourhood of this view's surface: occupied cells there stay (see surface_guard).
+  octomap::KeySet guarded;
+  const int g = std::max(0, config_.surface_guard);
+  if (g > 0)
+    for (const auto& k : occupied_cells)
+      for (int dx = -g; dx <= g; ++dx)
+        for (int dy = -g; dy <= g; ++dy)
+          for (int dz = -g; dz <= g; ++dz)
+            guarded.insert(octomap::OcTreeKey(static_cast<octomap::key_type>(k[0] + dx),
+                                              static_cast<octomap::key_type>(k[1] + dy),
+                                              static_cast<octomap::key_type>(k[2] + dz)));
   for (const auto& k : free_cells) {
     if (occupied_cells.count(k) || protectedCell(tree_->keyToCoord(k))) continue;
+    if (guarded.count(k)) {
+      const octomap::OcTreeNode* n = tree_->search(k);
+      if (n != nullptr && tree_->isNodeOccupied(n)) continue;
+    }
     tree_->updateNode(k, false, true);
   }
   for (const auto& k : occupied_cells) tree_->updateNode(k, true, true);

@@ -173,6 +173,7 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
 
   MapConfig mc;
   mc.resolution = resolution_;
+  mc.surface_guard = param(pnh_, "surface_guard", mc.surface_guard);
   map_.reset(new OccupancyMap(mc));
 
   octomap_pub_ = pnh_.advertise<euroc_msgs::Octomap>("octomap", 1, true);

@@ -620,6 +620,28 @@ TEST(Map, RaysClearHitsOccupyBoxClears) {
   EXPECT_EQ(map.cellAt({0.16, 0.16, 0.5}), OccupancyMap::UNKNOWN);
 }
 
+TEST(Map, RaysPassingASurfaceTheViewSeesKeepItsCells) {
+  // View A (from above) sees two surface cells; view B looks along x and its rays pass
+  // through both on their way to a surface right behind the first one.
+  for (const int guard : {0, 1}) {
+    MapConfig cfg;
+    cfg.surface_guard = guard;
+    OccupancyMap map(cfg);
+    const Eigen::Vector3d near_cell(0.305, 0.005, 0.095), far_cell(0.605, 0.005, 0.095);
+    map.insert({near_cell, far_cell}, {}, Eigen::Vector3d(0.0, 0.0, 1.0));
+    ASSERT_EQ(map.cellAt(near_cell), OccupancyMap::OCCUPIED);
+    ASSERT_EQ(map.cellAt(far_cell), OccupancyMap::OCCUPIED);
+    for (int i = 0; i < 4; ++i)
+      map.insert({Eigen::Vector3d(0.295, 0.005, 0.095)}, {}, Eigen::Vector3d(1.0, 0.005, 0.095));
+    EXPECT_EQ(map.cellAt({0.295, 0.005, 0.095}), OccupancyMap::OCCUPIED);
+    // Next to what B sees: kept with the guard, cleared without.
+    EXPECT_EQ(map.cellAt(near_cell), guard ? OccupancyMap::OCCUPIED : OccupancyMap::FREE);
+    // Far from it: B sees through it (what stood there has gone), guard or not.
+    EXPECT_EQ(map.cellAt(far_cell), OccupancyMap::FREE);
+    EXPECT_EQ(map.cellAt({0.805, 0.005, 0.095}), OccupancyMap::FREE);
+  }
+}
+
 TEST(Locate, ClusterDiameterDoesNotDependOnOrientation) {
   CloudRGB bar;
   for (int i = 0; i <= 330; ++i) {

@@ -625,6 +625,10 @@ class Runner:
 
         msg = self.rospy.wait_for_message("/euroc_vision/voxels", VoxelGrid, timeout=20.0)
         grid, origin, res = voxelgrid_to_numpy(msg)
+        if self.args.dump:
+            np.savez_compressed(
+                Path(self.args.dump) / f"{scene}__map.npz", grid=grid, origin=origin, res=res
+            )
         bodies = [(pose6_to_matrix(o["pose"]), o["shape"]) for o in truth["objects"].values()]
         size = public.get("table", {}).get("size", [2.0, 2.0])
         table_shape = {"type": "box", "size": [size[0], size[1], 0.05], "pose": [0, 0, 0, 0, 0, 0]}

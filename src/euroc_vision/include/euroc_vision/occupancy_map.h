@@ -26,6 +26,12 @@ struct MapConfig {
   double clamp_max = 0.97;
   // Rays to points that only clear (table hits) stop this far short of the point.
   double clear_shortening = 0.001;
+  // A ray of a view does not clear an occupied cell within this many cells (Chebyshev) of
+  // one of that view's own hit cells: the ray passes by a surface that the view sees, and
+  // within the depth noise and the pose error of the view it may as well have ended on it
+  // (rays grazing a face, or the far edge of a top face, cleared the cells that earlier
+  // views had seen there). 0: every ray clears all the cells it crosses.
+  int surface_guard = 1;
 };
 
 class OccupancyMap {
