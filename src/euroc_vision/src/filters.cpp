@@ -5,6 +5,7 @@
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -200,6 +201,26 @@ ViewCorrection fitViewCorrection(const CloudRGB& cloud, const std::vector<Primit
   out.ok = true;
   if (!use_robot) out.why = "no robot in view: table only";
   return out;
+}
+
+bool estimateMountOffset(const Eigen::Isometry3d& T_world_tcp_a, const Eigen::Vector3d& object_a,
+                         const Eigen::Isometry3d& T_world_tcp_b, const Eigen::Vector3d& object_b,
+                         double min_singular, double max_offset, Eigen::Vector3d* offset) {
+  // object_a - object_b = (R_a - R_b) * offset
+  const Eigen::Matrix3d D = T_world_tcp_a.linear() - T_world_tcp_b.linear();
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(D, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Vector3d d = object_a - object_b;
+  Eigen::Vector3d x = Eigen::Vector3d::Zero();
+  int used = 0;
+  for (int i = 0; i < 3; ++i) {
+    const double s = svd.singularValues()(i);
+    if (s < min_singular) continue;
+    x += svd.matrixV().col(i) * (svd.matrixU().col(i).dot(d) / s);
+    ++used;
+  }
+  if (used == 0 || !x.allFinite() || x.norm() > max_offset) return false;
+  *offset = x;
+  return true;
 }
 
 CloudRGB::Ptr removeInside(const CloudRGB& in, const std::vector<Primitive>& prims, double margin,

@@ -143,6 +143,9 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     s.correction.max_translation =
         param(sn, "correction_max_translation", s.correction.max_translation);
     s.correction.max_rotation = param(sn, "correction_max_rotation", s.correction.max_rotation);
+    s.mount_offset = param(sn, "mount_offset", tcp);
+    s.mount_offset_max = param(sn, "mount_offset_max", s.mount_offset_max);
+    s.mount_offset_min_turn = param(sn, "mount_offset_min_turn", s.mount_offset_min_turn);
     LocateParams& l = s.locate;
     const LocateParams d = defaultLocateParams(tcp);
     l = d;
@@ -217,6 +220,9 @@ void VisionNode::onDescription(const std_msgs::String::ConstPtr& msg) {
   map_.reset(new OccupancyMap(mc));
   clouds_.clear();
   corrections_.clear();
+  mount_offset_known_ = false;
+  mount_offset_ = Eigen::Vector3d::Zero();
+  sightings_.clear();
   ROS_INFO_NAMED(kLogger, "description: %zu objects, %zu colour classes; map reset",
                  desc.objects.size(), classes_.size());
 }
@@ -523,6 +529,20 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     res.error_message = why;
     return true;
   }
+  // The TCP cameras' mount offset, once known, is taken out of the view (in the TCP frame).
+  bool have_tcp = false;
+  Eigen::Isometry3d T_world_tcp = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d applied_offset = Eigen::Vector3d::Zero();
+  if (sensor.mount_offset) {
+    std::string tcp_why;
+    have_tcp = lookup(world_frame_, "tcp", stamp, &T_world_tcp, &tcp_why);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (have_tcp && mount_offset_known_) {
+      applied_offset = mount_offset_;
+      T_world_depth = T_world_tcp * Eigen::Translation3d(-applied_offset) * T_world_tcp.inverse() *
+                      T_world_depth;
+    }
+  }
   updateRobotModel();
   const std::vector<Primitive> robot = robotPrimitives(stamp);
   const std::vector<Primitive> held = heldPrimitives(stamp);
@@ -651,6 +671,10 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
       sc.cloud = voxelize(*sc.cloud, sensor.leaf);
     sc.viewpoint = origin;
     sc.stamp = stamp;
+    sc.views = req.clear_previous ? 1 : sc.views + 1;
+    sc.have_tcp = have_tcp;
+    sc.T_world_tcp = T_world_tcp;
+    sc.applied_offset = applied_offset;
     last_sensor_ = req.sensor;
     published = sc;
     res.cloud_size = static_cast<uint32_t>(sc.cloud->size());
@@ -734,6 +758,27 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   res.rmse = r.rmse;
   res.candidates = static_cast<uint32_t>(r.candidates);
   res.message = r.message;
+  const SensorConfig& scfg = sensors_[sensor_name];
+  if (scfg.mount_offset && r.status == LocateResult::FOUND && sc.views == 1 && sc.have_tcp) {
+    // The estimate as it would be without the offset taken out; with an earlier sighting of
+    // the same object from a TCP turned against this one, the offset follows.
+    const Eigen::Vector3d raw = r.pose.translation() + sc.T_world_tcp.linear() * sc.applied_offset;
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto si = sightings_.find(obj.name);
+    Eigen::Vector3d offset;
+    if (si != sightings_.end() &&
+        estimateMountOffset(si->second.first, si->second.second, sc.T_world_tcp, raw,
+                            scfg.mount_offset_min_turn, scfg.mount_offset_max, &offset)) {
+      mount_offset_ = offset;
+      mount_offset_known_ = true;
+      std::ostringstream os;
+      os.precision(3);
+      os << "; TCP camera mount offset from two views: (" << offset.x() * 1000.0 << ", "
+         << offset.y() * 1000.0 << ", " << offset.z() * 1000.0 << ") mm";
+      res.message += os.str();
+    }
+    sightings_[obj.name] = {sc.T_world_tcp, raw};
+  }
   if (r.status != LocateResult::NOT_FOUND) {
     res.object.pose.pose = toPoseMsg(r.pose);
     publishLocated(obj.name, r.pose, obj, sc.stamp, obj.rgb);

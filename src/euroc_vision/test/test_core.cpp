@@ -642,6 +642,33 @@ TEST(Map, RaysPassingASurfaceTheViewSeesKeepItsCells) {
   }
 }
 
+TEST(MountOffset, TwoViewsTurnedByHalfATurnTellTheHorizontalPart) {
+  auto down = [](double yaw) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    T.linear() << c, s, 0, s, -c, 0, 0, 0, -1;  // TCP z down, turned by yaw
+    T.translation() = Eigen::Vector3d(0.4, 0.2, 0.35);
+    return T;
+  };
+  const Eigen::Vector3d object(0.4, 0.2, 0.03), offset(0.003, -0.004, 0.002);
+  const Eigen::Isometry3d a = down(0.3), b = down(0.3 + M_PI);
+  const Eigen::Vector3d seen_a = object + a.linear() * offset;
+  const Eigen::Vector3d seen_b = object + b.linear() * offset;
+  Eigen::Vector3d found = Eigen::Vector3d::Constant(9.0);
+  ASSERT_TRUE(estimateMountOffset(a, seen_a, b, seen_b, 1.0, 0.02, &found));
+  EXPECT_NEAR(found.x(), offset.x(), 1e-9);
+  EXPECT_NEAR(found.y(), offset.y(), 1e-9);
+  EXPECT_NEAR(found.z(), 0.0, 1e-9);  // along the axis of the turn: not observable
+  // Taken out of a view (T_world_tcp * (q + offset - offset)), what remains is the z part.
+  const Eigen::Vector3d corrected = a * (Eigen::Translation3d(-found) * (a.inverse() * seen_a));
+  EXPECT_NEAR((corrected - object).norm(), 0.002, 1e-9);
+  // Turned too little, or an object that moved (5 cm): nothing.
+  const Eigen::Isometry3d c = down(0.4);
+  EXPECT_FALSE(estimateMountOffset(a, seen_a, c, object + c.linear() * offset, 1.0, 0.02, &found));
+  EXPECT_FALSE(
+      estimateMountOffset(a, seen_a, b, seen_b + Eigen::Vector3d(0.05, 0, 0), 1.0, 0.02, &found));
+}
+
 TEST(Locate, ClusterDiameterDoesNotDependOnOrientation) {
   CloudRGB bar;
   for (int i = 0; i <= 330; ++i) {

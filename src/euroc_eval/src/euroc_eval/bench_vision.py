@@ -354,6 +354,7 @@ class Runner:
         # aimed at that estimate: the truth never aims a camera at an object the framework
         # has not found.
         seed = list(SEED7)
+        paired = False
         for name, obj in truth["objects"].items() if self.args.close_range else ():
             shapes = public["objects"][name]["shape"]
             t_at, by_estimate = scan.get(name), self.args.close_view == "tcp"
@@ -389,6 +390,20 @@ class Runner:
             seed = q
             time.sleep(0.3)
             r = self.capture("tcp", False, True)
+            if r.success and self.args.mount_pair and not paired:
+                # The TCP cameras' mount offset: this object once more with the TCP turned by
+                # half a turn; the node estimates the offset from the two sightings and takes
+                # it out of the views after them (this one is captured again).
+                paired = True
+                self.locate(name, "tcp")
+                if self._reach(desc, name, shapes, seed, t_at, by_estimate, math.pi) is not None:
+                    time.sleep(0.3)
+                    if self.capture("tcp", False, True).success:
+                        m = self.locate(name, "tcp").message
+                        print(f"[bench vision] {scene} {name} turned: {m}", flush=True)
+                    q = self._reach(desc, name, shapes, seed, t_at, by_estimate)
+                    time.sleep(0.3)
+                    r = self.capture("tcp", False, True)
             if not r.success:
                 rows.append(
                     {
@@ -451,7 +466,7 @@ class Runner:
         print(f"[bench vision] {scene} {name}: not found by the TCP survey", flush=True)
         return None, seed
 
-    def _reach(self, desc, name, shapes, seed, t_at, by_estimate):
+    def _reach(self, desc, name, shapes, seed, t_at, by_estimate, yaw=0.0):
         """Moves the arm (and the axes if enabled) for the close look at `t_at` (the truth,
         or an estimate: `by_estimate`); returns the arm configuration or None. At the truth
         (--close-view camera): the TCP depth camera looks down at the object from
@@ -459,15 +474,13 @@ class Runner:
         (euroc_state_machine.views.close_range_view: the TCP cameras centred over the
         estimate of the object's origin, the TCP SM_TCP_HEIGHT above it, higher by the
         object's size beyond 0.2 m)."""
-        # Camera offset in the world for a TCP pointing down (TCP x = world x, y = -y, z = -z).
-        r_down = np.diag([1.0, -1.0, -1.0])
         if by_estimate:
             from euroc_state_machine import views
 
             lo, hi = desc.objects[name].extents
             size = float(np.max(np.asarray(hi) - np.asarray(lo)))
             view = views.close_range_view(
-                t_at[:3, 3], size=size, camera_offset=views.tcp_camera_offset(desc)
+                t_at[:3, 3], size=size, camera_offset=views.tcp_camera_offset(desc), yaw=yaw
             )
             t_tcp = view.tcp_pose()
         else:
@@ -475,9 +488,11 @@ class Runner:
             dist = TCP_DISTANCE + max(0.0, extent - 0.1) * 0.6
             top = t_at[2, 3] + 0.03
             cam_target = np.array([t_at[0, 3], t_at[1, 3], top + dist])
+            c, s = math.cos(yaw), math.sin(yaw)
+            r_turned = np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])  # yaw 0: r_down
             t_tcp = np.eye(4)
-            t_tcp[:3, :3] = r_down
-            t_tcp[:3, 3] = cam_target - r_down @ CAM_IN_TCP
+            t_tcp[:3, :3] = r_turned
+            t_tcp[:3, 3] = cam_target - r_turned @ CAM_IN_TCP
         return self._go(desc, t_tcp, seed)
 
     def _go(self, desc, t_tcp, seed):
@@ -766,6 +781,12 @@ def main(argv=None) -> int:
         action="store_false",
         help="the scene views and the map only (diagnosis of the map)",
     )
+    parser.add_argument(
+        "--no-mount-pair",
+        dest="mount_pair",
+        action="store_false",
+        help="no second look (TCP turned by half a turn) at a scene's first object",
+    )
     parser.add_argument("--dump", default="", help="save each located cloud + truth here")
     parser.add_argument(
         "--vision-param",
@@ -934,6 +955,9 @@ then for each object a close-range view from the TCP cameras ({close_view})
 (6 averaged depth frames); an object that the scene views did not find is first searched for
 with the state machine's TCP scan views (target zones, a ring around the arm base, a grid),
 and its close look is aimed at that estimate. Between two TCP views the arm folds home.
+The first object reached is also seen with the TCP turned by half a turn, from which the node
+estimates the TCP cameras' mount offset and takes it out of the later views (--no-mount-pair:
+not).
 Errors against /euroc_sim_eval/world_state; angles modulo the symmetries that the node reports.
 Time: wall seconds per locate call (the capture is not included), on the shared machine.
 Captures: {captures}; with frames dropped because the camera still moved: {len(moved)}; failed

@@ -83,6 +83,20 @@ ViewCorrection fitViewCorrection(const CloudRGB& cloud, const std::vector<Primit
                                  double table_sx, double table_sy, const Eigen::Isometry3d& prior,
                                  const ViewCorrectionParams& params);
 
+// The TCP cameras' mount error as it shows in an estimate: a point that the cameras see at
+// q (TCP frame, the object's true place) is put at q + offset (what a hidden offset or
+// turn of the camera mount does at close range, ~0.3 m). It cancels between views of one
+// object from TCP poses turned against each other: estimate_i = o + R_i * offset (world,
+// R_i the TCP's orientation). From two such estimates of one static object, the offset in
+// the directions that the turn makes observable (for a turn about the vertical: TCP x and y
+// when the TCP looks down; not along the axis of the turn): least squares through the
+// singular values of R_a - R_b above min_singular. False (offset untouched) when the TCP
+// poses are turned too little (no singular value above it) or the offset found is longer
+// than max_offset (the object moved in between, or another one was found).
+bool estimateMountOffset(const Eigen::Isometry3d& T_world_tcp_a, const Eigen::Vector3d& object_a,
+                         const Eigen::Isometry3d& T_world_tcp_b, const Eigen::Vector3d& object_b,
+                         double min_singular, double max_offset, Eigen::Vector3d* offset);
+
 // HSV with h in degrees [0, 360), s and v in [0, 1].
 struct Hsv {
   double h, s, v;

@@ -46,6 +46,11 @@ struct SensorConfig {
   bool correct_view = false;
   bool correct_with_robot = false;
   ViewCorrectionParams correction;
+  // The TCP cameras: estimate their mount error from two views of one object with the TCP
+  // turned against each other (estimateMountOffset) and take it out of later views.
+  bool mount_offset = false;
+  double mount_offset_max = 0.02;      // m: a longer offset is refused
+  double mount_offset_min_turn = 1.0;  // singular value of R_a - R_b (pi turn: 2)
   LocateParams locate;
 };
 
@@ -54,6 +59,11 @@ struct SensorCloud {
   CloudRGB::Ptr cloud{new CloudRGB};
   Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
   ros::Time stamp;
+  int views = 0;  // merged since the last clear_previous
+  // With mount_offset: the TCP at the latest view and the offset taken out of it.
+  bool have_tcp = false;
+  Eigen::Isometry3d T_world_tcp = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d applied_offset = Eigen::Vector3d::Zero();
 };
 
 // What grab() had to discard: windows of frames during which the camera moved.
@@ -128,6 +138,11 @@ class VisionNode {
   std::map<std::string, SensorCloud> clouds_;
   // Per sensor: the latest accepted view correction (world <- believed world).
   std::map<std::string, Eigen::Isometry3d> corrections_;
+  // The TCP cameras' mount offset (TCP frame) once two views have told it, and per object
+  // its latest single-view TCP sighting: the TCP then and the estimate without offset.
+  bool mount_offset_known_ = false;
+  Eigen::Vector3d mount_offset_ = Eigen::Vector3d::Zero();
+  std::map<std::string, std::pair<Eigen::Isometry3d, Eigen::Vector3d>> sightings_;
   std::string last_sensor_;
   std::mutex capture_mutex_;  // one capture at a time
 };
