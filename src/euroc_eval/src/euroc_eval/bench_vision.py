@@ -390,17 +390,22 @@ class Runner:
             seed = q
             time.sleep(0.3)
             r = self.capture("tcp", False, True)
-            if r.success and self.args.mount_pair and not paired:
-                # The TCP cameras' mount offset: this object once more with the TCP turned by
-                # half a turn; the node estimates the offset from the two sightings and takes
-                # it out of the views after them (this one is captured again).
-                paired = True
-                self.locate(name, "tcp")
+            if (
+                r.success
+                and self.args.mount_pair
+                and not paired
+                and self.locate(name, "tcp").object.status
+            ):
+                # The TCP cameras' mount offset: the first object found at close range once
+                # more with the TCP turned by half a turn; the node estimates the offset from
+                # the two sightings and takes it out of the views after them (this one is
+                # captured again).
                 if self._reach(desc, name, shapes, seed, t_at, by_estimate, math.pi) is not None:
                     time.sleep(0.3)
                     if self.capture("tcp", False, True).success:
-                        m = self.locate(name, "tcp").message
-                        print(f"[bench vision] {scene} {name} turned: {m}", flush=True)
+                        turned = self.locate(name, "tcp")
+                        paired = "mount offset" in turned.message
+                        print(f"[bench vision] {scene} {name} turned: {turned.message}", flush=True)
                     q = self._reach(desc, name, shapes, seed, t_at, by_estimate)
                     time.sleep(0.3)
                     r = self.capture("tcp", False, True)
@@ -955,9 +960,9 @@ then for each object a close-range view from the TCP cameras ({close_view})
 (6 averaged depth frames); an object that the scene views did not find is first searched for
 with the state machine's TCP scan views (target zones, a ring around the arm base, a grid),
 and its close look is aimed at that estimate. Between two TCP views the arm folds home.
-The first object reached is also seen with the TCP turned by half a turn, from which the node
-estimates the TCP cameras' mount offset and takes it out of the later views (--no-mount-pair:
-not).
+The first object found at close range is also seen with the TCP turned by half a turn, from
+which the node estimates the TCP cameras' mount offset and takes it out of the later views
+(--no-mount-pair: not).
 Errors against /euroc_sim_eval/world_state; angles modulo the symmetries that the node reports.
 Time: wall seconds per locate call (the capture is not included), on the shared machine.
 Captures: {captures}; with frames dropped because the camera still moved: {len(moved)}; failed

@@ -49,7 +49,7 @@ struct SensorConfig {
   // The TCP cameras: estimate their mount error from two views of one object with the TCP
   // turned against each other (estimateMountOffset) and take it out of later views.
   bool mount_offset = false;
-  double mount_offset_max = 0.02;      // m: a longer offset is refused
+  double mount_offset_max = 0.01;      // m: a longer offset is refused
   double mount_offset_min_turn = 1.0;  // singular value of R_a - R_b (pi turn: 2)
   LocateParams locate;
 };
