@@ -620,6 +620,55 @@ TEST(Map, RaysClearHitsOccupyBoxClears) {
   EXPECT_EQ(map.cellAt({0.16, 0.16, 0.5}), OccupancyMap::UNKNOWN);
 }
 
+TEST(Map, RaysPassingASurfaceTheViewSeesKeepItsCells) {
+  // View A (from above) sees two surface cells; view B looks along x and its rays pass
+  // through both on their way to a surface right behind the first one.
+  for (const int guard : {0, 1}) {
+    MapConfig cfg;
+    cfg.surface_guard = guard;
+    OccupancyMap map(cfg);
+    const Eigen::Vector3d near_cell(0.305, 0.005, 0.095), far_cell(0.605, 0.005, 0.095);
+    map.insert({near_cell, far_cell}, {}, Eigen::Vector3d(0.0, 0.0, 1.0));
+    ASSERT_EQ(map.cellAt(near_cell), OccupancyMap::OCCUPIED);
+    ASSERT_EQ(map.cellAt(far_cell), OccupancyMap::OCCUPIED);
+    for (int i = 0; i < 4; ++i)
+      map.insert({Eigen::Vector3d(0.295, 0.005, 0.095)}, {}, Eigen::Vector3d(1.0, 0.005, 0.095));
+    EXPECT_EQ(map.cellAt({0.295, 0.005, 0.095}), OccupancyMap::OCCUPIED);
+    // Next to what B sees: kept with the guard, cleared without.
+    EXPECT_EQ(map.cellAt(near_cell), guard ? OccupancyMap::OCCUPIED : OccupancyMap::FREE);
+    // Far from it: B sees through it (what stood there has gone), guard or not.
+    EXPECT_EQ(map.cellAt(far_cell), OccupancyMap::FREE);
+    EXPECT_EQ(map.cellAt({0.805, 0.005, 0.095}), OccupancyMap::FREE);
+  }
+}
+
+TEST(MountOffset, TwoViewsTurnedByHalfATurnTellTheHorizontalPart) {
+  auto down = [](double yaw) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    T.linear() << c, s, 0, s, -c, 0, 0, 0, -1;  // TCP z down, turned by yaw
+    T.translation() = Eigen::Vector3d(0.4, 0.2, 0.35);
+    return T;
+  };
+  const Eigen::Vector3d object(0.4, 0.2, 0.03), offset(0.003, -0.004, 0.002);
+  const Eigen::Isometry3d a = down(0.3), b = down(0.3 + M_PI);
+  const Eigen::Vector3d seen_a = object + a.linear() * offset;
+  const Eigen::Vector3d seen_b = object + b.linear() * offset;
+  Eigen::Vector3d found = Eigen::Vector3d::Constant(9.0);
+  ASSERT_TRUE(estimateMountOffset(a, seen_a, b, seen_b, 1.0, 0.02, &found));
+  EXPECT_NEAR(found.x(), offset.x(), 1e-9);
+  EXPECT_NEAR(found.y(), offset.y(), 1e-9);
+  EXPECT_NEAR(found.z(), 0.0, 1e-9);  // along the axis of the turn: not observable
+  // Taken out of a view (T_world_tcp * (q + offset - offset)), what remains is the z part.
+  const Eigen::Vector3d corrected = a * (Eigen::Translation3d(-found) * (a.inverse() * seen_a));
+  EXPECT_NEAR((corrected - object).norm(), 0.002, 1e-9);
+  // Turned too little, or an object that moved (5 cm): nothing.
+  const Eigen::Isometry3d c = down(0.4);
+  EXPECT_FALSE(estimateMountOffset(a, seen_a, c, object + c.linear() * offset, 1.0, 0.02, &found));
+  EXPECT_FALSE(
+      estimateMountOffset(a, seen_a, b, seen_b + Eigen::Vector3d(0.05, 0, 0), 1.0, 0.02, &found));
+}
+
 TEST(Locate, ClusterDiameterDoesNotDependOnOrientation) {
   CloudRGB bar;
   for (int i = 0; i <= 330; ++i) {
