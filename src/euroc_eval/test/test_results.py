@@ -53,6 +53,16 @@ def test_phase_clock_attributes_time_to_the_earlier_status():
     assert "unknown" in c.finish(8.0)
 
 
+def test_phase_clock_leaves_out_what_came_after_the_end():
+    c = res.PhaseClock()
+    c.update(1.0, 1)  # scan
+    c.update(5.0, 5)  # execution
+    c.update(9.0, 10)  # done, published after the log was saved at 8
+    out = c.finish(8.0)
+    assert out == pytest.approx({"scan": 4.0, "execution": 3.0})
+    assert sum(out.values()) <= 8.0
+
+
 def test_group_phases():
     assert res.group_phases({}) == {}
     g = res.group_phases(

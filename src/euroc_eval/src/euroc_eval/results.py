@@ -69,15 +69,23 @@ class PhaseClock:
     """Adds up simulation time per phase from a stream of (stamp, phase) statuses.
 
     The time between two statuses belongs to the phase of the earlier one; `finish`
-    closes the last phase at the end of the run. Stamps that go backwards (a restarted
+    closes the last phase at the end of the run and leaves out what came after that end
+    (statuses published after the log was saved). Stamps that go backwards (a restarted
     clock) are ignored for the duration but still change the phase.
     """
 
     def __init__(self):
-        self.totals: dict[str, float] = {}
+        self._spans: list[tuple[float, float, str]] = []  # (from, to, phase)
         self._last: tuple[float, str] | None = None
         self.recoveries: int | None = None
         self.state = ""
+
+    @property
+    def totals(self) -> dict[str, float]:
+        out: dict[str, float] = {}
+        for t0, t1, name in self._spans:
+            out[name] = out.get(name, 0.0) + (t1 - t0)
+        return out
 
     def update(self, stamp: float, phase: int, recoveries: int | None = None, state: str = ""):
         name = PHASES.get(int(phase), "unknown")
@@ -85,7 +93,7 @@ class PhaseClock:
         if self._last is not None:
             t0, previous = self._last
             if stamp > t0:
-                self.totals[previous] = self.totals.get(previous, 0.0) + (stamp - t0)
+                self._spans.append((t0, stamp, previous))
             stamp = max(stamp, t0)
         self._last = (stamp, name)
         if recoveries is not None:
@@ -97,10 +105,16 @@ class PhaseClock:
         return self._last[1] if self._last else ""
 
     def finish(self, stamp: float) -> dict[str, float]:
-        """The totals with the current phase closed at `stamp` (does not change state)."""
-        out = dict(self.totals)
-        if self._last is not None and stamp > self._last[0]:
-            out[self._last[1]] = out.get(self._last[1], 0.0) + (stamp - self._last[0])
+        """The totals up to `stamp`, the current phase closed there (does not change
+        state)."""
+        end = float(stamp)
+        spans = list(self._spans)
+        if self._last is not None and end > self._last[0]:
+            spans.append((self._last[0], end, self._last[1]))
+        out: dict[str, float] = {}
+        for t0, t1, name in spans:
+            if t0 < end:
+                out[name] = out.get(name, 0.0) + (min(t1, end) - t0)
         return out
 
 
