@@ -113,7 +113,10 @@ def test_the_base_sees_what_lies_on_the_table_not_its_noise_nor_unknown_space(ta
     foot = kin.lwr_base(UP)[:3, 3]
     beside = np.eye(4)
     beside[:3, 3] = foot + [0.12, 0.0, 0.02]  # a fallen bar 4 cm high, 12 cm from the axis
-    lo, hi = foot - [0.5, 0.5, 0.2], foot + [0.5, 0.5, 1.6]
+    lo, hi = (
+        foot - [0.5, 0.5, 0.05],
+        foot + [0.5, 0.5, 1.6],
+    )  # the grid starts under the table as the map does
     grid, origin, res = grid_from_boxes([(beside, [0.06, 0.2, 0.04])], lo, hi, 0.01)
     c.set_map(DistanceField(grid, origin, res))
     assert not c.is_valid(UP)

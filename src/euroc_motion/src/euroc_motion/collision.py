@@ -50,6 +50,7 @@ HELD = "held_object"
 ALWAYS_COLLIDING = 0.9  # pairs in collision in this fraction of random samples are ignored
 TABLE_THICKNESS = 0.75
 BASE_MAP_FLOOR = 0.02  # m above the table top: the map cells below it do not block the base
+BASE_MAP_CEILING = 0.4  # m: the base's field covers the layers up to here (the base is 0.11 high)
 
 
 def box_spheres(size, origin=None, cell: float = BOX_CELL, coarse: bool = False):
@@ -145,12 +146,19 @@ class DistanceField:
         grid[a[0] : b[0], a[1] : b[1], a[2] : b[2]] = 0
         return DistanceField(grid, self.origin, self.resolution)
 
-    def occupied_above(self, z: float) -> DistanceField:
-        """The field of the same grid's occupied cells whose centres lie at or above z
-        (unknown cells and those below z free)."""
+    def base_layer(self, floor: float, ceiling: float, below: float = 0.2) -> DistanceField:
+        """The field of the grid's occupied cells whose centres lie in [floor, ceiling]
+        (unknown cells free), over the grid's layers up to ceiling and ``below`` m of free
+        layers added under it (so that the grid's bottom is no obstacle to what stands on
+        the table)."""
         centres_z = self.origin[2] + (np.arange(self.shape[2]) + 0.5) * self.resolution
-        grid = np.where((self._grid == 1) & (centres_z >= z)[None, None, :], 1, 0)
-        return DistanceField(grid.astype(np.uint8), self.origin, self.resolution)
+        keep = centres_z <= ceiling
+        band = (centres_z >= floor) & keep
+        sub = (self._grid[:, :, keep] == 1) & band[keep][None, None, :]
+        pad = max(0, math.ceil(below / self.resolution))
+        sub = np.concatenate([np.zeros((*sub.shape[:2], pad), dtype=bool), sub], axis=2)
+        origin = self.origin - [0.0, 0.0, pad * self.resolution]
+        return DistanceField(sub.astype(np.uint8), origin, self.resolution)
 
     def distance(self, points: np.ndarray) -> np.ndarray:
         """Lower bound (m) of the distance from each point (M,3) to an obstacle."""
@@ -371,7 +379,9 @@ class CollisionChecker:
     def set_map(self, field: DistanceField | None) -> None:
         self.field = field
         self._touch_field = None
-        self._base_field = None if field is None else field.occupied_above(BASE_MAP_FLOOR)
+        self._base_field = (
+            None if field is None else field.base_layer(BASE_MAP_FLOOR, BASE_MAP_CEILING)
+        )
         if field is not None and self.allowed_box is not None:
             # the box's column down to the grid's bottom: the map's cells below the table top
             # are the table, which the table model (exempt inside the box) already stands for
