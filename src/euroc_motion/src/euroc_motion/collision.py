@@ -27,6 +27,7 @@ against the table.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,6 +51,7 @@ HELD = "held_object"
 ALWAYS_COLLIDING = 0.9  # pairs in collision in this fraction of random samples are ignored
 TABLE_THICKNESS = 0.75
 BASE_MAP_FLOOR = 0.02  # m above the table top: the map cells below it do not block the base
+BATCH_RATE_MIN = 32  # batches this large update CollisionChecker.batch_seconds
 BASE_MAP_CEILING = 0.4  # m: the base's field covers the layers up to here (the base is 0.11 high)
 
 
@@ -191,6 +193,8 @@ class CollisionChecker:
         self._base_field: DistanceField | None = None
         self.allowed_box: tuple[np.ndarray, np.ndarray] | None = None
         self.checks = 0
+        # wall seconds per configuration of large batches (exponential mean), for budgets
+        self.batch_seconds = 1e-4
         d = kinematics.description
         self.table_half = np.array([d.table.size[0] / 2, d.table.size[1] / 2])
         self._held: tuple[np.ndarray, np.ndarray] | None = None
@@ -484,8 +488,13 @@ class CollisionChecker:
     def check(self, Q, map_margin: float | None = None) -> np.ndarray:
         """Valid (N,) bool for configurations Q (N,9) or one q9 (``map_margin``: another
         clearance to the map than the checker's margin)."""
+        t0 = time.perf_counter()
         c = self.clearances(Q)
-        self.checks += c["map"].size
+        n = c["map"].size
+        self.checks += n
+        if n >= BATCH_RATE_MIN:
+            per = (time.perf_counter() - t0) / n
+            self.batch_seconds += 0.3 * (per - self.batch_seconds)
         mm = self.margin if map_margin is None else float(map_margin)
         return (
             (c["map"] >= mm)

@@ -35,6 +35,9 @@ GOAL_IN_COLLISION = "GOAL_IN_COLLISION"
 NO_PLAN = "NO_PLAN"
 KPIECE_RANGE = 1.0  # rad: OMPL range of KPIECE1, BKPIECE1, LBKPIECE1
 OMPL_SHARE = 0.8  # of the budget for OMPL; the rest for simplification and the re-check
+VERIFY_RESERVE = 1.5  # x the estimated dense re-check time kept free by simplification
+SHORTCUTS = 60  # seeded random shortcut attempts at most
+SHORTCUT_PATIENCE = 12  # consecutive attempts without a shortcut end the shortcutting
 INVALID_REQUEST = "INVALID_REQUEST"
 
 PLANNER_NAMES = (
@@ -203,13 +206,15 @@ class Planner:
         def ompl_stop() -> bool:
             return time.perf_counter() > ompl_deadline or stop()
 
-        # The straight segment first: often enough for short moves.
+        # The straight segment first: often enough for short moves. Checked at the via
+        # points' spacing with a coarse subset first, so that a blocked one costs little.
         direct = np.vstack([start, goal])
-        dense = densify(direct, self.checker.lever_arms(), self.via_delta)
-        ok, _ = self.verify(dense)
         attempts = 0
-        if ok:
-            return self._result(direct, direct, dense, t0, checks0, attempts)
+        if self.checker.check_motion(start, goal, self.via_delta):
+            dense = densify(direct, self.checker.lever_arms(), self.via_delta)
+            ok, _ = self.verify(dense)
+            if ok:
+                return self._result(direct, direct, dense, t0, checks0, attempts)
         delta = self.plan_delta
         message = "no plan within the budget"
         while not ompl_stop():
@@ -220,7 +225,9 @@ class Planner:
             self.timing["ompl"] += tb - ta
             if raw is None:
                 break
-            way = self._simplify(raw, idx, stop) if simplify else raw
+            # simplification stops early enough for the dense re-check of its path
+            reserve = self._reserve_stop(deadline, stop)
+            way = self._simplify(raw, idx, reserve, delta) if simplify else raw
             tc = time.perf_counter()
             self.timing["simplify"] += tc - tb
             dense = densify(way, self.checker.lever_arms(), self.via_delta)
@@ -228,6 +235,19 @@ class Planner:
             self.timing["verify"] += time.perf_counter() - tc
             if ok:
                 return self._result(raw, way, dense, t0, checks0, attempts)
+            if simplify and delta > self.via_delta and not stop():
+                # a shortcut checked at delta grazed between its samples: simplify the same
+                # raw path again with every segment checked at the via points' spacing
+                # (the samples of the re-check), rather than planning from scratch
+                td = time.perf_counter()
+                way = self._simplify(raw, idx, self._reserve_stop(deadline, stop), self.via_delta)
+                te = time.perf_counter()
+                self.timing["simplify"] += te - td
+                dense = densify(way, self.checker.lever_arms(), self.via_delta)
+                ok, why = self.verify(dense)
+                self.timing["verify"] += time.perf_counter() - te
+                if ok:
+                    return self._result(raw, way, dense, t0, checks0, attempts)
             message = f"re-check failed ({why}); replanning finer"
             delta /= 2.0
         return PlanResult(
@@ -237,6 +257,29 @@ class Planner:
             checks=self.checker.checks - checks0,
             attempts=attempts,
         )
+
+    def dense_count(self, P: np.ndarray) -> int:
+        """Number of via points that densify(P) gives (without building them)."""
+        P = np.asarray(P, dtype=float)
+        if len(P) < 2:
+            return len(P)
+        move = np.sum(np.abs(np.diff(P, axis=0)) * self.checker.lever_arms(), axis=1)
+        return 1 + int(np.sum(np.maximum(1, np.ceil(move / self.via_delta - 1e-12))))
+
+    def _reserve_stop(self, deadline: float, stop: Callable[[], bool]):
+        """A stop condition for simplification: true once the time left before the
+        deadline no longer covers the dense re-check of the path (``VERIFY_RESERVE`` x
+        its via points at the checker's measured batch rate); called with the path."""
+
+        def reserve_stop(P=None) -> bool:
+            if stop():
+                return True
+            if P is None:
+                return False
+            need = VERIFY_RESERVE * self.dense_count(P) * self.checker.batch_seconds
+            return time.perf_counter() + need > deadline
+
+        return reserve_stop
 
     def _result(self, raw, way, dense, t0, checks0, attempts) -> PlanResult:
         return PlanResult(
@@ -299,30 +342,38 @@ class Planner:
             return None
         return np.array(states)
 
-    def _simplify(self, raw: np.ndarray, idx, stop) -> np.ndarray:
-        """Shortcutting with seeded random pairs, then removing redundant vertices; every
-        shortcut is checked at plan_delta (the final path is re-checked densely)."""
+    def _simplify(self, raw: np.ndarray, idx, stop, delta: float | None = None) -> np.ndarray:
+        """Vertex reduction, then seeded random shortcuts; every new segment is checked at
+        ``delta`` (default plan_delta; the final path is re-checked densely). ``stop(P)``
+        ends it with the current path P kept (it is given P to weigh what the re-check
+        of P will cost)."""
+        delta = self.plan_delta if delta is None else float(delta)
         rng = np.random.default_rng(self.seed * 1_000_003 + self._queries)
         P = [q for q in raw]
-        lever = self.checker.lever_arms()
+
+        def seg_ok(qa, qb) -> bool:
+            return self.checker.check_motion(qa, qb, delta)
+
         # vertex reduction: from each vertex, jump to a far vertex that it sees (the last
         # one, else halving the jump: O(n log n) segment checks for KPIECE's long raw
         # paths); stops with the budget (the remaining vertices are kept)
         out = [P[0]]
         i = 0
         while i < len(P) - 1:
-            if stop():
+            if stop(np.array([*out, *P[i + 1 :]])):
                 out.extend(P[i + 1 :])
                 break
             j = len(P) - 1
-            while j > i + 1 and not self._segment_ok(P[i], P[j], lever):
+            while j > i + 1 and not seg_ok(P[i], P[j]):
                 j = i + max(1, (j - i) // 2)
             out.append(P[j])
             i = j
         P = out
-        for _ in range(60):
-            if len(P) < 3 or stop():
+        idle = 0
+        for _ in range(SHORTCUTS):
+            if len(P) < 3 or idle >= SHORTCUT_PATIENCE or stop(np.array(P)):
                 break
+            idle += 1
             a, b = sorted(rng.choice(len(P) - 1, 2, replace=False) if len(P) > 2 else (0, 1))
             ta, tb = rng.uniform(size=2)
             qa = P[a] + (P[a + 1] - P[a]) * ta
@@ -332,8 +383,9 @@ class Planner:
             old = path_length(np.array([qa, *P[a + 1 : b + 1], qb]))
             if np.linalg.norm(qb - qa) >= old - 1e-6:
                 continue
-            if self._segment_ok(qa, qb, lever):
+            if seg_ok(qa, qb):
                 P = [*P[: a + 1], qa, qb, *P[b + 1 :]]
+                idle = 0
         # drop vertices that lie on straight lines
         keep = [P[0]]
         for k in range(1, len(P) - 1):
@@ -342,9 +394,6 @@ class Planner:
             keep.append(P[k])
         keep.append(P[-1])
         return np.array(keep)
-
-    def _segment_ok(self, qa, qb, lever) -> bool:
-        return self.checker.check_motion(qa, qb, self.plan_delta)
 
 
 def _make_validator_class():
