@@ -17,6 +17,11 @@ time-optimal references of the same path, and for RRTConnect the real execution
 (collisions in the host's log).
 
     python -m euroc_eval.bench planning [--queries 10] [--quick] [--no-write]
+    python -m euroc_eval.bench planning --only task4_v1_2:1,3 --only task4_v2_1:5 --no-grasps
+
+``--only`` runs the named queries of the same seeded chains (for iterating on the hard
+ones; OMPL's generator, seeded once per process, then draws another sequence), without
+executing them and without writing docs/benchmarks.md; so does ``--no-grasps``.
 """
 
 from __future__ import annotations
@@ -360,7 +365,18 @@ def grasp_timing(scene_name="task1_v1", seed=1):
 
 
 # --- main ------------------------------------------------------------------------------
-def run(scenes, n_queries, seed, log_dir, execute=True):
+def parse_only(items) -> dict[str, set[int]]:
+    """{scene: query indices} from ``--only SCENE:i,j`` arguments."""
+    out: dict[str, set[int]] = {}
+    for item in items or ():
+        scene, _, idx = item.partition(":")
+        if not idx:
+            raise SystemExit(f"--only needs SCENE:i[,j...], got {item!r}")
+        out.setdefault(scene, set()).update(int(i) for i in idx.split(","))
+    return out
+
+
+def run(scenes, n_queries, seed, log_dir, execute=True, only=None):
     import rospy
     from euroc_motion.core import MotionCore
     from euroc_motion.maps import grid_from_boxes
@@ -409,6 +425,8 @@ def run(scenes, n_queries, seed, log_dir, execute=True):
             ]
             results = {p: [] for p in (*PLANNERS, "baseline")}
             for qi, (qs, qg) in enumerate(queries):
+                if only and qi not in only.get(scene, ()):
+                    continue
                 for name in PLANNERS:
                     res = core.plan_to_joints(qs, qg, "all", name, BUDGET)
                     rec = dict(
@@ -499,6 +517,7 @@ def summarise(rows):
     goals = {
         "median_9dof_ms": [],
         "baseline_solved_we_missed": 0,
+        "missed": [],
         "penetrations": 0,
         "baseline_penetrations": 0,
         "ratio": [],
@@ -522,6 +541,10 @@ def summarise(rows):
                 for x, b in zip(recs, base, strict=True):
                     if b["ok"] and b["time"] <= 10.0 and not (x["ok"] and x["time"] <= 2.0):
                         goals["baseline_solved_we_missed"] += 1
+                        goals["missed"].append(
+                            f"{scene} q{x['query']} {name} "
+                            + (f"{x['time']:.2f} s" if x["ok"] else "no plan")
+                        )
                 goals["ratio"].extend(ratio_law)
             key = "baseline_penetrations" if name == "baseline" else "penetrations"
             goals[key] += sum(1 for p in pen if p > 0.0)
@@ -552,12 +575,30 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--no-execute", action="store_true")
     parser.add_argument("--no-write", action="store_true", help="do not touch docs/benchmarks.md")
+    parser.add_argument(
+        "--only",
+        action="append",
+        metavar="SCENE:i,j",
+        help="run only these queries (repeatable); implies --no-execute and --no-write",
+    )
+    parser.add_argument(
+        "--no-grasps", action="store_true", help="skip the grasp-planning timing (and writing)"
+    )
     args = parser.parse_args(argv)
+    only = parse_only(args.only)
     scenes = SCENES[:2] if args.quick else SCENES
+    if only:
+        unknown = set(only) - set(SCENES)
+        if unknown:
+            raise SystemExit(f"--only: unknown scenes {sorted(unknown)}; known: {SCENES}")
+        scenes = tuple(s for s in SCENES if s in only)
+        args.no_execute = args.no_write = True
+    if args.no_grasps:
+        args.no_write = True
     n = 3 if args.quick else args.queries
-    grasp_rows = grasp_timing("task1_v1", args.seed)
+    grasp_rows = [] if args.no_grasps else grasp_timing("task1_v1", args.seed)
     with tempfile.TemporaryDirectory(prefix="bench_planning_") as log_dir:
-        rows = run(scenes, n, args.seed, log_dir, execute=not args.no_execute)
+        rows = run(scenes, n, args.seed, log_dir, execute=not args.no_execute, only=only)
     lines, goals = summarise(rows)
     headers = [
         "scene",
@@ -593,7 +634,8 @@ def main(argv=None) -> int:
         f"(goal <= 50 ms: {'met' if med <= 50 else 'NOT met'})",
         f"- queries the baseline solved in 10 s that ours missed within 2 s: "
         f"{goals['baseline_solved_we_missed']} (goal 0: "
-        f"{'met' if goals['baseline_solved_we_missed'] == 0 else 'NOT met'})",
+        f"{'met' if goals['baseline_solved_we_missed'] == 0 else 'NOT met'})"
+        + (f": {', '.join(goals['missed'])}" if goals["missed"] else ""),
         f"- executed curves of ours with a penetration (1 mm re-check, true obstacles and "
         f"base): {goals['penetrations']} (goal 0: "
         f"{'met' if goals['penetrations'] == 0 else 'NOT met'}); the baseline's: "
