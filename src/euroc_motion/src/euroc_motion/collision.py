@@ -574,8 +574,13 @@ class CollisionChecker:
         rest = np.setdiff1d(np.arange(Q.shape[0]), first)
         return bool(rest.size == 0 or np.all(self.check(Q[rest])))
 
-    def first_invalid(self, Q) -> int:
-        """Index of the first invalid configuration of Q, or -1."""
-        ok = self.check(Q)
-        bad = np.flatnonzero(~ok)
-        return int(bad[0]) if bad.size else -1
+    def first_invalid(self, Q, chunk: int = 256) -> int:
+        """Index of the first invalid configuration of Q, or -1 (checked ``chunk`` at a
+        time: it stops at the first invalid chunk, and big arrays cost more per row)."""
+        Q = np.asarray(Q, dtype=float)
+        for k in range(0, len(Q), chunk):
+            ok = self.check(Q[k : k + chunk])
+            bad = np.flatnonzero(~ok)
+            if bad.size:
+                return k + int(bad[0])
+        return -1

@@ -346,7 +346,7 @@ class Planner:
         """Vertex reduction, then seeded random shortcuts; every new segment is checked at
         ``delta`` (default plan_delta; the final path is re-checked densely). ``stop(P)``
         ends it with the current path P kept (it is given P to weigh what the re-check
-        of P will cost)."""
+        of P will cost; ``stop()``, without a path, is the hard deadline)."""
         delta = self.plan_delta if delta is None else float(delta)
         rng = np.random.default_rng(self.seed * 1_000_003 + self._queries)
         P = [q for q in raw]
@@ -357,10 +357,12 @@ class Planner:
         # vertex reduction: from each vertex, jump to a far vertex that it sees (the last
         # one, else halving the jump: O(n log n) segment checks for KPIECE's long raw
         # paths); stops with the budget (the remaining vertices are kept)
+        # (it runs to the hard deadline only: a shortcut costs fewer samples than the
+        # re-check of the stretch of raw path it replaces, so it never adds to the reserve)
         out = [P[0]]
         i = 0
         while i < len(P) - 1:
-            if stop(np.array([*out, *P[i + 1 :]])):
+            if stop():
                 out.extend(P[i + 1 :])
                 break
             j = len(P) - 1
