@@ -248,3 +248,33 @@ def test_straight_lines_keep_the_smaller_line_margin_from_the_map(core):
     assert core.checker.check(START, map_margin=d - 1e-6)[0]
     assert not core.checker.check(START, map_margin=d + 1e-6)[0]
     assert LINE_MAP_MARGIN < core.checker.margin
+
+
+def test_simplification_stops_for_the_re_check_reserve(core):
+    planner = core.planner
+    import time
+
+    P = np.array([START, START + 0.5, START])
+    saved = core.checker.batch_seconds
+    try:
+        core.checker.batch_seconds = 10.0  # a re-check that cannot fit before the deadline
+        assert planner._reserve_stop(time.perf_counter() + 1.0, lambda: False)(P)
+        core.checker.batch_seconds = 0.0
+        stop = planner._reserve_stop(time.perf_counter() + 1e6, lambda: False)
+        assert not stop(P) and not stop()
+        # the hard stop always wins
+        assert planner._reserve_stop(time.perf_counter() + 1e6, lambda: True)()
+    finally:
+        core.checker.batch_seconds = saved
+    assert planner.dense_count(P) == len(
+        planning.densify(P, core.checker.lever_arms(), planner.via_delta)
+    )
+
+
+def test_first_invalid_in_chunks_agrees_with_one_batch(core):
+    rng = np.random.default_rng(3)
+    Q = rng.uniform(core.kin.lower, core.kin.upper, size=(300, 9))
+    ok = core.checker.check(Q)
+    expected = int(np.flatnonzero(~ok)[0]) if not ok.all() else -1
+    assert core.checker.first_invalid(Q, chunk=7) == expected
+    assert core.checker.first_invalid(Q[ok]) == -1
