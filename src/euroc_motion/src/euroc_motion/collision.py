@@ -238,6 +238,8 @@ class CollisionChecker:
             self_c.append(self._held[2])
             self_r.append(self._held[3])
         self._groups = frames
+        # the frames the spheres hang on (the held object's on the TCP): FK of these only
+        self._fk_frames = tuple(dict.fromkeys("tcp" if f == HELD else f for f in frames))
         self._centres = centres
         self._self_centres = self_c
         self.radii = np.concatenate(radii)
@@ -415,7 +417,7 @@ class CollisionChecker:
 
     # --- checks --------------------------------------------------------------------------
     def _world_centres(self, Q, F=None, coarse: bool = False) -> np.ndarray:
-        F = self.kin.frames(Q) if F is None else F
+        F = self.kin.frames_of(Q, self._fk_frames) if F is None else F
         parts = []
         centres = self._self_centres if coarse else self._centres
         for f, c in zip(self._groups, centres, strict=True):
@@ -437,7 +439,7 @@ class CollisionChecker:
         Q = np.asarray(Q, dtype=float)
         if Q.ndim == 1:
             Q = Q[None]
-        F = self.kin.frames(Q)
+        F = self.kin.frames_of(Q, self._fk_frames)
         P = self._world_centres(Q, F)
         n = P.shape[0]
         r = self.radii

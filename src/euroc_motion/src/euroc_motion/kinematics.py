@@ -47,6 +47,18 @@ def _rodrigues(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Rotation matrices (N,3,3) about a fixed unit axis by angles (N,)."""
     x, y, z = axis
     c, s = np.cos(angles), np.sin(angles)
+    k = np.flatnonzero(np.abs(axis) > 1e-12)
+    if k.size == 1 and abs(abs(float(axis[k[0]])) - 1.0) < 1e-12:  # a principal axis
+        i = int(k[0])
+        a, b = (i + 1) % 3, (i + 2) % 3
+        s = s * float(np.sign(axis[i]))
+        R = np.zeros(angles.shape + (3, 3))
+        R[..., i, i] = 1.0
+        R[..., a, a] = c
+        R[..., b, b] = c
+        R[..., a, b] = -s
+        R[..., b, a] = s
+        return R
     C = 1.0 - c
     R = np.empty(angles.shape + (3, 3))
     R[..., 0, 0] = c + x * x * C
@@ -112,6 +124,7 @@ class Kinematics:
 
     def _build_steps(self, gripper_opening: float) -> None:
         self._steps.clear()
+        self._pruned: dict[tuple[str, ...], list[_Step]] = {}  # frames_of's step lists
         values = self.model.joint_values({robot.GRIPPER_JOINT: float(gripper_opening)})
         wanted = {"axes_base", *self.robot_frames}
         for frame in self.model.frames:
@@ -152,10 +165,8 @@ class Kinematics:
             value = Q[:, s.index] if s.index is not None else None
             if s.kind == "revolute":
                 angles = value if value is not None else np.full(n, s.constant)
-                M = np.zeros((n, 4, 4))
-                M[:, :3, :3] = _rodrigues(s.axis, angles)
-                M[:, 3, 3] = 1.0
-                T = T @ M
+                T = np.array(T, copy=True)
+                T[:, :3, :3] = T[:, :3, :3] @ _rodrigues(s.axis, angles)
             elif s.kind == "prismatic":
                 d = value if value is not None else np.full(n, s.constant)
                 T = T.copy()
@@ -164,6 +175,15 @@ class Kinematics:
         if frames_wanted is not None:
             return {f: out[f] for f in frames_wanted}
         return out
+
+    def frames_of(self, Q, wanted) -> dict[str, np.ndarray]:
+        """World poses (N,4,4) of the ``wanted`` frames (and their ancestors) only."""
+        key = tuple(wanted)
+        steps = self._pruned.get(key)
+        if steps is None:
+            need = {a for f in key for a in self.model.chain(f)}
+            steps = self._pruned[key] = [s for s in self._steps if s.frame in need]
+        return self._forward(self._as_batch(Q), steps)
 
     def frames(self, Q) -> dict[str, np.ndarray]:
         """World pose (N,4,4) of every robot frame for configurations Q (N,9)."""
