@@ -278,3 +278,35 @@ def test_first_invalid_in_chunks_agrees_with_one_batch(core):
     expected = int(np.flatnonzero(~ok)[0]) if not ok.all() else -1
     assert core.checker.first_invalid(Q, chunk=7) == expected
     assert core.checker.first_invalid(Q[ok]) == -1
+
+
+def test_a_goal_region_skips_a_colliding_solution_and_reaches_another(core, task4):
+    """Several goal configurations at once (the IK solutions of one pose): the one in
+    collision is dropped, OMPL reaches one of the others; never through an obstacle."""
+    _, boxes = task4
+    goals, why = core.goal_configurations(target((-0.3, 0.7)), START, "all", n=3)
+    assert goals, why
+    rng = np.random.default_rng(5)
+    Q = rng.uniform(core.kin.lower, core.kin.upper, size=(200, 9))
+    bad = Q[~core.checker.check(Q)][0]  # a configuration in collision, offered first
+    region = np.array([bad, *goals])
+    res = core.planner.plan(START, region, "all", "RRTConnect", budget=10.0)
+    assert res.ok, res.message
+    assert np.allclose(res.path[0], START)
+    reached = np.min(np.max(np.abs(np.array(goals) - res.path[-1]), axis=1))
+    assert reached < 1e-6
+    assert core.planner.verify(res.path)[0]
+    assert penetration(core, res.path, boxes) < 0.0
+    # only colliding goals: a status, not an exception
+    assert core.planner.plan(START, np.array([bad, bad]), "all").status == (
+        planning.GOAL_IN_COLLISION
+    )
+
+
+def test_a_goal_region_takes_a_straight_segment_to_any_of_its_goals(core):
+    near = START.copy()
+    near[8] += 0.2  # the wrist turns: a straight segment
+    goals, _ = core.goal_configurations(target((-0.3, 0.7)), START, "all", n=1)
+    res = core.planner.plan(START, np.array([goals[0], near]), "all", "RRTConnect", 5.0)
+    assert res.ok and res.attempts == 0  # no OMPL call
+    assert np.allclose(res.path[-1], near)

@@ -310,7 +310,9 @@ class MotionCore:
         should_stop=None,
         n_goals: int = 4,
     ) -> PlanResult:
-        """Plans to the nearest collision-free IK solutions in turn until one succeeds."""
+        """Plans to the collision-free IK solutions of the pose at once (a goal region:
+        the straight segment to each, nearest first, then OMPL towards all of them), so
+        that no single hard solution takes the whole budget."""
         start9 = np.asarray(start9, dtype=float)
         try:
             goals, why = self.goal_configurations(T_world_tcp, start9, group, n=n_goals)
@@ -319,20 +321,7 @@ class MotionCore:
         if not goals:
             status = NO_IK if "no IK" in why else planning.GOAL_IN_COLLISION
             return PlanResult(status, why)
-        import time
-
-        t0 = time.perf_counter()
-        last = None
-        for g in goals:
-            left = budget - (time.perf_counter() - t0)
-            if left <= 0:
-                break
-            last = self.planner.plan(start9, g, group, planner, left, should_stop)
-            if self._repair_start(start9, last):
-                last = self.planner.plan(start9, g, group, planner, left, should_stop)
-            if last.ok or last.status == planning.START_IN_COLLISION:
-                return last
-        return last or PlanResult(planning.NO_PLAN, "no time left for planning")
+        return self.plan_to_joints(start9, np.array(goals), group, planner, budget, should_stop)
 
     # --- straight lines -----------------------------------------------------------------
     def straight_line(

@@ -165,17 +165,27 @@ class Planner:
         simplify: bool = True,
     ) -> PlanResult:
         """A collision-free path from start9 to goal9 moving only the group's joints,
-        within ``budget`` wall seconds (and until ``should_stop()`` says so)."""
+        within ``budget`` wall seconds (and until ``should_stop()`` says so).
+
+        ``goal9`` may also be several goal configurations (k, 9), e.g. the IK solutions of
+        one TCP pose: the ones in collision are dropped, the straight segment is tried to
+        each, and OMPL gets the others at once as a goal region (``ob.GoalStates``); the
+        path ends at whichever it reaches."""
         t0 = time.perf_counter()
         checks0 = self.checker.checks
         try:
             start = np.asarray(start9, dtype=float).reshape(9)
-            goal = np.asarray(goal9, dtype=float).reshape(9)
+            goals = np.asarray(goal9, dtype=float).reshape(-1, 9)
             idx = np.array(group_indices(group))
         except (ValueError, MotionError) as exc:
             return PlanResult(INVALID_REQUEST, str(exc))
-        if not (np.all(np.isfinite(start)) and np.all(np.isfinite(goal))):
+        if len(goals) == 0:
+            return PlanResult(INVALID_REQUEST, "no goal configuration")
+        if not (np.all(np.isfinite(start)) and np.all(np.isfinite(goals))):
             return PlanResult(INVALID_REQUEST, "start and goal must be finite")
+        if len(goals) > 1:
+            return self._plan_region(start, goals, group, planner, budget, should_stop, t0)
+        goal = goals[0]
         if self.kin.axes_locked:
             idx = idx[idx >= 2]
             if idx.size == 0:
@@ -281,6 +291,41 @@ class Planner:
 
         return reserve_stop
 
+    def _plan_region(self, start, goals, group, planner, budget, should_stop, t0):
+        """plan() to the first reachable of several goals (see plan)."""
+        checks0 = self.checker.checks
+        idx = np.array(group_indices(group))
+        if self.kin.axes_locked:
+            idx = idx[idx >= 2]
+        fixed = np.setdiff1d(np.arange(9), idx)
+        if np.max(np.abs(goals[:, fixed] - start[fixed]), initial=0.0) > 1e-6:
+            return PlanResult(INVALID_REQUEST, f"a goal moves joints outside group {group!r}")
+        lo, hi = self.kin.lower, self.kin.upper
+        inside = np.all((goals >= lo - 1e-9) & (goals <= hi + 1e-9), axis=1)
+        if not np.any(inside):
+            return PlanResult(INVALID_REQUEST, "goal outside the joint limits")
+        goals = goals[inside]
+        ok = self.checker.check(goals)
+        if not np.any(ok):
+            return PlanResult(GOAL_IN_COLLISION, self.checker.explain(goals[0]))
+        goals = goals[ok]
+        goals = goals[np.argsort(np.max(np.abs(goals - start), axis=1), kind="stable")]
+        # the straight segments first, nearest goal first; then OMPL towards all of them
+        first = 0
+        for k, g in enumerate(goals):
+            if self.checker.check_motion(start, g, self.via_delta):
+                first = k
+                break
+        left = budget - (time.perf_counter() - t0)
+        self._region = goals
+        try:
+            res = self.plan(start, goals[first], group, planner, left, should_stop)
+        finally:
+            self._region = None
+        res.planning_time = time.perf_counter() - t0
+        res.checks = self.checker.checks - checks0
+        return res
+
     def _result(self, raw, way, dense, t0, checks0, attempts) -> PlanResult:
         return PlanResult(
             SUCCEEDED,
@@ -326,7 +371,20 @@ class Planner:
         for k, j in enumerate(idx):
             s[k] = float(start[j])
             g[k] = float(goal[j])
-        pdef.setStartAndGoalStates(s, g)
+        region = getattr(self, "_region", None)
+        if region is not None and len(region) > 1:
+            pdef.addStartState(s)
+            gs = ob.GoalStates(si)
+            for q in region:
+                x = space.allocState()
+                for k, j in enumerate(idx):
+                    x[k] = float(q[j])
+                gs.addState(x)
+            pdef.setGoal(gs)
+            ends = np.asarray(region)
+        else:
+            pdef.setStartAndGoalStates(s, g)
+            ends = goal[None]
         planner = make_planner(planner_name, si)
         rng = self.ranges.get(planner_name, self.planner_range)
         if rng > 0 and hasattr(planner, "setRange"):
@@ -338,7 +396,7 @@ class Planner:
             return None
         path = pdef.getSolutionPath()
         states = [full(path.getState(i)) for i in range(path.getStateCount())]
-        if not states or np.max(np.abs(states[-1] - goal)) > 1e-6:
+        if not states or np.min(np.max(np.abs(ends - states[-1]), axis=1)) > 1e-6:
             return None
         return np.array(states)
 
