@@ -216,12 +216,13 @@ class Planner:
         def ompl_stop() -> bool:
             return time.perf_counter() > ompl_deadline or stop()
 
-        # The straight segment first: often enough for short moves. Checked at the via
-        # points' spacing with a coarse subset first, so that a blocked one costs little.
+        # The straight segment first: often enough for short moves. Its via points, a
+        # coarse subset of them first, so that a blocked one costs little (and a free one
+        # about 1/8 more than its re-check alone).
         direct = np.vstack([start, goal])
         attempts = 0
-        if self.checker.check_motion(start, goal, self.via_delta):
-            dense = densify(direct, self.checker.lever_arms(), self.via_delta)
+        dense = densify(direct, self.checker.lever_arms(), self.via_delta)
+        if np.all(self.checker.check(dense[:: max(1, len(dense) // 8)])):
             ok, _ = self.verify(dense)
             if ok:
                 return self._result(direct, direct, dense, t0, checks0, attempts)
