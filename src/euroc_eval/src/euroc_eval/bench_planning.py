@@ -596,9 +596,11 @@ def main(argv=None) -> int:
     if args.no_grasps:
         args.no_write = True
     n = 3 if args.quick else args.queries
+    load0 = os.getloadavg()[0]
     grasp_rows = [] if args.no_grasps else grasp_timing("task1_v1", args.seed)
     with tempfile.TemporaryDirectory(prefix="bench_planning_") as log_dir:
         rows = run(scenes, n, args.seed, log_dir, execute=not args.no_execute, only=only)
+    load1 = os.getloadavg()[0]
     lines, goals = summarise(rows)
     headers = [
         "scene",
@@ -653,7 +655,9 @@ def main(argv=None) -> int:
     )
     body = "\n".join(
         [
-            f"Machine: {machine()}. Seed {args.seed}, {n} queries per scene (9 DOF, a chain of "
+            f"Machine: {machine()}; load average {load0:.1f} at the start, {load1:.1f} at the "
+            "end (every time here is wall time, and a load above the 2 cores stretches it). "
+            f"Seed {args.seed}, {n} queries per scene (9 DOF, a chain of "
             "TCP goals above the table, gripper down, collision-free IK goals). Ours: "
             f"euroc_motion (sphere model, distance field of a 2 cm VoxelGrid from the true "
             f"obstacles and objects, margin 1.5 cm), budget {BUDGET} s, simplification and dense "
