@@ -281,3 +281,65 @@ def test_a_line_may_graze_the_unseen_surroundings_of_the_arm_not_what_the_grippe
     g2[grid == 2] = 2
     m.set_map(g2, o2, r2)
     assert m.straight_line(START, T1, "arm").status != planning.SUCCEEDED
+
+
+def test_simplification_stops_for_the_re_check_reserve(core):
+    planner = core.planner
+    import time
+
+    P = np.array([START, START + 0.5, START])
+    saved = core.checker.batch_seconds
+    try:
+        core.checker.batch_seconds = 10.0  # a re-check that cannot fit before the deadline
+        assert planner._reserve_stop(time.perf_counter() + 1.0, lambda: False)(P)
+        core.checker.batch_seconds = 0.0
+        stop = planner._reserve_stop(time.perf_counter() + 1e6, lambda: False)
+        assert not stop(P) and not stop()
+        # the hard stop always wins
+        assert planner._reserve_stop(time.perf_counter() + 1e6, lambda: True)()
+    finally:
+        core.checker.batch_seconds = saved
+    assert planner.dense_count(P) == len(
+        planning.densify(P, core.checker.lever_arms(), planner.via_delta)
+    )
+
+
+def test_first_invalid_in_chunks_agrees_with_one_batch(core):
+    rng = np.random.default_rng(3)
+    Q = rng.uniform(core.kin.lower, core.kin.upper, size=(300, 9))
+    ok = core.checker.check(Q)
+    expected = int(np.flatnonzero(~ok)[0]) if not ok.all() else -1
+    assert core.checker.first_invalid(Q, chunk=7) == expected
+    assert core.checker.first_invalid(Q[ok]) == -1
+
+
+def test_a_goal_region_skips_a_colliding_solution_and_reaches_another(core, task4):
+    """Several goal configurations at once (the IK solutions of one pose): the one in
+    collision is dropped, OMPL reaches one of the others; never through an obstacle."""
+    _, boxes = task4
+    goals, why = core.goal_configurations(target((-0.3, 0.7)), START, "all", n=3)
+    assert goals, why
+    rng = np.random.default_rng(5)
+    Q = rng.uniform(core.kin.lower, core.kin.upper, size=(200, 9))
+    bad = Q[~core.checker.check(Q)][0]  # a configuration in collision, offered first
+    region = np.array([bad, *goals])
+    res = core.planner.plan(START, region, "all", "RRTConnect", budget=10.0)
+    assert res.ok, res.message
+    assert np.allclose(res.path[0], START)
+    reached = np.min(np.max(np.abs(np.array(goals) - res.path[-1]), axis=1))
+    assert reached < 1e-6
+    assert core.planner.verify(res.path)[0]
+    assert penetration(core, res.path, boxes) < 0.0
+    # only colliding goals: a status, not an exception
+    assert core.planner.plan(START, np.array([bad, bad]), "all").status == (
+        planning.GOAL_IN_COLLISION
+    )
+
+
+def test_a_goal_region_takes_a_straight_segment_to_any_of_its_goals(core):
+    near = START.copy()
+    near[8] += 0.2  # the wrist turns: a straight segment
+    goals, _ = core.goal_configurations(target((-0.3, 0.7)), START, "all", n=1)
+    res = core.planner.plan(START, np.array([goals[0], near]), "all", "RRTConnect", 5.0)
+    assert res.ok and res.attempts == 0  # no OMPL call
+    assert np.allclose(res.path[-1], near)

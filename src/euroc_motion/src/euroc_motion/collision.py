@@ -28,6 +28,7 @@ against the table.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import edt
@@ -52,6 +53,7 @@ HELD = "held_object"
 ALWAYS_COLLIDING = 0.9  # pairs in collision in this fraction of random samples are ignored
 TABLE_THICKNESS = 0.75
 BASE_MAP_FLOOR = 0.02  # m above the table top: the map cells below it do not block the base
+BATCH_RATE_MIN = 32  # batches this large update CollisionChecker.batch_seconds
 BASE_MAP_CEILING = 0.4  # m: the base's field covers the layers up to here (the base is 0.11 high)
 
 
@@ -205,6 +207,8 @@ class CollisionChecker:
         self._base_field: DistanceField | None = None
         self.allowed_box: tuple[np.ndarray, np.ndarray] | None = None
         self.checks = 0
+        # wall seconds per configuration of large batches (exponential mean), for budgets
+        self.batch_seconds = 1e-4
         d = kinematics.description
         self.table_half = np.array([d.table.size[0] / 2, d.table.size[1] / 2])
         self._held: tuple[np.ndarray, np.ndarray] | None = None
@@ -255,6 +259,8 @@ class CollisionChecker:
             self_c.append(self._held[2])
             self_r.append(self._held[3])
         self._groups = frames
+        # the frames the spheres hang on (the held object's on the TCP): FK of these only
+        self._fk_frames = tuple(dict.fromkeys("tcp" if f == HELD else f for f in frames))
         self._centres = centres
         self._self_centres = self_c
         self.radii = np.concatenate(radii)
@@ -435,7 +441,7 @@ class CollisionChecker:
 
     # --- checks --------------------------------------------------------------------------
     def _world_centres(self, Q, F=None, coarse: bool = False) -> np.ndarray:
-        F = self.kin.frames(Q) if F is None else F
+        F = self.kin.frames_of(Q, self._fk_frames) if F is None else F
         parts = []
         centres = self._self_centres if coarse else self._centres
         for f, c in zip(self._groups, centres, strict=True):
@@ -457,7 +463,7 @@ class CollisionChecker:
         Q = np.asarray(Q, dtype=float)
         if Q.ndim == 1:
             Q = Q[None]
-        F = self.kin.frames(Q)
+        F = self.kin.frames_of(Q, self._fk_frames)
         P = self._world_centres(Q, F)
         n = P.shape[0]
         r = self.radii
@@ -514,8 +520,13 @@ class CollisionChecker:
     def check(self, Q, map_margin: float | None = None) -> np.ndarray:
         """Valid (N,) bool for configurations Q (N,9) or one q9 (``map_margin``: another
         clearance to the map than the checker's margin)."""
+        t0 = time.perf_counter()
         c = self.clearances(Q)
-        self.checks += c["map"].size
+        n = c["map"].size
+        self.checks += n
+        if n >= BATCH_RATE_MIN:
+            per = (time.perf_counter() - t0) / n
+            self.batch_seconds += 0.3 * (per - self.batch_seconds)
         mm = self.margin if map_margin is None else float(map_margin)
         return (
             (c["map"] >= mm)
@@ -596,8 +607,13 @@ class CollisionChecker:
         rest = np.setdiff1d(np.arange(Q.shape[0]), first)
         return bool(rest.size == 0 or np.all(self.check(Q[rest])))
 
-    def first_invalid(self, Q) -> int:
-        """Index of the first invalid configuration of Q, or -1."""
-        ok = self.check(Q)
-        bad = np.flatnonzero(~ok)
-        return int(bad[0]) if bad.size else -1
+    def first_invalid(self, Q, chunk: int = 256) -> int:
+        """Index of the first invalid configuration of Q, or -1 (checked ``chunk`` at a
+        time: it stops at the first invalid chunk, and big arrays cost more per row)."""
+        Q = np.asarray(Q, dtype=float)
+        for k in range(0, len(Q), chunk):
+            ok = self.check(Q[k : k + chunk])
+            bad = np.flatnonzero(~ok)
+            if bad.size:
+                return k + int(bad[0])
+        return -1
