@@ -39,7 +39,8 @@ class RostestFailure(Exception):
 
 def _stop_group(proc: subprocess.Popen, home: str) -> None:
     """SIGINT to rostest's process group (roslaunch shuts its nodes down), then SIGKILL to
-    the group and to any process still naming the run's ROS_HOME (a node that left it)."""
+    the group and to every process still running with the run's ROS_HOME (roslaunch's
+    nodes each have a session of their own)."""
     for sig, wait in ((signal.SIGINT, 15.0), (signal.SIGKILL, 5.0)):
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, sig)
@@ -48,7 +49,14 @@ def _stop_group(proc: subprocess.Popen, home: str) -> None:
             break
         except subprocess.TimeoutExpired:
             continue
-    subprocess.run(["pkill", "-9", "-f", home], check=False)
+    # roslaunch starts each node in a session of its own: find them by their ROS_HOME
+    mark = f"ROS_HOME={home}".encode()
+    for env_file in Path("/proc").glob("[0-9]*/environ"):
+        try:
+            if mark in env_file.read_bytes().split(b"\0"):
+                os.kill(int(env_file.parent.name), signal.SIGKILL)
+        except (OSError, ValueError):
+            continue
 
 
 class RostestItem(pytest.Item):
