@@ -19,7 +19,8 @@ from pathlib import Path
 import pytest
 
 collect_ignore_glob = ["*.py"]
-ROSTEST_TIMEOUT = float(os.environ.get("EUROC_ROSTEST_TIMEOUT", "1500"))  # an end-to-end run may use its whole 600 s limit at a real-time factor near 0.7
+# an end-to-end run may use its whole 600 s limit at a real-time factor near 0.7
+ROSTEST_TIMEOUT = float(os.environ.get("EUROC_ROSTEST_TIMEOUT", "1500"))
 
 
 def pytest_collect_file(parent, file_path: Path):
