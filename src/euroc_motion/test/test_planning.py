@@ -240,6 +240,33 @@ def test_a_start_the_map_puts_in_collision_is_left_through_its_own_volume(task4)
     assert m.checker.is_valid(START)
 
 
+def test_freeing_its_own_volume_leaves_the_margin_clear(task1):
+    """Cells just outside the spheres, as the unseen shadow beside a gripped handle, are
+    freed far enough that the distance field (a lower bound, up to 2.6 cells short) reads
+    the margin clear: with a slack of one cell it read 3 mm of an asked 15 mm and the
+    transport of a handle failed as START_IN_COLLISION five times in task1_v1."""
+    m = MotionCore(task1, seed=7)
+    res = 0.01
+    origin = np.array([-1.1, -1.1, -0.05])
+    grid = np.zeros((220, 220, 155), dtype=np.uint8)
+    P = m.checker._world_centres(START[None])[0]
+    axes = [origin[k] + (np.arange(grid.shape[k]) + 0.5) * res for k in range(3)]
+    for k in np.argsort(P[:, 2])[::7]:  # spheres of every height, not only one link
+        lo = np.floor((P[k] - 0.08 - origin) / res).astype(int)
+        hi = lo + 17
+        X, Y, Z = np.meshgrid(*(a[lo[i] : hi[i]] for i, a in enumerate(axes)), indexing="ij")
+        d = np.sqrt((X - P[k, 0]) ** 2 + (Y - P[k, 1]) ** 2 + (Z - P[k, 2]) ** 2)
+        r = m.checker.radii[k]
+        shell = (d > r + 0.5 * res) & (d < r + m.checker.margin + 3 * res)
+        block = grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
+        block[shell] = 2  # UNKNOWN
+    m.set_map(grid, origin, res)
+    assert float(m.checker.clearances(START)["map"][0]) < m.checker.margin
+    assert m.free_robot_volume(START) > 0
+    assert float(m.checker.clearances(START)["map"][0]) >= m.checker.margin
+    assert m.checker.is_valid(START)
+
+
 def test_straight_lines_keep_the_smaller_line_margin_from_the_map(core):
     from euroc_motion.core import LINE_MAP_MARGIN
 

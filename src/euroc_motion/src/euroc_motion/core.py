@@ -38,6 +38,10 @@ LINE_MAP_MARGIN = 0.005
 # the arm stands: what euroc_vision clears after each capture (robot_clear_margin), which
 # a line started where no capture was taken has not had cleared
 ARM_CLEAR_MARGIN = 0.06
+# cells (of the resolution) beyond a sphere's radius and margin that free_robot_volume
+# frees: the distance field's bound reads sqrt(3) cells short, and a sphere's centre lies
+# up to sqrt(3)/2 of a cell off its cell's centre
+FIELD_SLACK = 1.5 * 3.0**0.5
 # Taken when the first collides where the arm stands (e.g. the space just behind the
 # base, which the arm at home hides from the mast, is still unknown): the upper arm
 # upright in the base's own column, the TCP lower and further ahead.
@@ -117,7 +121,10 @@ class MotionCore:
         grid, origin, res = self._map
         P = self.checker._world_centres(np.asarray(q9, dtype=float)[None])[0]
         m = self.checker.margin if margin is None else float(margin)
-        r = self.checker.radii + m + res
+        # the field's bound (DistanceField) reads a cell D away (centre to centre) as
+        # D - sqrt(3) res, and a sphere's centre lies up to sqrt(3)/2 res off its cell's
+        # centre: cells nearer than that are what keeps the clearance below the margin
+        r = self.checker.radii + m + FIELD_SLACK * res
         if arm_only:
             keep = ~self.checker._touch_ok
             P, r = P[keep], r[keep]
