@@ -16,6 +16,7 @@ BENCHMARKS = {
     "planning": "euroc_eval.bench_planning",
     "field": "euroc_eval.bench_field",
     "vision": "euroc_eval.bench_vision",
+    "capture": "euroc_eval.bench_capture",
     "scenes": "euroc_eval.harness",
 }
 # Run only by name (not by a bare `python -m euroc_eval.bench`): the scene runs take long.

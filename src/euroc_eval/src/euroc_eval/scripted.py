@@ -80,22 +80,13 @@ def main(argv=None) -> int:
     parser.add_argument("--mode", choices=MODES, default="motion")
     args = parser.parse_args(argv)
 
-    import rosgraph
     import rospy
 
     from euroc_eval.client import ChallengeClient, ClientError
+    from euroc_eval.session import wait_for_sim_time
 
-    # /use_sim_time comes from sim.launch, started just before this runner: a node that
-    # starts before it is set keeps wall time (its status stamps then are not sim time)
-    master = rosgraph.Master("/euroc_scripted_runner")
-    deadline = time.monotonic() + 30.0
-    while time.monotonic() < deadline:
-        try:
-            if master.hasParam("/use_sim_time"):
-                break
-        except OSError:
-            pass
-        time.sleep(0.1)
+    # /use_sim_time comes from sim.launch, started just before this runner
+    wait_for_sim_time("/euroc_scripted_runner")
     rospy.init_node("euroc_scripted_runner", anonymous=True, disable_signals=True)
     client = ChallengeClient("euroc_eval_scripted")
     try:

@@ -24,6 +24,24 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def wait_for_sim_time(caller: str, timeout: float = 30.0) -> bool:
+    """Waits until /use_sim_time is set on the master (sim.launch sets it): a node that
+    starts before keeps wall time, and its stamps and durations are then not simulated
+    time. True if it is set."""
+    import rosgraph
+
+    master = rosgraph.Master(caller)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            if master.hasParam("/use_sim_time"):
+                return True
+        except OSError:
+            pass
+        time.sleep(0.1)
+    return False
+
+
 class RosSession:
     def __init__(self, log_dir: str | os.PathLike, port: int | None = None, quiet: bool = True):
         self.port = port or free_port()
