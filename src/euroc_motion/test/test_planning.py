@@ -109,6 +109,46 @@ def test_axes_group_and_transport(core):
     assert np.allclose(res.path[:, 2:], q[2:])
 
 
+def test_via_transport_goes_on_in_9_dof_where_the_folded_arm_cannot_stand(task4):
+    """A long move: arm folded, axes, last leg. Where every folded arm would stand inside
+    an obstacle at the goal's base position (the yellow cube's zone of task4_v1_1: the
+    transport failed there as GOAL_IN_COLLISION, twice), one 9-DOF plan takes it."""
+    desc, _ = task4
+    m = MotionCore(desc, seed=7)
+    free = grid_from_boxes([], resolution=0.02)
+    m.set_map(*free)
+    T = target((-0.55, -0.15), z=0.1)
+    legs = m.plan_via_transport(START, T, budget=10.0)
+    assert [r.ok for r in legs] == [True, True, True], legs[-1].message
+    assert np.allclose(legs[1].path[:, 2:], legs[0].path[-1, 2:])  # the axes leg
+    goal = legs[-1].path[-1]
+    # a block above the goal's base position, where the folded arm's wrist stands
+    fold = m.transport_configuration(START, at_xy=goal[:2])
+    there = fold.copy()
+    there[:2] = goal[:2]
+    P = m.checker._world_centres(there[None])[0]
+    wrist = P[m.checker.owner == m.checker._groups.index("lwr_link_5")].mean(axis=0)
+    block = np.eye(4)
+    block[:3, 3] = wrist
+    m.set_map(*grid_from_boxes([(block, np.array([0.12, 0.12, 0.12]))], resolution=0.02))
+    assert not m.checker.is_valid(there)
+    legs = m.plan_via_transport(START, T, budget=10.0)
+    assert all(r.ok for r in legs), legs[-1].message
+    assert m.kin.pose_error(legs[-1].path[-1], T)[0] < 1e-4
+    assert all(m.planner.verify(r.path)[0] for r in legs)
+    if len(legs) == 3:  # another IK solution, whose folded arm stands elsewhere
+        assert not np.allclose(legs[1].path[-1, :2], goal[:2])
+    # no folded arm can stand anywhere: one 9-DOF leg
+    bad = START.copy()
+    bad[3] = 1.9  # arm flat on the table
+    bad[5] = 0.0
+    m.transport_configuration = lambda q9, at_xy=None: bad.copy()
+    legs = m.plan_via_transport(START, T, budget=10.0)
+    assert len(legs) == 1 and legs[0].ok, legs[0].message
+    assert m.kin.pose_error(legs[0].path[-1], T)[0] < 1e-4
+    assert m.planner.verify(legs[0].path)[0]
+
+
 def test_straight_line_down(core):
     T0 = core.kin.tcp_one(START)
     T1 = T0.copy()

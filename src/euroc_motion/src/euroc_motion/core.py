@@ -7,6 +7,7 @@ a task description, and answers with status results (strings of ``planning``).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -339,6 +340,52 @@ class MotionCore:
             status = NO_IK if "no IK" in why else planning.GOAL_IN_COLLISION
             return PlanResult(status, why)
         return self.plan_to_joints(start9, np.array(goals), group, planner, budget, should_stop)
+
+    def plan_via_transport(
+        self,
+        start9,
+        T_world_tcp,
+        planner="RRTConnect",
+        budget=2.0,
+        should_stop=None,
+        n_goals: int = 4,
+    ) -> list[PlanResult]:
+        """The paper's C-space adaptation for a long move: the arm into the transport
+        configuration, the axes alone towards the goal, the last leg in 9 DOF. Of the IK
+        solutions (nearest first) the first whose base position takes a folded arm (see
+        transport_configuration) is the goal; when none does (an obstacle where the folded
+        arm would stand), or a leg finds no plan, one 9-DOF plan to the pose instead.
+        Returns the legs' results, the last one failed if the move is not possible."""
+        t0 = time.perf_counter()
+        start9 = np.asarray(start9, dtype=float)
+
+        def left():
+            return max(0.1, budget - (time.perf_counter() - t0))
+
+        try:
+            goals, why = self.goal_configurations(T_world_tcp, start9, "all", n=n_goals)
+        except MotionError as exc:
+            return [PlanResult(planning.INVALID_REQUEST, str(exc))]
+        if not goals:
+            return [PlanResult(NO_IK if "no IK" in why else planning.GOAL_IN_COLLISION, why)]
+        for goal in goals:
+            fold = self.transport_configuration(start9, at_xy=goal[:2])
+            base = fold.copy()
+            base[:2] = goal[:2]
+            if not (self.checker.is_valid(fold) and self.checker.is_valid(base)):
+                continue
+            legs = []
+            for a, b, group in ((start9, fold, "arm"), (fold, base, "axes"), (base, goal, "all")):
+                res = self.plan_to_joints(a, b, group, planner, left(), should_stop)
+                legs.append(res)
+                if not res.ok:
+                    break
+            if legs[-1].ok:
+                return legs
+            if should_stop is not None and should_stop():
+                return legs[-1:]
+            break  # a leg without a plan: the 9-DOF plan below, not the next goal
+        return [self.plan_to_joints(start9, np.array(goals), "all", planner, left(), should_stop)]
 
     # --- straight lines -----------------------------------------------------------------
     def straight_line(

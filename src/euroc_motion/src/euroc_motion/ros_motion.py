@@ -343,29 +343,10 @@ class MotionNode:
         group = goal.group or "all"
         T = self._target_matrix(core, q9, goal.target)
         if goal.via_transport and group == "all" and not core.kin.axes_locked:
-            return self._via_transport(core, q9, T, planner, wall, should_stop, server)
+            legs = core.plan_via_transport(q9, T, planner, wall, should_stop)
+            return [self._checked(res, server) for res in legs]
         res = core.plan_to_pose(q9, T, group, planner, wall, should_stop)
         return [self._checked(res, server)]
-
-    def _via_transport(self, core, q9, T, planner, wall, should_stop, server):
-        """Arm to transport, axes towards the goal, then the last leg in 9 DOF."""
-        t0 = time.perf_counter()
-        goals, why = core.goal_configurations(T, q9, "all", n=1)
-        if not goals:
-            raise Failure(R.NO_IK if "no IK" in why else R.GOAL_IN_COLLISION, why)
-        fold = core.transport_configuration(q9, at_xy=goals[0][:2])
-        legs = []
-        res = core.plan_to_joints(q9, fold, "arm", planner, wall, should_stop)
-        legs.append(self._checked(res, server))
-        base = fold.copy()
-        base[:2] = goals[0][:2]
-        left = max(0.1, wall - (time.perf_counter() - t0))
-        res = core.plan_to_joints(fold, base, "axes", planner, left, should_stop)
-        legs.append(self._checked(res, server))
-        left = max(0.1, wall - (time.perf_counter() - t0))
-        res = core.plan_to_joints(base, goals[0], "all", planner, left, should_stop)
-        legs.append(self._checked(res, server))
-        return legs
 
     def _checked(self, res, server) -> np.ndarray:
         if server.is_preempt_requested():
