@@ -88,3 +88,40 @@ def test_a_scan_view_the_arm_cannot_take_is_tried_turned():
     assert np.allclose(first[:3, 3], turned[:3, 3])  # the same view point
     assert abs(float(first[:3, 0] @ turned[:3, 0])) < 1e-9  # turned by 90 degrees
     assert np.allclose(turned[:3, 2], [0.0, 0.0, -1.0])
+
+
+class CallLog(ViewModules):
+    """Every move reachable; records the order of pan-tilt moves and captures."""
+
+    def __init__(self):
+        super().__init__()
+        self.calls = []
+
+    def capture(self, sensor, fresh=False):
+        self.calls.append(f"capture {sensor}")
+        return Result(True)
+
+    def move_pan_tilt(self, pan, tilt):
+        self.calls.append("pan_tilt")
+        return Result(True)
+
+    def move_to_pose(self, T, **kw):
+        self.calls.append("move_to_pose")
+        return Result(True, "SUCCEEDED")
+
+
+def test_the_scan_starts_by_turning_the_scene_camera_and_zone_looks_skip_the_shadow_later():
+    """No capture from where the cameras stand at the start (it saw the arm at home); the
+    arm's shadow is captured again by the first look at a zone only."""
+    d = SceneLibrary().load("task1_v1").description
+    m = CallLog()
+    ex = Executor(m, d)
+    assert ex.run(Step(Kind.SCAN))[0] == Outcome.SUCCESS
+    assert m.calls[0] == "pan_tilt"
+    obj = next(iter(d.objects))
+    m.calls.clear()
+    assert ex.run(Step(Kind.LOOK_AT_ZONE, obj))[0] == Outcome.SUCCESS
+    first = m.calls.count("capture scene")
+    m.calls.clear()
+    assert ex.run(Step(Kind.LOOK_AT_ZONE, obj))[0] == Outcome.SUCCESS
+    assert m.calls.count("capture scene") == 3 < first

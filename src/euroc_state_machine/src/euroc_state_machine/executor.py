@@ -92,6 +92,7 @@ class Executor:
         self.scene_views = views.scene_views(description)
         self.nine_dof = not description.axes_locked
         self.camera_offset = views.tcp_camera_offset(description)
+        self._zone_shadow_seen = False  # look_at_zone captured the arm's shadow once
 
     # --- helpers ---------------------------------------------------------------------
     def speed(self, step: Step) -> float:
@@ -152,9 +153,8 @@ class Executor:
         from the second round on, of the secondary set."""
         captured = 0
         if step.scan_round == 0:
-            # the first view from where the cameras stand gives the first map, without
-            # which nothing may move
-            captured += int(self.m.capture("scene").ok)
+            # (no capture from where the cameras stand at the start: the pan-tilt needs no
+            # map to move, and that view saw the arm at home and little else)
             scene_views = self.scene_views
         else:
             # later rounds look again at the table top: objects move, and a box cleared
@@ -384,9 +384,13 @@ class Executor:
             v = views.pan_tilt_towards(self.d, tuple(float(c) for c in p))
             if self.m.move_pan_tilt(v.pan, v.tilt).ok and self.m.capture("scene").ok:
                 captured += 1
-        for v in views.shadowed_by_the_arm(self.d, self.scene_views):
-            if self.m.move_pan_tilt(v.pan, v.tilt).ok and self.m.capture("scene").ok:
-                captured += 1
+        if not self._zone_shadow_seen:
+            # once per run: the scan saw them with the arm at its first TCP view, and the
+            # arm away from home again now; more looks from the same mast add little
+            for v in views.shadowed_by_the_arm(self.d, self.scene_views):
+                if self.m.move_pan_tilt(v.pan, v.tilt).ok and self.m.capture("scene").ok:
+                    captured += 1
+                    self._zone_shadow_seen = True
         if captured == 0:
             return Outcome.FAILED, "no view of the zone could be captured", {}
         return Outcome.SUCCESS, f"{captured} views towards the zone", {}
