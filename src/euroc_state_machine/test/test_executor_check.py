@@ -110,14 +110,15 @@ class CallLog(ViewModules):
         return Result(True, "SUCCEEDED")
 
 
-def test_the_scan_starts_by_turning_the_scene_camera_and_zone_looks_skip_the_shadow_later():
-    """No capture from where the cameras stand at the start (it saw the arm at home); the
-    arm's shadow is captured again by the first look at a zone only."""
+def test_the_scan_starts_where_the_cameras_stand_and_zone_looks_skip_the_shadow_later():
+    """The first capture is from where the cameras stand (the arm at home up close: the
+    scene camera's view correction); the arm's shadow is captured again by the first look
+    at a zone only."""
     d = SceneLibrary().load("task1_v1").description
     m = CallLog()
     ex = Executor(m, d)
     assert ex.run(Step(Kind.SCAN))[0] == Outcome.SUCCESS
-    assert m.calls[0] == "pan_tilt"
+    assert m.calls[:2] == ["capture scene", "pan_tilt"]
     obj = next(iter(d.objects))
     m.calls.clear()
     assert ex.run(Step(Kind.LOOK_AT_ZONE, obj))[0] == Outcome.SUCCESS

@@ -153,8 +153,11 @@ class Executor:
         from the second round on, of the secondary set."""
         captured = 0
         if step.scan_round == 0:
-            # (no capture from where the cameras stand at the start: the pan-tilt needs no
-            # map to move, and that view saw the arm at home and little else)
+            # the first view from where the cameras stand sees the arm at home up close:
+            # the view correction of the scene camera's calibration error comes from it
+            # (task4_v1_1: 32.7 mm, 1.37 deg from the robot alone; the views after it
+            # kept it), and it gives the first map
+            captured += int(self.m.capture("scene").ok)
             scene_views = self.scene_views
         else:
             # later rounds look again at the table top: objects move, and a box cleared
