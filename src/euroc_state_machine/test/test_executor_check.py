@@ -126,3 +126,32 @@ def test_the_scan_starts_where_the_cameras_stand_and_zone_looks_skip_the_shadow_
     m.calls.clear()
     assert ex.run(Step(Kind.LOOK_AT_ZONE, obj))[0] == Outcome.SUCCESS
     assert m.calls.count("capture scene") == 3 < first
+
+
+class ReachModules(CallLog):
+    """The motion node says which TCP poses have no IK: here those whose TCP x axis points
+    along +x (the views as they are, unturned)."""
+
+    def __init__(self):
+        super().__init__()
+        self.asked = 0
+        self.poses = []
+
+    def reachability(self, poses, group="all"):
+        self.asked += 1
+        return ["no IK solution within the joint limits" if T[0, 0] > 0.99 else "" for T in poses]
+
+    def move_to_pose(self, T, **kw):
+        self.poses.append(T)
+        return super().move_to_pose(T, **kw)
+
+
+def test_scan_views_without_ik_are_not_tried():
+    """One batch question before the TCP views: the turns the arm cannot take at all are
+    skipped (each failed try cost about a second of simulated time in task4_v1_1)."""
+    d = SceneLibrary().load("task1_v1").description
+    m = ReachModules()
+    assert Executor(m, d).run(Step(Kind.SCAN))[0] == Outcome.SUCCESS
+    assert m.asked == 1
+    assert m.poses and all(T[0, 0] <= 0.99 for T in m.poses)
+    assert m.calls.count("move_to_pose") == m.calls.count("capture tcp")

@@ -180,9 +180,10 @@ class Executor:
             pending.remove(first)
             pending.insert(0, first)
         taken = 0
+        no_ik = self._no_ik_turns(pending)
         while pending and taken < TCP_VIEWS_PER_ROUND:
             v = pending.pop(0)
-            r = self._reach_view(v, step)
+            r = self._reach_view(v, step, no_ik)
             if not r.ok:
                 if not shadow_done:
                     skipped.append(v)  # perhaps behind the arm's shadow: once more later
@@ -202,25 +203,54 @@ class Executor:
             return Outcome.FAILED, "no view could be captured", {}
         return Outcome.SUCCESS, f"{captured} views", {}
 
-    def _reach_view(self, v, step: Step) -> Result:
+    def _unreachable(self, poses) -> list[bool]:
+        """Per TCP pose whether the motion node finds no IK solution at all (one batch
+        call; what the map says may change while the scan goes on, the arm's reach does
+        not). All False when the modules cannot tell (then every move is tried)."""
+        check = getattr(self.m, "reachability", None)
+        if check is None or not poses:
+            return [False] * len(poses)
+        groups = {self.group_for(T) for T in poses}
+        why = check(poses, group="all" if "all" in groups else "arm")
+        if why is None:
+            return [False] * len(poses)
+        return ["no IK" in w for w in why]
+
+    def _reach_view(self, v, step: Step, no_ik=frozenset()) -> Result:
         """The TCP to a scan view, turned about the vertical when the arm cannot take it
         as it is (no IK, or every IK solution collides: the TCP camera against the
-        wrist, often): the view covers about the same square either way."""
+        wrist, often): the view covers about the same square either way. Turns in
+        ``no_ik`` (their yaw) are known to have no IK solution and are not tried."""
+        r = Result(False, "NO_IK", "no turn of the view within the arm's reach")
         for turn in SCAN_VIEW_TURNS:
-            r = self._move(replace(v, yaw=v.yaw + turn).tcp_pose(), step, "free_motion")
+            yaw = v.yaw + turn
+            if (v.target, round(yaw, 9)) in no_ik:
+                continue
+            r = self._move(replace(v, yaw=yaw).tcp_pose(), step, "free_motion")
             if r.ok or r.status not in ("NO_IK", "GOAL_IN_COLLISION"):
                 return r
         return r
+
+    def _no_ik_turns(self, pending) -> frozenset:
+        """(target, yaw) of every turn of the pending scan views without an IK solution."""
+        keys = [(v.target, round(v.yaw + t, 9)) for v in pending for t in SCAN_VIEW_TURNS]
+        poses = [replace(v, yaw=v.yaw + t).tcp_pose() for v in pending for t in SCAN_VIEW_TURNS]
+        return frozenset(k for k, bad in zip(keys, self._unreachable(poses), strict=True) if bad)
 
     def _locate(self, step: Step):
         mem = self.memory[step.obj]
         if step.close_range and mem.pose is not None:
             lo, hi = self.d.objects[step.obj].extents
             size = float(np.max(np.asarray(hi) - np.asarray(lo)))
-            for view in views.close_range_views(
+            alternatives = views.close_range_views(
                 mem.pose[:3, 3], size=size, camera_offset=self.camera_offset
-            ):
-                r = self._move(view.tcp_pose(), step, "free_motion")
+            )
+            poses = [view.tcp_pose() for view in alternatives]
+            r = Result(False, "NO_IK", "no close view within the arm's reach")
+            for T, no_ik in zip(poses, self._unreachable(poses), strict=True):
+                if no_ik:
+                    continue
+                r = self._move(T, step, "free_motion")
                 if r.ok or motion_outcome(r) != Outcome.NO_PLAN:
                     break
             if r.ok:

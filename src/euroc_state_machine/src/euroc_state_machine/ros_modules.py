@@ -38,6 +38,7 @@ from euroc_msgs.msg import (
 )
 from euroc_msgs.srv import (
     CheckGrip,
+    CheckReachability,
     ClearMapBox,
     ComputeGrasps,
     LocateObject,
@@ -242,6 +243,24 @@ class RosModules:
             "allowed_touch_min": lo,
             "allowed_touch_max": hi,
         }
+
+    def reachability(self, poses, group="all") -> list[str] | None:
+        """Per world TCP pose '' if the motion node finds a collision-free IK solution
+        with the map it has now, else why (its reason); None if it could not be asked."""
+        resp, err = self._call(
+            f"{MOTION}/check_reachability",
+            CheckReachability,
+            header=Header(frame_id="world"),
+            poses=[pose_msg(T) for T in poses],
+            group=group,
+        )
+        if resp is None or err or len(resp.reachable) != len(poses):
+            return None
+        reasons = (list(resp.reasons) + [""] * len(poses))[: len(poses)]
+        return [
+            "" if ok else (why or "unreachable")
+            for ok, why in zip(resp.reachable, reasons, strict=True)
+        ]
 
     def move_to_pose(
         self,
