@@ -246,13 +246,17 @@ class Executor:
                 mem.pose[:3, 3], size=size, camera_offset=self.camera_offset
             )
             poses = [view.tcp_pose() for view in alternatives]
-            r = Result(False, "NO_IK", "no close view within the arm's reach")
-            for T, no_ik in zip(poses, self._unreachable(poses), strict=True):
-                if no_ik:
-                    continue
-                r = self._move(T, step, "free_motion")
-                if r.ok or motion_outcome(r) != Outcome.NO_PLAN:
-                    break
+            # the first as it is (mostly taken); when it fails, one batch question about
+            # the others, of which those without any IK solution are not tried
+            r = self._move(poses[0], step, "free_motion")
+            if not r.ok and motion_outcome(r) == Outcome.NO_PLAN:
+                rest = poses[1:]
+                for T, no_ik in zip(rest, self._unreachable(rest), strict=True):
+                    if no_ik:
+                        continue
+                    r = self._move(T, step, "free_motion")
+                    if r.ok or motion_outcome(r) != Outcome.NO_PLAN:
+                        break
             if r.ok:
                 self.m.wait(SETTLE_TIME)  # the arm still, before the frames are averaged
             if not r.ok or not self.m.capture("tcp", fresh=True).ok:
