@@ -62,6 +62,9 @@ target_link_libraries(vision_node euroc_vision_ros)
 # The node's locate on clouds saved by the vision benchmark (--dump), without ROS.
 add_executable(locate_offline src/locate_offline.cpp)
 target_link_libraries(locate_offline euroc_vision_core)
+# The map update on synthetic views, KeySet reference against the dense arrays (no ROS).
+add_executable(map_bench test/map_bench.cpp)
+target_link_libraries(map_bench euroc_vision_core)
 
 # gtest on the core, as an ordinary target (CATKIN_ENABLE_TESTING is off in our build);
 # test/test_gtest.py runs it under pytest.

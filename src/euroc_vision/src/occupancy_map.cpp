@@ -2,9 +2,42 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
+#include <streambuf>
+#include <unordered_set>
 
 namespace euroc_vision {
+namespace {
+
+uint64_t packKey(const octomap::OcTreeKey& k) {
+  return static_cast<uint64_t>(k[0]) | static_cast<uint64_t>(k[1]) << 16 |
+         static_cast<uint64_t>(k[2]) << 32;
+}
+
+// Appends what a stream writes to a vector (binaryData without the stream's own copies).
+class VectorBuf : public std::streambuf {
+ public:
+  explicit VectorBuf(std::vector<int8_t>* out) : out_(out) {}
+
+ protected:
+  std::streamsize xsputn(const char* s, std::streamsize n) override {
+    const size_t at = out_->size();
+    out_->resize(at + static_cast<size_t>(n));
+    std::memcpy(out_->data() + at, s, static_cast<size_t>(n));
+    return n;
+  }
+  int_type overflow(int_type c) override {
+    if (!traits_type::eq_int_type(c, traits_type::eof()))
+      out_->push_back(static_cast<int8_t>(traits_type::to_char_type(c)));
+    return traits_type::not_eof(c);
+  }
+
+ private:
+  std::vector<int8_t>* out_;
+};
+
+}  // namespace
 
 OccupancyMap::OccupancyMap(const MapConfig& config) : config_(config) { reset(); }
 
@@ -14,6 +47,53 @@ void OccupancyMap::reset() {
   tree_->setProbMiss(config_.prob_miss);
   tree_->setClampingThresMin(config_.clamp_min);
   tree_->setClampingThresMax(config_.clamp_max);
+  inner_dirty_ = false;
+
+  // The dense box: the keys that the old leaf iteration over the bounds visited
+  // (begin_leafs_bbx of the bounds as float points), one more on each side.
+  const octomap::point3d bmin(config_.min.x(), config_.min.y(), config_.min.z());
+  const octomap::point3d bmax(config_.max.x(), config_.max.y(), config_.max.z());
+  const octomap::OcTreeKey kmin = tree_->coordToKey(bmin), kmax = tree_->coordToKey(bmax);
+  const double r = config_.resolution;
+  const double leaf = tree_->getNodeSize(static_cast<unsigned>(tree_->getTreeDepth()));
+  const double table_half[2] = {config_.table_size_x / 2, config_.table_size_y / 2};
+  for (int a = 0; a < 3; ++a) {
+    key_lo_[a] = static_cast<unsigned>(kmin[a]) - 1;
+    n_[a] = static_cast<unsigned>(kmax[a]) - static_cast<unsigned>(kmin[a]) + 3;
+    axis_bounds_[a].assign(n_[a], 0);
+    axis_table_[a].assign(n_[a], 0);
+    for (unsigned j = 0; j < n_[a]; ++j) {
+      // keyToCoord(OcTreeKey) as the point3d (float) that inBounds and protectedCell see.
+      const float c =
+          static_cast<float>(tree_->keyToCoord(static_cast<octomap::key_type>(key_lo_[a] + j)));
+      axis_bounds_[a][j] = c >= config_.min[a] && c < config_.max[a];
+      axis_table_[a][j] = a == 2 ? c < 0.0 : std::abs(c) < table_half[a];
+    }
+    // The VoxelGrid index of each leaf key, as the leaf iteration computed it.
+    const uint32_t dim =
+        static_cast<uint32_t>(std::ceil((config_.max[a] - config_.min[a]) / r - 1e-9));
+    voxel_offset_[a].assign(dim, -1);
+    size_t mapped = 0;
+    for (unsigned k = kmin[a]; k <= kmax[a]; ++k) {
+      const float c = static_cast<float>(tree_->keyToCoord(static_cast<octomap::key_type>(k)));
+      const long v = std::lround((static_cast<double>(c) - leaf / 2 - config_.min[a]) / r);
+      if (v < 0 || v >= static_cast<long>(dim)) continue;
+      voxel_offset_[a][v] = static_cast<int>(k - key_lo_[a]);
+      ++mapped;
+    }
+    // Each voxel of one key, the keys one after the other (bounds on the grid of the cells):
+    // the grid is a copy of the dense cells. Otherwise (bounds half a cell off the grid,
+    // where rounding may put two keys on one voxel) toVoxelGrid iterates over the leaves.
+    bool contiguous = mapped == dim && dim > 0 && voxel_offset_[a][0] >= 0;
+    for (size_t v = 0; contiguous && v < dim; ++v)
+      contiguous = voxel_offset_[a][v] == voxel_offset_[a][0] + static_cast<int>(v);
+    voxel_copy_ = (a == 0 || voxel_copy_) && contiguous;
+  }
+
+  const size_t cells = static_cast<size_t>(n_[0]) * n_[1] * n_[2];
+  cells_.assign(cells, UNKNOWN);
+  marks_.assign(cells, 0);
+  nodes_.assign(cells, nullptr);
   addTableBase();
 }
 
@@ -27,38 +107,119 @@ bool OccupancyMap::protectedCell(const octomap::point3d& c) const {
          std::abs(c.y()) < config_.table_size_y / 2;
 }
 
+octomap::OcTreeKey OccupancyMap::keyOf(size_t i) const {
+  const size_t x = i % n_[0], yz = i / n_[0];
+  const size_t y = yz % n_[1], z = yz / n_[1];
+  return octomap::OcTreeKey(static_cast<octomap::key_type>(key_lo_[0] + x),
+                            static_cast<octomap::key_type>(key_lo_[1] + y),
+                            static_cast<octomap::key_type>(key_lo_[2] + z));
+}
+
+void OccupancyMap::mirror(size_t i, octomap::OcTreeNode* n) {
+  if (n == nullptr) return;
+  nodes_[i] = n;
+  const float l = n->getLogOdds();
+  uint8_t c = tree_->isNodeOccupied(n) ? OCCUPIED : FREE;
+  // The comparisons of OccupancyOcTreeBase::updateNode's early abort.
+  if (l <= tree_->getClampingThresMinLog()) c |= AT_MIN;
+  if (l >= tree_->getClampingThresMaxLog()) c |= AT_MAX;
+  cells_[i] = c;
+}
+
+void OccupancyMap::update(size_t i, bool occupied) {
+  octomap::OcTreeNode* n = nodes_[i];
+  if (n == nullptr || tree_->isChangeDetectionEnabled()) {
+    mirror(i, tree_->updateNode(keyOf(i), occupied, true));
+    return;
+  }
+  // What updateNode does at an existing leaf (lazy_eval: the inner nodes wait).
+  tree_->updateNodeLogOdds(n, occupied ? tree_->getProbHitLog() : tree_->getProbMissLog());
+  mirror(i, n);
+}
+
+void OccupancyMap::flushInner() const {
+  if (!inner_dirty_) return;
+  tree_->updateInnerOccupancy();
+  inner_dirty_ = false;
+}
+
+const octomap::OcTree& OccupancyMap::tree() const {
+  flushInner();
+  return *tree_;
+}
+
 void OccupancyMap::addTableBase() {
   const double r = config_.resolution;
+  const float lmax = tree_->getClampingThresMaxLog();
   for (double z = config_.min.z() + r / 2; z < 0.0; z += r)
     for (double x = config_.min.x() + r / 2; x < config_.max.x(); x += r)
       for (double y = config_.min.y() + r / 2; y < config_.max.y(); y += r) {
         const octomap::point3d p(x, y, z);
-        if (protectedCell(p))
-          tree_->setNodeValue(p, static_cast<float>(tree_->getClampingThresMaxLog()), true);
+        octomap::OcTreeKey key;
+        if (!protectedCell(p) || !tree_->coordToKeyChecked(p, key)) continue;
+        octomap::OcTreeNode* n = tree_->setNodeValue(key, lmax, true);
+        size_t i;
+        if (indexOf(key, &i)) mirror(i, n);
       }
-  tree_->updateInnerOccupancy();
+  inner_dirty_ = true;
 }
 
 void OccupancyMap::insert(const std::vector<Eigen::Vector3d>& hits,
                           const std::vector<Eigen::Vector3d>& clear_only,
                           const Eigen::Vector3d& origin_e) {
   const octomap::point3d origin(origin_e.x(), origin_e.y(), origin_e.z());
-  octomap::KeySet free_cells, occupied_cells, ends;
+  // The cells of this view: marks_ (zero between inserts) over the dense box, and the
+  // unique cells in free_list_ / occupied_list_. End cells outside the box (rays to points
+  // beyond the bounds) are told apart by a hash set.
+  free_list_.clear();
+  occupied_list_.clear();
+  std::vector<octomap::OcTreeKey> occupied_outside;  // none: a point in bounds is in the box
+  std::unordered_set<uint64_t> hit_ends_outside, clear_ends_outside;
   octomap::KeyRay ray;
+  const uint8_t* bx = axis_bounds_[0].data();
+  const uint8_t* by = axis_bounds_[1].data();
+  const uint8_t* bz = axis_bounds_[2].data();
   auto cast = [&](const octomap::point3d& end) {
     if (!tree_->computeRayKeys(origin, end, ray)) return;
-    for (const auto& k : ray)
-      if (inBounds(tree_->keyToCoord(k))) free_cells.insert(k);
+    for (const auto& k : ray) {
+      const unsigned x = static_cast<unsigned>(k[0]) - key_lo_[0];
+      const unsigned y = static_cast<unsigned>(k[1]) - key_lo_[1];
+      const unsigned z = static_cast<unsigned>(k[2]) - key_lo_[2];
+      if (x >= n_[0] || y >= n_[1] || z >= n_[2] || !bx[x] || !by[y] || !bz[z]) continue;
+      const size_t i = x + static_cast<size_t>(n_[0]) * (y + static_cast<size_t>(n_[1]) * z);
+      if (marks_[i] & FREE_MARK) continue;
+      marks_[i] |= FREE_MARK;
+      free_list_.push_back(i);
+    }
   };
-  // One ray per end cell (a 640x480 view ends in far fewer cells than pixels).
+  // One ray per end cell (a 640x480 view ends in far fewer cells than pixels): the first
+  // point in a cell casts it.
+  auto firstEnd = [&](const octomap::OcTreeKey& key, uint8_t bit,
+                      std::unordered_set<uint64_t>* outside, size_t* i, bool* in_box) {
+    *in_box = indexOf(key, i);
+    if (!*in_box) return outside->insert(packKey(key)).second;
+    if (marks_[*i] & bit) return false;
+    marks_[*i] |= bit;
+    return true;
+  };
   for (const auto& h : hits) {
     const octomap::point3d p(h.x(), h.y(), h.z());
     octomap::OcTreeKey key;
-    if (!tree_->coordToKeyChecked(p, key) || !ends.insert(key).second) continue;
-    if (inBounds(p)) occupied_cells.insert(key);
+    size_t i = 0;
+    bool in_box = false;
+    if (!tree_->coordToKeyChecked(p, key) ||
+        !firstEnd(key, HIT_END, &hit_ends_outside, &i, &in_box))
+      continue;
+    if (inBounds(p)) {
+      if (!in_box) {
+        occupied_outside.push_back(key);
+      } else if (!(marks_[i] & OCC_MARK)) {
+        marks_[i] |= OCC_MARK;
+        occupied_list_.push_back(i);
+      }
+    }
     cast(p);
   }
-  octomap::KeySet clear_ends;
   for (const auto& c : clear_only) {
     const Eigen::Vector3d d = c - origin_e;
     const double len = d.norm();
@@ -66,31 +227,62 @@ void OccupancyMap::insert(const std::vector<Eigen::Vector3d>& hits,
     const Eigen::Vector3d e = origin_e + d * ((len - config_.clear_shortening) / len);
     const octomap::point3d p(e.x(), e.y(), e.z());
     octomap::OcTreeKey key;
-    if (!tree_->coordToKeyChecked(p, key) || !clear_ends.insert(key).second) continue;
+    size_t i = 0;
+    bool in_box = false;
+    if (!tree_->coordToKeyChecked(p, key) ||
+        !firstEnd(key, CLEAR_END, &clear_ends_outside, &i, &in_box))
+      continue;
     cast(p);
-    if (inBounds(p)) free_cells.insert(key);  // computeRayKeys leaves out the end cell
+    // computeRayKeys leaves out the end cell (a point in bounds is in the box)
+    if (inBounds(p) && in_box && !(marks_[i] & FREE_MARK)) {
+      marks_[i] |= FREE_MARK;
+      free_list_.push_back(i);
+    }
   }
   // The neighbourhood of this view's surface: occupied cells there stay (see surface_guard).
-  octomap::KeySet guarded;
+  // Free cells are inside the box: guarded cells outside it do not matter.
   const int g = std::max(0, config_.surface_guard);
   if (g > 0)
-    for (const auto& k : occupied_cells)
-      for (int dx = -g; dx <= g; ++dx)
-        for (int dy = -g; dy <= g; ++dy)
-          for (int dz = -g; dz <= g; ++dz)
-            guarded.insert(octomap::OcTreeKey(static_cast<octomap::key_type>(k[0] + dx),
-                                              static_cast<octomap::key_type>(k[1] + dy),
-                                              static_cast<octomap::key_type>(k[2] + dz)));
-  for (const auto& k : free_cells) {
-    if (occupied_cells.count(k) || protectedCell(tree_->keyToCoord(k))) continue;
-    if (guarded.count(k)) {
-      const octomap::OcTreeNode* n = tree_->search(k);
-      if (n != nullptr && tree_->isNodeOccupied(n)) continue;
+    for (const size_t i : occupied_list_) {
+      const long x = static_cast<long>(i % n_[0]), yz = static_cast<long>(i / n_[0]);
+      const long y = yz % n_[1], z = yz / n_[1];
+      const long x0 = std::max(0L, x - g), x1 = std::min<long>(n_[0] - 1, x + g);
+      const long y0 = std::max(0L, y - g), y1 = std::min<long>(n_[1] - 1, y + g);
+      const long z0 = std::max(0L, z - g), z1 = std::min<long>(n_[2] - 1, z + g);
+      for (long zz = z0; zz <= z1; ++zz)
+        for (long yy = y0; yy <= y1; ++yy) {
+          uint8_t* row =
+              &marks_[static_cast<size_t>(n_[0]) * (yy + static_cast<size_t>(n_[1]) * zz)];
+          for (long xx = x0; xx <= x1; ++xx) row[xx] |= GUARD_MARK;
+        }
     }
-    tree_->updateNode(k, false, true);
+  const uint8_t* tx = axis_table_[0].data();
+  const uint8_t* ty = axis_table_[1].data();
+  const uint8_t* tz = axis_table_[2].data();
+  bool changed = false;
+  for (const size_t i : free_list_) {
+    const uint8_t m = marks_[i];
+    if (m & OCC_MARK) continue;
+    const size_t x = i % n_[0], yz = i / n_[0];
+    const size_t y = yz % n_[1], z = yz / n_[1];
+    if (tx[x] && ty[y] && tz[z]) continue;  // protectedCell
+    const uint8_t c = cells_[i];
+    if ((m & GUARD_MARK) && (c & CELL_MASK) == OCCUPIED) continue;
+    if (c & AT_MIN) continue;  // updateNode would leave it as it is
+    update(i, false);
+    changed = true;
   }
-  for (const auto& k : occupied_cells) tree_->updateNode(k, true, true);
-  tree_->updateInnerOccupancy();
+  for (const size_t i : occupied_list_) {
+    if (cells_[i] & AT_MAX) continue;
+    update(i, true);
+    changed = true;
+  }
+  for (const auto& k : occupied_outside) {
+    tree_->updateNode(k, true, true);
+    changed = true;
+  }
+  if (changed) inner_dirty_ = true;
+  std::fill(marks_.begin(), marks_.end(), 0);
 }
 
 size_t OccupancyMap::clearBox(const Eigen::Isometry3d& box_pose, const Eigen::Vector3d& size) {
@@ -110,7 +302,7 @@ size_t OccupancyMap::clearBox(const Eigen::Isometry3d& box_pose, const Eigen::Ve
   hi = hi.cwiseMin(config_.max);
   const Eigen::Isometry3d inv = box_pose.inverse();
   size_t changed = 0;
-  const double lmin = tree_->getClampingThresMinLog();
+  const float lmin = tree_->getClampingThresMinLog();
   for (double x = std::floor(lo.x() / r) * r + r / 2; x < hi.x(); x += r)
     for (double y = std::floor(lo.y() / r) * r + r / 2; y < hi.y(); y += r)
       for (double z = std::floor(lo.z() / r) * r + r / 2; z < hi.z(); z += r) {
@@ -119,12 +311,28 @@ size_t OccupancyMap::clearBox(const Eigen::Isometry3d& box_pose, const Eigen::Ve
           continue;
         const octomap::point3d p(x, y, z);
         if (protectedCell(p) || !inBounds(p)) continue;
-        octomap::OcTreeNode* n = tree_->search(p);
-        if (n != nullptr && n->getLogOdds() <= lmin) continue;
-        tree_->setNodeValue(p, static_cast<float>(lmin), true);
+        octomap::OcTreeKey key;
+        size_t i;
+        if (!tree_->coordToKeyChecked(p, key)) {
+          ++changed;  // as setNodeValue(point) that did nothing was counted
+          continue;
+        }
+        if (indexOf(key, &i)) {
+          if (cells_[i] & AT_MIN) continue;  // already at the lower bound
+          octomap::OcTreeNode* n = nodes_[i];
+          if (n != nullptr && !tree_->isChangeDetectionEnabled())
+            n->setLogOdds(lmin);  // what setNodeValue does at an existing leaf
+          else
+            n = tree_->setNodeValue(key, lmin, true);
+          mirror(i, n);
+        } else {
+          const octomap::OcTreeNode* n = tree_->search(key);
+          if (n != nullptr && n->getLogOdds() <= lmin) continue;
+          tree_->setNodeValue(key, lmin, true);
+        }
         ++changed;
       }
-  if (changed) tree_->updateInnerOccupancy();
+  if (changed) inner_dirty_ = true;
   return changed;
 }
 
@@ -141,6 +349,19 @@ void OccupancyMap::toVoxelGrid(Eigen::Vector3d* origin, std::array<uint32_t, 3>*
   for (int i = 0; i < 3; ++i)
     (*dims)[i] = static_cast<uint32_t>(std::ceil((config_.max[i] - config_.min[i]) / r - 1e-9));
   const size_t nx = (*dims)[0], ny = (*dims)[1], nz = (*dims)[2];
+  if (voxel_copy_) {
+    // The dense cells are the leaves (the map never prunes): a copy.
+    data->resize(nx * ny * nz);
+    const size_t ox = voxel_offset_[0][0];
+    for (size_t iz = 0; iz < nz; ++iz)
+      for (size_t iy = 0; iy < ny; ++iy) {
+        const size_t oy = voxel_offset_[1][iy], oz = voxel_offset_[2][iz];
+        const uint8_t* in = &cells_[ox + n_[0] * (oy + n_[1] * oz)];
+        uint8_t* out = data->data() + nx * (iy + ny * iz);
+        for (size_t ix = 0; ix < nx; ++ix) out[ix] = in[ix] & CELL_MASK;
+      }
+    return;
+  }
   data->assign(nx * ny * nz, UNKNOWN);
   const octomap::point3d bmin(config_.min.x(), config_.min.y(), config_.min.z());
   const octomap::point3d bmax(config_.max.x(), config_.max.y(), config_.max.z());
@@ -162,9 +383,17 @@ void OccupancyMap::toVoxelGrid(Eigen::Vector3d* origin, std::array<uint32_t, 3>*
 }
 
 std::string OccupancyMap::binaryData() const {
+  // writeBinaryData reads the structure and the leaves, not the inner nodes' values.
   std::stringstream ss;
   tree_->writeBinaryData(ss);
   return ss.str();
+}
+
+void OccupancyMap::binaryData(std::vector<int8_t>* out) const {
+  out->clear();
+  VectorBuf buf(out);
+  std::ostream os(&buf);
+  tree_->writeBinaryData(os);
 }
 
 size_t OccupancyMap::occupiedLeafCount() const {

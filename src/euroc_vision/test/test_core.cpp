@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -13,6 +14,8 @@
 #include "euroc_vision/locate.h"
 #include "euroc_vision/occupancy_map.h"
 #include "euroc_vision/shapes.h"
+#include "map_reference.h"
+#include "synthetic_views.h"
 
 using namespace euroc_vision;
 
@@ -640,6 +643,131 @@ TEST(Map, RaysPassingASurfaceTheViewSeesKeepItsCells) {
     EXPECT_EQ(map.cellAt(far_cell), OccupancyMap::FREE);
     EXPECT_EQ(map.cellAt({0.805, 0.005, 0.095}), OccupancyMap::FREE);
   }
+}
+
+namespace {
+
+// The dense grids of the two maps, cell by cell.
+void expectSameGrid(const OccupancyMap& map, const reference::KeySetMap& ref,
+                    const std::string& what) {
+  Eigen::Vector3d oa, ob;
+  std::array<uint32_t, 3> da, db;
+  std::vector<uint8_t> ga, gb;
+  map.toVoxelGrid(&oa, &da, &ga);
+  ref.toVoxelGrid(&ob, &db, &gb);
+  ASSERT_EQ(da, db) << what;
+  ASSERT_EQ(oa, ob) << what;
+  ASSERT_EQ(ga.size(), gb.size()) << what;
+  size_t differ = 0, first = 0;
+  for (size_t i = 0; i < ga.size(); ++i)
+    if (ga[i] != gb[i] && differ++ == 0) first = i;
+  EXPECT_EQ(differ, 0u) << what << ": first at index " << first << " (" << int(ga[first])
+                        << " instead of " << int(gb[first]) << ")";
+}
+
+// The trees node by node (structure, keys, log-odds of the leaves and the inner nodes) and
+// their binary serialisation.
+void expectSameTree(const OccupancyMap& map, const reference::KeySetMap& ref,
+                    const std::string& what) {
+  const octomap::OcTree& a = map.tree();
+  const octomap::OcTree& b = ref.tree();
+  ASSERT_EQ(a.size(), b.size()) << what;
+  auto ia = a.begin_tree(), ib = b.begin_tree();
+  size_t nodes = 0, differ = 0;
+  for (; ia != a.end_tree() && ib != b.end_tree(); ++ia, ++ib, ++nodes)
+    if (ia.getKey() != ib.getKey() || ia.getDepth() != ib.getDepth() ||
+        ia->getLogOdds() != ib->getLogOdds())
+      ++differ;
+  EXPECT_TRUE(ia == a.end_tree() && ib == b.end_tree()) << what;
+  EXPECT_EQ(differ, 0u) << what << " (of " << nodes << " nodes)";
+  EXPECT_TRUE(map.binaryData() == ref.binaryData()) << what;
+  std::vector<int8_t> bytes;
+  map.binaryData(&bytes);
+  const std::string s = ref.binaryData();
+  EXPECT_TRUE(bytes.size() == s.size() && std::memcmp(bytes.data(), s.data(), s.size()) == 0)
+      << what;
+}
+
+// Views, the robot's boxes cleared after some of them, a reset; the two maps compared
+// after every step.
+void compareOnViews(const MapConfig& cfg, const std::vector<synthetic::View>& views,
+                    const std::string& name, bool each_view) {
+  OccupancyMap map(cfg);
+  reference::KeySetMap ref(cfg);
+  expectSameGrid(map, ref, name + " table base");
+  for (size_t v = 0; v < views.size(); ++v) {
+    const std::string what = name + " view " + std::to_string(v);
+    map.insert(views[v].hits, views[v].clear_only, views[v].origin);
+    ref.insert(views[v].hits, views[v].clear_only, views[v].origin);
+    if (each_view) expectSameGrid(map, ref, what);
+    if (v % 3 == 2) {
+      for (const auto& b : synthetic::robotBoxes())
+        EXPECT_EQ(map.clearBox(b.pose, b.size), ref.clearBox(b.pose, b.size)) << what;
+      expectSameGrid(map, ref, what + " cleared");
+    }
+    if (v == views.size() / 2) expectSameTree(map, ref, what);
+  }
+  expectSameTree(map, ref, name + " end");
+  // Views seen again after a reset.
+  map.reset();
+  ref.reset();
+  const synthetic::View& v = views.back();
+  map.insert(v.hits, v.clear_only, v.origin);
+  ref.insert(v.hits, v.clear_only, v.origin);
+  expectSameGrid(map, ref, name + " after reset");
+  expectSameTree(map, ref, name + " after reset");
+}
+
+}  // namespace
+
+TEST(Map, DenseUpdatesMatchTheKeySetReference) {
+  // The node's map (1 cm, guard 1) on full 640x480 views.
+  const std::vector<synthetic::View> all = synthetic::sceneViews(640, 480, 1);
+  // Two from around the table, one from outside the bounds, the close one (the test's time).
+  const std::vector<synthetic::View> views = {all[0], all[4], all[1], all[3]};
+  size_t hits = 0, clears = 0;
+  for (const auto& v : views) hits += v.hits.size(), clears += v.clear_only.size();
+  ASSERT_GT(hits, 40000u);
+  ASSERT_GT(clears, 400000u);
+  compareOnViews(MapConfig(), views, "default", true);
+  // What the scene leaves in the map: occupied box faces, free space, unknown behind.
+  OccupancyMap map{MapConfig()};
+  for (const auto& v : views) map.insert(v.hits, v.clear_only, v.origin);
+  EXPECT_EQ(map.cellAt({0.30, 0.20, 0.075}), OccupancyMap::FREE);  // above the small cube
+  EXPECT_EQ(map.cellAt({-0.255, 0.105, 0.195}), OccupancyMap::OCCUPIED);
+  EXPECT_EQ(map.cellAt({0.0, 0.0, -0.02}), OccupancyMap::OCCUPIED);  // table base
+  Eigen::Vector3d o;
+  std::array<uint32_t, 3> dims;
+  std::vector<uint8_t> grid;
+  map.toVoxelGrid(&o, &dims, &grid);
+  size_t count[3] = {0, 0, 0};
+  for (const uint8_t c : grid) ++count[c];
+  EXPECT_GT(count[OccupancyMap::OCCUPIED], 5000u);
+  EXPECT_GT(count[OccupancyMap::FREE], 1000000u);
+  EXPECT_GT(count[OccupancyMap::UNKNOWN], 1000000u);
+}
+
+TEST(Map, DenseUpdatesMatchTheReferenceInOtherConfigurations) {
+  const std::vector<synthetic::View> all = synthetic::sceneViews(160, 120, 2);
+  const std::vector<synthetic::View> views = {all[0], all[4], all[3], all[5]};
+  // Bounds off the cells' grid by half a cell (the grid comes from the leaves then), a
+  // smaller table, a wider surface guard.
+  MapConfig odd;
+  odd.min = Eigen::Vector3d(-1.105, -0.995, -0.055);
+  odd.max = Eigen::Vector3d(1.095, 1.1, 1.495);
+  odd.table_size_x = 1.6;
+  odd.table_size_y = 1.8;
+  odd.surface_guard = 2;
+  compareOnViews(odd, views, "bounds off the grid, guard 2", false);
+  // 2 cm cells, other probabilities, no surface guard.
+  MapConfig coarse;
+  coarse.resolution = 0.02;
+  coarse.min = Eigen::Vector3d(-1.1, -1.1, -0.06);
+  coarse.max = Eigen::Vector3d(1.1, 1.1, 1.5);
+  coarse.prob_hit = 0.8;
+  coarse.prob_miss = 0.3;
+  coarse.surface_guard = 0;
+  compareOnViews(coarse, views, "2 cm, guard 0", false);
 }
 
 TEST(MountOffset, TwoViewsTurnedByHalfATurnTellTheHorizontalPart) {

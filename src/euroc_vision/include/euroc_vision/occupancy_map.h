@@ -63,17 +63,55 @@ class OccupancyMap {
 
   // octomap::OcTree::writeBinaryData.
   std::string binaryData() const;
+  // The same bytes, written straight into `out` (replaced).
+  void binaryData(std::vector<int8_t>* out) const;
 
   size_t occupiedLeafCount() const;
-  const octomap::OcTree& tree() const { return *tree_; }
+  const octomap::OcTree& tree() const;
 
  private:
+  // Per cell of the dense arrays (cells_): the Cell in the low two bits, and whether the
+  // tree's log-odds sit at a clamping bound (an update towards it changes nothing).
+  enum : uint8_t { CELL_MASK = 3, AT_MIN = 4, AT_MAX = 8 };
+  // Per cell, during one insert (marks_).
+  enum : uint8_t { FREE_MARK = 1, OCC_MARK = 2, GUARD_MARK = 4, HIT_END = 8, CLEAR_END = 16 };
+
   bool inBounds(const octomap::point3d& p) const;
   bool protectedCell(const octomap::point3d& centre) const;
   void addTableBase();
+  void flushInner() const;
+  // The dense index of a key; false outside the dense box.
+  bool indexOf(const octomap::OcTreeKey& k, size_t* i) const {
+    const unsigned x = static_cast<unsigned>(k[0]) - key_lo_[0];
+    const unsigned y = static_cast<unsigned>(k[1]) - key_lo_[1];
+    const unsigned z = static_cast<unsigned>(k[2]) - key_lo_[2];
+    if (x >= n_[0] || y >= n_[1] || z >= n_[2]) return false;
+    *i = x + static_cast<size_t>(n_[0]) * (y + static_cast<size_t>(n_[1]) * z);
+    return true;
+  }
+  octomap::OcTreeKey keyOf(size_t i) const;
+  // The mirror of a node the tree just wrote.
+  void mirror(size_t i, octomap::OcTreeNode* n);
+  // updateNode(key of i, occupied, lazy) for a cell not at the bound it moves towards.
+  void update(size_t i, bool occupied);
 
   MapConfig config_;
   std::unique_ptr<octomap::OcTree> tree_;
+  mutable bool inner_dirty_ = false;  // leaves changed since the last updateInnerOccupancy
+  // The dense box: keys key_lo_ + [0, n_) on each axis, one cell of margin around the keys
+  // of the bounds (x fastest). It holds every cell that the map ever writes.
+  std::array<unsigned, 3> key_lo_{}, n_{};
+  // Per axis and offset in the box: the cell centre inside the bounds on that axis, and
+  // inside the table base's extent on that axis (protectedCell is a product of the axes).
+  std::array<std::vector<uint8_t>, 3> axis_bounds_, axis_table_;
+  // Per axis: for each index of the VoxelGrid, the box offset of its cell, or -1.
+  std::array<std::vector<int>, 3> voxel_offset_;
+  bool voxel_copy_ = false;  // the VoxelGrid is a copy of the dense cells (see reset)
+  std::vector<uint8_t> cells_, marks_;
+  // The tree's leaf of each cell once it exists (nodes stay where they are: the map never
+  // prunes or deletes), so that an update of a known cell does not search the tree.
+  std::vector<octomap::OcTreeNode*> nodes_;
+  std::vector<size_t> free_list_, occupied_list_;  // insert's unique cells, reused
 };
 
 }  // namespace euroc_vision
