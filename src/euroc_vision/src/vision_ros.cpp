@@ -491,6 +491,12 @@ bool VisionNode::grab(const SensorConfig& sensor, int frames, double timeout,
 
 bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
                            euroc_msgs::VisionCapture::Response& res) {
+  // Wall-clock phases of the capture for the log line at the end.
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point t_start = Clock::now();
+  const auto seconds = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  };
   res.success = false;
   auto it = sensors_.find(req.sensor);
   if (it == sensors_.end()) {
@@ -516,6 +522,7 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     ROS_WARN_NAMED(kLogger, "capture %s failed: %s", req.sensor.c_str(), why.c_str());
     return true;
   }
+  const Clock::time_point t_frames = Clock::now();
   if (grabbed.dropped_frames > 0)
     ROS_WARN_NAMED(kLogger,
                    "capture %s: the camera moved (%.1f mm, %.2f deg within %d frames): dropped "
@@ -638,6 +645,8 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
 
   SensorCloud published;
   size_t stale = 0;
+  const Clock::time_point t_cloud = Clock::now();
+  Clock::time_point t_map, t_objects;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (req.update_map) {
@@ -657,6 +666,7 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
       clear_primitives(robot, robot_clear_margin_);
       clear_primitives(held, held_margin_);
     }
+    t_map = Clock::now();
     SensorCloud& sc = clouds_[req.sensor];
     if (req.clear_previous) {
       sc.cloud.reset(new CloudRGB);
@@ -678,19 +688,27 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     last_sensor_ = req.sensor;
     published = sc;
     res.cloud_size = static_cast<uint32_t>(sc.cloud->size());
+    t_objects = Clock::now();
   }
   if (req.update_map) publishMap(stamp);
   publishCloud(published);
+  const Clock::time_point t_end = Clock::now();
   res.point_count = static_cast<uint32_t>(view->size());
   for (const auto& kv : counts)
     res.color_counts.push_back(kv.first + ":" + std::to_string(kv.second));
   res.success = true;
+  // frames: waiting for still frames (grab); cloud: the cloud, its correction and filters,
+  // the rays, the object view; map: insert and the robot's boxes cleared; objects: the merge
+  // into the sensor's object cloud; publish: map (OctoMap + VoxelGrid) and cloud messages.
   ROS_INFO_NAMED(kLogger,
                  "capture %s: %zu points, %zu coloured, table %s (%zu), %zu robot prims (%zu "
-                 "points), %zu stale object points dropped; view correction %s",
+                 "points), %zu stale object points dropped; view correction %s; wall %.3f s: "
+                 "frames %.3f, cloud %.3f, map %.3f, objects %.3f, publish %.3f",
                  req.sensor.c_str(), cloud->size(), view->size(),
                  plane.fitted ? "fitted" : "nominal", table.size(), robot.size(), on_robot.size(),
-                 stale, corrected.c_str());
+                 stale, corrected.c_str(), seconds(t_start, t_end), seconds(t_start, t_frames),
+                 seconds(t_frames, t_cloud), seconds(t_cloud, t_map), seconds(t_map, t_objects),
+                 seconds(t_objects, t_end));
   return true;
 }
 
@@ -861,8 +879,7 @@ void VisionNode::publishMap(const ros::Time& stamp) {
     om.binary = true;
     om.id = "OcTree";
     om.resolution = map_->config().resolution;
-    const std::string bytes = map_->binaryData();
-    om.data.assign(bytes.begin(), bytes.end());
+    map_->binaryData(&om.data);  // straight into the message (no string copies)
     Eigen::Vector3d origin;
     std::array<uint32_t, 3> dims;
     map_->toVoxelGrid(&origin, &dims, &vg.data);
