@@ -2,9 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
-#include <sstream>
-#include <streambuf>
 #include <unordered_set>
 
 namespace euroc_vision {
@@ -15,27 +12,26 @@ uint64_t packKey(const octomap::OcTreeKey& k) {
          static_cast<uint64_t>(k[2]) << 32;
 }
 
-// Appends what a stream writes to a vector (binaryData without the stream's own copies).
-class VectorBuf : public std::streambuf {
- public:
-  explicit VectorBuf(std::vector<int8_t>* out) : out_(out) {}
-
- protected:
-  std::streamsize xsputn(const char* s, std::streamsize n) override {
-    const size_t at = out_->size();
-    out_->resize(at + static_cast<size_t>(n));
-    std::memcpy(out_->data() + at, s, static_cast<size_t>(n));
-    return n;
+// The bytes of OccupancyOcTreeBase::writeBinaryData without a stream: per node with
+// children, depth first, two bytes with two bits per child (children 0-3 in the first,
+// child i at bit 2 * (i % 4)): 00 unknown, 01 free, 10 occupied, 11 has children.
+void appendBinary(const octomap::OcTree& tree, const octomap::OcTreeNode* node,
+                  std::vector<int8_t>* out) {
+  unsigned bits = 0;
+  for (unsigned i = 0; i < 8; ++i) {
+    if (!tree.nodeChildExists(node, i)) continue;
+    const octomap::OcTreeNode* c = tree.getNodeChild(node, i);
+    const unsigned code = tree.nodeHasChildren(c) ? 3u : tree.isNodeOccupied(c) ? 2u : 1u;
+    bits |= code << (2 * i);
   }
-  int_type overflow(int_type c) override {
-    if (!traits_type::eq_int_type(c, traits_type::eof()))
-      out_->push_back(static_cast<int8_t>(traits_type::to_char_type(c)));
-    return traits_type::not_eof(c);
+  out->push_back(static_cast<int8_t>(static_cast<uint8_t>(bits & 0xff)));
+  out->push_back(static_cast<int8_t>(static_cast<uint8_t>(bits >> 8)));
+  for (unsigned i = 0; i < 8; ++i) {
+    if (!tree.nodeChildExists(node, i)) continue;
+    const octomap::OcTreeNode* c = tree.getNodeChild(node, i);
+    if (tree.nodeHasChildren(c)) appendBinary(tree, c, out);
   }
-
- private:
-  std::vector<int8_t>* out_;
-};
+}
 
 }  // namespace
 
@@ -383,17 +379,17 @@ void OccupancyMap::toVoxelGrid(Eigen::Vector3d* origin, std::array<uint32_t, 3>*
 }
 
 std::string OccupancyMap::binaryData() const {
-  // writeBinaryData reads the structure and the leaves, not the inner nodes' values.
-  std::stringstream ss;
-  tree_->writeBinaryData(ss);
-  return ss.str();
+  std::vector<int8_t> bytes;
+  binaryData(&bytes);
+  return std::string(reinterpret_cast<const char*>(bytes.data()), bytes.size());
 }
 
 void OccupancyMap::binaryData(std::vector<int8_t>* out) const {
+  // Reads the structure and the leaves, not the inner nodes' values (no flushInner).
   out->clear();
-  VectorBuf buf(out);
-  std::ostream os(&buf);
-  tree_->writeBinaryData(os);
+  if (tree_->getRoot() == nullptr) return;
+  out->reserve(tree_->size() / 2);
+  appendBinary(*tree_, tree_->getRoot(), out);
 }
 
 size_t OccupancyMap::occupiedLeafCount() const {
