@@ -44,13 +44,16 @@ const char* kPhase[PHASES] = {"insert", "clearBox x4", "toVoxelGrid", "binaryDat
 
 template <typename Map>
 void run(Map* map, const std::vector<synthetic::View>& views, int repeat,
-         std::array<Clock, PHASES>* clocks, std::vector<uint8_t>* grid, std::string* bytes) {
+         std::array<Clock, PHASES>* clocks, std::vector<double>* per_view,
+         std::vector<uint8_t>* grid, std::string* bytes) {
   const std::vector<synthetic::Box> robot = synthetic::robotBoxes();
   Eigen::Vector3d origin;
   std::array<uint32_t, 3> dims;
   for (int r = 0; r < repeat; ++r)
     for (const auto& v : views) {
+      const double before = (*clocks)[INSERT].cpu;
       timed(&(*clocks)[INSERT], [&] { map->insert(v.hits, v.clear_only, v.origin); });
+      per_view->push_back((*clocks)[INSERT].cpu - before);
       timed(&(*clocks)[CLEAR], [&] {
         for (const auto& b : robot) map->clearBox(b.pose, b.size);
       });
@@ -78,15 +81,16 @@ int main(int argc, char** argv) {
 
   const MapConfig cfg;
   std::array<Clock, PHASES> old_c{}, new_c{};
+  std::vector<double> old_v, new_v;
   std::vector<uint8_t> old_grid, new_grid;
   std::string old_bytes, new_bytes;
   if (!dense_only) {
     reference::KeySetMap ref(cfg);
-    run(&ref, views, repeat, &old_c, &old_grid, &old_bytes);
+    run(&ref, views, repeat, &old_c, &old_v, &old_grid, &old_bytes);
   }
   {
     OccupancyMap map(cfg);
-    run(&map, views, repeat, &new_c, &new_grid, &new_bytes);
+    run(&map, views, repeat, &new_c, &new_v, &new_grid, &new_bytes);
   }
   std::printf("%-14s %12s %12s %8s %12s %12s\n", "ms per view", "KeySet cpu", "dense cpu", "ratio",
               "KeySet wall", "dense wall");
@@ -101,6 +105,10 @@ int main(int argc, char** argv) {
   std::printf("%-14s %12.1f %12.1f %8.1f %12.1f %12.1f\n", "total", 1e3 * old_t.cpu / n,
               1e3 * new_t.cpu / n, old_t.cpu / std::max(1e-12, new_t.cpu), 1e3 * old_t.wall / n,
               1e3 * new_t.wall / n);
+  std::printf("insert cpu ms, view by view:\n");
+  for (size_t i = 0; i < new_v.size(); ++i)
+    std::printf("  %2zu  KeySet %7.1f  dense %7.1f\n", i, i < old_v.size() ? 1e3 * old_v[i] : 0.0,
+                1e3 * new_v[i]);
   if (dense_only) return 0;
   const bool same = old_grid == new_grid && old_bytes == new_bytes;
   std::printf("same grid and octree bytes: %s\n", same ? "yes" : "NO");
