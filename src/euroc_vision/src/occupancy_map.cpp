@@ -123,12 +123,15 @@ void OccupancyMap::mirror(size_t i, octomap::OcTreeNode* n) {
 }
 
 void OccupancyMap::update(size_t i, bool occupied) {
-  octomap::OcTreeNode* n = nodes_[i];
-  if (n == nullptr || tree_->isChangeDetectionEnabled()) {
+  if (tree_->isChangeDetectionEnabled()) {
     mirror(i, tree_->updateNode(keyOf(i), occupied, true));
     return;
   }
-  // What updateNode does at an existing leaf (lazy_eval: the inner nodes wait).
+  // What updateNode does (lazy_eval: the inner nodes wait) without its search: an existing
+  // leaf is known, and a cell without one has none (every leaf in the box is mirrored), so
+  // the new leaf starts at log-odds 0 (a new node's value) and takes the update.
+  octomap::OcTreeNode* n = nodes_[i];
+  if (n == nullptr) n = tree_->setNodeValue(keyOf(i), 0.0f, true);
   tree_->updateNodeLogOdds(n, occupied ? tree_->getProbHitLog() : tree_->getProbMissLog());
   mirror(i, n);
 }
