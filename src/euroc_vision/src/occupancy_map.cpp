@@ -259,15 +259,17 @@ void OccupancyMap::insert(const std::vector<Eigen::Vector3d>& hits,
   const uint8_t* ty = axis_table_[1].data();
   const uint8_t* tz = axis_table_[2].data();
   bool changed = false;
+  const size_t plane = static_cast<size_t>(n_[0]) * n_[1];
   for (const size_t i : free_list_) {
-    const uint8_t m = marks_[i];
-    if (m & OCC_MARK) continue;
-    const size_t x = i % n_[0], yz = i / n_[0];
-    const size_t y = yz % n_[1], z = yz / n_[1];
-    if (tx[x] && ty[y] && tz[z]) continue;  // protectedCell
-    const uint8_t c = cells_[i];
+    const uint8_t m = marks_[i], c = cells_[i];
+    // At the lower bound updateNode would leave it as it is (whatever the rules below say).
+    if ((m & OCC_MARK) || (c & AT_MIN)) continue;
+    const size_t z = i / plane;
+    if (tz[z]) {  // below the table top: protectedCell?
+      const size_t y = (i - z * plane) / n_[0], x = i - z * plane - y * n_[0];
+      if (tx[x] && ty[y]) continue;
+    }
     if ((m & GUARD_MARK) && (c & CELL_MASK) == OCCUPIED) continue;
-    if (c & AT_MIN) continue;  // updateNode would leave it as it is
     update(i, false);
     changed = true;
   }
