@@ -14,7 +14,8 @@ uint64_t packKey(const octomap::OcTreeKey& k) {
 
 // The bytes of OccupancyOcTreeBase::writeBinaryData without a stream: per node with
 // children, depth first, two bytes with two bits per child (children 0-3 in the first,
-// child i at bit 2 * (i % 4)): 00 unknown, 01 free, 10 occupied, 11 has children.
+// child i's pair from bit 2 * (i % 4) up, as a number: 0 unknown, 1 free, 2 occupied,
+// 3 has children).
 void appendBinary(const octomap::OcTree& tree, const octomap::OcTreeNode* node,
                   std::vector<int8_t>* out) {
   unsigned bits = 0;
