@@ -72,7 +72,7 @@ class StateMachineNode:
         # 0: the host's rate. 1 (30 Hz) should make a capture's six frames cost 0.2 s of
         # simulated time instead of 1.2 s; not measured yet on an idle machine (on the
         # loaded one the two rates' capture times varied with the load more than by rate)
-        self.camera_divisor = int(rospy.get_param("~camera_update_divisor", 0))
+        self.camera_divisor = int(rospy.get_param("~camera_update_divisor", 1))
         self.status_pub = rospy.Publisher(
             "/euroc_state_machine/status", StateMachineStatus, queue_size=10, latch=True
         )
