@@ -155,3 +155,44 @@ def test_scan_views_without_ik_are_not_tried():
     assert m.asked == 1
     assert m.poses and all(T[0, 0] <= 0.99 for T in m.poses)
     assert m.calls.count("move_to_pose") == m.calls.count("capture tcp")
+
+
+class PatientModules(CallLog):
+    """Transport: no plan within the planning budget unless it is at least twice the
+    default; then through."""
+
+    def __init__(self):
+        super().__init__()
+        self.patience = []
+
+    def grip_state(self, obj):
+        return "GRIPPED"
+
+    def move_to_pose(self, T, **kw):
+        self.patience.append(kw.get("patience", 1.0))
+        if self.patience[-1] < 2.0:
+            return Result(False, "NO_PLAN", "no plan within the budget")
+        return Result(True, "SUCCEEDED")
+
+
+def test_a_transport_out_of_planning_time_is_tried_once_more_with_a_longer_budget():
+    from euroc_state_machine.executor import Grasp
+
+    d = SceneLibrary().load("task1_v1").description
+    obj = next(iter(d.objects))
+    m = PatientModules()
+    ex = Executor(m, d)
+    T = np.eye(4)
+    ex.memory[obj].grasps = [Grasp(T, T, T, 0.04, pre_place=T, place=T)]
+    ex.memory[obj].grasp_used = 0
+    outcome, reason, _ = ex.run(Step(Kind.MOVE_TO_ZONE, obj))
+    assert outcome == Outcome.SUCCESS, reason
+    assert m.patience == [1.0, 2.0]
+    # a goal in collision is not a matter of time: no second try
+    m = PatientModules()
+    m.move_to_pose = lambda T, **kw: (
+        m.patience.append(kw.get("patience", 1.0)) or Result(False, "GOAL_IN_COLLISION", "x")
+    )
+    ex.m = m
+    assert ex.run(Step(Kind.MOVE_TO_ZONE, obj))[0] == Outcome.NO_PLAN
+    assert m.patience == [1.0]

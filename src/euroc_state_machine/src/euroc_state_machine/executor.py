@@ -30,6 +30,9 @@ PLACE_RETRIES = 2  # relaxed repeats of a set-down stopped on the way
 TABLE_SNAP = 0.03  # m: an estimate this near to lying on the table is set on it
 SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
 TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
+# the planning budget of a second try of a transport whose first ran out of time (the
+# motion node caps a budget at its ~max_wall_planning_time, 10 s: twice the default)
+TRANSPORT_PATIENCE = 2.0
 SCAN_VIEW_TURNS = (0.0, math.pi / 2, math.pi)  # TCP yaws tried for a scan view, in order
 PUT_DOWN_CLEARANCE = 0.005  # m above the pick height where a put-down ends (guarded)
 
@@ -105,7 +108,14 @@ class Executor:
         return "arm" if np.linalg.norm(target[:2, 3] - base) < NEAR_DISTANCE else "all"
 
     def _move(
-        self, T, step: Step, phase: str, linear: bool = False, obj: str = "", object_at=None
+        self,
+        T,
+        step: Step,
+        phase: str,
+        linear: bool = False,
+        obj: str = "",
+        object_at=None,
+        patience: float = 1.0,
     ) -> Result:
         """A motion of the TCP to T: straight lines with the arm; free motions with the
         arm where the axes are locked or the target is near, else through the transport
@@ -132,6 +142,7 @@ class Executor:
             speed=speed,
             allowed_object=obj,
             via_transport=group == "all",
+            patience=patience,
         )
 
     def target_of(self, obj: str) -> str:
@@ -330,6 +341,13 @@ class Executor:
         if g is None or g.pre_place is None:
             return Outcome.FAILED, "no place pose for the grasp held", {}
         r = self._move(g.pre_place, step, "transport", obj=step.obj)
+        if not r.ok and r.status == "NO_PLAN" and self.m.grip_state(step.obj) != "LOST":
+            # the planner's budget ran out (no collision at either end): once more with
+            # TRANSPORT_PATIENCE times the budget before the recoveries that cost captures
+            # or a new pick (a look at the zone, a set-down: 20-60 s of simulated time)
+            r = self._move(
+                g.pre_place, step, "transport", obj=step.obj, patience=TRANSPORT_PATIENCE
+            )
         if self.m.grip_state(step.obj) == "LOST":
             return Outcome.DROPPED, "the observer lost the object in transport", {}
         if not r.ok:

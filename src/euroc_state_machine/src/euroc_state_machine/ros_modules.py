@@ -271,13 +271,16 @@ class RosModules:
         speed=1.0,
         allowed_object="",
         via_transport=False,
+        patience=1.0,
     ) -> Result:
+        """``patience``: the planning budget as a multiple of ``planning_time``."""
         goal = MoveToPoseGoal(
             target=stamped(T),
             group=group,
             via_transport=via_transport,
             **self._goal_fields(phase, relaxation, speed, allowed_object),
         )
+        goal.planning_time = self.planning_time * max(float(patience), 0.1)
         return self._run_action(self.pose_client, goal)
 
     def move_linear(
