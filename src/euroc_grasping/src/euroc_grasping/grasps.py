@@ -319,19 +319,30 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
 
 
 def dedupe(proposals, pos_tol=1e-4, rot_tol=1e-3):
-    """Drop proposals whose pose repeats an earlier one."""
-    kept, Ts = [], []
+    """Drop proposals whose pose repeats an earlier one (position within ``pos_tol``,
+    rotation within about ``rot_tol`` rad)."""
+    # Each proposal is compared only with the kept ones in its own and the 26 neighbouring
+    # cells of a grid of pos_tol (every pose within pos_tol lies there), by the test it
+    # always had: the same proposals are kept.
+    kept, cells = [], {}
+    thr = 3.0 - rot_tol**2
+    offsets = [(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1)]
     for p in proposals:
-        if Ts:
-            A = np.asarray(Ts)
-            dp = np.linalg.norm(A[:, :3, 3] - p.T[:3, 3], axis=1)
+        t = p.T[:3, 3]
+        key = tuple(int(v) for v in np.floor(t / pos_tol))
+        near = [
+            q for o in offsets for q in cells.get((key[0] + o[0], key[1] + o[1], key[2] + o[2]), ())
+        ]
+        if near:
+            A = np.asarray([q.T for q in near])
+            dp = np.linalg.norm(A[:, :3, 3] - t, axis=1)
             close = dp < pos_tol
             if np.any(close):
                 tr = np.einsum("nij,ij->n", A[close, :3, :3], p.T[:3, :3])
-                if np.any(tr > 3.0 - rot_tol**2):
+                if np.any(tr > thr):
                     continue
         kept.append(p)
-        Ts.append(p.T)
+        cells.setdefault(key, []).append(p)
     return kept
 
 

@@ -144,18 +144,40 @@ class Box:
     T: np.ndarray
     half: np.ndarray
 
+    def __post_init__(self):
+        # An unrotated box (the fingers, the slab; the body for an unturned gripper_tcp)
+        # takes the shortcut of `_local`: q = p - t is what (p - t) @ I gives, bit for bit.
+        object.__setattr__(self, "_unrotated", bool(np.array_equal(self.T[:3, :3], np.eye(3))))
+
+    def _local(self, points) -> np.ndarray:
+        p = np.asarray(points, float)
+        if self._unrotated:
+            return p - self.T[:3, 3]
+        return (p - self.T[:3, 3]) @ self.T[:3, :3]
+
     def corners(self) -> np.ndarray:
         s = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
         return (s * self.half) @ self.T[:3, :3].T + self.T[:3, 3]
 
     def inside(self, points, tol: float = 0.0) -> np.ndarray:
         """Points (parent frame) strictly inside the box shrunk by ``tol``."""
-        q = (np.asarray(points, float) - self.T[:3, 3]) @ self.T[:3, :3]
-        return np.all(np.abs(q) < self.half - tol, axis=1)
+        p = np.asarray(points, float)
+        lim = self.half - tol
+        if not self._unrotated:
+            q = (p - self.T[:3, 3]) @ self.T[:3, :3]
+            return np.all(np.abs(q) < lim, axis=1)
+        # axis by axis, each on the points still inside: the same comparisons, fewer of them
+        t = self.T[:3, 3]
+        idx = np.flatnonzero(np.abs(p[:, 2] - t[2]) < lim[2])
+        sub = p[idx]
+        keep = (np.abs(sub[:, 0] - t[0]) < lim[0]) & (np.abs(sub[:, 1] - t[1]) < lim[1])
+        out = np.zeros(len(p), dtype=bool)
+        out[idx[keep]] = True
+        return out
 
     def distance(self, points) -> np.ndarray:
         """Distance of each point (parent frame) to the box (0 inside)."""
-        q = (np.asarray(points, float) - self.T[:3, 3]) @ self.T[:3, :3]
+        q = self._local(points)
         return np.linalg.norm(np.maximum(np.abs(q) - self.half, 0.0), axis=1)
 
     def moved(self, T_new_parent) -> Box:
