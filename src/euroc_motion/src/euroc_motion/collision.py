@@ -55,6 +55,7 @@ TABLE_THICKNESS = 0.75
 BASE_MAP_FLOOR = 0.02  # m above the table top: the map cells below it do not block the base
 BATCH_RATE_MIN = 32  # batches this large update CollisionChecker.batch_seconds
 BASE_MAP_CEILING = 0.4  # m: the base's field covers the layers up to here (the base is 0.11 high)
+TOUCH_FIELDS_KEPT = 3  # touch fields (allowed-touch boxes) kept per map, most recent first
 
 
 def box_spheres(size, origin=None, cell: float = BOX_CELL, coarse: bool = False):
@@ -204,6 +205,7 @@ class CollisionChecker:
         self.self_margin = float(self_margin)
         self.field: DistanceField | None = None
         self._touch_field: DistanceField | None = None
+        self._touch_cache: list[tuple[tuple[bytes, bytes], DistanceField]] = []
         self._base_field: DistanceField | None = None
         self.allowed_box: tuple[np.ndarray, np.ndarray] | None = None
         self.checks = 0
@@ -404,21 +406,35 @@ class CollisionChecker:
 
     # --- state ---------------------------------------------------------------------------
     def set_map(self, field: DistanceField | None) -> None:
+        if field is not self.field or field is None:
+            # the fields derived from the map are kept while the map stays the same: the
+            # base's, and the touch fields of the last few boxes (an allowed-touch box is set
+            # and reset around every reachability batch and motion; each field is a distance
+            # transform of the whole grid)
+            self._touch_cache = []
+            self._base_field = None
+            if field is not None and self._base_xy is not None:
+                z0 = robot.TABLE_TOP_Z
+                self._base_field = field.base_layer(
+                    z0 + BASE_MAP_FLOOR, z0 + BASE_MAP_CEILING, *self._base_xy
+                )
         self.field = field
         self._touch_field = None
-        self._base_field = None
-        if field is not None and self._base_xy is not None:
-            z0 = robot.TABLE_TOP_Z
-            self._base_field = field.base_layer(
-                z0 + BASE_MAP_FLOOR, z0 + BASE_MAP_CEILING, *self._base_xy
-            )
         if field is not None and self.allowed_box is not None:
             # the box's column down to the grid's bottom: the map's cells below the table top
             # are the table, which the table model (exempt inside the box) already stands for
             lo, hi = self.allowed_box
             lo = lo.copy()
             lo[2] = min(lo[2], robot.TABLE_TOP_Z) - 1.0
-            self._touch_field = field.without_box(lo, hi)
+            key = (lo.tobytes(), hi.tobytes())
+            hit = [f for k, f in self._touch_cache if k == key]
+            if hit:
+                self._touch_field = hit[0]
+            else:
+                self._touch_field = field.without_box(lo, hi)
+                self._touch_cache = [(key, self._touch_field), *self._touch_cache][
+                    :TOUCH_FIELDS_KEPT
+                ]
 
     def set_held_object(self, shapes=None, T_tcp_object=None) -> None:
         """Attach an object (description shapes, placed by T_tcp_object) or detach (None)."""
