@@ -370,20 +370,12 @@ class GraspPlanner:
             props += propose(solid, Te, self.cfg, self.g, dropped if k == 0 else [])
         return dedupe(props)
 
-    def evaluate(
-        self,
-        solid: ObjectSolid,
-        T_world_obj,
-        prop: Proposal,
-        pts_world=None,
-        obstacles: Obstacles | None = None,
-    ):
-        """A Grasp or a Dropped for one proposal."""
+    def _measure(self, solid, T_wo, prop, fam, T, pts):
+        """The proposal at TCP pose T, centred between the object's extremes along the
+        closing line: (T, points in its frame, slab mask, width, opening, swept gripper
+        boxes), or a Dropped (nothing between the fingers, out of stroke, the gripper in
+        the object)."""
         cfg, g = self.cfg, self.g
-        T_wo = np.asarray(T_world_obj, float)
-        pts = solid.world_points(T_wo) if pts_world is None else pts_world
-        T = prop.T.copy()
-        fam = family_of(T, cfg)
         P = (pts - T[:3, 3]) @ T[:3, :3]
         slab = g.contact_slab().inside(P, tol=-1e-9)
         if not np.any(slab):
@@ -407,6 +399,58 @@ class GraspPlanner:
         for b in boxes:
             if np.any(b.inside(P, tol=1e-6)):
                 return Dropped(prop.label, fam, COLLISION, f"{b.name} inside the object", T)
+        # the other way round: the object's sample points can miss a corner or an edge of
+        # the gripper cutting into one of the object's edges between them; the gripper's
+        # surface points against the primitives themselves do not
+        Ti = invert_transform(T_wo) @ T
+        for b, S in zip(boxes, self._surfaces(opening, boxes), strict=True):
+            Q = S @ Ti[:3, :3].T + Ti[:3, 3]
+            if np.any(solid.contains(Q, tol=1e-6)):
+                return Dropped(prop.label, fam, COLLISION, f"{b.name} inside the object", T)
+        return T, P, slab, width, opening, boxes
+
+    def _surfaces(self, opening, boxes, spacing=0.005):
+        """Points on the faces of each box (TCP frame), at most ``spacing`` apart, its
+        corners and edges included (kept per opening)."""
+        cache = self.__dict__.setdefault("_surface_cache", {})
+        if opening in cache:
+            return cache[opening]
+        out = []
+        for b in boxes:
+            n = [max(2, int(math.ceil(2 * h / spacing)) + 1) for h in b.half]
+            lin = [np.linspace(-h, h, k) for h, k in zip(b.half, n, strict=True)]
+            faces = []
+            for a in range(3):
+                u, v = [k for k in range(3) if k != a]
+                gu, gv = np.meshgrid(lin[u], lin[v], indexing="ij")
+                for sgn in (-1.0, 1.0):
+                    f = np.empty((gu.size, 3))
+                    f[:, a] = sgn * b.half[a]
+                    f[:, u], f[:, v] = gu.ravel(), gv.ravel()
+                    faces.append(f)
+            L = np.vstack(faces)
+            out.append(L @ b.T[:3, :3].T + b.T[:3, 3])
+        cache[opening] = out
+        return out
+
+    def evaluate(
+        self,
+        solid: ObjectSolid,
+        T_world_obj,
+        prop: Proposal,
+        pts_world=None,
+        obstacles: Obstacles | None = None,
+    ):
+        """A Grasp or a Dropped for one proposal."""
+        cfg, g = self.cfg, self.g
+        T_wo = np.asarray(T_world_obj, float)
+        pts = solid.world_points(T_wo) if pts_world is None else pts_world
+        T = prop.T.copy()
+        fam = family_of(T, cfg)
+        m = self._measure(solid, T_wo, prop, fam, T, pts)
+        if isinstance(m, Dropped):
+            return m
+        T, P, slab, width, opening, boxes = m
         corners = np.vstack([b.corners() for b in boxes]) @ T[:3, :3].T + T[:3, 3]
         low = float(corners[:, 2].min()) - cfg.table_z
         up = -T[2, 2]  # how much backing off along the approach raises the gripper
@@ -418,11 +462,16 @@ class GraspPlanner:
             if back <= cfg.max_raise and np.count_nonzero(
                 g.contact_slab().inside(P_up, tol=-1e-9)
             ) >= 0.5 * np.count_nonzero(slab):
-                T, P = T_up, P_up
-                slab = g.contact_slab().inside(P, tol=-1e-9)
+                # measured anew where the fingers now close: width and centring change
+                # when the object's cross-section does
+                m = self._measure(solid, T_wo, prop, fam, T_up, pts)
+                if isinstance(m, Dropped):
+                    return m
+                T, P, slab, width, opening, boxes = m
                 corners = np.vstack([b.corners() for b in boxes]) @ T[:3, :3].T + T[:3, 3]
                 low = float(corners[:, 2].min()) - cfg.table_z
-        if low < cfg.table_clearance:
+        # (a nanometre of slack: a pose raised to the clearance lands on it up to rounding)
+        if low < cfg.table_clearance - 1e-9:
             return Dropped(prop.label, fam, COLLISION, f"gripper {low:.4f} m from the table", T)
         clearance = min(low, 0.1)
         if obstacles is not None and len(obstacles.centres):
