@@ -324,25 +324,38 @@ def dedupe(proposals, pos_tol=1e-4, rot_tol=1e-3):
     # Each proposal is compared only with the kept ones in its own and the 26 neighbouring
     # cells of a grid of pos_tol (every pose within pos_tol lies there), by the test it
     # always had: the same proposals are kept.
-    kept, cells = [], {}
-    thr = 3.0 - rot_tol**2
-    offsets = [(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1)]
-    for p in proposals:
-        t = p.T[:3, 3]
-        key = tuple(int(v) for v in np.floor(t / pos_tol))
-        near = [
-            q for o in offsets for q in cells.get((key[0] + o[0], key[1] + o[1], key[2] + o[2]), ())
+    if not proposals:
+        return []
+    Ts = np.array([p.T for p in proposals])
+    t = Ts[:, :3, 3]
+    cell = np.floor(t / pos_tol).astype(np.int64)
+    cell -= cell.min(axis=0) - 1
+    span = cell.max(axis=0) + 2
+    ids = (cell[:, 0] * span[1] + cell[:, 1]) * span[2] + cell[:, 2]
+    steps = np.array(
+        [
+            (a * span[1] + b) * span[2] + c
+            for a in (-1, 0, 1)
+            for b in (-1, 0, 1)
+            for c in (-1, 0, 1)
         ]
+    )
+    neighbours = (ids[:, None] + steps[None, :]).tolist()
+    ids = ids.tolist()
+    thr = 3.0 - rot_tol**2
+    kept, cells = [], {}
+    for i, p in enumerate(proposals):
+        near = [j for k in neighbours[i] for j in cells.get(k, ())]
         if near:
-            A = np.asarray([q.T for q in near])
-            dp = np.linalg.norm(A[:, :3, 3] - t, axis=1)
+            A = Ts[near]
+            dp = np.linalg.norm(A[:, :3, 3] - t[i], axis=1)
             close = dp < pos_tol
             if np.any(close):
                 tr = np.einsum("nij,ij->n", A[close, :3, :3], p.T[:3, :3])
                 if np.any(tr > thr):
                     continue
         kept.append(p)
-        cells.setdefault(key, []).append(p)
+        cells.setdefault(ids[i], []).append(i)
     return kept
 
 
@@ -377,7 +390,12 @@ class GraspPlanner:
         the object)."""
         cfg, g = self.cfg, self.g
         P = (pts - T[:3, 3]) @ T[:3, :3]
-        slab = g.contact_slab().inside(P, tol=-1e-9)
+        # every gripper box (and the slab) lies within |x| < reach_x of the TCP: the points
+        # beyond cannot be inside any, the tests run on the others
+        near = np.flatnonzero(np.abs(P[:, 0]) < self._reach_x())
+        Pn = P[near]
+        slab = np.zeros(len(P), dtype=bool)
+        slab[near[g.contact_slab().inside(Pn, tol=-1e-9)]] = True
         if not np.any(slab):
             return Dropped(prop.label, fam, FINGER_DEPTH, "nothing between the fingers", T)
         y = P[slab, 1]
@@ -385,6 +403,7 @@ class GraspPlanner:
         shift = (ymax + ymin) / 2.0
         T = T @ translation(y=shift)
         P[:, 1] -= shift
+        Pn[:, 1] -= shift
         width = ymax - ymin
         if width > g.max_opening - cfg.stroke_margin:
             return Dropped(
@@ -397,7 +416,7 @@ class GraspPlanner:
         opening = min(g.max_opening, width + 2.0 * cfg.approach_clearance)
         boxes = [b.extended_z(cfg.pregrasp_distance) for b in g.boxes(opening)]
         for b in boxes:
-            if np.any(b.inside(P, tol=1e-6)):
+            if np.any(b.inside(Pn, tol=1e-6)):
                 return Dropped(prop.label, fam, COLLISION, f"{b.name} inside the object", T)
         # the other way round: the object's sample points can miss a corner or an edge of
         # the gripper cutting into one of the object's edges between them; the gripper's
@@ -408,6 +427,16 @@ class GraspPlanner:
             if np.any(solid.contains(Q, tol=1e-6)):
                 return Dropped(prop.label, fam, COLLISION, f"{b.name} inside the object", T)
         return T, P, slab, width, opening, boxes
+
+    def _reach_x(self) -> float:
+        """A bound on |x| (TCP frame) of every point of the swept gripper boxes and the
+        contact slab, at any opening (the x extents do not depend on it)."""
+        if getattr(self, "_reach_x_value", None) is None:
+            g = self.g
+            boxes = [*g.boxes(g.max_opening), g.contact_slab()]
+            corners = np.vstack([b.extended_z(self.cfg.pregrasp_distance).corners() for b in boxes])
+            self._reach_x_value = float(np.abs(corners[:, 0]).max()) + 1e-6
+        return self._reach_x_value
 
     def _surfaces(self, opening, boxes, spacing=0.005):
         """Points on the faces of each box (TCP frame), at most ``spacing`` apart, its
