@@ -153,6 +153,14 @@ def family_of(T, cfg: GraspConfig) -> str:
     return TILTED
 
 
+def _cross(a, b) -> np.ndarray:
+    """np.cross of two 3-vectors, by the same products and differences (without its
+    overhead on single vectors)."""
+    a0, a1, a2 = (float(v) for v in a)
+    b0, b1, b2 = (float(v) for v in b)
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def _frame(x, y, z, p) -> np.ndarray:
     return make_transform(np.column_stack([x, y, z]), p)
 
@@ -216,7 +224,7 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
                             at = "" if j == 0 else f", offset {v:+.3f} along {_AXES[c]}"
                             for ys in (1.0, -1.0):
                                 y = ys * R[:, a]
-                                T = _frame(np.cross(y, z), y, z, p)
+                                T = _frame(_cross(y, z), y, z, p)
                                 twin = "" if ys > 0 else " (180° twin)"
                                 out.append(Proposal(T, name + at + twin, i))
                                 for t in tilts:
@@ -239,7 +247,7 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
             if np.linalg.norm(ref) < 0.2:
                 ref = np.array([1.0, 0.0, 0.0]) - e[0] * e
             ref /= np.linalg.norm(ref)
-            ref2 = np.cross(e, ref)
+            ref2 = _cross(e, ref)
             n = max(2, int(cfg.cylinder_angles))
             angles = [2 * math.pi * k / n for k in range(n)]
             com_axis = float(com_s[2])
@@ -264,7 +272,7 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
                         p = o + e * a_pos + nout * u
                         for xs in (1.0, -1.0):
                             x = xs * e
-                            y = np.cross(z, x)
+                            y = _cross(z, x)
                             twin = "" if xs > 0 else " (180° twin)"
                             deg = k * 360 // n
                             label = f"shape {i} cylinder: across, from the side at {deg}°{at}{twin}"
@@ -284,7 +292,7 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
                 for k, th in enumerate(angles):
                     y = math.cos(th) * ref + math.sin(th) * ref2
                     out.append(
-                        Proposal(_frame(np.cross(y, z), y, z, p), f"{name} at {k * 360 // n}°", i)
+                        Proposal(_frame(_cross(y, z), y, z, p), f"{name} at {k * 360 // n}°", i)
                     )
             # (c) along the axis, on the end caps
             if length <= g.max_opening - cfg.stroke_margin:
@@ -309,7 +317,7 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
                             twin = "" if ys > 0 else " (180° twin)"
                             out.append(
                                 Proposal(
-                                    _frame(np.cross(y, z), y, z, p),
+                                    _frame(_cross(y, z), y, z, p),
                                     f"shape {i} cylinder: along the axis, from {k * 360 // n}°"
                                     + twin,
                                     i,
