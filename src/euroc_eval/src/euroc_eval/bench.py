@@ -15,6 +15,7 @@ BENCHMARKS = {
     "sim": "euroc_eval.bench_sim",
     "planning": "euroc_eval.bench_planning",
     "field": "euroc_eval.bench_field",
+    "grasps": "euroc_eval.bench_grasps",
     "vision": "euroc_eval.bench_vision",
     "scenes": "euroc_eval.harness",
 }
