@@ -152,3 +152,37 @@ def test_a_base_that_never_moves_is_exempt_from_the_map(task1):
     grid, origin, res = grid_from_boxes([(beside, [0.06, 0.2, 0.04])], lo, hi, 0.01)
     c.set_map(DistanceField(grid, origin, res))
     assert c.is_valid(UP)
+
+
+def test_touch_fields_are_kept_while_the_map_stays(task4):
+    """Setting the same allowed-touch box again reuses its field (no new distance
+    transform), with the same answers as a fresh checker; a new map forgets them."""
+    desc, _ = task4
+    kin = Kinematics(desc, 0.07)
+    tcp = kin.tcp_one(READY)
+    cube = np.eye(4)
+    cube[:3, 3] = tcp[:3, 3]
+    grid, origin, res = grid_from_boxes([(cube, [0.05, 0.05, 0.05])], resolution=0.02)
+    field = DistanceField(grid, origin, res)
+    lo, hi = tcp[:3, 3] - 0.05, tcp[:3, 3] + 0.05
+    c = CollisionChecker(kin, margin=0.01)
+    c.set_map(field)
+    c.set_allowed_touch(lo, hi)
+    first = c._touch_field
+    Q = np.array([READY, UP, READY + 0.05])
+    ok = c.check(Q)
+    c.set_allowed_touch(None)
+    assert c._touch_field is None
+    c.set_allowed_touch(lo + 0.01, hi)  # another box, its own field
+    assert c._touch_field is not first
+    c.set_allowed_touch(lo, hi)
+    assert c._touch_field is first
+    assert np.array_equal(c.check(Q), ok)
+    fresh = CollisionChecker(kin, margin=0.01)
+    fresh.set_map(field)
+    fresh.set_allowed_touch(lo, hi)
+    assert np.array_equal(fresh.check(Q), ok)
+    for k, v in fresh.clearances(Q).items():
+        assert np.array_equal(c.clearances(Q)[k], v), k
+    c.set_map(DistanceField(grid, origin, res))  # a new map
+    assert c._touch_field is not first
