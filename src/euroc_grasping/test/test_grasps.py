@@ -386,3 +386,30 @@ def test_reachability_is_one_batch_and_places_one_more():
     assert any(x.reason == "unreachable" for x in dropped)
     # the same poses again: answered from the cache
     assert reach([grasps[0].T_grasp]) == [True] and len(calls) == 2
+
+
+def test_thin_tilted_cylinder_resting_has_raised_top_grasps():
+    # r 15.6 mm, 125 mm long, its axis 2.5 degrees off the table: every top grasp must be
+    # raised to the table clearance, and the raised pose lands on it up to rounding (all
+    # were dropped as "gripper 0.0150 m from the table")
+    solid = cylinder_solid(0.0156, 0.125)
+    R = rpy_to_matrix(-1.803096, 1.378207, 2.816312)
+    T = make_transform(R, (0.3, 0.2, resting_height(solid, R)))
+    grasps, _ = all_grasps(solid, T)
+    assert grasps
+    assert_no_finger_inside(solid, T, grasps)
+
+
+def test_tilted_twin_on_a_box_edge_keeps_the_body_out():
+    # the tilted (180° twin) grasps across the 20.5 mm of this box had the gripper body's
+    # corner 0.5 mm into the box's edge, between the object's sample points
+    size = (0.053, 0.0392, 0.0205)
+    solid = box_solid(size)
+    R = np.array([[-0.4011, 0.916, 0.0081], [-0.3582, -0.165, 0.919], [0.8431, 0.3657, 0.3942]])
+    U, _, Vt = np.linalg.svd(R)
+    T = make_transform(U @ Vt, (0.3, 0.2, 0.0766))
+    grasps, _ = all_grasps(solid, T)
+    assert grasps
+    assert_no_finger_inside(solid, T, grasps)
+    for gr in grasps:
+        assert np.isfinite(gr.score) and np.isfinite(gr.contact_centre).all()
