@@ -452,6 +452,8 @@ class GraspPlanner:
         cache = self.__dict__.setdefault("_surface_cache", {})
         if opening in cache:
             return cache[opening]
+        if len(cache) >= 512:  # a planner kept for many objects: about 85 kB an opening
+            cache.clear()
         out = []
         for b in boxes:
             n = [max(2, int(math.ceil(2 * h / spacing)) + 1) for h in b.half]
