@@ -153,6 +153,14 @@ def family_of(T, cfg: GraspConfig) -> str:
     return TILTED
 
 
+def _cross(a, b) -> np.ndarray:
+    """np.cross of two 3-vectors, by the same products and differences (without its
+    overhead on single vectors)."""
+    a0, a1, a2 = (float(v) for v in a)
+    b0, b1, b2 = (float(v) for v in b)
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def _frame(x, y, z, p) -> np.ndarray:
     return make_transform(np.column_stack([x, y, z]), p)
 
@@ -216,7 +224,7 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
                             at = "" if j == 0 else f", offset {v:+.3f} along {_AXES[c]}"
                             for ys in (1.0, -1.0):
                                 y = ys * R[:, a]
-                                T = _frame(np.cross(y, z), y, z, p)
+                                T = _frame(_cross(y, z), y, z, p)
                                 twin = "" if ys > 0 else " (180° twin)"
                                 out.append(Proposal(T, name + at + twin, i))
                                 for t in tilts:
@@ -239,7 +247,7 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
             if np.linalg.norm(ref) < 0.2:
                 ref = np.array([1.0, 0.0, 0.0]) - e[0] * e
             ref /= np.linalg.norm(ref)
-            ref2 = np.cross(e, ref)
+            ref2 = _cross(e, ref)
             n = max(2, int(cfg.cylinder_angles))
             angles = [2 * math.pi * k / n for k in range(n)]
             com_axis = float(com_s[2])
@@ -264,7 +272,7 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
                         p = o + e * a_pos + nout * u
                         for xs in (1.0, -1.0):
                             x = xs * e
-                            y = np.cross(z, x)
+                            y = _cross(z, x)
                             twin = "" if xs > 0 else " (180° twin)"
                             deg = k * 360 // n
                             label = f"shape {i} cylinder: across, from the side at {deg}°{at}{twin}"
@@ -284,7 +292,7 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
                 for k, th in enumerate(angles):
                     y = math.cos(th) * ref + math.sin(th) * ref2
                     out.append(
-                        Proposal(_frame(np.cross(y, z), y, z, p), f"{name} at {k * 360 // n}°", i)
+                        Proposal(_frame(_cross(y, z), y, z, p), f"{name} at {k * 360 // n}°", i)
                     )
             # (c) along the axis, on the end caps
             if length <= g.max_opening - cfg.stroke_margin:
@@ -309,7 +317,7 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
                             twin = "" if ys > 0 else " (180° twin)"
                             out.append(
                                 Proposal(
-                                    _frame(np.cross(y, z), y, z, p),
+                                    _frame(_cross(y, z), y, z, p),
                                     f"shape {i} cylinder: along the axis, from {k * 360 // n}°"
                                     + twin,
                                     i,
@@ -319,19 +327,43 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
 
 
 def dedupe(proposals, pos_tol=1e-4, rot_tol=1e-3):
-    """Drop proposals whose pose repeats an earlier one."""
-    kept, Ts = [], []
-    for p in proposals:
-        if Ts:
-            A = np.asarray(Ts)
-            dp = np.linalg.norm(A[:, :3, 3] - p.T[:3, 3], axis=1)
+    """Drop proposals whose pose repeats an earlier one (position within ``pos_tol``,
+    rotation within about ``rot_tol`` rad)."""
+    # Each proposal is compared only with the kept ones in its own and the 26 neighbouring
+    # cells of a grid of pos_tol (every pose within pos_tol lies there), by the test it
+    # always had: the same proposals are kept.
+    if not proposals:
+        return []
+    Ts = np.array([p.T for p in proposals])
+    t = Ts[:, :3, 3]
+    cell = np.floor(t / pos_tol).astype(np.int64)
+    cell -= cell.min(axis=0) - 1
+    span = cell.max(axis=0) + 2
+    ids = (cell[:, 0] * span[1] + cell[:, 1]) * span[2] + cell[:, 2]
+    steps = np.array(
+        [
+            (a * span[1] + b) * span[2] + c
+            for a in (-1, 0, 1)
+            for b in (-1, 0, 1)
+            for c in (-1, 0, 1)
+        ]
+    )
+    neighbours = (ids[:, None] + steps[None, :]).tolist()
+    ids = ids.tolist()
+    thr = 3.0 - rot_tol**2
+    kept, cells = [], {}
+    for i, p in enumerate(proposals):
+        near = [j for k in neighbours[i] for j in cells.get(k, ())]
+        if near:
+            A = Ts[near]
+            dp = np.linalg.norm(A[:, :3, 3] - t[i], axis=1)
             close = dp < pos_tol
             if np.any(close):
                 tr = np.einsum("nij,ij->n", A[close, :3, :3], p.T[:3, :3])
-                if np.any(tr > 3.0 - rot_tol**2):
+                if np.any(tr > thr):
                     continue
         kept.append(p)
-        Ts.append(p.T)
+        cells.setdefault(ids[i], []).append(i)
     return kept
 
 
@@ -359,6 +391,87 @@ class GraspPlanner:
             props += propose(solid, Te, self.cfg, self.g, dropped if k == 0 else [])
         return dedupe(props)
 
+    def _measure(self, solid, T_wo, prop, fam, T, pts):
+        """The proposal at TCP pose T, centred between the object's extremes along the
+        closing line: (T, points in its frame, slab mask, width, opening, swept gripper
+        boxes), or a Dropped (nothing between the fingers, out of stroke, the gripper in
+        the object)."""
+        cfg, g = self.cfg, self.g
+        P = (pts - T[:3, 3]) @ T[:3, :3]
+        # every gripper box (and the slab) lies within |x| < reach_x of the TCP: the points
+        # beyond cannot be inside any, the tests run on the others
+        near = np.flatnonzero(np.abs(P[:, 0]) < self._reach_x())
+        Pn = P[near]
+        slab = np.zeros(len(P), dtype=bool)
+        slab[near[g.contact_slab().inside(Pn, tol=-1e-9)]] = True
+        if not np.any(slab):
+            return Dropped(prop.label, fam, FINGER_DEPTH, "nothing between the fingers", T)
+        y = P[slab, 1]
+        ymax, ymin = float(y.max()), float(y.min())
+        shift = (ymax + ymin) / 2.0
+        T = T @ translation(y=shift)
+        P[:, 1] -= shift
+        Pn[:, 1] -= shift
+        width = ymax - ymin
+        if width > g.max_opening - cfg.stroke_margin:
+            return Dropped(
+                prop.label,
+                fam,
+                OUT_OF_STROKE,
+                f"width {width:.4f} m > stroke {g.max_opening - cfg.stroke_margin:.4f} m",
+                T,
+            )
+        opening = min(g.max_opening, width + 2.0 * cfg.approach_clearance)
+        boxes = [b.extended_z(cfg.pregrasp_distance) for b in g.boxes(opening)]
+        for b in boxes:
+            if np.any(b.inside(Pn, tol=1e-6)):
+                return Dropped(prop.label, fam, COLLISION, f"{b.name} inside the object", T)
+        # the other way round: the object's sample points can miss a corner or an edge of
+        # the gripper cutting into one of the object's edges between them; the gripper's
+        # surface points against the primitives themselves do not
+        Ti = invert_transform(T_wo) @ T
+        for b, S in zip(boxes, self._surfaces(opening, boxes), strict=True):
+            Q = S @ Ti[:3, :3].T + Ti[:3, 3]
+            if np.any(solid.contains(Q, tol=1e-6)):
+                return Dropped(prop.label, fam, COLLISION, f"{b.name} inside the object", T)
+        return T, P, slab, width, opening, boxes
+
+    def _reach_x(self) -> float:
+        """A bound on |x| (TCP frame) of every point of the swept gripper boxes and the
+        contact slab, at any opening (the x extents do not depend on it)."""
+        if getattr(self, "_reach_x_value", None) is None:
+            g = self.g
+            boxes = [*g.boxes(g.max_opening), g.contact_slab()]
+            corners = np.vstack([b.extended_z(self.cfg.pregrasp_distance).corners() for b in boxes])
+            self._reach_x_value = float(np.abs(corners[:, 0]).max()) + 1e-6
+        return self._reach_x_value
+
+    def _surfaces(self, opening, boxes, spacing=0.005):
+        """Points on the faces of each box (TCP frame), at most ``spacing`` apart, its
+        corners and edges included (kept per opening)."""
+        cache = self.__dict__.setdefault("_surface_cache", {})
+        if opening in cache:
+            return cache[opening]
+        if len(cache) >= 512:  # a planner kept for many objects: about 85 kB an opening
+            cache.clear()
+        out = []
+        for b in boxes:
+            n = [max(2, int(math.ceil(2 * h / spacing)) + 1) for h in b.half]
+            lin = [np.linspace(-h, h, k) for h, k in zip(b.half, n, strict=True)]
+            faces = []
+            for a in range(3):
+                u, v = [k for k in range(3) if k != a]
+                gu, gv = np.meshgrid(lin[u], lin[v], indexing="ij")
+                for sgn in (-1.0, 1.0):
+                    f = np.empty((gu.size, 3))
+                    f[:, a] = sgn * b.half[a]
+                    f[:, u], f[:, v] = gu.ravel(), gv.ravel()
+                    faces.append(f)
+            L = np.vstack(faces)
+            out.append(L @ b.T[:3, :3].T + b.T[:3, 3])
+        cache[opening] = out
+        return out
+
     def evaluate(
         self,
         solid: ObjectSolid,
@@ -373,29 +486,10 @@ class GraspPlanner:
         pts = solid.world_points(T_wo) if pts_world is None else pts_world
         T = prop.T.copy()
         fam = family_of(T, cfg)
-        P = (pts - T[:3, 3]) @ T[:3, :3]
-        slab = g.contact_slab().inside(P, tol=-1e-9)
-        if not np.any(slab):
-            return Dropped(prop.label, fam, FINGER_DEPTH, "nothing between the fingers", T)
-        y = P[slab, 1]
-        ymax, ymin = float(y.max()), float(y.min())
-        shift = (ymax + ymin) / 2.0
-        T = T @ translation(y=shift)
-        P[:, 1] -= shift
-        width = ymax - ymin
-        if width > g.max_opening - cfg.stroke_margin:
-            return Dropped(
-                prop.label,
-                fam,
-                OUT_OF_STROKE,
-                f"width {width:.4f} m > stroke {g.max_opening - cfg.stroke_margin:.4f} m",
-                T,
-            )
-        opening = min(g.max_opening, width + 2.0 * cfg.approach_clearance)
-        boxes = [b.extended_z(cfg.pregrasp_distance) for b in g.boxes(opening)]
-        for b in boxes:
-            if np.any(b.inside(P, tol=1e-6)):
-                return Dropped(prop.label, fam, COLLISION, f"{b.name} inside the object", T)
+        m = self._measure(solid, T_wo, prop, fam, T, pts)
+        if isinstance(m, Dropped):
+            return m
+        T, P, slab, width, opening, boxes = m
         corners = np.vstack([b.corners() for b in boxes]) @ T[:3, :3].T + T[:3, 3]
         low = float(corners[:, 2].min()) - cfg.table_z
         up = -T[2, 2]  # how much backing off along the approach raises the gripper
@@ -407,11 +501,16 @@ class GraspPlanner:
             if back <= cfg.max_raise and np.count_nonzero(
                 g.contact_slab().inside(P_up, tol=-1e-9)
             ) >= 0.5 * np.count_nonzero(slab):
-                T, P = T_up, P_up
-                slab = g.contact_slab().inside(P, tol=-1e-9)
+                # measured anew where the fingers now close: width and centring change
+                # when the object's cross-section does
+                m = self._measure(solid, T_wo, prop, fam, T_up, pts)
+                if isinstance(m, Dropped):
+                    return m
+                T, P, slab, width, opening, boxes = m
                 corners = np.vstack([b.corners() for b in boxes]) @ T[:3, :3].T + T[:3, 3]
                 low = float(corners[:, 2].min()) - cfg.table_z
-        if low < cfg.table_clearance:
+        # (a nanometre of slack: a pose raised to the clearance lands on it up to rounding)
+        if low < cfg.table_clearance - 1e-9:
             return Dropped(prop.label, fam, COLLISION, f"gripper {low:.4f} m from the table", T)
         clearance = min(low, 0.1)
         if obstacles is not None and len(obstacles.centres):
