@@ -4,12 +4,17 @@ Each `*.test` file is run with `rostest` (its own ROS master on a free port) and
 junit results are read back: the item fails with every failed testcase's message, so
 that pytest's closing line counts the integration tests too. The Python files of this
 folder are rostest nodes, not pytest modules.
+
+Each rostest's whole output is kept in build/rostest_logs/<name>.log, and the closing
+summary of an end-to-end run (the state machine's outcome per object, its last simulated
+time) is printed before pytest's own closing line, so that a CI log says how the runs went.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import re
 import signal
 import subprocess
 import tempfile
@@ -21,6 +26,37 @@ import pytest
 collect_ignore_glob = ["*.py"]
 # an end-to-end run may use its whole 600 s limit at a real-time factor near 0.7
 ROSTEST_TIMEOUT = float(os.environ.get("EUROC_ROSTEST_TIMEOUT", "1500"))
+LOG_DIR = Path(__file__).resolve().parents[1] / "build" / "rostest_logs"
+_SUMMARIES: list[str] = []
+# "[INFO] [wall, sim]: [euroc_state_machine] ..." of rospy's log lines
+_SIM_STAMP = re.compile(r"^\[\s*\w+\]\s*\[[0-9.]+,\s*([0-9.]+)\]: \[euroc_state_machine\]")
+
+
+def run_summary(name: str, output: str) -> str:
+    """The state machine's last simulated time and its closing summary in ``output``
+    ('' when the output has none: not an end-to-end run)."""
+    lines = output.splitlines()
+    last = ""
+    for ln in lines:
+        m = _SIM_STAMP.match(ln)
+        if m:
+            last = m.group(1)
+    start = next((i for i, ln in enumerate(lines) if "] summary of " in ln), None)
+    if start is None:
+        return ""
+    block = [lines[start].split("] summary of ", 1)[1]]
+    for ln in lines[start + 1 :]:
+        if not ln.startswith("  "):
+            break
+        block.append(ln.strip())
+    return f"{name}: ended at {float(last or 0):.1f} s of simulated time; " + "; ".join(block)
+
+
+def pytest_terminal_summary(terminalreporter):
+    if _SUMMARIES:
+        terminalreporter.section("end-to-end runs")
+        for line in _SUMMARIES:
+            terminalreporter.write_line(line)
 
 
 def pytest_collect_file(parent, file_path: Path):
@@ -82,6 +118,12 @@ class RostestItem(pytest.Item):
                 _stop_group(proc, home)
                 raise RostestFailure(f"rostest timed out after {ROSTEST_TIMEOUT:.0f} s") from exc
             proc.stdout, proc.stderr = out, err
+            with contextlib.suppress(OSError):
+                LOG_DIR.mkdir(parents=True, exist_ok=True)
+                (LOG_DIR / f"{self.path.stem}.log").write_text(out + err, encoding="utf-8")
+            summary = run_summary(self.path.stem, out)
+            if summary:
+                _SUMMARIES.append(summary)
             cases, failures = _read_results(Path(home) / "test_results")
             self.user_properties.append(("rostest_cases", cases))
             if proc.returncode != 0 or failures or cases == 0:
