@@ -196,3 +196,32 @@ def test_a_transport_out_of_planning_time_is_tried_once_more_with_a_longer_budge
     ex.m = m
     assert ex.run(Step(Kind.MOVE_TO_ZONE, obj))[0] == Outcome.NO_PLAN
     assert m.patience == [1.0]
+
+
+class EmptyViewModules(CallLog):
+    """The close view is taken; vision answers with its message."""
+
+    def __init__(self, message):
+        super().__init__()
+        self.message = message
+
+    def locate(self, obj, close_range):
+        return Located(False, message=self.message)
+
+
+def test_a_close_view_with_nothing_of_the_objects_colour_is_not_found():
+    """A close look that saw the object poorly keeps the scan's estimate; one whose view
+    holds no point of the object's colour says the estimate is wrong: not found (a scan
+    follows), never a grip at the same empty place again."""
+    d = SceneLibrary().load("task1_v1").description
+    obj = next(iter(d.objects))
+    for message, expected in (
+        ("fitness 0.19 < 0.25: too little of the object seen", Outcome.SUCCESS),
+        ("no points of colour ff0000", Outcome.NOT_FOUND),
+    ):
+        ex = Executor(EmptyViewModules(message), d)
+        T = np.eye(4)
+        T[:3, 3] = [0.45, 0.3, 0.025]
+        ex.memory[obj].pose, ex.memory[obj].located = T, Located(True, T, "found")
+        outcome, reason, _ = ex.run(Step(Kind.LOCATE, obj, close_range=True))
+        assert outcome == expected, reason

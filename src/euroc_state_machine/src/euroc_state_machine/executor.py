@@ -30,6 +30,8 @@ PLACE_RETRIES = 2  # relaxed repeats of a set-down stopped on the way
 TABLE_SNAP = 0.03  # m: an estimate this near to lying on the table is set on it
 SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
 TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
+# euroc_vision's message when a view holds no point of the object's colour at all
+NOTHING_OF_ITS_COLOUR = "no points of colour"
 # the planning budget of a second try of a transport whose first ran out of time (the
 # motion node caps a budget at its ~max_wall_planning_time, 10 s: twice the default)
 TRANSPORT_PATIENCE = 2.0
@@ -274,8 +276,11 @@ class Executor:
                 return self._keep_estimate(mem, f"no close view ({r.status} {r.message})")
         located = self.m.locate(step.obj, close_range=step.close_range)
         if not located.found:
-            if step.close_range:
+            if step.close_range and NOTHING_OF_ITS_COLOUR not in located.message:
                 return self._keep_estimate(mem, f"not seen close ({located.message})")
+            # (a close view of the estimate with nothing of the object's colour in it: the
+            # estimate is wrong, the object lies elsewhere; gripping there again closes on
+            # nothing, as task1_v1 did seven times with a handle's stale points)
             return Outcome.NOT_FOUND, located.message or "not found", {}
         located.pose, snapped = rest_on_table(self.d, step.obj, located.pose)
         mem.pose, mem.located = located.pose, located
