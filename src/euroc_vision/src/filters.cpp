@@ -253,6 +253,21 @@ CloudRGB::Ptr removeInside(const CloudRGB& in, const std::vector<Primitive>& pri
   return out;
 }
 
+CloudRGB::Ptr removeColourNear(const CloudRGB& in, const ColorClass& cls,
+                               const Eigen::Vector3d& centre, double radius) {
+  CloudRGB::Ptr out(new CloudRGB);
+  out->reserve(in.size());
+  const double r2 = radius * radius;
+  for (const auto& pt : in) {
+    const Eigen::Vector3d p(pt.x, pt.y, pt.z);
+    if ((p - centre).squaredNorm() <= r2 && inColorClass(cls, pt.r, pt.g, pt.b)) continue;
+    out->push_back(pt);
+  }
+  out->width = static_cast<uint32_t>(out->size());
+  out->height = 1;
+  return out;
+}
+
 CloudRGB::Ptr cropBox(const CloudRGB& in, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   CloudRGB::Ptr out(new CloudRGB);
   for (const auto& p : in)

@@ -103,6 +103,7 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   frame_timeout_ = param(pnh_, "frame_timeout", 5.0);
   wall_timeout_ = param(pnh_, "wall_timeout", 30.0);
   held_margin_ = param(pnh_, "held_object_margin", 0.02);
+  held_colour_margin_ = param(pnh_, "held_colour_margin", 0.05);
   robot_clear_margin_ = param(pnh_, "robot_clear_margin", 0.06);
   free_ray_stride_ = param(pnh_, "free_ray_stride", 4);
   still_translation_ = param(pnh_, "still_translation", 0.001);
@@ -604,6 +605,35 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   CloudRGB on_robot;  // their rays clear space up to the robot
   CloudRGB::Ptr free_robot = removeInside(*cloud, robot, sensor.self_filter_margin, &on_robot);
   CloudRGB::Ptr scene = removeInside(*free_robot, held, held_margin_);
+  size_t held_colour_removed = 0;
+  if (!held.empty() && held_colour_margin_ >= 0.0) {
+    // What the model misses of the held object (its real pose in the fingers is off the
+    // model, e.g. a handle turned by its weight): its colour within the model's reach of
+    // the TCP (points that would stay in the object cloud in mid-air, and in the map).
+    std::string hex;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto it = description_.objects.find(grip_.object_name);
+      if (grip_.state == euroc_msgs::GripState::GRIPPED && it != description_.objects.end())
+        hex = it->second.color_hex;
+    }
+    auto ci = classes.find(hex);
+    Eigen::Isometry3d T_tcp;
+    std::string tcp_why;
+    if (ci != classes.end() && lookup(world_frame_, "tcp", stamp, &T_tcp, &tcp_why)) {
+      double reach = 0.0;
+      for (const auto& h : held) {
+        const double r = h.type == Shape::BOX        ? h.size.norm() / 2
+                         : h.type == Shape::CYLINDER ? std::hypot(h.radius, h.length / 2)
+                                                     : h.radius;
+        reach = std::max(reach, (h.pose.translation() - T_tcp.translation()).norm() + r);
+      }
+      const size_t before = scene->size();
+      scene =
+          removeColourNear(*scene, ci->second, T_tcp.translation(), reach + held_colour_margin_);
+      held_colour_removed = before - scene->size();
+    }
+  }
   const TablePlane plane = fitTablePlane(*scene, sx, sy, 0.05, sensor.table_height / 2, 200, 0.06);
   CloudRGB above, table;
   splitTable(*scene, plane, sensor.table_height, sx + 0.04, sy + 0.04, &above, &table);
@@ -702,13 +732,14 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   // into the sensor's object cloud; publish: map (OctoMap + VoxelGrid) and cloud messages.
   ROS_INFO_NAMED(kLogger,
                  "capture %s: %zu points, %zu coloured, table %s (%zu), %zu robot prims (%zu "
-                 "points), %zu stale object points dropped; view correction %s; wall %.3f s: "
+                 "points), %zu points of the held object's colour dropped, %zu stale object points "
+                 "dropped; view correction %s; wall %.3f s: "
                  "frames %.3f, cloud %.3f, map %.3f, objects %.3f, publish %.3f",
                  req.sensor.c_str(), cloud->size(), view->size(),
                  plane.fitted ? "fitted" : "nominal", table.size(), robot.size(), on_robot.size(),
-                 stale, corrected.c_str(), seconds(t_start, t_end), seconds(t_start, t_frames),
-                 seconds(t_frames, t_cloud), seconds(t_cloud, t_map), seconds(t_map, t_objects),
-                 seconds(t_objects, t_end));
+                 held_colour_removed, stale, corrected.c_str(), seconds(t_start, t_end),
+                 seconds(t_start, t_frames), seconds(t_frames, t_cloud), seconds(t_cloud, t_map),
+                 seconds(t_map, t_objects), seconds(t_objects, t_end));
   return true;
 }
 

@@ -577,6 +577,30 @@ TEST(Filters, RobotPrimitivesAndTable) {
   EXPECT_FLOAT_EQ(above[0].z, 0.05f);
 }
 
+TEST(Filters, HeldColourNearTheGripperIsRemoved) {
+  ColorClass blue;
+  blue.hex = "0000ff";
+  blue.hue = 240.0;
+  CloudRGB c;
+  auto add = [&c](double x, uint8_t r, uint8_t g, uint8_t b) {
+    PointRGB p;
+    p.x = static_cast<float>(x);
+    p.y = 0.0f;
+    p.z = 0.1f;
+    p.r = r;
+    p.g = g;
+    p.b = b;
+    c.push_back(p);
+  };
+  add(0.05, 0, 0, 255);  // the held object, near the gripper: removed
+  add(0.05, 255, 0, 0);  // another colour near the gripper: kept
+  add(0.50, 0, 0, 255);  // the same colour far away: kept
+  CloudRGB::Ptr out = removeColourNear(c, blue, Eigen::Vector3d(0, 0, 0.1), 0.2);
+  ASSERT_EQ(out->size(), 2u);
+  EXPECT_EQ((*out)[0].r, 255);
+  EXPECT_FLOAT_EQ((*out)[1].x, 0.5f);
+}
+
 TEST(Map, RaysClearHitsOccupyBoxClears) {
   MapConfig cfg;
   cfg.resolution = 0.01;

@@ -121,6 +121,12 @@ std::map<std::string, ColorClass> colorClasses(const SceneDescription& desc, dou
 
 bool inColorClass(const ColorClass& c, uint8_t r, uint8_t g, uint8_t b);
 
+// The points of `in` but those of colour class `cls` within `radius` of `centre`: what the
+// camera sees of a held object whose real pose in the fingers is off its model (a handle
+// turned about the grasp axis by its weight), which removeInside of the model misses.
+CloudRGB::Ptr removeColourNear(const CloudRGB& in, const ColorClass& cls,
+                               const Eigen::Vector3d& centre, double radius);
+
 // The cloud split by colour class (keyed by hex); points in no class are dropped.
 std::map<std::string, CloudRGB::Ptr> splitByColor(const CloudRGB& in,
                                                   const std::map<std::string, ColorClass>& classes);

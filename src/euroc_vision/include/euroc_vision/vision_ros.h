@@ -117,6 +117,7 @@ class VisionNode {
   std::string world_frame_, camera_prefix_;
   double frame_timeout_ = 5.0, wall_timeout_ = 20.0;
   double held_margin_ = 0.02;
+  double held_colour_margin_ = 0.05;  // < 0: the held object's colour is not filtered
   double robot_clear_margin_ = 0.06;
   int free_ray_stride_ = 4;
   // A capture uses frames during which the depth camera moved at most this much (m, rad)
