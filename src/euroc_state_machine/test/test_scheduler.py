@@ -255,3 +255,17 @@ def test_a_put_down_that_cannot_move_lets_go_as_a_last_resort():
     assert steps[[j for j, st in enumerate(steps) if st.obj == "a"][i]].last_resort
     assert k[i + 1] == Kind.LOCATE
     assert s.summary()[0]["outcome"] == "placed"
+
+
+def test_a_failure_that_repeats_itself_spends_the_attempts_not_the_time():
+    """A transport whose goal always collides: look, set down, pick again... until the
+    attempts are spent (task1_v1: ten attempts and 24 recoveries of one handle)."""
+    limits = Limits(max_attempts=3, max_passes=1)
+    s = Scheduler(["a", "b"], limits=limits)
+    steps = run(s, {(Kind.MOVE_TO_ZONE, "a"): [Outcome.NO_PLAN] * 50})
+    summary = {r["object"]: r for r in s.summary()}
+    assert summary["a"]["outcome"] == "given up"
+    assert summary["a"]["attempts"] == 3
+    assert "move_to_zone a: no_plan" in summary["a"]["reason"]
+    assert kinds(steps, "a").count(Kind.MOVE_TO_ZONE) < 12
+    assert summary["b"]["outcome"] == "placed"

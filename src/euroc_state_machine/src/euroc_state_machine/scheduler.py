@@ -172,6 +172,7 @@ class Scheduler:
         self.queue: deque[Step] = deque()
         self.history: list[Transition] = []
         self.finishing = False
+        self._failure = ""  # the failure being recovered from (for a give-up's reason)
         if self.scan_first:
             self.queue.append(Step(Kind.SCAN))
         self._queue_next_object()
@@ -300,7 +301,14 @@ class Scheduler:
     ) -> None:
         """The pick of obj again (from a close look if close_range), after setting it
         down where it is (put_down), checking whether that put it in its zone (check: the
-        pick is then dropped) and going home (home)."""
+        pick is then dropped) and going home (home). An object whose attempts are spent
+        is given up instead, whatever failed (a failure that repeats itself, e.g. a
+        transport whose goal collides, set down and picked again, is not retried until
+        the recoveries or the time run out)."""
+        rec = self.records[obj]
+        if rec.attempts >= self.limits.max_attempts:
+            self._give_up(rec, f"{rec.attempts} attempts; the last: {self._failure}")
+            return
         self._drop_object_steps(obj)
         rest = list(self.queue)
         self.queue.clear()
@@ -319,6 +327,7 @@ class Scheduler:
 
     def _recover(self, step: Step, outcome: Outcome, rec: ObjectRecord) -> None:
         k, obj = step.kind, step.obj
+        self._failure = f"{step}: {outcome.value}"
         if outcome == Outcome.STOPPED and k in MOTION_STEPS:
             if step.relaxation < self.limits.max_relaxation:
                 self._push_front([replace(step, relaxation=step.relaxation + 1)])
