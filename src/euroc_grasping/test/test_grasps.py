@@ -413,3 +413,35 @@ def test_tilted_twin_on_a_box_edge_keeps_the_body_out():
     assert_no_finger_inside(solid, T, grasps)
     for gr in grasps:
         assert np.isfinite(gr.score) and np.isfinite(gr.contact_centre).all()
+
+
+def test_place_poses_whose_held_object_keeps_clear_of_the_map_come_first():
+    """A 35 cm handle over its zone with a post of map cells beside it, at the height of
+    the pre-place: the yaws that keep the handle off the post come first (the planner
+    found every IK solution of the pre-place in collision for the handle of task1_v1)."""
+    from euroc_grasping.grasps import Obstacles
+
+    solid = handle_solid()
+    T = make_transform(np.eye(3), (-0.1, 0.55, 0.025))
+    grasps, _ = all_grasps(solid, T)
+    gr = grasps[0]
+    zone = (-0.55, 0.1, 0.0)
+    places = PlacePlanner()
+    free = places.zone_candidates(solid, gr.T_obj_in_tcp, T, "zone", zone, gr.width)
+    first = free[0].T_object
+    # a post where the first yaw's far cube hangs at the pre-place, 10 cm up
+    end = first[:3, :3] @ np.array([0.15, 0.0, 0.0]) + first[:3, 3]
+    xs, ys, zs = np.meshgrid(
+        np.arange(-0.02, 0.03, 0.01), np.arange(-0.02, 0.03, 0.01), np.arange(0.08, 0.2, 0.01)
+    )
+    post = np.stack([xs.ravel() + end[0], ys.ravel() + end[1], zs.ravel()], axis=1)
+    obstacles = Obstacles(post, 0.01)
+    ordered = places.zone_candidates(
+        solid, gr.T_obj_in_tcp, T, "zone", zone, gr.width, obstacles=obstacles
+    )
+    assert len(ordered) == len(free)
+    lift = make_transform(np.eye(3), (0.0, 0.0, places.cfg.pre_place_height))
+    gaps = [obstacles.gap(solid.world_points(lift @ p.T_object)) for p in ordered]
+    assert gaps[0] >= places.cfg.object_clearance
+    assert min(gaps) < places.cfg.object_clearance  # the first yaw of before: now later
+    assert not np.allclose(ordered[0].T_object, first)

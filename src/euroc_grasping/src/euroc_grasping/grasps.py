@@ -130,6 +130,19 @@ class Obstacles:
     def empty(cls):
         return cls(np.zeros((0, 3)), 0.0)
 
+    def gap(self, points) -> float:
+        """The smallest distance (m) from the points to an obstacle cell (its centre less
+        half its diagonal); inf when there is none."""
+        if not len(self.centres) or not len(points):
+            return math.inf
+        tree = self.__dict__.get("_tree")
+        if tree is None:
+            from scipy.spatial import cKDTree
+
+            tree = self.__dict__["_tree"] = cKDTree(self.centres)
+        d, _ = tree.query(np.asarray(points, float), k=1)
+        return float(np.min(d)) - self.resolution * math.sqrt(3) / 2
+
 
 def translation(x=0.0, y=0.0, z=0.0) -> np.ndarray:
     T = np.eye(4)

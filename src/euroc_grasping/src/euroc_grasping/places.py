@@ -38,6 +38,9 @@ class PlaceConfig:
     yaw_steps: int = 8
     max_places: int = 3
     table_clearance: float = 0.002
+    # m the held object keeps from the map's cells at the pre-place (the motion planner's
+    # clearance): place poses that keep it come first, the others after
+    object_clearance: float = 0.015
 
 
 @dataclass
@@ -151,7 +154,24 @@ class PlacePlanner:
             pose = self._pose_set(zone_name, T_obj, T_obj_in_tcp, width, yaw, zz, obstacles)
             if pose is not None:
                 out.append(pose)
-        return out
+        return self._clear_first(solid, out, obstacles)
+
+    def _clear_first(self, solid, poses, obstacles):
+        """The place poses whose object keeps ``object_clearance`` from the map at the
+        pre-place (the transport's goal) first (each group in its order): a long object over a
+        zone may reach into what the map holds beside it, where the planner then finds
+        every IK solution of the pre-place in collision (a 35 cm handle, task1_v1). Only
+        an order: with the map unknown around the zone none may be clear yet."""
+        if obstacles is None or not len(obstacles.centres) or not poses:
+            return poses
+        pts = solid.world_points(np.eye(4))[::3]
+        lift = translation(z=self.cfg.pre_place_height)
+        clear, rest = [], []
+        for pose in poses:
+            T = lift @ pose.T_object  # at the place itself it may touch (allowed box)
+            ok = obstacles.gap(pts @ T[:3, :3].T + T[:3, 3]) >= self.cfg.object_clearance
+            (clear if ok else rest).append(pose)
+        return clear + rest
 
     def zone_target(
         self, solid, T_world_obj_held, zone_name, zone_position, obstacles=None
