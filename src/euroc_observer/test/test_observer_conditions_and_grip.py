@@ -64,6 +64,10 @@ def test_grip_decisions():
     cfg = gc.GripConfig()
     assert gc.classify(0.0005, 0.0, 0.0, cfg).state == gc.EMPTY  # closed on nothing
     assert gc.classify(0.05, 0.041, 0.0, cfg).state == gc.EMPTY  # stalled, no load
+    # lifted at one end: half the described mass
+    partial = gc.classify(0.05, 0.041, 0.26, cfg, expected_mass=0.49)
+    assert partial.state == gc.EMPTY and "one end" in partial.reason
+    assert gc.classify(0.05, 0.041, 0.245, cfg, expected_mass=0.25).state == gc.GRIPPED
     v = gc.classify(0.05, 0.041, 0.25, cfg)
     assert v.state == gc.GRIPPED and v.mass == pytest.approx(0.25)
 

@@ -38,6 +38,10 @@ class GripConfig:
     min_mass: float = 0.03  # kg: less load than this = nothing held
     close_margin: float = 0.004  # m: measured below the grip width by more = closed past it
     vanish_fraction: float = 0.5  # of the declared weight, upwards = the load vanished
+    # of the described mass: a load below it = lifted at one end only, the rest of the object
+    # still on the table (a handle held at a cube: 0.26 of 0.49 kg; clean grips read
+    # within 2 % of the described mass), so it swings and drops in transport
+    partial_fraction: float = 0.7
     samples: int = 5  # consecutive telemetry messages that must agree before LOST
     gravity: float = robot.GRAVITY
 
@@ -63,8 +67,13 @@ class GripVerdict:
 
 
 def classify(
-    measured_opening: float, commanded_opening: float, mass: float, cfg: GripConfig | None = None
+    measured_opening: float,
+    commanded_opening: float,
+    mass: float,
+    cfg: GripConfig | None = None,
+    expected_mass: float = 0.0,
 ) -> GripVerdict:
+    """``expected_mass`` (kg, 0: unknown): the object's mass from its description."""
     cfg = cfg or GripConfig()
     error = float(measured_opening) - float(commanded_opening)
     if error <= cfg.stall_margin:
@@ -80,6 +89,14 @@ def classify(
             0.0,
             f"gripper stalled at {measured_opening:.4f} m (command {commanded_opening:.4f} m) "
             f"but the load is {mass:.3f} kg: pinched on something that is not lifted",
+        )
+    if expected_mass > 0 and mass < cfg.partial_fraction * expected_mass:
+        return GripVerdict(
+            EMPTY,
+            0.0,
+            f"gripper stalled at {measured_opening:.4f} m (command {commanded_opening:.4f} m) "
+            f"but the load is {mass:.3f} kg of the {expected_mass:.3f} kg described: lifted "
+            "at one end only, the rest still rests on something",
         )
     return GripVerdict(
         GRIPPED,

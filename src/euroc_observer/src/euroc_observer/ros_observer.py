@@ -65,6 +65,7 @@ class Observer:
             min_mass=float(rospy.get_param("~min_mass", 0.03)),
             close_margin=float(rospy.get_param("~close_margin", 0.004)),
             vanish_fraction=float(rospy.get_param("~vanish_fraction", 0.5)),
+            partial_fraction=float(rospy.get_param("~partial_fraction", 0.7)),
             samples=int(rospy.get_param("~loss_samples", 5)),
         )
         self.lock = threading.Lock()  # guards the state below (copied out by readers)
@@ -443,7 +444,7 @@ class Observer:
         resp.measured_opening = float(t.measured.position[GRIPPER_IDX])
         resp.commanded_opening = float(t.commanded.position[GRIPPER_IDX])
         verdict = grip_check.classify(
-            resp.measured_opening, resp.commanded_opening, mass, self.grip_cfg
+            resp.measured_opening, resp.commanded_opening, mass, self.grip_cfg, obj.mass
         )
         resp.state, resp.reason = verdict.state, verdict.reason
         resp.estimated_mass = verdict.mass
