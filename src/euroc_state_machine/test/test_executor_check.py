@@ -225,3 +225,43 @@ def test_a_close_view_with_nothing_of_the_objects_colour_is_not_found():
         ex.memory[obj].pose, ex.memory[obj].located = T, Located(True, T, "found")
         outcome, reason, _ = ex.run(Step(Kind.LOCATE, obj, close_range=True))
         assert outcome == expected, reason
+
+
+class GripModules(CallLog):
+    """Two grasps; the first never holds the object."""
+
+    def __init__(self):
+        super().__init__()
+        from euroc_state_machine.executor import Grasp
+
+        T = np.eye(4)
+        self.grasps = [Grasp(T, T, T, 0.04, label="a"), Grasp(T, T, T, 0.02, label="b")]
+
+    def plan_grasps(self, obj, located, target):
+        return list(self.grasps)
+
+    def gripper(self, opening, obj=""):
+        return Result(True)
+
+    def move_linear(self, T, **kw):
+        return Result(True, "SUCCEEDED")
+
+    def check_grip(self, obj, g):
+        return Result(g.label != "a", "", "lifted at one end only" if g.label == "a" else "")
+
+    def release(self, obj):
+        return Result(True)
+
+
+def test_a_grasp_that_did_not_hold_the_object_goes_last_when_planned_again():
+    d = SceneLibrary().load("task1_v1").description
+    obj = next(iter(d.objects))
+    m = GripModules()
+    ex = Executor(m, d)
+    T = np.eye(4)
+    ex.memory[obj].pose, ex.memory[obj].located = T, Located(True, T, "found")
+    assert ex.run(Step(Kind.PLAN_GRASPS, obj))[0] == Outcome.SUCCESS
+    assert ex.run(Step(Kind.GRIP, obj, grasp_index=0))[0] == Outcome.NOT_GRIPPED
+    assert ex.run(Step(Kind.PLAN_GRASPS, obj))[0] == Outcome.SUCCESS
+    assert [g.label for g in ex.memory[obj].grasps] == ["b", "a"]
+    assert ex.run(Step(Kind.GRIP, obj, grasp_index=0))[0] == Outcome.SUCCESS

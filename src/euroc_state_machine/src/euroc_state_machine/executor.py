@@ -76,6 +76,7 @@ class ObjectMemory:
     located: Located | None = None
     grasps: list[Grasp] = field(default_factory=list)
     grasp_used: int | None = None
+    failed: set[str] = field(default_factory=set)  # labels of grasps that did not hold it
 
 
 def motion_outcome(r: Result) -> Outcome:
@@ -299,7 +300,9 @@ class Executor:
         if mem.located is None:
             return Outcome.NO_GRASP, "no pose to plan from", {}
         grasps = self.m.plan_grasps(step.obj, mem.located, self.target_of(step.obj))
-        mem.grasps = list(grasps)
+        # Alg. 2: after a failed grip the next grasp; the planner ranks the same way again,
+        # so the grasps that did not hold the object go last
+        mem.grasps = sorted(grasps, key=lambda g: g.label in mem.failed)
         if not mem.grasps:
             return Outcome.NO_GRASP, "no feasible grasp", {"grasps": 0}
         return Outcome.SUCCESS, f"{len(mem.grasps)} grasps", {"grasps": len(mem.grasps)}
@@ -338,6 +341,8 @@ class Executor:
         if not check.ok:
             self.m.gripper(OPEN_WIDTH)
             self.m.release(step.obj)
+            if g.label:
+                self.memory[step.obj].failed.add(g.label)
             return Outcome.NOT_GRIPPED, check.message, {}
         return Outcome.SUCCESS, check.message or "gripped", {}
 
