@@ -213,7 +213,6 @@ class MotionCore:
         solved poses nearby as seeds plus ``restarts[k]`` new restarts. The batch stops
         after ``time_per_pose`` wall seconds per pose; poses undecided then are answered
         unreachable ("time budget ...")."""
-        import time
 
         t0 = time.perf_counter()
         seed9 = np.asarray(seed9, dtype=float).reshape(-1)
