@@ -30,19 +30,55 @@ DepthImage averageDepth(const std::vector<DepthImage>& frames, int min_valid) {
   return out;
 }
 
+bool clipSegment(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::AlignedBox3d& box,
+                 double* t_in, double* t_out) {
+  // The slab method: the part of the segment within each pair of faces, intersected.
+  double lo = 0.0, hi = 1.0;
+  const Eigen::Vector3d d = b - a;
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(d[k]) < 1e-12) {
+      if (a[k] < box.min()[k] || a[k] > box.max()[k]) return false;
+      continue;
+    }
+    double t0 = (box.min()[k] - a[k]) / d[k], t1 = (box.max()[k] - a[k]) / d[k];
+    if (t0 > t1) std::swap(t0, t1);
+    lo = std::max(lo, t0);
+    hi = std::min(hi, t1);
+    if (lo > hi) return false;
+  }
+  *t_in = lo;
+  *t_out = hi;
+  return true;
+}
+
 std::vector<Eigen::Vector3d> missingRayEnds(const DepthImage& depth, const Intrinsics& kd,
                                             const Eigen::Isometry3d& T_world_depth,
-                                            double max_range, int stride) {
+                                            double max_range, int stride,
+                                            const Eigen::AlignedBox3d* box, double cell) {
   std::vector<Eigen::Vector3d> ends;
   if (!kd.valid() || depth.width != kd.width || depth.height != kd.height || stride < 1 ||
       depth.data.size() != static_cast<size_t>(depth.width) * depth.height)
     return ends;
+  const Eigen::Vector3d origin = T_world_depth.translation();
   for (int v = 0; v < depth.height; v += stride) {
     for (int u = 0; u < depth.width; u += stride) {
       const float z = depth.data[static_cast<size_t>(v) * depth.width + u];
       if (std::isfinite(z) && z <= max_range) continue;
       const Eigen::Vector3d dir((u - kd.cx) / kd.fx, (v - kd.cy) / kd.fy, 1.0);
-      ends.push_back(T_world_depth * (dir.normalized() * max_range));
+      const Eigen::Vector3d end = T_world_depth * (dir.normalized() * max_range);
+      if (box == nullptr) {
+        ends.push_back(end);
+        continue;
+      }
+      double t_in = 0.0, t_out = 1.0;
+      if (!clipSegment(origin, end, *box, &t_in, &t_out)) continue;
+      if (t_out >= 1.0) {
+        ends.push_back(end);
+        continue;
+      }
+      // a quarter of a cell back inside, so that the end lies in the box's last cell
+      const double t = std::max(t_in, t_out - 0.25 * cell / max_range);
+      ends.push_back(origin + t * (end - origin));
     }
   }
   return ends;

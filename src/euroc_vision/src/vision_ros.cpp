@@ -105,7 +105,7 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   held_margin_ = param(pnh_, "held_object_margin", 0.02);
   held_colour_margin_ = param(pnh_, "held_colour_margin", 0.05);
   robot_clear_margin_ = param(pnh_, "robot_clear_margin", 0.06);
-  free_ray_stride_ = param(pnh_, "free_ray_stride", 4);
+  free_ray_stride_ = param(pnh_, "free_ray_stride", 1);
   still_translation_ = param(pnh_, "still_translation", 0.001);
   still_rotation_ = param(pnh_, "still_rotation", 0.002);
   hue_tolerance_ = param(pnh_, "hue_tolerance", 25.0);
@@ -652,8 +652,10 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     if (t > 0.0 && t < 1.5) clear_only.push_back(origin + t * d);
   }
   for (const auto& p : on_robot) clear_only.emplace_back(p.x, p.y, p.z);
+  const Eigen::AlignedBox3d bounds(map_->config().min, map_->config().max);
   const std::vector<Eigen::Vector3d> missing =
-      missingRayEnds(avg, kd, T_world_depth, sensor.max_range, free_ray_stride_);
+      missingRayEnds(avg, kd, T_world_depth, sensor.max_range, free_ray_stride_, &bounds,
+                     map_->config().resolution);
   clear_only.insert(clear_only.end(), missing.begin(), missing.end());
 
   // The object cloud: coloured points above the table, voxelized.

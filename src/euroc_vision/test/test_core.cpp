@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <string>
@@ -645,6 +646,68 @@ TEST(Map, RaysClearHitsOccupyBoxClears) {
   EXPECT_FALSE(map.binaryData().empty());
   map.reset();
   EXPECT_EQ(map.cellAt({0.16, 0.16, 0.5}), OccupancyMap::UNKNOWN);
+}
+
+TEST(Cloud, ClipSegmentToABox) {
+  const Eigen::AlignedBox3d box(Eigen::Vector3d(-1, -1, 0), Eigen::Vector3d(1, 1, 1));
+  double a = 0, b = 0;
+  // from outside, through, and out again
+  ASSERT_TRUE(clipSegment({-2, 0, 0.5}, {2, 0, 0.5}, box, &a, &b));
+  EXPECT_NEAR(a, 0.25, 1e-12);
+  EXPECT_NEAR(b, 0.75, 1e-12);
+  // from inside to a point inside: all of it
+  ASSERT_TRUE(clipSegment({0, 0, 0.5}, {0.5, 0.5, 0.5}, box, &a, &b));
+  EXPECT_EQ(a, 0.0);
+  EXPECT_EQ(b, 1.0);
+  // parallel to a face, outside it; and one that passes the box by
+  EXPECT_FALSE(clipSegment({-2, 0, 1.5}, {2, 0, 1.5}, box, &a, &b));
+  EXPECT_FALSE(clipSegment({-2, 0, 2}, {-1.5, 0, 0.5}, box, &a, &b));
+}
+
+TEST(Map, NoReturnRaysClearTheFarCellsOfTheirView) {
+  // A depth camera on a cell boundary (y = 0.02) looking along -x, 22 deg down, no return
+  // anywhere (nothing within max_range): the view's rays pass over the space behind a robot
+  // 1.2-2 m away. Every cell of a band there, in the plane of the centre column, must come
+  // out free. Rays to max_range every 4th pixel left that one-cell sheet unknown (the
+  // control below); rays cut at the map's bounds, every pixel, do not.
+  Intrinsics k;
+  k.width = 640;
+  k.height = 480;
+  k.fx = k.fy = 554.0;
+  k.cx = 319.5;
+  k.cy = 239.5;
+  DepthImage depth;
+  depth.width = k.width;
+  depth.height = k.height;
+  depth.data.assign(static_cast<size_t>(k.width) * k.height,
+                    std::numeric_limits<float>::quiet_NaN());
+  const double t = 22.0 * M_PI / 180.0;
+  Eigen::Matrix3d R;
+  R.col(0) = Eigen::Vector3d(0, 1, 0);                        // right
+  R.col(1) = Eigen::Vector3d(std::sin(t), 0, -std::cos(t));   // down
+  R.col(2) = Eigen::Vector3d(-std::cos(t), 0, -std::sin(t));  // forward
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = R;
+  T.translation() = Eigen::Vector3d(1.15, 0.02, 1.31);
+  MapConfig cfg;
+  auto unknown_in_band = [&](const OccupancyMap& map) {
+    int n = 0;
+    for (double x = -0.795; x < -0.2; x += 0.01)
+      for (double z = 0.555; z < 0.7; z += 0.01)
+        n += map.cellAt({x, 0.025, z}) == OccupancyMap::UNKNOWN;
+    return n;
+  };
+  OccupancyMap strided(cfg);
+  strided.insert({}, missingRayEnds(depth, k, T, 3.5, 4), T.translation());
+  EXPECT_GT(unknown_in_band(strided), 0) << "the control no longer shows the sheet";
+
+  OccupancyMap cut(cfg);
+  const Eigen::AlignedBox3d bounds(cfg.min, cfg.max);
+  const auto ends = missingRayEnds(depth, k, T, 3.5, 1, &bounds, cfg.resolution);
+  ASSERT_FALSE(ends.empty());
+  for (const auto& e : ends) ASSERT_TRUE(bounds.contains(e) || (e - T.translation()).norm() > 3.49);
+  cut.insert({}, ends, T.translation());
+  EXPECT_EQ(unknown_in_band(cut), 0);
 }
 
 TEST(Map, RaysPassingASurfaceTheViewSeesKeepItsCells) {

@@ -36,9 +36,24 @@ DepthImage averageDepth(const std::vector<DepthImage>& frames, int min_valid);
 // Free-space ray ends (world) of the pixels without a return within [0, max_range] (NaN, or
 // beyond max_range): the sensor saw nothing there up to max_range, so the ray is free up to
 // it (as OctoMap's max-range truncation). Every `stride`-th pixel in u and v.
+//
+// With `box` (the map's bounds), a ray ends where it leaves the box (a quarter of a
+// `cell` inside it) if that comes first, and a ray that never crosses the box gives no end.
+// The map casts one ray per end cell, so rays cut at the box give one ray per cell of the
+// box's faces in view: as many as the far cells need. Ends at max_range instead diverge
+// beyond the cells (strided or not): a band of cells between two rays far from the camera
+// stays unknown (a depth camera on a cell boundary looking along a grid axis leaves a
+// one-cell sheet of them along its centre column).
 std::vector<Eigen::Vector3d> missingRayEnds(const DepthImage& depth, const Intrinsics& k_depth,
                                             const Eigen::Isometry3d& T_world_depth,
-                                            double max_range, int stride);
+                                            double max_range, int stride,
+                                            const Eigen::AlignedBox3d* box = nullptr,
+                                            double cell = 0.0);
+
+// Where the segment from `a` to `b` leaves `box`, as a fraction of it: false if the segment
+// does not cross the box. *t_in and *t_out (0..1) bound the part inside.
+bool clipSegment(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::AlignedBox3d& box,
+                 double* t_in, double* t_out);
 
 // Deprojects every pixel with a return within [min_range, max_range] into the world
 // (T_world_depth: the depth camera's optical frame in the world). With `rgb`, each point is

@@ -119,7 +119,7 @@ class VisionNode {
   double held_margin_ = 0.02;
   double held_colour_margin_ = 0.05;  // < 0: the held object's colour is not filtered
   double robot_clear_margin_ = 0.06;
-  int free_ray_stride_ = 4;
+  int free_ray_stride_ = 1;
   // A capture uses frames during which the depth camera moved at most this much (m, rad)
   // relative to its pose at the last frame; <= 0 disables the check.
   double still_translation_ = 0.001, still_rotation_ = 0.002;
