@@ -445,3 +445,38 @@ def test_place_poses_whose_held_object_keeps_clear_of_the_map_come_first():
     assert gaps[0] >= places.cfg.object_clearance
     assert min(gaps) < places.cfg.object_clearance  # the first yaw of before: now later
     assert not np.allclose(ordered[0].T_object, first)
+
+
+def test_grasp_and_place_poses_are_asked_as_straight_lines():
+    """A checker that takes the straight-line flags gets them: of each (pre, pose, retreat)
+    triple only the pre-pose is planned to; the answers are cached per flag."""
+    from euroc_grasping.reach import TRIPLE_LINEAR, BatchReach
+
+    solid = box_solid((0.05, 0.05, 0.05))
+    T = make_transform(np.eye(3), (0.4, 0.0, 0.025))
+    asked = []
+
+    def check(poses, linear):
+        asked.extend(zip([np.asarray(P) for P in poses], linear, strict=True))
+        return [(True, np.zeros(9)) for _ in poses]
+
+    reach = BatchReach(check, takes_linear=True)
+    planner = GraspPlanner(GraspConfig(max_grasps=2), G)
+    target = PlacePlanner().zone_target(solid, T, "z", (-0.4, 0.3, 0.0))
+    grasps, _ = planner.plan(solid, T, (), None, reach, target)
+    assert grasps and all(g.places for g in grasps)
+    flag = {(np.round(P, 6).tobytes(), line) for P, line in asked}
+    for g in grasps:
+        for triple in (
+            (g.T_pre, g.T_grasp, g.T_retreat),
+            *[(p.T_pre, p.T_place, p.T_retreat) for p in g.places],
+        ):
+            for P, line in zip(triple, TRIPLE_LINEAR, strict=True):
+                assert (np.round(np.asarray(P, float), 6).tobytes(), line) in flag
+    # the same pose asked both ways: two answers, one call each
+    n = reach.calls
+    P = grasps[0].T_grasp
+    reach([P], [False])
+    assert reach.calls == n + 1
+    reach([P], [True])
+    assert reach.calls == n + 1

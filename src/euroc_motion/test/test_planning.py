@@ -410,3 +410,29 @@ def test_a_goal_region_takes_a_straight_segment_to_any_of_its_goals(core):
     res = core.planner.plan(START, np.array([goals[0], near]), "all", "RRTConnect", 5.0)
     assert res.ok and res.attempts == 0  # no OMPL call
     assert np.allclose(res.path[-1], near)
+
+
+def test_poses_reached_by_a_straight_line_keep_the_line_clearance(task4):
+    """A pose flagged linear (a grasp or place, reached by a straight line from its
+    pre-pose) is held to the straight line's map clearance, the others to the planner's:
+    with every configuration 10 mm from the map, only the linear one is reachable."""
+    from euroc_motion.core import LINE_MAP_MARGIN
+
+    desc, _ = task4
+    m = MotionCore(desc, seed=7)
+    real = m.checker.clearances
+
+    def ten_mm_from_the_map(Q):
+        c = real(Q)
+        c["map"] = np.full(c["map"].shape, 0.010)
+        return c
+
+    m.checker.clearances = ten_mm_from_the_map
+    assert LINE_MAP_MARGIN < 0.010 < m.checker.margin
+    T = target((0.45, 0.2), z=0.15)
+    planned, line = m.reachability([T, T], START, linear=[False, True])
+    assert not planned.reachable and "map clearance 0.010 m < 0.015" in planned.reason
+    assert line.reachable and line.q9 is not None
+    assert [a.reachable for a in m.reachability([T], START)] == [False]
+    with pytest.raises(MotionError):
+        m.reachability([T, T], START, linear=[True])

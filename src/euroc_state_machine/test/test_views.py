@@ -96,3 +96,18 @@ def test_the_raised_scene_views_are_the_far_row_from_the_mast():
     # every raised target lies beyond the table centre from the head, the farthest row
     assert near > np.linalg.norm(head)
     assert all(abs(v.target[0] - raised[0].target[0]) < 1e-9 for v in raised)
+
+
+def test_a_primary_tcp_view_looks_behind_the_shoulder_from_the_mast():
+    """The space the upper arm hides from the mast wherever the arm stands: right after the
+    zones, a view beyond the base on the line from the mast's head through it."""
+    for name in ("task1_v1", "task4_v1_1"):
+        d = LIB.load(name).description
+        primary, _ = views.tcp_view_sets(d)
+        v = primary[len(d.target_zones)]
+        head = views.mast_head_xy(d)
+        base = np.asarray(d.robot.pose[:2])
+        t = np.asarray(v.target[:2])
+        assert np.linalg.norm(t - base) == pytest.approx(views.SHOULDER_SHADOW_VIEW)
+        axis = (base - head) / np.linalg.norm(base - head)
+        assert (t - base) @ axis == pytest.approx(views.SHOULDER_SHADOW_VIEW)

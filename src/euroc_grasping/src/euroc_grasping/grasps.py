@@ -31,6 +31,7 @@ from euroc_description import robot
 from euroc_description.poses import invert_transform, make_transform, rpy_to_matrix
 from euroc_grasping import squeeze
 from euroc_grasping.errors import GraspingError
+from euroc_grasping.reach import TRIPLE_LINEAR, ask
 from euroc_grasping.solid import GripperModel, ObjectSolid
 
 # Reasons a candidate is dropped (DroppedGrasp.reason).
@@ -632,13 +633,17 @@ class GraspPlanner:
         rest = feasible[len(checked) :]
         answers = {}
         if reach is not None and checked:
-            ok = reach([T for gr in checked for T in (gr.T_pre, gr.T_grasp, gr.T_retreat)])
+            ok = ask(
+                reach,
+                [T for gr in checked for T in (gr.T_pre, gr.T_grasp, gr.T_retreat)],
+                TRIPLE_LINEAR * len(checked),
+            )
             solution = getattr(reach, "solution", None)
             for k, gr in enumerate(checked):
                 three = answers[id(gr)] = list(ok[3 * k : 3 * k + 3])
                 gr.reachable = bool(all(three))
                 if gr.reachable and solution is not None:
-                    gr.q_pre, gr.q_grasp = solution(gr.T_pre), solution(gr.T_grasp)
+                    gr.q_pre, gr.q_grasp = solution(gr.T_pre), solution(gr.T_grasp, True)
         reachable = []
         for gr in checked:
             if gr.reachable is False:
@@ -667,13 +672,10 @@ class GraspPlanner:
             if place_target is not None:
                 cands = {id(gr): place_target.candidates(gr) for gr in batch}
                 if hasattr(reach, "prefetch"):
+                    triples = [p for c in cands.values() for p in c]
                     reach.prefetch(
-                        [
-                            T
-                            for c in cands.values()
-                            for p in c
-                            for T in (p.T_pre, p.T_place, p.T_retreat)
-                        ]
+                        [T for p in triples for T in (p.T_pre, p.T_place, p.T_retreat)],
+                        TRIPLE_LINEAR * len(triples),
                     )
             for gr in batch:
                 if place_target is not None:

@@ -27,6 +27,7 @@ import numpy as np
 from euroc_description.poses import invert_transform, make_transform, pose_to_matrix, rpy_to_matrix
 from euroc_grasping.errors import GraspingError
 from euroc_grasping.grasps import Obstacles, translation
+from euroc_grasping.reach import TRIPLE_LINEAR, ask
 from euroc_grasping.solid import GripperModel, ObjectSolid
 
 
@@ -120,7 +121,9 @@ class PlacePlanner:
     def _accept(self, pose, reach):
         if pose is None:
             return False
-        return reach is None or all(reach([pose.T_pre, pose.T_place, pose.T_retreat]))
+        return reach is None or all(
+            ask(reach, [pose.T_pre, pose.T_place, pose.T_retreat], TRIPLE_LINEAR)
+        )
 
     def accepted(self, candidates, reach=None):
         """The first ``max_places`` of candidates whose three poses reach answers yes."""

@@ -131,34 +131,56 @@ class BatchReach:
     and the later calls cost none. ``calls`` and ``checked`` count the checker's calls and
     poses; ``solution(T)`` is the configuration found for T (None if unknown)."""
 
-    def __init__(self, check):
+    def __init__(self, check, takes_linear: bool = False):
         self._check = check
-        self._cache: dict[bytes, tuple[bool, np.ndarray | None]] = {}
+        # check(poses, linear): the checker holds poses reached by a straight line to the
+        # line's clearance (the motion module's); otherwise check(poses), one rule for all
+        self._takes_linear = bool(takes_linear)
+        self._cache: dict[tuple[bytes, bool], tuple[bool, np.ndarray | None]] = {}
         self.calls = 0
         self.checked = 0
 
-    def prefetch(self, poses) -> None:
-        missing, seen = [], set()
-        for T in poses:
-            k = _key(T)
+    def _k(self, T, line: bool):
+        return (_key(T), bool(line) and self._takes_linear)
+
+    def prefetch(self, poses, linear=None) -> None:
+        """``linear``: per pose, whether a straight line takes the arm there (the grasp and
+        place from their pre-poses, the retreats); None: none."""
+        flags = [False] * len(poses) if linear is None else [bool(x) for x in linear]
+        missing, lines, seen = [], [], set()
+        for T, line in zip(poses, flags, strict=True):
+            k = self._k(T, line)
             if k not in self._cache and k not in seen:
                 seen.add(k)
                 missing.append(np.asarray(T, float))
+                lines.append(k[1])
         if not missing:
             return
         self.calls += 1
         self.checked += len(missing)
-        answers = list(self._check(missing))
+        answers = list(self._check(missing, lines) if self._takes_linear else self._check(missing))
         if len(answers) != len(missing):
             answers = [False] * len(missing)
-        for T, a in zip(missing, answers, strict=True):
+        for T, line, a in zip(missing, lines, answers, strict=True):
             ok, q = (a[0], a[1]) if isinstance(a, tuple) else (a, None)
-            self._cache[_key(T)] = (bool(ok), None if q is None else np.asarray(q, float))
+            self._cache[self._k(T, line)] = (bool(ok), None if q is None else np.asarray(q, float))
 
-    def __call__(self, poses) -> list[bool]:
-        self.prefetch(poses)
-        return [self._cache[_key(T)][0] for T in poses]
+    def __call__(self, poses, linear=None) -> list[bool]:
+        self.prefetch(poses, linear)
+        flags = [False] * len(poses) if linear is None else linear
+        return [self._cache[self._k(T, line)][0] for T, line in zip(poses, flags, strict=True)]
 
-    def solution(self, T):
-        hit = self._cache.get(_key(T))
+    def solution(self, T, linear: bool = False):
+        hit = self._cache.get(self._k(T, linear))
         return None if hit is None else hit[1]
+
+
+# Of a (pre, pose, retreat) triple: the pre-pose is planned to, the pose and the retreat
+# are straight lines from it.
+TRIPLE_LINEAR = (False, True, True)
+
+
+def ask(reach, poses, linear=None) -> list[bool]:
+    """reach(poses) for any checker; with the per-pose ``linear`` flags when it is a
+    ``BatchReach``."""
+    return reach(poses, linear) if isinstance(reach, BatchReach) else reach(poses)

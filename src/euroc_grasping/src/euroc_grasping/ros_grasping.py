@@ -120,7 +120,7 @@ class GraspingNode:
         proxy = rospy.ServiceProxy(self.reach_service, CheckReachability)
         lo, hi = touch_box
 
-        def check(poses):
+        def check(poses, linear=()):
             req_poses = [_pose(T) for T in poses]
             try:
                 r = proxy(
@@ -129,6 +129,7 @@ class GraspingNode:
                     seed=[],
                     allowed_touch_min=Point(*lo),
                     allowed_touch_max=Point(*hi),
+                    linear=[bool(x) for x in linear],
                 )
             except rospy.ServiceException as exc:
                 rospy.logwarn_throttle(5.0, f"[grasping] reachability call failed: {exc}")
@@ -223,10 +224,10 @@ class GraspingNode:
             reach = self._motion_reach(touch)
             if reach is not None:
                 resp.reachability_source = f"motion:{self.reach_service}"
+                reach = BatchReach(reach, takes_linear=True)
             else:
-                reach = self._kinematic_reach(model, d, q12)
+                reach = BatchReach(self._kinematic_reach(model, d, q12))
                 resp.reachability_source = "kinematics"
-            reach = BatchReach(reach)
 
         place_target = None
         target = req.target

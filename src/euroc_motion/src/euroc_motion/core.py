@@ -202,6 +202,7 @@ class MotionCore:
         group: str = "all",
         restarts: tuple[int, ...] = REACH_RESTARTS,
         time_per_pose: float = REACH_TIME_PER_POSE,
+        linear=None,
     ) -> list[Reachability]:
         """For each candidate TCP pose (4x4 world): reachable, a joint solution, reason.
 
@@ -212,7 +213,11 @@ class MotionCore:
         the poses still without a collision-free solution, rounds with the solutions of
         solved poses nearby as seeds plus ``restarts[k]`` new restarts. The batch stops
         after ``time_per_pose`` wall seconds per pose; poses undecided then are answered
-        unreachable ("time budget ...")."""
+        unreachable ("time budget ...").
+
+        ``linear`` (one bool per pose, or None): poses reached by a straight line from a
+        planned one keep the straight line's map clearance (``LINE_MAP_MARGIN``), not the
+        planner's: the line is what will take the arm there."""
 
         t0 = time.perf_counter()
         seed9 = np.asarray(seed9, dtype=float).reshape(-1)
@@ -223,6 +228,10 @@ class MotionCore:
             if group == "axes":
                 raise MotionError("the axes are locked in this scene")
             idx = idx[idx >= 2]
+        if linear is not None and len(linear) != len(poses):
+            raise MotionError(f"linear has {len(linear)} entries for {len(poses)} poses")
+        flags = [False] * len(poses) if linear is None else [bool(x) for x in linear]
+        margins = np.array([LINE_MAP_MARGIN if f else np.nan for f in flags])
         out: list[Reachability | None] = [None] * len(poses)
         Ts = []
         for i, T in enumerate(poses):
@@ -273,7 +282,7 @@ class MotionCore:
             if not np.any(done):
                 continue
             Qd, td = Q[done], tgt[done]
-            valid = self.checker.check(Qd)
+            valid = self._check_with(Qd, margins[td])
             for i in np.unique(td):
                 mine = td == i
                 good = Qd[mine & valid] if np.any(valid[mine]) else None
@@ -286,13 +295,29 @@ class MotionCore:
             if out[i] is not None:
                 continue
             if i in first_bad:
-                why = f"every IK solution collides (first: {self.checker.explain(first_bad[i])})"
+                m = None if np.isnan(margins[i]) else float(margins[i])
+                why = (
+                    "every IK solution collides "
+                    f"(first: {self.checker.explain(first_bad[i], map_margin=m)})"
+                )
             elif rounds[i] < len(restarts) or time.perf_counter() > deadline:
                 why = f"undecided: time budget of the batch ({time_per_pose:g} s per pose) spent"
             else:
                 why = "no IK solution within the joint limits"
             out[i] = Reachability(False, None, why)
         return out
+
+    def _check_with(self, Q, margins) -> np.ndarray:
+        """Valid (N,) for configurations Q, row i against the map with margins[i] (NaN: the
+        checker's own margin)."""
+        valid = np.zeros(len(Q), dtype=bool)
+        own = np.isnan(margins)
+        if np.any(own):
+            valid[own] = self.checker.check(Q[own])
+        for m in np.unique(margins[~own]):
+            rows = margins == m
+            valid[rows] = self.checker.check(Q[rows], map_margin=float(m))
+        return valid
 
     # --- planning --------------------------------------------------------------------
     def plan_to_joints(

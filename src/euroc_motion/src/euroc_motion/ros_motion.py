@@ -633,10 +633,19 @@ class MotionNode:
             if not np.all(np.isfinite(T)):
                 raise Failure(R.INVALID_REQUEST, f"poses[{i}] not finite")
             Ts.append(base @ T)
+        linear = list(req.linear) or None
+        if linear is not None and len(linear) != len(Ts):
+            raise Failure(
+                R.INVALID_REQUEST, f"linear has {len(linear)} entries for {len(Ts)} poses"
+            )
         self._set_touch(core, req)
         try:
             answers = core.reachability(
-                Ts, seed, req.group or "all", time_per_pose=self.reach_time_per_pose
+                Ts,
+                seed,
+                req.group or "all",
+                time_per_pose=self.reach_time_per_pose,
+                linear=linear,
             )
         finally:
             core.checker.set_allowed_touch(None)

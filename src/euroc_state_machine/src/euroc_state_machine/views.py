@@ -2,9 +2,9 @@
 
 Nothing here is tuned to a scene: the scene camera's pan/tilt views cover the table on a
 grid seen from the mast; the TCP camera's views look straight down from a height above
-the table, on a primary set (points around the robot base within its reach, and the
-target zones) and a secondary set (the rest of a grid over the table, reachable with the
-linear axes where they move). Each set is a list of view points; the executor moves to
+the table, on a primary set (the target zones, the space behind the shoulder from the
+mast, and points around the robot base within its reach) and a secondary set (the rest
+of a grid over the table, reachable with the linear axes where they move). Each set is a list of view points; the executor moves to
 the first feasible view of a set and moves on when a view is unreachable.
 """
 
@@ -27,6 +27,11 @@ SCENE_VIEW_HEIGHTS = (0.0, 0.5)  # m above the table top of the scene views' tar
 CLOSE_RANGE_HEIGHT = 0.3  # m of the TCP above an object's estimate for a close look
 CLOSE_RANGE_SIZE = 0.2  # m: longer objects are looked at from higher, by the excess
 ARM_SHADOW_WIDTH = 0.35  # m: half-width of the band behind the arm that it hides at home
+# m beyond the arm base, away from the mast: the TCP view of the space behind the shoulder,
+# which the upper arm hides from the mast wherever the arm stands (its cells at 0.1-0.25 m
+# stayed unknown in task1_v1 after every scene view, and the forearm of every place on
+# zone 3 stood in them); top-down views of the ring and the zones do not look that far in
+SHOULDER_SHADOW_VIEW = 0.35
 
 
 @dataclass(frozen=True)
@@ -135,7 +140,8 @@ def reachable_xy(description, xy, margin: float = 0.0) -> bool:
 
 
 def tcp_view_sets(description) -> tuple[list[TcpView], list[TcpView]]:
-    """Primary set: the target zones and a ring around the arm base; secondary: a grid."""
+    """Primary set: the target zones, the space behind the shoulder from the mast, and a
+    ring around the arm base; secondary: a grid."""
     base = _arm_base_xy(description)
     r = sum(ARM_COMFORT_RADIUS) / 2
     ring = [
@@ -143,8 +149,15 @@ def tcp_view_sets(description) -> tuple[list[TcpView], list[TcpView]]:
         for a in np.linspace(0, 2 * math.pi, 8, endpoint=False)
     ]
     zones = [tuple(z.target_position[:2]) for z in description.target_zones.values()]
-    # the zones first: the arm goes there with every object
-    primary = [TcpView((x, y, 0.0)) for x, y in zones + ring if reachable_xy(description, (x, y))]
+    away = base - mast_head_xy(description)
+    n = float(np.linalg.norm(away))
+    shoulder = [tuple(base + SHOULDER_SHADOW_VIEW * away / n)] if n > 1e-6 else []
+    # the zones first: the arm goes there with every object; then behind the shoulder
+    primary = [
+        TcpView((float(x), float(y), 0.0))
+        for x, y in zones + shoulder + ring
+        if reachable_xy(description, (x, y))
+    ]
     sx, sy = description.table.size
     xs = np.arange(-sx / 2 + 0.2, sx / 2 - 0.2 + 1e-9, TCP_GRID_SPACING)
     ys = np.arange(-sy / 2 + 0.2, sy / 2 - 0.2 + 1e-9, TCP_GRID_SPACING)
