@@ -223,6 +223,12 @@ bool estimateMountOffset(const Eigen::Isometry3d& T_world_tcp_a, const Eigen::Ve
   return true;
 }
 
+double boundingRadius(const Primitive& p) {
+  return p.type == Shape::BOX        ? p.size.norm() / 2
+         : p.type == Shape::CYLINDER ? std::hypot(p.radius, p.length / 2)
+                                     : p.radius;
+}
+
 CloudRGB::Ptr removeInside(const CloudRGB& in, const std::vector<Primitive>& prims, double margin,
                            CloudRGB* inside_points) {
   CloudRGB::Ptr out(new CloudRGB);
@@ -230,11 +236,7 @@ CloudRGB::Ptr removeInside(const CloudRGB& in, const std::vector<Primitive>& pri
   // A cheap bounding-sphere test first: most points are far from most links.
   std::vector<double> reach(prims.size());
   for (size_t i = 0; i < prims.size(); ++i) {
-    const Primitive& p = prims[i];
-    const double r = p.type == Shape::BOX        ? p.size.norm() / 2
-                     : p.type == Shape::CYLINDER ? std::hypot(p.radius, p.length / 2)
-                                                 : p.radius;
-    reach[i] = r + margin;
+    reach[i] = boundingRadius(prims[i]) + margin;
   }
   for (const auto& pt : in) {
     const Eigen::Vector3d p(pt.x, pt.y, pt.z);

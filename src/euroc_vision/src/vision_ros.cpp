@@ -622,12 +622,9 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     std::string tcp_why;
     if (ci != classes.end() && lookup(world_frame_, "tcp", stamp, &T_tcp, &tcp_why)) {
       double reach = 0.0;
-      for (const auto& h : held) {
-        const double r = h.type == Shape::BOX        ? h.size.norm() / 2
-                         : h.type == Shape::CYLINDER ? std::hypot(h.radius, h.length / 2)
-                                                     : h.radius;
-        reach = std::max(reach, (h.pose.translation() - T_tcp.translation()).norm() + r);
-      }
+      for (const auto& h : held)
+        reach = std::max(reach,
+                         (h.pose.translation() - T_tcp.translation()).norm() + boundingRadius(h));
       const size_t before = scene->size();
       scene =
           removeColourNear(*scene, ci->second, T_tcp.translation(), reach + held_colour_margin_);

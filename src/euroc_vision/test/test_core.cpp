@@ -578,6 +578,26 @@ TEST(Filters, RobotPrimitivesAndTable) {
   EXPECT_FLOAT_EQ(above[0].z, 0.05f);
 }
 
+TEST(Filters, BoundingRadiusHoldsThePrimitive) {
+  // Every surface point of a box, cylinder and sphere lies within the radius, and one
+  // corner (or rim point) lies on it.
+  Primitive box;
+  box.type = Shape::BOX;
+  box.size = Eigen::Vector3d(0.1, 0.2, 0.3);
+  EXPECT_NEAR(boundingRadius(box), Eigen::Vector3d(0.05, 0.1, 0.15).norm(), 1e-12);
+  Primitive cyl;
+  cyl.type = Shape::CYLINDER;
+  cyl.radius = 0.03;
+  cyl.length = 0.08;
+  EXPECT_NEAR(boundingRadius(cyl), 0.05, 1e-12);
+  Primitive ball;
+  ball.type = Shape::SPHERE;
+  ball.radius = 0.04;
+  EXPECT_EQ(boundingRadius(ball), 0.04);
+  for (const Primitive* p : {&box, &cyl, &ball})
+    EXPECT_FALSE(insidePrimitive(*p, Eigen::Vector3d(boundingRadius(*p) + 1e-6, 0, 0), 0.0));
+}
+
 TEST(Filters, HeldColourNearTheGripperIsRemoved) {
   ColorClass blue;
   blue.hex = "0000ff";

@@ -51,6 +51,9 @@ TablePlane fitTablePlane(const CloudRGB& in, double sx, double sy, double band, 
 void splitTable(const CloudRGB& in, const TablePlane& plane, double height, double sx, double sy,
                 CloudRGB* above, CloudRGB* table);
 
+// Radius of the smallest sphere about the primitive's centre that holds it.
+double boundingRadius(const Primitive& prim);
+
 // Signed distance of p to the primitive's surface (negative inside).
 double primitiveDistance(const Primitive& prim, const Eigen::Vector3d& p);
 
