@@ -57,6 +57,40 @@ def test_an_object_missed_from_the_retreat_is_looked_for_closer():
     assert outcome == Outcome.NOT_IN_ZONE and "from the zone centre" in reason
 
 
+class PartViewModules(Modules):
+    """From where the retreat ended the object reads `off` from where it lies; a close
+    look sees it where it is."""
+
+    def __init__(self, at, off):
+        super().__init__(at, seen_from_where_it_is=True)
+        self.off = np.asarray(off, dtype=float)
+
+    def locate(self, obj, close_range):
+        r = super().locate(obj, close_range)
+        if not self.moved:
+            r.pose[:3, 3] += self.off
+        return r
+
+
+def test_an_object_read_out_of_its_zone_gets_a_second_look_before_it_is_picked_again():
+    d = SceneLibrary().load("task1_v1").description
+    obj = next(iter(d.objects))
+    zone = np.asarray(_zone(d, obj).target_position, dtype=float)
+    m = PartViewModules(zone + [0.006, 0.0, 0.02], off=[0.061, 0.0, 0.0])
+    ex = Executor(m, d)
+    outcome, reason, _ = ex.run(Step(Kind.CHECK_PLACED, obj))
+    assert outcome == Outcome.SUCCESS, reason
+    assert "0.067 m from the retreat, 0.006 m from a close look" in reason
+    assert m.calls == ["capture", "locate", "move_to_pose", "capture", "locate"]
+    assert np.allclose(ex.memory[obj].pose[:2, 3], zone[:2] + [0.006, 0.0])
+    # the close look agrees that it is out: picked again (and the memory has it there)
+    m = PartViewModules(zone + [0.2, 0.0, 0.02], off=[0.0, 0.0, 0.0])
+    ex = Executor(m, d)
+    outcome, reason, _ = ex.run(Step(Kind.CHECK_PLACED, obj))
+    assert outcome == Outcome.NOT_IN_ZONE and "0.200 m from a close look" in reason
+    assert np.allclose(ex.memory[obj].pose[:2, 3], zone[:2] + [0.2, 0.0])
+
+
 class ViewModules:
     """The first yaw of every TCP view collides; turned, it is reachable."""
 

@@ -409,12 +409,23 @@ class Executor:
             located = self._look_closer_at(step, np.asarray(zone.target_position, dtype=float))
         if not located.found:
             return Outcome.NOT_IN_ZONE, "not seen after placing (nor from a close look)", {}
+        d = math.dist(located.pose[:2, 3], zone.target_position[:2])
+        how = ""
+        if d > zone.max_distance:
+            # a second opinion from a close look centred on the zone before the object is
+            # picked again: from where the retreat ended a long object is seen in part, and
+            # a part fits along it (a handle in task4_v1_1's corner zone read 67 mm off
+            # twice, and lay 6 mm from the centre; each wrong verdict cost a scan and a pick)
+            again = self._look_closer_at(step, np.asarray(zone.target_position, dtype=float))
+            if again.found:
+                first, located = d, again
+                d = math.dist(located.pose[:2, 3], zone.target_position[:2])
+                how = f"; {first:.3f} m from the retreat, {d:.3f} m from a close look"
         self.memory[step.obj].pose = located.pose
         self.memory[step.obj].located = located
-        d = math.dist(located.pose[:2, 3], zone.target_position[:2])
         if d > zone.max_distance:
-            return Outcome.NOT_IN_ZONE, f"{d:.3f} m from the zone centre", {}
-        return Outcome.SUCCESS, f"in zone ({d:.3f} m)", {}
+            return Outcome.NOT_IN_ZONE, f"{d:.3f} m from the zone centre{how}", {}
+        return Outcome.SUCCESS, f"in zone ({d:.3f} m{how})", {}
 
     def _look_closer_at(self, step: Step, point) -> Located:
         """The TCP cameras over point (the first close-range view the arm reaches), a

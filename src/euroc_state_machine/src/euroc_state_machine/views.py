@@ -4,8 +4,9 @@ Nothing here is tuned to a scene: the scene camera's pan/tilt views cover the ta
 grid seen from the mast; the TCP camera's views look straight down from a height above
 the table, on a primary set (the target zones, the space behind the shoulder from the
 mast, and points around the robot base within its reach) and a secondary set (the rest
-of a grid over the table, reachable with the linear axes where they move). Each set is a list of view points; the executor moves to
-the first feasible view of a set and moves on when a view is unreachable.
+of a grid over the table, reachable with the linear axes where they move). Each set is
+a list of view points; the executor moves to the first feasible view of a set and moves
+on when a view is unreachable.
 """
 
 from __future__ import annotations
