@@ -480,3 +480,33 @@ def test_grasp_and_place_poses_are_asked_as_straight_lines():
     assert reach.calls == n + 1
     reach([P], [True])
     assert reach.calls == n + 1
+
+
+def test_a_grasp_without_a_place_says_what_refused_its_first_place():
+    """The checker's reason for the first place candidate's refused pose reaches the
+    dropped grasp's detail (the log then says why there was no place)."""
+    from euroc_grasping.reach import BatchReach
+
+    solid = box_solid((0.05, 0.05, 0.05))
+    T = make_transform(np.eye(3), (0.4, 0.0, 0.025))
+    zone = np.array([-0.4, 0.3])
+
+    def check(poses, linear):
+        out = []
+        for P, line in zip(poses, linear, strict=True):
+            near_zone = np.linalg.norm(np.asarray(P)[:2, 3] - zone) < 0.2
+            if near_zone and line:
+                out.append((False, None, "every IK solution collides (first: table clearance)"))
+            else:
+                out.append((True, np.zeros(9), ""))
+        return out
+
+    planner = GraspPlanner(GraspConfig(max_grasps=2), G)
+    target = PlacePlanner().zone_target(solid, T, "z", (*zone, 0.0))
+    grasps, dropped = planner.plan(solid, T, (), None, BatchReach(check, takes_linear=True), target)
+    assert not grasps
+    no_place = [x for x in dropped if x.reason == "no_place"]
+    assert no_place
+    assert "the first's place: every IK solution collides (first: table clearance)" in (
+        no_place[0].detail
+    )

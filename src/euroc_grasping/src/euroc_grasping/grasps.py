@@ -381,6 +381,20 @@ def dedupe(proposals, pos_tol=1e-4, rot_tol=1e-3):
     return kept
 
 
+def _why_no_place(candidates, reach) -> str:
+    """What kept the first place candidate out, for the log: none clear of the table and
+    the map, or the first of its poses the reachability check refused, and why."""
+    if not candidates:
+        return " (no candidate clear of the table and the map)"
+    why = getattr(reach, "reason", None)
+    p = candidates[0]
+    names = ("pre-place", "place", "retreat")
+    for name, T, line in zip(names, (p.T_pre, p.T_place, p.T_retreat), TRIPLE_LINEAR, strict=True):
+        if why is not None and why(T, line):
+            return f" ({len(candidates)} candidates; the first's {name}: {why(T, line)})"
+    return f" ({len(candidates)} candidates, none reachable)"
+
+
 class GraspPlanner:
     """Computes, checks and ranks grasps of one object (see the module docstring)."""
 
@@ -686,7 +700,8 @@ class GraspPlanner:
                                 gr.label,
                                 gr.family,
                                 NO_PLACE,
-                                "no collision-free, reachable place pose",
+                                "no collision-free, reachable place pose"
+                                + _why_no_place(cands[id(gr)], reach),
                                 gr.T_grasp,
                             )
                         )

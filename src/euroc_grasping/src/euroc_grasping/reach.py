@@ -125,11 +125,12 @@ def _key(T) -> bytes:
 class BatchReach:
     """``reach(poses) -> list[bool]`` in front of a batch checker.
 
-    ``check(poses)`` answers many TCP poses in one call, each answer a bool or
-    ``(bool, q9 or None)``. Answers are cached by pose, so a ``prefetch`` of every pose
-    that may be asked later (all grasp candidates, all place candidates) costs one call
-    and the later calls cost none. ``calls`` and ``checked`` count the checker's calls and
-    poses; ``solution(T)`` is the configuration found for T (None if unknown)."""
+    ``check(poses)`` answers many TCP poses in one call, each answer a bool,
+    ``(bool, q9 or None)`` or ``(bool, q9 or None, reason)``. Answers are cached by pose,
+    so a ``prefetch`` of every pose that may be asked later (all grasp candidates, all
+    place candidates) costs one call and the later calls cost none. ``calls`` and
+    ``checked`` count the checker's calls and poses; ``solution(T)`` is the configuration
+    found for T (None if unknown), ``reason(T)`` the checker's why for a refused T."""
 
     def __init__(self, check, takes_linear: bool = False):
         self._check = check
@@ -137,6 +138,7 @@ class BatchReach:
         # line's clearance (the motion module's); otherwise check(poses), one rule for all
         self._takes_linear = bool(takes_linear)
         self._cache: dict[tuple[bytes, bool], tuple[bool, np.ndarray | None]] = {}
+        self._why: dict[tuple[bytes, bool], str] = {}  # the checker's reason, if it gives one
         self.calls = 0
         self.checked = 0
 
@@ -163,7 +165,9 @@ class BatchReach:
             answers = [False] * len(missing)
         for T, line, a in zip(missing, lines, answers, strict=True):
             ok, q = (a[0], a[1]) if isinstance(a, tuple) else (a, None)
+            why = a[2] if isinstance(a, tuple) and len(a) > 2 else ""
             self._cache[self._k(T, line)] = (bool(ok), None if q is None else np.asarray(q, float))
+            self._why[self._k(T, line)] = str(why or "")
 
     def __call__(self, poses, linear=None) -> list[bool]:
         self.prefetch(poses, linear)
@@ -173,6 +177,10 @@ class BatchReach:
     def solution(self, T, linear: bool = False):
         hit = self._cache.get(self._k(T, linear))
         return None if hit is None else hit[1]
+
+    def reason(self, T, linear: bool = False) -> str:
+        """Why T was answered unreachable ('' if the checker gave no reason)."""
+        return self._why.get(self._k(T, linear), "")
 
 
 # Of a (pre, pose, retreat) triple: the pre-pose is planned to, the pose and the retreat

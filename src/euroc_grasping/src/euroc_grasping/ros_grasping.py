@@ -139,8 +139,9 @@ class GraspingNode:
                 return [False] * len(poses)
             q = np.asarray(r.solutions, float)
             q = q.reshape(len(poses), 9) if q.size == 9 * len(poses) else None
+            reasons = list(r.reasons) if len(r.reasons) == len(poses) else [""] * len(poses)
             return [
-                (bool(x), q[i] if (x and q is not None) else None)
+                (bool(x), q[i] if (x and q is not None) else None, reasons[i])
                 for i, x in enumerate(r.reachable)
             ]
 
