@@ -414,8 +414,9 @@ def test_a_goal_region_takes_a_straight_segment_to_any_of_its_goals(core):
 
 def test_poses_reached_by_a_straight_line_keep_the_line_clearance(task4):
     """A pose flagged linear (a grasp or place, reached by a straight line from its
-    pre-pose) is held to the straight line's map clearance, the others to the planner's:
-    with every configuration 10 mm from the map, only the linear one is reachable."""
+    pre-pose) is held to the straight line's clearance from the map and the table, the
+    others to the planner's: with every configuration 10 mm from both, only the linear one
+    is reachable."""
     from euroc_motion.core import LINE_MAP_MARGIN
 
     desc, _ = task4
@@ -425,6 +426,7 @@ def test_poses_reached_by_a_straight_line_keep_the_line_clearance(task4):
     def ten_mm_from_the_map(Q):
         c = real(Q)
         c["map"] = np.full(c["map"].shape, 0.010)
+        c["table"] = np.minimum(c["table"], 0.010)  # the fingers near the zone's surface
         return c
 
     m.checker.clearances = ten_mm_from_the_map

@@ -533,9 +533,12 @@ class CollisionChecker:
             dm[:, self._base_idx] = np.inf  # a base that never moves: exempt
         return dm
 
-    def check(self, Q, map_margin: float | None = None) -> np.ndarray:
-        """Valid (N,) bool for configurations Q (N,9) or one q9 (``map_margin``: another
-        clearance to the map than the checker's margin)."""
+    def check(
+        self, Q, map_margin: float | None = None, table_margin: float | None = None
+    ) -> np.ndarray:
+        """Valid (N,) bool for configurations Q (N,9) or one q9 (``map_margin``,
+        ``table_margin``: another clearance to the map, to the table, than the checker's
+        margin)."""
         t0 = time.perf_counter()
         c = self.clearances(Q)
         n = c["map"].size
@@ -544,9 +547,10 @@ class CollisionChecker:
             per = (time.perf_counter() - t0) / n
             self.batch_seconds += 0.3 * (per - self.batch_seconds)
         mm = self.margin if map_margin is None else float(map_margin)
+        tm = self.margin if table_margin is None else float(table_margin)
         return (
             (c["map"] >= mm)
-            & (c["table"] >= self.margin)
+            & (c["table"] >= tm)
             & (c["mast"] >= self.margin)
             & (c["self"] >= self.self_margin)
         )
@@ -554,12 +558,15 @@ class CollisionChecker:
     def is_valid(self, q9) -> bool:
         return bool(self.check(q9)[0])
 
-    def explain(self, q9, map_margin: float | None = None) -> str:
+    def explain(
+        self, q9, map_margin: float | None = None, table_margin: float | None = None
+    ) -> str:
         """Why q9 is invalid ('' if valid): which check and which link."""
         c = {k: float(v[0]) for k, v in self.clearances(q9).items()}
         bad = []
+        own = {"map": map_margin, "table": table_margin}
         for k in ("map", "table", "mast"):
-            m = self.margin if k != "map" or map_margin is None else float(map_margin)
+            m = self.margin if own.get(k) is None else float(own[k])
             if c[k] < m:
                 bad.append(f"{k} clearance {c[k]:.3f} m < {m:.3f} ({self._worst(q9, k)})")
         if c["self"] < self.self_margin:

@@ -217,7 +217,10 @@ class MotionCore:
 
         ``linear`` (one bool per pose, or None): poses reached by a straight line from a
         planned one keep the straight line's map clearance (``LINE_MAP_MARGIN``), not the
-        planner's: the line is what will take the arm there."""
+        planner's: the line is what will take the arm there. They keep it from the table
+        too: the line that sets an object down lets the fingers touch around the object
+        (its allowed-touch box), which a batch of poses elsewhere cannot give each pose (a
+        lying cylinder's fingers stood 13 mm above the zone, and every place was refused)."""
 
         t0 = time.perf_counter()
         seed9 = np.asarray(seed9, dtype=float).reshape(-1)
@@ -298,7 +301,7 @@ class MotionCore:
                 m = None if np.isnan(margins[i]) else float(margins[i])
                 why = (
                     "every IK solution collides "
-                    f"(first: {self.checker.explain(first_bad[i], map_margin=m)})"
+                    f"(first: {self.checker.explain(first_bad[i], map_margin=m, table_margin=m)})"
                 )
             elif rounds[i] < len(restarts) or time.perf_counter() > deadline:
                 why = f"undecided: time budget of the batch ({time_per_pose:g} s per pose) spent"
@@ -308,15 +311,15 @@ class MotionCore:
         return out
 
     def _check_with(self, Q, margins) -> np.ndarray:
-        """Valid (N,) for configurations Q, row i against the map with margins[i] (NaN: the
-        checker's own margin)."""
+        """Valid (N,) for configurations Q, row i against the map and the table with
+        margins[i] (NaN: the checker's own margin)."""
         valid = np.zeros(len(Q), dtype=bool)
         own = np.isnan(margins)
         if np.any(own):
             valid[own] = self.checker.check(Q[own])
         for m in np.unique(margins[~own]):
             rows = margins == m
-            valid[rows] = self.checker.check(Q[rows], map_margin=float(m))
+            valid[rows] = self.checker.check(Q[rows], map_margin=float(m), table_margin=float(m))
         return valid
 
     # --- planning --------------------------------------------------------------------
