@@ -68,7 +68,8 @@ def test_outputs_publish_and_merge(tmp_path):
     a = [_rec("task1_v1_s0", 1, 3, 3), _rec("task2_v1_1_s0", 2, 0, 3, status="failed")]
     b = [_rec("task3_v1_s0", 3, 1, 3)]
     for name, records in (("a", a), ("b", b)):
-        md = harness.write_outputs(records, tmp_path / name, f"shard {name}", "m-" + name, {})
+        settings = {"commit": f"c{name}"}
+        md = harness.write_outputs(records, tmp_path / name, f"shard {name}", "m-" + name, settings)
         assert md.is_file()
         for f in ("results.json", "results.csv", "success_per_task.png", "time_by_phase.png"):
             assert (tmp_path / name / f).is_file(), f
@@ -77,6 +78,7 @@ def test_outputs_publish_and_merge(tmp_path):
     doc = json.loads((out / "results.json").read_text())
     assert [r["key"] for r in doc["runs"]] == ["task1_v1_s0", "task2_v1_1_s0", "task3_v1_s0"]
     assert doc["machine"] == "m-a; m-b"
+    assert doc["settings"]["commits"] == "ca cb"  # the code each part measured
     assert [(t["task"], t["successes"]) for t in doc["tasks"]] == [(1, 1), (2, 0), (3, 0)]
     assert "`task2_v1_1_s0`: hung: stopped" in (out / "results.md").read_text()
     assert harness.main(["merge", str(out), str(tmp_path / "missing")]) == 2
@@ -93,3 +95,11 @@ def test_outputs_publish_and_merge(tmp_path):
     assert harness.publish(b, "machine", {}, False, True, bench, readme) == [readme]
     assert "| `task3_v1_s0` | 1/3 | no |" in readme.read_text()
     assert "old" not in readme.read_text()
+
+
+def test_the_commit_of_the_code_that_ran():
+    c = harness.code_commit()
+    if (harness.REPO / ".git").exists():  # a checkout: its HEAD, perhaps "+changes"
+        assert len(c.split("+")[0]) >= 7 and c.split("+")[1:] in ([], ["changes"])
+    else:
+        assert c == "?"

@@ -368,6 +368,7 @@ def run(argv=None) -> int:
     records = run_jobs(specs, args.jobs, args.quiet)
     machine_line = machine()
     settings = {
+        "commit": code_commit(),
         "command": " ".join(argv if argv is not None else sys.argv[1:]),
         "runner": args.runner,
         "real_time_factor": args.real_time_factor,
@@ -380,6 +381,27 @@ def run(argv=None) -> int:
     print(md.read_text(encoding="utf-8"))
     publish(records, machine_line, settings, args.write_benchmarks, args.write_readme)
     return 0
+
+
+def code_commit() -> str:
+    """The short commit of the code that ran (with "+changes" when the tree differs from
+    it), or "?" outside a git checkout."""
+    try:
+        head = subprocess.run(
+            ["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "?"
+    return (head + ("+changes" if dirty else "")) if head else "?"
 
 
 def merge_main(argv) -> int:
@@ -405,7 +427,8 @@ def merge_main(argv) -> int:
         print(f"merge: {w}", file=sys.stderr)
     machines = list(dict.fromkeys(d.get("machine", "?") for d in docs))
     machine_line = "; ".join(machines)
-    settings = {"merged": " ".join(args.inputs)}
+    commits = list(dict.fromkeys(d.get("settings", {}).get("commit", "?") for d in docs))
+    settings = {"merged": " ".join(args.inputs), "commits": " ".join(commits)}
     out = Path(args.out).resolve()
     md = write_outputs(records, out, f"Results: {out.name} (merged)", machine_line, settings)
     print(md.read_text(encoding="utf-8"))
