@@ -510,3 +510,31 @@ def test_a_grasp_without_a_place_says_what_refused_its_first_place():
     assert "the first's place: every IK solution collides (first: table clearance)" in (
         no_place[0].detail
     )
+
+
+def test_when_the_best_candidates_are_all_out_of_reach_the_next_are_asked():
+    """max_reach_checks at a time: a first batch with no reachable grasp is followed by
+    the next batch, not by 'no grasp' (side grasps of a standing cylinder out of reach,
+    its top grasps never asked)."""
+    from euroc_grasping.reach import BatchReach
+
+    solid = cylinder_solid(0.03, 0.12)
+    T = make_transform(np.eye(3), (0.4, 0.0, 0.06))
+    asked = []
+
+    def check(poses):
+        asked.append(len(poses))
+        return [(bool(P[2, 2] < -0.9), np.zeros(9)) for P in poses]  # only from above
+
+    cfg = GraspConfig(max_grasps=2, max_reach_checks=4)
+    planner = GraspPlanner(cfg, G)
+    grasps, dropped = planner.plan(solid, T, (), None, BatchReach(check), None)
+    assert grasps and all(g.family == "top" for g in grasps)
+    assert len(asked) >= 2 and all(n <= 3 * 4 for n in asked)
+    unreachable = [x for x in dropped if x.reason == "unreachable"]
+    assert len(unreachable) >= 4  # the first batch, from the side
+    # with one batch only (as before), the same case had no grasp
+    ranked = sorted(
+        (g for g in planner.plan(solid, T, (), None, None, None)[0]), key=lambda g: g.score
+    )
+    assert any(g.family != "top" for g in ranked[:4])

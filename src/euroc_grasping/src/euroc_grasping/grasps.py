@@ -615,6 +615,40 @@ class GraspPlanner:
         return Obstacles(centres[~own], float(resolution))
 
     # -------------------------------------------------------------------- the pipeline
+    def _reachable(self, checked, reach, dropped) -> list:
+        """The grasps of ``checked`` whose pre-grasp, grasp and retreat reach answers yes (all
+        of them when reach is None), in order; the others go to ``dropped`` as unreachable."""
+        if reach is None:
+            return list(checked)
+        ok = ask(
+            reach,
+            [T for gr in checked for T in (gr.T_pre, gr.T_grasp, gr.T_retreat)],
+            TRIPLE_LINEAR * len(checked),
+        )
+        solution = getattr(reach, "solution", None)
+        out = []
+        for k, gr in enumerate(checked):
+            three = list(ok[3 * k : 3 * k + 3])
+            gr.reachable = bool(all(three))
+            if gr.reachable:
+                if solution is not None:
+                    gr.q_pre, gr.q_grasp = solution(gr.T_pre), solution(gr.T_grasp, True)
+                out.append(gr)
+                continue
+            which = [
+                n for n, x in zip(("pre-grasp", "grasp", "retreat"), three, strict=True) if not x
+            ]
+            dropped.append(
+                Dropped(
+                    gr.label,
+                    gr.family,
+                    UNREACHABLE,
+                    "no collision-free IK solution for the " + ", ".join(which),
+                    gr.T_grasp,
+                )
+            )
+        return out
+
     def plan(
         self,
         solid: ObjectSolid,
@@ -628,7 +662,8 @@ class GraspPlanner:
 
         ``reach(poses) -> list[bool]`` checks TCP poses (None: not checked); it is called
         once for the pre-grasp, grasp and retreat of all the (at most
-        ``max_reach_checks``) best feasible candidates. ``place_target``
+        ``max_reach_checks``) best feasible candidates, and again for the next as many
+        while none is reachable. ``place_target``
         (``places.PlaceTarget``, None: no target) gives each grasp its place poses; a grasp
         left without one is dropped. If reach has ``prefetch(poses)`` (``reach.BatchReach``)
         the place poses of all the grasps that may be returned are checked in one call per
@@ -643,40 +678,14 @@ class GraspPlanner:
             r = self.evaluate(solid, T_world_obj, p, pts, obstacles)
             (feasible if isinstance(r, Grasp) else dropped).append(r)
         feasible.sort(key=lambda gr: (gr.score, gr.label))
-        checked = feasible if reach is None else feasible[: max(0, cfg.max_reach_checks)]
-        rest = feasible[len(checked) :]
-        answers = {}
-        if reach is not None and checked:
-            ok = ask(
-                reach,
-                [T for gr in checked for T in (gr.T_pre, gr.T_grasp, gr.T_retreat)],
-                TRIPLE_LINEAR * len(checked),
-            )
-            solution = getattr(reach, "solution", None)
-            for k, gr in enumerate(checked):
-                three = answers[id(gr)] = list(ok[3 * k : 3 * k + 3])
-                gr.reachable = bool(all(three))
-                if gr.reachable and solution is not None:
-                    gr.q_pre, gr.q_grasp = solution(gr.T_pre), solution(gr.T_grasp, True)
-        reachable = []
-        for gr in checked:
-            if gr.reachable is False:
-                which = [
-                    n
-                    for n, k in zip(("pre-grasp", "grasp", "retreat"), answers[id(gr)], strict=True)
-                    if not k
-                ]
-                dropped.append(
-                    Dropped(
-                        gr.label,
-                        gr.family,
-                        UNREACHABLE,
-                        "no collision-free IK solution for the " + ", ".join(which),
-                        gr.T_grasp,
-                    )
-                )
-            else:
-                reachable.append(gr)
+        # the best max_reach_checks at a time, until a batch has a reachable grasp (a
+        # standing cylinder's side grasps, ranked first, were all out of reach, and its top
+        # grasps went unasked)
+        reachable, rest = [], list(feasible)
+        n = len(rest) if reach is None else max(0, cfg.max_reach_checks)
+        while rest and not reachable and n > 0:
+            checked, rest = rest[:n], rest[n:]
+            reachable += self._reachable(checked, reach, dropped)
         out = []
         pending = list(reachable)
         while pending and not (cfg.max_grasps and len(out) >= cfg.max_grasps):
