@@ -35,13 +35,18 @@ class Modules:
         pass
 
 
+def task1():
+    """task1_v1's description and its first object."""
+    d = SceneLibrary().load("task1_v1").description
+    return d, next(iter(d.objects))
+
+
 def _zone(d, obj):
     return next(z for z in d.target_zones.values() if z.expected_object == obj)
 
 
 def test_an_object_missed_from_the_retreat_is_looked_for_closer():
-    d = SceneLibrary().load("task1_v1").description
-    obj = next(iter(d.objects))
+    d, obj = task1()
     zone = np.asarray(_zone(d, obj).target_position, dtype=float)
     m = Modules(zone + [0.01, 0.0, 0.02])
     outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
@@ -55,6 +60,7 @@ def test_an_object_missed_from_the_retreat_is_looked_for_closer():
     m = Modules(zone + [0.5, 0.0, 0.0])
     outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
     assert outcome == Outcome.NOT_IN_ZONE and "from the zone centre" in reason
+    assert m.calls.count("move_to_pose") == 1  # that was the close look: not taken twice
 
 
 class PartViewModules(Modules):
@@ -73,8 +79,7 @@ class PartViewModules(Modules):
 
 
 def test_an_object_read_out_of_its_zone_gets_a_second_look_before_it_is_picked_again():
-    d = SceneLibrary().load("task1_v1").description
-    obj = next(iter(d.objects))
+    d, obj = task1()
     zone = np.asarray(_zone(d, obj).target_position, dtype=float)
     m = PartViewModules(zone + [0.006, 0.0, 0.02], off=[0.061, 0.0, 0.0])
     ex = Executor(m, d)
@@ -212,8 +217,7 @@ class PatientModules(CallLog):
 def test_a_transport_out_of_planning_time_is_tried_once_more_with_a_longer_budget():
     from euroc_state_machine.executor import Grasp
 
-    d = SceneLibrary().load("task1_v1").description
-    obj = next(iter(d.objects))
+    d, obj = task1()
     m = PatientModules()
     ex = Executor(m, d)
     T = np.eye(4)
@@ -247,8 +251,7 @@ def test_a_close_view_with_nothing_of_the_objects_colour_is_not_found():
     """A close look that saw the object poorly keeps the scan's estimate; one whose view
     holds no point of the object's colour says the estimate is wrong: not found (a scan
     follows), never a grip at the same empty place again."""
-    d = SceneLibrary().load("task1_v1").description
-    obj = next(iter(d.objects))
+    d, obj = task1()
     for message, expected in (
         ("fitness 0.19 < 0.25: too little of the object seen", Outcome.SUCCESS),
         ("no points of colour ff0000", Outcome.NOT_FOUND),
@@ -288,8 +291,7 @@ class GripModules(CallLog):
 
 
 def test_a_grasp_that_did_not_hold_the_object_goes_last_when_planned_again():
-    d = SceneLibrary().load("task1_v1").description
-    obj = next(iter(d.objects))
+    d, obj = task1()
     m = GripModules()
     ex = Executor(m, d)
     T = np.eye(4)

@@ -390,8 +390,9 @@ def _why_no_place(candidates, reach) -> str:
     p = candidates[0]
     names = ("pre-place", "place", "retreat")
     for name, T, line in zip(names, (p.T_pre, p.T_place, p.T_retreat), TRIPLE_LINEAR, strict=True):
-        if why is not None and why(T, line):
-            return f" ({len(candidates)} candidates; the first's {name}: {why(T, line)})"
+        said = why(T, line) if why is not None else ""
+        if said:
+            return f" ({len(candidates)} candidates; the first's {name}: {said})"
     return f" ({len(candidates)} candidates, none reachable)"
 
 

@@ -137,8 +137,8 @@ class BatchReach:
         # check(poses, linear): the checker holds poses reached by a straight line to the
         # line's clearance (the motion module's); otherwise check(poses), one rule for all
         self._takes_linear = bool(takes_linear)
-        self._cache: dict[tuple[bytes, bool], tuple[bool, np.ndarray | None]] = {}
-        self._why: dict[tuple[bytes, bool], str] = {}  # the checker's reason, if it gives one
+        # (reachable, q9 or None, the checker's reason or '') per (pose, linear)
+        self._cache: dict[tuple[bytes, bool], tuple[bool, np.ndarray | None, str]] = {}
         self.calls = 0
         self.checked = 0
 
@@ -165,9 +165,9 @@ class BatchReach:
             answers = [False] * len(missing)
         for T, line, a in zip(missing, lines, answers, strict=True):
             ok, q = (a[0], a[1]) if isinstance(a, tuple) else (a, None)
-            why = a[2] if isinstance(a, tuple) and len(a) > 2 else ""
-            self._cache[self._k(T, line)] = (bool(ok), None if q is None else np.asarray(q, float))
-            self._why[self._k(T, line)] = str(why or "")
+            why = str(a[2] or "") if isinstance(a, tuple) and len(a) > 2 else ""
+            q = None if q is None else np.asarray(q, float)
+            self._cache[self._k(T, line)] = (bool(ok), q, why)
 
     def __call__(self, poses, linear=None) -> list[bool]:
         self.prefetch(poses, linear)
@@ -180,7 +180,8 @@ class BatchReach:
 
     def reason(self, T, linear: bool = False) -> str:
         """Why T was answered unreachable ('' if the checker gave no reason)."""
-        return self._why.get(self._k(T, linear), "")
+        hit = self._cache.get(self._k(T, linear))
+        return "" if hit is None else hit[2]
 
 
 # Of a (pre, pose, retreat) triple: the pre-pose is planned to, the pose and the retreat

@@ -401,25 +401,27 @@ class Executor:
         )
         if zone is None:
             return Outcome.SUCCESS, "no zone to check", {}
+        centre = np.asarray(zone.target_position, dtype=float)
         self.m.capture("tcp", fresh=True)
         located = self.m.locate(step.obj, close_range=True)
+        from_retreat = located.found
         if not located.found:
             # from where the retreat ended the object may lie at the image's edge or too
             # near: a close look at the zone, as before a grip
-            located = self._look_closer_at(step, np.asarray(zone.target_position, dtype=float))
+            located = self._look_closer_at(step, centre)
         if not located.found:
             return Outcome.NOT_IN_ZONE, "not seen after placing (nor from a close look)", {}
-        d = math.dist(located.pose[:2, 3], zone.target_position[:2])
+        d = math.dist(located.pose[:2, 3], centre[:2])
         how = ""
-        if d > zone.max_distance:
+        if d > zone.max_distance and from_retreat:
             # a second opinion from a close look centred on the zone before the object is
             # picked again: from where the retreat ended a long object is seen in part, and
             # a part fits along it (a handle in task4_v1_1's corner zone read 67 mm off
             # twice, and lay 6 mm from the centre; each wrong verdict cost a scan and a pick)
-            again = self._look_closer_at(step, np.asarray(zone.target_position, dtype=float))
+            again = self._look_closer_at(step, centre)
             if again.found:
                 first, located = d, again
-                d = math.dist(located.pose[:2, 3], zone.target_position[:2])
+                d = math.dist(located.pose[:2, 3], centre[:2])
                 how = f"; {first:.3f} m from the retreat, {d:.3f} m from a close look"
         self.memory[step.obj].pose = located.pose
         self.memory[step.obj].located = located

@@ -102,18 +102,24 @@ def mast_head_xy(description) -> np.ndarray:
     return np.asarray(build_model(description).forward()["pan_tilt_base"][:2, 3], dtype=float)
 
 
+def away_from_the_mast(description) -> tuple[np.ndarray, float] | None:
+    """The unit vector (world x, y) from the pan-tilt head through the arm base, and the
+    head's distance to the base; None when the head stands above the base."""
+    axis = _arm_base_xy(description) - mast_head_xy(description)
+    length = float(np.linalg.norm(axis))
+    return None if length < 1e-6 else (axis / length, length)
+
+
 def shadowed_by_the_arm(description, views, width: float = ARM_SHADOW_WIDTH) -> list[PanTilt]:
     """The scene-camera views whose target lies in the shadow of the arm at home (the
     column above the arm base), seen from the pan-tilt head: beyond the base from the
     head, within `width` of the line head → base. Captured again once the arm stands
     elsewhere, they map what the arm hid."""
-    head = mast_head_xy(description)
-    base = _arm_base_xy(description)
-    axis = base - head
-    length = float(np.linalg.norm(axis))
-    if length < 1e-6:
+    away = away_from_the_mast(description)
+    if away is None:
         return []
-    axis /= length
+    axis, length = away
+    head = mast_head_xy(description)
     out = []
     for v in views:
         d = np.asarray(v.target[:2]) - head
@@ -150,9 +156,8 @@ def tcp_view_sets(description) -> tuple[list[TcpView], list[TcpView]]:
         for a in np.linspace(0, 2 * math.pi, 8, endpoint=False)
     ]
     zones = [tuple(z.target_position[:2]) for z in description.target_zones.values()]
-    away = base - mast_head_xy(description)
-    n = float(np.linalg.norm(away))
-    shoulder = [tuple(base + SHOULDER_SHADOW_VIEW * away / n)] if n > 1e-6 else []
+    away = away_from_the_mast(description)
+    shoulder = [] if away is None else [tuple(base + SHOULDER_SHADOW_VIEW * away[0])]
     # the zones first: the arm goes there with every object; then behind the shoulder
     primary = [
         TcpView((float(x), float(y), 0.0))
