@@ -301,3 +301,53 @@ def test_a_grasp_that_did_not_hold_the_object_goes_last_when_planned_again():
     assert ex.run(Step(Kind.PLAN_GRASPS, obj))[0] == Outcome.SUCCESS
     assert [g.label for g in ex.memory[obj].grasps] == ["b", "a"]
     assert ex.run(Step(Kind.GRIP, obj, grasp_index=0))[0] == Outcome.SUCCESS
+
+
+class SetDownModules(CallLog):
+    """Each set-down is stopped by the force guard `stop_at` m above the place pose (the
+    z of the TCP where the stop left it); the retreat runs."""
+
+    def __init__(self, stop_at):
+        super().__init__()
+        self.stop_at, self.z, self.downs = stop_at, 0.5, []
+
+    def move_linear(self, T, phase="", relaxation=0, **kw):
+        if phase == "place":
+            self.downs.append(relaxation)
+            self.z = T[2, 3] + self.stop_at
+            return Result(False, "STOPPED_BY_CONDITION", "stop_condition 0: touch-down")
+        self.z = T[2, 3]
+        return Result(True, "SUCCEEDED")
+
+    def tcp_pose(self):
+        T = np.eye(4)
+        T[2, 3] = self.z
+        return T
+
+    def release(self, obj):
+        self.calls.append("release")
+        return Result(True)
+
+    def gripper(self, opening, obj=""):
+        self.calls.append("open")
+        return Result(True)
+
+
+def test_a_set_down_stopped_at_the_table_lets_go_there_and_one_stopped_above_goes_on():
+    """A stop within TOUCH_DOWN_BAND of the place pose is the object on the table: it is
+    released at once, not pushed down again relaxed (a tall object slides up in the fingers
+    and tilts); a stop well above it goes on down, relaxed, before letting go."""
+    from euroc_state_machine.executor import PLACE_RETRIES, TOUCH_DOWN_BAND, Grasp
+
+    d, obj = task1()
+    place = np.eye(4)
+    place[:3, 3] = [0.4, 0.3, 0.1]
+    for stop_at, downs in ((0.004, [0]), (TOUCH_DOWN_BAND + 0.02, list(range(PLACE_RETRIES + 1)))):
+        m = SetDownModules(stop_at)
+        ex = Executor(m, d)
+        ex.memory[obj].grasps = [Grasp(place, place, place, 0.04, pre_place=place, place=place)]
+        ex.memory[obj].grasp_used = 0
+        outcome, reason, _ = ex.run(Step(Kind.PLACE, obj))
+        assert outcome == Outcome.SUCCESS, reason
+        assert m.downs == downs
+        assert m.calls[:2] == ["release", "open"]

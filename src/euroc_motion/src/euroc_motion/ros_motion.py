@@ -116,6 +116,8 @@ class MotionNode:
         self._q12: np.ndarray | None = None
         self._events: list[ObserverEvent] = []
         self._warned_observer = False
+        # the conditions armed for the execution under way: (sim time armed, their lines)
+        self._armed: tuple[float, list[str]] = (0.0, [])
 
         rospy.Subscriber("/euroc/description", String, self._on_description, queue_size=1)
         rospy.Subscriber(f"{IFACE}/telemetry", Telemetry, self._on_telemetry, queue_size=1)
@@ -406,6 +408,8 @@ class MotionNode:
             raise Failure(R.NO_OBSERVER, f"arm_stop_conditions: {resp.error_message}")
         if resp.abort_recommended:
             raise Failure(R.NO_OBSERVER, "observer recommends to abort (relaxation exhausted)")
+        with self._lock:
+            self._armed = (rospy.get_time(), list(resp.armed))
 
     def _stop_now(self, reason: str):
         name = "/euroc_observer/stop_now"
@@ -530,15 +534,20 @@ class MotionNode:
         raise Failure(R.REJECTED_BY_SIMULATOR, resp.stop_reason)
 
     def _meaning(self, index: int) -> str:
+        """The observer's event for condition `index` of this execution (its meaning and
+        value), waited for briefly; else the line the observer armed it with (the event
+        may come late on a loaded machine, and an older one means another motion)."""
+        with self._lock:
+            since, armed = self._armed
         deadline = time.monotonic() + 0.5
         while time.monotonic() < deadline:
             with self._lock:
                 events = list(self._events)
             for e in reversed(events):
-                if e.condition_index == index:
+                if e.condition_index == index and e.header.stamp.to_sec() >= since:
                     return e.meaning
             time.sleep(0.05)
-        return ""
+        return armed[index] if 0 <= index < len(armed) else ""
 
     def _expected_duration(self, joints, start, via, limits) -> float:
         # the measured start may lie a hair beyond a limit the robot was driven to, which

@@ -27,6 +27,9 @@ NEAR_DISTANCE = 0.55  # m: within this XY distance of the arm base the arm plans
 SPEED_PER_RELAXATION = 0.6  # each relaxation level multiplies the speed by this
 OPEN_WIDTH = 0.07
 PLACE_RETRIES = 2  # relaxed repeats of a set-down stopped on the way
+# m above the place pose within which a stop on the way down is the object on the table:
+# it is let go there (at most ~2 cm above its rest, the rules' max_drop), not pushed again
+TOUCH_DOWN_BAND = 0.015
 TABLE_SNAP = 0.03  # m: an estimate this near to lying on the table is set on it
 SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
 TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
@@ -369,9 +372,9 @@ class Executor:
         if g is None or g.place is None:
             return Outcome.FAILED, "no place pose", {}
         placed = g.place @ g.object_in_tcp if g.object_in_tcp is not None else None
-        # a stop on the way down may be the force guard feeling the table, or a force the
-        # motion itself reads: go on down, relaxed, before letting go (a release in the air
-        # is a drop)
+        # a stop on the way down near the place pose is the force guard feeling the table:
+        # let go there; one higher up is a force the motion itself reads (or something in
+        # the way): go on down, relaxed, before letting go (a release in the air is a drop)
         stopped = False
         for extra in range(PLACE_RETRIES + 1):
             tried = replace(step, relaxation=step.relaxation + extra)
@@ -381,6 +384,10 @@ class Executor:
             if motion_outcome(r) != Outcome.STOPPED:
                 break
             stopped = True
+            if self._touched_down(g.place):
+                # pushed harder, a held object slides up in the fingers and tilts
+                # (task3_v3's standing cylinder: three pushes, up to 30 N, then it fell)
+                break
         if not r.ok and not stopped:
             return motion_outcome(r), f"set down: {r.status} {r.message}", {}
         # a stop by the force guard while setting down means the object touched down
@@ -394,6 +401,12 @@ class Executor:
         if not r.ok:
             return Outcome.SUCCESS, f"released; retreat: {r.status} {r.message}", {}
         return Outcome.SUCCESS, "released", {}
+
+    def _touched_down(self, T_place) -> bool:
+        """Whether the TCP stopped within TOUCH_DOWN_BAND above (or below) the place pose;
+        no TCP pose: not known, so not."""
+        T = self.m.tcp_pose()
+        return T is not None and T[2, 3] - T_place[2, 3] <= TOUCH_DOWN_BAND
 
     def _check_placed(self, step: Step):
         zone = next(
