@@ -351,3 +351,22 @@ def test_a_set_down_stopped_at_the_table_lets_go_there_and_one_stopped_above_goe
         assert outcome == Outcome.SUCCESS, reason
         assert m.downs == downs
         assert m.calls[:2] == ["release", "open"]
+
+
+def test_an_object_read_near_its_zones_edge_counts_as_out():
+    """Inside the zone's radius by less than ZONE_READ_MARGIN is too near to trust the
+    read: picked again (after the second look agrees); well inside is in."""
+    from euroc_state_machine.executor import ZONE_READ_MARGIN
+
+    d, obj = task1()
+    z = _zone(d, obj)
+    centre = np.asarray(z.target_position, dtype=float)
+    edge = z.max_distance - ZONE_READ_MARGIN / 2
+    m = PartViewModules(centre + [edge, 0.0, 0.02], off=[0.0, 0.0, 0.0])
+    outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
+    assert outcome == Outcome.NOT_IN_ZONE, reason
+    inside = z.max_distance - 2 * ZONE_READ_MARGIN
+    m = PartViewModules(centre + [inside, 0.0, 0.02], off=[0.0, 0.0, 0.0])
+    outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
+    assert outcome == Outcome.SUCCESS, reason
+    assert m.calls == ["capture", "locate"]

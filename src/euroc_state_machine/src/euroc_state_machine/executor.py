@@ -30,6 +30,10 @@ PLACE_RETRIES = 2  # relaxed repeats of a set-down stopped on the way
 # m above the place pose within which a stop on the way down is the object on the table:
 # it is let go there (at most ~2 cm above its rest, the rules' max_drop), not pushed again
 TOUCH_DOWN_BAND = 0.015
+# m inside its zone's radius a placed object must read to count as in: the read can be off
+# by this much (task3_v3's fallen cylinder read 46 mm from the centre and lay 55 mm off, of
+# 50 mm); an object nearer the edge is picked again and set on the centre
+ZONE_READ_MARGIN = 0.01
 TABLE_SNAP = 0.03  # m: an estimate this near to lying on the table is set on it
 SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
 TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
@@ -425,8 +429,9 @@ class Executor:
         if not located.found:
             return Outcome.NOT_IN_ZONE, "not seen after placing (nor from a close look)", {}
         d = math.dist(located.pose[:2, 3], centre[:2])
+        limit = max(zone.max_distance - ZONE_READ_MARGIN, zone.max_distance / 2)
         how = ""
-        if d > zone.max_distance and from_retreat:
+        if d > limit and from_retreat:
             # a second opinion from a close look centred on the zone before the object is
             # picked again: from where the retreat ended a long object is seen in part, and
             # a part fits along it (a handle in task4_v1_1's corner zone read 67 mm off
@@ -438,8 +443,8 @@ class Executor:
                 how = f"; {first:.3f} m from the retreat, {d:.3f} m from a close look"
         self.memory[step.obj].pose = located.pose
         self.memory[step.obj].located = located
-        if d > zone.max_distance:
-            return Outcome.NOT_IN_ZONE, f"{d:.3f} m from the zone centre{how}", {}
+        if d > limit:
+            return Outcome.NOT_IN_ZONE, f"{d:.3f} m from the zone centre (> {limit:.3f}){how}", {}
         return Outcome.SUCCESS, f"in zone ({d:.3f} m{how})", {}
 
     def _look_closer_at(self, step: Step, point) -> Located:
