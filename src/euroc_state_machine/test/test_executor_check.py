@@ -237,14 +237,15 @@ def test_a_transport_out_of_planning_time_is_tried_once_more_with_a_longer_budge
 
 
 class EmptyViewModules(CallLog):
-    """The close view is taken; vision answers with its message."""
+    """The close view is taken; vision answers not found, with the points of the
+    object's colour it had."""
 
-    def __init__(self, message):
+    def __init__(self, message, colour_points):
         super().__init__()
-        self.message = message
+        self.message, self.colour_points = message, colour_points
 
     def locate(self, obj, close_range):
-        return Located(False, message=self.message)
+        return Located(False, message=self.message, colour_points=self.colour_points)
 
 
 def test_a_close_view_with_nothing_of_the_objects_colour_is_not_found():
@@ -252,11 +253,12 @@ def test_a_close_view_with_nothing_of_the_objects_colour_is_not_found():
     holds no point of the object's colour says the estimate is wrong: not found (a scan
     follows), never a grip at the same empty place again."""
     d, obj = task1()
-    for message, expected in (
-        ("fitness 0.19 < 0.25: too little of the object seen", Outcome.SUCCESS),
-        ("no points of colour ff0000", Outcome.NOT_FOUND),
+    for message, colour_points, expected in (
+        ("fitness 0.19 < 0.25: too little of the object seen", 800, Outcome.SUCCESS),
+        ("no points of colour ff0000", 0, Outcome.NOT_FOUND),
+        ("no answer", -1, Outcome.SUCCESS),  # not known: the estimate is kept
     ):
-        ex = Executor(EmptyViewModules(message), d)
+        ex = Executor(EmptyViewModules(message, colour_points), d)
         T = np.eye(4)
         T[:3, 3] = [0.45, 0.3, 0.025]
         ex.memory[obj].pose, ex.memory[obj].located = T, Located(True, T, "found")

@@ -805,6 +805,7 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   res.inlier_ratio = r.inlier_ratio;
   res.rmse = r.rmse;
   res.candidates = static_cast<uint32_t>(r.candidates);
+  res.colour_points = static_cast<uint32_t>(colour.size());
   res.message = r.message;
   const SensorConfig& scfg = sensors_[sensor_name];
   if (scfg.mount_offset && r.status == LocateResult::FOUND && sc.views == 1 && sc.have_tcp) {

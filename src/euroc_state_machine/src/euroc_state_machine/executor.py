@@ -37,8 +37,6 @@ ZONE_READ_MARGIN = 0.01
 TABLE_SNAP = 0.03  # m: an estimate this near to lying on the table is set on it
 SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
 TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
-# euroc_vision's message when a view holds no point of the object's colour at all
-NOTHING_OF_ITS_COLOUR = "no points of colour"
 # the planning budget of a second try of a transport whose first ran out of time (the
 # motion node caps a budget at its ~max_wall_planning_time, 10 s: twice the default)
 TRANSPORT_PATIENCE = 2.0
@@ -59,6 +57,7 @@ class Located:
     pose: np.ndarray | None = None
     message: str = ""
     raw: object = None  # the module's own message, handed back to grasping
+    colour_points: int = -1  # points of the object's colour in view; -1: not known
 
 
 @dataclass
@@ -284,7 +283,7 @@ class Executor:
                 return self._keep_estimate(mem, f"no close view ({r.status} {r.message})")
         located = self.m.locate(step.obj, close_range=step.close_range)
         if not located.found:
-            if step.close_range and NOTHING_OF_ITS_COLOUR not in located.message:
+            if step.close_range and located.colour_points != 0:
                 return self._keep_estimate(mem, f"not seen close ({located.message})")
             # (a close view of the estimate with nothing of the object's colour in it: the
             # estimate is wrong, the object lies elsewhere; gripping there again closes on

@@ -164,7 +164,9 @@ class RosModules:
         if resp is None or err:
             return Located(False, message=err)
         if resp.object.status != ObjectPose.FOUND:
-            return Located(False, message=resp.message or "not found")
+            return Located(
+                False, message=resp.message or "not found", colour_points=resp.colour_points
+            )
         T = msg_to_matrix(resp.object.pose.pose)
         self.poses[obj] = T
         x, y, z = T[:3, 3]
