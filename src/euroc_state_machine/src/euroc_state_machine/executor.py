@@ -257,30 +257,37 @@ class Executor:
         poses = [replace(v, yaw=v.yaw + t).tcp_pose() for v in pending for t in SCAN_VIEW_TURNS]
         return frozenset(k for k, bad in zip(keys, self._unreachable(poses), strict=True) if bad)
 
+    def _close_view(self, step: Step, point) -> Result:
+        """The TCP cameras over point, still, and a fresh capture: the first close-range
+        view as it is (mostly taken); when the arm cannot take it, one batch question
+        about the others, of which those without any IK solution are not tried."""
+        lo, hi = self.d.objects[step.obj].extents
+        size = float(np.max(np.asarray(hi) - np.asarray(lo)))
+        alternatives = views.close_range_views(point, size=size, camera_offset=self.camera_offset)
+        poses = [view.tcp_pose() for view in alternatives]
+        r = self._move(poses[0], step, "free_motion")
+        if not r.ok and motion_outcome(r) == Outcome.NO_PLAN:
+            rest = poses[1:]
+            for T, no_ik in zip(rest, self._unreachable(rest), strict=True):
+                if no_ik:
+                    continue
+                r = self._move(T, step, "free_motion")
+                if r.ok or motion_outcome(r) != Outcome.NO_PLAN:
+                    break
+        if not r.ok:
+            return Result(False, r.status, f"no close view ({r.status} {r.message})")
+        self.m.wait(SETTLE_TIME)  # the arm still, before the frames are averaged
+        c = self.m.capture("tcp", fresh=True)
+        if not c.ok:
+            return Result(False, c.status, f"no close capture ({c.message})")
+        return Result(True, "", "captured")
+
     def _locate(self, step: Step):
         mem = self.memory[step.obj]
         if step.close_range and mem.pose is not None:
-            lo, hi = self.d.objects[step.obj].extents
-            size = float(np.max(np.asarray(hi) - np.asarray(lo)))
-            alternatives = views.close_range_views(
-                mem.pose[:3, 3], size=size, camera_offset=self.camera_offset
-            )
-            poses = [view.tcp_pose() for view in alternatives]
-            # the first as it is (mostly taken); when it fails, one batch question about
-            # the others, of which those without any IK solution are not tried
-            r = self._move(poses[0], step, "free_motion")
-            if not r.ok and motion_outcome(r) == Outcome.NO_PLAN:
-                rest = poses[1:]
-                for T, no_ik in zip(rest, self._unreachable(rest), strict=True):
-                    if no_ik:
-                        continue
-                    r = self._move(T, step, "free_motion")
-                    if r.ok or motion_outcome(r) != Outcome.NO_PLAN:
-                        break
-            if r.ok:
-                self.m.wait(SETTLE_TIME)  # the arm still, before the frames are averaged
-            if not r.ok or not self.m.capture("tcp", fresh=True).ok:
-                return self._keep_estimate(mem, f"no close view ({r.status} {r.message})")
+            r = self._close_view(step, mem.pose[:3, 3])
+            if not r.ok:
+                return self._keep_estimate(mem, r.message)
         located = self.m.locate(step.obj, close_range=step.close_range)
         if not located.found:
             if step.close_range and located.colour_points != 0:
@@ -447,20 +454,12 @@ class Executor:
         return Outcome.SUCCESS, f"in zone ({d:.3f} m{how})", {}
 
     def _look_closer_at(self, step: Step, point) -> Located:
-        """The TCP cameras over point (the first close-range view the arm reaches), a
-        fresh capture and a locate; not found if no view could be reached or captured."""
-        lo, hi = self.d.objects[step.obj].extents
-        size = float(np.max(np.asarray(hi) - np.asarray(lo)))
-        for view in views.close_range_views(point, size=size, camera_offset=self.camera_offset):
-            r = self._move(view.tcp_pose(), step, "free_motion")
-            if r.ok:
-                self.m.wait(SETTLE_TIME)
-                if self.m.capture("tcp", fresh=True).ok:
-                    return self.m.locate(step.obj, close_range=True)
-                break
-            if motion_outcome(r) != Outcome.NO_PLAN:
-                break
-        return Located(False, message="no close view")
+        """A close view over point (``_close_view``) and a locate; not found if no view
+        could be reached or captured."""
+        r = self._close_view(step, point)
+        if not r.ok:
+            return Located(False, message=r.message or "no close view")
+        return self.m.locate(step.obj, close_range=True)
 
     def _look_at_zone(self, step: Step):
         """Maps the way to the object's zone: the scene camera at the zone and at the
