@@ -103,3 +103,21 @@ def test_the_commit_of_the_code_that_ran():
         assert len(c.split("+")[0]) >= 7 and c.split("+")[1:] in ([], ["changes"])
     else:
         assert c == "?"
+
+
+def test_agree_compares_the_same_scenes_at_two_factors(tmp_path, capsys):
+    test = [_rec("task1_v1_s0", 1, 3, 3), _rec("task3_v1_s0", 3, 3, 3)]
+    f1 = [_rec("task1_v1_s0", 1, 3, 3)]
+    for name, records in (("test", test), ("f1", f1)):
+        harness.write_outputs(records, tmp_path / name, name, "m", {"commit": "c"})
+    argv = ["agree", "--test", str(tmp_path / "test"), "--factor1", str(tmp_path / "f1")]
+    assert harness.main(argv) == 0
+    assert "1 of 1 scenes agree" in capsys.readouterr().out
+    # one object fewer at factor 1: they disagree
+    harness.write_outputs([_rec("task1_v1_s0", 1, 2, 3)], tmp_path / "f1", "f1", "m", {})
+    assert harness.main(argv) == 1
+    assert "0 of 1 scenes agree" in capsys.readouterr().out
+    # nothing run both ways, or no results at all: a usage error
+    harness.write_outputs([_rec("task2_v1_1_s0", 2, 3, 3)], tmp_path / "f1", "f1", "m", {})
+    assert harness.main(argv) == 2
+    assert harness.main(["agree", "--test", str(tmp_path / "none"), "--factor1", "x"]) == 2

@@ -22,7 +22,7 @@ def _record(key, task, in_zone, total, status="ok", sim=100.0, phases=None, **kw
         "wall_time": 50.0,
         "real_time_factor": sim / 50.0,
         "recoveries": 2,
-        "collisions": 1,
+        "collisions": 0,
         "phases": phases or {},
         **kw,
     }
@@ -105,6 +105,19 @@ def test_success():
     assert not _record("a_s0", 1, 0, 0)["success"]
     assert not _record("a_s0", 5, 0, 0, puzzle_parts_ok=1, puzzle_parts_total=2)["success"]
     assert _record("a_s0", 5, 0, 0, puzzle_parts_ok=2, puzzle_parts_total=2)["success"]
+    # every object in its zone, but the robot hit something it did not hold, or late
+    assert not _record("a_s0", 1, 3, 3, collisions=1)["success"]
+    assert not _record("a_s0", 1, 3, 3, timed_out=True)["success"]
+
+
+def test_agreement_of_the_test_factor_and_factor_1():
+    test = [_record("a_s0", 1, 3, 3), _record("b_s0", 2, 3, 3), _record("c_s0", 3, 3, 3)]
+    f1 = [_record("a_s0", 1, 3, 3, sim=120.0), _record("b_s0", 2, 2, 3), _record("d_s0", 4, 3, 3)]
+    rows = res.agreement(test, f1)
+    assert [(a["scene"], a["agree"]) for a in rows] == [("a", True), ("b", False)]
+    md = res.agreement_table(rows)
+    assert "| `a` | 3/3 | 3/3 | 100.0 / 120.0 | 2.40 | yes |" in md
+    assert "| `b` | 3/3 | 2/3 |" in md and md.rstrip().endswith("| no |")
 
 
 def test_summary_and_markdown():

@@ -411,14 +411,11 @@ def merge_main(argv) -> int:
     p.add_argument("--write-benchmarks", action="store_true")
     p.add_argument("--write-readme", action="store_true")
     args = p.parse_args(argv)
-    docs = []
-    for i in args.inputs:
-        path = Path(i) / "results.json" if Path(i).is_dir() else Path(i)
-        try:
-            docs.append(res.load_json(path))
-        except (OSError, ValueError) as exc:
-            print(f"merge: {exc}", file=sys.stderr)
-            return 2
+    try:
+        docs = _load_docs(args.inputs)
+    except (OSError, ValueError) as exc:
+        print(f"merge: {exc}", file=sys.stderr)
+        return 2
     records, warnings = res.merge(docs)
     for w in warnings:
         print(f"merge: {w}", file=sys.stderr)
@@ -433,10 +430,55 @@ def merge_main(argv) -> int:
     return 0
 
 
+def _load_docs(inputs) -> list[dict]:
+    """The results.json documents of result folders (or the files themselves)."""
+    return [
+        res.load_json(Path(i) / "results.json" if Path(i).is_dir() else Path(i)) for i in inputs
+    ]
+
+
+def agree_main(argv) -> int:
+    """Issue 9: one scene per task also at the real-time factor 1, whose result must agree
+    with the run at the test factor. Exit 1 when some scene disagrees."""
+    p = argparse.ArgumentParser(
+        prog="python -m euroc_eval.harness agree",
+        description="compare runs at the test factor with runs of the same scenes at factor 1",
+    )
+    p.add_argument("--test", nargs="+", required=True, help="results of the test factor")
+    p.add_argument("--factor1", nargs="+", required=True, help="results at factor 1")
+    p.add_argument("--write-benchmarks", action="store_true")
+    args = p.parse_args(argv)
+    try:
+        test_docs, f1_docs = _load_docs(args.test), _load_docs(args.factor1)
+    except (OSError, ValueError) as exc:
+        print(f"agree: {exc}", file=sys.stderr)
+        return 2
+    rows = res.agreement(res.merge(test_docs)[0], res.merge(f1_docs)[0])
+    if not rows:
+        print("agree: no scene was run both ways", file=sys.stderr)
+        return 2
+    docs = test_docs + f1_docs
+    machine_line = "; ".join(dict.fromkeys(d.get("machine", "?") for d in docs))
+    commits = " ".join(dict.fromkeys(d.get("settings", {}).get("commit", "?") for d in docs))
+    n_ok = sum(a["agree"] for a in rows)
+    body = (
+        res.agreement_table(rows)
+        + f"\n\n{n_ok} of {len(rows)} scenes agree (the same objects in their zones, the same"
+        " success). The factor-1 runs ask the simulator for real time; on this machine the"
+        " factor reached is in the table." + f"\n\nMachine: {machine_line}. Code: {commits}."
+    )
+    print(body)
+    if args.write_benchmarks:
+        write_section("end_to_end_factor1", "End to end at the real-time factor 1", body)
+    return 0 if n_ok == len(rows) else 1
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "merge":
         return merge_main(argv[1:])
+    if argv and argv[0] == "agree":
+        return agree_main(argv[1:])
     return run(argv)
 
 

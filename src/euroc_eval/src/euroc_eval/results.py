@@ -154,8 +154,10 @@ def record_from_log(log: dict | None) -> dict:
 
 
 def is_success(record: dict) -> bool:
-    """Every object in its zone (and every puzzle part placed) in a run that finished."""
-    if record.get("status") != "ok":
+    """Every object in its zone (and every puzzle part placed) in a run that finished
+    within the time limit, with no collision of the robot with anything it did not hold
+    (issue 9's "solved")."""
+    if record.get("status") != "ok" or record.get("timed_out") or record.get("collisions"):
         return False
     total = record.get("objects_total") or 0
     parts = record.get("puzzle_parts_total") or 0
@@ -337,3 +339,44 @@ def merge(docs: list[dict]) -> tuple[list[dict], list[str]]:
                 warnings.append(f"run {r['key']} appears twice; keeping the later one")
             by_key[r["key"]] = r
     return [by_key[k] for k in sorted(by_key)], warnings
+
+
+def agreement(test_records: list[dict], factor1_records: list[dict]) -> list[dict]:
+    """Per scene run both at the test factor and at the real-time factor 1: whether the two
+    results agree (the same objects in their zones, the same puzzle parts placed, both
+    finished, and the same success). Scenes run only one way are left out."""
+    test = {r.get("scene"): r for r in test_records}
+    out = []
+    for f in factor1_records:
+        t = test.get(f.get("scene"))
+        if t is None:
+            continue
+        keys = ("objects_in_zone", "objects_total", "puzzle_parts_ok", "status", "success")
+        same = all((t.get(k) or 0) == (f.get(k) or 0) for k in keys)
+        out.append({"scene": f.get("scene"), "test": t, "factor1": f, "agree": same})
+    return out
+
+
+def agreement_table(rows: list[dict]) -> str:
+    headers = [
+        "scene",
+        "objects in zone (test factor)",
+        "objects in zone (factor 1)",
+        "sim time test / factor 1 (s)",
+        "factor reached at 1",
+        "agree",
+    ]
+    out = []
+    for a in rows:
+        t, f = a["test"], a["factor1"]
+        out.append(
+            [
+                f"`{a['scene']}`",
+                f"{t.get('objects_in_zone') or 0}/{t.get('objects_total') or 0}",
+                f"{f.get('objects_in_zone') or 0}/{f.get('objects_total') or 0}",
+                f"{_fmt(t.get('sim_time'))} / {_fmt(f.get('sim_time'))}",
+                _fmt(f.get("real_time_factor"), 2),
+                _fmt(a["agree"]),
+            ]
+        )
+    return table(headers, out)
