@@ -202,10 +202,9 @@ class RosModules:
         b = world.max(axis=0) + TOUCH_MARGIN
         return Point(*a.tolist()), Point(*b.tolist())
 
-    def _run_action(self, client, goal) -> Result:
-        name = client.action_client.ns.rsplit("/", 1)[-1]
-        if list(getattr(goal, "joint_names", [])) == ["cam_pan", "cam_tilt"]:
-            name = "pan_tilt"
+    def _run_action(self, client, goal, name: str = "") -> Result:
+        """One goal to its end; its time counted under `name` (default: the action's)."""
+        name = name or client.action_client.ns.rsplit("/", 1)[-1]
         with self.lock:
             self._active = client
         try:
@@ -303,20 +302,29 @@ class RosModules:
         return self._run_action(self.linear_client, goal)
 
     def move_joints(
-        self, names, positions, phase="free_motion", relaxation=0, speed=1.0, allowed_object=""
+        self,
+        names,
+        positions,
+        phase="free_motion",
+        relaxation=0,
+        speed=1.0,
+        allowed_object="",
+        timing="",
     ) -> Result:
         goal = MoveToJointsGoal(
             joint_names=list(names),
             positions=[float(v) for v in positions],
             **self._goal_fields(phase, relaxation, speed, allowed_object),
         )
-        return self._run_action(self.joints_client, goal)
+        return self._run_action(self.joints_client, goal, timing)
 
     def move_pan_tilt(self, pan: float, tilt: float) -> Result:
-        return self.move_joints(["cam_pan", "cam_tilt"], [pan, tilt])
+        return self.move_joints(["cam_pan", "cam_tilt"], [pan, tilt], timing="pan_tilt")
 
     def gripper(self, width: float, obj: str = "") -> Result:
-        return self.move_joints(["gripper"], [width], phase="grasp", allowed_object=obj)
+        return self.move_joints(
+            ["gripper"], [width], phase="grasp", allowed_object=obj, timing="gripper"
+        )
 
     def move_home(self, relaxation=0, speed=1.0) -> Result:
         names, values = list(ARM), list(HOME_ARM)
