@@ -588,6 +588,13 @@ def test_held_cube_weight_and_object_load(make_sim):
     assert np.abs(tel["external_torque"][ARM_IDX]).max() < 0.15
     sim.set_object_load(0.0, [0, 0, 0])
     assert world_force(sim)[2] == pytest.approx(-mg, rel=0.10)
+    # without the wrench (no tool-force condition armed) the torques are the same, with
+    # the load taken out or not
+    for mass in (0.0, cube.mass):
+        sim.set_object_load(mass, cog)
+        tau_ext, wrench = sim.external(wrench=False)
+        assert np.allclose(tau_ext, sim.external()[0])
+        assert not wrench.any()
 
 
 # --- 8. stop conditions -------------------------------------------------------------------

@@ -145,7 +145,10 @@ class Simulation:
                     self._check_conditions()
 
     def _check_conditions(self) -> None:
-        tau_ext, wrench = self.external()
+        # the wrench (kinematics, Jacobian, a 6x6 solve: as much time as a physics step)
+        # only when a condition reads the tool force
+        needs_force = any(c.kind != "joint_ext_torque_threshold" for c in self.conditions)
+        tau_ext, wrench = self.external(wrench=needs_force)
         ext = dict(zip(robot.ARM_JOINTS, tau_ext, strict=True))
         fired = forces.first_holding(self.conditions, ext, wrench[:3])
         if fired is not None:
@@ -163,10 +166,13 @@ class Simulation:
             }
             self._stop_path(f"stop_condition {fired}")
 
-    def external(self) -> tuple[np.ndarray, np.ndarray]:
-        """External torques of the 7 arm joints and the wrench at the TCP (TCP frame)."""
+    def external(self, wrench: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """External torques of the 7 arm joints and the wrench at the TCP (TCP frame);
+        wrench=False: the wrench is not computed (zeros), the torques are the same."""
         q, _, tau = self.world.measured()
         model = self.world.model_torques()
+        if not wrench and self.load_mass <= 0:
+            return tau[self._arm] - model, np.zeros(6)
         F = self.world.model.forward(q)
         T_tcp = F["tcp"]
         R_base = F["lwr_base"][:3, :3]
@@ -177,6 +183,8 @@ class Simulation:
             J_point = J_world[:3] + np.cross(J_world[3:].T, r).T  # v + w x r
             model = model + forces.load_torques(J_point, self.load_mass, self.world.gravity)
         tau_ext = tau[self._arm] - model
+        if not wrench:
+            return tau_ext, np.zeros(6)
         return tau_ext, forces.tcp_wrench(J_world, tau_ext, T_tcp)
 
     def _feed_path(self) -> None:
@@ -539,7 +547,7 @@ class Simulation:
             torque[arm] = tau[arm]
             torque[g] = tau[g]
             external = np.zeros(robot.N_JOINTS)
-            external[arm] = self.external()[0]
+            external[arm] = self.external(wrench=False)[0]
             external[g] = torque[g]
             return {
                 "time": self.time,
