@@ -1,6 +1,7 @@
 """The check after placing, with stand-in modules (no ROS)."""
 
 import numpy as np
+import pytest
 
 from euroc_sim.scenes import SceneLibrary
 from euroc_state_machine.executor import Executor, Located, Result
@@ -372,3 +373,33 @@ def test_an_object_read_near_its_zones_edge_counts_as_out():
     outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
     assert outcome == Outcome.SUCCESS, reason
     assert m.calls == ["capture", "locate"]
+
+
+class HighReadModules(CallLog):
+    """Vision reads the object `dz` above where it would rest on the table."""
+
+    def __init__(self, at):
+        super().__init__()
+        self.at = np.asarray(at, dtype=float)
+
+    def locate(self, obj, close_range):
+        T = np.eye(4)
+        T[:3, 3] = self.at
+        return Located(True, T, "found")
+
+
+def test_a_scene_estimate_is_set_on_the_table_and_a_close_one_is_kept():
+    """The scene camera's estimate near the table is set on it (the mast's calibration
+    error); a close look's is kept as read: the TCP cameras see the object where the arm,
+    with its own calibration error, will grasp it."""
+    d, obj = task1()
+    lo, _ = d.objects[obj].extents
+    resting = -float(np.min(lo))  # origin height of the object lying as described
+    m = HighReadModules([0.45, 0.3, resting + 0.009])
+    ex = Executor(m, d)
+    outcome, reason, _ = ex.run(Step(Kind.LOCATE, obj))
+    assert outcome == Outcome.SUCCESS and "set on the table (-9 mm)" in reason
+    assert ex.memory[obj].pose[2, 3] == pytest.approx(resting)
+    outcome, reason, _ = ex.run(Step(Kind.LOCATE, obj, close_range=True))
+    assert outcome == Outcome.SUCCESS and "set on the table" not in reason
+    assert ex.memory[obj].pose[2, 3] == pytest.approx(resting + 0.009)

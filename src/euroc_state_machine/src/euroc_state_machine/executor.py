@@ -34,7 +34,7 @@ TOUCH_DOWN_BAND = 0.015
 # by this much (task3_v3's fallen cylinder read 46 mm from the centre and lay 55 mm off, of
 # 50 mm); an object nearer the edge is picked again and set on the centre
 ZONE_READ_MARGIN = 0.01
-TABLE_SNAP = 0.03  # m: an estimate this near to lying on the table is set on it
+TABLE_SNAP = 0.03  # m: a scene-camera estimate this near to lying on the table is set on it
 SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
 TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
 # the planning budget of a second try of a transport whose first ran out of time (the
@@ -296,7 +296,13 @@ class Executor:
             # estimate is wrong, the object lies elsewhere; gripping there again closes on
             # nothing, as task1_v1 did seven times with a handle's stale points)
             return Outcome.NOT_FOUND, located.message or "not found", {}
-        located.pose, snapped = rest_on_table(self.d, step.obj, located.pose)
+        snapped = 0.0
+        if not step.close_range:
+            # (a close look is not set on the table: the TCP cameras see the object where
+            # the arm, calibration error and all, will find it; in task2_v1_2 a standing
+            # cylinder read 9 mm above the table from close by, was set down on it, and the
+            # gripper's palm, 5 mm above its top at the grasp, struck it)
+            located.pose, snapped = rest_on_table(self.d, step.obj, located.pose)
         mem.pose, mem.located = located.pose, located
         note = f"; set on the table ({snapped * 1000:+.0f} mm)" if snapped else ""
         return Outcome.SUCCESS, f"found {located.message}{note}", {}
