@@ -160,6 +160,9 @@ def test_merge(tmp_path):
     records, warnings = res.merge([a, b])
     assert [r["key"] for r in records] == ["w_s1", "x_s0", "y_s0"]
     assert records[2]["objects_in_zone"] == 1 and len(warnings) == 1
+    # a record judged by an older rule (collisions did not count) is judged again
+    old = {**_record("z_s0", 1, 1, 1, collisions=2), "success": True}
+    assert not res.merge([{"runs": [old]}])[0][0]["success"]
     (tmp_path / "bad.json").write_text("{}")
     with pytest.raises(ValueError):
         res.load_json(tmp_path / "bad.json")

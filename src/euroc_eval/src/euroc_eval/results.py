@@ -330,14 +330,16 @@ def load_json(path: Path) -> dict:
 
 def merge(docs: list[dict]) -> tuple[list[dict], list[str]]:
     """The runs of several results.json documents, sorted by key; a key that two shards
-    both ran keeps the later document's record. Returns (records, warnings)."""
+    both ran keeps the later document's record. Success is judged again by the present
+    rule (``is_success``), so that older results read the same. Returns (records,
+    warnings)."""
     by_key: dict[str, dict] = {}
     warnings = []
     for doc in docs:
         for r in doc["runs"]:
             if r["key"] in by_key:
                 warnings.append(f"run {r['key']} appears twice; keeping the later one")
-            by_key[r["key"]] = r
+            by_key[r["key"]] = {**r, "success": is_success(r)}
     return [by_key[k] for k in sorted(by_key)], warnings
 
 
