@@ -447,6 +447,38 @@ def test_place_poses_whose_held_object_keeps_clear_of_the_map_come_first():
     assert not np.allclose(ordered[0].T_object, first)
 
 
+def test_unknown_cells_around_the_zone_order_the_places_of_a_held_object():
+    """The same post as unknown cells of a voxel grid: the map's obstacles (occupied only,
+    as configured) do not see it; the cells around the zone taken with the unknown ones
+    (what the motion planner counts as taken) put the yaws clear of it first. The box
+    crop keeps every cell of the box at its place."""
+    solid = handle_solid()
+    T = make_transform(np.eye(3), (-0.1, 0.55, 0.025))
+    grasps, _ = all_grasps(solid, T)
+    gr = grasps[0]
+    zone = (-0.55, 0.1, 0.0)
+    places = PlacePlanner()
+    planner = GraspPlanner(GraspConfig(), GripperModel())
+    first = places.zone_candidates(solid, gr.T_obj_in_tcp, T, "zone", zone, gr.width)[0]
+    end = first.T_object[:3, :3] @ np.array([0.15, 0.0, 0.0]) + first.T_object[:3, 3]
+    origin, res = np.array([-1.1, -1.1, -0.05]), 0.01
+    grid = np.zeros((220, 220, 60), dtype=np.uint8)
+    i, j = ((end[:2] - origin[:2]) / res).astype(int)
+    grid[i - 2 : i + 3, j - 2 : j + 3, 13:25] = 2  # z 0.08-0.2, unknown
+    box = places.held_space(solid, zone)
+    assert planner.obstacles(solid, T, grid, origin, res, within=box).gap([end]) == math.inf
+    held = planner.obstacles(solid, T, grid, origin, res, unknown=True, within=box)
+    whole = planner.obstacles(solid, T, grid, origin, res, unknown=True)
+    assert len(held.centres) == len(whole.centres) == 5 * 5 * 12
+    assert np.allclose(np.sort(held.centres, axis=0), np.sort(whole.centres, axis=0))
+    ordered = places.zone_candidates(
+        solid, gr.T_obj_in_tcp, T, "zone", zone, gr.width, held_obstacles=held
+    )
+    lift = make_transform(np.eye(3), (0.0, 0.0, places.cfg.pre_place_height))
+    gaps = [held.gap(solid.world_points(lift @ p.T_object)) for p in ordered]
+    assert gaps[0] >= places.cfg.object_clearance > min(gaps)
+
+
 def test_grasp_and_place_poses_are_asked_as_straight_lines():
     """A checker that takes the straight-line flags gets them: of each (pre, pose, retreat)
     triple only the pre-pose is planned to; the answers are cached per flag."""

@@ -595,20 +595,37 @@ class GraspPlanner:
             score=score,
         )
 
-    def obstacles(self, solid: ObjectSolid, T_world_obj, grid=None, origin=None, resolution=0.0):
-        """Occupied (and, if configured, unknown) voxel centres that are not the object's."""
+    def obstacles(
+        self,
+        solid: ObjectSolid,
+        T_world_obj,
+        grid=None,
+        origin=None,
+        resolution=0.0,
+        unknown: bool | None = None,
+        within=None,
+    ):
+        """Occupied (and unknown: if ``unknown``, by default as configured) voxel centres
+        that are not the object's; ``within`` (lo, hi): only the cells of that world box."""
         if grid is None or not resolution > 0:
             return Obstacles.empty()
         from scipy.spatial import cKDTree
 
         g = np.asarray(grid)
+        o = np.asarray(origin, float)
+        lo_i = np.zeros(3, dtype=int)
+        if within is not None:
+            lo_i = np.clip(np.floor((np.asarray(within[0]) - o) / resolution), 0, g.shape)
+            hi_i = np.clip(np.ceil((np.asarray(within[1]) - o) / resolution), 0, g.shape)
+            lo_i, hi_i = lo_i.astype(int), hi_i.astype(int)
+            g = g[lo_i[0] : hi_i[0], lo_i[1] : hi_i[1], lo_i[2] : hi_i[2]]
         mask = g == 1
-        if self.cfg.unknown_is_occupied:
+        if self.cfg.unknown_is_occupied if unknown is None else unknown:
             mask |= g == 2
         idx = np.argwhere(mask)
         if not len(idx):
             return Obstacles.empty()
-        centres = np.asarray(origin, float) + (idx + 0.5) * resolution
+        centres = o + (idx + lo_i + 0.5) * resolution
         centres = centres[centres[:, 2] > self.cfg.table_z + resolution]  # the table is a plane
         pts = solid.world_points(T_world_obj)
         d, _ = cKDTree(pts).query(centres, distance_upper_bound=1.0)

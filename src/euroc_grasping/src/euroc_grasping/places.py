@@ -144,9 +144,11 @@ class PlacePlanner:
         zone_position,
         width,
         obstacles: Obstacles | None = None,
+        held_obstacles: Obstacles | None = None,
     ):
         """Every collision-free place pose on a target zone, in yaw order (unchecked for
-        reachability)."""
+        reachability); those whose object keeps clear of ``held_obstacles`` (default
+        ``obstacles``) at the pre-place first."""
         out = []
         R_held = np.asarray(T_world_obj_held, float)[:3, :3]
         zx, zy, zz = (float(v) for v in zone_position)
@@ -157,14 +159,19 @@ class PlacePlanner:
             pose = self._pose_set(zone_name, T_obj, T_obj_in_tcp, width, yaw, zz, obstacles)
             if pose is not None:
                 out.append(pose)
-        return self._clear_first(solid, out, obstacles)
+        return self._clear_first(
+            solid, out, obstacles if held_obstacles is None else held_obstacles
+        )
 
     def _clear_first(self, solid, poses, obstacles):
         """The place poses whose object keeps ``object_clearance`` from the map at the
         pre-place (the transport's goal) first (each group in its order): a long object over a
         zone may reach into what the map holds beside it, where the planner then finds
         every IK solution of the pre-place in collision (a 35 cm handle, task1_v1). Only
-        an order: with the map unknown around the zone none may be clear yet."""
+        an order: with the map unknown around the zone none may be clear yet. The motion
+        planner counts space never observed as taken: the node passes the unknown cells
+        around the zone too (a handle in task4_v1_2 met unknown cells above its zone at
+        the pre-place, every IK solution in collision, four times)."""
         if obstacles is None or not len(obstacles.centres) or not poses:
             return poses
         pts = solid.world_points(np.eye(4))[::3]
@@ -177,9 +184,16 @@ class PlacePlanner:
         return clear + rest
 
     def zone_target(
-        self, solid, T_world_obj_held, zone_name, zone_position, obstacles=None
+        self,
+        solid,
+        T_world_obj_held,
+        zone_name,
+        zone_position,
+        obstacles=None,
+        held_obstacles=None,
     ) -> PlaceTarget:
-        """The target zone as a PlaceTarget for the grasp planner."""
+        """The target zone as a PlaceTarget for the grasp planner (``held_obstacles``: what
+        the held object should keep clear of at the pre-place, as in ``zone_candidates``)."""
         return PlaceTarget(
             self,
             lambda gr: self.zone_candidates(
@@ -190,8 +204,17 @@ class PlacePlanner:
                 zone_position,
                 gr.width,
                 obstacles,
+                held_obstacles,
             ),
         )
+
+    def held_space(self, solid, zone_position):
+        """The world box (lo, hi) the held object can take at a zone's pre-places."""
+        r = float(np.max(np.linalg.norm(solid.points, axis=1)))
+        c = np.asarray(zone_position, float)
+        top = c[2] + self.cfg.pre_place_height + 2 * r + self.cfg.object_clearance
+        pad = r + self.cfg.object_clearance
+        return np.array([c[0] - pad, c[1] - pad, c[2]]), np.array([c[0] + pad, c[1] + pad, top])
 
     def puzzle_target(
         self, solid, part_name, fixture_pose, relative_pose, symmetries=(), obstacles=None

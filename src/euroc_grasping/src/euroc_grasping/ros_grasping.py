@@ -251,9 +251,13 @@ class GraspingNode:
                     f"{', '.join(sorted(d.target_zones))}, or 'puzzle')"
                 )
                 return resp
-            place_target = places.zone_target(
-                solid, T_wo, target, d.target_zones[target].target_position, obstacles
-            )
+            zone = d.target_zones[target].target_position
+            held = None
+            if voxels is not None:
+                # what the motion planner counts as taken around the zone, unknown included
+                box = places.held_space(solid, zone)
+                held = planner.obstacles(solid, T_wo, *voxels, unknown=True, within=box)
+            place_target = places.zone_target(solid, T_wo, target, zone, obstacles, held)
 
         t0 = time.perf_counter()
         grasps, dropped = planner.plan(solid, T_wo, syms, obstacles, reach, place_target)
