@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from euroc_sim.scenes import SceneLibrary
-from euroc_state_machine.executor import Executor, Located, Result
+from euroc_state_machine.executor import TCP_VIEWS_PER_ROUND, Executor, Located, Result
 from euroc_state_machine.scheduler import Kind, Outcome, Step
 
 
@@ -403,3 +403,54 @@ def test_a_scene_estimate_is_set_on_the_table_and_a_close_one_is_kept():
     outcome, reason, _ = ex.run(Step(Kind.LOCATE, obj, close_range=True))
     assert outcome == Outcome.SUCCESS and "set on the table" not in reason
     assert ex.memory[obj].pose[2, 3] == pytest.approx(resting + 0.009)
+
+
+class PoseLog(CallLog):
+    """Every move reachable; keeps the TCP poses asked for."""
+
+    def __init__(self):
+        super().__init__()
+        self.poses = []
+
+    def move_to_pose(self, T, **kw):
+        self.poses.append(T)
+        return Result(True, "SUCCEEDED")
+
+
+def test_the_survey_views_come_first_in_the_second_scan_round_and_once():
+    from euroc_state_machine import views
+
+    d, _ = task1()
+    survey = [v.tcp_pose() for v in views.survey_views(d)]
+    ex = Executor(PoseLog(), d)
+    ex.run(Step(Kind.SCAN, scan_round=0))
+    assert not any(np.allclose(T, S) for T in ex.m.poses for S in survey)
+    ex.m = PoseLog()
+    ex.run(Step(Kind.SCAN, scan_round=1))
+    n = min(len(survey), TCP_VIEWS_PER_ROUND)
+    assert all(np.allclose(T, S) for T, S in zip(ex.m.poses[:n], survey[:n], strict=True))
+    ex.m = PoseLog()
+    ex.run(Step(Kind.SCAN, scan_round=2))
+    assert not any(np.allclose(T, S) for T in ex.m.poses for S in survey)
+
+
+class TcpOnlyModules(CallLog):
+    """The object is in the TCP cameras' cloud only (the mast cannot see it)."""
+
+    def locate(self, obj, close_range):
+        self.calls.append(f"locate {'tcp' if close_range else 'scene'}")
+        if not close_range:
+            return Located(False, message="no points of colour 0000ff", colour_points=0)
+        T = np.eye(4)
+        T[:3, 3] = [-0.3, 0.62, 0.025]
+        return Located(True, T, "found")
+
+
+def test_an_object_the_mast_cannot_see_is_located_in_the_tcp_views_cloud():
+    d, obj = task1()
+    m = TcpOnlyModules()
+    ex = Executor(m, d)
+    outcome, reason, _ = ex.run(Step(Kind.LOCATE, obj))
+    assert outcome == Outcome.SUCCESS, reason
+    assert m.calls == ["locate scene", "locate tcp"]
+    assert np.allclose(ex.memory[obj].pose[:2, 3], [-0.3, 0.62])

@@ -1,6 +1,7 @@
 """Scan views (Alg. 3) derived from the description, for every built-in scene."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -111,3 +112,31 @@ def test_a_primary_tcp_view_looks_behind_the_shoulder_from_the_mast():
         assert np.linalg.norm(t - base) == pytest.approx(views.SHOULDER_SHADOW_VIEW)
         axis = (base - head) / np.linalg.norm(base - head)
         assert (t - base) @ axis == pytest.approx(views.SHOULDER_SHADOW_VIEW)
+
+
+@pytest.mark.parametrize("name", ["task1_v1", "task4_v2_2"])
+def test_survey_views_look_out_over_what_the_mast_sees_least(name):
+    """High views near the base, tilted outwards: none looks back at the mast, the first
+    looks straight away from it, each line of sight meets the table beyond its target,
+    and a turn about the vertical keeps the line of sight; the arm alone reaches them
+    from home (IK, joint limits)."""
+    from euroc_motion.kinematics import Kinematics
+
+    d = LIB.load(name).description
+    survey = views.survey_views(d)
+    away, _ = views.away_from_the_mast(d)
+    base = np.asarray(d.robot.pose[:2])
+    assert len(survey) == 5
+    k = Kinematics(d)
+    for i, v in enumerate(survey):
+        T = v.tcp_pose()
+        assert np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3))
+        out = (np.asarray(v.target[:2]) - base) / views.SURVEY_RADIUS
+        assert out @ away > -0.1 and (i > 0 or out @ away > 0.99)
+        z = T[:3, 2]
+        assert math.acos(-z[2]) == pytest.approx(views.SURVEY_TILT)
+        ground = T[:3, 3] + z * (-T[2, 3] / z[2])
+        assert (ground[:2] - base) @ out > views.SURVEY_RADIUS + 0.3  # beyond the target
+        turned = replace(v, yaw=v.yaw + math.pi / 2).tcp_pose()
+        assert np.allclose(turned[:3, 2], z) and np.allclose(turned[:3, 3], T[:3, 3])
+        assert k.ik(T, np.zeros(9), group="arm"), v

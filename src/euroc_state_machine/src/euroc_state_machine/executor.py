@@ -101,6 +101,7 @@ class Executor:
         self.d = description
         self.memory = {name: ObjectMemory() for name in description.objects}
         self.primary, self.secondary = views.tcp_view_sets(description)
+        self.survey = views.survey_views(description)  # taken once, from scan round 1 on
         self.scene_views = views.scene_views(description)
         self.nine_dof = not description.axes_locked
         self.camera_offset = views.tcp_camera_offset(description)
@@ -190,6 +191,11 @@ class Executor:
         offset = step.scan_round * 3
         n = max(len(view_set), 1)
         pending = view_set[offset % n :] + view_set[: offset % n]
+        if step.scan_round >= 1:
+            # a scan again: something was not found, or not reached; first the survey
+            # views over what the mast cannot see, each once
+            pending = self.survey + pending
+            self.survey = []
         skipped: list = []
         shadow_done = step.scan_round > 0
         if not shadow_done and pending:
@@ -289,6 +295,12 @@ class Executor:
             if not r.ok:
                 return self._keep_estimate(mem, r.message)
         located = self.m.locate(step.obj, close_range=step.close_range)
+        if not located.found and not step.close_range:
+            # what the scan's TCP views saw since the last close look: an object the mast
+            # cannot see (behind something tall) is in their cloud only
+            seen = self.m.locate(step.obj, close_range=True)
+            if seen.found:
+                located = seen
         if not located.found:
             if step.close_range and located.colour_points != 0:
                 return self._keep_estimate(mem, f"not seen close ({located.message})")

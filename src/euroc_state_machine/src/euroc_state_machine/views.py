@@ -27,6 +27,10 @@ ARM_COMFORT_RADIUS = (0.3, 0.7)  # m from the arm base: where top-down views are
 SCENE_VIEW_HEIGHTS = (0.0, 0.5)  # m above the table top of the scene views' targets
 CLOSE_RANGE_HEIGHT = 0.3  # m of the TCP above an object's estimate for a close look
 CLOSE_RANGE_SIZE = 0.2  # m: longer objects are looked at from higher, by the excess
+SURVEY_HEIGHT = 0.85  # m of the TCP above the table top for a survey view
+SURVEY_RADIUS = 0.3  # m from the arm base
+SURVEY_TILT = 0.5  # rad from straight down, outwards
+SURVEY_DIRECTIONS = 8  # around the base (those facing the mast left out)
 ARM_SHADOW_WIDTH = 0.35  # m: half-width of the band behind the arm that it hides at home
 # m beyond the arm base, away from the mast: the TCP view of the space behind the shoulder,
 # which the upper arm hides from the mast wherever the arm stands (its cells at 0.1-0.25 m
@@ -44,17 +48,28 @@ class PanTilt:
 
 @dataclass(frozen=True)
 class TcpView:
-    """The TCP above `target`, looking down (TCP z = -world z), at `height`."""
+    """The TCP above `target`, looking down (TCP z = -world z), at `height`, turned by
+    `yaw` about the vertical; `tilt` (rad) then tips the view from straight down towards
+    the world direction `tilt_towards` (rad about z), about the horizontal axis across it
+    (a turn of `yaw` stays a turn about the line of sight)."""
 
     target: tuple[float, float, float]
     height: float = TCP_VIEW_HEIGHT
     yaw: float = 0.0
+    tilt: float = 0.0
+    tilt_towards: float = 0.0
 
     def tcp_pose(self) -> np.ndarray:
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         T = np.eye(4)
         # x = (c, s, 0), y = (s, -c, 0), z = (0, 0, -1): right-handed, z pointing down
         T[:3, :3] = np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])
+        if self.tilt:
+            # about k = (dy, -dx, 0) by +tilt: -z goes to -z cos(tilt) + d sin(tilt)
+            dx, dy = math.cos(self.tilt_towards), math.sin(self.tilt_towards)
+            K = np.array([[0.0, 0.0, -dx], [0.0, 0.0, -dy], [dx, dy, 0.0]])
+            R = np.eye(3) + math.sin(self.tilt) * K + (1 - math.cos(self.tilt)) * K @ K
+            T[:3, :3] = R @ T[:3, :3]
         T[:3, 3] = (self.target[0], self.target[1], self.target[2] + self.height)
         return T
 
@@ -175,6 +190,36 @@ def tcp_view_sets(description) -> tuple[list[TcpView], list[TcpView]]:
         and all(math.dist((x, y), v.target[:2]) > 0.2 for v in primary)
     ]
     return primary, secondary
+
+
+def survey_views(description) -> list[TcpView]:
+    """High TCP views near the arm base, tilted outwards, towards the directions away
+    from the mast first (those the mast sees least: what stands on the table shadows
+    the space beyond it, and the arm, even with the axes, does not go where the map is
+    unknown to look there; task4_v2_2's tall block hid a quadrant with an object and a
+    zone). From SURVEY_HEIGHT a view covers about a metre of table; the arm alone
+    reaches them from home. Those that point back at the mast are left out."""
+    base = _arm_base_xy(description)
+    away = away_from_the_mast(description)
+    ahead = away[0] if away is not None else np.array([1.0, 0.0])
+    z0 = robot.TABLE_TOP_Z
+    out = []
+    for k in range(SURVEY_DIRECTIONS):
+        a = math.atan2(ahead[1], ahead[0]) + 2 * math.pi * k / SURVEY_DIRECTIONS
+        d = np.array([math.cos(a), math.sin(a)])
+        if float(d @ ahead) < -0.1:
+            continue
+        x, y = base + SURVEY_RADIUS * d
+        out.append(
+            TcpView(
+                (float(x), float(y), z0),
+                height=SURVEY_HEIGHT,
+                yaw=a,
+                tilt=SURVEY_TILT,
+                tilt_towards=a,
+            )
+        )
+    return sorted(out, key=lambda v: -float((np.array(v.target[:2]) - base) @ ahead))
 
 
 def tcp_camera_offset(description) -> np.ndarray:
