@@ -278,7 +278,7 @@ class GripModules(CallLog):
         self.grasps = [Grasp(T, T, T, 0.04, label="a"), Grasp(T, T, T, 0.02, label="b")]
 
     def plan_grasps(self, obj, located, target):
-        return list(self.grasps)
+        return list(self.grasps), {"collision": 3}
 
     def gripper(self, opening, obj=""):
         return Result(True)

@@ -269,3 +269,24 @@ def test_a_failure_that_repeats_itself_spends_the_attempts_not_the_time():
     assert "move_to_zone a: no_plan" in summary["a"]["reason"]
     assert kinds(steps, "a").count(Kind.MOVE_TO_ZONE) < 12
     assert summary["b"]["outcome"] == "placed"
+
+
+def test_grasps_without_a_place_scan_again_before_the_pick_and_others_do_not():
+    """No grasp because no place was reachable: the zone or the way to it is not mapped;
+    a scan round (with its survey views) comes before the pick from a close look. No grasp
+    for other reasons: the pick from a close look at once."""
+    for no_place, scans in ((5, 1), (0, 0)):
+        s = Scheduler(["a"])
+        step = s.next_step()
+        while step.kind != Kind.PLAN_GRASPS:
+            s.report(step, Outcome.SUCCESS, "", grasps=3)
+            step = s.next_step()
+        s.report(step, Outcome.NO_GRASP, "no feasible grasp", grasps=0, no_place=no_place)
+        steps = run(s, {})
+        k = kinds(steps)
+        assert k.count(Kind.SCAN) == scans
+        if scans:
+            assert k[0] == Kind.SCAN and steps[0].scan_round == 1
+        locate = next(st for st in steps if st.kind == Kind.LOCATE)
+        assert locate.close_range
+        assert s.summary()[0]["outcome"] == "placed"

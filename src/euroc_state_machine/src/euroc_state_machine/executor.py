@@ -330,12 +330,14 @@ class Executor:
         mem = self.memory[step.obj]
         if mem.located is None:
             return Outcome.NO_GRASP, "no pose to plan from", {}
-        grasps = self.m.plan_grasps(step.obj, mem.located, self.target_of(step.obj))
+        grasps, dropped = self.m.plan_grasps(step.obj, mem.located, self.target_of(step.obj))
         # Alg. 2: after a failed grip the next grasp; the planner ranks the same way again,
         # so the grasps that did not hold the object go last
         mem.grasps = sorted(grasps, key=lambda g: g.label in mem.failed)
         if not mem.grasps:
-            return Outcome.NO_GRASP, "no feasible grasp", {"grasps": 0}
+            why = ", ".join(f"{n} {r}" for r, n in sorted(dropped.items()))
+            info = {"grasps": 0, "no_place": int(dropped.get("no_place", 0))}
+            return Outcome.NO_GRASP, f"no feasible grasp (dropped: {why or 'none'})", info
         return Outcome.SUCCESS, f"{len(mem.grasps)} grasps", {"grasps": len(mem.grasps)}
 
     def _grasp(self, step: Step) -> Grasp | None:

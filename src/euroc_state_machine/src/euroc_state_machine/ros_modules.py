@@ -351,7 +351,11 @@ class RosModules:
         return position_quaternion_to_matrix([p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
 
     # --- grasping --------------------------------------------------------------------
-    def plan_grasps(self, obj: str, located: Located, target: str) -> list[Grasp]:
+    def plan_grasps(
+        self, obj: str, located: Located, target: str
+    ) -> tuple[list[Grasp], dict[str, int]]:
+        """The ranked grasps with their places, and how many candidates were dropped for
+        each reason (euroc_grasping's reasons: collision, no_place, ...)."""
         object_pose = copy.deepcopy(located.raw)
         object_pose.pose.pose = pose_msg(located.pose)  # as the executor refined it
         self.poses[obj] = located.pose
@@ -366,7 +370,7 @@ class RosModules:
         )
         if resp is None or err:
             rospy.logwarn("grasp planning for %s failed: %s", obj, err)
-            return []
+            return [], {}
         out = []
         for g in resp.grasps:
             place = g.places[0] if g.places else None
@@ -392,7 +396,7 @@ class RosModules:
             rospy.loginfo("grasps for %s: %s first; dropped: %s", obj, out[0].label, why)
         else:
             rospy.logwarn("no grasp for %s: %s", obj, why)
-        return out
+        return out, {k: len(v) for k, v in by_reason.items()}
 
     # --- observer --------------------------------------------------------------------
     def check_grip(self, obj: str, grasp: Grasp) -> Result:

@@ -224,7 +224,8 @@ class Scheduler:
     def report(self, step: Step, outcome: Outcome, reason: str = "", **info) -> Transition:
         """Applies the rule for `step` ending with `outcome`; returns the transition.
 
-        `info` carries what the step learnt: `grasps` (how many grasps were planned).
+        `info` carries what the step learnt: `grasps` (how many grasps were planned),
+        `no_place` (grasps dropped because no place was collision-free and reachable).
         """
         if not self.queue or self.queue[0] != step:
             raise ValueError(f"report for {step}, but the next step is {self.next_step()}")
@@ -242,7 +243,7 @@ class Scheduler:
             ):
                 self._give_up(rec, f"{step}: {outcome.value} ({reason})" if reason else str(step))
             else:
-                self._recover(step, outcome, rec)
+                self._recover(step, outcome, rec, info)
         else:
             self._recover_global(step, outcome)
         t = Transition(step, outcome, reason, self.next_step())
@@ -325,7 +326,11 @@ class Scheduler:
         """Puts `steps` in front of what is left of the queue."""
         self.queue.extendleft(reversed(steps))
 
-    def _recover(self, step: Step, outcome: Outcome, rec: ObjectRecord) -> None:
+    def _next_scan_round(self) -> int:
+        rounds = [s.scan_round for t in self.history for s in [t.step] if s.kind == Kind.SCAN]
+        return (max(rounds) if rounds else 0) + 1
+
+    def _recover(self, step: Step, outcome: Outcome, rec: ObjectRecord, info=None) -> None:
         k, obj = step.kind, step.obj
         self._failure = f"{step}: {outcome.value}"
         if outcome == Outcome.STOPPED and k in MOTION_STEPS:
@@ -338,8 +343,7 @@ class Scheduler:
                 )
             return
         if k == Kind.LOCATE and outcome == Outcome.NOT_FOUND:
-            rounds = [s.scan_round for t in self.history for s in [t.step] if s.kind == Kind.SCAN]
-            scan_round = (max(rounds) if rounds else 0) + 1
+            scan_round = self._next_scan_round()
             if scan_round > self.limits.max_scan_rounds:
                 self._give_up(rec, f"not found after {scan_round - 1} extra scans")
                 return
@@ -348,6 +352,14 @@ class Scheduler:
             )
             return
         if k == Kind.PLAN_GRASPS:
+            scan_round = self._next_scan_round()
+            if (info or {}).get("no_place") and scan_round <= self.limits.max_scan_rounds:
+                # grasps without a place: the zone, or the way the arm takes to it, lies
+                # where the map has not seen; a scan round (its survey views look where
+                # the mast cannot) before the pick again
+                self._restart_object(obj, close_range=True)
+                self._push_front([Step(Kind.SCAN, scan_round=scan_round)])
+                return
             self._restart_object(obj, close_range=True)
             return
         if k == Kind.MOVE_TO_OBJECT and outcome in (Outcome.NO_PLAN, Outcome.FAILED):
