@@ -454,3 +454,27 @@ def test_an_object_the_mast_cannot_see_is_located_in_the_tcp_views_cloud():
     assert outcome == Outcome.SUCCESS, reason
     assert m.calls == ["locate scene", "locate tcp"]
     assert np.allclose(ex.memory[obj].pose[:2, 3], [-0.3, 0.62])
+
+
+def test_the_arm_alone_takes_targets_near_where_its_base_stands_now():
+    """With the axes free, a target near the arm base as it stands now (moved by the
+    axes) is the arm's alone; one near the description's base but far from where the
+    base stands now needs all nine joints. Without the base's position, the
+    description's."""
+    d = SceneLibrary().load("task4_v2_2").description
+    assert not d.axes_locked
+
+    class Moved(CallLog):
+        def base_xy(self):
+            return np.array([0.6, 0.0])
+
+    def at(x, y):
+        T = np.eye(4)
+        T[:2, 3] = (x, y)
+        return T
+
+    ex = Executor(Moved(), d)
+    assert ex.group_for(at(0.5, 0.1)) == "arm"
+    assert ex.group_for(at(-0.3, 0.0)) == "all"
+    ex = Executor(CallLog(), d)
+    assert ex.group_for(at(-0.3, 0.0)) == "arm"

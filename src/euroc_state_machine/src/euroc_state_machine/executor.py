@@ -112,9 +112,16 @@ class Executor:
         return SPEED_PER_RELAXATION**step.relaxation
 
     def group_for(self, target: np.ndarray) -> str:
+        """The arm alone for a target near where the arm base stands now (it moves with
+        the axes: measured from the description's base, a view near the table's centre
+        had no IK for the arm alone once the axes had taken the base elsewhere, as in
+        task4_v2_2's second scan), else all nine joints."""
         if not self.nine_dof:
             return "arm"
-        base = np.asarray(self.d.robot.pose[:2])
+        where = getattr(self.m, "base_xy", None)
+        base = where() if where is not None else None
+        if base is None:
+            base = np.asarray(self.d.robot.pose[:2])
         return "arm" if np.linalg.norm(target[:2, 3] - base) < NEAR_DISTANCE else "all"
 
     def _move(

@@ -337,15 +337,23 @@ class RosModules:
 
     def tcp_pose(self) -> np.ndarray | None:
         """The TCP in world now (tf from the observer's joint states), or None."""
+        return self._frame_pose("tcp")
+
+    def base_xy(self) -> np.ndarray | None:
+        """Where the arm base stands now (world x, y; it moves with the axes), or None."""
+        T = self._frame_pose("lwr_base")
+        return None if T is None else T[:2, 3]
+
+    def _frame_pose(self, frame: str) -> np.ndarray | None:
         try:
-            t = self.tf.lookup_transform("world", "tcp", rospy.Time(0), rospy.Duration(2.0))
+            t = self.tf.lookup_transform("world", frame, rospy.Time(0), rospy.Duration(2.0))
         except (
             tf2_ros.LookupException,
             tf2_ros.ExtrapolationException,
             tf2_ros.ConnectivityException,
             tf2_ros.TimeoutException,
         ) as exc:
-            rospy.logwarn("no TCP pose from tf: %s", exc)
+            rospy.logwarn("no pose of %s from tf: %s", frame, exc)
             return None
         p, q = t.transform.translation, t.transform.rotation
         return position_quaternion_to_matrix([p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
