@@ -478,3 +478,33 @@ def test_the_arm_alone_takes_targets_near_where_its_base_stands_now():
     assert ex.group_for(at(-0.3, 0.0)) == "all"
     ex = Executor(CallLog(), d)
     assert ex.group_for(at(-0.3, 0.0)) == "arm"
+
+
+def test_a_pose_the_arm_alone_cannot_reach_from_where_the_axes_stand_is_tried_with_all():
+    d = SceneLibrary().load("task4_v2_2").description
+
+    class ArmShort(CallLog):
+        def __init__(self):
+            super().__init__()
+            self.groups = []
+
+        def base_xy(self):
+            return np.array([0.4, 0.0])
+
+        def move_to_pose(self, T, group="", via_transport=False, **kw):
+            self.groups.append((group, via_transport))
+            if group == "arm":
+                return Result(False, "NO_IK", "no IK solution within the joint limits")
+            return Result(True, "SUCCEEDED")
+
+    m = ArmShort()
+    ex = Executor(m, d)
+    T = np.eye(4)
+    T[:3, 3] = (0.6, 0.1, 0.3)
+    assert ex._move(T, Step(Kind.LOCATE, "x"), "free_motion").ok
+    assert m.groups == [("arm", False), ("all", False)]
+    # with the axes locked there is nothing else to try
+    d1, _ = task1()
+    m = ArmShort()
+    assert not Executor(m, d1)._move(T, Step(Kind.LOCATE, "x"), "free_motion").ok
+    assert m.groups == [("arm", False)]

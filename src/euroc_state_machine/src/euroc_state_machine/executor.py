@@ -151,16 +151,15 @@ class Executor:
                 object_at=object_at,
             )
         group = self.group_for(T)
-        return self.m.move_to_pose(
-            T,
-            group=group,
-            phase=phase,
-            relaxation=step.relaxation,
-            speed=speed,
-            allowed_object=obj,
-            via_transport=group == "all",
-            patience=patience,
+        kw = dict(phase=phase, relaxation=step.relaxation, speed=speed, allowed_object=obj)
+        r = self.m.move_to_pose(
+            T, group=group, via_transport=group == "all", patience=patience, **kw
         )
+        if not r.ok and r.status == "NO_IK" and group == "arm" and self.nine_dof:
+            # near the base, but the arm alone does not reach the pose from where the
+            # axes stand (task4_v3_2: every pre-grasp of a cylinder): all nine joints
+            r = self.m.move_to_pose(T, group="all", via_transport=False, patience=patience, **kw)
+        return r
 
     def target_of(self, obj: str) -> str:
         """Where the object goes: its zone's name, or "puzzle" for a puzzle part."""
