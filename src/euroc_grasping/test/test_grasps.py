@@ -415,20 +415,28 @@ def test_tilted_twin_on_a_box_edge_keeps_the_body_out():
         assert np.isfinite(gr.score) and np.isfinite(gr.contact_centre).all()
 
 
-def test_place_poses_whose_held_object_keeps_clear_of_the_map_come_first():
-    """A 35 cm handle over its zone with a post of map cells beside it, at the height of
-    the pre-place: the yaws that keep the handle off the post come first (the planner
-    found every IK solution of the pre-place in collision for the handle of task1_v1)."""
-    from euroc_grasping.grasps import Obstacles
-
+def held_handle_over_its_zone():
+    """A 35 cm handle, its first grasp, a zone 0.6 m away and the first yaw's place
+    there: (solid, object pose, grasp, zone, planner, first place)."""
     solid = handle_solid()
     T = make_transform(np.eye(3), (-0.1, 0.55, 0.025))
     grasps, _ = all_grasps(solid, T)
     gr = grasps[0]
     zone = (-0.55, 0.1, 0.0)
     places = PlacePlanner()
+    first = places.zone_candidates(solid, gr.T_obj_in_tcp, T, "zone", zone, gr.width)[0]
+    return solid, T, gr, zone, places, first
+
+
+def test_place_poses_whose_held_object_keeps_clear_of_the_map_come_first():
+    """A 35 cm handle over its zone with a post of map cells beside it, at the height of
+    the pre-place: the yaws that keep the handle off the post come first (the planner
+    found every IK solution of the pre-place in collision for the handle of task1_v1)."""
+    from euroc_grasping.grasps import Obstacles
+
+    solid, T, gr, zone, places, place = held_handle_over_its_zone()
     free = places.zone_candidates(solid, gr.T_obj_in_tcp, T, "zone", zone, gr.width)
-    first = free[0].T_object
+    first = place.T_object
     # a post where the first yaw's far cube hangs at the pre-place, 10 cm up
     end = first[:3, :3] @ np.array([0.15, 0.0, 0.0]) + first[:3, 3]
     xs, ys, zs = np.meshgrid(
@@ -452,14 +460,8 @@ def test_unknown_cells_around_the_zone_order_the_places_of_a_held_object():
     as configured) do not see it; the cells around the zone taken with the unknown ones
     (what the motion planner counts as taken) put the yaws clear of it first. The box
     crop keeps every cell of the box at its place."""
-    solid = handle_solid()
-    T = make_transform(np.eye(3), (-0.1, 0.55, 0.025))
-    grasps, _ = all_grasps(solid, T)
-    gr = grasps[0]
-    zone = (-0.55, 0.1, 0.0)
-    places = PlacePlanner()
+    solid, T, gr, zone, places, first = held_handle_over_its_zone()
     planner = GraspPlanner(GraspConfig(), GripperModel())
-    first = places.zone_candidates(solid, gr.T_obj_in_tcp, T, "zone", zone, gr.width)[0]
     end = first.T_object[:3, :3] @ np.array([0.15, 0.0, 0.0]) + first.T_object[:3, 3]
     origin, res = np.array([-1.1, -1.1, -0.05]), 0.01
     grid = np.zeros((220, 220, 60), dtype=np.uint8)
