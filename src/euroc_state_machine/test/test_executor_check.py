@@ -416,6 +416,9 @@ class PoseLog(CallLog):
         self.poses.append(T)
         return Result(True, "SUCCEEDED")
 
+    def locate(self, obj, close_range):
+        return Located(False, message="no points", colour_points=0)
+
 
 def test_the_survey_views_come_first_in_the_second_scan_round_and_once():
     from euroc_state_machine import views
@@ -508,3 +511,30 @@ def test_a_pose_the_arm_alone_cannot_reach_from_where_the_axes_stand_is_tried_wi
     m = ArmShort()
     assert not Executor(m, d1)._move(T, Step(Kind.LOCATE, "x"), "free_motion").ok
     assert m.groups == [("arm", False)]
+
+
+def test_what_the_tcp_views_of_a_scan_saw_is_kept_past_the_next_close_look():
+    """After a scan round with TCP views every object is located in their cloud and kept:
+    a close look at another object clears that cloud before this one's turn comes. The
+    kept sighting answers a locate once (its close look then checks it)."""
+    d, obj = task1()
+
+    class Sighting(PoseLog):
+        cleared = False
+
+        def locate(self, name, close_range):
+            if close_range and name == obj and not self.cleared:
+                T = np.eye(4)
+                T[:3, 3] = [-0.3, 0.62, 0.025]
+                return Located(True, T, "found")
+            return Located(False, message="no points", colour_points=0)
+
+    m = Sighting()
+    ex = Executor(m, d)
+    outcome, reason, _ = ex.run(Step(Kind.SCAN, scan_round=1))
+    assert outcome == Outcome.SUCCESS and "1 seen by the TCP views" in reason
+    m.cleared = True  # a close look at another object
+    outcome, reason, _ = ex.run(Step(Kind.LOCATE, obj))
+    assert outcome == Outcome.SUCCESS, reason
+    assert np.allclose(ex.memory[obj].pose[:2, 3], [-0.3, 0.62])
+    assert ex.run(Step(Kind.LOCATE, obj))[0] == Outcome.NOT_FOUND  # used once

@@ -83,6 +83,9 @@ class ObjectMemory:
     grasps: list[Grasp] = field(default_factory=list)
     grasp_used: int | None = None
     failed: set[str] = field(default_factory=set)  # labels of grasps that did not hold it
+    # where the TCP views of the last scan round saw it (their cloud is cleared by the
+    # next close look, so what they saw is kept here)
+    seen_by_tcp: Located | None = None
 
 
 def motion_outcome(r: Result) -> Outcome:
@@ -233,7 +236,24 @@ class Executor:
                 skipped = []
         if captured == 0:
             return Outcome.FAILED, "no view could be captured", {}
-        return Outcome.SUCCESS, f"{captured} views", {}
+        seen = self._remember_tcp_sightings() if taken and step.scan_round >= 1 else 0
+        return (
+            Outcome.SUCCESS,
+            f"{captured} views" + (f"; {seen} seen by the TCP views" if seen else ""),
+            {},
+        )
+
+    def _remember_tcp_sightings(self) -> int:
+        """Each object as the scan's TCP views saw it (their cloud), kept in memory: the
+        next close look clears that cloud, and an object the mast cannot see is in it
+        only (task4_v2_2's cylinder behind a tall block: seen by a survey view, its points
+        gone with the close look at another object before its own turn came)."""
+        n = 0
+        for name, mem in self.memory.items():
+            located = self.m.locate(name, close_range=True)
+            mem.seen_by_tcp = located if located.found else None
+            n += int(located.found)
+        return n
 
     def _unreachable(self, poses) -> list[bool]:
         """Per TCP pose whether the motion node finds no IK solution at all (one batch
@@ -305,6 +325,8 @@ class Executor:
             # what the scan's TCP views saw since the last close look: an object the mast
             # cannot see (behind something tall) is in their cloud only
             seen = self.m.locate(step.obj, close_range=True)
+            if not seen.found and mem.seen_by_tcp is not None:
+                seen, mem.seen_by_tcp = mem.seen_by_tcp, None  # once: the close look checks
             if seen.found:
                 located = seen
         if not located.found:
