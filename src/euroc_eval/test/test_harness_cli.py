@@ -79,6 +79,8 @@ def test_outputs_publish_and_merge(tmp_path):
     assert [r["key"] for r in doc["runs"]] == ["task1_v1_s0", "task2_v1_1_s0", "task3_v1_s0"]
     assert doc["machine"] == "m-a; m-b"
     assert doc["settings"]["commits"] == "ca cb"  # the code each part measured
+    assert [r["commit"] for r in doc["runs"]] == ["ca", "ca", "cb"]  # and each run's
+    assert "| ok | ca |" in (out / "results.md").read_text()
     assert [(t["task"], t["successes"]) for t in doc["tasks"]] == [(1, 1), (2, 0), (3, 0)]
     assert "`task2_v1_1_s0`: hung: stopped" in (out / "results.md").read_text()
     assert harness.main(["merge", str(out), str(tmp_path / "missing")]) == 2

@@ -365,10 +365,13 @@ def run(argv=None) -> int:
     specs = make_specs(jobs, args, out)
     print(f"harness: {len(specs)} runs, {args.jobs} in parallel, results in {out}", file=sys.stderr)
     started = time.monotonic()
+    commit = code_commit()  # the code as the runs start
     records = run_jobs(specs, args.jobs, args.quiet)
+    for r in records:
+        r.setdefault("commit", commit)
     machine_line = machine()
     settings = {
-        "commit": code_commit(),
+        "commit": commit,
         "command": " ".join(argv if argv is not None else sys.argv[1:]),
         "runner": args.runner,
         "real_time_factor": args.real_time_factor,

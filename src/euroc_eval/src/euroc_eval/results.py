@@ -217,6 +217,7 @@ def runs_table(records: list[dict]) -> str:
         "recoveries",
         "collisions",
         "status",
+        "code",
     ]
     rows = []
     for r in records:
@@ -236,6 +237,7 @@ def runs_table(records: list[dict]) -> str:
                 _fmt(r.get("recoveries")),
                 _fmt(r.get("collisions")),
                 r.get("status", ""),
+                r.get("commit", ""),
             ]
         )
     return table(headers, rows)
@@ -331,15 +333,16 @@ def load_json(path: Path) -> dict:
 def merge(docs: list[dict]) -> tuple[list[dict], list[str]]:
     """The runs of several results.json documents, sorted by key; a key that two shards
     both ran keeps the later document's record. Success is judged again by the present
-    rule (``is_success``), so that older results read the same. Returns (records,
-    warnings)."""
+    rule (``is_success``), so that older results read the same; each record keeps the
+    commit of its document's code (``commit``). Returns (records, warnings)."""
     by_key: dict[str, dict] = {}
     warnings = []
     for doc in docs:
         for r in doc["runs"]:
             if r["key"] in by_key:
                 warnings.append(f"run {r['key']} appears twice; keeping the later one")
-            by_key[r["key"]] = {**r, "success": is_success(r)}
+            commit = r.get("commit") or doc.get("settings", {}).get("commit", "")
+            by_key[r["key"]] = {**r, "success": is_success(r), "commit": commit}
     return [by_key[k] for k in sorted(by_key)], warnings
 
 
