@@ -84,6 +84,7 @@ class Simulation:
         self.last_score: dict = {}
         self.commanded_acceleration = np.zeros(robot.N_JOINTS)
         self.conditions: list[forces.StopCondition] = []
+        self._conditions_read_force = False  # some condition reads the tool force
         self.last_stop: dict = {}  # what the last condition to fire saw (the node logs it)
         self.load_mass = 0.0
         self.load_cog = np.zeros(3)
@@ -147,8 +148,7 @@ class Simulation:
     def _check_conditions(self) -> None:
         # the wrench (kinematics, Jacobian, a 6x6 solve: as much time as a physics step)
         # only when a condition reads the tool force
-        needs_force = any(c.kind != "joint_ext_torque_threshold" for c in self.conditions)
-        tau_ext, wrench = self.external(wrench=needs_force)
+        tau_ext, wrench = self.external(wrench=self._conditions_read_force)
         ext = dict(zip(robot.ARM_JOINTS, tau_ext, strict=True))
         fired = forces.first_holding(self.conditions, ext, wrench[:3])
         if fired is not None:
@@ -423,6 +423,9 @@ class Simulation:
             self._check_running(service)
             try:
                 self.conditions = forces.parse_conditions(msgs)
+                self._conditions_read_force = any(
+                    c.kind != "joint_ext_torque_threshold" for c in self.conditions
+                )
             except RequestError as exc:
                 self._refuse(service, str(exc))
             if self.path is not None and self.conditions:

@@ -121,10 +121,16 @@ class Executor:
         task4_v2_2's second scan), else all nine joints."""
         if not self.nine_dof:
             return "arm"
+        return self._group_from(self._base_now(), target)
+
+    def _base_now(self) -> np.ndarray:
+        """Where the arm base stands now (the modules' tf), else the description's."""
         where = getattr(self.m, "base_xy", None)
         base = where() if where is not None else None
-        if base is None:
-            base = np.asarray(self.d.robot.pose[:2])
+        return np.asarray(self.d.robot.pose[:2]) if base is None else base
+
+    @staticmethod
+    def _group_from(base, target) -> str:
         return "arm" if np.linalg.norm(target[:2, 3] - base) < NEAR_DISTANCE else "all"
 
     def _move(
@@ -262,7 +268,8 @@ class Executor:
         check = getattr(self.m, "reachability", None)
         if check is None or not poses:
             return [False] * len(poses)
-        groups = {self.group_for(T) for T in poses}
+        base = self._base_now() if self.nine_dof else None  # one tf lookup for the batch
+        groups = {"arm" if base is None else self._group_from(base, T) for T in poses}
         why = check(poses, group="all" if "all" in groups else "arm")
         if why is None:
             return [False] * len(poses)
