@@ -82,6 +82,30 @@ def stamped(T: np.ndarray) -> PoseStamped:
     return PoseStamped(header=Header(frame_id="world", stamp=rospy.Time.now()), pose=pose_msg(T))
 
 
+class TrackingClient(actionlib.SimpleActionClient):
+    """A SimpleActionClient that knows its new goal's handle before that goal's first
+    transition arrives. The stock one stores the handle only after the goal is published,
+    so a status that comes back in between is dropped as "a goal handle that we're not
+    tracking" (actionlib issue #206: an ERROR line at about every tenth motion in the
+    runs' logs). A dropped DONE would leave wait_for_result waiting for the time-out."""
+
+    def __init__(self, ns, action_spec):
+        self._handle_lock = threading.RLock()
+        super().__init__(ns, action_spec)
+
+    def send_goal(self, goal, done_cb=None, active_cb=None, feedback_cb=None):
+        with self._handle_lock:
+            super().send_goal(goal, done_cb, active_cb, feedback_cb)
+
+    def _handle_transition(self, gh):
+        with self._handle_lock:
+            super()._handle_transition(gh)
+
+    def _handle_feedback(self, gh, feedback):
+        with self._handle_lock:
+            super()._handle_feedback(gh, feedback)
+
+
 class RosModules:
     def __init__(self, description, timeout: float = 60.0, planning_time: float = 5.0):
         self.d = description
@@ -95,11 +119,9 @@ class RosModules:
         rospy.Subscriber("/euroc_observer/grip", GripState, self._on_grip, queue_size=1)
         self.tf = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
         self._tf_listener = tf2_ros.TransformListener(self.tf)
-        self.pose_client = actionlib.SimpleActionClient(f"{MOTION}/move_to_pose", MoveToPoseAction)
-        self.joints_client = actionlib.SimpleActionClient(
-            f"{MOTION}/move_to_joints", MoveToJointsAction
-        )
-        self.linear_client = actionlib.SimpleActionClient(f"{MOTION}/move_linear", MoveLinearAction)
+        self.pose_client = TrackingClient(f"{MOTION}/move_to_pose", MoveToPoseAction)
+        self.joints_client = TrackingClient(f"{MOTION}/move_to_joints", MoveToJointsAction)
+        self.linear_client = TrackingClient(f"{MOTION}/move_linear", MoveLinearAction)
 
     # --- readiness -------------------------------------------------------------------
     def wait_ready(self, timeout: float = 60.0) -> list[str]:
