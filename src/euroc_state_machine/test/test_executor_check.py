@@ -459,6 +459,50 @@ def test_an_object_the_mast_cannot_see_is_located_in_the_tcp_views_cloud():
     assert np.allclose(ex.memory[obj].pose[:2, 3], [-0.3, 0.62])
 
 
+class NoisyClusterModules(PoseLog):
+    """The scene cloud has a cluster of the object's colour and size at `near` that its
+    fit does not accept (noisy depth); the TCP cameras, once over it, find the object."""
+
+    def __init__(self, near, found_close=True):
+        super().__init__()
+        self.near, self.found_close, self.over = np.asarray(near), found_close, None
+
+    def move_to_pose(self, T, **kw):
+        self.over = T[:2, 3].copy()
+        return super().move_to_pose(T, **kw)
+
+    def locate(self, obj, close_range):
+        self.calls.append(f"locate {'tcp' if close_range else 'scene'}")
+        close_by = self.over is not None and np.linalg.norm(self.over - self.near[:2]) < 0.15
+        if close_range and close_by and self.found_close:
+            T = np.eye(4)
+            T[:3, 3] = self.near + [0.004, 0.0, 0.0]
+            return Located(True, T, "found")
+        why = "best fit explains only 0.43 of the cluster's points"
+        return Located(False, message=why, colour_points=300, near=self.near.copy())
+
+
+def test_a_cluster_of_its_colour_that_the_scene_fit_rejects_is_looked_at_closer():
+    d, obj = task1()
+    near = np.array([0.52, 0.07, 0.02])
+    m = NoisyClusterModules(near)
+    ex = Executor(m, d)
+    outcome, reason, _ = ex.run(Step(Kind.LOCATE, obj))
+    assert outcome == Outcome.SUCCESS, reason
+    assert "close look at its colour's cluster" in reason and "0.43" in reason
+    assert m.calls == ["locate scene", "locate tcp", "capture tcp", "locate tcp"]
+    assert len(m.poses) == 1  # one close view, over the cluster
+    assert np.allclose(ex.memory[obj].pose[:3, 3], near + [0.004, 0.0, 0.0])
+    # not found from close by either: not found, with the scene's reason
+    m = NoisyClusterModules(near, found_close=False)
+    outcome, reason, _ = Executor(m, d).run(Step(Kind.LOCATE, obj))
+    assert outcome == Outcome.NOT_FOUND and "0.43" in reason
+    # nothing of its size anywhere: no close look
+    m = PoseLog()
+    assert Executor(m, d).run(Step(Kind.LOCATE, obj))[0] == Outcome.NOT_FOUND
+    assert m.poses == []
+
+
 def test_the_arm_alone_takes_targets_near_where_its_base_stands_now():
     """With the axes free, a target near the arm base as it stands now (moved by the
     axes) is the arm's alone; one near the description's base but far from where the

@@ -630,6 +630,11 @@ LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,
     if (value(results[i]) > value(results[best])) best = i;
   LocateResult out = results[best];
   out.candidates = res.candidates;
+  {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (const auto& p : *fitting[best]) sum += Eigen::Vector3d(p.x, p.y, p.z);
+    out.cluster_centre = sum / static_cast<double>(std::max<size_t>(1, fitting[best]->size()));
+  }
   if (out.status == LocateResult::FOUND) {
     for (size_t i = 0; i < results.size(); ++i) {
       if (i == best || results[i].status != LocateResult::FOUND) continue;

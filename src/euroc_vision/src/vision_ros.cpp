@@ -806,6 +806,11 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   res.rmse = r.rmse;
   res.candidates = static_cast<uint32_t>(r.candidates);
   res.colour_points = static_cast<uint32_t>(colour.size());
+  if (r.candidates > 0) {
+    res.cluster_centre.x = r.cluster_centre.x();
+    res.cluster_centre.y = r.cluster_centre.y();
+    res.cluster_centre.z = r.cluster_centre.z();
+  }
   res.message = r.message;
   const SensorConfig& scfg = sensors_[sensor_name];
   if (scfg.mount_offset && r.status == LocateResult::FOUND && sc.views == 1 && sc.have_tcp) {

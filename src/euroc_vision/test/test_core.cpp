@@ -352,6 +352,9 @@ TEST_P(Alignment, NoisyPartialViewToKnownPose) {
   EXPECT_LT(pos_mm, 2.0) << "seed " << seed;
   EXPECT_LT(ang, 2.0) << "seed " << seed;
   EXPECT_GT(r.inlier_ratio, 0.8);
+  // the cluster's centroid: on the seen side of the object, within its size
+  EXPECT_EQ(r.candidates, 1);
+  EXPECT_LT((r.cluster_centre - T.translation()).norm(), 0.05);
 }
 
 INSTANTIATE_TEST_SUITE_P(CubeAndCylinder, Alignment, ::testing::Values(0, 1));
@@ -537,6 +540,23 @@ TEST(Locate, StatusWithoutAPose) {
   const LocateResult r = locateObject(bar, obj, Eigen::Vector3d(0, 0, 1), params);
   EXPECT_EQ(r.status, LocateResult::NOT_FOUND);
   EXPECT_NE(r.message.find("none of the size"), std::string::npos);
+  EXPECT_EQ(r.candidates, 0);
+  // A cluster of the cube's size that is no cube (a flat 5 x 5 cm square seen edge-on,
+  // its points spread 2 cm deep) is not found, but its centroid says where to look closer.
+  CloudRGB blob;
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 20; ++j) {
+      PointRGB p;
+      p.x = 0.4f + 0.0025f * i;
+      p.y = 0.1f + 0.0025f * j;
+      p.z = 0.02f * static_cast<float>((i * 7 + j * 13) % 11) / 10.0f;
+      blob.push_back(p);
+    }
+  const LocateResult b = locateObject(blob, obj, Eigen::Vector3d(0.45, 0.1, 1.0), params);
+  EXPECT_NE(b.status, LocateResult::FOUND);
+  EXPECT_EQ(b.candidates, 1);
+  EXPECT_NEAR(b.cluster_centre.x(), 0.42375, 1e-4);
+  EXPECT_NEAR(b.cluster_centre.y(), 0.12375, 1e-4);
 }
 
 TEST(Filters, RobotPrimitivesAndTable) {

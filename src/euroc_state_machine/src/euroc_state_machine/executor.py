@@ -58,6 +58,8 @@ class Located:
     message: str = ""
     raw: object = None  # the module's own message, handed back to grasping
     colour_points: int = -1  # points of the object's colour in view; -1: not known
+    # not found: the centre (world) of a cluster of its colour and size that did not fit
+    near: np.ndarray | None = None
 
 
 @dataclass
@@ -328,6 +330,7 @@ class Executor:
             if not r.ok:
                 return self._keep_estimate(mem, r.message)
         located = self.m.locate(step.obj, close_range=step.close_range)
+        from_scene = located.found and not step.close_range
         if not located.found and not step.close_range:
             # what the scan's TCP views saw since the last close look: an object the mast
             # cannot see (behind something tall) is in their cloud only
@@ -336,6 +339,8 @@ class Executor:
                 seen, mem.seen_by_tcp = mem.seen_by_tcp, None  # once: the close look checks
             if seen.found:
                 located = seen
+            elif located.near is not None or seen.near is not None:
+                located = self._look_at_cluster(step, located, seen)
         if not located.found:
             if step.close_range and located.colour_points != 0:
                 return self._keep_estimate(mem, f"not seen close ({located.message})")
@@ -344,8 +349,8 @@ class Executor:
             # nothing, as task1_v1 did seven times with a handle's stale points)
             return Outcome.NOT_FOUND, located.message or "not found", {}
         snapped = 0.0
-        if not step.close_range:
-            # (a close look is not set on the table: the TCP cameras see the object where
+        if from_scene:
+            # (only the mast's estimates: the TCP cameras see the object where
             # the arm, calibration error and all, will find it; in task2_v1_2 a standing
             # cylinder read 9 mm above the table from close by, was set down on it, and the
             # gripper's palm, 5 mm above its top at the grasp, struck it)
@@ -353,6 +358,21 @@ class Executor:
         mem.pose, mem.located = located.pose, located
         note = f"; set on the table ({snapped * 1000:+.0f} mm)" if snapped else ""
         return Outcome.SUCCESS, f"found {located.message}{note}", {}
+
+    def _look_at_cluster(self, step: Step, scene: Located, tcp: Located) -> Located:
+        """A cluster of the object's colour and size that the scene cloud's fit did not
+        accept, looked at from close by: the TCP cameras' depth is less noisy (task2_v1_3's
+        handle, its scene points spread by 15 mm noise: 0.41-0.49 of them explained, three
+        scan rounds in vain). The close estimate, or the scene's answer if it fails too."""
+        near = scene.near if scene.near is not None else tcp.near
+        r = self._close_view(step, near)
+        if not r.ok:
+            return scene
+        close = self.m.locate(step.obj, close_range=True)
+        if not close.found:
+            return scene
+        close.message = f"{close.message} (close look at its colour's cluster: {scene.message})"
+        return close
 
     @staticmethod
     def _keep_estimate(mem: ObjectMemory, why: str):

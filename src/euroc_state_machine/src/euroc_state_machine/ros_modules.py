@@ -186,8 +186,12 @@ class RosModules:
         if resp is None or err:
             return Located(False, message=err)
         if resp.object.status != ObjectPose.FOUND:
+            c = resp.cluster_centre
             return Located(
-                False, message=resp.message or "not found", colour_points=resp.colour_points
+                False,
+                message=resp.message or "not found",
+                colour_points=resp.colour_points,
+                near=np.array([c.x, c.y, c.z]) if resp.candidates > 0 else None,
             )
         T = msg_to_matrix(resp.object.pose.pose)
         self.poses[obj] = T

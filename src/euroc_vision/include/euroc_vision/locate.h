@@ -56,6 +56,9 @@ struct LocateResult {
   double rmse = 0.0;          // of the inliers, m
   size_t point_count = 0;     // points of the chosen cluster
   int candidates = 0;         // clusters that passed the size check
+  // Centroid (cloud frame) of the cluster the result comes from, whatever the status: where
+  // to look closer when the fit failed (valid when candidates > 0).
+  Eigen::Vector3d cluster_centre = Eigen::Vector3d::Zero();
   std::string message;
 };
 
