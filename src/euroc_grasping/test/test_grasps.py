@@ -572,3 +572,29 @@ def test_when_the_best_candidates_are_all_out_of_reach_the_next_are_asked():
         (g for g in planner.plan(solid, T, (), None, None, None)[0]), key=lambda g: g.score
     )
     assert any(g.family != "top" for g in ranked[:4])
+
+
+def test_an_object_seen_sunk_into_the_table_is_gripped_as_resting_on_it():
+    """A close look sees the object where the arm finds it, calibration error and all: a
+    lying cylinder (task2_v2_3's, r 3 cm) read 21 mm into the table keeps the grasps it
+    has resting on it, each 21 mm lower; the table there is where its bottom is. Deeper
+    than REST_BAND it is not taken to rest on the table."""
+    from euroc_grasping.grasps import REST_BAND
+
+    solid = cylinder_solid(0.03, 0.12)
+    R = rpy_to_matrix(math.pi / 2, 0.0, 0.2)
+    z = resting_height(solid, R)
+    on, dropped_on = all_grasps(solid, make_transform(R, (0.3, 0.2, z)))
+    sunk, dropped = all_grasps(solid, make_transform(R, (0.3, 0.2, z - 0.021)))
+
+    def table_drops(ds):
+        return sum(d.reason == COLLISION and "from the table" in d.detail for d in ds)
+
+    assert on and len(sunk) == len(on)
+    lowered = [translation(z=-0.021) @ g.T_grasp for g in on]
+    assert pose_set_equal([g.T_grasp for g in sunk], lowered)
+    assert table_drops(dropped) == table_drops(dropped_on)
+    # below the band: the configured table, which the fingers would go through
+    deep, dropped = all_grasps(solid, make_transform(R, (0.3, 0.2, z - REST_BAND - 0.01)))
+    assert len(deep) < len(on)
+    assert table_drops(dropped) > table_drops(dropped_on)

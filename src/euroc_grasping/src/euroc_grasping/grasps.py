@@ -23,7 +23,7 @@ All poses are 4x4 matrices in the world frame (TCP: z approach, y closing line).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -41,6 +41,11 @@ COLLISION = "collision"
 UNREACHABLE = "unreachable"
 NO_PLACE = "no_place"
 NOT_CHECKED = "not_checked"
+# m: an object whose lowest point lies this near the table top rests on it, and the table
+# is where its bottom is (a close look sees the object where the arm, calibration error and
+# all, finds it: task2_v2_3's robot base, 12 mm and 1 degree off, put every close estimate
+# about 21 mm into the table, and every grasp was dropped as touching it)
+REST_BAND = 0.03
 
 TOP, SIDE, TILTED, BELOW = "top", "side", "tilted", "below"
 _AXES = "xyz"
@@ -405,6 +410,13 @@ class GraspPlanner:
         if self.cfg.stroke_margin < 0 or self.cfg.pregrasp_distance < 0:
             raise GraspingError("stroke_margin and pregrasp_distance must be >= 0")
 
+    def table_under(self, pts_world) -> float:
+        """The table top under an object (its surface points in world): at its lowest
+        point when that lies within REST_BAND of the configured table top (it rests on
+        the table, as the estimate sees it), else the configured one."""
+        low = float(np.min(np.asarray(pts_world)[:, 2]))
+        return low if abs(low - self.cfg.table_z) <= REST_BAND else self.cfg.table_z
+
     # -------------------------------------------------------------------- candidates
     def candidates(self, solid: ObjectSolid, T_world_obj, symmetries=(), dropped=None):
         """Unique proposals over every equivalent pose ``T @ S`` (S: 3x3 rotations)."""
@@ -508,11 +520,16 @@ class GraspPlanner:
         prop: Proposal,
         pts_world=None,
         obstacles: Obstacles | None = None,
+        table_z: float | None = None,
     ):
-        """A Grasp or a Dropped for one proposal."""
-        cfg, g = self.cfg, self.g
+        """A Grasp or a Dropped for one proposal (the table top at table_z; None: where
+        the object rests, see table_under)."""
+        g = self.g
         T_wo = np.asarray(T_world_obj, float)
         pts = solid.world_points(T_wo) if pts_world is None else pts_world
+        if table_z is None:
+            table_z = self.table_under(pts)
+        cfg = replace(self.cfg, table_z=table_z)
         T = prop.T.copy()
         fam = family_of(T, cfg)
         m = self._measure(solid, T_wo, prop, fam, T, pts)
@@ -691,9 +708,10 @@ class GraspPlanner:
         dropped: list[Dropped] = []
         props = self.candidates(solid, T_world_obj, symmetries, dropped)
         pts = solid.world_points(T_world_obj)
+        table_z = self.table_under(pts)
         feasible = []
         for p in props:
-            r = self.evaluate(solid, T_world_obj, p, pts, obstacles)
+            r = self.evaluate(solid, T_world_obj, p, pts, obstacles, table_z)
             (feasible if isinstance(r, Grasp) else dropped).append(r)
         feasible.sort(key=lambda gr: (gr.score, gr.label))
         # the best max_reach_checks at a time, until a batch has a reachable grasp (a
