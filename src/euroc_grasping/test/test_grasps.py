@@ -598,3 +598,31 @@ def test_an_object_seen_sunk_into_the_table_is_gripped_as_resting_on_it():
     deep, dropped = all_grasps(solid, make_transform(R, (0.3, 0.2, z - REST_BAND - 0.01)))
     assert len(deep) < len(on)
     assert table_drops(dropped) > table_drops(dropped_on)
+
+
+def test_cells_of_a_second_copy_of_the_object_are_its_own():
+    """The map may hold the object twice (the mast's cells and a close look's, apart by
+    the arm's calibration error): cells near either pose given are not obstacles; a body
+    beside it stays one."""
+    solid = box_solid((0.05, 0.05, 0.05))
+    T = make_transform(np.eye(3), (0.3, 0.2, 0.025 - 0.021))
+    T_mast = make_transform(np.eye(3), (0.3, 0.2, 0.025))
+    res = 0.01
+    origin = np.array([0.0, 0.0, -0.05])
+    grid = np.zeros((60, 50, 20), dtype=np.int8)
+
+    def fill(lo, hi):
+        a = np.floor((np.asarray(lo) - origin) / res).astype(int)
+        b = np.ceil((np.asarray(hi) - origin) / res).astype(int)
+        grid[a[0] : b[0], a[1] : b[1], a[2] : b[2]] = 1
+
+    fill((0.275, 0.175, 0.0), (0.325, 0.225, 0.05))  # the mast's copy
+    fill((0.45, 0.175, 0.0), (0.5, 0.225, 0.05))  # another body
+    planner = GraspPlanner()
+    alone = planner.obstacles(solid, T, grid, origin, res)
+    both = planner.obstacles(solid, T, grid, origin, res, also=[T_mast])
+    assert np.any(alone.centres[:, 2] > 0.04)  # the copy's top: not the close estimate's
+    assert not np.any(np.abs(both.centres[:, 0] - 0.3) < 0.05)
+    assert np.sum(np.abs(both.centres[:, 0] - 0.475) < 0.03) == np.sum(
+        np.abs(alone.centres[:, 0] - 0.475) < 0.03
+    )

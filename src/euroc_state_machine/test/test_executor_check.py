@@ -277,7 +277,8 @@ class GripModules(CallLog):
         T = np.eye(4)
         self.grasps = [Grasp(T, T, T, 0.04, label="a"), Grasp(T, T, T, 0.02, label="b")]
 
-    def plan_grasps(self, obj, located, target):
+    def plan_grasps(self, obj, located, target, own_poses=()):
+        self.own_poses = list(own_poses)
         return list(self.grasps), {"collision": 3}
 
     def gripper(self, opening, obj=""):
@@ -582,3 +583,26 @@ def test_what_the_tcp_views_of_a_scan_saw_is_kept_past_the_next_close_look():
     assert outcome == Outcome.SUCCESS, reason
     assert np.allclose(ex.memory[obj].pose[:2, 3], [-0.3, 0.62])
     assert ex.run(Step(Kind.LOCATE, obj))[0] == Outcome.NOT_FOUND  # used once
+
+
+def test_grasps_of_a_close_look_count_the_scene_cameras_copy_as_the_objects_own():
+    """The map holds the object where the mast saw it; a close look, apart by the arm's
+    calibration error, plans from its own estimate and hands the mast's pose along."""
+    d, obj = task1()
+
+    class Both(GripModules):
+        def locate(self, name, close_range):
+            T = np.eye(4)
+            T[:3, 3] = [0.4, 0.1, 0.025 - (0.021 if close_range else 0.0)]
+            return Located(True, T, "found")
+
+    m = Both()
+    ex = Executor(m, d)
+    assert ex.run(Step(Kind.LOCATE, obj))[0] == Outcome.SUCCESS
+    scene = ex.memory[obj].pose.copy()
+    assert ex.run(Step(Kind.PLAN_GRASPS, obj))[0] == Outcome.SUCCESS
+    assert m.own_poses == []  # planned from the mast's pose itself
+    assert ex.run(Step(Kind.LOCATE, obj, close_range=True))[0] == Outcome.SUCCESS
+    assert ex.memory[obj].pose[2, 3] < scene[2, 3] - 0.02
+    assert ex.run(Step(Kind.PLAN_GRASPS, obj))[0] == Outcome.SUCCESS
+    assert len(m.own_poses) == 1 and np.allclose(m.own_poses[0], scene)

@@ -621,9 +621,11 @@ class GraspPlanner:
         resolution=0.0,
         unknown: bool | None = None,
         within=None,
+        also=(),
     ):
         """Occupied (and unknown: if ``unknown``, by default as configured) voxel centres
-        that are not the object's; ``within`` (lo, hi): only the cells of that world box."""
+        that are not the object's (near it at T_world_obj or at any pose of ``also``);
+        ``within`` (lo, hi): only the cells of that world box."""
         if grid is None or not resolution > 0:
             return Obstacles.empty()
         from scipy.spatial import cKDTree
@@ -644,7 +646,7 @@ class GraspPlanner:
             return Obstacles.empty()
         centres = o + (idx + lo_i + 0.5) * resolution
         centres = centres[centres[:, 2] > self.cfg.table_z + resolution]  # the table is a plane
-        pts = solid.world_points(T_world_obj)
+        pts = np.vstack([solid.world_points(T) for T in (T_world_obj, *also)])
         d, _ = cKDTree(pts).query(centres, distance_upper_bound=1.0)
         own = d < self.cfg.own_voxel_margin + resolution * math.sqrt(3) / 2
         return Obstacles(centres[~own], float(resolution))

@@ -201,6 +201,14 @@ class GraspingNode:
         if not np.all(np.isfinite(T_wo)):
             resp.error_message = "object_pose is not finite"
             return resp
+        try:
+            own = [msg_to_matrix(p) for p in req.own_poses]
+        except Exception as exc:
+            resp.error_message = f"own_poses: {exc}"
+            return resp
+        if not all(np.all(np.isfinite(T)) for T in own):
+            resp.error_message = "own_poses must be finite"
+            return resp
         solid = solids[name]
         cfg = GraspConfig(**vars(self.grasp_cfg))
         if req.max_grasps:
@@ -210,7 +218,7 @@ class GraspingNode:
         places = PlacePlanner(self.place_cfg, gripper)
         obstacles = None
         if voxels is not None:
-            obstacles = planner.obstacles(solid, T_wo, *voxels)
+            obstacles = planner.obstacles(solid, T_wo, *voxels, also=own)
 
         pts = solid.world_points(T_wo)
         # The box the fingers may touch: the object, a margin around it, and the space just
@@ -256,7 +264,7 @@ class GraspingNode:
             if voxels is not None:
                 # what the motion planner counts as taken around the zone, unknown included
                 box = places.held_space(solid, zone)
-                held = planner.obstacles(solid, T_wo, *voxels, unknown=True, within=box)
+                held = planner.obstacles(solid, T_wo, *voxels, unknown=True, within=box, also=own)
             place_target = places.zone_target(solid, T_wo, target, zone, obstacles, held)
 
         t0 = time.perf_counter()

@@ -41,6 +41,9 @@ TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
 # motion node caps a budget at its ~max_wall_planning_time, 10 s: twice the default)
 TRANSPORT_PATIENCE = 2.0
 SCAN_VIEW_TURNS = (0.0, math.pi / 2, math.pi)  # TCP yaws tried for a scan view, in order
+# m: a scene-camera pose this far from the close look's is a second copy of the object in
+# the map (see Executor._scene_copy); nearer, the grasp planner's own-cell margin covers it
+OWN_COPY_DISTANCE = 0.005
 PUT_DOWN_CLEARANCE = 0.005  # m above the pick height where a put-down ends (guarded)
 
 
@@ -88,6 +91,9 @@ class ObjectMemory:
     # where the TCP views of the last scan round saw it (their cloud is cleared by the
     # next close look, so what they saw is kept here)
     seen_by_tcp: Located | None = None
+    # where the scene cameras last saw it (the map, mostly theirs, holds it there; a close
+    # look sees it where the arm finds it, apart by the arm's calibration error)
+    scene_pose: np.ndarray | None = None
 
 
 def motion_outcome(r: Result) -> Outcome:
@@ -355,6 +361,7 @@ class Executor:
             # cylinder read 9 mm above the table from close by, was set down on it, and the
             # gripper's palm, 5 mm above its top at the grasp, struck it)
             located.pose, snapped = rest_on_table(self.d, step.obj, located.pose)
+            mem.scene_pose = located.pose
         mem.pose, mem.located = located.pose, located
         note = f"; set on the table ({snapped * 1000:+.0f} mm)" if snapped else ""
         return Outcome.SUCCESS, f"found {located.message}{note}", {}
@@ -385,7 +392,10 @@ class Executor:
         mem = self.memory[step.obj]
         if mem.located is None:
             return Outcome.NO_GRASP, "no pose to plan from", {}
-        grasps, dropped = self.m.plan_grasps(step.obj, mem.located, self.target_of(step.obj))
+        own = self._scene_copy(mem)
+        grasps, dropped = self.m.plan_grasps(
+            step.obj, mem.located, self.target_of(step.obj), own_poses=own
+        )
         # Alg. 2: after a failed grip the next grasp; the planner ranks the same way again,
         # so the grasps that did not hold the object go last
         mem.grasps = sorted(grasps, key=lambda g: g.label in mem.failed)
@@ -394,6 +404,19 @@ class Executor:
             info = {"grasps": 0, "no_place": int(dropped.get("no_place", 0))}
             return Outcome.NO_GRASP, f"no feasible grasp (dropped: {why or 'none'})", info
         return Outcome.SUCCESS, f"{len(mem.grasps)} grasps", {"grasps": len(mem.grasps)}
+
+    @staticmethod
+    def _scene_copy(mem: ObjectMemory) -> list[np.ndarray]:
+        """The scene cameras' pose of the object when the one grasps are planned from is
+        another (a close look's) by more than OWN_COPY_DISTANCE: the map cells there are the
+        object's too (task2_v2_3: the robot base's calibration error put the close look
+        21 mm below where the mast saw the cylinder, and its grasps were all dropped for
+        67-85 cells of its own mast copy in the gripper's way)."""
+        if mem.scene_pose is None or mem.pose is None:
+            return []
+        if np.linalg.norm(mem.scene_pose[:3, 3] - mem.pose[:3, 3]) <= OWN_COPY_DISTANCE:
+            return []
+        return [mem.scene_pose]
 
     def _grasp(self, step: Step) -> Grasp | None:
         grasps = self.memory[step.obj].grasps

@@ -386,10 +386,11 @@ class RosModules:
 
     # --- grasping --------------------------------------------------------------------
     def plan_grasps(
-        self, obj: str, located: Located, target: str
+        self, obj: str, located: Located, target: str, own_poses=()
     ) -> tuple[list[Grasp], dict[str, int]]:
         """The ranked grasps with their places, and how many candidates were dropped for
-        each reason (euroc_grasping's reasons: collision, no_place, ...)."""
+        each reason (euroc_grasping's reasons: collision, no_place, ...). ``own_poses``:
+        other world poses of the object whose map cells are its own."""
         object_pose = copy.deepcopy(located.raw)
         object_pose.pose.pose = pose_msg(located.pose)  # as the executor refined it
         self.poses[obj] = located.pose
@@ -399,6 +400,7 @@ class RosModules:
             object_name=obj,
             object_pose=object_pose,
             target=target,
+            own_poses=[pose_msg(T) for T in own_poses],
             max_grasps=MAX_GRASPS,
             skip_reachability=False,
         )
