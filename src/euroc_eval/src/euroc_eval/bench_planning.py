@@ -417,9 +417,12 @@ def run(scenes, n_queries, seed, log_dir, execute=True, only=None):
                 if only and qi not in only.get(scene, ()):
                     continue
                 for name in PLANNERS:
+                    before = dict(core.planner.timing)
                     res = core.plan_to_joints(qs, qg, "all", name, BUDGET)
+                    split = {k: core.planner.timing[k] - before[k] for k in before}
                     rec = dict(
                         ok=res.ok,
+                        split=split,
                         time=res.planning_time,
                         checks=res.checks,
                         length=res.length,
@@ -557,6 +560,26 @@ def summarise(rows):
     return out, goals
 
 
+def time_split(rows) -> list[list]:
+    """Per planner of ours, where the planning time of all queries went (wall %): OMPL's
+    solve, simplification, the dense re-check, and the rest (the straight segment first,
+    validation, setup)."""
+    out = []
+    for name in PLANNERS:
+        recs = [x for r in rows.values() for x in r["results"].get(name, [])]
+        total = sum(x["time"] for x in recs)
+        if total <= 0:
+            continue
+        parts = {
+            k: sum(x["split"].get(k, 0.0) for x in recs) for k in ("ompl", "simplify", "verify")
+        }
+        rest = max(0.0, total - sum(parts.values()))
+        out.append(
+            [name, len(recs), total, *(100 * v / total for v in parts.values()), 100 * rest / total]
+        )
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--queries", type=int, default=8, help="queries per scene")
@@ -664,6 +687,13 @@ def main(argv=None) -> int:
             "same via points under the same joint velocity and acceleration limits.",
             "",
             text,
+            "",
+            "Where our planning time went (wall %, all queries of all scenes):",
+            "",
+            table(
+                ["planner", "queries", "total s", "OMPL %", "simplify %", "re-check %", "rest %"],
+                time_split(rows),
+            ),
             "",
             *exec_lines,
             "",
