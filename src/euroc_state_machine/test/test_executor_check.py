@@ -606,3 +606,8 @@ def test_grasps_of_a_close_look_count_the_scene_cameras_copy_as_the_objects_own(
     assert ex.memory[obj].pose[2, 3] < scene[2, 3] - 0.02
     assert ex.run(Step(Kind.PLAN_GRASPS, obj))[0] == Outcome.SUCCESS
     assert len(m.own_poses) == 1 and np.allclose(m.own_poses[0], scene)
+    # once gripped it has left that place: no copy there any more
+    m.move_linear = lambda T, **kw: Result(True, "SUCCEEDED")
+    ex.memory[obj].grasps = list(m.grasps)
+    assert ex.run(Step(Kind.GRIP, obj, grasp_index=1))[0] == Outcome.SUCCESS
+    assert ex.memory[obj].scene_pose is None

@@ -455,6 +455,7 @@ class Executor:
             if g.label:
                 self.memory[step.obj].failed.add(g.label)
             return Outcome.NOT_GRIPPED, check.message, {}
+        self.memory[step.obj].scene_pose = None  # it leaves where the mast saw it
         return Outcome.SUCCESS, check.message or "gripped", {}
 
     def _move_to_zone(self, step: Step):
