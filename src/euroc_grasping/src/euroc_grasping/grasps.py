@@ -529,7 +529,7 @@ class GraspPlanner:
         pts = solid.world_points(T_wo) if pts_world is None else pts_world
         if table_z is None:
             table_z = self.table_under(pts)
-        cfg = replace(self.cfg, table_z=table_z)
+        cfg = self.cfg if table_z == self.cfg.table_z else replace(self.cfg, table_z=table_z)
         T = prop.T.copy()
         fam = family_of(T, cfg)
         m = self._measure(solid, T_wo, prop, fam, T, pts)
