@@ -626,3 +626,29 @@ def test_cells_of_a_second_copy_of_the_object_are_its_own():
     assert np.sum(np.abs(both.centres[:, 0] - 0.475) < 0.03) == np.sum(
         np.abs(alone.centres[:, 0] - 0.475) < 0.03
     )
+
+
+def test_when_the_reachable_grasps_have_no_place_the_next_batch_is_asked():
+    """A batch whose reachable grasps all lack a place pose is followed by the next batch
+    (task4_v1_3: a standing cylinder's top grasps in reach, none with a place in the far
+    corner zone; the side grasps ranked below them, which had one, went unasked)."""
+    from euroc_grasping.places import PlacePlanner
+    from euroc_grasping.reach import BatchReach
+
+    solid = cylinder_solid(0.03, 0.12)
+    T = make_transform(np.eye(3), (0.4, 0.0, 0.06))
+
+    def check(poses):
+        # every pose at the object reachable; at the zone (x < 0) only from above
+        return [(bool(P[0, 3] > 0.0 or P[2, 2] < -0.9), np.zeros(9)) for P in poses]
+
+    reach = BatchReach(check)
+    target = PlacePlanner().zone_target(solid, T, "z", (-0.4, 0.3, 0.0))
+    cfg = GraspConfig(max_grasps=2, max_reach_checks=4)
+    planner = GraspPlanner(cfg, G)
+    ranked = sorted(planner.plan(solid, T, (), None, None, None)[0], key=lambda g: g.score)
+    assert all(g.family == "side" for g in ranked[:4])  # the first batch: side grasps
+    grasps, dropped = planner.plan(solid, T, (), None, reach, target)
+    assert grasps and all(g.family == "top" and g.places for g in grasps)
+    no_place = [x for x in dropped if x.reason == "no_place"]
+    assert len(no_place) >= 4 and all(x.family == "side" for x in no_place)

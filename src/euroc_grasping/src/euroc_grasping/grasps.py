@@ -686,46 +686,12 @@ class GraspPlanner:
             )
         return out
 
-    def plan(
-        self,
-        solid: ObjectSolid,
-        T_world_obj,
-        symmetries=(),
-        obstacles=None,
-        reach=None,
-        place_target=None,
-    ):
-        """Ranked grasps and every dropped candidate.
-
-        ``reach(poses) -> list[bool]`` checks TCP poses (None: not checked); it is called
-        once for the pre-grasp, grasp and retreat of all the (at most
-        ``max_reach_checks``) best feasible candidates, and again for the next as many
-        while none is reachable. ``place_target``
-        (``places.PlaceTarget``, None: no target) gives each grasp its place poses; a grasp
-        left without one is dropped. If reach has ``prefetch(poses)`` (``reach.BatchReach``)
-        the place poses of all the grasps that may be returned are checked in one call per
-        round.
-        """
+    def _with_places(self, pending, out, reach, place_target, dropped) -> list:
+        """Gives the reachable grasps of ``pending``, in rank order, their place poses until
+        ``out`` holds max_grasps: those with a place go to ``out``, the others to
+        ``dropped`` as no_place; answers those left unasked."""
         cfg = self.cfg
-        dropped: list[Dropped] = []
-        props = self.candidates(solid, T_world_obj, symmetries, dropped)
-        pts = solid.world_points(T_world_obj)
-        table_z = self.table_under(pts)
-        feasible = []
-        for p in props:
-            r = self.evaluate(solid, T_world_obj, p, pts, obstacles, table_z)
-            (feasible if isinstance(r, Grasp) else dropped).append(r)
-        feasible.sort(key=lambda gr: (gr.score, gr.label))
-        # the best max_reach_checks at a time, until a batch has a reachable grasp (a
-        # standing cylinder's side grasps, ranked first, were all out of reach, and its top
-        # grasps went unasked)
-        reachable, rest = [], list(feasible)
-        n = len(rest) if reach is None else max(0, cfg.max_reach_checks)
-        while rest and not reachable and n > 0:
-            checked, rest = rest[:n], rest[n:]
-            reachable += self._reachable(checked, reach, dropped)
-        out = []
-        pending = list(reachable)
+        pending = list(pending)
         while pending and not (cfg.max_grasps and len(out) >= cfg.max_grasps):
             n = (cfg.max_grasps - len(out)) if cfg.max_grasps else len(pending)
             batch, pending = pending[:n], pending[n:]
@@ -754,6 +720,49 @@ class GraspPlanner:
                         )
                         continue
                 out.append(gr)
+        return pending
+
+    def plan(
+        self,
+        solid: ObjectSolid,
+        T_world_obj,
+        symmetries=(),
+        obstacles=None,
+        reach=None,
+        place_target=None,
+    ):
+        """Ranked grasps and every dropped candidate.
+
+        ``reach(poses) -> list[bool]`` checks TCP poses (None: not checked); it is called
+        once for the pre-grasp, grasp and retreat of all the (at most
+        ``max_reach_checks``) best feasible candidates, and again for the next as many
+        while none of those checked is reachable with a place pose. ``place_target``
+        (``places.PlaceTarget``, None: no target) gives each grasp its place poses; a grasp
+        left without one is dropped. If reach has ``prefetch(poses)`` (``reach.BatchReach``)
+        the place poses of all the grasps that may be returned are checked in one call per
+        round.
+        """
+        cfg = self.cfg
+        dropped: list[Dropped] = []
+        props = self.candidates(solid, T_world_obj, symmetries, dropped)
+        pts = solid.world_points(T_world_obj)
+        table_z = self.table_under(pts)
+        feasible = []
+        for p in props:
+            r = self.evaluate(solid, T_world_obj, p, pts, obstacles, table_z)
+            (feasible if isinstance(r, Grasp) else dropped).append(r)
+        feasible.sort(key=lambda gr: (gr.score, gr.label))
+        # the best max_reach_checks at a time, until a batch gives a grasp with a place: a
+        # standing cylinder's side grasps, ranked first, were all out of reach, and its
+        # top grasps went unasked; task4_v1_3's top grasps were in reach but had no place
+        # in the far corner, and the side grasps ranked below them went unasked
+        rest = list(feasible)
+        n = len(rest) if reach is None else max(0, cfg.max_reach_checks)
+        out, pending = [], []
+        while rest and not out and n > 0:
+            checked, rest = rest[:n], rest[n:]
+            pending = self._reachable(checked, reach, dropped)
+            pending = self._with_places(pending, out, reach, place_target, dropped)
         for gr in [*pending, *rest]:
             dropped.append(
                 Dropped(
