@@ -72,12 +72,16 @@ def test_map_obstacle_allowed_touch_and_held_object(task4):
     c.set_map(DistanceField(grid, origin, res))
     assert not c.is_valid(READY)
     assert "map" in c.explain(READY)
+    # the message names what the map holds there: cells seen occupied, near the TCP
+    near = c.explain(READY).split("occupied at (")[1].split(")")[0]
+    assert np.linalg.norm(np.array([float(v) for v in near.split(",")]) - tcp[:3, 3]) < 0.06
     c.set_allowed_touch(tcp[:3, 3] - 0.05, tcp[:3, 3] + 0.05)
     assert c.is_valid(READY)
     c.set_allowed_touch(None)
     # unknown space is not free
     c.set_map(DistanceField(np.full((10, 10, 10), 2, np.uint8), tcp[:3, 3] - 0.1, 0.02))
     assert not c.is_valid(READY)
+    assert "(lwr_base; outside the map at (" in c.explain(READY)  # the grid is 20 cm wide
     # a held bar sticking out sideways hits an obstacle the gripper alone misses
     wall = np.eye(4)
     wall[:3, 3] = tcp[:3, 3] + [0.0, 0.25, 0.0]
@@ -186,3 +190,15 @@ def test_touch_fields_are_kept_while_the_map_stays(task4):
         assert np.array_equal(c.clearances(Q)[k], v), k
     c.set_map(DistanceField(grid, origin, res))  # a new map
     assert c._touch_field is not first
+
+
+def test_nearest_obstacle_names_the_cell_and_the_border():
+    grid = np.zeros((10, 10, 10), np.uint8)
+    grid[7, 5, 5] = 2
+    f = DistanceField(grid, np.zeros(3), 0.01)
+    state, c = f.nearest_obstacle([0.055, 0.055, 0.055], reach=0.05)
+    assert state == "unknown" and np.allclose(c, [0.075, 0.055, 0.055])
+    assert f.nearest_obstacle([0.055, 0.055, 0.055], reach=0.01) is None
+    state, c = f.nearest_obstacle([0.005, 0.05, 0.05], reach=0.05)  # the border is nearer
+    assert state == "outside the map" and np.allclose(c, [0.0, 0.05, 0.05])
+    assert f.nearest_obstacle([-0.2, 0.05, 0.05])[0] == "outside the map"

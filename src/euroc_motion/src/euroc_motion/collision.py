@@ -177,6 +177,37 @@ class DistanceField:
         origin = self.origin + [a[0] * res, a[1] * res, -pad * res]
         return DistanceField(sub.astype(np.uint8), origin, res)
 
+    def nearest_obstacle(self, point, reach: float = 0.3) -> tuple[str, np.ndarray] | None:
+        """What the obstacle nearest a point within ``reach`` is: ("occupied" | "unknown",
+        its cell centre), or ("outside the map", the nearest point of the grid's border);
+        None when nothing lies within reach (for messages: why a pose collides)."""
+        p = np.asarray(point, dtype=float).reshape(3)
+        res = self.resolution
+        k = max(1, math.ceil(reach / res))
+        i = np.floor((p - self.origin) / res).astype(int)
+        lo = np.clip(i - k, 0, self.shape)
+        hi = np.clip(i + k + 1, 0, self.shape)
+        best = None
+        sub = self._grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
+        idx = np.argwhere(sub != 0)
+        if idx.size:
+            centres = self.origin + (idx + lo + 0.5) * res
+            d = np.linalg.norm(centres - p, axis=1)
+            j = int(np.argmin(d))
+            state = "occupied" if sub[tuple(idx[j])] == 1 else "unknown"
+            best = (float(d[j]), state, centres[j])
+        top = self.origin + self.shape * res
+        inside = np.clip(p, self.origin, top)
+        gaps = np.concatenate([p - self.origin, top - p])
+        if np.any(inside != p):
+            best = (0.0, "outside the map", inside)
+        elif float(gaps.min()) < min(reach, best[0] if best else reach):
+            edge = inside.copy()
+            a = int(np.argmin(gaps))
+            edge[a % 3] = self.origin[a % 3] if a < 3 else top[a % 3]
+            best = (float(gaps.min()), "outside the map", edge)
+        return None if best is None or best[0] > reach else (best[1], best[2])
+
     def distance(self, points: np.ndarray) -> np.ndarray:
         """Lower bound (m) of the distance from each point (M,3) to an obstacle."""
         idx = np.floor((np.asarray(points) - self.origin) / self.resolution).astype(np.int64) + 1
@@ -569,6 +600,8 @@ class CollisionChecker:
             m = self.margin if own.get(k) is None else float(own[k])
             if c[k] < m:
                 bad.append(f"{k} clearance {c[k]:.3f} m < {m:.3f} ({self._worst(q9, k)})")
+                if k == "map":
+                    bad[-1] = bad[-1][:-1] + self._what_is_near(q9) + ")"
         if c["self"] < self.self_margin:
             bad.append(f"self-collision {self._worst_pair(q9)} (gap {c['self']:.3f} m)")
         return "; ".join(bad)
@@ -584,6 +617,23 @@ class CollisionChecker:
         else:
             d = self._static_distance(P[None])[0] - self.radii
         return self._groups[int(self.owner[int(np.argmin(d))])]
+
+    def _what_is_near(self, q9) -> str:
+        """'; <state> cell at (x, y, z)': the obstacle nearest the sphere that comes
+        closest to the map (is the map unknown there, or occupied?)."""
+        P = self._world_centres(np.asarray(q9, float)[None])[0]
+        d = self._map_gaps(P[None])[0]
+        s = int(np.argmin(d))
+        field = self.field
+        if self._touch_field is not None and self._touch_ok[s]:
+            field = self._touch_field
+        elif self._base_field is not None and self._on_table_exempt[s]:
+            field = self._base_field
+        near = field.nearest_obstacle(P[s], reach=float(self.radii[s]) + 0.1)
+        if near is None:
+            return ""
+        state, c = near
+        return f"; {state} at ({c[0]:.2f}, {c[1]:.2f}, {c[2]:.2f})"
 
     def _worst_pair(self, q9) -> str:
         P = self._world_centres(np.asarray(q9, float)[None], coarse=True)[0]
