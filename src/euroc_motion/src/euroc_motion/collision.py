@@ -621,6 +621,8 @@ class CollisionChecker:
     def _what_is_near(self, q9) -> str:
         """'; <state> cell at (x, y, z)': the obstacle nearest the sphere that comes
         closest to the map (is the map unknown there, or occupied?)."""
+        if self.field is None:
+            return ""
         P = self._world_centres(np.asarray(q9, float)[None])[0]
         d = self._map_gaps(P[None])[0]
         s = int(np.argmin(d))
