@@ -438,6 +438,23 @@ def test_the_survey_views_come_first_in_the_second_scan_round_and_once():
     assert not any(np.allclose(T, S) for T in ex.m.poses for S in survey)
 
 
+def test_a_scan_for_a_zone_looks_at_it_from_afar_first_besides_the_rounds_views():
+    """A scan after grasps without a place (zone_of) takes the zone look first, and as
+    many views of its own round besides; a scan without one takes none."""
+    from euroc_state_machine import views
+
+    d, obj = task1()
+    look = views.zone_look(d, _zone(d, obj)).tcp_pose()
+    plain = PoseLog()
+    Executor(plain, d).run(Step(Kind.SCAN, scan_round=1))
+    assert not any(np.allclose(T, look) for T in plain.poses)
+    m = PoseLog()
+    Executor(m, d).run(Step(Kind.SCAN, scan_round=1, zone_of=obj))
+    assert np.allclose(m.poses[0], look)
+    assert len(m.poses) == len(plain.poses) + 1
+    assert all(np.allclose(a, b) for a, b in zip(m.poses[1:], plain.poses, strict=True))
+
+
 class TcpOnlyModules(CallLog):
     """The object is in the TCP cameras' cloud only (the mast cannot see it)."""
 

@@ -287,6 +287,7 @@ def test_grasps_without_a_place_scan_again_before_the_pick_and_others_do_not():
         assert k.count(Kind.SCAN) == scans
         if scans:
             assert k[0] == Kind.SCAN and steps[0].scan_round == 1
+            assert steps[0].zone_of == "a" and not steps[0].obj  # a's zone looked at first
         locate = next(st for st in steps if st.kind == Kind.LOCATE)
         assert locate.close_range
         assert s.summary()[0]["outcome"] == "placed"

@@ -140,3 +140,29 @@ def test_survey_views_look_out_over_what_the_mast_sees_least(name):
         turned = replace(v, yaw=v.yaw + math.pi / 2).tcp_pose()
         assert np.allclose(turned[:3, 2], z) and np.allclose(turned[:3, 3], T[:3, 3])
         assert k.ik(T, np.zeros(9), group="arm"), v
+
+
+def test_a_zone_look_sees_the_column_above_a_far_zone_from_where_the_arm_reaches():
+    """task4_v1_3's far corner zone: the view stands SURVEY_RADIUS from the base towards
+    the zone at SURVEY_HEIGHT, its line of sight passes ZONE_LOOK_AIM above the zone's
+    centre, and the arm reaches it from home (some turn about the line of sight); a zone
+    near the base gets none."""
+    from euroc_motion.kinematics import Kinematics
+
+    d = LIB.load("task4_v1_3").description
+    k = Kinematics(d)
+    base = np.asarray(d.robot.pose[:2])
+    for zone in d.target_zones.values():
+        v = views.zone_look(d, zone)
+        goal = np.asarray(zone.target_position, dtype=float)
+        assert np.linalg.norm(np.asarray(v.target[:2]) - base) == pytest.approx(views.SURVEY_RADIUS)
+        T = v.tcp_pose()
+        z = T[:3, 2]
+        # the point of the line of sight nearest the aim lies on it
+        aim = goal + [0.0, 0.0, views.ZONE_LOOK_AIM]
+        s = float((aim - T[:3, 3]) @ z)
+        assert s > 0 and np.linalg.norm(T[:3, 3] + s * z - aim) < 1e-6
+        turns = [replace(v, yaw=v.yaw + t).tcp_pose() for t in (0.0, math.pi, math.pi / 2)]
+        assert any(k.ik(P, np.zeros(9), group="all") for P in turns), zone
+    near = replace(next(iter(d.target_zones.values())), target_position=(0.1, 0.1, 0.0))
+    assert views.zone_look(d, near) is None

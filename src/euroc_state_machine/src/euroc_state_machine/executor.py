@@ -219,6 +219,7 @@ class Executor:
             # views over what the mast cannot see, each once
             pending = self.survey + pending
             self.survey = []
+        looks = self._zone_looks(step)
         skipped: list = []
         shadow_done = step.scan_round > 0
         if not shadow_done and pending:
@@ -229,8 +230,13 @@ class Executor:
             pending.remove(first)
             pending.insert(0, first)
         taken = 0
+        for v in looks:
+            # besides the round's views: what the step came for
+            if self._reach_view(v, step).ok and self.m.capture("tcp").ok:
+                captured += 1
+                taken += 1
         no_ik = self._no_ik_turns(pending)
-        while pending and taken < TCP_VIEWS_PER_ROUND:
+        while pending and taken < TCP_VIEWS_PER_ROUND + len(looks):
             v = pending.pop(0)
             r = self._reach_view(v, step, no_ik)
             if not r.ok:
@@ -256,6 +262,18 @@ class Executor:
             f"{captured} views" + (f"; {seen} seen by the TCP views" if seen else ""),
             {},
         )
+
+    def _zone_looks(self, step: Step) -> list:
+        """The view of the zone of ``step.zone_of`` from afar (``views.zone_look``), for a
+        scan after grasps without a place; none otherwise."""
+        zone = next(
+            (z for z in self.d.target_zones.values() if z.expected_object == step.zone_of),
+            None,
+        )
+        if not step.zone_of or zone is None:
+            return []
+        v = views.zone_look(self.d, zone)
+        return [] if v is None else [v]
 
     def _remember_tcp_sightings(self) -> int:
         """Each object as the scan's TCP views saw it (their cloud), kept in memory: the

@@ -108,6 +108,9 @@ class Step:
     relaxation: int = 0  # stop-condition relaxation level; also slows the motion
     scan_round: int = 0
     last_resort: bool = False  # put down: let go where it is (nothing else could move)
+    # scan: looks at this object's zone first (its grasps had no place: the zone, or the
+    # arm's way to it, lies where the map has not seen); the step stays no object's own
+    zone_of: str = ""
 
     def __str__(self) -> str:
         parts = [self.kind.value]
@@ -121,6 +124,8 @@ class Step:
             parts.append(f"relaxed {self.relaxation}")
         if self.kind == Kind.SCAN:
             parts.append(f"round {self.scan_round}")
+            if self.zone_of:
+                parts.append(f"(zone of {self.zone_of})")
         if self.last_resort:
             parts.append("last resort")
         return " ".join(parts)
@@ -358,7 +363,7 @@ class Scheduler:
                 # where the map has not seen; a scan round (its survey views look where
                 # the mast cannot) before the pick again
                 self._restart_object(obj, close_range=True)
-                self._push_front([Step(Kind.SCAN, scan_round=scan_round)])
+                self._push_front([Step(Kind.SCAN, scan_round=scan_round, zone_of=obj)])
                 return
             self._restart_object(obj, close_range=True)
             return

@@ -31,6 +31,11 @@ SURVEY_HEIGHT = 0.85  # m of the TCP above the table top for a survey view
 SURVEY_RADIUS = 0.3  # m from the arm base
 SURVEY_TILT = 0.5  # rad from straight down, outwards
 SURVEY_DIRECTIONS = 8  # around the base (those facing the mast left out)
+# m above a zone where the line of sight of a zone look passes: the column the arm stands
+# in when it places there (task4_v1_3: the far corner's zone lay in a tall block's shadow
+# from the mast, and every place IK had the wrist in unknown cells 0.3 m above it)
+ZONE_LOOK_AIM = 0.15
+ZONE_LOOK_MAX_TILT = 1.2  # rad from straight down
 ARM_SHADOW_WIDTH = 0.35  # m: half-width of the band behind the arm that it hides at home
 # m beyond the arm base, away from the mast: the TCP view of the space behind the shoulder,
 # which the upper arm hides from the mast wherever the arm stands (its cells at 0.1-0.25 m
@@ -220,6 +225,34 @@ def survey_views(description) -> list[TcpView]:
             )
         )
     return sorted(out, key=lambda v: -float((np.array(v.target[:2]) - base) @ ahead))
+
+
+def zone_look(description, zone) -> TcpView | None:
+    """A TCP view of a target zone from afar: from SURVEY_HEIGHT above the point
+    SURVEY_RADIUS from the arm base towards the zone (where a survey view stands, which
+    the arm reaches from home), tilted so that its line of sight passes ZONE_LOOK_AIM
+    above the zone's centre and then on over the table. A top-down view over a zone the
+    mast cannot see puts the arm where the map is unknown; this one looks there from the
+    known space near the base, and its rays map the column above the zone. None for a
+    zone within SURVEY_RADIUS of the base (the top-down views see it)."""
+    base = _arm_base_xy(description)
+    goal = np.asarray(zone.target_position[:2], dtype=float)
+    d = goal - base
+    dist = float(np.linalg.norm(d))
+    if dist <= SURVEY_RADIUS:
+        return None
+    a = math.atan2(d[1], d[0])
+    x, y = base + SURVEY_RADIUS * d / dist
+    z0 = robot.TABLE_TOP_Z
+    aim = float(zone.target_position[2]) + ZONE_LOOK_AIM - z0
+    tilt = math.atan2(dist - SURVEY_RADIUS, SURVEY_HEIGHT - aim)
+    return TcpView(
+        (float(x), float(y), z0),
+        height=SURVEY_HEIGHT,
+        yaw=a,
+        tilt=min(tilt, ZONE_LOOK_MAX_TILT),
+        tilt_towards=a,
+    )
 
 
 def tcp_camera_offset(description) -> np.ndarray:
