@@ -87,9 +87,25 @@ def test_outputs_publish_and_merge(tmp_path):
 
     bench, readme = tmp_path / "benchmarks.md", tmp_path / "README.md"
     readme.write_text("# X\n\nno markers\n")
-    written = harness.publish(a, "machine", {"command": "--jobs 2"}, True, True, bench, readme)
-    assert written == [bench]
+    a_json = json.loads((tmp_path / "a" / "results.json").read_text())["runs"]
+    written = harness.publish(
+        a_json, "machine", {"command": "--jobs 2", "commit": "ca"}, True, True, bench, readme
+    )
+    published = tmp_path / "end_to_end.json"
+    assert written == [bench, published]
     text = bench.read_text()
+    # what was published merges with later runs into the same rows, local paths left out
+    doc = json.loads(published.read_text())
+    assert all("job_dir" not in r and "log" not in r for r in doc["runs"])
+    again = tmp_path / "again"
+    assert harness.main(["merge", str(again), str(published), str(tmp_path / "b")]) == 0
+    rows = (again / "results.md").read_text()
+    assert "| `task1_v1_s0` | 3/3 | yes |" in rows and "| `task3_v1_s0` | 1/3 | no |" in rows
+    assert [r["commit"] for r in json.loads((again / "results.json").read_text())["runs"]] == [
+        "ca",
+        "ca",
+        "cb",
+    ]
     assert "<!-- section:end_to_end -->" in text and "## End to end" in text
     assert "| `task1_v1_s0` | 3/3 | yes |" in text and "Machine: machine." in text
     assert readme.read_text() == "# X\n\nno markers\n"

@@ -27,6 +27,11 @@ from euroc_eval.jobs import FRAMEWORK_TASKS, Job, default_scenes, make_jobs, par
 from euroc_eval.report import BENCHMARKS_MD, REPO, machine, write_section
 
 README = REPO / "README.md"
+# the runs behind the published end-to-end table (results/ is not kept): a later session
+# merges it with its own runs, `harness merge OUT docs/end_to_end.json RUN_DIR...`
+PUBLISHED_JSON = BENCHMARKS_MD.parent / "end_to_end.json"
+# where a record points into one machine's results folder: not published
+LOCAL_FIELDS = ("job_dir", "log", "master", "gif")
 OUTER_SLACK = 90.0  # wall s a job process gets beyond its own cap before it is killed
 
 
@@ -208,10 +213,12 @@ def publish(
     readme: bool,
     benchmarks_md: Path = BENCHMARKS_MD,
     readme_md: Path = README,
+    published_json: Path | None = None,
 ) -> list[Path]:
-    """The tables into docs/benchmarks.md (section "end to end") and/or the README's
-    results section (only where its markers `<!-- section:results -->` already are).
-    Returns the files written."""
+    """The tables into docs/benchmarks.md (section "end to end"), with the records behind
+    them in ``published_json`` (default: end_to_end.json beside benchmarks_md; a results
+    document that ``merge`` takes), and/or the README's results section (only where its
+    markers `<!-- section:results -->` already are). Returns the files written."""
     command = settings.get("command")
     body = (
         (f"`python -m euroc_eval.bench scenes {command}`\n\n" if command else "")
@@ -224,6 +231,18 @@ def publish(
     if benchmarks:
         write_section("end_to_end", "End to end", body, path=benchmarks_md)
         written.append(benchmarks_md)
+        path = published_json or benchmarks_md.parent / PUBLISHED_JSON.name
+        commit = settings.get("commit", "")
+        runs = [
+            {
+                **{k: v for k, v in r.items() if k not in LOCAL_FIELDS},
+                "commit": r.get("commit") or commit,
+            }
+            for r in records
+        ]
+        doc = {"machine": machine_line, "settings": settings, "runs": runs}
+        path.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+        written.append(path)
     if readme:
         text = readme_md.read_text(encoding="utf-8") if readme_md.exists() else ""
         if "<!-- section:results -->" in text:
