@@ -453,6 +453,26 @@ def test_a_scan_for_a_zone_looks_at_it_from_afar_first_besides_the_rounds_views(
     assert np.allclose(m.poses[0], look)
     assert len(m.poses) == len(plain.poses) + 1
     assert all(np.allclose(a, b) for a, b in zip(m.poses[1:], plain.poses, strict=True))
+    # a zone look the arm cannot take (in any turn) leaves the round's views as they were
+    out_of_reach = NoReachPoseLog(look)
+    Executor(out_of_reach, d).run(Step(Kind.SCAN, scan_round=1, zone_of=obj))
+    taken = [T for T, ok in zip(out_of_reach.poses, out_of_reach.ok, strict=True) if ok]
+    assert all(np.allclose(a, b) for a, b in zip(taken, plain.poses, strict=True))
+    assert len(taken) == len(plain.poses)
+
+
+class NoReachPoseLog(PoseLog):
+    """Like PoseLog, but no turn of the view whose line of sight is `look`'s is reached."""
+
+    def __init__(self, look):
+        super().__init__()
+        self.look, self.ok = look, []
+
+    def move_to_pose(self, T, **kw):
+        self.poses.append(T)
+        same = np.allclose(T[:3, 2], self.look[:3, 2]) and np.allclose(T[:3, 3], self.look[:3, 3])
+        self.ok.append(not same)
+        return Result(False, "NO_IK", "no IK") if same else Result(True, "SUCCEEDED")
 
 
 class TcpOnlyModules(CallLog):

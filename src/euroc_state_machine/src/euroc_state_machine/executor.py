@@ -229,14 +229,14 @@ class Executor:
             first = min(pending, key=lambda v: math.dist(v.target[:2], head))
             pending.remove(first)
             pending.insert(0, first)
-        taken = 0
+        taken = looked = 0
         for v in looks:
             # besides the round's views: what the step came for
             if self._reach_view(v, step).ok and self.m.capture("tcp").ok:
                 captured += 1
-                taken += 1
+                looked += 1
         no_ik = self._no_ik_turns(pending)
-        while pending and taken < TCP_VIEWS_PER_ROUND + len(looks):
+        while pending and taken < TCP_VIEWS_PER_ROUND:
             v = pending.pop(0)
             r = self._reach_view(v, step, no_ik)
             if not r.ok:
@@ -256,7 +256,7 @@ class Executor:
                 skipped = []
         if captured == 0:
             return Outcome.FAILED, "no view could be captured", {}
-        seen = self._remember_tcp_sightings() if taken and step.scan_round >= 1 else 0
+        seen = self._remember_tcp_sightings() if taken + looked and step.scan_round >= 1 else 0
         return (
             Outcome.SUCCESS,
             f"{captured} views" + (f"; {seen} seen by the TCP views" if seen else ""),
