@@ -340,24 +340,33 @@ class Runner:
                     self.client.move(ARM, [HOME7])
         view_origin = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
         truth = self.world_state()  # objects may have rolled since the start
-        scan = {}
+        scan, clusters = {}, {}
         for name, obj in truth["objects"].items():
             rows.append(
                 self._evaluate(scene, "scene", name, obj, public, calib, None, None, view_origin)
             )
             scan[name] = rows[-1].pop("_t_est", None)
+            cluster = rows[-1].pop("_cluster", None)
+            if scan[name] is None and cluster is not None:
+                clusters[name] = cluster
         maps.append(self._map_stats(scene, truth, public))
         # 2. close range, above each object: aimed at the truth (--close-view camera) or at
         # the scan's estimate (--close-view tcp); an object that the scan did not find is
         # first searched for as the state machine's scan does (TCP views over the target
         # zones, around the arm base, then over the rest of the table), and the close look is
         # aimed at that estimate: the truth never aims a camera at an object the framework
-        # has not found.
+        # has not found. Before that survey, as the state machine does, a close look at the
+        # cluster of the object's colour that the scan's fit rejected (LocateObject's
+        # cluster_centre: the noisy scene depth of the _3 scenes spreads a handle's points).
         seed = list(SEED7)
         paired = False
         for name, obj in truth["objects"].items() if self.args.close_range else ():
             shapes = public["objects"][name]["shape"]
             t_at, by_estimate = scan.get(name), self.args.close_view == "tcp"
+            if t_at is None and name in clusters:
+                t_at, by_estimate = np.eye(4), True
+                t_at[:3, 3] = clusters[name]
+                print(f"[bench vision] {scene} {name}: a close look at the rejected cluster")
             if t_at is None:
                 t_at, seed = self._survey(scene, desc, name, seed)
                 by_estimate = True
@@ -607,6 +616,9 @@ class Runner:
         disc = [np.array([q.x, q.y, q.z, q.w]) for q in r.object.discrete_symmetries]
         ax = r.object.continuous_symmetry_axis
         axis = np.array([ax.x, ax.y, ax.z])
+        if not r.object.status and r.candidates > 0:
+            c = r.cluster_centre  # where the fit rejected a cluster of the object's colour
+            row["_cluster"] = np.array([c.x, c.y, c.z])
         if r.object.status:
             t_est = msg_to_matrix(r.object.pose.pose)
             row["_t_est"] = t_est
