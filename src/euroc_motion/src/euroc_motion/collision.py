@@ -619,8 +619,9 @@ class CollisionChecker:
         return self._groups[int(self.owner[int(np.argmin(d))])]
 
     def _what_is_near(self, q9) -> str:
-        """'; <state> cell at (x, y, z)': the obstacle nearest the sphere that comes
-        closest to the map (is the map unknown there, or occupied?)."""
+        """'; <state> at (x, y, z)', state occupied, unknown or outside the map: the
+        obstacle nearest the sphere that comes closest to the map (did the cameras see
+        something there, or never look?)."""
         if self.field is None:
             return ""
         P = self._world_centres(np.asarray(q9, float)[None])[0]
