@@ -648,3 +648,26 @@ def test_grasps_of_a_close_look_count_the_scene_cameras_copy_as_the_objects_own(
     ex.memory[obj].grasps = list(m.grasps)
     assert ex.run(Step(Kind.GRIP, obj, grasp_index=1))[0] == Outcome.SUCCESS
     assert ex.memory[obj].scene_pose is None
+
+
+def test_the_scene_cameras_copy_is_where_the_mast_read_the_object_not_where_it_is_set():
+    """An estimate of the mast 12 mm into the table is set on it for the plan, but the
+    map's cells of it lie where it was read: that pose goes along as the object's own,
+    whether the grasps come from the scene estimate or from a close look."""
+    d, obj = task1()
+
+    class Sunk(GripModules):
+        def locate(self, name, close_range):
+            T = np.eye(4)
+            T[:3, 3] = [0.4, 0.1, 0.025 - 0.012 if not close_range else 0.035]
+            return Located(True, T, "found")
+
+    m = Sunk()
+    ex = Executor(m, d)
+    assert ex.run(Step(Kind.LOCATE, obj))[0] == Outcome.SUCCESS
+    assert ex.memory[obj].pose[2, 3] == pytest.approx(0.025)  # set on the table
+    assert ex.run(Step(Kind.PLAN_GRASPS, obj))[0] == Outcome.SUCCESS
+    assert len(m.own_poses) == 1 and m.own_poses[0][2, 3] == pytest.approx(0.013)
+    assert ex.run(Step(Kind.LOCATE, obj, close_range=True))[0] == Outcome.SUCCESS
+    assert ex.run(Step(Kind.PLAN_GRASPS, obj))[0] == Outcome.SUCCESS
+    assert len(m.own_poses) == 1 and m.own_poses[0][2, 3] == pytest.approx(0.013)

@@ -378,8 +378,11 @@ class Executor:
             # the arm, calibration error and all, will find it; in task2_v1_2 a standing
             # cylinder read 9 mm above the table from close by, was set down on it, and the
             # gripper's palm, 5 mm above its top at the grasp, struck it)
+            # the map holds the object where the mast saw it, not where it is set down
+            # (task2_v2_3: a cylinder read 12 mm into the table and set on it; the close
+            # look's grasps were all dropped for 18 cells of the copy where it was read)
+            mem.scene_pose = located.pose.copy()
             located.pose, snapped = rest_on_table(self.d, step.obj, located.pose)
-            mem.scene_pose = located.pose
         mem.pose, mem.located = located.pose, located
         note = f"; set on the table ({snapped * 1000:+.0f} mm)" if snapped else ""
         return Outcome.SUCCESS, f"found {located.message}{note}", {}
