@@ -652,3 +652,34 @@ def test_when_the_reachable_grasps_have_no_place_the_next_batch_is_asked():
     assert grasps and all(g.family == "top" and g.places for g in grasps)
     no_place = [x for x in dropped if x.reason == "no_place"]
     assert len(no_place) >= 4 and all(x.family == "side" for x in no_place)
+
+
+def test_the_layers_of_a_noisy_table_are_the_table_what_stands_on_it_is_not():
+    """Depth noise leaves layers of cells just above the table top all around the object
+    (task2_v2_3: a layer at 1.5 cm, the fingers of every grasp in it): a layer that covers
+    the ring around the object is the table's; a body beside the object, which covers a
+    little of the ring, stays an obstacle, and above TABLE_LAYER_SPAN nothing is table."""
+    from euroc_grasping.grasps import TABLE_LAYER_SPAN
+
+    solid = cylinder_solid(0.03, 0.09)
+    T = make_transform(rpy_to_matrix(math.pi / 2, 0.0, 0.0), (0.5, 0.5, 0.03))
+    res = 0.01
+    origin = np.array([0.0, 0.0, -0.05])
+    grid = np.zeros((100, 100, 20), dtype=np.int8)
+
+    def layer(z):
+        return int(np.floor((z - origin[2]) / res))
+
+    rng = np.random.default_rng(3)
+    noisy = rng.uniform(size=grid.shape[:2]) < 0.6  # 60 % of the columns, at 1.5 cm
+    grid[:, :, layer(0.015)][noisy] = 1
+    grid[60:64, 45:55, layer(0.0) : layer(0.06)] = 1  # a block 6 cm tall beside it
+    planner = GraspPlanner()
+    obs = planner.obstacles(solid, T, grid, origin, res)
+    z = obs.centres[:, 2]
+    assert not np.any(np.isclose(z, 0.015))  # the noisy layer: the table's
+    assert np.any(z > 0.04) and np.all(np.abs(obs.centres[:, 0] - 0.62) < 0.03)
+    # the same cells standing higher than TABLE_LAYER_SPAN are obstacles
+    high = np.zeros_like(grid)
+    high[:, :, layer(TABLE_LAYER_SPAN + 0.015)][noisy] = 1
+    assert len(planner.obstacles(solid, T, high, origin, res).centres) > 1000

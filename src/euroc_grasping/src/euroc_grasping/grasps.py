@@ -46,6 +46,15 @@ NOT_CHECKED = "not_checked"
 # all, finds it: task2_v2_3's robot base, 12 mm and 1 degree off, put every close estimate
 # about 21 mm into the table, and every grasp was dropped as touching it)
 REST_BAND = 0.03
+# The map's table: depth noise spreads the table top over the layers above it (15 mm of
+# scene depth noise in task2_v2_3 left a layer of cells at 1.5 cm all around a lying
+# cylinder, and the close look, 21 mm low by the arm's calibration error, put every grasp's
+# fingers in it). A layer up to TABLE_LAYER_SPAN above the table top whose cells cover
+# TABLE_LAYER_COVER of the ring around the object (TABLE_LAYER_RING beyond its footprint)
+# is the table's; what stands on the table covers far less of it.
+TABLE_LAYER_SPAN = 0.03
+TABLE_LAYER_COVER = 0.3
+TABLE_LAYER_RING = 0.1
 
 TOP, SIDE, TILTED, BELOW = "top", "side", "tilted", "below"
 _AXES = "xyz"
@@ -645,11 +654,32 @@ class GraspPlanner:
         if not len(idx):
             return Obstacles.empty()
         centres = o + (idx + lo_i + 0.5) * resolution
-        centres = centres[centres[:, 2] > self.cfg.table_z + resolution]  # the table is a plane
         pts = np.vstack([solid.world_points(T) for T in (T_world_obj, *also)])
+        # the table is a plane: its layers of the map are not obstacles
+        top = self._table_layers_top(centres, solid.world_points(T_world_obj), resolution)
+        centres = centres[centres[:, 2] > top]
         d, _ = cKDTree(pts).query(centres, distance_upper_bound=1.0)
         own = d < self.cfg.own_voxel_margin + resolution * math.sqrt(3) / 2
         return Obstacles(centres[~own], float(resolution))
+
+    def _table_layers_top(self, centres, obj_pts, resolution: float) -> float:
+        """The height up to which map cells are the table's: its top layer, and each
+        layer above it (up to TABLE_LAYER_SPAN) whose cells cover TABLE_LAYER_COVER of the
+        columns of the ring around the object's footprint (see TABLE_LAYER_SPAN)."""
+        z0 = self.cfg.table_z
+        top = z0 + resolution
+        c = np.mean(obj_pts[:, :2], axis=0)
+        r_in = float(np.max(np.linalg.norm(obj_pts[:, :2] - c, axis=1))) + resolution
+        r_out = r_in + TABLE_LAYER_RING
+        d = np.linalg.norm(centres[:, :2] - c, axis=1)
+        ring = centres[(d > r_in) & (d <= r_out)]
+        columns = math.pi * (r_out**2 - r_in**2) / resolution**2
+        while top + resolution <= z0 + TABLE_LAYER_SPAN + 1e-9:
+            layer = (ring[:, 2] > top) & (ring[:, 2] <= top + resolution)
+            if np.count_nonzero(layer) < TABLE_LAYER_COVER * columns:
+                break
+            top += resolution
+        return top
 
     # -------------------------------------------------------------------- the pipeline
     def _reachable(self, checked, reach, dropped) -> list:
