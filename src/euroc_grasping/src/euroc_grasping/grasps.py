@@ -46,12 +46,10 @@ NOT_CHECKED = "not_checked"
 # all, finds it: task2_v2_3's robot base, 12 mm and 1 degree off, put every close estimate
 # about 21 mm into the table, and every grasp was dropped as touching it)
 REST_BAND = 0.03
-# The map's table: depth noise spreads the table top over the layers above it (15 mm of
-# scene depth noise in task2_v2_3 left a layer of cells at 1.5 cm all around a lying
-# cylinder, and the close look, 21 mm low by the arm's calibration error, put every grasp's
-# fingers in it). A layer up to TABLE_LAYER_SPAN above the table top whose cells cover
-# TABLE_LAYER_COVER of the ring around the object (TABLE_LAYER_RING beyond its footprint)
-# is the table's; what stands on the table covers far less of it.
+# The map's table: depth noise spreads the table top over the layers above it (task2_v2_3
+# has 15 mm of scene depth noise). A layer up to TABLE_LAYER_SPAN above the table top whose
+# cells cover TABLE_LAYER_COVER of the ring around the object (TABLE_LAYER_RING beyond its
+# footprint) is the table's; what stands on the table covers far less of it.
 TABLE_LAYER_SPAN = 0.03
 TABLE_LAYER_COVER = 0.3
 TABLE_LAYER_RING = 0.1
