@@ -46,7 +46,7 @@ for r in "${reqs[@]}"; do
   }
   echo "$h" > ".stamps/venv-$r"
 done
-.venv/bin/python -c "import pybullet, numpy, scipy, pytest, ompl" > /dev/null 2>&1 || {
+.venv/bin/python -c "import pybullet, numpy, scipy, pytest, ompl, numba" > /dev/null 2>&1 || {
   echo "[setup] error: the venv lacks packages" >&2
   exit 1
 }

@@ -202,3 +202,113 @@ def test_nearest_obstacle_names_the_cell_and_the_border():
     state, c = f.nearest_obstacle([0.005, 0.05, 0.05], reach=0.05)  # the border is nearer
     assert state == "outside the map" and np.allclose(c, [0.0, 0.05, 0.05])
     assert f.nearest_obstacle([-0.2, 0.05, 0.05])[0] == "outside the map"
+
+
+def _reference_gaps(c: CollisionChecker, Q) -> np.ndarray:
+    """A numpy oracle of the compiled kernels (fastcheck): per configuration the smallest
+    gap to the map, the table, the mast (exact capsules) and between links, (N, 4)."""
+    from euroc_motion.collision import HELD
+
+    F = c.kin.frames(Q)
+
+    def world(centres):
+        parts = []
+        for f, cen in zip(c._groups, centres, strict=True):
+            T = F["tcp" if f == HELD else f]
+            parts.append(np.einsum("nij,sj->nsi", T[:, :3, :3], cen) + T[:, None, :3, 3])
+        return np.concatenate(parts, axis=1)
+
+    P, r, n = world(c._centres), c.radii, len(Q)
+    flat = P.reshape(-1, 3)
+    gm = np.full((n, r.size), np.inf)
+    if c.field is not None:
+        gm = c.field.distance(flat).reshape(n, -1) - r
+        for idx, f in ((np.flatnonzero(c._touch_ok), c._touch_field),):
+            if f is not None:
+                gm[:, idx] = f.distance(P[:, idx].reshape(-1, 3)).reshape(n, -1) - r[idx]
+        base = np.flatnonzero(c._on_table_exempt)
+        if c._base_field is None:
+            gm[:, base] = np.inf
+        else:
+            gm[:, base] = c._base_field.distance(P[:, base].reshape(-1, 3)).reshape(n, -1) - r[base]
+    centre, half = c._table_box()
+    gt = np.linalg.norm(np.maximum(np.abs(P - centre) - half, 0.0), axis=2) - r
+    exempt = np.broadcast_to(c._on_table_exempt, gt.shape).copy()
+    if c.allowed_box is not None:
+        lo, hi = c.allowed_box
+        inside = np.all((P >= lo - r[:, None]) & (P <= hi + r[:, None]), axis=2)
+        exempt |= inside & c._touch_ok
+    gt[exempt] = np.inf
+    gs = np.full(flat.shape[0], np.inf)
+    for a, b, rad in zip(c.static_a, c.static_b, c.static_radii, strict=True):
+        ab = b - a
+        t = np.clip(((flat - a) @ ab) / (ab @ ab), 0.0, 1.0) if ab @ ab > 0 else 0.0 * flat[:, 0]
+        gs = np.minimum(gs, np.linalg.norm(flat - (a + t[:, None] * ab), axis=1) - rad)
+    gs = gs.reshape(n, -1) - r
+    S = world(c._self_centres)
+    gp = np.linalg.norm(S[:, c._pa] - S[:, c._pb], axis=2) - c._pair_r
+    gp = gp.min(1) if gp.size else np.full(n, np.inf)
+    return np.stack([gm.min(1), gt.min(1), gs.min(1), gp], 1)
+
+
+def test_compiled_frames_equal_the_numpy_kinematics(task4):
+    from euroc_motion import fastcheck
+
+    desc, _ = task4
+    kin = Kinematics(desc, 0.05)
+    rng = np.random.default_rng(11)
+    Q = rng.uniform(kin.lower, kin.upper, (50, 9))
+    sf, si, rows = kin.packed_steps()
+    T = fastcheck.frames(Q, sf, si)
+    F = kin.frames(Q)
+    assert len(rows) > 10
+    for name, row in rows.items():
+        if name != "world":
+            np.testing.assert_allclose(T[:, row], F[name][:, :3, :], atol=1e-12, err_msg=name)
+    kin.set_gripper_opening(0.01)  # the fingers' frames follow: new packed steps
+    sf2, si2, _ = kin.packed_steps()
+    assert sf2 is not sf
+    T2 = fastcheck.frames(Q, sf2, si2)
+    F2 = kin.frames(Q)
+    for name in ("gripper_finger_left", "gripper_finger_right"):
+        assert not np.allclose(F2[name], F[name])
+        np.testing.assert_allclose(T2[:, rows[name]], F2[name][:, :3, :], atol=1e-12)
+
+
+def test_compiled_checks_equal_a_numpy_reference(task4):
+    """The kernels' gaps and verdicts against the numpy oracle, on random configurations
+    with the task's obstacles mapped, an allowed-touch box and a held object."""
+    from euroc_description.description import Shape
+
+    desc, boxes = task4
+    kin = Kinematics(desc, 0.07)
+    c = CollisionChecker(kin)
+    c.set_map(DistanceField(*grid_from_boxes(boxes)))
+    rng = np.random.default_rng(3)
+    Q = rng.uniform(kin.lower, kin.upper, (300, 9))
+    for stage in ("map", "touch", "held"):
+        if stage == "touch":
+            tcp = kin.tcp_one(READY)[:3, 3]
+            c.set_allowed_touch(tcp - 0.08, tcp + 0.08)
+            Q[:100] = READY + rng.normal(0.0, 0.05, (100, 9))
+        if stage == "held":
+            bar = Shape(type="box", pose=(0.0,) * 6, density=1000.0, size=(0.02, 0.3, 0.02))
+            c.set_held_object([bar], np.eye(4))
+        got = np.column_stack(list(c.clearances(Q).values()))
+        ref = _reference_gaps(c, Q)
+        assert list(c.clearances(Q)) == ["map", "table", "mast", "self"]
+        for k in (0, 1, 3):
+            np.testing.assert_allclose(got[:, k], ref[:, k], atol=1e-6, err_msg=f"{stage} {k}")
+        # the mast: exact within reach, a lower bound (the bounding box) farther away
+        near = ref[:, 2] < 0.15
+        np.testing.assert_allclose(got[near, 2], ref[near, 2], atol=1e-6)
+        assert np.all(got[:, 2] <= ref[:, 2] + 1e-9)
+        ok = c.check(Q)
+        margins = [c.margin, c.margin, c.margin, c.self_margin]
+        want = np.all(got >= margins, axis=1)
+        assert np.array_equal(ok, want), stage
+        assert 0 < ok.sum() < len(Q)
+        bad = np.flatnonzero(~ok)
+        assert c.first_invalid(Q) == bad[0]
+        assert c.first_invalid(Q, order=bad[::-1]) == bad[-1]
+        assert c.first_invalid(Q[ok]) == -1

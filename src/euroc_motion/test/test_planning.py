@@ -371,15 +371,6 @@ def test_simplification_stops_for_the_re_check_reserve(core):
     )
 
 
-def test_first_invalid_in_chunks_agrees_with_one_batch(core):
-    rng = np.random.default_rng(3)
-    Q = rng.uniform(core.kin.lower, core.kin.upper, size=(300, 9))
-    ok = core.checker.check(Q)
-    expected = int(np.flatnonzero(~ok)[0]) if not ok.all() else -1
-    assert core.checker.first_invalid(Q, chunk=7) == expected
-    assert core.checker.first_invalid(Q[ok]) == -1
-
-
 def test_a_goal_region_skips_a_colliding_solution_and_reaches_another(core, task4):
     """Several goal configurations at once (the IK solutions of one pose): the one in
     collision is dropped, OMPL reaches one of the others; never through an obstacle."""
@@ -429,7 +420,19 @@ def test_poses_reached_by_a_straight_line_keep_the_line_clearance(task4):
         c["table"] = np.minimum(c["table"], 0.010)  # the fingers near the zone's surface
         return c
 
+    def check(Q, map_margin=None, table_margin=None):  # check's rule on those clearances
+        c = ten_mm_from_the_map(Q)
+        mm = m.checker.margin if map_margin is None else map_margin
+        tm = m.checker.margin if table_margin is None else table_margin
+        return (
+            (c["map"] >= mm)
+            & (c["table"] >= tm)
+            & (c["mast"] >= m.checker.margin)
+            & (c["self"] >= m.checker.self_margin)
+        )
+
     m.checker.clearances = ten_mm_from_the_map
+    m.checker.check = check
     assert LINE_MAP_MARGIN < 0.010 < m.checker.margin
     T = target((0.45, 0.2), z=0.15)
     planned, line = m.reachability([T, T], START, linear=[False, True])

@@ -37,6 +37,7 @@ import numpy as np
 from euroc_description import robot
 from euroc_description.poses import pose_to_matrix
 
+from . import fastcheck
 from .errors import MotionError
 from .kinematics import Kinematics
 
@@ -305,6 +306,7 @@ class CollisionChecker:
         self._base_idx = np.flatnonzero(self._on_table_exempt)
         gripperish = {f for f in frames if f in GRIPPER_FRAMES or f in (HELD, "lwr_link_7")}
         self._touch_ok = np.isin(self.owner, [frames.index(f) for f in gripperish])
+        self._pack_cache = None
         if hasattr(self, "_pair_links"):
             self._make_pair_index()
 
@@ -339,43 +341,6 @@ class CollisionChecker:
             ends = np.vstack([self.static_a - rr, self.static_b - rr])
             ends_hi = np.vstack([self.static_a + rr, self.static_b + rr])
             self._static_lo, self._static_hi = ends.min(axis=0), ends_hi.max(axis=0)
-
-    def _static_distance(self, P) -> np.ndarray:
-        """Gap (N,S) between sphere centres P (N,S,3) and the nearest static capsule
-        surface (sphere radii not subtracted)."""
-        flat = P.reshape(-1, 3)
-        best = np.full(flat.shape[0], np.inf)
-        # far from the bounding box of every capsule: the distance to the box bounds it
-        gap = np.linalg.norm(
-            np.maximum(np.maximum(self._static_lo - flat, flat - self._static_hi), 0.0), axis=1
-        )
-        best = np.minimum(best, np.where(gap > 0.3, gap, np.inf))
-        idx_near = np.flatnonzero(gap <= 0.3)
-        if idx_near.size == 0:
-            return best.reshape(P.shape[:2])
-        sub = flat[idx_near]
-        sub_best = self._capsule_distance(sub)
-        best[idx_near] = sub_best
-        return best.reshape(P.shape[:2])
-
-    def _capsule_distance(self, flat) -> np.ndarray:
-        best = np.full(flat.shape[0], np.inf)
-        for a, b, r in zip(self.static_a, self.static_b, self.static_radii, strict=True):
-            ab = b - a
-            mid = (a + b) / 2
-            reach = float(np.linalg.norm(ab)) / 2 + r
-            dm = flat - mid
-            rough = np.sqrt(np.einsum("ij,ij->i", dm, dm)) - reach  # a lower bound
-            near = np.flatnonzero(rough < 0.3)
-            best = np.minimum(best, np.maximum(rough, 0.3))
-            if near.size == 0:
-                continue
-            L2 = float(ab @ ab)
-            q = flat[near]
-            t = np.clip(((q - a) @ ab) / L2, 0.0, 1.0) if L2 > 0 else np.zeros(near.size)
-            exact = np.linalg.norm(q - (a + t[:, None] * ab), axis=1) - r
-            best[near] = np.minimum(best[near], exact)
-        return best
 
     def _adjacent(self) -> set[tuple[str, str]]:
         """Link pairs next to each other in the tree (skipping frames without spheres)."""
@@ -428,6 +393,7 @@ class CollisionChecker:
         self._n_pairs = len(self._pair_links) + len(self._held_pairs())
         self._pair_r = self.self_radii[self._pa] + self.self_radii[self._pb]
         self._pair_r2 = (self._pair_r + self.self_margin) ** 2
+        self._pack_cache = None
 
     def _held_pairs(self) -> list[tuple[str, str]]:
         if self._held is None:
@@ -451,6 +417,7 @@ class CollisionChecker:
                 )
         self.field = field
         self._touch_field = None
+        self._pack_cache = None
         if field is not None and self.allowed_box is not None:
             # the box's column down to the grid's bottom: the map's cells below the table top
             # are the table, which the table model (exempt inside the box) already stands for
@@ -486,15 +453,77 @@ class CollisionChecker:
             self.allowed_box = (np.asarray(lo, float).reshape(3), np.asarray(hi, float).reshape(3))
         self.set_map(self.field)
 
-    # --- checks --------------------------------------------------------------------------
-    def _world_centres(self, Q, F=None, coarse: bool = False) -> np.ndarray:
-        F = self.kin.frames_of(Q, self._fk_frames) if F is None else F
-        parts = []
-        centres = self._self_centres if coarse else self._centres
-        for f, c in zip(self._groups, centres, strict=True):
-            T = F["tcp"] if f == HELD else F[f]
-            parts.append(np.matmul(T[:, :3, :3], c.T).transpose(0, 2, 1) + T[:, None, :3, 3])
-        return np.concatenate(parts, axis=1)  # (N, S, 3)
+    # --- checks (the compiled kernels of fastcheck) -------------------------------------
+    def _pack(self) -> fastcheck.Packed:
+        """The model, the fields and the boxes as fastcheck's arrays (rebuilt when one of
+        them changes: a map, an allowed-touch box, a held object, the gripper opening)."""
+        sf, si, rows = self.kin.packed_steps()
+        pk = self._pack_cache
+        if pk is not None and pk.sf is sf:
+            return pk
+        frame_rows = [rows["tcp" if f == HELD else f] for f in self._groups]
+        sc = np.hstack([np.vstack(self._centres), self.radii[:, None]])
+        flags = np.where(self._touch_ok, fastcheck.TOUCH, 0) | np.where(
+            self._on_table_exempt, fastcheck.BASE, 0
+        )
+        sk = np.stack([np.asarray(frame_rows)[self.owner], flags], 1).astype(np.int64)
+        cc = np.vstack(self._self_centres)
+        ck = np.asarray(frame_rows, dtype=np.int64)[self.self_owner]
+        fo = np.zeros((3, 4))
+        fo[:, 3] = 1.0
+        fields = []
+        for k, f in enumerate((self.field, self._touch_field, self._base_field)):
+            if f is None:
+                fields.append(fastcheck.NO_FIELD)
+                continue
+            fields.append(np.ascontiguousarray(f._field, dtype=np.float32))
+            fo[k, :3] = f.origin
+            fo[k, 3] = f.resolution
+        par = np.zeros(fastcheck.PARAMS)
+        c, h = self._table_box()
+        par[fastcheck.TABLE_C : fastcheck.TABLE_C + 3] = c
+        par[fastcheck.TABLE_H : fastcheck.TABLE_H + 3] = h
+        if self.static_radii.size:
+            par[fastcheck.MAST_LO : fastcheck.MAST_LO + 3] = self._static_lo
+            par[fastcheck.MAST_HI : fastcheck.MAST_HI + 3] = self._static_hi
+        if self.allowed_box is not None:
+            par[fastcheck.BOX_LO : fastcheck.BOX_LO + 3] = self.allowed_box[0]
+            par[fastcheck.BOX_HI : fastcheck.BOX_HI + 3] = self.allowed_box[1]
+        par[fastcheck.HAS_MAP] = self.field is not None
+        par[fastcheck.HAS_TOUCH] = self._touch_field is not None
+        par[fastcheck.HAS_BASE] = self._base_field is not None
+        par[fastcheck.HAS_BOX] = self.allowed_box is not None
+        mc = np.hstack([self.static_a, self.static_b, self.static_radii[:, None]])
+        self._pack_cache = fastcheck.Packed(
+            sf=sf,
+            si=si,
+            sc=np.ascontiguousarray(sc),
+            sk=sk,
+            cc=np.ascontiguousarray(cc),
+            ck=ck,
+            pp=np.ascontiguousarray(np.stack([self._pa, self._pb], 1).astype(np.int64)),
+            pr=np.ascontiguousarray(self._pair_r, dtype=float),
+            f0=fields[0],
+            f1=fields[1],
+            f2=fields[2],
+            fo=fo,
+            mc=np.ascontiguousarray(mc.reshape(-1, 7)),
+            par=par,
+        )
+        return self._pack_cache
+
+    def _margins(self, map_margin=None, table_margin=None) -> np.ndarray:
+        mm = self.margin if map_margin is None else float(map_margin)
+        tm = self.margin if table_margin is None else float(table_margin)
+        return np.array([mm, tm, self.margin, self.self_margin])
+
+    def _world_centres(self, Q, coarse: bool = False) -> np.ndarray:
+        """(N, S, 3) world centres of the spheres (the self-collision ones if coarse)."""
+        pk = self._pack()
+        Q = np.ascontiguousarray(self.kin._as_batch(Q))
+        if coarse:
+            return fastcheck.centres(Q, pk.sf, pk.si, pk.cc, pk.ck)
+        return fastcheck.centres(Q, pk.sf, pk.si, pk.sc, pk.sk[:, 0].copy())
 
     def _pair_hits(self, P) -> np.ndarray:
         diff = P[:, self._pa] - P[:, self._pb]
@@ -507,62 +536,18 @@ class CollisionChecker:
     def clearances(self, Q) -> dict[str, np.ndarray]:
         """Per configuration (N,): the smallest signed gap (m) to the map, the table, the
         mast and between links (gap minus the radii; margins not subtracted)."""
-        Q = np.asarray(Q, dtype=float)
-        if Q.ndim == 1:
-            Q = Q[None]
-        F = self.kin.frames_of(Q, self._fk_frames)
-        P = self._world_centres(Q, F)
-        n = P.shape[0]
-        r = self.radii
-        exempt = np.zeros((n, self.n_spheres), dtype=bool)
-        if self.allowed_box is not None:
-            lo, hi = self.allowed_box
-            inside = np.all((P >= lo - r[None, :, None]) & (P <= hi + r[None, :, None]), axis=2)
-            exempt = inside & self._touch_ok[None, :]
-        out = {}
-        if self.field is not None:
-            out["map"] = self._map_gaps(P).min(axis=1)
-        else:
-            out["map"] = np.full(n, np.inf)
-        c, h = self._table_box()
-        excess = np.maximum(np.abs(P - c) - h, 0.0)
-        dt = np.linalg.norm(excess, axis=2) - r
-        dt = np.where(exempt | self._on_table_exempt[None, :], np.inf, dt)
-        out["table"] = dt.min(axis=1)
-        if self.static_radii.size:
-            out["mast"] = (self._static_distance(P) - r).min(axis=1)
-        else:
-            out["mast"] = np.full(n, np.inf)
-        if self._pa.size:
-            Ps = self._world_centres(Q, F, coarse=True)
-            diff = Ps[:, self._pa] - Ps[:, self._pb]
-            d2 = np.einsum("nki,nki->nk", diff, diff)
-            k = np.argmin(d2 - self._pair_r2, axis=1)
-            out["self"] = np.sqrt(d2[np.arange(n), k]) - self._pair_r[k]
-        else:
-            out["self"] = np.full(n, np.inf)
-        return out
+        g = fastcheck.batch_gaps(np.ascontiguousarray(self.kin._as_batch(Q)), *self._pack().args())
+        return {k: g[:, i] for i, k in enumerate(fastcheck.GAPS)}
 
     def _table_box(self) -> tuple[np.ndarray, np.ndarray]:
         """Centre and half edges of the table model: its top at the table top, its size."""
         h = np.concatenate([self.table_half, [TABLE_THICKNESS / 2]])
         return np.array([0.0, 0.0, robot.TABLE_TOP_Z - TABLE_THICKNESS / 2]), h
 
-    def _map_gaps(self, P) -> np.ndarray:
-        """(N,S) gap of each sphere to the map: the touch field for the gripper's spheres
-        when a box is allowed, the base's own field (see the module doc) for the base's."""
-        n = P.shape[0]
-        r = self.radii
-        dm = self.field.distance(P.reshape(-1, 3)).reshape(n, -1) - r
-        for k, f in (
-            (np.flatnonzero(self._touch_ok), self._touch_field),
-            (self._base_idx, self._base_field),
-        ):
-            if f is not None and k.size:
-                dm[:, k] = f.distance(P[:, k].reshape(-1, 3)).reshape(n, -1) - r[k]
-        if self._base_field is None:
-            dm[:, self._base_idx] = np.inf  # a base that never moves: exempt
-        return dm
+    def _sphere_gaps(self, q9) -> tuple[np.ndarray, np.ndarray]:
+        """((S, 3) map, table and mast gap of each sphere, (P,) each self pair's gap)."""
+        q = np.ascontiguousarray(self.kin._as_batch(q9)[0])
+        return fastcheck.sphere_gaps(q, *self._pack().args())
 
     def check(
         self, Q, map_margin: float | None = None, table_margin: float | None = None
@@ -571,20 +556,16 @@ class CollisionChecker:
         ``table_margin``: another clearance to the map, to the table, than the checker's
         margin)."""
         t0 = time.perf_counter()
-        c = self.clearances(Q)
-        n = c["map"].size
+        Q = np.ascontiguousarray(self.kin._as_batch(Q))
+        ok = fastcheck.batch_valid(Q, *self._pack().args(), self._margins(map_margin, table_margin))
+        self._count(Q.shape[0], t0)
+        return ok
+
+    def _count(self, n: int, t0: float) -> None:
         self.checks += n
         if n >= BATCH_RATE_MIN:
             per = (time.perf_counter() - t0) / n
             self.batch_seconds += 0.3 * (per - self.batch_seconds)
-        mm = self.margin if map_margin is None else float(map_margin)
-        tm = self.margin if table_margin is None else float(table_margin)
-        return (
-            (c["map"] >= mm)
-            & (c["table"] >= tm)
-            & (c["mast"] >= self.margin)
-            & (c["self"] >= self.self_margin)
-        )
 
     def is_valid(self, q9) -> bool:
         return bool(self.check(q9)[0])
@@ -607,16 +588,9 @@ class CollisionChecker:
         return "; ".join(bad)
 
     def _worst(self, q9, kind: str) -> str:
-        P = self._world_centres(np.asarray(q9, float)[None])[0]
-        if kind == "map" and self.field is not None:
-            d = self._map_gaps(P[None])[0]
-        elif kind == "table":
-            c, h = self._table_box()
-            d = np.linalg.norm(np.maximum(np.abs(P - c) - h, 0), axis=1)
-            d = np.where(self._on_table_exempt, np.inf, d - self.radii)
-        else:
-            d = self._static_distance(P[None])[0] - self.radii
-        return self._groups[int(self.owner[int(np.argmin(d))])]
+        g, _ = self._sphere_gaps(q9)
+        s = int(np.argmin(g[:, ("map", "table", "mast").index(kind)]))
+        return self._groups[int(self.owner[s])]
 
     def _what_is_near(self, q9) -> str:
         """'; <state> at (x, y, z)', state occupied, unknown or outside the map: the
@@ -624,14 +598,14 @@ class CollisionChecker:
         something there, or never look?)."""
         if self.field is None:
             return ""
-        P = self._world_centres(np.asarray(q9, float)[None])[0]
-        d = self._map_gaps(P[None])[0]
-        s = int(np.argmin(d))
+        g, _ = self._sphere_gaps(q9)
+        s = int(np.argmin(g[:, 0]))
+        P = self._world_centres(q9)[0]
         field = self.field
-        if self._touch_field is not None and self._touch_ok[s]:
+        if self._on_table_exempt[s]:
+            field = self._base_field if self._base_field is not None else field
+        elif self._touch_field is not None and self._touch_ok[s]:
             field = self._touch_field
-        elif self._base_field is not None and self._on_table_exempt[s]:
-            field = self._base_field
         near = field.nearest_obstacle(P[s], reach=float(self.radii[s]) + 0.1)
         if near is None:
             return ""
@@ -639,9 +613,8 @@ class CollisionChecker:
         return f"; {state} at ({c[0]:.2f}, {c[1]:.2f}, {c[2]:.2f})"
 
     def _worst_pair(self, q9) -> str:
-        P = self._world_centres(np.asarray(q9, float)[None], coarse=True)[0]
-        g = np.linalg.norm(P[self._pa] - P[self._pb], axis=1) - self._pair_r
-        i = int(np.argmin(g))
+        _, pg = self._sphere_gaps(q9)
+        i = int(np.argmin(pg))
         a, b = self.self_owner[self._pa[i]], self.self_owner[self._pb[i]]
         return f"{self._groups[a]}/{self._groups[b]}"
 
@@ -678,18 +651,15 @@ class CollisionChecker:
         Q = np.asarray(qa)[None] * (1 - t[:, None]) + np.asarray(qb)[None] * t[:, None]
         stride = max(1, Q.shape[0] // 8)
         first = np.arange(Q.shape[0] - 1, -1, -stride)
-        if not np.all(self.check(Q[first])):
-            return False
-        rest = np.setdiff1d(np.arange(Q.shape[0]), first)
-        return bool(rest.size == 0 or np.all(self.check(Q[rest])))
+        order = np.concatenate([first, np.setdiff1d(np.arange(Q.shape[0]), first)])
+        return self.first_invalid(Q, order=order) < 0
 
-    def first_invalid(self, Q, chunk: int = 256) -> int:
-        """Index of the first invalid configuration of Q, or -1 (checked ``chunk`` at a
-        time: it stops at the first invalid chunk, and big arrays cost more per row)."""
-        Q = np.asarray(Q, dtype=float)
-        for k in range(0, len(Q), chunk):
-            ok = self.check(Q[k : k + chunk])
-            bad = np.flatnonzero(~ok)
-            if bad.size:
-                return k + int(bad[0])
-        return -1
+    def first_invalid(self, Q, order=None) -> int:
+        """Index of the first invalid configuration of Q, or -1 (in the order ``order``,
+        if given: the configurations after the first invalid one are not checked)."""
+        t0 = time.perf_counter()
+        Q = np.ascontiguousarray(self.kin._as_batch(Q))
+        order = np.arange(len(Q)) if order is None else np.asarray(order, dtype=np.int64)
+        k = fastcheck.first_invalid(Q, order, *self._pack().args(), self._margins())
+        self._count(len(order) if k < 0 else k + 1, t0)
+        return -1 if k < 0 else int(order[k])

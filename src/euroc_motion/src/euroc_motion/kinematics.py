@@ -125,6 +125,7 @@ class Kinematics:
     def _build_steps(self, gripper_opening: float) -> None:
         self._steps.clear()
         self._pruned: dict[tuple[str, ...], list[_Step]] = {}  # frames_of's step lists
+        self._packed = None  # packed_steps(), rebuilt with the steps
         values = self.model.joint_values({robot.GRIPPER_JOINT: float(gripper_opening)})
         wanted = {"axes_base", *self.robot_frames}
         for frame in self.model.frames:
@@ -143,6 +144,23 @@ class Kinematics:
                     float(values.get(j.name, 0.0)),
                 )
             )
+
+    def packed_steps(self) -> tuple[np.ndarray, np.ndarray, dict[str, int]]:
+        """The steps as flat arrays for the compiled kernels (fastcheck's ``sf``, ``si``)
+        and each frame's row in their frame table (row 0 the world)."""
+        if self._packed is None:
+            rows = {"world": 0}
+            sf = np.zeros((len(self._steps), 16))
+            si = np.zeros((len(self._steps), 3), dtype=np.int64)
+            kinds = {"fixed": 0, "revolute": 1, "prismatic": 2}
+            for k, s in enumerate(self._steps):
+                sf[k, :12] = s.origin[:3, :4].ravel()
+                sf[k, 12:15] = s.axis
+                sf[k, 15] = s.constant
+                si[k] = (rows[s.parent], kinds.get(s.kind, 0), -1 if s.index is None else s.index)
+                rows[s.frame] = k + 1
+            self._packed = (sf, si, rows)
+        return self._packed
 
     def set_gripper_opening(self, opening: float) -> None:
         """The finger frames follow the gripper opening (m, 0 .. 0.07)."""

@@ -1,0 +1,342 @@
+"""The collision checker's inner loop, compiled with numba: forward kinematics of the
+robot's frames and, per configuration, the sphere model against the distance fields, the
+table, the mast and the robot itself (the rules are CollisionChecker's, collision.py).
+
+Numpy batches cost ~90 µs per configuration here, most of it in the overhead of many small
+array calls (FK alone is 13-19 µs: one call per joint and frame); the compiled loop pays
+no such overhead, and it stops a configuration at its first sphere out of clearance and a
+motion at its first invalid sample (docs/benchmarks.md, planning).
+
+Everything a kernel needs comes packed in a few flat arrays (``Packed``; fewer arguments,
+less dispatch cost):
+
+- steps ``sf`` (K, 16): a step's origin as 3x4 (12), its joint axis (3), its constant
+  value (1); ``si`` (K, 3): the parent's row in the frame table (0 = world, step k is row
+  k + 1), the kind (FIXED, REVOLUTE, PRISMATIC), the index into q9 (-1: the constant).
+- spheres ``sc`` (S, 4): centre in the frame, radius; ``sk`` (S, 2): frame row, flags
+  (TOUCH: the gripper's, which see the touch field and may touch inside the allowed box;
+  BASE: the arm base's, exempt from the table, with a field of their own).
+- self-collision spheres ``cc`` (C, 3), ``ck`` (C,) frame rows; pairs ``pp`` (P, 2),
+  ``pr`` (P,) the radii's sum.
+- the three fields (main, touch, base) as float32 arrays padded by one cell, with ``fo``
+  (3, 4): origin and resolution of each.
+- the mast's capsules ``mc`` (M, 7): end a, end b, radius.
+- ``par`` (PARAMS,): table centre and half edges, the mast's bounding box, the allowed
+  box, and the flags HAS_MAP, HAS_TOUCH, HAS_BASE, HAS_BOX (1.0 / 0.0).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+FIXED, REVOLUTE, PRISMATIC = 0, 1, 2
+TOUCH, BASE = 1, 2
+# indices into par
+TABLE_C, TABLE_H, MAST_LO, MAST_HI, BOX_LO, BOX_HI = 0, 3, 6, 9, 12, 15
+HAS_MAP, HAS_TOUCH, HAS_BASE, HAS_BOX = 18, 19, 20, 21
+PARAMS = 22
+MAST_NEAR = 0.3  # m: farther from the mast's bounding box, the box's distance stands for it
+GAPS = ("map", "table", "mast", "self")  # the columns of batch_gaps
+
+
+@dataclass
+class Packed:
+    """The arrays of the module docstring (see collision.CollisionChecker._pack)."""
+
+    sf: np.ndarray
+    si: np.ndarray
+    sc: np.ndarray
+    sk: np.ndarray
+    cc: np.ndarray
+    ck: np.ndarray
+    pp: np.ndarray
+    pr: np.ndarray
+    f0: np.ndarray
+    f1: np.ndarray
+    f2: np.ndarray
+    fo: np.ndarray
+    mc: np.ndarray
+    par: np.ndarray
+
+    def args(self) -> tuple:
+        return (
+            self.sf,
+            self.si,
+            self.sc,
+            self.sk,
+            self.cc,
+            self.ck,
+            self.pp,
+            self.pr,
+            self.f0,
+            self.f1,
+            self.f2,
+            self.fo,
+            self.mc,
+            self.par,
+        )
+
+
+NO_FIELD = np.full((1, 1, 1), -1.0, dtype=np.float32)
+
+
+@nb.njit(cache=True, inline="always")
+def _fk(q, sf, si, T):
+    """Frame table T (K+1, 3, 4) for q9 (row 0 the world)."""
+    T[0, :, :] = 0.0
+    T[0, 0, 0] = 1.0
+    T[0, 1, 1] = 1.0
+    T[0, 2, 2] = 1.0
+    for k in range(si.shape[0]):
+        p = si[k, 0]
+        row = k + 1
+        for i in range(3):
+            a0 = T[p, i, 0]
+            a1 = T[p, i, 1]
+            a2 = T[p, i, 2]
+            for j in range(4):
+                v = a0 * sf[k, j] + a1 * sf[k, 4 + j] + a2 * sf[k, 8 + j]
+                if j == 3:
+                    v += T[p, i, 3]
+                T[row, i, j] = v
+        kind = si[k, 1]
+        if kind == FIXED:
+            continue
+        value = sf[k, 15] if si[k, 2] < 0 else q[si[k, 2]]
+        x = sf[k, 12]
+        y = sf[k, 13]
+        z = sf[k, 14]
+        if kind == REVOLUTE:
+            c = math.cos(value)
+            s = math.sin(value)
+            C = 1.0 - c
+            r00 = c + x * x * C
+            r01 = x * y * C - z * s
+            r02 = x * z * C + y * s
+            r10 = y * x * C + z * s
+            r11 = c + y * y * C
+            r12 = y * z * C - x * s
+            r20 = z * x * C - y * s
+            r21 = z * y * C + x * s
+            r22 = c + z * z * C
+            for i in range(3):
+                a0 = T[row, i, 0]
+                a1 = T[row, i, 1]
+                a2 = T[row, i, 2]
+                T[row, i, 0] = a0 * r00 + a1 * r10 + a2 * r20
+                T[row, i, 1] = a0 * r01 + a1 * r11 + a2 * r21
+                T[row, i, 2] = a0 * r02 + a1 * r12 + a2 * r22
+        else:
+            for i in range(3):
+                T[row, i, 3] += (T[row, i, 0] * x + T[row, i, 1] * y + T[row, i, 2] * z) * value
+
+
+@nb.njit(cache=True, inline="always")
+def _lookup(field, fo, which, x, y, z):
+    res = fo[which, 3]
+    i = int(math.floor((x - fo[which, 0]) / res)) + 1
+    j = int(math.floor((y - fo[which, 1]) / res)) + 1
+    k = int(math.floor((z - fo[which, 2]) / res)) + 1
+    i = min(max(i, 0), field.shape[0] - 1)
+    j = min(max(j, 0), field.shape[1] - 1)
+    k = min(max(k, 0), field.shape[2] - 1)
+    return field[i, j, k]
+
+
+@nb.njit(cache=True, inline="always")
+def _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par):
+    """(map, table, mast) gaps of sphere s (its radius subtracted)."""
+    f = sk[s, 0]
+    cx = sc[s, 0]
+    cy = sc[s, 1]
+    cz = sc[s, 2]
+    r = sc[s, 3]
+    x = T[f, 0, 0] * cx + T[f, 0, 1] * cy + T[f, 0, 2] * cz + T[f, 0, 3]
+    y = T[f, 1, 0] * cx + T[f, 1, 1] * cy + T[f, 1, 2] * cz + T[f, 1, 3]
+    z = T[f, 2, 0] * cx + T[f, 2, 1] * cy + T[f, 2, 2] * cz + T[f, 2, 3]
+    flags = sk[s, 1]
+    # the map
+    gm = np.inf
+    if par[HAS_MAP] > 0.0:
+        if flags & BASE:
+            if par[HAS_BASE] > 0.0:
+                gm = _lookup(f2, fo, 2, x, y, z) - r
+        elif (flags & TOUCH) and par[HAS_TOUCH] > 0.0:
+            gm = _lookup(f1, fo, 1, x, y, z) - r
+        else:
+            gm = _lookup(f0, fo, 0, x, y, z) - r
+    # the table (a box); the base stands on it, the gripper may touch inside the box
+    gt = np.inf
+    exempt = (flags & BASE) != 0
+    if not exempt and (flags & TOUCH) and par[HAS_BOX] > 0.0:
+        exempt = (
+            x >= par[BOX_LO] - r
+            and y >= par[BOX_LO + 1] - r
+            and z >= par[BOX_LO + 2] - r
+            and x <= par[BOX_HI] + r
+            and y <= par[BOX_HI + 1] + r
+            and z <= par[BOX_HI + 2] + r
+        )
+    if not exempt:
+        ex = max(abs(x - par[TABLE_C]) - par[TABLE_H], 0.0)
+        ey = max(abs(y - par[TABLE_C + 1]) - par[TABLE_H + 1], 0.0)
+        ez = max(abs(z - par[TABLE_C + 2]) - par[TABLE_H + 2], 0.0)
+        gt = math.sqrt(ex * ex + ey * ey + ez * ez) - r
+    # the mast (capsules)
+    gs = np.inf
+    if mc.shape[0] > 0:
+        bx = max(max(par[MAST_LO] - x, x - par[MAST_HI]), 0.0)
+        by = max(max(par[MAST_LO + 1] - y, y - par[MAST_HI + 1]), 0.0)
+        bz = max(max(par[MAST_LO + 2] - z, z - par[MAST_HI + 2]), 0.0)
+        box = math.sqrt(bx * bx + by * by + bz * bz)
+        if box > MAST_NEAR:
+            gs = box - r
+        else:
+            for m in range(mc.shape[0]):
+                ax = mc[m, 3] - mc[m, 0]
+                ay = mc[m, 4] - mc[m, 1]
+                az = mc[m, 5] - mc[m, 2]
+                qx = x - mc[m, 0]
+                qy = y - mc[m, 1]
+                qz = z - mc[m, 2]
+                L2 = ax * ax + ay * ay + az * az
+                t = 0.0
+                if L2 > 0.0:
+                    t = min(max((qx * ax + qy * ay + qz * az) / L2, 0.0), 1.0)
+                dx = qx - t * ax
+                dy = qy - t * ay
+                dz = qz - t * az
+                d = math.sqrt(dx * dx + dy * dy + dz * dz) - mc[m, 6] - r
+                gs = min(gs, d)
+    return gm, gt, gs
+
+
+@nb.njit(cache=True, inline="always")
+def _centre(T, f, c, k, out):
+    for i in range(3):
+        out[i] = T[f, i, 0] * c[k, 0] + T[f, i, 1] * c[k, 1] + T[f, i, 2] * c[k, 2] + T[f, i, 3]
+
+
+@nb.njit(cache=True)
+def _valid(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W):
+    """One configuration within every margin (map, table, mast, self)?"""
+    _fk(q, sf, si, T)
+    for s in range(sc.shape[0]):
+        gm, gt, gs = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
+        if gm < margins[0] or gt < margins[1] or gs < margins[2]:
+            return False
+    for k in range(cc.shape[0]):
+        _centre(T, ck[k], cc, k, W[k])
+    for p in range(pp.shape[0]):
+        a = pp[p, 0]
+        b = pp[p, 1]
+        dx = W[a, 0] - W[b, 0]
+        dy = W[a, 1] - W[b, 1]
+        dz = W[a, 2] - W[b, 2]
+        lim = pr[p] + margins[3]
+        if dx * dx + dy * dy + dz * dz < lim * lim:
+            return False
+    return True
+
+
+@nb.njit(cache=True)
+def batch_valid(Q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins):
+    """Valid (N,) for configurations Q (N, 9)."""
+    T = np.empty((si.shape[0] + 1, 3, 4))
+    W = np.empty((cc.shape[0], 3))
+    out = np.empty(Q.shape[0], dtype=np.bool_)
+    for n in range(Q.shape[0]):
+        q = Q[n]
+        out[n] = _valid(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W)
+    return out
+
+
+@nb.njit(cache=True)
+def first_invalid(Q, order, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins):
+    """The first k of ``order`` whose configuration Q[order[k]] is invalid, or -1."""
+    T = np.empty((si.shape[0] + 1, 3, 4))
+    W = np.empty((cc.shape[0], 3))
+    for k in range(order.shape[0]):
+        q = Q[order[k]]
+        if not _valid(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W):
+            return k
+    return -1
+
+
+@nb.njit(cache=True)
+def batch_gaps(Q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par):
+    """(N, 4): per configuration the smallest gap (m, radii subtracted, margins not) to the
+    map, the table, the mast and between two links (GAPS)."""
+    T = np.empty((si.shape[0] + 1, 3, 4))
+    W = np.empty((cc.shape[0], 3))
+    out = np.full((Q.shape[0], 4), np.inf)
+    for n in range(Q.shape[0]):
+        _fk(Q[n], sf, si, T)
+        for s in range(sc.shape[0]):
+            gm, gt, gs = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
+            out[n, 0] = min(out[n, 0], gm)
+            out[n, 1] = min(out[n, 1], gt)
+            out[n, 2] = min(out[n, 2], gs)
+        for k in range(cc.shape[0]):
+            _centre(T, ck[k], cc, k, W[k])
+        for p in range(pp.shape[0]):
+            a = pp[p, 0]
+            b = pp[p, 1]
+            dx = W[a, 0] - W[b, 0]
+            dy = W[a, 1] - W[b, 1]
+            dz = W[a, 2] - W[b, 2]
+            out[n, 3] = min(out[n, 3], math.sqrt(dx * dx + dy * dy + dz * dz) - pr[p])
+    return out
+
+
+@nb.njit(cache=True)
+def sphere_gaps(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par):
+    """For one configuration: (S, 3) gaps of every sphere to the map, the table and the
+    mast, and (P,) the gap of every self-collision pair (what explains a collision)."""
+    T = np.empty((si.shape[0] + 1, 3, 4))
+    W = np.empty((cc.shape[0], 3))
+    _fk(q, sf, si, T)
+    g = np.empty((sc.shape[0], 3))
+    for s in range(sc.shape[0]):
+        gm, gt, gs = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
+        g[s, 0] = gm
+        g[s, 1] = gt
+        g[s, 2] = gs
+    for k in range(cc.shape[0]):
+        _centre(T, ck[k], cc, k, W[k])
+    pg = np.empty(pp.shape[0])
+    for p in range(pp.shape[0]):
+        a = pp[p, 0]
+        b = pp[p, 1]
+        dx = W[a, 0] - W[b, 0]
+        dy = W[a, 1] - W[b, 1]
+        dz = W[a, 2] - W[b, 2]
+        pg[p] = math.sqrt(dx * dx + dy * dy + dz * dz) - pr[p]
+    return g, pg
+
+
+@nb.njit(cache=True)
+def centres(Q, sf, si, c, k):
+    """(N, len(c), 3) world centres of the spheres c (their frame rows k)."""
+    T = np.empty((si.shape[0] + 1, 3, 4))
+    out = np.empty((Q.shape[0], c.shape[0], 3))
+    for n in range(Q.shape[0]):
+        _fk(Q[n], sf, si, T)
+        for s in range(c.shape[0]):
+            _centre(T, k[s], c, s, out[n, s])
+    return out
+
+
+@nb.njit(cache=True)
+def frames(Q, sf, si):
+    """(N, K+1, 3, 4) the frame table of every configuration (tests: FK against numpy)."""
+    out = np.empty((Q.shape[0], si.shape[0] + 1, 3, 4))
+    T = np.empty((si.shape[0] + 1, 3, 4))
+    for n in range(Q.shape[0]):
+        _fk(Q[n], sf, si, T)
+        out[n] = T
+    return out
