@@ -312,3 +312,15 @@ def test_compiled_checks_equal_a_numpy_reference(task4):
         assert c.first_invalid(Q) == bad[0]
         assert c.first_invalid(Q, order=bad[::-1]) == bad[-1]
         assert c.first_invalid(Q[ok]) == -1
+        assert [c.is_valid(q) for q in Q[:50]] == list(ok[:50])
+        # motions: valid if and only if every sample is (the samples of motion_steps)
+        verdicts = set()
+        V = Q[ok]
+        for qa, qb in zip(V[-40:-20], V[-20:], strict=True):  # far apart, some blocked
+            for skip in (False, True):
+                n = c.motion_steps(qa, qb, 0.02)
+                t = np.linspace(0.0, 1.0, n + 1)[int(skip) :, None]
+                want = bool(np.all(c.check(qa + (qb - qa) * t)))
+                assert c.check_motion(qa, qb, 0.02, include_start=not skip) == want
+                verdicts.add(want)
+        assert verdicts == {True, False}

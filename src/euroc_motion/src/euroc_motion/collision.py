@@ -307,6 +307,7 @@ class CollisionChecker:
         gripperish = {f for f in frames if f in GRIPPER_FRAMES or f in (HELD, "lwr_link_7")}
         self._touch_ok = np.isin(self.owner, [frames.index(f) for f in gripperish])
         self._pack_cache = None
+        self._lever = None  # lever_arms(), with the held object
         if hasattr(self, "_pair_links"):
             self._make_pair_index()
 
@@ -568,7 +569,12 @@ class CollisionChecker:
             self.batch_seconds += 0.3 * (per - self.batch_seconds)
 
     def is_valid(self, q9) -> bool:
-        return bool(self.check(q9)[0])
+        """check() of one q9 (9,), with less overhead (OMPL's state validity callback)."""
+        q = np.ascontiguousarray(q9, dtype=float)
+        if q.shape != (9,):
+            return bool(self.check(q9)[0])
+        self.checks += 1
+        return bool(fastcheck.one_valid(q, *self._pack().args(), self._margins()))
 
     def explain(
         self, q9, map_margin: float | None = None, table_margin: float | None = None
@@ -621,7 +627,14 @@ class CollisionChecker:
     # --- motions -------------------------------------------------------------------------
     def lever_arms(self) -> np.ndarray:
         """Per joint of q9, an upper bound of how far (m) any sphere centre moves per unit
-        of that joint (1 for the axes; the reach beyond a revolute joint otherwise)."""
+        of that joint (1 for the axes; the reach beyond a revolute joint otherwise);
+        read-only, kept until the held object changes."""
+        if self._lever is None:
+            self._lever = self._compute_lever_arms()
+            self._lever.flags.writeable = False
+        return self._lever
+
+    def _compute_lever_arms(self) -> np.ndarray:
         held = 0.0 if self._held is None else float(np.linalg.norm(self._held[0], axis=1).max())
         chain = self.kin.model.chain("tcp")
         arms = np.ones(9)
@@ -643,16 +656,16 @@ class CollisionChecker:
     def check_motion(self, qa, qb, delta: float = 0.005, include_start: bool = True) -> bool:
         """The straight joint-space segment, sampled so that no sphere moves more than
         delta between samples; a coarse subset of the samples first (invalid motions are
-        found early), then the rest."""
+        found early), then the rest (fastcheck.motion_checked)."""
+        t0 = time.perf_counter()
+        qa = np.ascontiguousarray(qa, dtype=float).reshape(9)
+        qb = np.ascontiguousarray(qb, dtype=float).reshape(9)
         n = self.motion_steps(qa, qb, delta)
-        t = np.linspace(0.0, 1.0, n + 1)
-        if not include_start:
-            t = t[1:]
-        Q = np.asarray(qa)[None] * (1 - t[:, None]) + np.asarray(qb)[None] * t[:, None]
-        stride = max(1, Q.shape[0] // 8)
-        first = np.arange(Q.shape[0] - 1, -1, -stride)
-        order = np.concatenate([first, np.setdiff1d(np.arange(Q.shape[0]), first)])
-        return self.first_invalid(Q, order=order) < 0
+        k = fastcheck.motion_checked(
+            qa, qb, n, not include_start, *self._pack().args(), self._margins()
+        )
+        self._count(abs(k), t0)
+        return k > 0
 
     def first_invalid(self, Q, order=None) -> int:
         """Index of the first invalid configuration of Q, or -1 (in the order ``order``,

@@ -256,6 +256,14 @@ def batch_valid(Q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, marg
 
 
 @nb.njit(cache=True)
+def one_valid(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins):
+    """batch_valid for one configuration q (9,)."""
+    T = np.empty((si.shape[0] + 1, 3, 4))
+    W = np.empty((cc.shape[0], 3))
+    return _valid(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W)
+
+
+@nb.njit(cache=True)
 def first_invalid(Q, order, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins):
     """The first k of ``order`` whose configuration Q[order[k]] is invalid, or -1."""
     T = np.empty((si.shape[0] + 1, 3, 4))
@@ -265,6 +273,37 @@ def first_invalid(Q, order, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, 
         if not _valid(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W):
             return k
     return -1
+
+
+@nb.njit(cache=True)
+def motion_checked(
+    qa, qb, n, skip_start, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins
+):
+    """The straight segment qa -> qb at the n + 1 samples t = k / n (k = 1.. n if
+    skip_start): every stride-th sample from the end first (stride = samples // 8, an
+    invalid motion is found early), then the others in order. Returns the number of
+    samples checked, negated if one was invalid (its configuration the last checked)."""
+    T = np.empty((si.shape[0] + 1, 3, 4))
+    W = np.empty((cc.shape[0], 3))
+    q = np.empty(qa.shape[0])
+    off = 1 if skip_start else 0
+    m = n + 1 - off
+    stride = max(1, m // 8)
+    checked = 0
+    for rnd in range(2):
+        for k in range(m):
+            coarse = (m - 1 - k) % stride == 0
+            if coarse != (rnd == 0):
+                continue
+            t = (k + off) / n
+            for i in range(qa.shape[0]):
+                q[i] = qa[i] + (qb[i] - qa[i]) * t
+            checked += 1
+            if not _valid(
+                q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W
+            ):
+                return -checked
+    return checked
 
 
 @nb.njit(cache=True)
