@@ -57,6 +57,7 @@ BASE_MAP_FLOOR = 0.02  # m above the table top: the map cells below it do not bl
 BATCH_RATE_MIN = 32  # batches this large update CollisionChecker.batch_seconds
 BASE_MAP_CEILING = 0.4  # m: the base's field covers the layers up to here (the base is 0.11 high)
 TOUCH_FIELDS_KEPT = 3  # touch fields (allowed-touch boxes) kept per map, most recent first
+GROUP_SIZE = 6  # spheres per bounding sphere of the compiled check (fastcheck._group_clear)
 
 
 def box_spheres(size, origin=None, cell: float = BOX_CELL, coarse: bool = False):
@@ -495,11 +496,16 @@ class CollisionChecker:
         par[fastcheck.HAS_BASE] = self._base_field is not None
         par[fastcheck.HAS_BOX] = self.allowed_box is not None
         mc = np.hstack([self.static_a, self.static_b, self.static_radii[:, None]])
+        par[fastcheck.HAS_MAST] = self.static_radii.size > 0
+        gc, gk, gm = self._sphere_groups(sc, sk)
         self._pack_cache = fastcheck.Packed(
             sf=sf,
             si=si,
             sc=np.ascontiguousarray(sc),
             sk=sk,
+            gc=gc,
+            gk=gk,
+            gm=gm,
             cc=np.ascontiguousarray(cc),
             ck=ck,
             pp=np.ascontiguousarray(np.stack([self._pa, self._pb], 1).astype(np.int64)),
@@ -512,6 +518,38 @@ class CollisionChecker:
             par=par,
         )
         return self._pack_cache
+
+    def _sphere_groups(self, sc, sk) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """fastcheck's groups: the spheres of one frame that see the same field, in chunks
+        of at most GROUP_SIZE neighbours along the chunk's longest extent, each with its
+        bounding sphere (gc: centre in the frame, radius; gk: frame row, field, the
+        members' span in gm; gm: sphere indices)."""
+        if self.field is None:
+            seen = np.full(len(sc), fastcheck.NO_MAP)
+        else:
+            base = fastcheck.BASE_FIELD if self._base_field is not None else fastcheck.NO_MAP
+            touch = fastcheck.TOUCH_FIELD if self._touch_field is not None else fastcheck.MAIN
+            seen = np.where(
+                self._on_table_exempt, base, np.where(self._touch_ok, touch, fastcheck.MAIN)
+            )
+        gc, gk, gm = [], [], []
+        for key in sorted({(int(f), int(k)) for f, k in zip(sk[:, 0], seen, strict=True)}):
+            members = np.flatnonzero((sk[:, 0] == key[0]) & (seen == key[1]))
+            c = sc[members, :3]
+            if len(members) > 1:
+                axis = np.linalg.svd(c - c.mean(axis=0))[2][0]
+                members = members[np.argsort(c @ axis, kind="stable")]
+            for chunk in np.array_split(members, math.ceil(len(members) / GROUP_SIZE)):
+                centre = sc[chunk, :3].mean(axis=0)
+                reach = np.max(np.linalg.norm(sc[chunk, :3] - centre, axis=1) + sc[chunk, 3])
+                gk.append((key[0], key[1], len(gm), len(gm) + len(chunk)))
+                gc.append((*centre, reach))
+                gm.extend(chunk.tolist())
+        return (
+            np.asarray(gc, dtype=float).reshape(-1, 4),
+            np.asarray(gk, dtype=np.int64).reshape(-1, 4),
+            np.asarray(gm, dtype=np.int64),
+        )
 
     def _margins(self, map_margin=None, table_margin=None) -> np.ndarray:
         mm = self.margin if map_margin is None else float(map_margin)

@@ -5,7 +5,11 @@ table, the mast and the robot itself (the rules are CollisionChecker's, collisio
 Numpy batches cost ~90 µs per configuration here, most of it in the overhead of many small
 array calls (FK alone is 13-19 µs: one call per joint and frame); the compiled loop pays
 no such overhead, and it stops a configuration at its first sphere out of clearance and a
-motion at its first invalid sample (docs/benchmarks.md, planning).
+motion at its first invalid sample. The validity checks first test a bounding sphere per
+group of up to six spheres (same frame, same field) and look at the group's spheres only
+when the bound is not clear: the same verdicts (see _group_clear), 3.7 µs instead of 15 µs
+per valid configuration of task4_v1_2 (docs/benchmarks.md, planning). The gap kernels
+(batch_gaps, sphere_gaps) look at every sphere.
 
 Everything a kernel needs comes packed in a few flat arrays (``Packed``; fewer arguments,
 less dispatch cost):
@@ -16,13 +20,16 @@ less dispatch cost):
 - spheres ``sc`` (S, 4): centre in the frame, radius; ``sk`` (S, 2): frame row, flags
   (TOUCH: the gripper's, which see the touch field and may touch inside the allowed box;
   BASE: the arm base's, exempt from the table, with a field of their own).
+- groups ``gc`` (G, 4): bounding sphere (centre in the frame, radius); ``gk`` (G, 4): frame
+  row, the field its spheres see (MAIN, TOUCH_FIELD, BASE_FIELD, NO_MAP), the span of its
+  members in ``gm`` (S,), the sphere indices.
 - self-collision spheres ``cc`` (C, 3), ``ck`` (C,) frame rows; pairs ``pp`` (P, 2),
   ``pr`` (P,) the radii's sum.
 - the three fields (main, touch, base) as float32 arrays padded by one cell, with ``fo``
   (3, 4): origin and resolution of each.
 - the mast's capsules ``mc`` (M, 7): end a, end b, radius.
 - ``par`` (PARAMS,): table centre and half edges, the mast's bounding box, the allowed
-  box, and the flags HAS_MAP, HAS_TOUCH, HAS_BASE, HAS_BOX (1.0 / 0.0).
+  box, and the flags HAS_MAP, HAS_TOUCH, HAS_BASE, HAS_BOX, HAS_MAST (1.0 / 0.0).
 """
 
 from __future__ import annotations
@@ -37,8 +44,10 @@ FIXED, REVOLUTE, PRISMATIC = 0, 1, 2
 TOUCH, BASE = 1, 2
 # indices into par
 TABLE_C, TABLE_H, MAST_LO, MAST_HI, BOX_LO, BOX_HI = 0, 3, 6, 9, 12, 15
-HAS_MAP, HAS_TOUCH, HAS_BASE, HAS_BOX = 18, 19, 20, 21
-PARAMS = 22
+HAS_MAP, HAS_TOUCH, HAS_BASE, HAS_BOX, HAS_MAST = 18, 19, 20, 21, 22
+PARAMS = 23
+SQRT3 = math.sqrt(3.0)
+MAIN, TOUCH_FIELD, BASE_FIELD, NO_MAP = 0, 1, 2, 3  # the field a group of spheres sees
 MAST_NEAR = 0.3  # m: farther from the mast's bounding box, the box's distance stands for it
 GAPS = ("map", "table", "mast", "self")  # the columns of batch_gaps
 
@@ -51,6 +60,9 @@ class Packed:
     si: np.ndarray
     sc: np.ndarray
     sk: np.ndarray
+    gc: np.ndarray
+    gk: np.ndarray
+    gm: np.ndarray
     cc: np.ndarray
     ck: np.ndarray
     pp: np.ndarray
@@ -68,6 +80,9 @@ class Packed:
             self.si,
             self.sc,
             self.sk,
+            self.gc,
+            self.gk,
+            self.gm,
             self.cc,
             self.ck,
             self.pp,
@@ -216,19 +231,57 @@ def _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par):
 
 
 @nb.njit(cache=True, inline="always")
+def _group_clear(T, g, gc, gk, f0, f1, f2, fo, par, margins):
+    """Is every sphere of group g within the margins to the map, the table and the mast,
+    judged by the group's bounding sphere alone? A sufficient test, never a different
+    verdict: the table's and the mast's bounding boxes are 1-Lipschitz lower bounds of
+    what the spheres see, and a field cell's value changes by at most the distance between
+    cell centres, which exceeds the points' distance by at most sqrt(3) cells."""
+    f = gk[g, 0]
+    cx = gc[g, 0]
+    cy = gc[g, 1]
+    cz = gc[g, 2]
+    R = gc[g, 3]
+    x = T[f, 0, 0] * cx + T[f, 0, 1] * cy + T[f, 0, 2] * cz + T[f, 0, 3]
+    y = T[f, 1, 0] * cx + T[f, 1, 1] * cy + T[f, 1, 2] * cz + T[f, 1, 3]
+    z = T[f, 2, 0] * cx + T[f, 2, 1] * cy + T[f, 2, 2] * cz + T[f, 2, 3]
+    kind = gk[g, 1]
+    if kind < 3:
+        field = f0 if kind == 0 else (f1 if kind == 1 else f2)
+        if _lookup(field, fo, kind, x, y, z) - R - SQRT3 * fo[kind, 3] < margins[0]:
+            return False
+    ex = max(abs(x - par[TABLE_C]) - par[TABLE_H], 0.0)
+    ey = max(abs(y - par[TABLE_C + 1]) - par[TABLE_H + 1], 0.0)
+    ez = max(abs(z - par[TABLE_C + 2]) - par[TABLE_H + 2], 0.0)
+    if math.sqrt(ex * ex + ey * ey + ez * ez) - R < margins[1]:
+        return False
+    if par[HAS_MAST] > 0.0:
+        bx = max(max(par[MAST_LO] - x, x - par[MAST_HI]), 0.0)
+        by = max(max(par[MAST_LO + 1] - y, y - par[MAST_HI + 1]), 0.0)
+        bz = max(max(par[MAST_LO + 2] - z, z - par[MAST_HI + 2]), 0.0)
+        if math.sqrt(bx * bx + by * by + bz * bz) - R < margins[2]:
+            return False
+    return True
+
+
+@nb.njit(cache=True, inline="always")
 def _centre(T, f, c, k, out):
     for i in range(3):
         out[i] = T[f, i, 0] * c[k, 0] + T[f, i, 1] * c[k, 1] + T[f, i, 2] * c[k, 2] + T[f, i, 3]
 
 
 @nb.njit(cache=True)
-def _valid(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W):
+def _valid(q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W):
     """One configuration within every margin (map, table, mast, self)?"""
     _fk(q, sf, si, T)
-    for s in range(sc.shape[0]):
-        gm, gt, gs = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
-        if gm < margins[0] or gt < margins[1] or gs < margins[2]:
-            return False
+    for g in range(gc.shape[0]):
+        if _group_clear(T, g, gc, gk, f0, f1, f2, fo, par, margins):
+            continue
+        for m in range(gk[g, 2], gk[g, 3]):
+            s = gm[m]
+            dm, dt, ds = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
+            if dm < margins[0] or dt < margins[1] or ds < margins[2]:
+                return False
     for k in range(cc.shape[0]):
         _centre(T, ck[k], cc, k, W[k])
     for p in range(pp.shape[0]):
@@ -244,40 +297,69 @@ def _valid(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, 
 
 
 @nb.njit(cache=True)
-def batch_valid(Q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins):
+def batch_valid(Q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins):
     """Valid (N,) for configurations Q (N, 9)."""
     T = np.empty((si.shape[0] + 1, 3, 4))
     W = np.empty((cc.shape[0], 3))
     out = np.empty(Q.shape[0], dtype=np.bool_)
     for n in range(Q.shape[0]):
         q = Q[n]
-        out[n] = _valid(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W)
+        out[n] = _valid(
+            q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W
+        )
     return out
 
 
 @nb.njit(cache=True)
-def one_valid(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins):
+def one_valid(q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins):
     """batch_valid for one configuration q (9,)."""
     T = np.empty((si.shape[0] + 1, 3, 4))
     W = np.empty((cc.shape[0], 3))
-    return _valid(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W)
+    return _valid(
+        q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W
+    )
 
 
 @nb.njit(cache=True)
-def first_invalid(Q, order, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins):
+def first_invalid(
+    Q, order, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins
+):
     """The first k of ``order`` whose configuration Q[order[k]] is invalid, or -1."""
     T = np.empty((si.shape[0] + 1, 3, 4))
     W = np.empty((cc.shape[0], 3))
     for k in range(order.shape[0]):
         q = Q[order[k]]
-        if not _valid(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W):
+        if not _valid(
+            q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W
+        ):
             return k
     return -1
 
 
 @nb.njit(cache=True)
 def motion_checked(
-    qa, qb, n, skip_start, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins
+    qa,
+    qb,
+    n,
+    skip_start,
+    sf,
+    si,
+    sc,
+    sk,
+    gc,
+    gk,
+    gm,
+    cc,
+    ck,
+    pp,
+    pr,
+    f0,
+    f1,
+    f2,
+    fo,
+    mc,
+    par,
+    margins,
 ):
     """The straight segment qa -> qb at the n + 1 samples t = k / n (k = 1.. n if
     skip_start): every stride-th sample from the end first (stride = samples // 8, an
@@ -300,14 +382,34 @@ def motion_checked(
                 q[i] = qa[i] + (qb[i] - qa[i]) * t
             checked += 1
             if not _valid(
-                q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W
+                q,
+                sf,
+                si,
+                sc,
+                sk,
+                gc,
+                gk,
+                gm,
+                cc,
+                ck,
+                pp,
+                pr,
+                f0,
+                f1,
+                f2,
+                fo,
+                mc,
+                par,
+                margins,
+                T,
+                W,
             ):
                 return -checked
     return checked
 
 
 @nb.njit(cache=True)
-def batch_gaps(Q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par):
+def batch_gaps(Q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par):
     """(N, 4): per configuration the smallest gap (m, radii subtracted, margins not) to the
     map, the table, the mast and between two links (GAPS)."""
     T = np.empty((si.shape[0] + 1, 3, 4))
@@ -333,7 +435,7 @@ def batch_gaps(Q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par):
 
 
 @nb.njit(cache=True)
-def sphere_gaps(q, sf, si, sc, sk, cc, ck, pp, pr, f0, f1, f2, fo, mc, par):
+def sphere_gaps(q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par):
     """For one configuration: (S, 3) gaps of every sphere to the map, the table and the
     mast, and (P,) the gap of every self-collision pair (what explains a collision)."""
     T = np.empty((si.shape[0] + 1, 3, 4))
