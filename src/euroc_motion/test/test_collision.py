@@ -313,14 +313,37 @@ def test_compiled_checks_equal_a_numpy_reference(task4):
         assert c.first_invalid(Q, order=bad[::-1]) == bad[-1]
         assert c.first_invalid(Q[ok]) == -1
         assert [c.is_valid(q) for q in Q[:50]] == list(ok[:50])
-        # motions: valid if and only if every sample is (the samples of motion_steps)
-        verdicts = set()
-        V = Q[ok]
-        for qa, qb in zip(V[-40:-20], V[-20:], strict=True):  # far apart, some blocked
-            for skip in (False, True):
-                n = c.motion_steps(qa, qb, 0.02)
-                t = np.linspace(0.0, 1.0, n + 1)[int(skip) :, None]
-                want = bool(np.all(c.check(qa + (qb - qa) * t)))
-                assert c.check_motion(qa, qb, 0.02, include_start=not skip) == want
-                verdicts.add(want)
-        assert verdicts == {True, False}
+        _check_motions(c, Q[ok][-40:], rng)
+
+
+def _check_motions(c: CollisionChecker, V, rng) -> None:
+    """Conservative advancement (fastcheck.motion_checked) on motions between the valid
+    configurations V: a motion it rejects has an invalid configuration where it says; one
+    whose every configuration (at 2 mm) is valid it accepts; and a configuration moved
+    by less than its advance is valid."""
+    from euroc_motion import fastcheck
+
+    pk, margins, lever = c._pack(), c._margins(), c.lever_arms()
+    verdicts = set()
+    for qa, qb in zip(V[:20], V[20:], strict=True):
+        for skip in (False, True):
+            n, t = fastcheck.motion_checked(qa, qb, lever, 0.02, skip, *pk.args(), margins)
+            assert n >= 1
+            if t >= 0:
+                assert not c.is_valid(qa + (qb - qa) * t)
+            fine = c.motion_steps(qa, qb, 0.002)
+            if np.all(c.check(qa + (qb - qa) * np.linspace(0, 1, fine + 1)[:, None])):
+                assert t < 0
+            assert c.check_motion(qa, qb, 0.02, include_start=not skip) == (t < 0)
+            verdicts.add(t < 0)
+    assert verdicts == {True, False}
+    moved = 0
+    for q in V:
+        for _ in range(20):
+            dq = rng.normal(size=9) * 0.1
+            ok, adv = fastcheck.clearance(q, dq, *pk.args(), margins)
+            assert ok and adv >= 0.0
+            for u in (1.0, rng.uniform(0.0, 1.0)):
+                assert c.is_valid(q + dq * adv * u), (q, dq, adv)
+            moved += np.sum(np.abs(dq * adv) * lever) > 0.02  # farther than 2 cm
+    assert moved > 100  # most advances were not trivially small

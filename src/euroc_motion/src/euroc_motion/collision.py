@@ -39,7 +39,7 @@ from euroc_description.poses import pose_to_matrix
 
 from . import fastcheck
 from .errors import MotionError
-from .kinematics import Kinematics
+from .kinematics import PLAN_JOINTS, Kinematics
 
 BOX_CELL = 0.03  # largest cell edge when covering a box with spheres
 CYLINDER_SPACING = 0.5  # sphere spacing along a cylinder, in radii
@@ -498,6 +498,19 @@ class CollisionChecker:
         mc = np.hstack([self.static_a, self.static_b, self.static_radii[:, None]])
         par[fastcheck.HAS_MAST] = self.static_radii.size > 0
         gc, gk, gm = self._sphere_groups(sc, sk)
+        gl = np.array(
+            [
+                self._levers(self._groups_frame(k[0], rows), np.linalg.norm(c[:3]) + c[3])
+                for c, k in zip(gc, gk, strict=True)
+            ]
+        ).reshape(-1, 9)
+        self_frames = [self._groups_frame(int(k), rows) for k in ck]
+        own = np.array(
+            [self._levers(f, np.linalg.norm(c)) for f, c in zip(self_frames, cc, strict=True)]
+        ).reshape(-1, 9)
+        la, lb = own[self._pa], own[self._pb]
+        common = (la > 0) & (lb > 0)  # joints before both spheres move them as one
+        pl = np.where(common, 0.0, la + lb)
         self._pack_cache = fastcheck.Packed(
             sf=sf,
             si=si,
@@ -506,10 +519,12 @@ class CollisionChecker:
             gc=gc,
             gk=gk,
             gm=gm,
+            gl=np.ascontiguousarray(gl),
             cc=np.ascontiguousarray(cc),
             ck=ck,
             pp=np.ascontiguousarray(np.stack([self._pa, self._pb], 1).astype(np.int64)),
             pr=np.ascontiguousarray(self._pair_r, dtype=float),
+            pl=np.ascontiguousarray(pl),
             f0=fields[0],
             f1=fields[1],
             f2=fields[2],
@@ -518,6 +533,27 @@ class CollisionChecker:
             par=par,
         )
         return self._pack_cache
+
+    def _groups_frame(self, row: int, rows: dict[str, int]) -> str:
+        """The frame name of a frame table row."""
+        if not hasattr(self, "_row_names") or self._row_names[1] is not rows:
+            self._row_names = ({v: k for k, v in rows.items()}, rows)
+        return self._row_names[0][int(row)]
+
+    def _levers(self, frame: str, reach: float) -> np.ndarray:
+        """(9,) per joint of q9, how far a point of ``frame`` at most ``reach`` from its
+        origin moves at most per unit of the joint: 1 for a prismatic joint before it, the
+        length of the chain from a revolute joint's axis to the point otherwise, 0 for a
+        joint not before it."""
+        model = self.kin.model
+        out = np.zeros(9)
+        tail = float(reach)
+        for f in reversed(model.chain(frame)[1:]):
+            j = model.parent_joint(f)
+            if j.name in PLAN_JOINTS:
+                out[PLAN_JOINTS.index(j.name)] = 1.0 if j.type == "prismatic" else tail
+            tail += float(np.linalg.norm(j.origin[:3, 3]))
+        return out
 
     def _sphere_groups(self, sc, sk) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """fastcheck's groups: the spheres of one frame that see the same field, in chunks
@@ -693,17 +729,23 @@ class CollisionChecker:
 
     def check_motion(self, qa, qb, delta: float = 0.005, include_start: bool = True) -> bool:
         """The straight joint-space segment, sampled so that no sphere moves more than
-        delta between samples; a coarse subset of the samples first (invalid motions are
-        found early), then the rest (fastcheck.motion_checked)."""
+        delta between samples, and farther apart where the clearance proves the
+        configurations between valid (conservative advancement: fastcheck.motion_checked;
+        the end first, an invalid motion is found early)."""
         t0 = time.perf_counter()
         qa = np.ascontiguousarray(qa, dtype=float).reshape(9)
         qb = np.ascontiguousarray(qb, dtype=float).reshape(9)
-        n = self.motion_steps(qa, qb, delta)
-        k = fastcheck.motion_checked(
-            qa, qb, n, not include_start, *self._pack().args(), self._margins()
+        n, t_bad = fastcheck.motion_checked(
+            qa,
+            qb,
+            self.lever_arms(),
+            float(delta),
+            not include_start,
+            *self._pack().args(),
+            self._margins(),
         )
-        self._count(abs(k), t0)
-        return k > 0
+        self._count(n, t0)
+        return t_bad < 0
 
     def first_invalid(self, Q, order=None) -> int:
         """Index of the first invalid configuration of Q, or -1 (in the order ``order``,

@@ -22,9 +22,11 @@ less dispatch cost):
   BASE: the arm base's, exempt from the table, with a field of their own).
 - groups ``gc`` (G, 4): bounding sphere (centre in the frame, radius); ``gk`` (G, 4): frame
   row, the field its spheres see (MAIN, TOUCH_FIELD, BASE_FIELD, NO_MAP), the span of its
-  members in ``gm`` (S,), the sphere indices.
+  members in ``gm`` (S,), the sphere indices; ``gl`` (G, 9): per joint of q9, how far
+  the group's spheres move at most per unit of the joint (0 for the joints after it).
 - self-collision spheres ``cc`` (C, 3), ``ck`` (C,) frame rows; pairs ``pp`` (P, 2),
-  ``pr`` (P,) the radii's sum.
+  ``pr`` (P,) the radii's sum, ``pl`` (P, 9) how fast the pair's distance may change
+  per unit of each joint (0 for the joints before both: they move the two as one).
 - the three fields (main, touch, base) as float32 arrays padded by one cell, with ``fo``
   (3, 4): origin and resolution of each.
 - the mast's capsules ``mc`` (M, 7): end a, end b, radius.
@@ -63,10 +65,12 @@ class Packed:
     gc: np.ndarray
     gk: np.ndarray
     gm: np.ndarray
+    gl: np.ndarray
     cc: np.ndarray
     ck: np.ndarray
     pp: np.ndarray
     pr: np.ndarray
+    pl: np.ndarray
     f0: np.ndarray
     f1: np.ndarray
     f2: np.ndarray
@@ -83,10 +87,12 @@ class Packed:
             self.gc,
             self.gk,
             self.gm,
+            self.gl,
             self.cc,
             self.ck,
             self.pp,
             self.pr,
+            self.pl,
             self.f0,
             self.f1,
             self.f2,
@@ -164,7 +170,8 @@ def _lookup(field, fo, which, x, y, z):
 
 @nb.njit(cache=True, inline="always")
 def _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par):
-    """(map, table, mast) gaps of sphere s (its radius subtracted)."""
+    """(map, table, mast) gaps of sphere s (its radius subtracted), and its gap to the
+    table had it no allowed box."""
     f = sk[s, 0]
     cx = sc[s, 0]
     cy = sc[s, 1]
@@ -196,11 +203,14 @@ def _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par):
             and y <= par[BOX_HI + 1] + r
             and z <= par[BOX_HI + 2] + r
         )
-    if not exempt:
+    raw = np.inf  # the gap to the table even inside the allowed box (motion_checked)
+    if (flags & BASE) == 0:
         ex = max(abs(x - par[TABLE_C]) - par[TABLE_H], 0.0)
         ey = max(abs(y - par[TABLE_C + 1]) - par[TABLE_H + 1], 0.0)
         ez = max(abs(z - par[TABLE_C + 2]) - par[TABLE_H + 2], 0.0)
-        gt = math.sqrt(ex * ex + ey * ey + ez * ez) - r
+        raw = math.sqrt(ex * ex + ey * ey + ez * ez) - r
+    if not exempt:
+        gt = raw
     # the mast (capsules)
     gs = np.inf
     if mc.shape[0] > 0:
@@ -227,16 +237,17 @@ def _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par):
                 dz = qz - t * az
                 d = math.sqrt(dx * dx + dy * dy + dz * dz) - mc[m, 6] - r
                 gs = min(gs, d)
-    return gm, gt, gs
+    return gm, gt, gs, raw
 
 
 @nb.njit(cache=True, inline="always")
-def _group_clear(T, g, gc, gk, f0, f1, f2, fo, par, margins):
-    """Is every sphere of group g within the margins to the map, the table and the mast,
-    judged by the group's bounding sphere alone? A sufficient test, never a different
-    verdict: the table's and the mast's bounding boxes are 1-Lipschitz lower bounds of
-    what the spheres see, and a field cell's value changes by at most the distance between
-    cell centres, which exceeds the points' distance by at most sqrt(3) cells."""
+def _group_bounds(T, g, gc, gk, f0, f1, f2, fo, par):
+    """Lower bounds of the (map, table, mast) gaps of every sphere of group g from its
+    bounding sphere alone, and the cell edge of the field it sees (0: none). They hold
+    because the table's and the mast's bounding boxes are 1-Lipschitz lower bounds of what
+    the spheres see, and a field cell's value changes by at most the distance between cell
+    centres, which exceeds the points' distance by at most sqrt(3) cells; the table's
+    bound ignores the allowed box (a lower bound still)."""
     f = gk[g, 0]
     cx = gc[g, 0]
     cy = gc[g, 1]
@@ -246,22 +257,31 @@ def _group_clear(T, g, gc, gk, f0, f1, f2, fo, par, margins):
     y = T[f, 1, 0] * cx + T[f, 1, 1] * cy + T[f, 1, 2] * cz + T[f, 1, 3]
     z = T[f, 2, 0] * cx + T[f, 2, 1] * cy + T[f, 2, 2] * cz + T[f, 2, 3]
     kind = gk[g, 1]
-    if kind < 3:
-        field = f0 if kind == 0 else (f1 if kind == 1 else f2)
-        if _lookup(field, fo, kind, x, y, z) - R - SQRT3 * fo[kind, 3] < margins[0]:
-            return False
+    lm = np.inf
+    res = 0.0
+    if kind < NO_MAP:
+        field = f0 if kind == MAIN else (f1 if kind == TOUCH_FIELD else f2)
+        res = fo[kind, 3]
+        lm = _lookup(field, fo, kind, x, y, z) - R - SQRT3 * res
     ex = max(abs(x - par[TABLE_C]) - par[TABLE_H], 0.0)
     ey = max(abs(y - par[TABLE_C + 1]) - par[TABLE_H + 1], 0.0)
     ez = max(abs(z - par[TABLE_C + 2]) - par[TABLE_H + 2], 0.0)
-    if math.sqrt(ex * ex + ey * ey + ez * ez) - R < margins[1]:
-        return False
+    lt = math.sqrt(ex * ex + ey * ey + ez * ez) - R
+    ls = np.inf
     if par[HAS_MAST] > 0.0:
         bx = max(max(par[MAST_LO] - x, x - par[MAST_HI]), 0.0)
         by = max(max(par[MAST_LO + 1] - y, y - par[MAST_HI + 1]), 0.0)
         bz = max(max(par[MAST_LO + 2] - z, z - par[MAST_HI + 2]), 0.0)
-        if math.sqrt(bx * bx + by * by + bz * bz) - R < margins[2]:
-            return False
-    return True
+        ls = math.sqrt(bx * bx + by * by + bz * bz) - R
+    return lm, lt, ls, res
+
+
+@nb.njit(cache=True, inline="always")
+def _group_clear(T, g, gc, gk, f0, f1, f2, fo, par, margins):
+    """Is every sphere of group g within the margins, judged by the group's bounds
+    (a sufficient test: never a different verdict than the spheres')?"""
+    lm, lt, ls, _ = _group_bounds(T, g, gc, gk, f0, f1, f2, fo, par)
+    return lm >= margins[0] and lt >= margins[1] and ls >= margins[2]
 
 
 @nb.njit(cache=True, inline="always")
@@ -271,7 +291,9 @@ def _centre(T, f, c, k, out):
 
 
 @nb.njit(cache=True)
-def _valid(q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W):
+def _valid(
+    q, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par, margins, T, W
+):
     """One configuration within every margin (map, table, mast, self)?"""
     _fk(q, sf, si, T)
     for g in range(gc.shape[0]):
@@ -279,7 +301,7 @@ def _valid(q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, pa
             continue
         for m in range(gk[g, 2], gk[g, 3]):
             s = gm[m]
-            dm, dt, ds = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
+            dm, dt, ds, _ = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
             if dm < margins[0] or dt < margins[1] or ds < margins[2]:
                 return False
     for k in range(cc.shape[0]):
@@ -297,7 +319,9 @@ def _valid(q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, pa
 
 
 @nb.njit(cache=True)
-def batch_valid(Q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins):
+def batch_valid(
+    Q, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par, margins
+):
     """Valid (N,) for configurations Q (N, 9)."""
     T = np.empty((si.shape[0] + 1, 3, 4))
     W = np.empty((cc.shape[0], 3))
@@ -305,24 +329,70 @@ def batch_valid(Q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, m
     for n in range(Q.shape[0]):
         q = Q[n]
         out[n] = _valid(
-            q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W
+            q,
+            sf,
+            si,
+            sc,
+            sk,
+            gc,
+            gk,
+            gm,
+            gl,
+            cc,
+            ck,
+            pp,
+            pr,
+            pl,
+            f0,
+            f1,
+            f2,
+            fo,
+            mc,
+            par,
+            margins,
+            T,
+            W,
         )
     return out
 
 
 @nb.njit(cache=True)
-def one_valid(q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins):
+def one_valid(
+    q, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par, margins
+):
     """batch_valid for one configuration q (9,)."""
     T = np.empty((si.shape[0] + 1, 3, 4))
     W = np.empty((cc.shape[0], 3))
     return _valid(
-        q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W
+        q,
+        sf,
+        si,
+        sc,
+        sk,
+        gc,
+        gk,
+        gm,
+        gl,
+        cc,
+        ck,
+        pp,
+        pr,
+        pl,
+        f0,
+        f1,
+        f2,
+        fo,
+        mc,
+        par,
+        margins,
+        T,
+        W,
     )
 
 
 @nb.njit(cache=True)
 def first_invalid(
-    Q, order, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins
+    Q, order, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par, margins
 ):
     """The first k of ``order`` whose configuration Q[order[k]] is invalid, or -1."""
     T = np.empty((si.shape[0] + 1, 3, 4))
@@ -330,17 +400,156 @@ def first_invalid(
     for k in range(order.shape[0]):
         q = Q[order[k]]
         if not _valid(
-            q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par, margins, T, W
+            q,
+            sf,
+            si,
+            sc,
+            sk,
+            gc,
+            gk,
+            gm,
+            gl,
+            cc,
+            ck,
+            pp,
+            pr,
+            pl,
+            f0,
+            f1,
+            f2,
+            fo,
+            mc,
+            par,
+            margins,
+            T,
+            W,
         ):
             return k
     return -1
 
 
 @nb.njit(cache=True)
+def _travel(dq, levers, out):
+    """out[k] = sum_i |dq_i| levers[k, i]: how far item k moves at most along dq."""
+    for k in range(levers.shape[0]):
+        v = 0.0
+        for i in range(dq.shape[0]):
+            v += abs(dq[i]) * levers[k, i]
+        out[k] = v
+
+
+@nb.njit(cache=True)
+def _clearance(
+    q,
+    sf,
+    si,
+    sc,
+    sk,
+    gc,
+    gk,
+    gm,
+    gl,
+    cc,
+    ck,
+    pp,
+    pr,
+    pl,
+    f0,
+    f1,
+    f2,
+    fo,
+    mc,
+    par,
+    margins,
+    Lg,
+    Lp,
+    T,
+    W,
+):
+    """(valid, advance) for configuration q moving along a direction whose unit step moves
+    group g by at most Lg[g] and changes pair p's distance by at most Lp[p]: valid as
+    _valid says; advance, how many unit steps q may move and stay valid (0 when invalid or
+    unproven). A sphere that moves by d changes its table and mast gaps by at most d (the
+    mast's by more only where both exceed MAST_NEAR - r, far above any margin) and its
+    field value by at most d + sqrt(3) cells (so that is taken off). The gripper's
+    allowed box is ignored (the sphere may leave it): the table's gap counts as if none."""
+    _fk(q, sf, si, T)
+    adv = np.inf
+    for g in range(gc.shape[0]):
+        lm, lt, ls, res = _group_bounds(T, g, gc, gk, f0, f1, f2, fo, par)
+        if lm >= margins[0] and lt >= margins[1] and ls >= margins[2]:
+            slack = min(lm - margins[0] - SQRT3 * res, lt - margins[1], ls - margins[2])
+        else:
+            slack = np.inf
+            for m in range(gk[g, 2], gk[g, 3]):
+                dm, dt, ds, raw = _sphere_gaps(T, gm[m], sc, sk, f0, f1, f2, fo, mc, par)
+                if dm < margins[0] or dt < margins[1] or ds < margins[2]:
+                    return False, 0.0
+                slack = min(slack, dm - margins[0] - SQRT3 * res, raw - margins[1], ds - margins[2])
+        if Lg[g] > 0.0:
+            adv = min(adv, slack / Lg[g])
+    for k in range(cc.shape[0]):
+        _centre(T, ck[k], cc, k, W[k])
+    for p in range(pp.shape[0]):
+        a = pp[p, 0]
+        b = pp[p, 1]
+        dx = W[a, 0] - W[b, 0]
+        dy = W[a, 1] - W[b, 1]
+        dz = W[a, 2] - W[b, 2]
+        d = math.sqrt(dx * dx + dy * dy + dz * dz) - pr[p]
+        if d < margins[3]:
+            return False, 0.0
+        if Lp[p] > 0.0:
+            adv = min(adv, (d - margins[3]) / Lp[p])
+    return True, max(adv, 0.0)
+
+
+@nb.njit(cache=True)
+def clearance(
+    q, dq, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par, margins
+):
+    """_clearance of configuration q moving along dq (tests)."""
+    T = np.empty((si.shape[0] + 1, 3, 4))
+    W = np.empty((cc.shape[0], 3))
+    Lg = np.empty(gl.shape[0])
+    Lp = np.empty(pl.shape[0])
+    _travel(dq, gl, Lg)
+    _travel(dq, pl, Lp)
+    return _clearance(
+        q,
+        sf,
+        si,
+        sc,
+        sk,
+        gc,
+        gk,
+        gm,
+        gl,
+        cc,
+        ck,
+        pp,
+        pr,
+        pl,
+        f0,
+        f1,
+        f2,
+        fo,
+        mc,
+        par,
+        margins,
+        Lg,
+        Lp,
+        T,
+        W,
+    )
+
+
+@nb.njit(cache=True)
 def motion_checked(
     qa,
     qb,
-    n,
+    lever,
+    delta,
     skip_start,
     sf,
     si,
@@ -349,10 +558,12 @@ def motion_checked(
     gc,
     gk,
     gm,
+    gl,
     cc,
     ck,
     pp,
     pr,
+    pl,
     f0,
     f1,
     f2,
@@ -361,55 +572,139 @@ def motion_checked(
     par,
     margins,
 ):
-    """The straight segment qa -> qb at the n + 1 samples t = k / n (k = 1.. n if
-    skip_start): every stride-th sample from the end first (stride = samples // 8, an
-    invalid motion is found early), then the others in order. Returns the number of
-    samples checked, negated if one was invalid (its configuration the last checked)."""
+    """The straight segment qa -> qb by conservative advancement: the end first, then
+    samples from both ends towards the middle, each the last one's advance further, or
+    the step that moves no sphere more than delta (``lever``: per joint the bound of any
+    sphere's travel) where that is more: the motion is checked at most every delta, and
+    wherever the clearance allows, every configuration on it is proven valid, not only
+    the samples. Returns (samples checked, t of the invalid one or -1); ``skip_start``: qa
+    is not judged (its advance is used)."""
     T = np.empty((si.shape[0] + 1, 3, 4))
     W = np.empty((cc.shape[0], 3))
     q = np.empty(qa.shape[0])
-    off = 1 if skip_start else 0
-    m = n + 1 - off
-    stride = max(1, m // 8)
-    checked = 0
-    for rnd in range(2):
-        for k in range(m):
-            coarse = (m - 1 - k) % stride == 0
-            if coarse != (rnd == 0):
-                continue
-            t = (k + off) / n
-            for i in range(qa.shape[0]):
-                q[i] = qa[i] + (qb[i] - qa[i]) * t
-            checked += 1
-            if not _valid(
-                q,
-                sf,
-                si,
-                sc,
-                sk,
-                gc,
-                gk,
-                gm,
-                cc,
-                ck,
-                pp,
-                pr,
-                f0,
-                f1,
-                f2,
-                fo,
-                mc,
-                par,
-                margins,
-                T,
-                W,
-            ):
-                return -checked
-    return checked
+    dq = qb - qa
+    Lg = np.empty(gl.shape[0])
+    Lp = np.empty(pl.shape[0])
+    _travel(dq, gl, Lg)
+    _travel(dq, pl, Lp)
+    L = 0.0
+    for i in range(qa.shape[0]):
+        L += abs(dq[i]) * lever[i]
+    ok, adv_b = _clearance(
+        qb,
+        sf,
+        si,
+        sc,
+        sk,
+        gc,
+        gk,
+        gm,
+        gl,
+        cc,
+        ck,
+        pp,
+        pr,
+        pl,
+        f0,
+        f1,
+        f2,
+        fo,
+        mc,
+        par,
+        margins,
+        Lg,
+        Lp,
+        T,
+        W,
+    )
+    if not ok:
+        return 1, 1.0
+    if L <= 0.0:
+        return 1, -1.0
+    step = delta / L  # in t: no sphere moves more than delta
+    ok, adv_a = _clearance(
+        qa,
+        sf,
+        si,
+        sc,
+        sk,
+        gc,
+        gk,
+        gm,
+        gl,
+        cc,
+        ck,
+        pp,
+        pr,
+        pl,
+        f0,
+        f1,
+        f2,
+        fo,
+        mc,
+        par,
+        margins,
+        Lg,
+        Lp,
+        T,
+        W,
+    )
+    checked = 1 if skip_start else 2
+    if not ok:
+        if not skip_start:
+            return checked, 0.0
+        adv_a = 0.0
+    ta = 0.0
+    tb = 1.0
+    front = True
+    while True:
+        gap = tb - ta
+        if gap <= adv_a + adv_b or gap <= step:
+            return checked, -1.0
+        t = ta + max(adv_a, step) if front else tb - max(adv_b, step)
+        for i in range(qa.shape[0]):
+            q[i] = qa[i] + dq[i] * t
+        ok, adv = _clearance(
+            q,
+            sf,
+            si,
+            sc,
+            sk,
+            gc,
+            gk,
+            gm,
+            gl,
+            cc,
+            ck,
+            pp,
+            pr,
+            pl,
+            f0,
+            f1,
+            f2,
+            fo,
+            mc,
+            par,
+            margins,
+            Lg,
+            Lp,
+            T,
+            W,
+        )
+        checked += 1
+        if not ok:
+            return checked, t
+        if front:
+            ta = t
+            adv_a = adv
+        else:
+            tb = t
+            adv_b = adv
+        front = not front
 
 
 @nb.njit(cache=True)
-def batch_gaps(Q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par):
+def batch_gaps(Q, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par):
     """(N, 4): per configuration the smallest gap (m, radii subtracted, margins not) to the
     map, the table, the mast and between two links (GAPS)."""
     T = np.empty((si.shape[0] + 1, 3, 4))
@@ -418,7 +713,7 @@ def batch_gaps(Q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc
     for n in range(Q.shape[0]):
         _fk(Q[n], sf, si, T)
         for s in range(sc.shape[0]):
-            gm, gt, gs = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
+            gm, gt, gs, _ = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
             out[n, 0] = min(out[n, 0], gm)
             out[n, 1] = min(out[n, 1], gt)
             out[n, 2] = min(out[n, 2], gs)
@@ -435,7 +730,7 @@ def batch_gaps(Q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc
 
 
 @nb.njit(cache=True)
-def sphere_gaps(q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, mc, par):
+def sphere_gaps(q, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par):
     """For one configuration: (S, 3) gaps of every sphere to the map, the table and the
     mast, and (P,) the gap of every self-collision pair (what explains a collision)."""
     T = np.empty((si.shape[0] + 1, 3, 4))
@@ -443,7 +738,7 @@ def sphere_gaps(q, sf, si, sc, sk, gc, gk, gm, cc, ck, pp, pr, f0, f1, f2, fo, m
     _fk(q, sf, si, T)
     g = np.empty((sc.shape[0], 3))
     for s in range(sc.shape[0]):
-        gm, gt, gs = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
+        gm, gt, gs, _ = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
         g[s, 0] = gm
         g[s, 1] = gt
         g[s, 2] = gs
