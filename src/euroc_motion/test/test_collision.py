@@ -347,3 +347,35 @@ def _check_motions(c: CollisionChecker, V, rng) -> None:
                 assert c.is_valid(q + dq * adv * u), (q, dq, adv)
             moved += np.sum(np.abs(dq * adv) * lever) > 0.02  # farther than 2 cm
     assert moved > 100  # most advances were not trivially small
+
+
+def test_warm_up_compiles_every_type_the_checker_passes(task4):
+    """After fastcheck.warm_up no checker call compiles again (a compile takes seconds):
+    with a map, an allowed box, a held object, and read-only or strided inputs."""
+    from euroc_description.description import Shape
+    from euroc_motion import fastcheck
+
+    kernels = ("batch_valid", "one_valid", "first_invalid", "motion_checked", "batch_gaps")
+    kernels += ("sphere_gaps", "centres")
+    fastcheck.warm_up()
+    before = {k: len(getattr(fastcheck, k).signatures) for k in kernels}
+    desc, boxes = task4
+    kin = Kinematics(desc, 0.07)
+    c = CollisionChecker(kin)
+    c.set_map(DistanceField(*grid_from_boxes(boxes)))
+    tcp = kin.tcp_one(READY)[:3, 3]
+    c.set_allowed_touch(tcp - 0.05, tcp + 0.05)
+    bar = Shape(type="box", pose=(0.0,) * 6, density=1000.0, size=(0.02, 0.3, 0.02))
+    c.set_held_object([bar], np.eye(4))
+    Q = np.frombuffer(np.tile(READY, 4).tobytes()).reshape(4, 9)  # read-only
+    assert not Q.flags.writeable
+    strided = np.tile(READY, (4, 2))[:, ::2]
+    for X in (Q, strided):
+        c.check(X)
+        c.clearances(X)
+        c.first_invalid(X)
+        c.is_valid(X[0])
+        c.check_motion(X[0], X[1] + 0.1, 0.02)
+        c.explain(X[0])
+        c._world_centres(X, coarse=True)
+    assert {k: len(getattr(fastcheck, k).signatures) for k in kernels} == before

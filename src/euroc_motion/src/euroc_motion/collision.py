@@ -595,7 +595,7 @@ class CollisionChecker:
     def _world_centres(self, Q, coarse: bool = False) -> np.ndarray:
         """(N, S, 3) world centres of the spheres (the self-collision ones if coarse)."""
         pk = self._pack()
-        Q = np.ascontiguousarray(self.kin._as_batch(Q))
+        Q = fastcheck.c_array(self.kin._as_batch(Q))
         if coarse:
             return fastcheck.centres(Q, pk.sf, pk.si, pk.cc, pk.ck)
         return fastcheck.centres(Q, pk.sf, pk.si, pk.sc, pk.sk[:, 0].copy())
@@ -611,7 +611,7 @@ class CollisionChecker:
     def clearances(self, Q) -> dict[str, np.ndarray]:
         """Per configuration (N,): the smallest signed gap (m) to the map, the table, the
         mast and between links (gap minus the radii; margins not subtracted)."""
-        g = fastcheck.batch_gaps(np.ascontiguousarray(self.kin._as_batch(Q)), *self._pack().args())
+        g = fastcheck.batch_gaps(fastcheck.c_array(self.kin._as_batch(Q)), *self._pack().args())
         return {k: g[:, i] for i, k in enumerate(fastcheck.GAPS)}
 
     def _table_box(self) -> tuple[np.ndarray, np.ndarray]:
@@ -621,7 +621,7 @@ class CollisionChecker:
 
     def _sphere_gaps(self, q9) -> tuple[np.ndarray, np.ndarray]:
         """((S, 3) map, table and mast gap of each sphere, (P,) each self pair's gap)."""
-        q = np.ascontiguousarray(self.kin._as_batch(q9)[0])
+        q = fastcheck.c_array(self.kin._as_batch(q9)[0])
         return fastcheck.sphere_gaps(q, *self._pack().args())
 
     def check(
@@ -631,7 +631,7 @@ class CollisionChecker:
         ``table_margin``: another clearance to the map, to the table, than the checker's
         margin)."""
         t0 = time.perf_counter()
-        Q = np.ascontiguousarray(self.kin._as_batch(Q))
+        Q = fastcheck.c_array(self.kin._as_batch(Q))
         ok = fastcheck.batch_valid(Q, *self._pack().args(), self._margins(map_margin, table_margin))
         self._count(Q.shape[0], t0)
         return ok
@@ -644,7 +644,7 @@ class CollisionChecker:
 
     def is_valid(self, q9) -> bool:
         """check() of one q9 (9,), with less overhead (OMPL's state validity callback)."""
-        q = np.ascontiguousarray(q9, dtype=float)
+        q = fastcheck.c_array(q9)
         if q.shape != (9,):
             return bool(self.check(q9)[0])
         self.checks += 1
@@ -733,8 +733,8 @@ class CollisionChecker:
         configurations between valid (conservative advancement: fastcheck.motion_checked;
         the end first, an invalid motion is found early)."""
         t0 = time.perf_counter()
-        qa = np.ascontiguousarray(qa, dtype=float).reshape(9)
-        qb = np.ascontiguousarray(qb, dtype=float).reshape(9)
+        qa = fastcheck.c_array(np.reshape(qa, 9))
+        qb = fastcheck.c_array(np.reshape(qb, 9))
         n, t_bad = fastcheck.motion_checked(
             qa,
             qb,
@@ -751,7 +751,7 @@ class CollisionChecker:
         """Index of the first invalid configuration of Q, or -1 (in the order ``order``,
         if given: the configurations after the first invalid one are not checked)."""
         t0 = time.perf_counter()
-        Q = np.ascontiguousarray(self.kin._as_batch(Q))
+        Q = fastcheck.c_array(self.kin._as_batch(Q))
         order = np.arange(len(Q)) if order is None else np.asarray(order, dtype=np.int64)
         k = fastcheck.first_invalid(Q, order, *self._pack().args(), self._margins())
         self._count(len(order) if k < 0 else k + 1, t0)

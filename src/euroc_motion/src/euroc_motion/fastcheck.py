@@ -37,6 +37,7 @@ less dispatch cost):
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numba as nb
@@ -103,6 +104,58 @@ class Packed:
 
 
 NO_FIELD = np.full((1, 1, 1), -1.0, dtype=np.float32)
+
+
+def c_array(a) -> np.ndarray:
+    """a as a writable C-contiguous float64 array (copied only if it is not one): numba
+    compiles a kernel anew for each array type, and read-only or strided arrays are
+    other types (a 15 s compile in the middle of a plan)."""
+    return np.require(a, dtype=np.float64, requirements="CW")
+
+
+def warm_up() -> float:
+    """Compiles every kernel (or loads it from numba's cache, __pycache__ beside this
+    file) on a tiny model of the types CollisionChecker packs, so that no plan waits for
+    a compile; returns the seconds it took (~15 s the first time, ~0.3 s from the cache)."""
+    t0 = time.perf_counter()
+    f = np.zeros((2, 2, 2), dtype=np.float32)
+    sf = np.zeros((1, 16))
+    sf[0, 0] = sf[0, 5] = sf[0, 10] = 1.0
+    pk = Packed(
+        sf=sf,
+        si=np.array([[0, REVOLUTE, 0]], dtype=np.int64),
+        sc=np.array([[0.0, 0.0, 0.0, 0.1]]),
+        sk=np.array([[1, 0]], dtype=np.int64),
+        gc=np.array([[0.0, 0.0, 0.0, 0.1]]),
+        gk=np.array([[1, MAIN, 0, 1]], dtype=np.int64),
+        gm=np.array([0], dtype=np.int64),
+        gl=np.ones((1, 9)),
+        cc=np.zeros((2, 3)),
+        ck=np.array([1, 1], dtype=np.int64),
+        pp=np.array([[0, 1]], dtype=np.int64),
+        pr=np.array([0.0]),
+        pl=np.ones((1, 9)),
+        f0=f,
+        f1=NO_FIELD,
+        f2=NO_FIELD,
+        fo=np.ones((3, 4)),
+        mc=np.zeros((1, 7)),
+        par=np.zeros(PARAMS),
+    )
+    a = pk.args()
+    Q = np.zeros((2, 9))
+    q = np.zeros(9)
+    margins = np.zeros(4)
+    lever = np.ones(9)
+    lever.flags.writeable = False  # as CollisionChecker.lever_arms gives it
+    batch_valid(Q, *a, margins)
+    one_valid(q, *a, margins)
+    first_invalid(Q, np.arange(2, dtype=np.int64), *a, margins)
+    motion_checked(q, q + 0.1, lever, 0.02, True, *a, margins)
+    batch_gaps(Q, *a)
+    sphere_gaps(q, *a)
+    centres(Q, sf, pk.si, pk.sc, pk.sk[:, 0].copy())
+    return time.perf_counter() - t0
 
 
 @nb.njit(cache=True, inline="always")

@@ -48,7 +48,7 @@ from euroc_msgs.srv import (
     StopNow,
 )
 
-from . import planning
+from . import fastcheck, planning
 from .core import REACH_TIME_PER_POSE, MotionCore
 from .errors import MotionError
 from .kinematics import GROUPS, PLAN_JOINTS
@@ -119,6 +119,12 @@ class MotionNode:
         # the conditions armed for the execution under way: (sim time armed, their lines)
         self._armed: tuple[float, list[str]] = (0.0, [])
 
+        # the compiled collision kernels, before the first request waits for them
+        rospy.loginfo(
+            "[%s] collision kernels ready in %.1f s (compiled once, then numba's cache)",
+            self.log,
+            fastcheck.warm_up(),
+        )
         rospy.Subscriber("/euroc/description", String, self._on_description, queue_size=1)
         rospy.Subscriber(f"{IFACE}/telemetry", Telemetry, self._on_telemetry, queue_size=1)
         rospy.Subscriber("/euroc_vision/voxels", VoxelGrid, self._on_voxels, queue_size=1)
