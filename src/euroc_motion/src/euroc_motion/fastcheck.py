@@ -516,19 +516,31 @@ def _clearance(
     margins,
     Lg,
     Lp,
+    span,
+    gact,
+    ng,
+    pact,
+    npr,
     T,
     W,
 ):
-    """(valid, advance) for configuration q moving along a direction whose unit step moves
-    group g by at most Lg[g] and changes pair p's distance by at most Lp[p]: valid as
-    _valid says; advance, how many unit steps q may move and stay valid (0 when invalid or
-    unproven). A sphere that moves by d changes its table and mast gaps by at most d (the
-    mast's by more only where both exceed MAST_NEAR - r, far above any margin) and its
-    field value by at most d + sqrt(3) cells (so that is taken off). The gripper's
-    allowed box is ignored (the sphere may leave it): the table's gap counts as if none."""
+    """(valid, advance, ng, npr) for configuration q moving along a direction whose unit
+    step moves group g by at most Lg[g] and changes pair p's distance by at most Lp[p]:
+    valid as _valid says; advance, how many unit steps q may move and stay valid (0 when
+    invalid or unproven). A sphere that moves by d changes its table and mast gaps by at
+    most d (the mast's by more only where both exceed MAST_NEAR - r, far above any
+    margin) and its field value by at most d + sqrt(3) cells (so that is taken off). The
+    gripper's allowed box is ignored (the sphere may leave it): the table's gap counts as
+    if none.
+
+    Only the groups gact[:ng] and the pairs pact[:npr] are looked at; one whose slack
+    covers ``span`` unit steps is safe along the whole motion and is dropped from them
+    (moved past the new ng, npr)."""
     _fk(q, sf, si, T)
     adv = np.inf
-    for g in range(gc.shape[0]):
+    i = 0
+    while i < ng:
+        g = gact[i]
         lm, lt, ls, res = _group_bounds(T, g, gc, gk, f0, f1, f2, fo, par)
         if lm >= margins[0] and lt >= margins[1] and ls >= margins[2]:
             slack = min(lm - margins[0] - SQRT3 * res, lt - margins[1], ls - margins[2])
@@ -537,13 +549,21 @@ def _clearance(
             for m in range(gk[g, 2], gk[g, 3]):
                 dm, dt, ds, raw = _sphere_gaps(T, gm[m], sc, sk, f0, f1, f2, fo, mc, par)
                 if dm < margins[0] or dt < margins[1] or ds < margins[2]:
-                    return False, 0.0
+                    return False, 0.0, ng, npr
                 slack = min(slack, dm - margins[0] - SQRT3 * res, raw - margins[1], ds - margins[2])
+        if slack >= Lg[g] * span:
+            ng -= 1
+            gact[i] = gact[ng]
+            gact[ng] = g
+            continue
         if Lg[g] > 0.0:
             adv = min(adv, slack / Lg[g])
+        i += 1
     for k in range(cc.shape[0]):
         _centre(T, ck[k], cc, k, W[k])
-    for p in range(pp.shape[0]):
+    i = 0
+    while i < npr:
+        p = pact[i]
         a = pp[p, 0]
         b = pp[p, 1]
         dx = W[a, 0] - W[b, 0]
@@ -551,24 +571,36 @@ def _clearance(
         dz = W[a, 2] - W[b, 2]
         d = math.sqrt(dx * dx + dy * dy + dz * dz) - pr[p]
         if d < margins[3]:
-            return False, 0.0
+            return False, 0.0, ng, npr
+        if d - margins[3] >= Lp[p] * span:
+            npr -= 1
+            pact[i] = pact[npr]
+            pact[npr] = p
+            continue
         if Lp[p] > 0.0:
             adv = min(adv, (d - margins[3]) / Lp[p])
-    return True, max(adv, 0.0)
+        i += 1
+    return True, max(adv, 0.0), ng, npr
 
 
 @nb.njit(cache=True)
 def clearance(
     q, dq, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par, margins
 ):
-    """_clearance of configuration q moving along dq (tests)."""
+    """_clearance of configuration q moving along dq, every group and pair looked at
+    (tests)."""
     T = np.empty((si.shape[0] + 1, 3, 4))
     W = np.empty((cc.shape[0], 3))
     Lg = np.empty(gl.shape[0])
     Lp = np.empty(pl.shape[0])
     _travel(dq, gl, Lg)
     _travel(dq, pl, Lp)
-    return _clearance(
+    span = np.inf
+    gact = np.arange(gl.shape[0])
+    pact = np.arange(pl.shape[0])
+    ng = gl.shape[0]
+    npr = pl.shape[0]
+    ok, adv, _, _ = _clearance(
         q,
         sf,
         si,
@@ -592,9 +624,15 @@ def clearance(
         margins,
         Lg,
         Lp,
+        span,
+        gact,
+        ng,
+        pact,
+        npr,
         T,
         W,
     )
+    return ok, adv
 
 
 @nb.njit(cache=True)
@@ -630,8 +668,9 @@ def motion_checked(
     the step that moves no sphere more than delta (``lever``: per joint the bound of any
     sphere's travel) where that is more: the motion is checked at most every delta, and
     wherever the clearance allows, every configuration on it is proven valid, not only
-    the samples. Returns (samples checked, t of the invalid one or -1); ``skip_start``: qa
-    is not judged (its advance is used)."""
+    the samples. A group or pair whose slack at a sample covers the whole motion is not
+    looked at again (most of them, for OMPL's short motions). Returns (samples checked,
+    t of the invalid one or -1); ``skip_start``: qa is not judged (its advance is used)."""
     T = np.empty((si.shape[0] + 1, 3, 4))
     W = np.empty((cc.shape[0], 3))
     q = np.empty(qa.shape[0])
@@ -640,10 +679,15 @@ def motion_checked(
     Lp = np.empty(pl.shape[0])
     _travel(dq, gl, Lg)
     _travel(dq, pl, Lp)
+    span = 1.0  # t from 0 to 1: an item safe for one unit step is safe along the motion
+    gact = np.arange(gl.shape[0])
+    pact = np.arange(pl.shape[0])
+    ng = gl.shape[0]
+    npr = pl.shape[0]
     L = 0.0
     for i in range(qa.shape[0]):
         L += abs(dq[i]) * lever[i]
-    ok, adv_b = _clearance(
+    ok, adv_b, ng, npr = _clearance(
         qb,
         sf,
         si,
@@ -667,6 +711,11 @@ def motion_checked(
         margins,
         Lg,
         Lp,
+        span,
+        gact,
+        ng,
+        pact,
+        npr,
         T,
         W,
     )
@@ -675,7 +724,7 @@ def motion_checked(
     if L <= 0.0:
         return 1, -1.0
     step = delta / L  # in t: no sphere moves more than delta
-    ok, adv_a = _clearance(
+    ok, adv_a, ng, npr = _clearance(
         qa,
         sf,
         si,
@@ -699,6 +748,11 @@ def motion_checked(
         margins,
         Lg,
         Lp,
+        span,
+        gact,
+        ng,
+        pact,
+        npr,
         T,
         W,
     )
@@ -717,7 +771,7 @@ def motion_checked(
         t = ta + max(adv_a, step) if front else tb - max(adv_b, step)
         for i in range(qa.shape[0]):
             q[i] = qa[i] + dq[i] * t
-        ok, adv = _clearance(
+        ok, adv, ng, npr = _clearance(
             q,
             sf,
             si,
@@ -741,6 +795,11 @@ def motion_checked(
             margins,
             Lg,
             Lp,
+            span,
+            gact,
+            ng,
+            pact,
+            npr,
             T,
             W,
         )
