@@ -327,7 +327,7 @@ def _check_motions(c: CollisionChecker, V, rng) -> None:
     verdicts = set()
     for qa, qb in zip(V[:20], V[20:], strict=True):
         for skip in (False, True):
-            n, t = fastcheck.motion_checked(qa, qb, lever, 0.02, skip, *pk.args(), margins)
+            n, t = fastcheck.motion_checked(qa, qb, lever, 0.02, skip, pk.args(), margins)
             assert n >= 1
             if t >= 0:
                 assert not c.is_valid(qa + (qb - qa) * t)
@@ -341,7 +341,7 @@ def _check_motions(c: CollisionChecker, V, rng) -> None:
     for q in V:
         for _ in range(20):
             dq = rng.normal(size=9) * 0.1
-            ok, adv = fastcheck.clearance(q, dq, *pk.args(), margins)
+            ok, adv = fastcheck.clearance(q, dq, pk.args(), margins)
             assert ok and adv >= 0.0
             for u in (1.0, rng.uniform(0.0, 1.0)):
                 assert c.is_valid(q + dq * adv * u), (q, dq, adv)

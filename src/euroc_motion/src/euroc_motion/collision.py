@@ -611,7 +611,7 @@ class CollisionChecker:
     def clearances(self, Q) -> dict[str, np.ndarray]:
         """Per configuration (N,): the smallest signed gap (m) to the map, the table, the
         mast and between links (gap minus the radii; margins not subtracted)."""
-        g = fastcheck.batch_gaps(fastcheck.c_array(self.kin._as_batch(Q)), *self._pack().args())
+        g = fastcheck.batch_gaps(fastcheck.c_array(self.kin._as_batch(Q)), self._pack().args())
         return {k: g[:, i] for i, k in enumerate(fastcheck.GAPS)}
 
     def _table_box(self) -> tuple[np.ndarray, np.ndarray]:
@@ -622,7 +622,7 @@ class CollisionChecker:
     def _sphere_gaps(self, q9) -> tuple[np.ndarray, np.ndarray]:
         """((S, 3) map, table and mast gap of each sphere, (P,) each self pair's gap)."""
         q = fastcheck.c_array(self.kin._as_batch(q9)[0])
-        return fastcheck.sphere_gaps(q, *self._pack().args())
+        return fastcheck.sphere_gaps(q, self._pack().args())
 
     def check(
         self, Q, map_margin: float | None = None, table_margin: float | None = None
@@ -632,7 +632,7 @@ class CollisionChecker:
         margin)."""
         t0 = time.perf_counter()
         Q = fastcheck.c_array(self.kin._as_batch(Q))
-        ok = fastcheck.batch_valid(Q, *self._pack().args(), self._margins(map_margin, table_margin))
+        ok = fastcheck.batch_valid(Q, self._pack().args(), self._margins(map_margin, table_margin))
         self._count(Q.shape[0], t0)
         return ok
 
@@ -648,7 +648,7 @@ class CollisionChecker:
         if q.shape != (9,):
             return bool(self.check(q9)[0])
         self.checks += 1
-        return bool(fastcheck.one_valid(q, *self._pack().args(), self._margins()))
+        return bool(fastcheck.one_valid(q, self._pack().args(), self._margins()))
 
     def explain(
         self, q9, map_margin: float | None = None, table_margin: float | None = None
@@ -741,7 +741,7 @@ class CollisionChecker:
             self.lever_arms(),
             float(delta),
             not include_start,
-            *self._pack().args(),
+            self._pack().args(),
             self._margins(),
         )
         self._count(n, t0)
@@ -753,6 +753,6 @@ class CollisionChecker:
         t0 = time.perf_counter()
         Q = fastcheck.c_array(self.kin._as_batch(Q))
         order = np.arange(len(Q)) if order is None else np.asarray(order, dtype=np.int64)
-        k = fastcheck.first_invalid(Q, order, *self._pack().args(), self._margins())
+        k = fastcheck.first_invalid(Q, order, self._pack().args(), self._margins())
         self._count(len(order) if k < 0 else k + 1, t0)
         return -1 if k < 0 else int(order[k])

@@ -11,8 +11,8 @@ when the bound is not clear: the same verdicts (see _group_clear), 3.7 µs inste
 per valid configuration of task4_v1_2 (docs/benchmarks.md, planning). The gap kernels
 (batch_gaps, sphere_gaps) look at every sphere.
 
-Everything a kernel needs comes packed in a few flat arrays (``Packed``; fewer arguments,
-less dispatch cost):
+Everything a kernel needs comes packed in flat arrays (``Packed``), handed to the kernels
+as one tuple ``m = Packed.args()`` in this order:
 
 - steps ``sf`` (K, 16): a step's origin as 3x4 (12), its joint axis (3), its constant
   value (1); ``si`` (K, 3): the parent's row in the frame table (0 = world, step k is row
@@ -142,18 +142,18 @@ def warm_up() -> float:
         mc=np.zeros((1, 7)),
         par=np.zeros(PARAMS),
     )
-    a = pk.args()
+    m = pk.args()
     Q = np.zeros((2, 9))
     q = np.zeros(9)
     margins = np.zeros(4)
     lever = np.ones(9)
     lever.flags.writeable = False  # as CollisionChecker.lever_arms gives it
-    batch_valid(Q, *a, margins)
-    one_valid(q, *a, margins)
-    first_invalid(Q, np.arange(2, dtype=np.int64), *a, margins)
-    motion_checked(q, q + 0.1, lever, 0.02, True, *a, margins)
-    batch_gaps(Q, *a)
-    sphere_gaps(q, *a)
+    batch_valid(Q, m, margins)
+    one_valid(q, m, margins)
+    first_invalid(Q, np.arange(2, dtype=np.int64), m, margins)
+    motion_checked(q, q + 0.1, lever, 0.02, True, m, margins)
+    batch_gaps(Q, m)
+    sphere_gaps(q, m)
     centres(Q, sf, pk.si, pk.sc, pk.sk[:, 0].copy())
     return time.perf_counter() - t0
 
@@ -343,18 +343,35 @@ def _centre(T, f, c, k, out):
         out[i] = T[f, i, 0] * c[k, 0] + T[f, i, 1] * c[k, 1] + T[f, i, 2] * c[k, 2] + T[f, i, 3]
 
 
-@nb.njit(cache=True)
-def _valid(
-    q, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par, margins, T, W
-):
+@nb.njit(cache=True, inline="always")
+def _buffers(m):
+    """The frame table and the self spheres' world centres that a kernel fills."""
+    si = m[1]
+    cc = m[8]
+    return np.empty((si.shape[0] + 1, 3, 4)), np.empty((cc.shape[0], 3))
+
+
+@nb.njit(cache=True, inline="always")
+def _pair_gap(W, pp, pr, p):
+    """Gap of self pair p (W: the self spheres' world centres)."""
+    a = pp[p, 0]
+    b = pp[p, 1]
+    dx = W[a, 0] - W[b, 0]
+    dy = W[a, 1] - W[b, 1]
+    dz = W[a, 2] - W[b, 2]
+    return math.sqrt(dx * dx + dy * dy + dz * dz) - pr[p]
+
+
+@nb.njit(cache=True, inline="always")
+def _valid(q, m, margins, T, W):
     """One configuration within every margin (map, table, mast, self)?"""
+    sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par = m
     _fk(q, sf, si, T)
     for g in range(gc.shape[0]):
         if _group_clear(T, g, gc, gk, f0, f1, f2, fo, par, margins):
             continue
-        for m in range(gk[g, 2], gk[g, 3]):
-            s = gm[m]
-            dm, dt, ds, _ = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
+        for k in range(gk[g, 2], gk[g, 3]):
+            dm, dt, ds, _ = _sphere_gaps(T, gm[k], sc, sk, f0, f1, f2, fo, mc, par)
             if dm < margins[0] or dt < margins[1] or ds < margins[2]:
                 return False
     for k in range(cc.shape[0]):
@@ -372,111 +389,28 @@ def _valid(
 
 
 @nb.njit(cache=True)
-def batch_valid(
-    Q, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par, margins
-):
-    """Valid (N,) for configurations Q (N, 9)."""
-    T = np.empty((si.shape[0] + 1, 3, 4))
-    W = np.empty((cc.shape[0], 3))
+def batch_valid(Q, m, margins):
+    """Valid (N,) for configurations Q (N, 9); m: Packed.args()."""
+    T, W = _buffers(m)
     out = np.empty(Q.shape[0], dtype=np.bool_)
     for n in range(Q.shape[0]):
-        q = Q[n]
-        out[n] = _valid(
-            q,
-            sf,
-            si,
-            sc,
-            sk,
-            gc,
-            gk,
-            gm,
-            gl,
-            cc,
-            ck,
-            pp,
-            pr,
-            pl,
-            f0,
-            f1,
-            f2,
-            fo,
-            mc,
-            par,
-            margins,
-            T,
-            W,
-        )
+        out[n] = _valid(Q[n], m, margins, T, W)
     return out
 
 
 @nb.njit(cache=True)
-def one_valid(
-    q, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par, margins
-):
+def one_valid(q, m, margins):
     """batch_valid for one configuration q (9,)."""
-    T = np.empty((si.shape[0] + 1, 3, 4))
-    W = np.empty((cc.shape[0], 3))
-    return _valid(
-        q,
-        sf,
-        si,
-        sc,
-        sk,
-        gc,
-        gk,
-        gm,
-        gl,
-        cc,
-        ck,
-        pp,
-        pr,
-        pl,
-        f0,
-        f1,
-        f2,
-        fo,
-        mc,
-        par,
-        margins,
-        T,
-        W,
-    )
+    T, W = _buffers(m)
+    return _valid(q, m, margins, T, W)
 
 
 @nb.njit(cache=True)
-def first_invalid(
-    Q, order, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par, margins
-):
+def first_invalid(Q, order, m, margins):
     """The first k of ``order`` whose configuration Q[order[k]] is invalid, or -1."""
-    T = np.empty((si.shape[0] + 1, 3, 4))
-    W = np.empty((cc.shape[0], 3))
+    T, W = _buffers(m)
     for k in range(order.shape[0]):
-        q = Q[order[k]]
-        if not _valid(
-            q,
-            sf,
-            si,
-            sc,
-            sk,
-            gc,
-            gk,
-            gm,
-            gl,
-            cc,
-            ck,
-            pp,
-            pr,
-            pl,
-            f0,
-            f1,
-            f2,
-            fo,
-            mc,
-            par,
-            margins,
-            T,
-            W,
-        ):
+        if not _valid(Q[order[k]], m, margins, T, W):
             return k
     return -1
 
@@ -492,38 +426,7 @@ def _travel(dq, levers, out):
 
 
 @nb.njit(cache=True)
-def _clearance(
-    q,
-    sf,
-    si,
-    sc,
-    sk,
-    gc,
-    gk,
-    gm,
-    gl,
-    cc,
-    ck,
-    pp,
-    pr,
-    pl,
-    f0,
-    f1,
-    f2,
-    fo,
-    mc,
-    par,
-    margins,
-    Lg,
-    Lp,
-    span,
-    gact,
-    ng,
-    pact,
-    npr,
-    T,
-    W,
-):
+def _clearance(q, m, margins, Lg, Lp, span, gact, ng, pact, npr, T, W):
     """(valid, advance, ng, npr) for configuration q moving along a direction whose unit
     step moves group g by at most Lg[g] and changes pair p's distance by at most Lp[p]:
     valid as _valid says; advance, how many unit steps q may move and stay valid (0 when
@@ -536,6 +439,7 @@ def _clearance(
     Only the groups gact[:ng] and the pairs pact[:npr] are looked at; one whose slack
     covers ``span`` unit steps is safe along the whole motion and is dropped from them
     (moved past the new ng, npr)."""
+    sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par = m
     _fk(q, sf, si, T)
     adv = np.inf
     i = 0
@@ -546,8 +450,8 @@ def _clearance(
             slack = min(lm - margins[0] - SQRT3 * res, lt - margins[1], ls - margins[2])
         else:
             slack = np.inf
-            for m in range(gk[g, 2], gk[g, 3]):
-                dm, dt, ds, raw = _sphere_gaps(T, gm[m], sc, sk, f0, f1, f2, fo, mc, par)
+            for k in range(gk[g, 2], gk[g, 3]):
+                dm, dt, ds, raw = _sphere_gaps(T, gm[k], sc, sk, f0, f1, f2, fo, mc, par)
                 if dm < margins[0] or dt < margins[1] or ds < margins[2]:
                     return False, 0.0, ng, npr
                 slack = min(slack, dm - margins[0] - SQRT3 * res, raw - margins[1], ds - margins[2])
@@ -564,12 +468,7 @@ def _clearance(
     i = 0
     while i < npr:
         p = pact[i]
-        a = pp[p, 0]
-        b = pp[p, 1]
-        dx = W[a, 0] - W[b, 0]
-        dy = W[a, 1] - W[b, 1]
-        dz = W[a, 2] - W[b, 2]
-        d = math.sqrt(dx * dx + dy * dy + dz * dz) - pr[p]
+        d = _pair_gap(W, pp, pr, p)
         if d < margins[3]:
             return False, 0.0, ng, npr
         if d - margins[3] >= Lp[p] * span:
@@ -583,86 +482,34 @@ def _clearance(
     return True, max(adv, 0.0), ng, npr
 
 
-@nb.njit(cache=True)
-def clearance(
-    q, dq, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par, margins
-):
-    """_clearance of configuration q moving along dq, every group and pair looked at
-    (tests)."""
-    T = np.empty((si.shape[0] + 1, 3, 4))
-    W = np.empty((cc.shape[0], 3))
+@nb.njit(cache=True, inline="always")
+def _travels(dq, m):
+    """Per group and per self pair, its travel bound along dq (see _clearance)."""
+    gl = m[7]
+    pl = m[12]
     Lg = np.empty(gl.shape[0])
     Lp = np.empty(pl.shape[0])
     _travel(dq, gl, Lg)
     _travel(dq, pl, Lp)
-    span = np.inf
-    gact = np.arange(gl.shape[0])
-    pact = np.arange(pl.shape[0])
-    ng = gl.shape[0]
-    npr = pl.shape[0]
+    return Lg, Lp
+
+
+@nb.njit(cache=True)
+def clearance(q, dq, m, margins):
+    """(valid, advance) of _clearance for configuration q moving along dq, every group
+    and pair looked at (tests)."""
+    T, W = _buffers(m)
+    Lg, Lp = _travels(dq, m)
+    gact = np.arange(Lg.shape[0])
+    pact = np.arange(Lp.shape[0])
     ok, adv, _, _ = _clearance(
-        q,
-        sf,
-        si,
-        sc,
-        sk,
-        gc,
-        gk,
-        gm,
-        gl,
-        cc,
-        ck,
-        pp,
-        pr,
-        pl,
-        f0,
-        f1,
-        f2,
-        fo,
-        mc,
-        par,
-        margins,
-        Lg,
-        Lp,
-        span,
-        gact,
-        ng,
-        pact,
-        npr,
-        T,
-        W,
+        q, m, margins, Lg, Lp, np.inf, gact, Lg.shape[0], pact, Lp.shape[0], T, W
     )
     return ok, adv
 
 
 @nb.njit(cache=True)
-def motion_checked(
-    qa,
-    qb,
-    lever,
-    delta,
-    skip_start,
-    sf,
-    si,
-    sc,
-    sk,
-    gc,
-    gk,
-    gm,
-    gl,
-    cc,
-    ck,
-    pp,
-    pr,
-    pl,
-    f0,
-    f1,
-    f2,
-    fo,
-    mc,
-    par,
-    margins,
-):
+def motion_checked(qa, qb, lever, delta, skip_start, m, margins):
     """The straight segment qa -> qb by conservative advancement: the end first, then
     samples from both ends towards the middle, each the last one's advance further, or
     the step that moves no sphere more than delta (``lever``: per joint the bound of any
@@ -671,96 +518,30 @@ def motion_checked(
     the samples. A group or pair whose slack at a sample covers the whole motion is not
     looked at again (most of them, for OMPL's short motions). Returns (samples checked,
     t of the invalid one or -1); ``skip_start``: qa is not judged (its advance is used)."""
-    T = np.empty((si.shape[0] + 1, 3, 4))
-    W = np.empty((cc.shape[0], 3))
-    q = np.empty(qa.shape[0])
+    T, W = _buffers(m)
     dq = qb - qa
-    Lg = np.empty(gl.shape[0])
-    Lp = np.empty(pl.shape[0])
-    _travel(dq, gl, Lg)
-    _travel(dq, pl, Lp)
+    Lg, Lp = _travels(dq, m)
+    gact = np.arange(Lg.shape[0])
+    pact = np.arange(Lp.shape[0])
+    ng = Lg.shape[0]
+    npr = Lp.shape[0]
     span = 1.0  # t from 0 to 1: an item safe for one unit step is safe along the motion
-    gact = np.arange(gl.shape[0])
-    pact = np.arange(pl.shape[0])
-    ng = gl.shape[0]
-    npr = pl.shape[0]
     L = 0.0
     for i in range(qa.shape[0]):
         L += abs(dq[i]) * lever[i]
-    ok, adv_b, ng, npr = _clearance(
-        qb,
-        sf,
-        si,
-        sc,
-        sk,
-        gc,
-        gk,
-        gm,
-        gl,
-        cc,
-        ck,
-        pp,
-        pr,
-        pl,
-        f0,
-        f1,
-        f2,
-        fo,
-        mc,
-        par,
-        margins,
-        Lg,
-        Lp,
-        span,
-        gact,
-        ng,
-        pact,
-        npr,
-        T,
-        W,
-    )
+    ok, adv_b, ng, npr = _clearance(qb, m, margins, Lg, Lp, span, gact, ng, pact, npr, T, W)
     if not ok:
         return 1, 1.0
     if L <= 0.0:
         return 1, -1.0
     step = delta / L  # in t: no sphere moves more than delta
-    ok, adv_a, ng, npr = _clearance(
-        qa,
-        sf,
-        si,
-        sc,
-        sk,
-        gc,
-        gk,
-        gm,
-        gl,
-        cc,
-        ck,
-        pp,
-        pr,
-        pl,
-        f0,
-        f1,
-        f2,
-        fo,
-        mc,
-        par,
-        margins,
-        Lg,
-        Lp,
-        span,
-        gact,
-        ng,
-        pact,
-        npr,
-        T,
-        W,
-    )
+    ok, adv_a, ng, npr = _clearance(qa, m, margins, Lg, Lp, span, gact, ng, pact, npr, T, W)
     checked = 1 if skip_start else 2
     if not ok:
         if not skip_start:
             return checked, 0.0
         adv_a = 0.0
+    q = np.empty(qa.shape[0])
     ta = 0.0
     tb = 1.0
     front = True
@@ -771,38 +552,7 @@ def motion_checked(
         t = ta + max(adv_a, step) if front else tb - max(adv_b, step)
         for i in range(qa.shape[0]):
             q[i] = qa[i] + dq[i] * t
-        ok, adv, ng, npr = _clearance(
-            q,
-            sf,
-            si,
-            sc,
-            sk,
-            gc,
-            gk,
-            gm,
-            gl,
-            cc,
-            ck,
-            pp,
-            pr,
-            pl,
-            f0,
-            f1,
-            f2,
-            fo,
-            mc,
-            par,
-            margins,
-            Lg,
-            Lp,
-            span,
-            gact,
-            ng,
-            pact,
-            npr,
-            T,
-            W,
-        )
+        ok, adv, ng, npr = _clearance(q, m, margins, Lg, Lp, span, gact, ng, pact, npr, T, W)
         checked += 1
         if not ok:
             return checked, t
@@ -816,55 +566,39 @@ def motion_checked(
 
 
 @nb.njit(cache=True)
-def batch_gaps(Q, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par):
-    """(N, 4): per configuration the smallest gap (m, radii subtracted, margins not) to the
-    map, the table, the mast and between two links (GAPS)."""
-    T = np.empty((si.shape[0] + 1, 3, 4))
-    W = np.empty((cc.shape[0], 3))
-    out = np.full((Q.shape[0], 4), np.inf)
-    for n in range(Q.shape[0]):
-        _fk(Q[n], sf, si, T)
-        for s in range(sc.shape[0]):
-            gm, gt, gs, _ = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
-            out[n, 0] = min(out[n, 0], gm)
-            out[n, 1] = min(out[n, 1], gt)
-            out[n, 2] = min(out[n, 2], gs)
-        for k in range(cc.shape[0]):
-            _centre(T, ck[k], cc, k, W[k])
-        for p in range(pp.shape[0]):
-            a = pp[p, 0]
-            b = pp[p, 1]
-            dx = W[a, 0] - W[b, 0]
-            dy = W[a, 1] - W[b, 1]
-            dz = W[a, 2] - W[b, 2]
-            out[n, 3] = min(out[n, 3], math.sqrt(dx * dx + dy * dy + dz * dz) - pr[p])
-    return out
-
-
-@nb.njit(cache=True)
-def sphere_gaps(q, sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par):
+def sphere_gaps(q, m):
     """For one configuration: (S, 3) gaps of every sphere to the map, the table and the
     mast, and (P,) the gap of every self-collision pair (what explains a collision)."""
-    T = np.empty((si.shape[0] + 1, 3, 4))
-    W = np.empty((cc.shape[0], 3))
+    sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par = m
+    T, W = _buffers(m)
     _fk(q, sf, si, T)
     g = np.empty((sc.shape[0], 3))
     for s in range(sc.shape[0]):
-        gm, gt, gs, _ = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
-        g[s, 0] = gm
-        g[s, 1] = gt
-        g[s, 2] = gs
+        dm, dt, ds, _ = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
+        g[s, 0] = dm
+        g[s, 1] = dt
+        g[s, 2] = ds
     for k in range(cc.shape[0]):
         _centre(T, ck[k], cc, k, W[k])
     pg = np.empty(pp.shape[0])
     for p in range(pp.shape[0]):
-        a = pp[p, 0]
-        b = pp[p, 1]
-        dx = W[a, 0] - W[b, 0]
-        dy = W[a, 1] - W[b, 1]
-        dz = W[a, 2] - W[b, 2]
-        pg[p] = math.sqrt(dx * dx + dy * dy + dz * dz) - pr[p]
+        pg[p] = _pair_gap(W, pp, pr, p)
     return g, pg
+
+
+@nb.njit(cache=True)
+def batch_gaps(Q, m):
+    """(N, 4): per configuration the smallest gap (m, radii subtracted, margins not) to the
+    map, the table, the mast and between two links (GAPS)."""
+    out = np.full((Q.shape[0], 4), np.inf)
+    for n in range(Q.shape[0]):
+        g, pg = sphere_gaps(Q[n], m)
+        for j in range(3):
+            for s in range(g.shape[0]):
+                out[n, j] = min(out[n, j], g[s, j])
+        for p in range(pg.shape[0]):
+            out[n, 3] = min(out[n, 3], pg[p])
+    return out
 
 
 @nb.njit(cache=True)
