@@ -222,17 +222,41 @@ def _lookup(field, fo, which, x, y, z):
 
 
 @nb.njit(cache=True, inline="always")
-def _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par):
-    """(map, table, mast) gaps of sphere s (its radius subtracted), and its gap to the
-    table had it no allowed box."""
-    f = sk[s, 0]
-    cx = sc[s, 0]
-    cy = sc[s, 1]
-    cz = sc[s, 2]
-    r = sc[s, 3]
+def _to_world(T, f, c, k):
+    """World coordinates of point c[k, :3] given in frame row f."""
+    cx = c[k, 0]
+    cy = c[k, 1]
+    cz = c[k, 2]
     x = T[f, 0, 0] * cx + T[f, 0, 1] * cy + T[f, 0, 2] * cz + T[f, 0, 3]
     y = T[f, 1, 0] * cx + T[f, 1, 1] * cy + T[f, 1, 2] * cz + T[f, 1, 3]
     z = T[f, 2, 0] * cx + T[f, 2, 1] * cy + T[f, 2, 2] * cz + T[f, 2, 3]
+    return x, y, z
+
+
+@nb.njit(cache=True, inline="always")
+def _table_distance(x, y, z, par):
+    """Distance of a point to the table model (a box)."""
+    ex = max(abs(x - par[TABLE_C]) - par[TABLE_H], 0.0)
+    ey = max(abs(y - par[TABLE_C + 1]) - par[TABLE_H + 1], 0.0)
+    ez = max(abs(z - par[TABLE_C + 2]) - par[TABLE_H + 2], 0.0)
+    return math.sqrt(ex * ex + ey * ey + ez * ez)
+
+
+@nb.njit(cache=True, inline="always")
+def _mast_box_distance(x, y, z, par):
+    """Distance of a point to the bounding box of the mast's capsules."""
+    bx = max(max(par[MAST_LO] - x, x - par[MAST_HI]), 0.0)
+    by = max(max(par[MAST_LO + 1] - y, y - par[MAST_HI + 1]), 0.0)
+    bz = max(max(par[MAST_LO + 2] - z, z - par[MAST_HI + 2]), 0.0)
+    return math.sqrt(bx * bx + by * by + bz * bz)
+
+
+@nb.njit(cache=True, inline="always")
+def _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par):
+    """(map, table, mast) gaps of sphere s (its radius subtracted), and its gap to the
+    table had it no allowed box."""
+    x, y, z = _to_world(T, sk[s, 0], sc, s)
+    r = sc[s, 3]
     flags = sk[s, 1]
     # the map
     gm = np.inf
@@ -258,19 +282,13 @@ def _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par):
         )
     raw = np.inf  # the gap to the table even inside the allowed box (motion_checked)
     if (flags & BASE) == 0:
-        ex = max(abs(x - par[TABLE_C]) - par[TABLE_H], 0.0)
-        ey = max(abs(y - par[TABLE_C + 1]) - par[TABLE_H + 1], 0.0)
-        ez = max(abs(z - par[TABLE_C + 2]) - par[TABLE_H + 2], 0.0)
-        raw = math.sqrt(ex * ex + ey * ey + ez * ez) - r
+        raw = _table_distance(x, y, z, par) - r
     if not exempt:
         gt = raw
     # the mast (capsules)
     gs = np.inf
     if mc.shape[0] > 0:
-        bx = max(max(par[MAST_LO] - x, x - par[MAST_HI]), 0.0)
-        by = max(max(par[MAST_LO + 1] - y, y - par[MAST_HI + 1]), 0.0)
-        bz = max(max(par[MAST_LO + 2] - z, z - par[MAST_HI + 2]), 0.0)
-        box = math.sqrt(bx * bx + by * by + bz * bz)
+        box = _mast_box_distance(x, y, z, par)
         if box > MAST_NEAR:
             gs = box - r
         else:
@@ -301,14 +319,8 @@ def _group_bounds(T, g, gc, gk, f0, f1, f2, fo, par):
     the spheres see, and a field cell's value changes by at most the distance between cell
     centres, which exceeds the points' distance by at most sqrt(3) cells; the table's
     bound ignores the allowed box (a lower bound still)."""
-    f = gk[g, 0]
-    cx = gc[g, 0]
-    cy = gc[g, 1]
-    cz = gc[g, 2]
+    x, y, z = _to_world(T, gk[g, 0], gc, g)
     R = gc[g, 3]
-    x = T[f, 0, 0] * cx + T[f, 0, 1] * cy + T[f, 0, 2] * cz + T[f, 0, 3]
-    y = T[f, 1, 0] * cx + T[f, 1, 1] * cy + T[f, 1, 2] * cz + T[f, 1, 3]
-    z = T[f, 2, 0] * cx + T[f, 2, 1] * cy + T[f, 2, 2] * cz + T[f, 2, 3]
     kind = gk[g, 1]
     lm = np.inf
     res = 0.0
@@ -316,16 +328,10 @@ def _group_bounds(T, g, gc, gk, f0, f1, f2, fo, par):
         field = f0 if kind == MAIN else (f1 if kind == TOUCH_FIELD else f2)
         res = fo[kind, 3]
         lm = _lookup(field, fo, kind, x, y, z) - R - SQRT3 * res
-    ex = max(abs(x - par[TABLE_C]) - par[TABLE_H], 0.0)
-    ey = max(abs(y - par[TABLE_C + 1]) - par[TABLE_H + 1], 0.0)
-    ez = max(abs(z - par[TABLE_C + 2]) - par[TABLE_H + 2], 0.0)
-    lt = math.sqrt(ex * ex + ey * ey + ez * ez) - R
+    lt = _table_distance(x, y, z, par) - R
     ls = np.inf
     if par[HAS_MAST] > 0.0:
-        bx = max(max(par[MAST_LO] - x, x - par[MAST_HI]), 0.0)
-        by = max(max(par[MAST_LO + 1] - y, y - par[MAST_HI + 1]), 0.0)
-        bz = max(max(par[MAST_LO + 2] - z, z - par[MAST_HI + 2]), 0.0)
-        ls = math.sqrt(bx * bx + by * by + bz * bz) - R
+        ls = _mast_box_distance(x, y, z, par) - R
     return lm, lt, ls, res
 
 
