@@ -49,7 +49,7 @@ TOUCH, BASE = 1, 2
 TABLE_C, TABLE_H, MAST_LO, MAST_HI, BOX_LO, BOX_HI = 0, 3, 6, 9, 12, 15
 HAS_MAP, HAS_TOUCH, HAS_BASE, HAS_BOX, HAS_MAST = 18, 19, 20, 21, 22
 PARAMS = 23
-SQRT3 = math.sqrt(3.0)
+HALF_SQRT3 = 0.5 * math.sqrt(3.0)  # half a cell's diagonal, in cells
 MAIN, TOUCH_FIELD, BASE_FIELD, NO_MAP = 0, 1, 2, 3  # the field a group of spheres sees
 MAST_NEAR = 0.3  # m: farther from the mast's bounding box, the box's distance stands for it
 GAPS = ("map", "table", "mast", "self")  # the columns of batch_gaps
@@ -211,6 +211,10 @@ def _fk(q, sf, si, T):
 
 @nb.njit(cache=True, inline="always")
 def _lookup(field, fo, which, x, y, z):
+    """The field's value at (x, y, z) (its cell's; outside the grid, the nearest border
+    cell's), and the distance from the point, clamped to the padded grid, to that cell's
+    centre (at most sqrt(3)/2 cells). The value is 1-Lipschitz over cell centres, so at a
+    point d away it is at least value - d - offset - sqrt(3)/2 cells."""
     res = fo[which, 3]
     i = int(math.floor((x - fo[which, 0]) / res)) + 1
     j = int(math.floor((y - fo[which, 1]) / res)) + 1
@@ -218,7 +222,11 @@ def _lookup(field, fo, which, x, y, z):
     i = min(max(i, 0), field.shape[0] - 1)
     j = min(max(j, 0), field.shape[1] - 1)
     k = min(max(k, 0), field.shape[2] - 1)
-    return field[i, j, k]
+    half = 0.5 * res
+    ox = min(abs(x - fo[which, 0] - (i - 0.5) * res), half)
+    oy = min(abs(y - fo[which, 1] - (j - 0.5) * res), half)
+    oz = min(abs(z - fo[which, 2] - (k - 0.5) * res), half)
+    return field[i, j, k], math.sqrt(ox * ox + oy * oy + oz * oz)
 
 
 @nb.njit(cache=True, inline="always")
@@ -253,21 +261,25 @@ def _mast_box_distance(x, y, z, par):
 
 @nb.njit(cache=True, inline="always")
 def _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par):
-    """(map, table, mast) gaps of sphere s (its radius subtracted), and its gap to the
-    table had it no allowed box."""
+    """(map, table, mast) gaps of sphere s (its radius subtracted), its gap to the table
+    had it no allowed box, and the offset of its field lookup (_lookup)."""
     x, y, z = _to_world(T, sk[s, 0], sc, s)
     r = sc[s, 3]
     flags = sk[s, 1]
     # the map
     gm = np.inf
+    off = 0.0
     if par[HAS_MAP] > 0.0:
         if flags & BASE:
             if par[HAS_BASE] > 0.0:
-                gm = _lookup(f2, fo, 2, x, y, z) - r
+                v, off = _lookup(f2, fo, 2, x, y, z)
+                gm = v - r
         elif (flags & TOUCH) and par[HAS_TOUCH] > 0.0:
-            gm = _lookup(f1, fo, 1, x, y, z) - r
+            v, off = _lookup(f1, fo, 1, x, y, z)
+            gm = v - r
         else:
-            gm = _lookup(f0, fo, 0, x, y, z) - r
+            v, off = _lookup(f0, fo, 0, x, y, z)
+            gm = v - r
     # the table (a box); the base stands on it, the gripper may touch inside the box
     gt = np.inf
     exempt = (flags & BASE) != 0
@@ -308,7 +320,7 @@ def _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par):
                 dz = qz - t * az
                 d = math.sqrt(dx * dx + dy * dy + dz * dz) - mc[m, 6] - r
                 gs = min(gs, d)
-    return gm, gt, gs, raw
+    return gm, gt, gs, raw, off
 
 
 @nb.njit(cache=True, inline="always")
@@ -316,9 +328,11 @@ def _group_bounds(T, g, gc, gk, f0, f1, f2, fo, par):
     """Lower bounds of the (map, table, mast) gaps of every sphere of group g from its
     bounding sphere alone, and the cell edge of the field it sees (0: none). They hold
     because the table's and the mast's bounding boxes are 1-Lipschitz lower bounds of what
-    the spheres see, and a field cell's value changes by at most the distance between cell
-    centres, which exceeds the points' distance by at most sqrt(3) cells; the table's
-    bound ignores the allowed box (a lower bound still)."""
+    the spheres see, and the field's value falls by at most the distance between cell
+    centres (_lookup: the members' cells are within the group centre's offset, the
+    member's distance and sqrt(3)/2 cells of its cell's centre); the table's bound ignores
+    the allowed box (a lower bound still). The same bounds hold for members moved by d,
+    less d: they are measured from the group's centre as it is."""
     x, y, z = _to_world(T, gk[g, 0], gc, g)
     R = gc[g, 3]
     kind = gk[g, 1]
@@ -327,7 +341,8 @@ def _group_bounds(T, g, gc, gk, f0, f1, f2, fo, par):
     if kind < NO_MAP:
         field = f0 if kind == MAIN else (f1 if kind == TOUCH_FIELD else f2)
         res = fo[kind, 3]
-        lm = _lookup(field, fo, kind, x, y, z) - R - SQRT3 * res
+        v, off = _lookup(field, fo, kind, x, y, z)
+        lm = v - R - off - HALF_SQRT3 * res
     lt = _table_distance(x, y, z, par) - R
     ls = np.inf
     if par[HAS_MAST] > 0.0:
@@ -377,7 +392,7 @@ def _valid(q, m, margins, T, W):
         if _group_clear(T, g, gc, gk, f0, f1, f2, fo, par, margins):
             continue
         for k in range(gk[g, 2], gk[g, 3]):
-            dm, dt, ds, _ = _sphere_gaps(T, gm[k], sc, sk, f0, f1, f2, fo, mc, par)
+            dm, dt, ds, _, _ = _sphere_gaps(T, gm[k], sc, sk, f0, f1, f2, fo, mc, par)
             if dm < margins[0] or dt < margins[1] or ds < margins[2]:
                 return False
     for k in range(cc.shape[0]):
@@ -438,7 +453,8 @@ def _clearance(q, m, margins, Lg, Lp, span, gact, ng, pact, npr, T, W):
     valid as _valid says; advance, how many unit steps q may move and stay valid (0 when
     invalid or unproven). A sphere that moves by d changes its table and mast gaps by at
     most d (the mast's by more only where both exceed MAST_NEAR - r, far above any
-    margin) and its field value by at most d + sqrt(3) cells (so that is taken off). The
+    margin) and its field value by at most d + its lookup's offset + sqrt(3)/2 cells
+    (_lookup; that is taken off; a group's bound already has it, see _group_bounds). The
     gripper's allowed box is ignored (the sphere may leave it): the table's gap counts as
     if none.
 
@@ -453,14 +469,15 @@ def _clearance(q, m, margins, Lg, Lp, span, gact, ng, pact, npr, T, W):
         g = gact[i]
         lm, lt, ls, res = _group_bounds(T, g, gc, gk, f0, f1, f2, fo, par)
         if lm >= margins[0] and lt >= margins[1] and ls >= margins[2]:
-            slack = min(lm - margins[0] - SQRT3 * res, lt - margins[1], ls - margins[2])
+            slack = min(lm - margins[0], lt - margins[1], ls - margins[2])
         else:
             slack = np.inf
             for k in range(gk[g, 2], gk[g, 3]):
-                dm, dt, ds, raw = _sphere_gaps(T, gm[k], sc, sk, f0, f1, f2, fo, mc, par)
+                dm, dt, ds, raw, off = _sphere_gaps(T, gm[k], sc, sk, f0, f1, f2, fo, mc, par)
                 if dm < margins[0] or dt < margins[1] or ds < margins[2]:
                     return False, 0.0, ng, npr
-                slack = min(slack, dm - margins[0] - SQRT3 * res, raw - margins[1], ds - margins[2])
+                dm -= off + HALF_SQRT3 * res  # what the field may lose as the sphere moves
+                slack = min(slack, dm - margins[0], raw - margins[1], ds - margins[2])
         if slack >= Lg[g] * span:
             ng -= 1
             gact[i] = gact[ng]
@@ -580,7 +597,7 @@ def sphere_gaps(q, m):
     _fk(q, sf, si, T)
     g = np.empty((sc.shape[0], 3))
     for s in range(sc.shape[0]):
-        dm, dt, ds, _ = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
+        dm, dt, ds, _, _ = _sphere_gaps(T, s, sc, sk, f0, f1, f2, fo, mc, par)
         g[s, 0] = dm
         g[s, 1] = dt
         g[s, 2] = ds
