@@ -533,14 +533,16 @@ def clearance(q, dq, m, margins):
 
 @nb.njit(cache=True)
 def motion_checked(qa, qb, lever, delta, skip_start, m, margins):
-    """The straight segment qa -> qb by conservative advancement: the end first, then
-    samples from both ends towards the middle, each the last one's advance further, or
-    the step that moves no sphere more than delta (``lever``: per joint the bound of any
-    sphere's travel) where that is more: the motion is checked at most every delta, and
-    wherever the clearance allows, every configuration on it is proven valid, not only
-    the samples. A group or pair whose slack at a sample covers the whole motion is not
-    looked at again (most of them, for OMPL's short motions). Returns (samples checked,
-    t of the invalid one or -1); ``skip_start``: qa is not judged (its advance is used)."""
+    """The straight segment qa -> qb by conservative advancement, coarse first: the end,
+    the start, then the middle of each stretch not yet proven, breadth first (an
+    invalid motion is found early). Each valid sample proves the stretch around it that
+    its advance covers, both ways; a stretch no longer than the step that moves no
+    sphere more than delta (``lever``: per joint the bound of any sphere's travel) is
+    left, so that the motion is checked at least every delta, and wherever the clearance
+    allows, every configuration on it is proven valid, not only the samples. A group or
+    pair whose slack at a sample covers the whole motion is not looked at again (most of
+    them, for OMPL's short motions). Returns (samples checked, t of the invalid one or
+    -1); ``skip_start``: qa is not judged (its advance is used)."""
     T, W = _buffers(m)
     dq = qb - qa
     Lg, Lp = _travels(dq, m)
@@ -564,28 +566,36 @@ def motion_checked(qa, qb, lever, delta, skip_start, m, margins):
         if not skip_start:
             return checked, 0.0
         adv_a = 0.0
+    # the stretches not yet proven, a ring buffer: they are disjoint and longer than step
+    cap = int(1.0 / step) + 4
+    lo = np.empty(cap)
+    hi = np.empty(cap)
+    head = 0
+    size = 0
+    if (1.0 - adv_b) - adv_a > step:
+        lo[0] = adv_a
+        hi[0] = 1.0 - adv_b
+        size = 1
     q = np.empty(qa.shape[0])
-    ta = 0.0
-    tb = 1.0
-    front = True
-    while True:
-        gap = tb - ta
-        if gap <= adv_a + adv_b or gap <= step:
-            return checked, -1.0
-        t = ta + max(adv_a, step) if front else tb - max(adv_b, step)
+    while size > 0:
+        a = lo[head]
+        b = hi[head]
+        head = (head + 1) % cap
+        size -= 1
+        t = 0.5 * (a + b)
         for i in range(qa.shape[0]):
             q[i] = qa[i] + dq[i] * t
         ok, adv, ng, npr = _clearance(q, m, margins, Lg, Lp, span, gact, ng, pact, npr, T, W)
         checked += 1
         if not ok:
             return checked, t
-        if front:
-            ta = t
-            adv_a = adv
-        else:
-            tb = t
-            adv_b = adv
-        front = not front
+        for s0, s1 in ((a, t - adv), (t + adv, b)):
+            if s1 - s0 > step:
+                k = (head + size) % cap
+                lo[k] = s0
+                hi[k] = s1
+                size += 1
+    return checked, -1.0
 
 
 @nb.njit(cache=True)
