@@ -98,11 +98,17 @@ def test_map_obstacle_allowed_touch_and_held_object(task4):
     assert c.is_valid(READY)
 
 
-def test_batch_equals_single(task4):
+def _mapped(task4) -> tuple[Kinematics, CollisionChecker]:
+    """The task 4 robot and a checker with the scene's obstacles mapped (2 cm)."""
     desc, boxes = task4
     kin = Kinematics(desc, 0.07)
     c = CollisionChecker(kin)
     c.set_map(DistanceField(*grid_from_boxes(boxes)))
+    return kin, c
+
+
+def test_batch_equals_single(task4):
+    kin, c = _mapped(task4)
     rng = np.random.default_rng(5)
     Q = rng.uniform(kin.lower, kin.upper, (200, 9))
     batch = c.check(Q)
@@ -280,10 +286,7 @@ def test_compiled_checks_equal_a_numpy_reference(task4):
     with the task's obstacles mapped, an allowed-touch box and a held object."""
     from euroc_description.description import Shape
 
-    desc, boxes = task4
-    kin = Kinematics(desc, 0.07)
-    c = CollisionChecker(kin)
-    c.set_map(DistanceField(*grid_from_boxes(boxes)))
+    kin, c = _mapped(task4)
     rng = np.random.default_rng(3)
     Q = rng.uniform(kin.lower, kin.upper, (300, 9))
     for stage in ("map", "touch", "held"):
@@ -359,10 +362,7 @@ def test_warm_up_compiles_every_type_the_checker_passes(task4):
     kernels += ("sphere_gaps", "centres")
     fastcheck.warm_up()
     before = {k: len(getattr(fastcheck, k).signatures) for k in kernels}
-    desc, boxes = task4
-    kin = Kinematics(desc, 0.07)
-    c = CollisionChecker(kin)
-    c.set_map(DistanceField(*grid_from_boxes(boxes)))
+    kin, c = _mapped(task4)
     tcp = kin.tcp_one(READY)[:3, 3]
     c.set_allowed_touch(tcp - 0.05, tcp + 0.05)
     bar = Shape(type="box", pose=(0.0,) * 6, density=1000.0, size=(0.02, 0.3, 0.02))
