@@ -229,9 +229,9 @@ def _reference_gaps(c: CollisionChecker, Q) -> np.ndarray:
     gm = np.full((n, r.size), np.inf)
     if c.field is not None:
         gm = c.field.distance(flat).reshape(n, -1) - r
-        for idx, f in ((np.flatnonzero(c._touch_ok), c._touch_field),):
-            if f is not None:
-                gm[:, idx] = f.distance(P[:, idx].reshape(-1, 3)).reshape(n, -1) - r[idx]
+        if c._touch_field is not None:
+            idx = np.flatnonzero(c._touch_ok)
+            gm[:, idx] = c._touch_field.distance(P[:, idx].reshape(-1, 3)).reshape(n, -1) - r[idx]
         base = np.flatnonzero(c._on_table_exempt)
         if c._base_field is None:
             gm[:, base] = np.inf
@@ -324,6 +324,8 @@ def _check_motions(c: CollisionChecker, V, rng) -> None:
     configurations V: a motion it rejects has an invalid configuration where it says; one
     whose every configuration (at 2 mm) is valid it accepts; and a configuration moved
     by less than its advance is valid."""
+    from euroc_motion.planning import densify
+
     from euroc_motion import fastcheck
 
     pk, margins, lever = c._pack(), c._margins(), c.lever_arms()
@@ -334,8 +336,7 @@ def _check_motions(c: CollisionChecker, V, rng) -> None:
             assert n >= 1
             if t >= 0:
                 assert not c.is_valid(qa + (qb - qa) * t)
-            fine = c.motion_steps(qa, qb, 0.002)
-            if np.all(c.check(qa + (qb - qa) * np.linspace(0, 1, fine + 1)[:, None])):
+            if np.all(c.check(densify(np.array([qa, qb]), lever, 0.002))):
                 assert t < 0
             assert c.check_motion(qa, qb, 0.02, include_start=not skip) == (t < 0)
             verdicts.add(t < 0)

@@ -295,7 +295,6 @@ class CollisionChecker:
             self_r.append(self._held[3])
         self._groups = frames
         # the frames the spheres hang on (the held object's on the TCP): FK of these only
-        self._fk_frames = tuple(dict.fromkeys("tcp" if f == HELD else f for f in frames))
         self._centres = centres
         self._self_centres = self_c
         self.radii = np.concatenate(radii)
@@ -304,7 +303,6 @@ class CollisionChecker:
         self.self_owner = np.concatenate([np.full(r.size, i) for i, r in enumerate(self_r)])
         self.n_spheres = self.radii.size
         self._on_table_exempt = self.owner == frames.index("lwr_base")
-        self._base_idx = np.flatnonzero(self._on_table_exempt)
         gripperish = {f for f in frames if f in GRIPPER_FRAMES or f in (HELD, "lwr_link_7")}
         self._touch_ok = np.isin(self.owner, [frames.index(f) for f in gripperish])
         self._pack_cache = None
@@ -498,13 +496,14 @@ class CollisionChecker:
         mc = np.hstack([self.static_a, self.static_b, self.static_radii[:, None]])
         par[fastcheck.HAS_MAST] = self.static_radii.size > 0
         gc, gk, gm = self._sphere_groups(sc, sk)
+        frame_of_row = {row: name for name, row in rows.items()}
         gl = np.array(
             [
-                self._levers(self._groups_frame(k[0], rows), np.linalg.norm(c[:3]) + c[3])
+                self._levers(frame_of_row[int(k[0])], np.linalg.norm(c[:3]) + c[3])
                 for c, k in zip(gc, gk, strict=True)
             ]
         ).reshape(-1, 9)
-        self_frames = [self._groups_frame(int(k), rows) for k in ck]
+        self_frames = [frame_of_row[int(k)] for k in ck]
         own = np.array(
             [self._levers(f, np.linalg.norm(c)) for f, c in zip(self_frames, cc, strict=True)]
         ).reshape(-1, 9)
@@ -533,12 +532,6 @@ class CollisionChecker:
             par=par,
         )
         return self._pack_cache
-
-    def _groups_frame(self, row: int, rows: dict[str, int]) -> str:
-        """The frame name of a frame table row."""
-        if not hasattr(self, "_row_names") or self._row_names[1] is not rows:
-            self._row_names = ({v: k for k, v in rows.items()}, rows)
-        return self._row_names[0][int(row)]
 
     def _levers(self, frame: str, reach: float) -> np.ndarray:
         """(9,) per joint of q9, how far a point of ``frame`` at most ``reach`` from its
@@ -710,22 +703,8 @@ class CollisionChecker:
 
     def _compute_lever_arms(self) -> np.ndarray:
         held = 0.0 if self._held is None else float(np.linalg.norm(self._held[0], axis=1).max())
-        chain = self.kin.model.chain("tcp")
-        arms = np.ones(9)
-        joints_after = [self.kin.model.parent_joint(f) for f in chain[1:]]
-        lengths = [float(np.linalg.norm(j.origin[:3, 3])) for j in joints_after]
-        names = [j.name for j in joints_after]
-        tool = 0.15 + held  # fingers and camera beyond the TCP, plus the held object
-        for i, name in enumerate(names):
-            if name.startswith("lwr_joint_"):
-                k = 2 + int(name[-1]) - 1
-                arms[k] = sum(lengths[i + 1 :]) + tool
-        return arms
-
-    def motion_steps(self, qa, qb, delta: float) -> int:
-        """Number of steps so that no sphere moves more than delta between samples."""
-        move = float(np.sum(np.abs(np.asarray(qb) - np.asarray(qa)) * self.lever_arms()))
-        return max(1, math.ceil(move / delta))
+        # the TCP's chain, and beyond the TCP the fingers and camera plus the held object
+        return self._levers("tcp", 0.15 + held)
 
     def check_motion(self, qa, qb, delta: float = 0.005, include_start: bool = True) -> bool:
         """The straight joint-space segment, sampled so that no sphere moves more than

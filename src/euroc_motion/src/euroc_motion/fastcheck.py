@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numba as nb
 import numpy as np
@@ -79,28 +79,12 @@ class Packed:
     mc: np.ndarray
     par: np.ndarray
 
+    def __post_init__(self):
+        self._args = tuple(getattr(self, f.name) for f in fields(self))
+
     def args(self) -> tuple:
-        return (
-            self.sf,
-            self.si,
-            self.sc,
-            self.sk,
-            self.gc,
-            self.gk,
-            self.gm,
-            self.gl,
-            self.cc,
-            self.ck,
-            self.pp,
-            self.pr,
-            self.pl,
-            self.f0,
-            self.f1,
-            self.f2,
-            self.fo,
-            self.mc,
-            self.par,
-        )
+        """The kernels' model tuple ``m``: the arrays in the order above."""
+        return self._args
 
 
 NO_FIELD = np.full((1, 1, 1), -1.0, dtype=np.float32)

@@ -21,6 +21,7 @@ from euroc_description import robot
 from euroc_description.description import TaskDescription
 from euroc_description.model import build_model
 
+from . import fastcheck
 from .errors import MotionError
 
 PLAN_JOINTS: tuple[str, ...] = robot.AXIS_JOINTS + robot.ARM_JOINTS
@@ -124,7 +125,6 @@ class Kinematics:
 
     def _build_steps(self, gripper_opening: float) -> None:
         self._steps.clear()
-        self._pruned: dict[tuple[str, ...], list[_Step]] = {}  # frames_of's step lists
         self._packed = None  # packed_steps(), rebuilt with the steps
         values = self.model.joint_values({robot.GRIPPER_JOINT: float(gripper_opening)})
         wanted = {"axes_base", *self.robot_frames}
@@ -152,12 +152,17 @@ class Kinematics:
             rows = {"world": 0}
             sf = np.zeros((len(self._steps), 16))
             si = np.zeros((len(self._steps), 3), dtype=np.int64)
-            kinds = {"fixed": 0, "revolute": 1, "prismatic": 2}
+            # as _forward: a kind other than revolute or prismatic does not move
+            kinds = {"revolute": fastcheck.REVOLUTE, "prismatic": fastcheck.PRISMATIC}
             for k, s in enumerate(self._steps):
                 sf[k, :12] = s.origin[:3, :4].ravel()
                 sf[k, 12:15] = s.axis
                 sf[k, 15] = s.constant
-                si[k] = (rows[s.parent], kinds.get(s.kind, 0), -1 if s.index is None else s.index)
+                si[k] = (
+                    rows[s.parent],
+                    kinds.get(s.kind, fastcheck.FIXED),
+                    -1 if s.index is None else s.index,
+                )
                 rows[s.frame] = k + 1
             self._packed = (sf, si, rows)
         return self._packed
@@ -193,15 +198,6 @@ class Kinematics:
         if frames_wanted is not None:
             return {f: out[f] for f in frames_wanted}
         return out
-
-    def frames_of(self, Q, wanted) -> dict[str, np.ndarray]:
-        """World poses (N,4,4) of the ``wanted`` frames (and their ancestors) only."""
-        key = tuple(wanted)
-        steps = self._pruned.get(key)
-        if steps is None:
-            need = {a for f in key for a in self.model.chain(f)}
-            steps = self._pruned[key] = [s for s in self._steps if s.frame in need]
-        return self._forward(self._as_batch(Q), steps)
 
     def frames(self, Q) -> dict[str, np.ndarray]:
         """World pose (N,4,4) of every robot frame for configurations Q (N,9)."""

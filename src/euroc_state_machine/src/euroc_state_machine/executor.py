@@ -266,11 +266,13 @@ class Executor:
     def _zone_looks(self, step: Step) -> list:
         """The view of the zone of ``step.zone_of`` from afar (``views.zone_look``), for a
         scan after grasps without a place; none otherwise."""
+        if not step.zone_of:
+            return []
         zone = next(
             (z for z in self.d.target_zones.values() if z.expected_object == step.zone_of),
             None,
         )
-        if not step.zone_of or zone is None:
+        if zone is None:
             return []
         v = views.zone_look(self.d, zone)
         return [] if v is None else [v]
