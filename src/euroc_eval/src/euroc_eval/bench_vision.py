@@ -39,6 +39,7 @@ CAM_IN_TCP = np.array([-0.055 + 0.0, 0.02 - 0.04, 0.03 - 0.093])
 DOWN = (1.0, 0.0, 0.0, 0.0)  # TCP z pointing down (x, y, z, w)
 SEED7 = [0.0, 0.6, 0.0, -1.2, 0.0, 1.0, 0.0]
 HOME7 = [0.0, 0.0, 0.0, -1.6, 0.0, 0.0, 0.0]
+REACHED_TOLERANCE = 0.02  # m between a view's TCP and where the measured joints put it
 
 
 # --------------------------------------------------------------------------- geometry
@@ -549,7 +550,12 @@ class Runner:
                 continue
             reason = self.client.move(ARM, [q])
             if "finish" in reason or reason == "":
-                return q
+                # The path's end is the commanded one; where the arm stands is what the
+                # measured joints say (an arm held back by what stands in its way).
+                off = float(np.linalg.norm(self.believed("tcp")[:3, 3] - tcp_pos))
+                if off <= REACHED_TOLERANCE:
+                    return q
+                reason = f"path finished {off * 1000:.0f} mm from the view"
             reasons.append(reason)
             self.client.move(ARM, [HOME7])
         if reasons:
@@ -652,6 +658,11 @@ class Runner:
         return row
 
     def _map_stats(self, scene, truth, public):
+        """The map against the true bodies, twice: in the world, and relative to the robot
+        (the bodies moved by believed-robot-from-true-robot, what the robot base's hidden
+        calibration error makes of them for a planner that puts the robot where tf says).
+        The node corrects each scene view by the believed robot and the table, so its map
+        stands in the second frame where the two differ."""
         from euroc_common.conversions import voxelgrid_to_numpy
         from euroc_msgs.msg import VoxelGrid
 
@@ -671,88 +682,117 @@ class Runner:
         fixture = public.get("puzzle_fixture")
         if fixture:
             bodies.append((pose6_to_matrix(fixture["pose"]), fixture["shape"]))
-        idx = np.argwhere(grid == 1)
-        centres = origin + (idx + 0.5) * res
-        above = centres[:, 2] > 0.0
-        centres = centres[above]
-        d = body_distance(bodies + hidden, centres) if len(centres) else np.zeros(0)
-        far_mask = d > res * (1.0 + math.sqrt(3) / 2)
-        far = int(np.sum(far_mask))
-        if far:
-            cells, counts = np.unique(np.round(centres[far_mask], 1), axis=0, return_counts=True)
-            top = np.argsort(-counts)[:8]
-            print(
-                f"[bench vision] {scene} far cells near (0.1 m bins): "
-                + "; ".join(f"{cells[i].tolist()}x{counts[i]}" for i in top),
-                flush=True,
-            )
-        # Hidden obstacles: cells on their surface facing a scene view, not occluded
-        # (judged by the map: the cell in front of it along the ray is free) -> must be occupied.
         cam = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
-        missing = seen = 0
-        lost = []  # (point, state of its cell) of the missing ones
-        on_edge = 0  # of the missing ones, those on an edge of their body
-        for t_body, shapes in hidden:
-            pts, nrm = sample_surface(shapes, res / 2)
-            pts = pts @ t_body[:3, :3].T + t_body[:3, 3]
-            nrm = nrm @ t_body[:3, :3].T
-            ray = cam - pts
-            ray /= np.linalg.norm(ray, axis=1, keepdims=True)
-            face = np.sum(nrm * ray, axis=1) > 0.2
-            for p, v in zip(pts[face], ray[face], strict=True):
-                cell = np.floor((p - origin) / res).astype(int)
-                front = np.floor((p + 1.5 * res * v - origin) / res).astype(int)
-                if (
-                    np.any(cell < 0)
-                    or np.any(cell >= grid.shape)
-                    or np.any(front < 0)
-                    or np.any(front >= grid.shape)
-                ):
-                    continue
-                if grid[tuple(front)] != 0:
-                    continue  # not in view
-                seen += 1
-                if grid[tuple(cell)] != 1:
-                    # A neighbour cell occupied counts (the surface lies on a cell boundary).
-                    lo, hi = np.maximum(cell - 1, 0), np.minimum(cell + 2, grid.shape)
-                    if not np.any(grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] == 1):
-                        missing += 1
-                        lost.append((p, grid[tuple(cell)]))
-                        # on an edge of the body: within a cell of two of its box's faces
-                        for sh in shapes:
-                            if sh["type"] != "box":
-                                continue
-                            t_s = t_body @ pose6_to_matrix(sh["pose"])
-                            q = np.linalg.inv(t_s) @ np.append(p, 1.0)
-                            near = np.abs(q[:3]) > np.asarray(sh["size"], dtype=float) / 2 - res
-                            if np.all(np.abs(q[:3]) <= np.asarray(sh["size"]) / 2 + 1e-6):
-                                on_edge += int(np.sum(near) >= 2)
-                                break
-        if lost:
-            pts = np.array([p for p, _ in lost])
-            states = np.array([c for _, c in lost])
-            zs, zc = np.unique(np.floor(pts[:, 2] / res).astype(int), return_counts=True)
-            cells, counts = np.unique(np.round(pts, 1), axis=0, return_counts=True)
-            top = np.argsort(-counts)[:8]
-            print(
-                f"[bench vision] {scene} hidden missing: free {int(np.sum(states == 0))}, "
-                f"unknown {int(np.sum(states == 2))}, on an edge {on_edge}; by z cell: "
-                + ", ".join(f"{z}:{c}" for z, c in zip(zs, zc, strict=True))
-                + "; near (0.1 m bins): "
-                + "; ".join(f"{cells[i].tolist()}x{counts[i]}" for i in top),
-                flush=True,
-            )
+        t_true = pose6_to_matrix(truth["robot"]["frames"]["lwr_base"])
+        to_robot = self.believed("lwr_base", truth) @ np.linalg.inv(t_true)
+        world = map_quality(grid, origin, res, bodies, hidden, cam, np.eye(4))
+        robot = map_quality(grid, origin, res, bodies, hidden, cam, to_robot)
+        for label, q in (("world", world), ("robot", robot)):
+            if q["far_bins"]:
+                print(f"[bench vision] {scene} far cells ({label}) near: {q['far_bins']}")
+            if q["lost"]:
+                print(f"[bench vision] {scene} hidden missing ({label}): {q['lost']}")
         stats = {
             "scene": scene,
-            "occupied": int(len(centres)),
-            "far": far,
-            "far_pct": 100.0 * far / max(1, len(centres)),
-            "hidden_seen": seen,
-            "hidden_missing": missing,
+            "occupied": world["occupied"],
+            "far": world["far"],
+            "far_pct": 100.0 * world["far"] / max(1, world["occupied"]),
+            "hidden_seen": world["seen"],
+            "hidden_missing": world["missing"],
+            "robot_far_pct": 100.0 * robot["far"] / max(1, robot["occupied"]),
+            "robot_hidden_missing": robot["missing"],
             "unknown_pct": 100.0 * float(np.mean(grid == 2)),
         }
         print(f"[bench vision] {scene} map: {stats}", flush=True)
         return stats
+
+
+def map_quality(grid, origin, res, bodies, hidden, cam, t_move):
+    """Occupied cells far from every body, and cells of the hidden obstacles' faces in view
+    that the map misses, with the bodies (and the camera) moved by `t_move`.
+
+    far: occupied cells above z = 0 more than one cell (centre distance > 1.87 cells) from
+    every body. seen: points (res / 2 apart) on the faces of hidden obstacles that face the
+    camera, whose cell one and a half cells towards the camera is free in the map (in view);
+    missing: of those, the ones with no occupied cell within one cell."""
+
+    def moved(items):
+        return [(t_move @ t, shapes) for t, shapes in items]
+
+    bodies, hidden = moved(bodies), moved(hidden)  # the camera (tf's) stays: the map's frame
+    idx = np.argwhere(grid == 1)
+    centres = origin + (idx + 0.5) * res
+    centres = centres[centres[:, 2] > 0.0]
+    d = body_distance(bodies + hidden, centres) if len(centres) else np.zeros(0)
+    far_mask = d > res * (1.0 + math.sqrt(3) / 2)
+    far_bins = ""
+    if np.any(far_mask):
+        cells, counts = np.unique(np.round(centres[far_mask], 1), axis=0, return_counts=True)
+        top = np.argsort(-counts)[:8]
+        far_bins = "; ".join(f"{cells[i].tolist()}x{counts[i]}" for i in top)
+    missing = seen = 0
+    lost = []  # (point, state of its cell) of the missing ones
+    on_edge = 0  # of the missing ones, those on an edge of their body
+    for t_body, shapes in hidden:
+        pts, nrm = sample_surface(shapes, res / 2)
+        pts = pts @ t_body[:3, :3].T + t_body[:3, 3]
+        nrm = nrm @ t_body[:3, :3].T
+        ray = cam - pts
+        ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+        face = np.sum(nrm * ray, axis=1) > 0.2
+        for p, v in zip(pts[face], ray[face], strict=True):
+            cell = np.floor((p - origin) / res).astype(int)
+            front = np.floor((p + 1.5 * res * v - origin) / res).astype(int)
+            if (
+                np.any(cell < 0)
+                or np.any(cell >= grid.shape)
+                or np.any(front < 0)
+                or np.any(front >= grid.shape)
+            ):
+                continue
+            if grid[tuple(front)] != 0:
+                continue  # not in view
+            seen += 1
+            if grid[tuple(cell)] == 1:
+                continue
+            # A neighbour cell occupied counts (the surface lies on a cell boundary).
+            lo, hi = np.maximum(cell - 1, 0), np.minimum(cell + 2, grid.shape)
+            if np.any(grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] == 1):
+                continue
+            missing += 1
+            lost.append((p, grid[tuple(cell)]))
+            # on an edge of the body: within a cell of two of its box's faces
+            for sh in shapes:
+                if sh["type"] != "box":
+                    continue
+                t_s = t_body @ pose6_to_matrix(sh["pose"])
+                q = np.linalg.inv(t_s) @ np.append(p, 1.0)
+                near = np.abs(q[:3]) > np.asarray(sh["size"], dtype=float) / 2 - res
+                if np.all(np.abs(q[:3]) <= np.asarray(sh["size"]) / 2 + 1e-6):
+                    on_edge += int(np.sum(near) >= 2)
+                    break
+    lost_text = ""
+    if lost:
+        pts = np.array([p for p, _ in lost])
+        states = np.array([c for _, c in lost])
+        zs, zc = np.unique(np.floor(pts[:, 2] / res).astype(int), return_counts=True)
+        cells, counts = np.unique(np.round(pts, 1), axis=0, return_counts=True)
+        top = np.argsort(-counts)[:8]
+        lost_text = (
+            f"free {int(np.sum(states == 0))}, unknown {int(np.sum(states == 2))}, "
+            f"on an edge {on_edge}; by z cell: "
+            + ", ".join(f"{z}:{c}" for z, c in zip(zs, zc, strict=True))
+            + "; near (0.1 m bins): "
+            + "; ".join(f"{cells[i].tolist()}x{counts[i]}" for i in top)
+        )
+    return {
+        "occupied": int(len(centres)),
+        "far": int(np.sum(far_mask)),
+        "far_bins": far_bins,
+        "seen": seen,
+        "missing": missing,
+        "lost": lost_text,
+    }
 
 
 def _summary(rows, mode, calib, key_pos, key_ang):
@@ -949,11 +989,14 @@ def main(argv=None) -> int:
             m["far_pct"],
             m["hidden_seen"],
             m["hidden_missing"],
+            m.get("robot_far_pct", float("nan")),
+            m.get("robot_hidden_missing", float("nan")),
             m["unknown_pct"],
         ]
         for m in maps
     ]
-    map_head = ["scene", "occupied cells", "far %", "hidden seen", "hidden missing", "unknown %"]
+    map_head = ["scene", "occupied cells", "far %", "hidden seen", "hidden missing"]
+    map_head += ["far % (robot)", "hidden missing (robot)", "unknown %"]
     detail_head = ["scene", "view", "object", "status", "pos mm", "ang °", "rel. pos mm"]
     detail_head += ["rel. ang °", "time s", "o3d pos mm", "o3d ang °"]
     views = list(SCENE_VIEWS)
@@ -994,7 +1037,10 @@ truth relative to the true TCP), close range:
 "far" = occupied cells above z = 0 more than one cell (centre distance > 1.87 cells) from every
 true body (objects, hidden obstacles, fixture, table); "hidden seen/missing" = cells on the faces
 of hidden obstacles that face the scene camera with a free cell in front (in view), and of
-those the ones with no occupied cell within one cell.
+those the ones with no occupied cell within one cell. "(robot)": the same with the true bodies
+moved by believed-robot-from-true-robot (the robot base's hidden calibration error), the frame
+in which a planner that puts the robot where tf says meets them: the node corrects each scene
+view by the believed robot and the table top, so its map stands there.
 {table(map_head, map_rows)}
 
 <details><summary>Every estimate</summary>
