@@ -278,6 +278,11 @@ LocateParams defaultLocateParams(bool tcp) {
   l.yaw_seeds = 8;
   l.feature_spacing = tcp ? 0.004 : 0.006;
   l.model_spacing = 0.002;
+  // The scene views' clouds (5 mm leaf, their error ~1 cm from the calibration) need fewer
+  // dense points and seeds than the close looks: on the scene clouds of three scenes
+  // (offline, locate_offline) 0.61 -> 0.36 s median with the same errors.
+  l.max_dense_points = tcp ? 1500 : 600;
+  l.seed_keep = tcp ? 10 : 5;
   return l;
 }
 

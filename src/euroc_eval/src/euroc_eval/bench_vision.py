@@ -204,6 +204,8 @@ class Runner:
 
         self.desc_pub = rospy.Publisher("/euroc/description", String, latch=True, queue_size=1)
         self.cloud_msg = None
+        self.motion = None  # euroc_motion's move_to_pose client, made when first needed
+        self.planned_last = False  # the arm stands at a view that the planner reached
         from sensor_msgs.msg import PointCloud2
 
         rospy.Subscriber("/euroc_vision/cloud", PointCloud2, self._on_cloud, queue_size=1)
@@ -294,6 +296,7 @@ class Runner:
         from euroc_description.description import TaskDescription
 
         rows, maps = [], []
+        self.planned_last = False
         desc_yaml = self.client.start(scene)
         desc = TaskDescription.from_yaml(desc_yaml, scene)
         from euroc_description.model import build_model
@@ -338,7 +341,7 @@ class Runner:
                                 f"[bench vision] {scene}: capture failed: {r.error_message}",
                                 file=sys.stderr,
                             )
-                    self.client.move(ARM, [HOME7])
+                    self._home()
         view_origin = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
         truth = self.world_state()  # objects may have rolled since the start
         scan, clusters = {}, {}
@@ -448,7 +451,7 @@ class Runner:
                     state,
                 )
             )
-        self.client.move(ARM, [HOME7])
+        self._home()
         self.client.stop()
         return rows, maps
 
@@ -522,7 +525,7 @@ class Runner:
         from euroc_description.poses import matrix_to_quaternion
 
         tcp_pos = t_tcp[:3, 3]
-        self.client.move(ARM, [HOME7])
+        self._home()
         if not desc.axes_locked:
             xy = tcp_pos[:2]
             reach = np.linalg.norm(xy)
@@ -558,9 +561,67 @@ class Runner:
                 reason = f"path finished {off * 1000:.0f} mm from the view"
             reasons.append(reason)
             self.client.move(ARM, [HOME7])
-        if reasons:
-            print(f"[bench vision] the arm did not reach a view: {reasons}", flush=True)
+        # What stands between home and the view (task 4's hidden blocks hold the arm back):
+        # the framework's planner, around what the scene views mapped.
+        q = self._planned(t_tcp, desc.axes_locked)
+        if q is not None:
+            return q
+        reasons.append("the planner did not reach it either")
+        print(f"[bench vision] the arm did not reach a view: {reasons}", flush=True)
         return None
+
+    def _home(self):
+        """The arm folds home: the way back from a planned view is planned too (a straight
+        joint path from there may sweep through what the planner went around)."""
+        if self.planned_last:
+            import actionlib
+
+            from euroc_msgs.msg import MoveToJointsAction, MoveToJointsGoal
+
+            client = actionlib.SimpleActionClient(
+                "/euroc_motion_node/move_to_joints", MoveToJointsAction
+            )
+            if client.wait_for_server(self.rospy.Duration(30.0)):
+                client.send_goal(MoveToJointsGoal(joint_names=ARM, positions=HOME7))
+                if not client.wait_for_result(self.rospy.Duration(180.0)):
+                    client.cancel_goal()
+            self.planned_last = False
+        self.client.move(ARM, [HOME7])
+
+    def _planned(self, t_tcp, axes_locked):
+        """euroc_motion's move_to_pose to t_tcp (world); the arm configuration or None."""
+        import actionlib
+        from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
+
+        from euroc_description.poses import matrix_to_quaternion
+        from euroc_msgs.msg import MoveToPoseAction, MoveToPoseGoal
+
+        if self.motion is None:
+            self.motion = actionlib.SimpleActionClient(
+                "/euroc_motion_node/move_to_pose", MoveToPoseAction
+            )
+            if not self.motion.wait_for_server(self.rospy.Duration(30.0)):
+                print("[bench vision] no motion node: no planned views", flush=True)
+                return None
+        goal = MoveToPoseGoal()
+        goal.target = PoseStamped()
+        goal.target.header.frame_id = "world"
+        goal.target.pose = Pose(Point(*t_tcp[:3, 3]), Quaternion(*matrix_to_quaternion(t_tcp)))
+        goal.group = "arm" if axes_locked else "all"
+        goal.planning_time = 5.0
+        self.motion.send_goal(goal)
+        if not self.motion.wait_for_result(self.rospy.Duration(180.0)):
+            self.motion.cancel_goal()
+            return None
+        r = self.motion.get_result()
+        off = float(np.linalg.norm(self.believed("tcp")[:3, 3] - t_tcp[:3, 3]))
+        if r is None or r.status != r.SUCCEEDED or off > REACHED_TOLERANCE:
+            msg = r.message if r is not None else "no result"
+            print(f"[bench vision] planned view: {msg} ({off * 1000:.0f} mm from it)", flush=True)
+            return None
+        print(f"[bench vision] a view reached by the planner: {r.message}", flush=True)
+        self.planned_last = True
+        return list(r.final_configuration[2:9])
 
     def _dump(self, scene, mode, name, viewpoint, t_true, extra):
         """The sensor's object cloud (ASCII PCD, x y z rgb) and what the estimate is judged
