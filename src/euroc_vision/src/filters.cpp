@@ -203,21 +203,39 @@ ViewCorrection fitViewCorrection(const CloudRGB& cloud, const std::vector<Primit
   return out;
 }
 
-bool estimateMountOffset(const Eigen::Isometry3d& T_world_tcp_a, const Eigen::Vector3d& object_a,
-                         const Eigen::Isometry3d& T_world_tcp_b, const Eigen::Vector3d& object_b,
-                         double min_singular, double max_offset, Eigen::Vector3d* offset) {
-  // object_a - object_b = (R_a - R_b) * offset
-  const Eigen::Matrix3d D = T_world_tcp_a.linear() - T_world_tcp_b.linear();
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(D, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Vector3d d = object_a - object_b;
+bool estimateMountOffset(const std::vector<std::vector<MountSighting>>& groups, double min_turn,
+                         double max_offset, Eigen::Vector3d* offset, int* observable) {
+  // object_i - mean object = (R_i - mean R) * offset, within each group.
+  Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d r = Eigen::Vector3d::Zero();
+  for (const auto& g : groups) {
+    if (g.size() < 2) continue;
+    Eigen::Matrix3d mean_R = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d mean_o = Eigen::Vector3d::Zero();
+    for (const auto& s : g) {
+      mean_R += s.T_world_tcp.linear();
+      mean_o += s.object;
+    }
+    mean_R /= static_cast<double>(g.size());
+    mean_o /= static_cast<double>(g.size());
+    for (const auto& s : g) {
+      const Eigen::Matrix3d A = s.T_world_tcp.linear() - mean_R;
+      N += A.transpose() * A;
+      r += A.transpose() * (s.object - mean_o);
+    }
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(N);
+  if (eig.info() != Eigen::Success) return false;
   Eigen::Vector3d x = Eigen::Vector3d::Zero();
   int used = 0;
   for (int i = 0; i < 3; ++i) {
-    const double s = svd.singularValues()(i);
-    if (s < min_singular) continue;
-    x += svd.matrixV().col(i) * (svd.matrixU().col(i).dot(d) / s);
+    const double lambda = eig.eigenvalues()(i);
+    if (!(lambda > 0.0) || std::sqrt(2.0 * lambda) < min_turn) continue;
+    const Eigen::Vector3d v = eig.eigenvectors().col(i);
+    x += v * (v.dot(r) / lambda);
     ++used;
   }
+  if (observable) *observable = used;
   if (used == 0 || !x.allFinite() || x.norm() > max_offset) return false;
   *offset = x;
   return true;

@@ -147,6 +147,7 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     s.mount_offset = param(sn, "mount_offset", tcp);
     s.mount_offset_max = param(sn, "mount_offset_max", s.mount_offset_max);
     s.mount_offset_min_turn = param(sn, "mount_offset_min_turn", s.mount_offset_min_turn);
+    s.mount_offset_moved = param(sn, "mount_offset_moved", s.mount_offset_moved);
     LocateParams& l = s.locate;
     const LocateParams d = defaultLocateParams(tcp);
     l = d;
@@ -814,24 +815,38 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   res.message = r.message;
   const SensorConfig& scfg = sensors_[sensor_name];
   if (scfg.mount_offset && r.status == LocateResult::FOUND && sc.views == 1 && sc.have_tcp) {
-    // The estimate as it would be without the offset taken out; with an earlier sighting of
-    // the same object from a TCP turned against this one, the offset follows.
+    // The estimate as it would be without the offset taken out; with earlier sightings of
+    // the same object from TCP poses turned against this one, the offset follows (from all
+    // the objects' sightings: a half turn about the vertical tells the TCP's x and y, a
+    // tilt the part along the look).
     const Eigen::Vector3d raw = r.pose.translation() + sc.T_world_tcp.linear() * sc.applied_offset;
     std::lock_guard<std::mutex> lock(mutex_);
-    auto si = sightings_.find(obj.name);
+    std::vector<MountSighting>& seen = sightings_[obj.name];
+    // An object found elsewhere than before (moved, or another one): its sightings restart.
+    if (!seen.empty() &&
+        (seen.back().object - raw).norm() > 2 * scfg.mount_offset_max + scfg.mount_offset_moved)
+      seen.clear();
+    seen.push_back({sc.T_world_tcp, raw});
+    std::vector<std::vector<MountSighting>> groups;
+    size_t views = 0;
+    for (const auto& kv : sightings_)
+      if (kv.second.size() > 1) {
+        groups.push_back(kv.second);
+        views += kv.second.size();
+      }
     Eigen::Vector3d offset;
-    if (si != sightings_.end() &&
-        estimateMountOffset(si->second.first, si->second.second, sc.T_world_tcp, raw,
-                            scfg.mount_offset_min_turn, scfg.mount_offset_max, &offset)) {
+    int observable = 0;
+    if (seen.size() > 1 && estimateMountOffset(groups, scfg.mount_offset_min_turn,
+                                               scfg.mount_offset_max, &offset, &observable)) {
       mount_offset_ = offset;
       mount_offset_known_ = true;
       std::ostringstream os;
       os.precision(3);
-      os << "; TCP camera mount offset from two views: (" << offset.x() * 1000.0 << ", "
-         << offset.y() * 1000.0 << ", " << offset.z() * 1000.0 << ") mm";
+      os << "; TCP camera mount offset from " << views << " views (" << observable
+         << " directions): (" << offset.x() * 1000.0 << ", " << offset.y() * 1000.0 << ", "
+         << offset.z() * 1000.0 << ") mm";
       res.message += os.str();
     }
-    sightings_[obj.name] = {sc.T_world_tcp, raw};
   }
   if (r.status != LocateResult::NOT_FOUND) {
     res.object.pose.pose = toPoseMsg(r.pose);

@@ -897,31 +897,74 @@ TEST(Map, DenseUpdatesMatchTheReferenceInOtherConfigurations) {
   compareOnViews(coarse, views, "2 cm, guard 0", false);
 }
 
+namespace {
+// The TCP looking down, turned by yaw about the vertical, then tilted by `tilt` about its
+// own x axis; above (0.4, 0.2).
+Eigen::Isometry3d tcpDown(double yaw, double tilt = 0.0) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  Eigen::Matrix3d R;
+  R << c, s, 0, s, -c, 0, 0, 0, -1;  // TCP z down, turned by yaw
+  T.linear() = R * Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.4, 0.2, 0.35);
+  return T;
+}
+
+MountSighting sighting(const Eigen::Isometry3d& T, const Eigen::Vector3d& object,
+                       const Eigen::Vector3d& offset) {
+  return {T, object + T.linear() * offset};
+}
+}  // namespace
+
 TEST(MountOffset, TwoViewsTurnedByHalfATurnTellTheHorizontalPart) {
-  auto down = [](double yaw) {
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    const double c = std::cos(yaw), s = std::sin(yaw);
-    T.linear() << c, s, 0, s, -c, 0, 0, 0, -1;  // TCP z down, turned by yaw
-    T.translation() = Eigen::Vector3d(0.4, 0.2, 0.35);
-    return T;
-  };
   const Eigen::Vector3d object(0.4, 0.2, 0.03), offset(0.003, -0.004, 0.002);
-  const Eigen::Isometry3d a = down(0.3), b = down(0.3 + M_PI);
-  const Eigen::Vector3d seen_a = object + a.linear() * offset;
-  const Eigen::Vector3d seen_b = object + b.linear() * offset;
+  const Eigen::Isometry3d a = tcpDown(0.3), b = tcpDown(0.3 + M_PI);
+  const MountSighting sa = sighting(a, object, offset), sb = sighting(b, object, offset);
   Eigen::Vector3d found = Eigen::Vector3d::Constant(9.0);
-  ASSERT_TRUE(estimateMountOffset(a, seen_a, b, seen_b, 1.0, 0.02, &found));
+  int directions = 0;
+  ASSERT_TRUE(estimateMountOffset({{sa, sb}}, 1.0, 0.02, &found, &directions));
+  EXPECT_EQ(directions, 2);
   EXPECT_NEAR(found.x(), offset.x(), 1e-9);
   EXPECT_NEAR(found.y(), offset.y(), 1e-9);
   EXPECT_NEAR(found.z(), 0.0, 1e-9);  // along the axis of the turn: not observable
   // Taken out of a view (T_world_tcp * (q + offset - offset)), what remains is the z part.
-  const Eigen::Vector3d corrected = a * (Eigen::Translation3d(-found) * (a.inverse() * seen_a));
+  const Eigen::Vector3d corrected = a * (Eigen::Translation3d(-found) * (a.inverse() * sa.object));
   EXPECT_NEAR((corrected - object).norm(), 0.002, 1e-9);
-  // Turned too little, or an object that moved (5 cm): nothing.
-  const Eigen::Isometry3d c = down(0.4);
-  EXPECT_FALSE(estimateMountOffset(a, seen_a, c, object + c.linear() * offset, 1.0, 0.02, &found));
+  // Turned too little, or an object that moved (5 cm), or a single view: nothing.
   EXPECT_FALSE(
-      estimateMountOffset(a, seen_a, b, seen_b + Eigen::Vector3d(0.05, 0, 0), 1.0, 0.02, &found));
+      estimateMountOffset({{sa, sighting(tcpDown(0.4), object, offset)}}, 1.0, 0.02, &found));
+  MountSighting moved = sb;
+  moved.object += Eigen::Vector3d(0.05, 0, 0);
+  EXPECT_FALSE(estimateMountOffset({{sa, moved}}, 1.0, 0.02, &found));
+  EXPECT_FALSE(estimateMountOffset({{sa}}, 1.0, 0.02, &found));
+  EXPECT_NEAR(found.x(), offset.x(), 1e-9);  // untouched by the refusals
+}
+
+TEST(MountOffset, ATiltedViewTellsThePartAlongTheLook) {
+  const Eigen::Vector3d offset(0.003, -0.004, 0.005);
+  const Eigen::Vector3d cube(0.4, 0.2, 0.03), cylinder(0.1, -0.3, 0.05);
+  // The half-turn pair on one object, a tilted look (30 degrees) at it, and another object
+  // seen once more turned: all of it at once.
+  const std::vector<std::vector<MountSighting>> groups = {
+      {sighting(tcpDown(0.3), cube, offset), sighting(tcpDown(0.3 + M_PI), cube, offset),
+       sighting(tcpDown(0.3, 30.0 * M_PI / 180.0), cube, offset)},
+      {sighting(tcpDown(-1.0), cylinder, offset), sighting(tcpDown(-1.0 + M_PI), cylinder, offset)},
+      {sighting(tcpDown(0.0), Eigen::Vector3d(0.6, 0.0, 0.02), offset)},  // once: no use
+  };
+  Eigen::Vector3d found = Eigen::Vector3d::Zero();
+  int directions = 0;
+  ASSERT_TRUE(estimateMountOffset(groups, 0.5, 0.02, &found, &directions));
+  EXPECT_EQ(directions, 3);
+  EXPECT_NEAR((found - offset).norm(), 0.0, 1e-9);
+  // Noise of 0.3 mm on the tilted sighting moves the estimate by at most a few times that.
+  std::vector<std::vector<MountSighting>> noisy = groups;
+  noisy[0][2].object += Eigen::Vector3d(0.0003, -0.0003, 0.0003);
+  ASSERT_TRUE(estimateMountOffset(noisy, 0.5, 0.02, &found, &directions));
+  EXPECT_LT((found - offset).norm(), 0.0015);
+  // Without the tilted look the part along it is not observable (stays 0).
+  ASSERT_TRUE(estimateMountOffset({{groups[0][0], groups[0][1]}}, 0.5, 0.02, &found, &directions));
+  EXPECT_EQ(directions, 2);
+  EXPECT_NEAR(found.z(), 0.0, 1e-9);
 }
 
 TEST(Locate, ClusterDiameterDoesNotDependOnOrientation) {

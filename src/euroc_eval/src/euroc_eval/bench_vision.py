@@ -39,6 +39,7 @@ CAM_IN_TCP = np.array([-0.055 + 0.0, 0.02 - 0.04, 0.03 - 0.093])
 DOWN = (1.0, 0.0, 0.0, 0.0)  # TCP z pointing down (x, y, z, w)
 SEED7 = [0.0, 0.6, 0.0, -1.2, 0.0, 1.0, 0.0]
 HOME7 = [0.0, 0.0, 0.0, -1.6, 0.0, 0.0, 0.0]
+TILT = math.radians(30.0)  # the third look at the first object: the TCP tilted by this
 REACHED_TOLERANCE = 0.02  # m between a view's TCP and where the measured joints put it
 
 
@@ -330,18 +331,22 @@ class Runner:
         if shadowed:
             head = views.mast_head_xy(desc)
             primary = views.tcp_view_sets(desc)[0]
-            if primary:
-                first = min(primary, key=lambda v: math.dist(v.target[:2], head))
+            # The nearest one that the arm reaches (a hidden block may hold it back).
+            reached = False
+            for first in sorted(primary, key=lambda v: math.dist(v.target[:2], head))[:3]:
                 if self._go(desc, first.tcp_pose(), list(SEED7)) is not None:
-                    for v in shadowed:
-                        self.client.move(["cam_pan", "cam_tilt"], [[v.pan, v.tilt]])
-                        r = self.capture("scene", True, False)
-                        if not r.success:
-                            print(
-                                f"[bench vision] {scene}: capture failed: {r.error_message}",
-                                file=sys.stderr,
-                            )
-                    self._home()
+                    reached = True
+                    break
+            if reached:
+                for v in shadowed:
+                    self.client.move(["cam_pan", "cam_tilt"], [[v.pan, v.tilt]])
+                    r = self.capture("scene", True, False)
+                    if not r.success:
+                        print(
+                            f"[bench vision] {scene}: capture failed: {r.error_message}",
+                            file=sys.stderr,
+                        )
+                self._home()
         view_origin = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
         truth = self.world_state()  # objects may have rolled since the start
         scan, clusters = {}, {}
@@ -419,6 +424,19 @@ class Runner:
                         turned = self.locate(name, "tcp")
                         paired = "mount offset" in turned.message
                         print(f"[bench vision] {scene} {name} turned: {turned.message}", flush=True)
+                    # ... and tilted (the part of the offset along the look, which turns
+                    # about the vertical leave unobserved), to whichever side the arm reaches.
+                    for tilt in (TILT, -TILT):
+                        if self._reach(desc, name, shapes, seed, t_at, by_estimate, 0.0, tilt):
+                            time.sleep(0.3)
+                            if self.capture("tcp", False, True).success:
+                                tilted = self.locate(name, "tcp")
+                                paired = paired or "mount offset" in tilted.message
+                                print(
+                                    f"[bench vision] {scene} {name} tilted: {tilted.message}",
+                                    flush=True,
+                                )
+                            break
                     q = self._reach(desc, name, shapes, seed, t_at, by_estimate)
                     time.sleep(0.3)
                     r = self.capture("tcp", False, True)
@@ -484,14 +502,16 @@ class Runner:
         print(f"[bench vision] {scene} {name}: not found by the TCP survey", flush=True)
         return None, seed
 
-    def _reach(self, desc, name, shapes, seed, t_at, by_estimate, yaw=0.0):
+    def _reach(self, desc, name, shapes, seed, t_at, by_estimate, yaw=0.0, tilt=0.0):
         """Moves the arm (and the axes if enabled) for the close look at `t_at` (the truth,
         or an estimate: `by_estimate`); returns the arm configuration or None. At the truth
         (--close-view camera): the TCP depth camera looks down at the object from
         TCP_DISTANCE. At an estimate: the state machine's close-range view
         (euroc_state_machine.views.close_range_view: the TCP cameras centred over the
         estimate of the object's origin, the TCP SM_TCP_HEIGHT above it, higher by the
-        object's size beyond 0.2 m)."""
+        object's size beyond 0.2 m). `tilt` (rad): that view turned about the TCP's x axis
+        through the point looked at."""
+        look_at = t_at[:3, 3].copy()
         if by_estimate:
             from euroc_state_machine import views
 
@@ -506,11 +526,18 @@ class Runner:
             dist = TCP_DISTANCE + max(0.0, extent - 0.1) * 0.6
             top = t_at[2, 3] + 0.03
             cam_target = np.array([t_at[0, 3], t_at[1, 3], top + dist])
+            look_at[2] = top
             c, s = math.cos(yaw), math.sin(yaw)
             r_turned = np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])  # yaw 0: r_down
             t_tcp = np.eye(4)
             t_tcp[:3, :3] = r_turned
             t_tcp[:3, 3] = cam_target - r_turned @ CAM_IN_TCP
+        if tilt:
+            k = t_tcp[:3, 0] / np.linalg.norm(t_tcp[:3, 0])
+            cross = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+            r_tilt = np.eye(3) + math.sin(tilt) * cross + (1 - math.cos(tilt)) * cross @ cross
+            t_tcp[:3, :3] = r_tilt @ t_tcp[:3, :3]
+            t_tcp[:3, 3] = look_at + r_tilt @ (t_tcp[:3, 3] - look_at)
         return self._go(desc, t_tcp, seed)
 
     def _go(self, desc, t_tcp, seed):

@@ -90,15 +90,23 @@ ViewCorrection fitViewCorrection(const CloudRGB& cloud, const std::vector<Primit
 // q (TCP frame, the object's true place) is put at q + offset (what a hidden offset or
 // turn of the camera mount does at close range, ~0.3 m). It cancels between views of one
 // object from TCP poses turned against each other: estimate_i = o + R_i * offset (world,
-// R_i the TCP's orientation). From two such estimates of one static object, the offset in
-// the directions that the turn makes observable (for a turn about the vertical: TCP x and y
-// when the TCP looks down; not along the axis of the turn): least squares through the
-// singular values of R_a - R_b above min_singular. False (offset untouched) when the TCP
-// poses are turned too little (no singular value above it) or the offset found is longer
-// than max_offset (the object moved in between, or another one was found).
-bool estimateMountOffset(const Eigen::Isometry3d& T_world_tcp_a, const Eigen::Vector3d& object_a,
-                         const Eigen::Isometry3d& T_world_tcp_b, const Eigen::Vector3d& object_b,
-                         double min_singular, double max_offset, Eigen::Vector3d* offset);
+// R_i the TCP's orientation at view i).
+struct MountSighting {
+  Eigen::Isometry3d T_world_tcp = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d object = Eigen::Vector3d::Zero();  // the estimate, no offset taken out
+};
+
+// From groups of such estimates (each group: one static object seen from several TCP
+// poses; o_k unknown per group), the offset by least squares in the directions the turns
+// make observable: with the object's place eliminated, N = sum (R_i - mean R)^T (R_i - mean
+// R) over each group; an eigen-direction counts if sqrt(2 * eigenvalue) >= min_turn (for
+// two views: the singular value of R_a - R_b; half a turn about the vertical: 2 in the
+// TCP's x and y, 0 along the axis of the turn; a tilt by t about a horizontal axis adds
+// 2 sin(t / 2) along the look). The others stay 0. `observable` (optional): how many
+// directions counted. False (offset untouched) when none counts or the offset found is
+// longer than max_offset (an object moved in between, or another one was found).
+bool estimateMountOffset(const std::vector<std::vector<MountSighting>>& groups, double min_turn,
+                         double max_offset, Eigen::Vector3d* offset, int* observable = nullptr);
 
 // HSV with h in degrees [0, 360), s and v in [0, 1].
 struct Hsv {

@@ -50,7 +50,8 @@ struct SensorConfig {
   // turned against each other (estimateMountOffset) and take it out of later views.
   bool mount_offset = false;
   double mount_offset_max = 0.01;      // m: a longer offset is refused
-  double mount_offset_min_turn = 1.0;  // singular value of R_a - R_b (pi turn: 2)
+  double mount_offset_min_turn = 0.5;  // sqrt(2 eigenvalue) (pi turn: 2; tilt t: 2 sin(t/2))
+  double mount_offset_moved = 0.01;    // m beyond 2 mount_offset_max: the object moved
   LocateParams locate;
 };
 
@@ -143,7 +144,7 @@ class VisionNode {
   // its latest single-view TCP sighting: the TCP then and the estimate without offset.
   bool mount_offset_known_ = false;
   Eigen::Vector3d mount_offset_ = Eigen::Vector3d::Zero();
-  std::map<std::string, std::pair<Eigen::Isometry3d, Eigen::Vector3d>> sightings_;
+  std::map<std::string, std::vector<MountSighting>> sightings_;
   std::string last_sensor_;
   std::mutex capture_mutex_;  // one capture at a time
 };
