@@ -369,7 +369,8 @@ class Runner:
         # cluster_centre: the noisy scene depth of the _3 scenes spreads a handle's points).
         seed = list(SEED7)
         paired = False
-        for name, obj in truth["objects"].items() if self.args.close_range else ():
+        mapped_by_tcp = False
+        for name in truth["objects"] if self.args.close_range else ():
             shapes = public["objects"][name]["shape"]
             t_at, by_estimate = scan.get(name), self.args.close_view == "tcp"
             if t_at is None and name in clusters:
@@ -391,9 +392,15 @@ class Runner:
                         }
                     )
                     continue
-            if not by_estimate:
-                t_at = pose6_to_matrix(obj["pose"])
+            t_at = self._aim(name, t_at, by_estimate)
             q = self._reach(desc, name, shapes, seed, t_at, by_estimate)
+            if q is None and not mapped_by_tcp:
+                # The planner refused what the scene views left unknown (behind the shoulder):
+                # the state machine's TCP scan maps it (as the state machine does), then again.
+                mapped_by_tcp = True
+                seed = self._map_scan(scene, desc, seed)
+                t_at = self._aim(name, t_at, by_estimate)
+                q = self._reach(desc, name, shapes, seed, t_at, by_estimate)
             if q is None:
                 rows.append(
                     {
@@ -426,7 +433,7 @@ class Runner:
                         print(f"[bench vision] {scene} {name} turned: {turned.message}", flush=True)
                     # ... and tilted (the part of the offset along the look, which turns
                     # about the vertical leave unobserved), to whichever side the arm reaches.
-                    for tilt in (TILT, -TILT):
+                    for tilt in (TILT, -TILT) if self.args.tilt else ():
                         if self._reach(desc, name, shapes, seed, t_at, by_estimate, 0.0, tilt):
                             time.sleep(0.3)
                             if self.capture("tcp", False, True).success:
@@ -472,6 +479,29 @@ class Runner:
         self._home()
         self.client.stop()
         return rows, maps
+
+    def _aim(self, name, t_at, by_estimate):
+        """Where the close look at `name` aims: the estimate, or the truth as it is now (an
+        arm held back by a hidden block may have pushed the object)."""
+        if by_estimate:
+            return t_at
+        return pose6_to_matrix(self.world_state()["objects"][name]["pose"])
+
+    def _map_scan(self, scene, desc, seed):
+        """The state machine's primary TCP views (target zones, behind the shoulder, a ring
+        around the arm base) captured into the map; returns the last arm configuration."""
+        from euroc_state_machine import views
+
+        done = 0
+        for view in views.tcp_view_sets(desc)[0]:
+            q = self._go(desc, view.tcp_pose(), seed)
+            if q is None:
+                continue
+            seed = q
+            time.sleep(0.3)
+            done += int(self.capture("tcp", True, True).success)
+        print(f"[bench vision] {scene}: {done} TCP views mapped", flush=True)
+        return seed
 
     def _survey(self, scene, desc, name, seed):
         """The state machine's TCP scan views (euroc_state_machine.views.tcp_view_sets:
@@ -932,6 +962,13 @@ def main(argv=None) -> int:
         action="store_false",
         help="no second look (TCP turned by half a turn) at a scene's first object",
     )
+    parser.add_argument(
+        "--no-tilt",
+        dest="tilt",
+        action="store_false",
+        help="no third look (TCP tilted) at a scene's first object: the mount offset along "
+        "the look stays unobserved",
+    )
     parser.add_argument("--dump", default="", help="save each located cloud + truth here")
     parser.add_argument(
         "--vision-param",
@@ -1102,10 +1139,14 @@ of what the arm hid at home),
 then for each object a close-range view from the TCP cameras ({close_view})
 (6 averaged depth frames); an object that the scene views did not find is first searched for
 with the state machine's TCP scan views (target zones, a ring around the arm base, a grid),
-and its close look is aimed at that estimate. Between two TCP views the arm folds home.
-The first object found at close range is also seen with the TCP turned by half a turn, from
-which the node estimates the TCP cameras' mount offset and takes it out of the later views
-(--no-mount-pair: not).
+and its close look is aimed at that estimate. Between two TCP views the arm folds home; a view
+that the straight joint path does not reach (the measured joints put the TCP more than
+{REACHED_TOLERANCE * 1000:.0f} mm from it: a hidden block held the arm back) is planned with
+euroc_motion's move_to_pose around the map, after the state machine's primary TCP views were
+captured into the map if the planner refused it. The first object found at close range is also
+seen with the TCP turned by half a turn and tilted by {math.degrees(TILT):.0f}°, from which the node
+estimates the TCP cameras' mount offset and takes it out of the later views (--no-mount-pair:
+not).
 Errors against /euroc_sim_eval/world_state; angles modulo the symmetries that the node reports.
 Time: wall seconds per locate call (the capture is not included), on the shared machine.
 Captures: {captures}; with frames dropped because the camera still moved: {len(moved)}; failed
