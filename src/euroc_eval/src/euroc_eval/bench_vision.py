@@ -669,6 +669,7 @@ class Runner:
         self.motion.send_goal(goal)
         if not self.motion.wait_for_result(self.rospy.Duration(180.0)):
             self.motion.cancel_goal()
+            print("[bench vision] planned view: no result within 180 s", flush=True)
             return None
         r = self.motion.get_result()
         off = float(np.linalg.norm(self.believed("tcp")[:3, 3] - t_tcp[:3, 3]))
@@ -777,10 +778,10 @@ class Runner:
 
     def _map_stats(self, scene, truth, public):
         """The map against the true bodies, twice: in the world, and relative to the robot
-        (the bodies moved by believed-robot-from-true-robot, what the robot base's hidden
-        calibration error makes of them for a planner that puts the robot where tf says).
-        The node corrects each scene view by the believed robot and the table, so its map
-        stands in the second frame where the two differ."""
+        (the bodies moved by the planar part of believed-robot-from-true-robot: what the
+        robot base's hidden calibration error makes of them for a planner that puts the
+        robot where tf says). The node corrects each scene view by the believed robot (x,
+        y, yaw) and the table (z, roll, pitch), so its map stands in the second frame."""
         from euroc_common.conversions import voxelgrid_to_numpy
         from euroc_msgs.msg import VoxelGrid
 
@@ -802,7 +803,7 @@ class Runner:
             bodies.append((pose6_to_matrix(fixture["pose"]), fixture["shape"]))
         cam = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
         t_true = pose6_to_matrix(truth["robot"]["frames"]["lwr_base"])
-        to_robot = self.believed("lwr_base", truth) @ np.linalg.inv(t_true)
+        to_robot = planar(self.believed("lwr_base", truth) @ np.linalg.inv(t_true))
         world = map_quality(grid, origin, res, bodies, hidden, cam, np.eye(4))
         robot = map_quality(grid, origin, res, bodies, hidden, cam, to_robot)
         for label, q in (("world", world), ("robot", robot)):
@@ -823,6 +824,17 @@ class Runner:
         }
         print(f"[bench vision] {scene} map: {stats}", flush=True)
         return stats
+
+
+def planar(t):
+    """The part of a small rigid motion that a view correction by the robot takes over:
+    the turn about the vertical and the horizontal shift (height, roll and pitch come
+    from the table top, which stands in the world)."""
+    yaw = math.atan2(t[1, 0] - t[0, 1], t[0, 0] + t[1, 1])
+    out = np.eye(4)
+    out[:2, :2] = [[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]]
+    out[:2, 3] = t[:2, 3]
+    return out
 
 
 def map_quality(grid, origin, res, bodies, hidden, cam, t_move):
@@ -1167,9 +1179,10 @@ truth relative to the true TCP), close range:
 true body (objects, hidden obstacles, fixture, table); "hidden seen/missing" = cells on the faces
 of hidden obstacles that face the scene camera with a free cell in front (in view), and of
 those the ones with no occupied cell within one cell. "(robot)": the same with the true bodies
-moved by believed-robot-from-true-robot (the robot base's hidden calibration error), the frame
-in which a planner that puts the robot where tf says meets them: the node corrects each scene
-view by the believed robot and the table top, so its map stands there.
+moved by the turn about the vertical and the horizontal shift of believed-robot-from-true-robot
+(the robot base's hidden calibration error), the frame in which a planner that puts the robot
+where tf says meets them: the node corrects each scene view by the believed robot (x, y, yaw)
+and the table top (z, roll, pitch), so its map stands there where the correction was accepted.
 {table(map_head, map_rows)}
 
 <details><summary>Every estimate</summary>
