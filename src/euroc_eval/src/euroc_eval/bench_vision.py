@@ -206,6 +206,7 @@ class Runner:
         self.desc_pub = rospy.Publisher("/euroc/description", String, latch=True, queue_size=1)
         self.cloud_msg = None
         self.motion = None  # euroc_motion's move_to_pose client, made when first needed
+        self.joints_client = None  # ... and its move_to_joints client
         self.planned_last = False  # the arm stands at a view that the planner reached
         from sensor_msgs.msg import PointCloud2
 
@@ -332,12 +333,8 @@ class Runner:
             head = views.mast_head_xy(desc)
             primary = views.tcp_view_sets(desc)[0]
             # The nearest one that the arm reaches (a hidden block may hold it back).
-            reached = False
-            for first in sorted(primary, key=lambda v: math.dist(v.target[:2], head))[:3]:
-                if self._go(desc, first.tcp_pose(), list(SEED7)) is not None:
-                    reached = True
-                    break
-            if reached:
+            nearest = sorted(primary, key=lambda v: math.dist(v.target[:2], head))[:3]
+            if any(self._go(desc, v.tcp_pose(), list(SEED7)) is not None for v in nearest):
                 for v in shadowed:
                     self.client.move(["cam_pan", "cam_tilt"], [[v.pan, v.tilt]])
                     r = self.capture("scene", True, False)
@@ -612,7 +609,7 @@ class Runner:
             if "finish" in reason or reason == "":
                 # The path's end is the commanded one; where the arm stands is what the
                 # measured joints say (an arm held back by what stands in its way).
-                off = float(np.linalg.norm(self.believed("tcp")[:3, 3] - tcp_pos))
+                off = self._off(t_tcp)
                 if off <= REACHED_TOLERANCE:
                     return q
                 reason = f"path finished {off * 1000:.0f} mm from the view"
@@ -627,6 +624,10 @@ class Runner:
         print(f"[bench vision] the arm did not reach a view: {reasons}", flush=True)
         return None
 
+    def _off(self, t_tcp):
+        """How far (m) the TCP stands from t_tcp's position by the measured joints."""
+        return float(np.linalg.norm(self.believed("tcp")[:3, 3] - t_tcp[:3, 3]))
+
     def _home(self):
         """The arm folds home: the way back from a planned view is planned too (a straight
         joint path from there may sweep through what the planner went around)."""
@@ -635,9 +636,11 @@ class Runner:
 
             from euroc_msgs.msg import MoveToJointsAction, MoveToJointsGoal
 
-            client = actionlib.SimpleActionClient(
-                "/euroc_motion_node/move_to_joints", MoveToJointsAction
-            )
+            if self.joints_client is None:
+                self.joints_client = actionlib.SimpleActionClient(
+                    "/euroc_motion_node/move_to_joints", MoveToJointsAction
+                )
+            client = self.joints_client
             if client.wait_for_server(self.rospy.Duration(30.0)):
                 client.send_goal(MoveToJointsGoal(joint_names=ARM, positions=HOME7))
                 if not client.wait_for_result(self.rospy.Duration(180.0)):
@@ -672,7 +675,7 @@ class Runner:
             print("[bench vision] planned view: no result within 180 s", flush=True)
             return None
         r = self.motion.get_result()
-        off = float(np.linalg.norm(self.believed("tcp")[:3, 3] - t_tcp[:3, 3]))
+        off = self._off(t_tcp)
         if r is None or r.status != r.SUCCEEDED or off > REACHED_TOLERANCE:
             msg = r.message if r is not None else "no result"
             print(f"[bench vision] planned view: {msg} ({off * 1000:.0f} mm from it)", flush=True)

@@ -140,8 +140,9 @@ class VisionNode {
   std::map<std::string, SensorCloud> clouds_;
   // Per sensor: the latest accepted view correction (world <- believed world).
   std::map<std::string, Eigen::Isometry3d> corrections_;
-  // The TCP cameras' mount offset (TCP frame) once two views have told it, and per object
-  // its latest single-view TCP sighting: the TCP then and the estimate without offset.
+  // The TCP cameras' mount offset (TCP frame) once turned views have told it, and per object
+  // its single-view TCP sightings since it last moved: the TCP then and the estimate
+  // without offset.
   bool mount_offset_known_ = false;
   Eigen::Vector3d mount_offset_ = Eigen::Vector3d::Zero();
   std::map<std::string, std::vector<MountSighting>> sightings_;
