@@ -63,6 +63,10 @@ class GraspingNode:
         self.reach_timeout = float(rospy.get_param("~reachability_timeout", 0.5))
         self.touch_margin = float(rospy.get_param("~touch_margin", 0.02))
         self.touch_above = float(rospy.get_param("~touch_above", 0.06))
+        # A request right after a scene start may come while the description is still
+        # being parsed: it waits up to this long for one (then "no task description").
+        self.description_wait = float(rospy.get_param("~description_wait", 10.0))
+        self.described = threading.Event()
         self.lock = threading.Lock()
         self.description = None
         self.model = None
@@ -93,6 +97,7 @@ class GraspingNode:
             return
         with self.lock:
             self.description, self.model, self.solids = d, model, solids
+        self.described.set()
 
     def _on_voxels(self, msg):
         try:
@@ -173,6 +178,7 @@ class GraspingNode:
 
     def _compute(self, req):
         resp = ComputeGraspsResponse(reachability_source="none")
+        self.described.wait(self.description_wait)
         with self.lock:
             d, model, solids, voxels, q12 = (
                 self.description,

@@ -68,6 +68,10 @@ class Observer:
             partial_fraction=float(rospy.get_param("~partial_fraction", 0.7)),
             samples=int(rospy.get_param("~loss_samples", 5)),
         )
+        # A grip check right after a scene start may come while the description is still
+        # being parsed: it waits up to this long for one (then "no task description").
+        self.description_wait = float(rospy.get_param("~description_wait", 10.0))
+        self.described = threading.Event()
         self.lock = threading.Lock()  # guards the state below (copied out by readers)
         self.send_lock = threading.Lock()  # serialises set_stop_conditions
         self.book = ConditionBook()
@@ -213,6 +217,7 @@ class Observer:
             return
         with self.lock:
             self.description, self.model = d, model
+        self.described.set()
 
     def _on_telemetry(self, t):
         if (
@@ -392,6 +397,7 @@ class Observer:
 
     def _check_grip(self, req):
         resp = CheckGripResponse()
+        self.described.wait(self.description_wait)
         with self.lock:
             d = self.description
         if d is None:
