@@ -364,6 +364,23 @@ void splitTable(const CloudRGB& in, const TablePlane& plane, double height, doub
   table->height = 1;
 }
 
+double planeNoise(const CloudRGB& table, const TablePlane& plane, double leaf, size_t min_points) {
+  const CloudRGB::Ptr cells = voxelize(table, leaf);
+  if (cells->size() < std::max<size_t>(min_points, 1)) return 0.0;
+  const Eigen::Vector4d& c = plane.coefficients;
+  std::vector<double> d;
+  d.reserve(cells->size());
+  for (const auto& p : *cells) d.push_back(c.x() * p.x + c.y() * p.y + c.z() * p.z + c.w());
+  const auto median = [](std::vector<double> v) {
+    const size_t mid = v.size() / 2;
+    std::nth_element(v.begin(), v.begin() + mid, v.end());
+    return v[mid];
+  };
+  const double m = median(d);
+  for (double& v : d) v = std::abs(v - m);
+  return 1.4826 * median(d);
+}
+
 Hsv rgbToHsv(uint8_t r8, uint8_t g8, uint8_t b8) {
   const double r = r8 / 255.0, g = g8 / 255.0, b = b8 / 255.0;
   const double mx = std::max({r, g, b}), mn = std::min({r, g, b});

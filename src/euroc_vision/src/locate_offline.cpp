@@ -2,7 +2,8 @@
 // clouds that the vision benchmark dumped with --dump).
 //   locate_offline DESCRIPTION.yaml CLOUD.pcd OBJECT scene|tcp VX VY VZ [NAME=VALUE ...]
 // NAME=VALUE overrides a LocateParams field (yaw_seeds, seed_keep, seed_accept_inliers,
-// seed_accept_fitness, max_dense_points, icp_iterations, axis_seeds, ransac_iterations).
+// seed_accept_fitness, max_dense_points, icp_iterations, axis_seeds, ransac_iterations,
+// inlier_threshold).
 // CLOUD.pcd: ASCII PCD with fields x y z rgb (rgb a packed float). Prints one line:
 //   status inlier_ratio fitness seconds m00 m01 ... m23 (row-major 3x4 of the pose)
 #include <chrono>
@@ -97,6 +98,8 @@ int main(int argc, char** argv) {
       params.box_yaw_seeds = v != 0.0;
     else if (k == "ransac_iterations")
       params.ransac_iterations = static_cast<int>(v);
+    else if (k == "inlier_threshold")
+      params.inlier_threshold = v;
     else
       std::cerr << "unknown parameter " << k << "\n";
   }

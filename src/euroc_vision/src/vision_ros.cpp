@@ -148,6 +148,7 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     s.mount_offset_max = param(sn, "mount_offset_max", s.mount_offset_max);
     s.mount_offset_min_turn = param(sn, "mount_offset_min_turn", s.mount_offset_min_turn);
     s.mount_offset_moved = param(sn, "mount_offset_moved", s.mount_offset_moved);
+    s.inlier_noise_factor = param(sn, "inlier_noise_factor", s.inlier_noise_factor);
     LocateParams& l = s.locate;
     const LocateParams d = defaultLocateParams(tcp);
     l = d;
@@ -635,6 +636,9 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   const TablePlane plane = fitTablePlane(*scene, sx, sy, 0.05, sensor.table_height / 2, 200, 0.06);
   CloudRGB above, table;
   splitTable(*scene, plane, sensor.table_height, sx + 0.04, sy + 0.04, &above, &table);
+  // The depth noise as the object cloud will have it (voxelized alike): locate's inlier
+  // distance grows with it.
+  const double noise = planeNoise(table, plane, sensor.leaf, 50);
 
   std::vector<Eigen::Vector3d> hits, clear_only;
   hits.reserve(above.size());
@@ -712,6 +716,7 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     sc.viewpoint = origin;
     sc.stamp = stamp;
     sc.views = req.clear_previous ? 1 : sc.views + 1;
+    sc.noise = sc.views == 1 ? noise : std::max(sc.noise, noise);
     sc.have_tcp = have_tcp;
     sc.T_world_tcp = T_world_tcp;
     sc.applied_offset = applied_offset;
@@ -731,15 +736,16 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   // the rays, the object view; map: insert and the robot's boxes cleared; objects: the merge
   // into the sensor's object cloud; publish: map (OctoMap + VoxelGrid) and cloud messages.
   ROS_INFO_NAMED(kLogger,
-                 "capture %s: %zu points, %zu coloured, table %s (%zu), %zu robot prims (%zu "
+                 "capture %s: %zu points, %zu coloured, table %s (%zu, noise %.1f mm), %zu robot "
+                 "prims (%zu "
                  "points), %zu points of the held object's colour dropped, %zu stale object points "
                  "dropped; view correction %s; wall %.3f s: "
                  "frames %.3f, cloud %.3f, map %.3f, objects %.3f, publish %.3f",
                  req.sensor.c_str(), cloud->size(), view->size(),
-                 plane.fitted ? "fitted" : "nominal", table.size(), robot.size(), on_robot.size(),
-                 held_colour_removed, stale, corrected.c_str(), seconds(t_start, t_end),
-                 seconds(t_start, t_frames), seconds(t_frames, t_cloud), seconds(t_cloud, t_map),
-                 seconds(t_map, t_objects), seconds(t_objects, t_end));
+                 plane.fitted ? "fitted" : "nominal", table.size(), noise * 1000.0, robot.size(),
+                 on_robot.size(), held_colour_removed, stale, corrected.c_str(),
+                 seconds(t_start, t_end), seconds(t_start, t_frames), seconds(t_frames, t_cloud),
+                 seconds(t_cloud, t_map), seconds(t_map, t_objects), seconds(t_objects, t_end));
   return true;
 }
 
@@ -799,7 +805,11 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   CloudRGB colour;
   for (const auto& p : *sc.cloud)
     if (inColorClass(cls, p.r, p.g, p.b)) colour.push_back(p);
-  const LocateResult r = locateObject(colour, obj, sc.viewpoint, sensors_[sensor_name].locate);
+  LocateParams lp = sensors_[sensor_name].locate;
+  lp.inlier_threshold =
+      std::max(lp.inlier_threshold, sensors_[sensor_name].inlier_noise_factor * sc.noise);
+  const LocateResult r = locateObject(colour, obj, sc.viewpoint, lp);
+  res.inlier_threshold = lp.inlier_threshold;
   res.object.status = static_cast<uint8_t>(r.status);
   res.object.point_count = static_cast<uint32_t>(r.status ? r.point_count : 0);
   res.object.fitness = r.status ? r.fitness : 0.0;  // NOT_FOUND: in `message`
@@ -853,9 +863,11 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
     publishLocated(obj.name, r.pose, obj, sc.stamp, obj.rgb);
   }
   res.duration = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  ROS_INFO_NAMED(kLogger, "locate %s (%s, %zu colour points): status %d, inliers %.2f, %.3f s %s",
+  ROS_INFO_NAMED(kLogger,
+                 "locate %s (%s, %zu colour points): status %d, inliers %.2f (within %.1f mm), "
+                 "%.3f s %s",
                  obj.name.c_str(), sensor_name.c_str(), colour.size(), r.status, r.inlier_ratio,
-                 res.duration, r.message.c_str());
+                 lp.inlier_threshold * 1000.0, res.duration, r.message.c_str());
   return true;
 }
 

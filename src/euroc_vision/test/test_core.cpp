@@ -598,6 +598,58 @@ TEST(Filters, RobotPrimitivesAndTable) {
   EXPECT_FLOAT_EQ(above[0].z, 0.05f);
 }
 
+TEST(Filters, PlaneNoiseIsTheSpreadTheObjectCloudHas) {
+  // A tilted table with 3 mm of depth noise and a tenth of its points an object's foot
+  // 4-6 mm above it. On a 1 cm grid each 3 mm voxel holds one point: the noise comes back
+  // (robustly). On a 0.5 mm grid the voxels split the noise into slabs, whose centroids
+  // spread about as much as a voxelized object top with the same noise: what locate's
+  // inlier distance has to allow for.
+  TablePlane plane;
+  plane.coefficients = Eigen::Vector4d(0.02, -0.01, 1.0, -0.01);
+  plane.coefficients /= plane.coefficients.head<3>().norm();
+  plane.fitted = true;
+  const Eigen::Vector4d& c = plane.coefficients;
+  const auto table = [&c](double spacing, unsigned seed) {
+    CloudRGB t;
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> noise(0.0, 0.003);
+    std::uniform_real_distribution<double> foot(0.004, 0.006);
+    int i = 0;
+    for (double x = -0.3; x < 0.3; x += spacing)
+      for (double y = -0.3; y < 0.3; y += spacing, ++i) {
+        const double above = i % 10 == 0 ? foot(rng) : noise(rng);
+        PointRGB p;
+        // on the plane at (x, y), moved along its normal
+        const double z = -(c.w() + c.x() * x + c.y() * y) / c.z();
+        p.x = static_cast<float>(x + above * c.x());
+        p.y = static_cast<float>(y + above * c.y());
+        p.z = static_cast<float>(z + above * c.z());
+        t.push_back(p);
+      }
+    return t;
+  };
+  EXPECT_NEAR(planeNoise(table(0.01, 1), plane, 0.003, 50), 0.003, 0.0006);
+  CloudRGB top;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.003);
+  for (double x = 0.0; x < 0.05; x += 0.0005)
+    for (double y = 0.0; y < 0.05; y += 0.0005) {
+      PointRGB p;
+      p.x = static_cast<float>(x);
+      p.y = static_cast<float>(y);
+      p.z = static_cast<float>(0.05 + noise(rng));
+      top.push_back(p);
+    }
+  std::vector<double> dz;
+  for (const auto& p : *voxelize(top, 0.003)) dz.push_back(std::abs(p.z - 0.05));
+  std::nth_element(dz.begin(), dz.begin() + dz.size() / 2, dz.end());
+  const double top_spread = 1.4826 * dz[dz.size() / 2];
+  const double fine = planeNoise(table(0.0005, 2), plane, 0.003, 50);
+  EXPECT_NEAR(fine, top_spread, 0.2 * top_spread);
+  EXPECT_GT(fine, 0.003);  // slabs: wider than the raw noise, not narrower
+  EXPECT_EQ(planeNoise(CloudRGB(), plane, 0.003, 50), 0.0);  // no table in view
+}
+
 TEST(Filters, BoundingRadiusHoldsThePrimitive) {
   // Every surface point of a box, cylinder and sphere lies within the radius, and one
   // corner (or rim point) lies on it.

@@ -738,6 +738,9 @@ class Runner:
         row = {"scene": scene, "mode": mode, "object": name, "calib": calib, "time": r.duration}
         status = {0: "not found", 1: "found", 2: "ambiguous"}.get(r.object.status, "?")
         row["status"] = status if not r.error_message else "error"
+        if not r.error_message:
+            row["inliers"] = r.inlier_ratio
+            row["within_mm"] = r.inlier_threshold * 1000.0
         if r.message or r.error_message:
             row["message"] = r.message or r.error_message
         t_true = pose6_to_matrix(obj["pose"])
@@ -1117,6 +1120,8 @@ def main(argv=None) -> int:
             r.get("rel_pos_mm", float("nan")),
             r.get("rel_ang_deg", float("nan")),
             r.get("time", float("nan")),
+            r.get("inliers", float("nan")),
+            r.get("within_mm", float("nan")),
             r.get("o3d_pos_mm", float("nan")),
             r.get("o3d_ang_deg", float("nan")),
         ]
@@ -1138,7 +1143,7 @@ def main(argv=None) -> int:
     map_head = ["scene", "occupied cells", "far %", "hidden seen", "hidden missing"]
     map_head += ["far % (robot)", "hidden missing (robot)", "unknown %"]
     detail_head = ["scene", "view", "object", "status", "pos mm", "ang °", "rel. pos mm"]
-    detail_head += ["rel. ang °", "time s", "o3d pos mm", "o3d ang °"]
+    detail_head += ["rel. ang °", "time s", "inliers", "within mm", "o3d pos mm", "o3d ang °"]
     views = list(SCENE_VIEWS)
     close_view = (
         f"the state machine's view: the TCP cameras centred {SM_TCP_HEIGHT} m above the scan's"

@@ -51,6 +51,12 @@ TablePlane fitTablePlane(const CloudRGB& in, double sx, double sy, double band, 
 void splitTable(const CloudRGB& in, const TablePlane& plane, double height, double sx, double sy,
                 CloudRGB* above, CloudRGB* table);
 
+// The depth noise of a view as its object cloud has it: the robust standard deviation
+// (1.4826 x the median absolute deviation) of the table points' distances to the plane,
+// after voxelizing them at `leaf` as the object cloud is (which averages pixels). 0 when
+// fewer than min_points voxels remain.
+double planeNoise(const CloudRGB& table, const TablePlane& plane, double leaf, size_t min_points);
+
 // Radius of the smallest sphere about the primitive's centre that holds it.
 double boundingRadius(const Primitive& prim);
 

@@ -52,6 +52,8 @@ struct SensorConfig {
   double mount_offset_max = 0.01;      // m: a longer offset is refused
   double mount_offset_min_turn = 0.5;  // sqrt(2 eigenvalue) (pi turn: 2; tilt t: 2 sin(t/2))
   double mount_offset_moved = 0.01;    // m beyond 2 mount_offset_max: the object moved
+  // locate's inlier distance: at least this many times the view's depth noise (planeNoise)
+  double inlier_noise_factor = 2.0;
   LocateParams locate;
 };
 
@@ -60,7 +62,8 @@ struct SensorCloud {
   CloudRGB::Ptr cloud{new CloudRGB};
   Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
   ros::Time stamp;
-  int views = 0;  // merged since the last clear_previous
+  int views = 0;       // merged since the last clear_previous
+  double noise = 0.0;  // m: the largest depth noise (planeNoise) of the merged views
   // With mount_offset: the TCP at the latest view and the offset taken out of it.
   bool have_tcp = false;
   Eigen::Isometry3d T_world_tcp = Eigen::Isometry3d::Identity();
