@@ -85,27 +85,31 @@ Features::Ptr fpfh(const CloudN::Ptr& cloud, double radius) {
 
 struct Score {
   double inlier_ratio = 0.0, rmse = 0.0, fitness = 0.0, value = -1.0;
+  // As inlier_ratio, but a point whose normal is too curved to tell (a noisy view) counts
+  // by its distance alone: the found / not found decision (the ranking keeps the normals).
+  double explained = 0.0;
 };
 
 // scene_obj: scene points in the object frame; model in the object frame.
 Score score(const CloudN& scene_obj, const CloudN::Ptr& model,
             const pcl::KdTreeFLANN<PointN>& model_tree, const Eigen::Vector3d& view_obj,
-            double threshold) {
+            double threshold, double unreliable_curvature = 1.0) {
   Score s;
   if (scene_obj.empty()) return s;
   std::vector<int> idx(1);
   std::vector<float> d2(1);
-  size_t inliers = 0;
+  size_t inliers = 0, explained = 0;
   double sq = 0.0;
-  std::vector<char> matched(model->size(), 0);
   for (const auto& p : scene_obj) {
     if (model_tree.nearestKSearch(p, 1, idx, d2) < 1) continue;
+    if (d2[0] > threshold * threshold) continue;
     const auto& m = (*model)[idx[0]];
     const double dot = p.normal_x * m.normal_x + p.normal_y * m.normal_y + p.normal_z * m.normal_z;
-    if (d2[0] <= threshold * threshold && dot > 0.3) {
+    if (dot > 0.3) {
       ++inliers;
       sq += d2[0];
     }
+    if (dot > 0.3 || p.curvature > unreliable_curvature) ++explained;
   }
   // Model points facing the viewpoint with a scene point near them.
   pcl::KdTreeFLANN<PointN> scene_tree;
@@ -119,6 +123,7 @@ Score score(const CloudN& scene_obj, const CloudN::Ptr& model,
     if (scene_tree.nearestKSearch(m, 1, idx, d2) == 1 && d2[0] <= 4 * threshold * threshold) ++seen;
   }
   s.inlier_ratio = static_cast<double>(inliers) / scene_obj.size();
+  s.explained = static_cast<double>(explained) / scene_obj.size();
   s.rmse = inliers ? std::sqrt(sq / inliers) : 0.0;
   s.fitness = front ? static_cast<double>(seen) / front : 0.0;
   s.value = s.inlier_ratio + 0.25 * s.fitness;
@@ -534,8 +539,8 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
                  {params.icp_max_correspondence / 2, params.icp_max_correspondence / 4});
       CloudN obj;
       pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
-      const Score sc =
-          score(obj, model, model_tree, T.inverse() * viewpoint, params.inlier_threshold);
+      const Score sc = score(obj, model, model_tree, T.inverse() * viewpoint,
+                             params.inlier_threshold, params.unreliable_normal_curvature);
       if (sc.value > best.value) {
         best = sc;
         best_T = T;
@@ -550,12 +555,12 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   }
   timer.lap("dense icp");
   res.pose = best_T;
-  res.inlier_ratio = best.inlier_ratio;
+  res.inlier_ratio = best.explained;
   res.fitness = best.fitness;
   res.rmse = best.rmse;
-  if (best.value < 0.0 || best.inlier_ratio < params.min_inlier_ratio) {
+  if (best.value < 0.0 || best.explained < params.min_inlier_ratio) {
     res.status = LocateResult::NOT_FOUND;
-    res.message = "best fit explains only " + std::to_string(best.inlier_ratio) +
+    res.message = "best fit explains only " + std::to_string(best.explained) +
                   " of the cluster's points (fitness " + std::to_string(best.fitness) + ")";
   } else if (best.fitness < params.min_fitness) {
     // The cluster lies on the model, but the model's visible side is mostly unseen: the

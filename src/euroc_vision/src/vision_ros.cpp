@@ -162,6 +162,8 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     l.icp_max_correspondence = param(sn, "icp_max_correspondence", d.icp_max_correspondence);
     l.inlier_threshold = param(sn, "inlier_threshold", d.inlier_threshold);
     l.min_inlier_ratio = param(sn, "min_inlier_ratio", d.min_inlier_ratio);
+    l.unreliable_normal_curvature =
+        param(sn, "unreliable_normal_curvature", d.unreliable_normal_curvature);
     l.min_fitness = param(sn, "min_fitness", d.min_fitness);
     l.max_icp_points = param(sn, "max_icp_points", d.max_icp_points);
     l.ransac_iterations = param(sn, "ransac_iterations", d.ransac_iterations);

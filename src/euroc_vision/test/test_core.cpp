@@ -359,6 +359,33 @@ TEST_P(Alignment, NoisyPartialViewToKnownPose) {
 
 INSTANTIATE_TEST_SUITE_P(CubeAndCylinder, Alignment, ::testing::Values(0, 1));
 
+// A handle seen by the scene cameras through heavy depth noise (1 cm per point along the
+// rays; task2_v3_3's scene views are that bad): the points' normals are mostly noise, so asking
+// them to agree with the model's would leave many points unexplained; those too curved to tell
+// count by their distance. The pose is the same either way (the ranking keeps the normals).
+TEST(Alignment, NoisyViewIsExplainedWhereNormalsCannotTell) {
+  std::vector<Shape> handle{cylinder(0.0125, 0.295, {0, 0, 0, 0, M_PI / 2, 0}),
+                            box(0.055, 0.055, 0.055, {-0.175, 0, 0, 0, 0, 0}),
+                            box(0.055, 0.055, 0.055, {0.175, 0, 0, 0, 0, 0})};
+  const Eigen::Isometry3d T = poseFromXyzRpy({0.25, -0.38, 0.0275, 0, 0, 0.15});
+  const Eigen::Vector3d viewpoint(1.13, 0.02, 1.29);
+  LocateParams params = defaultLocateParams(false);
+  params.inlier_threshold = 0.014;  // as the node sets it from such a view's table
+  CloudRGB::Ptr cloud = voxelize(view(handle, T, viewpoint, 0.01, 5), params.leaf);
+  ObjectSpec obj;
+  obj.name = "handle";
+  obj.shapes = handle;
+  const LocateResult r = locateObject(*cloud, obj, viewpoint, params);
+  ASSERT_EQ(r.status, LocateResult::FOUND) << r.message;
+  EXPECT_GT(r.inlier_ratio, 0.8);
+  EXPECT_LT((r.pose.translation() - T.translation()).norm(), 0.01);
+  LocateParams strict = params;
+  strict.unreliable_normal_curvature = 1.0;  // every normal must agree
+  const LocateResult s = locateObject(*cloud, obj, viewpoint, strict);
+  EXPECT_LT(s.inlier_ratio, r.inlier_ratio - 0.1);
+  EXPECT_LT((s.pose.translation() - r.pose.translation()).norm(), 1e-6);
+}
+
 // A handle seen from close range with one end out of the view (the TCP camera 0.3 m above
 // it sees about 30 cm): the partial cluster still gives the pose (axis seeds).
 TEST(Alignment, HandleWithOneEndOutOfView) {

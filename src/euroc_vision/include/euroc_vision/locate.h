@@ -30,8 +30,11 @@ struct LocateParams {
   int icp_iterations = 40;
   int max_icp_points = 400;  // scene points in the coarse (per hypothesis) ICP
   double icp_max_correspondence = 0.015;
-  double inlier_threshold = 0.004;   // a scene point within this of the model supports it
-  double min_inlier_ratio = 0.6;     // below: NOT_FOUND
+  double inlier_threshold = 0.004;  // a scene point within this of the model supports it
+  double min_inlier_ratio = 0.6;    // below: NOT_FOUND
+  // A scene point whose normal is this curved (PCL's surface variation, 0..1/3) has no
+  // normal to compare: for the found / not found decision it counts by distance alone.
+  double unreliable_normal_curvature = 0.1;
   double min_fitness = 0.25;         // below (little of the visible side seen): AMBIGUOUS
   double ambiguity_margin = 0.05;    // a second candidate within this score: AMBIGUOUS
   double ambiguity_distance = 0.03;  // ... and at least this far from the best
@@ -51,11 +54,13 @@ struct LocateResult {
   enum Status { NOT_FOUND = 0, FOUND = 1, AMBIGUOUS = 2 };
   Status status = NOT_FOUND;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // object origin in the cloud frame
-  double fitness = 0.0;       // fraction of front-facing model points matched by the scene
-  double inlier_ratio = 0.0;  // fraction of the cluster's points within inlier_threshold
-  double rmse = 0.0;          // of the inliers, m
-  size_t point_count = 0;     // points of the chosen cluster
-  int candidates = 0;         // clusters that passed the size check
+  double fitness = 0.0;  // fraction of front-facing model points matched by the scene
+  // fraction of the cluster's points within inlier_threshold (and with a normal that agrees,
+  // where the point's normal is reliable)
+  double inlier_ratio = 0.0;
+  double rmse = 0.0;       // of the inliers, m
+  size_t point_count = 0;  // points of the chosen cluster
+  int candidates = 0;      // clusters that passed the size check
   // Centroid (cloud frame) of the cluster the result comes from, whatever the status: where
   // to look closer when the fit failed (valid when candidates > 0).
   Eigen::Vector3d cluster_centre = Eigen::Vector3d::Zero();
