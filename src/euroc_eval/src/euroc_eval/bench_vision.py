@@ -1165,8 +1165,8 @@ that the straight joint path does not reach (the measured joints put the TCP mor
 euroc_motion's move_to_pose around the map, after the state machine's primary TCP views were
 captured into the map if the planner refused it. The first object found at close range is also
 seen with the TCP turned by half a turn and tilted by {math.degrees(TILT):.0f}°, from which the node
-estimates the TCP cameras' mount offset and takes it out of the later views (--no-mount-pair:
-not).
+estimates the TCP cameras' mount offset and takes it out of the later views (--no-mount-pair,
+--no-tilt: not).
 Errors against /euroc_sim_eval/world_state; angles modulo the symmetries that the node reports.
 Time: wall seconds per locate call (the capture is not included), on the shared machine.
 Captures: {captures}; with frames dropped because the camera still moved: {len(moved)}; failed
@@ -1194,6 +1194,10 @@ and the table top (z, roll, pitch), so its map stands there where the correction
 {table(map_head, map_rows)}
 
 <details><summary>Every estimate</summary>
+
+"inliers", "within mm": the node's inlier ratio of the estimate and the distance it used (the
+sensor's inlier_threshold, or inlier_noise_factor times the depth noise it measured on the table
+of the same views, when larger).
 
 {table(detail_head, detail)}
 </details>
