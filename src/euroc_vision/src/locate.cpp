@@ -539,8 +539,8 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
                  {params.icp_max_correspondence / 2, params.icp_max_correspondence / 4});
       CloudN obj;
       pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
-      const Score sc = score(obj, model, model_tree, T.inverse() * viewpoint,
-                             params.inlier_threshold, params.unreliable_normal_curvature);
+      const Score sc =
+          score(obj, model, model_tree, T.inverse() * viewpoint, params.inlier_threshold);
       if (sc.value > best.value) {
         best = sc;
         best_T = T;
@@ -555,18 +555,29 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   }
   timer.lap("dense icp");
   res.pose = best_T;
-  res.inlier_ratio = best.explained;
-  res.fitness = best.fitness;
-  res.rmse = best.rmse;
-  if (best.value < 0.0 || best.explained < params.min_inlier_ratio) {
+  // The decision on the chosen pose: at the view's own noise (decision_threshold), with the
+  // points whose normals cannot tell counted by distance. The ranking above keeps the tight
+  // inlier_threshold and the normals: a wide band ranks tilted fits of a noisy face alike.
+  Score decision = best;
+  if (best.value >= 0.0) {
+    CloudN obj;
+    pcl::transformPointCloudWithNormals(*scene, obj, best_T.inverse().matrix().cast<float>());
+    decision = score(obj, model, model_tree, best_T.inverse() * viewpoint,
+                     std::max(params.inlier_threshold, params.decision_threshold),
+                     params.unreliable_normal_curvature);
+  }
+  res.inlier_ratio = decision.explained;
+  res.fitness = decision.fitness;
+  res.rmse = decision.rmse;
+  if (best.value < 0.0 || decision.explained < params.min_inlier_ratio) {
     res.status = LocateResult::NOT_FOUND;
-    res.message = "best fit explains only " + std::to_string(best.explained) +
-                  " of the cluster's points (fitness " + std::to_string(best.fitness) + ")";
-  } else if (best.fitness < params.min_fitness) {
+    res.message = "best fit explains only " + std::to_string(decision.explained) +
+                  " of the cluster's points (fitness " + std::to_string(decision.fitness) + ")";
+  } else if (decision.fitness < params.min_fitness) {
     // The cluster lies on the model, but the model's visible side is mostly unseen: the
     // pose is not pinned down (a part seen alone fits in several places).
     res.status = LocateResult::AMBIGUOUS;
-    res.message = "fitness " + std::to_string(best.fitness) + " < " +
+    res.message = "fitness " + std::to_string(decision.fitness) + " < " +
                   std::to_string(params.min_fitness) + ": too little of the object seen";
   } else {
     res.status = LocateResult::FOUND;

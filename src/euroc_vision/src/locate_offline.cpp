@@ -3,7 +3,7 @@
 //   locate_offline DESCRIPTION.yaml CLOUD.pcd OBJECT scene|tcp VX VY VZ [NAME=VALUE ...]
 // NAME=VALUE overrides a LocateParams field (yaw_seeds, seed_keep, seed_accept_inliers,
 // seed_accept_fitness, max_dense_points, icp_iterations, axis_seeds, ransac_iterations,
-// inlier_threshold, unreliable_normal_curvature).
+// inlier_threshold, decision_threshold, unreliable_normal_curvature).
 // CLOUD.pcd: ASCII PCD with fields x y z rgb (rgb a packed float). Prints one line:
 //   status inlier_ratio fitness seconds m00 m01 ... m23 (row-major 3x4 of the pose)
 #include <chrono>
@@ -100,6 +100,8 @@ int main(int argc, char** argv) {
       params.ransac_iterations = static_cast<int>(v);
     else if (k == "inlier_threshold")
       params.inlier_threshold = v;
+    else if (k == "decision_threshold")
+      params.decision_threshold = v;
     else if (k == "unreliable_normal_curvature")
       params.unreliable_normal_curvature = v;
     else

@@ -808,10 +808,10 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   for (const auto& p : *sc.cloud)
     if (inColorClass(cls, p.r, p.g, p.b)) colour.push_back(p);
   LocateParams lp = sensors_[sensor_name].locate;
-  lp.inlier_threshold =
+  lp.decision_threshold =
       std::max(lp.inlier_threshold, sensors_[sensor_name].inlier_noise_factor * sc.noise);
   const LocateResult r = locateObject(colour, obj, sc.viewpoint, lp);
-  res.inlier_threshold = lp.inlier_threshold;
+  res.inlier_threshold = lp.decision_threshold;
   res.object.status = static_cast<uint8_t>(r.status);
   res.object.point_count = static_cast<uint32_t>(r.status ? r.point_count : 0);
   res.object.fitness = r.status ? r.fitness : 0.0;  // NOT_FOUND: in `message`
@@ -869,7 +869,7 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
                  "locate %s (%s, %zu colour points): status %d, inliers %.2f (within %.1f mm), "
                  "%.3f s %s",
                  obj.name.c_str(), sensor_name.c_str(), colour.size(), r.status, r.inlier_ratio,
-                 lp.inlier_threshold * 1000.0, res.duration, r.message.c_str());
+                 lp.decision_threshold * 1000.0, res.duration, r.message.c_str());
   return true;
 }
 

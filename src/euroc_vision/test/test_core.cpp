@@ -370,7 +370,7 @@ TEST(Alignment, NoisyViewIsExplainedWhereNormalsCannotTell) {
   const Eigen::Isometry3d T = poseFromXyzRpy({0.25, -0.38, 0.0275, 0, 0, 0.15});
   const Eigen::Vector3d viewpoint(1.13, 0.02, 1.29);
   LocateParams params = defaultLocateParams(false);
-  params.inlier_threshold = 0.014;  // as the node sets it from such a view's table
+  params.decision_threshold = 0.014;  // as the node sets it from such a view's table
   CloudRGB::Ptr cloud = voxelize(view(handle, T, viewpoint, 0.01, 5), params.leaf);
   ObjectSpec obj;
   obj.name = "handle";

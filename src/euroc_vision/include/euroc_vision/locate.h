@@ -35,6 +35,10 @@ struct LocateParams {
   // A scene point whose normal is this curved (PCL's surface variation, 0..1/3) has no
   // normal to compare: for the found / not found decision it counts by distance alone.
   double unreliable_normal_curvature = 0.1;
+  // The inlier distance of the found / not found decision (and of the inlier ratio, fitness
+  // and rmse reported) when larger than inlier_threshold, which ranks the hypotheses: the
+  // node sets it from the view's depth noise.
+  double decision_threshold = 0.0;
   double min_fitness = 0.25;         // below (little of the visible side seen): AMBIGUOUS
   double ambiguity_margin = 0.05;    // a second candidate within this score: AMBIGUOUS
   double ambiguity_distance = 0.03;  // ... and at least this far from the best
