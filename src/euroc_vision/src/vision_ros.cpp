@@ -739,9 +739,8 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   // into the sensor's object cloud; publish: map (OctoMap + VoxelGrid) and cloud messages.
   ROS_INFO_NAMED(kLogger,
                  "capture %s: %zu points, %zu coloured, table %s (%zu, noise %.1f mm), %zu robot "
-                 "prims (%zu "
-                 "points), %zu points of the held object's colour dropped, %zu stale object points "
-                 "dropped; view correction %s; wall %.3f s: "
+                 "prims (%zu points), %zu points of the held object's colour dropped, %zu stale "
+                 "object points dropped; view correction %s; wall %.3f s: "
                  "frames %.3f, cloud %.3f, map %.3f, objects %.3f, publish %.3f",
                  req.sensor.c_str(), cloud->size(), view->size(),
                  plane.fitted ? "fitted" : "nominal", table.size(), noise * 1000.0, robot.size(),

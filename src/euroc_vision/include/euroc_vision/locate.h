@@ -59,8 +59,8 @@ struct LocateResult {
   Status status = NOT_FOUND;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // object origin in the cloud frame
   double fitness = 0.0;  // fraction of front-facing model points matched by the scene
-  // fraction of the cluster's points within inlier_threshold (and with a normal that agrees,
-  // where the point's normal is reliable)
+  // fraction of the cluster's points within max(inlier_threshold, decision_threshold) of the
+  // model at the chosen pose, with a normal that agrees where the point's normal is reliable
   double inlier_ratio = 0.0;
   double rmse = 0.0;       // of the inliers, m
   size_t point_count = 0;  // points of the chosen cluster

@@ -52,7 +52,7 @@ struct SensorConfig {
   double mount_offset_max = 0.01;      // m: a longer offset is refused
   double mount_offset_min_turn = 0.5;  // sqrt(2 eigenvalue) (pi turn: 2; tilt t: 2 sin(t/2))
   double mount_offset_moved = 0.01;    // m beyond 2 mount_offset_max: the object moved
-  // locate's inlier distance: at least this many times the view's depth noise (planeNoise)
+  // locate's decision_threshold: this many times the views' depth noise (planeNoise)
   double inlier_noise_factor = 2.0;
   LocateParams locate;
 };
