@@ -93,7 +93,8 @@ struct Score {
 // scene_obj: scene points in the object frame; model in the object frame.
 Score score(const CloudN& scene_obj, const CloudN::Ptr& model,
             const pcl::KdTreeFLANN<PointN>& model_tree, const Eigen::Vector3d& view_obj,
-            double threshold, double unreliable_curvature = 1.0) {
+            double threshold, double unreliable_curvature = 1.0, double explain_threshold = 0.0) {
+  const double et = std::max(threshold, explain_threshold);
   Score s;
   if (scene_obj.empty()) return s;
   std::vector<int> idx(1);
@@ -102,10 +103,10 @@ Score score(const CloudN& scene_obj, const CloudN::Ptr& model,
   double sq = 0.0;
   for (const auto& p : scene_obj) {
     if (model_tree.nearestKSearch(p, 1, idx, d2) < 1) continue;
-    if (d2[0] > threshold * threshold) continue;
+    if (d2[0] > et * et) continue;
     const auto& m = (*model)[idx[0]];
     const double dot = p.normal_x * m.normal_x + p.normal_y * m.normal_y + p.normal_z * m.normal_z;
-    if (dot > 0.3) {
+    if (dot > 0.3 && d2[0] <= threshold * threshold) {
       ++inliers;
       sq += d2[0];
     }
@@ -454,7 +455,8 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
         refine(thin, coarse, coarse_search, h, coarse_params, {params.icp_max_correspondence});
     CloudN obj;
     pcl::transformPointCloudWithNormals(*sparse, obj, T.inverse().matrix().cast<float>());
-    ranked.emplace_back(score(obj, coarse, coarse_tree, T.inverse() * viewpoint, coarse_threshold),
+    ranked.emplace_back(score(obj, coarse, coarse_tree, T.inverse() * viewpoint, coarse_threshold,
+                              params.unreliable_normal_curvature, params.decision_threshold),
                         T);
   };
   // Many seeds: only the most promising (scored as they are, with a loose threshold, on the
@@ -511,8 +513,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     return ok;
   };
   auto good = [&params](const Score& sc) {
-    return sc.inlier_ratio >= params.seed_accept_inliers &&
-           sc.fitness >= params.seed_accept_fitness;
+    return sc.explained >= params.seed_accept_inliers && sc.fitness >= params.seed_accept_fitness;
   };
   // Coarse-to-fine: RANSAC only when no seed fits well (coarse here, dense below).
   if (!good(bestCoarse())) ransac();
@@ -540,7 +541,8 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
       CloudN obj;
       pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
       const Score sc =
-          score(obj, model, model_tree, T.inverse() * viewpoint, params.inlier_threshold);
+          score(obj, model, model_tree, T.inverse() * viewpoint, params.inlier_threshold,
+                params.unreliable_normal_curvature, params.decision_threshold);
       if (sc.value > best.value) {
         best = sc;
         best_T = T;
