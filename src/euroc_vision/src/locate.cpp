@@ -284,6 +284,11 @@ LocateParams defaultLocateParams(bool tcp) {
   l.yaw_seeds = 8;
   l.feature_spacing = tcp ? 0.004 : 0.006;
   l.model_spacing = 0.002;
+  // The close looks' ICP against a 1 mm model, 20 iterations (offline on the 168 clouds of
+  // the last bench: close-range angles relative to the TCP worst 5.2 -> 2.1 deg, a cube's
+  // yaw no longer locked to the voxel lattice); the scene views' against the 2 mm one.
+  l.icp_model_spacing = tcp ? 0.001 : 0.002;
+  l.icp_iterations = tcp ? 20 : 40;
   // The scene views' clouds (5 mm leaf, their error ~1 cm from the calibration) need fewer
   // dense points and seeds than the close looks: on the scene clouds of three scenes
   // (offline, locate_offline) 0.61 -> 0.36 s median with the same errors.
@@ -336,17 +341,19 @@ std::vector<CloudRGB::Ptr> euclideanClusters(const CloudRGB& cloud, double toler
   return out;
 }
 
-LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const CloudRGB& cluster,
-                        const Eigen::Vector3d& viewpoint, const LocateParams& params) {
+LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const CloudN& icp_in,
+                        const CloudRGB& cluster, const Eigen::Vector3d& viewpoint,
+                        const LocateParams& params) {
   LocateResult res;
   res.point_count = cluster.size();
-  if (model_in.empty() || coarse_in.empty() || cluster.size() < 3) {
+  if (model_in.empty() || coarse_in.empty() || icp_in.empty() || cluster.size() < 3) {
     res.message = "empty model or cluster";
     return res;
   }
   StageTimer timer;
   CloudN::Ptr model(new CloudN(model_in));
   CloudN::Ptr coarse(new CloudN(coarse_in));
+  CloudN::Ptr icp_model(new CloudN(icp_in));
   CloudN::Ptr scene = withNormals(cluster, viewpoint, params.normal_radius);
   timer.lap("normals");
   if (scene->size() < 3) {
@@ -434,10 +441,8 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   // Every hypothesis refined on the sparse clouds; the best ones refined densely.
   pcl::KdTreeFLANN<PointN> coarse_tree;
   coarse_tree.setInputCloud(coarse);
-  pcl::search::KdTree<PointN>::Ptr coarse_search(new pcl::search::KdTree<PointN>);
-  coarse_search->setInputCloud(coarse);
-  pcl::search::KdTree<PointN>::Ptr model_search(new pcl::search::KdTree<PointN>);
-  model_search->setInputCloud(model);
+  pcl::search::KdTree<PointN>::Ptr icp_search(new pcl::search::KdTree<PointN>);
+  icp_search->setInputCloud(icp_model);
   const double coarse_threshold = std::max(params.inlier_threshold, params.feature_spacing);
   std::vector<std::pair<Score, Eigen::Isometry3d>> ranked;
   // The coarse ICP runs on at most max_icp_points of the sparse scene, with half the
@@ -452,7 +457,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   coarse_params.icp_iterations = std::max(5, params.icp_iterations / 2);
   auto coarseFit = [&](const Eigen::Isometry3d& h) {
     const Eigen::Isometry3d T =
-        refine(thin, coarse, coarse_search, h, coarse_params, {params.icp_max_correspondence});
+        refine(thin, icp_model, icp_search, h, coarse_params, {params.icp_max_correspondence});
     CloudN obj;
     pcl::transformPointCloudWithNormals(*sparse, obj, T.inverse().matrix().cast<float>());
     ranked.emplace_back(score(obj, coarse, coarse_tree, T.inverse() * viewpoint, coarse_threshold,
@@ -536,7 +541,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     if (cands.size() > 2) cands.resize(2);
     for (const auto& h : cands) {
       const Eigen::Isometry3d T =
-          refine(dense, model, model_search, h.second, params,
+          refine(dense, icp_model, icp_search, h.second, params,
                  {params.icp_max_correspondence / 2, params.icp_max_correspondence / 4});
       CloudN obj;
       pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
@@ -643,10 +648,11 @@ LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,
   StageTimer timer;
   CloudN::Ptr model = modelCloud(object.shapes, params.model_spacing);
   CloudN::Ptr coarse = modelCloud(object.shapes, params.feature_spacing);
+  CloudN::Ptr icp_model = modelCloud(object.shapes, params.icp_model_spacing);
   timer.lap("models");
   std::vector<LocateResult> results;
   for (const auto& c : fitting)
-    results.push_back(alignModel(*coarse, *model, *c, viewpoint, params));
+    results.push_back(alignModel(*coarse, *model, *icp_model, *c, viewpoint, params));
   size_t best = 0;
   auto value = [](const LocateResult& r) { return r.inlier_ratio + 0.25 * r.fitness; };
   for (size_t i = 1; i < results.size(); ++i)

@@ -2,10 +2,12 @@
 // clouds that the vision benchmark dumped with --dump).
 //   locate_offline DESCRIPTION.yaml CLOUD.pcd OBJECT scene|tcp VX VY VZ [NAME=VALUE ...]
 // NAME=VALUE overrides a LocateParams field (yaw_seeds, seed_keep, seed_accept_inliers,
-// seed_accept_fitness, max_dense_points, icp_iterations, axis_seeds, ransac_iterations,
-// inlier_threshold, decision_threshold, unreliable_normal_curvature).
+// seed_accept_fitness, max_dense_points, icp_iterations, axis_seeds, box_yaw_seeds,
+// ransac_iterations, inlier_threshold, decision_threshold, unreliable_normal_curvature,
+// model_spacing, icp_model_spacing, seed).
 // CLOUD.pcd: ASCII PCD with fields x y z rgb (rgb a packed float). Prints one line:
 //   status inlier_ratio fitness seconds m00 m01 ... m23 (row-major 3x4 of the pose)
+// and on stderr the message and the symmetries (x,y,z,w quaternions, then the axis).
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -15,6 +17,7 @@
 
 #include "euroc_vision/filters.h"
 #include "euroc_vision/locate.h"
+#include "euroc_vision/shapes.h"
 
 using namespace euroc_vision;
 
@@ -104,6 +107,12 @@ int main(int argc, char** argv) {
       params.decision_threshold = v;
     else if (k == "unreliable_normal_curvature")
       params.unreliable_normal_curvature = v;
+    else if (k == "model_spacing")
+      params.model_spacing = v;
+    else if (k == "icp_model_spacing")
+      params.icp_model_spacing = v;
+    else if (k == "seed")
+      params.seed = static_cast<unsigned>(v);
     else
       std::cerr << "unknown parameter " << k << "\n";
   }
@@ -114,5 +123,12 @@ int main(int argc, char** argv) {
     for (int j = 0; j < 4; ++j) std::cout << " " << r.pose.matrix()(i, j);
   std::cout << "\n";
   std::cerr << colour.size() << " colour points; " << r.message << "\n";
+  // The symmetries the node would report (for errors modulo them).
+  const Symmetries sym = findSymmetries(it->second.shapes);
+  std::cerr << "symmetries:";
+  for (const auto& q : sym.discrete)
+    std::cerr << " " << q.x() << "," << q.y() << "," << q.z() << "," << q.w();
+  const Eigen::Vector3d& a = sym.continuous_axis;
+  std::cerr << " axis " << a.x() << "," << a.y() << "," << a.z() << "\n";
   return 0;
 }

@@ -170,6 +170,7 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     l.yaw_seeds = param(sn, "yaw_seeds", d.yaw_seeds);
     l.feature_spacing = param(sn, "feature_spacing", d.feature_spacing);
     l.model_spacing = param(sn, "model_spacing", d.model_spacing);
+    l.icp_model_spacing = param(sn, "icp_model_spacing", d.icp_model_spacing);
     l.axis_seeds = param(sn, "axis_seeds", d.axis_seeds);
     l.seed_keep = param(sn, "seed_keep", d.seed_keep);
     l.seed_accept_inliers = param(sn, "seed_accept_inliers", d.seed_accept_inliers);

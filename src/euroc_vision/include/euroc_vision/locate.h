@@ -21,7 +21,11 @@ struct LocateParams {
   double normal_radius = 0.012;      // m
   double feature_radius = 0.025;     // FPFH radius, m
   double feature_spacing = 0.005;    // spacing of the clouds the features are computed on
-  double model_spacing = 0.002;      // spacing of the dense model (ICP, scores)
+  double model_spacing = 0.002;      // spacing of the dense model (scores)
+  // Spacing of the model the ICP aligns to (coarse and dense). Finer than the scene's
+  // voxel lattice: with a 5 mm model the coarse ICP locked a cube seen from above into the
+  // yaw at which the model's lattice lines up with the world-aligned voxels (5 deg off).
+  double icp_model_spacing = 0.001;
   int ransac_iterations = 4000;
   int ransac_samples = 3;
   int ransac_randomness = 5;
@@ -84,10 +88,12 @@ std::vector<CloudRGB::Ptr> euclideanClusters(const CloudRGB& cloud, double toler
 double clusterDiameter(const CloudRGB& cluster);
 
 // Coarse + fine registration of a model (object frame; `coarse` sampled at
-// feature_spacing for the features, `model` densely for ICP and scoring) to a cluster
-// (world) seen from `viewpoint`. Returns the object pose, and its scores in the result.
-LocateResult alignModel(const CloudN& coarse, const CloudN& model, const CloudRGB& cluster,
-                        const Eigen::Vector3d& viewpoint, const LocateParams& params);
+// feature_spacing for the features, `model` at model_spacing for scoring, `icp_model` at
+// icp_model_spacing for the ICP) to a cluster (world) seen from `viewpoint`. Returns the
+// object pose, and its scores in the result.
+LocateResult alignModel(const CloudN& coarse, const CloudN& model, const CloudN& icp_model,
+                        const CloudRGB& cluster, const Eigen::Vector3d& viewpoint,
+                        const LocateParams& params);
 
 // The whole pipeline on a cloud that holds the object's colour.
 LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,
