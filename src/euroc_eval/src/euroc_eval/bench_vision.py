@@ -684,9 +684,10 @@ class Runner:
         self.planned_last = True
         return list(r.final_configuration[2:9])
 
-    def _dump(self, scene, mode, name, viewpoint, t_true, extra):
+    def _dump(self, scene, mode, name, viewpoint, t_true, extra, decision_threshold=None):
         """The sensor's object cloud (ASCII PCD, x y z rgb) and what the estimate is judged
-        against, for offline runs of the node's library (euroc_vision's locate_offline)."""
+        against, for offline runs of the node's library (euroc_vision's locate_offline,
+        python -m euroc_eval.offline_vision); decision_threshold: the node's (m)."""
         import json
 
         from sensor_msgs import point_cloud2
@@ -718,6 +719,7 @@ class Runner:
             "object": name,
             "viewpoint": list(map(float, viewpoint)),
             "truth": np.asarray(t_true).tolist(),
+            "decision_threshold": decision_threshold,
             **{k: np.asarray(v).tolist() for k, v in extra.items() if v is not None},
         }
         (out / f"{stem}.json").write_text(json.dumps(meta), encoding="utf-8")
@@ -734,6 +736,7 @@ class Runner:
                 viewpoint,
                 pose6_to_matrix(obj["pose"]),
                 {"tcp_belief": t_tcp_belief, "tcp_true": t_tcp_true},
+                r.inlier_threshold if not r.error_message else None,
             )
         row = {"scene": scene, "mode": mode, "object": name, "calib": calib, "time": r.duration}
         status = {0: "not found", 1: "found", 2: "ambiguous"}.get(r.object.status, "?")

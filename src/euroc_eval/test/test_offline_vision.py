@@ -1,0 +1,88 @@
+"""The offline vision re-run's parsing and judgement (no ROS, no locate_offline run)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from euroc_eval.bench_vision import pose6_to_matrix
+from euroc_eval.offline_vision import changes, judge, parse_output, summary
+
+CUBE_SYMS = "0,0,0.707107,0.707107 0,0,1,0 0,0,-0.707107,0.707107"
+
+
+def line(t):
+    return "1 0.9 1 0.12 " + " ".join(f"{v:.9f}" for v in t[:3, :].ravel())
+
+
+def test_parse_output_reads_the_pose_and_the_symmetries():
+    t = pose6_to_matrix([0.1, -0.2, 0.03, 0.0, 0.0, 0.4])
+    status, secs, pose, discrete, axis = parse_output(
+        line(t), f"656 colour points; \nsymmetries: {CUBE_SYMS} axis 0,0,0\n"
+    )
+    assert (status, secs) == (1, pytest.approx(0.12))
+    assert np.allclose(pose, t, atol=1e-8)
+    assert len(discrete) == 3 and axis is None
+    *_, axis = parse_output(line(t), "symmetries: 1,0,0,0 axis 0,0,1\n")
+    assert axis == [0.0, 0.0, 1.0]
+
+
+def test_parse_output_says_what_is_missing():
+    with pytest.raises(ValueError, match="no pose"):
+        parse_output("usage: locate_offline ...", "")
+    with pytest.raises(ValueError, match="no symmetries"):
+        parse_output(line(np.eye(4)), "no symmetries line\n")
+
+
+def test_judge_is_modulo_the_symmetries_and_relative_to_the_tcp():
+    truth = pose6_to_matrix([0.5, 0.2, 0.025, 0.0, 0.0, 0.3])
+    quarter = pose6_to_matrix([0.0, 0.0, 0.0, 0.0, 0.0, math.pi / 2])
+    est = truth @ quarter @ pose6_to_matrix([0.001, 0.0, 0.0, 0.0, 0.0, math.radians(2)])
+    discrete = [[float(v) for v in q.split(",")] for q in CUBE_SYMS.split()]
+    # The TCP in tf 1 cm off the true one, the estimate (in tf's frame) as far off.
+    tcp_true = pose6_to_matrix([0.5, 0.2, 0.3, math.pi, 0.0, 0.0])
+    shift = pose6_to_matrix([0.01, 0.0, 0.0, 0.0, 0.0, 0.0])
+    meta = {"truth": truth.tolist(), "mode": "tcp", "tcp_true": tcp_true.tolist()}
+    meta["tcp_belief"] = (shift @ tcp_true).tolist()
+    pos, ang, rel_pos, rel_ang = judge(shift @ est, meta, discrete, None)
+    assert ang == pytest.approx(2.0, abs=1e-6)
+    assert pos == pytest.approx(np.linalg.norm((shift @ est)[:3, 3] - truth[:3, 3]) * 1000)
+    assert pos > 9.0
+    assert rel_pos == pytest.approx(1.0, abs=1e-6) and rel_ang == pytest.approx(2.0, abs=1e-6)
+    _, ang_plain, _, _ = judge(est, meta, [], None)  # without the symmetries: the quarter turn
+    assert ang_plain > 80.0
+
+
+def test_summary_and_changes():
+    rows = [
+        {
+            "scene": "task1_v1",
+            "mode": "tcp",
+            "object": "a",
+            "status": 1,
+            "time": 0.2,
+            "pos_mm": 1.0,
+            "ang_deg": 0.5,
+            "rel_pos_mm": 1.0,
+            "rel_ang_deg": 0.5,
+        },
+        {
+            "scene": "task2_v1_1",
+            "mode": "tcp",
+            "object": "b",
+            "status": 1,
+            "time": 0.4,
+            "pos_mm": 9.0,
+            "ang_deg": 1.0,
+            "rel_pos_mm": 2.0,
+            "rel_ang_deg": 5.0,
+        },
+        {"scene": "task2_v1_1", "mode": "tcp", "object": "c", "status": 0, "time": 0.1},
+    ]
+    text = "\n".join(summary(rows))
+    assert "tcp   calib. errors no  found 1/1" in text
+    assert "found 1/2" in text and "rel. TCP mm 2.00/2.00 deg 5.00/5.00" in text
+    after = [dict(rows[1], rel_ang_deg=1.0), rows[0]]
+    better, worse = changes(rows, after)
+    assert better[0] == "task2_v1_1 tcp b: 5.00 -> 1.00"
+    assert worse[0] == "task1_v1 tcp a: 0.50 -> 0.50"
