@@ -411,6 +411,41 @@ TEST(Alignment, HandleWithOneEndOutOfView) {
   }
 }
 
+// A cloud the vision benchmark dumped (--dump), as test/data keeps it: "# viewpoint x y z",
+// "# pose (...) m00 ... m23" (the truth in the cloud's frame), then "x y z" per point.
+struct Recorded {
+  CloudRGB cloud;
+  Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
+};
+
+Recorded loadRecorded(const std::string& name) {
+  Recorded rec;
+  std::ifstream in(std::string(EUROC_VISION_TEST_DATA) + "/" + name);
+  EXPECT_TRUE(in.good()) << name;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream is(line);
+    if (line.rfind("# viewpoint", 0) == 0) {
+      std::string a, b;
+      is >> a >> b >> rec.viewpoint.x() >> rec.viewpoint.y() >> rec.viewpoint.z();
+    } else if (line.rfind("# pose", 0) == 0) {
+      std::string word;
+      while (is >> word && word.back() != ')') {
+      }
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 4; ++j) is >> rec.truth.matrix()(i, j);
+    } else if (!line.empty() && line[0] != '#') {
+      PointRGB p;
+      is >> p.x >> p.y >> p.z;
+      p.r = 255;
+      p.g = p.b = 0;
+      rec.cloud.push_back(p);
+    }
+  }
+  return rec;
+}
+
 // Recorded close-range views (bench dumps) where the far cube of a handle lies outside the
 // image: the estimate failed (inlier ratio 0.53 / 0.34) before the axis seeds.
 // Parameter: the file and the handle's bar length (the cubes of 5 cm sit at its ends).
@@ -418,43 +453,19 @@ using RecordedView = std::pair<std::string, double>;
 class RecordedHandle : public ::testing::TestWithParam<RecordedView> {};
 
 TEST_P(RecordedHandle, FoundWithinTwoMillimetres) {
-  std::ifstream in(std::string(EUROC_VISION_TEST_DATA) + "/" + GetParam().first);
-  ASSERT_TRUE(in.good()) << GetParam().first;
+  const Recorded rec = loadRecorded(GetParam().first);
+  ASSERT_GT(rec.cloud.size(), 1000u);
   const double bar = GetParam().second, end = bar / 2 + 0.025;
-  std::string line;
-  Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
-  Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
-  CloudRGB cloud;
-  while (std::getline(in, line)) {
-    std::istringstream is(line);
-    if (line.rfind("# viewpoint", 0) == 0) {
-      std::string a, b;
-      is >> a >> b >> viewpoint.x() >> viewpoint.y() >> viewpoint.z();
-    } else if (line.rfind("# pose", 0) == 0) {
-      std::string word;
-      while (is >> word && word != "cloud)") {
-      }
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 4; ++j) is >> truth.matrix()(i, j);
-    } else if (!line.empty() && line[0] != '#') {
-      PointRGB p;
-      is >> p.x >> p.y >> p.z;
-      p.r = 255;
-      p.g = p.b = 0;
-      cloud.push_back(p);
-    }
-  }
-  ASSERT_GT(cloud.size(), 1000u);
   std::vector<Shape> handle{cylinder(0.01, bar, {0, 0, 0, 0, M_PI / 2, 0}),
                             box(0.05, 0.05, 0.05, {-end, 0, 0, 0, 0, 0}),
                             box(0.05, 0.05, 0.05, {end, 0, 0, 0, 0, 0})};
   ObjectSpec obj;
   obj.name = "handle";
   obj.shapes = handle;
-  const LocateResult r = locateObject(cloud, obj, viewpoint, defaultLocateParams(true));
+  const LocateResult r = locateObject(rec.cloud, obj, rec.viewpoint, defaultLocateParams(true));
   ASSERT_EQ(r.status, LocateResult::FOUND) << r.message;
-  EXPECT_LT((r.pose.translation() - truth.translation()).norm() * 1000, 2.0);
-  EXPECT_LT(angleModulo(truth.linear(), r.pose.linear(), findSymmetries(handle)), 2.0);
+  EXPECT_LT((r.pose.translation() - rec.truth.translation()).norm() * 1000, 2.0);
+  EXPECT_LT(angleModulo(rec.truth.linear(), r.pose.linear(), findSymmetries(handle)), 2.0);
   EXPECT_GT(r.inlier_ratio, 0.9);
 }
 
@@ -464,6 +475,25 @@ INSTANTIATE_TEST_SUITE_P(FarEndOutOfView, RecordedHandle,
                          [](const ::testing::TestParamInfo<RecordedView>& info) {
                            return info.param.first.substr(0, info.param.first.find("_tcp"));
                          });
+
+// A cube seen from straight above (task4_v1_3, TCP view with 4 mm depth noise per frame):
+// only its top face, so the yaw rests on the face's outline. The coarse ICP against the
+// 5 mm feature model turned it from the footprint's 85 deg to 89.8, where that model's lattice
+// lines up with the world-aligned voxels of the cloud (5.2 deg off the truth).
+TEST(Alignment, RecordedCubeSeenFromAboveKeepsItsYaw) {
+  const Recorded rec = loadRecorded("task4_v1_3_tcp_yellow_cube.xyz");
+  ASSERT_GT(rec.cloud.size(), 500u);
+  const std::vector<Shape> cube{box(0.05, 0.05, 0.05)};
+  ObjectSpec obj;
+  obj.name = "cube";
+  obj.shapes = cube;
+  LocateParams params = defaultLocateParams(true);
+  params.decision_threshold = 0.00305;  // as the node set it from that view's table
+  const LocateResult r = locateObject(rec.cloud, obj, rec.viewpoint, params);
+  ASSERT_EQ(r.status, LocateResult::FOUND) << r.message;
+  EXPECT_LT((r.pose.translation() - rec.truth.translation()).norm() * 1000, 2.0);
+  EXPECT_LT(angleModulo(rec.truth.linear(), r.pose.linear(), findSymmetries(cube)), 1.5);
+}
 
 // A stepped puzzle part seen from straight above shows only its tops, 5 cm apart in height:
 // separate clusters, merged because together they still fit the part's size.
