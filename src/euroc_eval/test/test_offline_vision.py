@@ -44,19 +44,22 @@ def test_judge_is_modulo_the_symmetries_and_relative_to_the_tcp():
     shift = pose6_to_matrix([0.01, 0.0, 0.0, 0.0, 0.0, 0.0])
     meta = {"truth": truth.tolist(), "mode": "tcp", "tcp_true": tcp_true.tolist()}
     meta["tcp_belief"] = (shift @ tcp_true).tolist()
-    pos, ang, rel_pos, rel_ang = judge(shift @ est, meta, discrete, None)
+    e = judge(shift @ est, meta, discrete, None)
+    pos, ang, rel_pos, rel_ang = (e[k] for k in ("pos_mm", "ang_deg", "rel_pos_mm", "rel_ang_deg"))
     assert ang == pytest.approx(2.0, abs=1e-6)
     assert pos == pytest.approx(np.linalg.norm((shift @ est)[:3, 3] - truth[:3, 3]) * 1000)
     assert pos > 9.0
     assert rel_pos == pytest.approx(1.0, abs=1e-6) and rel_ang == pytest.approx(2.0, abs=1e-6)
-    _, ang_plain, _, _ = judge(est, meta, [], None)  # without the symmetries: the quarter turn
-    assert ang_plain > 80.0
+    # without the symmetries: the quarter turn; a scene view: no errors relative to the TCP
+    plain = judge(est, dict(meta, mode="scene"), [], None)
+    assert plain["ang_deg"] > 80.0 and "rel_ang_deg" not in plain
 
 
 def test_summary_and_changes():
     rows = [
         {
             "scene": "task1_v1",
+            "calib": False,
             "mode": "tcp",
             "object": "a",
             "status": 1,
@@ -68,6 +71,7 @@ def test_summary_and_changes():
         },
         {
             "scene": "task2_v1_1",
+            "calib": True,
             "mode": "tcp",
             "object": "b",
             "status": 1,
@@ -77,11 +81,14 @@ def test_summary_and_changes():
             "rel_pos_mm": 2.0,
             "rel_ang_deg": 5.0,
         },
-        {"scene": "task2_v1_1", "mode": "tcp", "object": "c", "status": 0, "time": 0.1},
+        {"scene": "task2_v1_1", "calib": True, "mode": "tcp", "object": "c", "status": 0},
+        {"scene": "old_dump", "calib": None, "mode": "tcp", "object": "d", "status": 0},
     ]
     text = "\n".join(summary(rows))
     assert "tcp   calib. errors no  found 1/1" in text
-    assert "found 1/2" in text and "rel. TCP mm 2.00/2.00 deg 5.00/5.00" in text
+    assert "tcp   calib. errors yes found 1/2" in text
+    assert "rel. TCP mm 2.00/2.00 deg 5.00/5.00" in text
+    assert "tcp   calib. errors ?   found 0/1" in text  # a dump that does not say
     after = [dict(rows[1], rel_ang_deg=1.0), rows[0]]
     better, worse = changes(rows, after)
     assert better[0] == "task2_v1_1 tcp b: 5.00 -> 1.00"

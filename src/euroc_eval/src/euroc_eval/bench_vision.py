@@ -67,6 +67,17 @@ def errors(t_est, t_true, discrete, axis):
     return float(np.linalg.norm(t_est[:3, 3] - t_true[:3, 3]) * 1000.0), math.degrees(angle)
 
 
+def judge_pose(t_est, t_true, discrete, axis, t_tcp_belief=None, t_tcp_true=None):
+    """pos_mm, ang_deg and, with the TCP pair, rel_pos_mm, rel_ang_deg: the estimate relative
+    to the TCP in tf against the truth relative to the true TCP (what a grasp needs)."""
+    out = dict(zip(("pos_mm", "ang_deg"), errors(t_est, t_true, discrete, axis), strict=True))
+    if t_tcp_true is not None:
+        rel_est = np.linalg.inv(t_tcp_belief) @ t_est
+        rel_true = np.linalg.inv(t_tcp_true) @ t_true
+        out["rel_pos_mm"], out["rel_ang_deg"] = errors(rel_est, rel_true, discrete, axis)
+    return out
+
+
 def _shape_sdf(shape, t_world_shape, pts):
     """Signed distance of world points to one primitive (box/cylinder/sphere)."""
     inv = np.linalg.inv(t_world_shape)
@@ -684,10 +695,13 @@ class Runner:
         self.planned_last = True
         return list(r.final_configuration[2:9])
 
-    def _dump(self, scene, mode, name, viewpoint, t_true, extra, decision_threshold=None):
+    def _dump(
+        self, scene, mode, name, viewpoint, t_true, extra, decision_threshold=None, calib=None
+    ):
         """The sensor's object cloud (ASCII PCD, x y z rgb) and what the estimate is judged
         against, for offline runs of the node's library (euroc_vision's locate_offline,
-        python -m euroc_eval.offline_vision); decision_threshold: the node's (m)."""
+        python -m euroc_eval.offline_vision); decision_threshold: the node's (m); calib:
+        whether the scene has calibration errors."""
         import json
 
         from sensor_msgs import point_cloud2
@@ -720,6 +734,7 @@ class Runner:
             "viewpoint": list(map(float, viewpoint)),
             "truth": np.asarray(t_true).tolist(),
             "decision_threshold": decision_threshold,
+            "calib": calib,
             **{k: np.asarray(v).tolist() for k, v in extra.items() if v is not None},
         }
         (out / f"{stem}.json").write_text(json.dumps(meta), encoding="utf-8")
@@ -737,6 +752,7 @@ class Runner:
                 pose6_to_matrix(obj["pose"]),
                 {"tcp_belief": t_tcp_belief, "tcp_true": t_tcp_true},
                 r.inlier_threshold if not r.error_message else None,
+                calib,
             )
         row = {"scene": scene, "mode": mode, "object": name, "calib": calib, "time": r.duration}
         status = {0: "not found", 1: "found", 2: "ambiguous"}.get(r.object.status, "?")
@@ -756,11 +772,7 @@ class Runner:
         if r.object.status:
             t_est = msg_to_matrix(r.object.pose.pose)
             row["_t_est"] = t_est
-            row["pos_mm"], row["ang_deg"] = errors(t_est, t_true, disc, axis)
-            if t_tcp_true is not None:
-                rel_est = np.linalg.inv(t_tcp_belief) @ t_est
-                rel_true = np.linalg.inv(t_tcp_true) @ t_true
-                row["rel_pos_mm"], row["rel_ang_deg"] = errors(rel_est, rel_true, disc, axis)
+            row.update(judge_pose(t_est, t_true, disc, axis, t_tcp_belief, t_tcp_true))
         if self.args.open3d and r.object.status:
             rgb = [int(public["objects"][name]["color"][i : i + 2], 16) for i in (0, 2, 4)]
             pts = self.colour_points(rgb)

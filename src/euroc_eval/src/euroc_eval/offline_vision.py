@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -38,6 +37,9 @@ FIELDS = (
     "rel_pos_mm",
     "rel_ang_deg",
 )
+
+
+CALIB_LABEL = {False: "no", True: "yes", None: "?"}
 
 
 def locate_offline_binary() -> Path:
@@ -65,20 +67,19 @@ def parse_output(stdout: str, stderr: str):
 
 
 def judge(pose, meta, discrete, axis):
-    """(pos_mm, ang_deg, rel_pos_mm, rel_ang_deg) of a pose against a dump's truth."""
-    from euroc_common.conversions import nearest_equivalent
+    """The benchmark's errors (bench_vision.judge_pose) of a pose against a dump's truth;
+    relative to the TCP at close range."""
+    from euroc_eval.bench_vision import judge_pose
 
-    truth = np.asarray(meta["truth"], dtype=float)
-    _, ang = nearest_equivalent(pose, truth, discrete, axis)
-    pos = float(np.linalg.norm(pose[:3, 3] - truth[:3, 3]) * 1000.0)
-    rel_pos = rel_ang = float("nan")
-    if meta.get("mode") == "tcp" and meta.get("tcp_belief") is not None:
-        rel_est = np.linalg.inv(np.asarray(meta["tcp_belief"])) @ pose
-        rel_true = np.linalg.inv(np.asarray(meta["tcp_true"])) @ truth
-        _, rang = nearest_equivalent(rel_est, rel_true, discrete, axis)
-        rel_pos = float(np.linalg.norm(rel_est[:3, 3] - rel_true[:3, 3]) * 1000.0)
-        rel_ang = math.degrees(rang)
-    return pos, math.degrees(ang), rel_pos, rel_ang
+    tcp = meta.get("mode") == "tcp" and meta.get("tcp_true") is not None
+    return judge_pose(
+        pose,
+        np.asarray(meta["truth"], dtype=float),
+        discrete,
+        axis,
+        np.asarray(meta["tcp_belief"]) if tcp else None,
+        np.asarray(meta["tcp_true"]) if tcp else None,
+    )
 
 
 def run_one(binary: Path, dump: Path, meta_file: Path, overrides):
@@ -90,7 +91,7 @@ def run_one(binary: Path, dump: Path, meta_file: Path, overrides):
         cmd.append(f"decision_threshold={meta['decision_threshold']}")
     cmd += list(overrides)
     p = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    row = {"scene": scene, "mode": mode, "object": name}
+    row = {"scene": scene, "mode": mode, "object": name, "calib": calibrated(meta)}
     try:
         status, secs, pose, discrete, axis = parse_output(p.stdout, p.stderr)
     except ValueError as e:
@@ -98,20 +99,21 @@ def run_one(binary: Path, dump: Path, meta_file: Path, overrides):
         return {**row, "status": -1, "time": float("nan")}
     row.update(status=status, time=secs)
     if status == 1:
-        row.update(zip(FIELDS[5:], judge(pose, meta, discrete, axis), strict=True))
+        row.update(judge(pose, meta, discrete, axis))
     return row
 
 
-def calibrated(scene: str) -> bool:
-    """Scenes of task 1 have no calibration errors (as the benchmark's table splits them)."""
-    return not scene.startswith("task1")
+def calibrated(meta):
+    """Whether the dump's scene has calibration errors, as the benchmark wrote it (None in
+    dumps made before it did)."""
+    return None if meta.get("calib") is None else bool(meta["calib"])
 
 
 def summary(rows) -> list[str]:
     out = []
     for mode in ("scene", "tcp"):
-        for calib in (False, True):
-            sel = [r for r in rows if r["mode"] == mode and calibrated(r["scene"]) == calib]
+        for calib in (False, True, None):
+            sel = [r for r in rows if r["mode"] == mode and r.get("calib") == calib]
             if not sel:
                 continue
             ok = [r for r in sel if r["status"] == 1]
@@ -122,13 +124,13 @@ def summary(rows) -> list[str]:
                 return (float(np.median(v)), float(v.max())) if len(v) else (math.nan, math.nan)
 
             line = (
-                f"{mode:5s} calib. errors {'yes' if calib else 'no ':3s} found {len(ok)}/{len(sel)}"
+                f"{mode:5s} calib. errors {CALIB_LABEL[calib]:3s} found {len(ok)}/{len(sel)}"
                 " pos mm {:.2f}/{:.2f} ang deg {:.2f}/{:.2f}".format(
                     *stat("pos_mm"), *stat("ang_deg")
                 )
                 + " time s {:.3f}/{:.3f}".format(*stat("time", sel))
             )
-            if mode == "tcp" and calib:
+            if mode == "tcp" and calib is not False:
                 line += " rel. TCP mm {:.2f}/{:.2f} deg {:.2f}/{:.2f}".format(
                     *stat("rel_pos_mm"), *stat("rel_ang_deg")
                 )
@@ -207,5 +209,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    os.environ.setdefault("PYTHONUNBUFFERED", "1")
     sys.exit(main())
