@@ -599,11 +599,14 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     os.precision(3);
     os << (vc.ok ? "" : "kept (") << (vc.ok ? "" : vc.why) << (vc.ok ? "" : ") ")
        << C.translation().norm() * 1000.0 << " mm, "
-       << Eigen::AngleAxisd(C.linear()).angle() * 180.0 / M_PI << " deg; robot " << vc.robot_points
-       << " pts rms " << vc.robot_rms_before * 1000.0 << " -> " << vc.robot_rms_after * 1000.0
-       << " mm, table rms " << vc.table_rms_before * 1000.0 << " -> " << vc.table_rms_after * 1000.0
-       << " mm" << (vc.ok && !vc.why.empty() ? " (" : "") << (vc.ok ? vc.why : "")
-       << (vc.ok && !vc.why.empty() ? ")" : "");
+       << Eigen::AngleAxisd(C.linear()).angle() * 180.0 / M_PI << " deg (x y z "
+       << C.translation().x() * 1000.0 << " " << C.translation().y() * 1000.0 << " "
+       << C.translation().z() * 1000.0 << " mm, yaw "
+       << std::atan2(C.linear()(1, 0), C.linear()(0, 0)) * 180.0 / M_PI << " deg); robot "
+       << vc.robot_points << " pts rms " << vc.robot_rms_before * 1000.0 << " -> "
+       << vc.robot_rms_after * 1000.0 << " mm, table rms " << vc.table_rms_before * 1000.0 << " -> "
+       << vc.table_rms_after * 1000.0 << " mm" << (vc.ok && !vc.why.empty() ? " (" : "")
+       << (vc.ok ? vc.why : "") << (vc.ok && !vc.why.empty() ? ")" : "");
     corrected = os.str();
   }
   // Robot and held object: their rays clear space, they are not obstacles.

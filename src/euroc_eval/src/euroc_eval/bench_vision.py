@@ -14,6 +14,7 @@ publishes its public description, drives the pan-tilt and the arm through the ch
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import re
 import statistics
@@ -808,10 +809,6 @@ class Runner:
 
         msg = self.rospy.wait_for_message("/euroc_vision/voxels", VoxelGrid, timeout=20.0)
         grid, origin, res = voxelgrid_to_numpy(msg)
-        if self.args.dump:
-            np.savez_compressed(
-                Path(self.args.dump) / f"{scene}__map.npz", grid=grid, origin=origin, res=res
-            )
         bodies = [(pose6_to_matrix(o["pose"]), o["shape"]) for o in truth["objects"].values()]
         size = public.get("table", {}).get("size", [2.0, 2.0])
         table_shape = {"type": "box", "size": [size[0], size[1], 0.05], "pose": [0, 0, 0, 0, 0, 0]}
@@ -822,9 +819,37 @@ class Runner:
         fixture = public.get("puzzle_fixture")
         if fixture:
             bodies.append((pose6_to_matrix(fixture["pose"]), fixture["shape"]))
+        t_cam = self.lookup("world", "scene_depth_cam")
         cam = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
         t_true = pose6_to_matrix(truth["robot"]["frames"]["lwr_base"])
         to_robot = planar(self.believed("lwr_base", truth) @ np.linalg.inv(t_true))
+        # The view correction that would put the scene camera's points into that frame
+        # (compare with the node's "view correction" in its capture log).
+        c = to_robot @ pose6_to_matrix(truth["robot"]["frames"]["scene_depth_cam"])
+        c = c @ np.linalg.inv(t_cam)
+        print(
+            f"[bench vision] {scene} the scene camera's correction into the robot frame: x y z "
+            f"{' '.join(f'{v * 1000:.1f}' for v in c[:3, 3])} mm, yaw "
+            f"{math.degrees(math.atan2(c[1, 0], c[0, 0])):.3f} deg",
+            flush=True,
+        )
+        if self.args.dump:
+            # with what map_quality needs to judge the map again (offline)
+            bodies_json = json.dumps(
+                {
+                    "bodies": [(t.tolist(), shapes) for t, shapes in bodies],
+                    "hidden": [(t.tolist(), shapes) for t, shapes in hidden],
+                }
+            )
+            np.savez_compressed(
+                Path(self.args.dump) / f"{scene}__map.npz",
+                grid=grid,
+                origin=origin,
+                res=res,
+                cam=cam,
+                to_robot=to_robot,
+                bodies_json=bodies_json,
+            )
         world = map_quality(grid, origin, res, bodies, hidden, cam, np.eye(4))
         robot = map_quality(grid, origin, res, bodies, hidden, cam, to_robot)
         for label, q in (("world", world), ("robot", robot)):
@@ -943,6 +968,7 @@ def map_quality(grid, origin, res, bodies, hidden, cam, t_move):
         "seen": seen,
         "missing": missing,
         "lost": lost_text,
+        "lost_points": [p.tolist() for p, _ in lost],
     }
 
 
