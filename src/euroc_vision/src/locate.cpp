@@ -6,19 +6,22 @@
 #include <pcl/features/fpfh_omp.h>
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/filters/voxel_grid.h>
-#include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/registration/icp.h>
 #include <pcl/registration/sample_consensus_prerejective.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
 
+#include <flann/flann.hpp>
+
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <map>
+#include <memory>
 #include <mutex>
 
 namespace euroc_vision {
@@ -83,6 +86,41 @@ Features::Ptr fpfh(const CloudN::Ptr& cloud, double radius) {
   return f;
 }
 
+// Exact nearest neighbours in a fixed cloud, queried in batches: FLANN's single kd-tree
+// without PCL's per-query conversions and its OpenMP region around every single search
+// (the ICP's searches were most of a close look's time).
+class NearestIndex {
+ public:
+  explicit NearestIndex(const CloudN& cloud) : xyz_(3 * cloud.size()) {
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      xyz_[3 * i] = cloud[i].x;
+      xyz_[3 * i + 1] = cloud[i].y;
+      xyz_[3 * i + 2] = cloud[i].z;
+    }
+    if (cloud.empty()) return;
+    index_.reset(new Index(flann::Matrix<float>(xyz_.data(), cloud.size(), 3),
+                           flann::KDTreeSingleIndexParams(15)));
+    index_->buildIndex();
+  }
+  // For each of `n` query points (xyz, 3 floats each): the index of the nearest point and
+  // its squared distance (-1 and infinity for an empty cloud).
+  void nearest(float* queries, size_t n, std::vector<int>* idx, std::vector<float>* d2) const {
+    idx->assign(n, -1);
+    d2->assign(n, std::numeric_limits<float>::infinity());
+    if (!index_ || n == 0) return;
+    flann::Matrix<float> q(queries, n, 3);
+    flann::Matrix<int> mi(idx->data(), n, 1);
+    flann::Matrix<float> md(d2->data(), n, 1);
+    flann::SearchParams sp(-1, 0.0f, false);  // exact (unlimited checks)
+    index_->knnSearch(q, mi, md, 1, sp);
+  }
+
+ private:
+  using Index = flann::KDTreeSingleIndex<flann::L2_Simple<float>>;
+  std::vector<float> xyz_;
+  std::unique_ptr<Index> index_;
+};
+
 struct Score {
   double inlier_ratio = 0.0, rmse = 0.0, fitness = 0.0, value = -1.0;
   // As inlier_ratio, but a point whose normal is too curved to tell (a noisy view) counts
@@ -91,38 +129,44 @@ struct Score {
 };
 
 // scene_obj: scene points in the object frame; model in the object frame.
-Score score(const CloudN& scene_obj, const CloudN::Ptr& model,
-            const pcl::KdTreeFLANN<PointN>& model_tree, const Eigen::Vector3d& view_obj,
-            double threshold, double unreliable_curvature = 1.0, double explain_threshold = 0.0) {
+Score score(const CloudN& scene_obj, const CloudN::Ptr& model, const NearestIndex& model_index,
+            const Eigen::Vector3d& view_obj, double threshold, double unreliable_curvature = 1.0,
+            double explain_threshold = 0.0) {
   const double et = std::max(threshold, explain_threshold);
   Score s;
   if (scene_obj.empty()) return s;
-  std::vector<int> idx(1);
-  std::vector<float> d2(1);
+  std::vector<int> idx;
+  std::vector<float> d2;
+  std::vector<float> q(3 * scene_obj.size());
+  for (size_t i = 0; i < scene_obj.size(); ++i)
+    q[3 * i] = scene_obj[i].x, q[3 * i + 1] = scene_obj[i].y, q[3 * i + 2] = scene_obj[i].z;
+  model_index.nearest(q.data(), scene_obj.size(), &idx, &d2);
   size_t inliers = 0, explained = 0;
   double sq = 0.0;
-  for (const auto& p : scene_obj) {
-    if (model_tree.nearestKSearch(p, 1, idx, d2) < 1) continue;
-    if (d2[0] > et * et) continue;
-    const auto& m = (*model)[idx[0]];
+  for (size_t i = 0; i < scene_obj.size(); ++i) {
+    const auto& p = scene_obj[i];
+    if (idx[i] < 0 || d2[i] > et * et) continue;
+    const auto& m = (*model)[idx[i]];
     const double dot = p.normal_x * m.normal_x + p.normal_y * m.normal_y + p.normal_z * m.normal_z;
-    if (dot > 0.3 && d2[0] <= threshold * threshold) {
+    if (dot > 0.3 && d2[i] <= threshold * threshold) {
       ++inliers;
-      sq += d2[0];
+      sq += d2[i];
     }
     if (dot > 0.3 || p.curvature > unreliable_curvature) ++explained;
   }
   // Model points facing the viewpoint with a scene point near them.
-  pcl::KdTreeFLANN<PointN> scene_tree;
-  CloudN::Ptr sc(new CloudN(scene_obj));
-  scene_tree.setInputCloud(sc);
-  size_t front = 0, seen = 0;
+  const NearestIndex scene_index(scene_obj);
+  std::vector<float> front_pts;
   for (const auto& m : *model) {
     const Eigen::Vector3d p(m.x, m.y, m.z), n(m.normal_x, m.normal_y, m.normal_z);
     if (n.dot(view_obj - p) <= 0.0) continue;
-    ++front;
-    if (scene_tree.nearestKSearch(m, 1, idx, d2) == 1 && d2[0] <= 4 * threshold * threshold) ++seen;
+    front_pts.insert(front_pts.end(), {m.x, m.y, m.z});
   }
+  const size_t front = front_pts.size() / 3;
+  scene_index.nearest(front_pts.data(), front, &idx, &d2);
+  size_t seen = 0;
+  for (size_t i = 0; i < front; ++i)
+    if (idx[i] >= 0 && d2[i] <= 4 * threshold * threshold) ++seen;
   s.inlier_ratio = static_cast<double>(inliers) / scene_obj.size();
   s.explained = static_cast<double>(explained) / scene_obj.size();
   s.rmse = inliers ? std::sqrt(sq / inliers) : 0.0;
@@ -131,31 +175,72 @@ Score score(const CloudN& scene_obj, const CloudN::Ptr& model,
   return s;
 }
 
+// Point-to-point ICP of `scene` (in the object frame of the hypothesis) onto the model: per
+// iteration each scene point pairs with its nearest model point within `max_distance`, and
+// the rigid motion that best maps the pairs (Umeyama, no scale) is applied. Stops after
+// `iterations`, when a step moves less than ~0.03 mm and ~0.03 degrees, or when the pairs'
+// mean squared distance changes by less than 1e-5 of itself (PCL's ICP criteria as refine
+// set them). Returns the motion (scene -> model); false with fewer than 3 pairs.
+bool icpPointToPoint(const CloudN& scene, const CloudN& model, const NearestIndex& index,
+                     double max_distance, int iterations, Eigen::Isometry3d* out) {
+  Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+  const size_t n = scene.size();
+  std::vector<float> q(3 * n);
+  std::vector<int> idx;
+  std::vector<float> d2;
+  const float md2 = static_cast<float>(max_distance * max_distance);
+  double prev_mse = -1.0;
+  bool any = false;
+  for (int it = 0; it < iterations; ++it) {
+    const Eigen::Matrix3f R = D.linear().cast<float>();
+    const Eigen::Vector3f t = D.translation().cast<float>();
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3f p = R * Eigen::Vector3f(scene[i].x, scene[i].y, scene[i].z) + t;
+      q[3 * i] = p.x(), q[3 * i + 1] = p.y(), q[3 * i + 2] = p.z();
+    }
+    index.nearest(q.data(), n, &idx, &d2);
+    Eigen::Matrix3Xd src(3, n), dst(3, n);
+    int m = 0;
+    double sq = 0.0;
+    for (size_t i = 0; i < n; ++i) {
+      if (idx[i] < 0 || d2[i] > md2) continue;
+      const auto& t2 = model[idx[i]];
+      src.col(m) = Eigen::Vector3d(q[3 * i], q[3 * i + 1], q[3 * i + 2]);
+      dst.col(m) = Eigen::Vector3d(t2.x, t2.y, t2.z);
+      sq += d2[i];
+      ++m;
+    }
+    if (m < 3) return any ? (*out = D, true) : false;
+    const Eigen::Matrix4d S = Eigen::umeyama(src.leftCols(m), dst.leftCols(m), false);
+    if (!S.allFinite()) return any ? (*out = D, true) : false;
+    Eigen::Isometry3d step(S);
+    D = step * D;
+    any = true;
+    const double mse = sq / m;
+    const double cos_angle = 0.5 * (step.linear().trace() - 1.0);
+    if (cos_angle >= 1.0 - 1e-7 && step.translation().squaredNorm() <= 1e-9) break;
+    if (prev_mse >= 0.0 && std::abs(mse - prev_mse) <= 1e-5 * prev_mse) break;
+    if (mse <= 1e-12) break;
+    prev_mse = mse;
+  }
+  *out = D;
+  return any;
+}
+
 // ICP of the scene (moved into the object frame by the hypothesis) onto the model; returns
-// the refined object pose in the world. `model_tree`: a search tree over `model`, built once
-// per model (not once per ICP run).
+// the refined object pose in the world. `model_index`: the model's nearest-point index,
+// built once per model (not once per ICP run).
 Eigen::Isometry3d refine(const CloudN::Ptr& scene, const CloudN::Ptr& model,
-                         const pcl::search::KdTree<PointN>::Ptr& model_tree,
-                         const Eigen::Isometry3d& T_world_obj, const LocateParams& params,
-                         const std::vector<double>& distances) {
+                         const NearestIndex& model_index, const Eigen::Isometry3d& T_world_obj,
+                         const LocateParams& params, const std::vector<double>& distances) {
   Eigen::Isometry3d T = T_world_obj;
   for (double dist : distances) {
-    CloudN::Ptr moved(new CloudN);
-    pcl::transformPointCloudWithNormals(*scene, *moved, T.inverse().matrix().cast<float>());
-    pcl::IterativeClosestPoint<PointN, PointN> icp;
-    icp.setInputSource(moved);
-    icp.setInputTarget(model);
-    icp.setSearchMethodTarget(model_tree, true);
-    icp.setMaxCorrespondenceDistance(dist);
-    icp.setMaximumIterations(params.icp_iterations);
-    // Stop when an iteration moves less than ~0.03 mm / ~0.03 degrees.
-    icp.setTransformationEpsilon(1e-9);
-    icp.setTransformationRotationEpsilon(1.0 - 1e-7);
-    icp.setEuclideanFitnessEpsilon(1e-12);
-    CloudN aligned;
-    icp.align(aligned);
-    if (!icp.hasConverged() || !icp.getFinalTransformation().allFinite()) continue;
-    Eigen::Isometry3d D(icp.getFinalTransformation().cast<double>());
+    CloudN moved;
+    pcl::transformPointCloudWithNormals(*scene, moved, T.inverse().matrix().cast<float>());
+    Eigen::Isometry3d D;
+    if (!icpPointToPoint(moved, *model, model_index, dist, params.icp_iterations, &D) ||
+        !D.matrix().allFinite())
+      continue;
     // D maps (T^-1 * scene) onto the model: the object pose becomes T * D^-1.
     T = T * D.inverse();
   }
@@ -374,8 +459,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
       if (len > 0) p.normal_x /= len, p.normal_y /= len, p.normal_z /= len;
     }
   }
-  pcl::KdTreeFLANN<PointN> model_tree;
-  model_tree.setInputCloud(model);
+  const NearestIndex model_tree(*model);
 
   Eigen::Vector4f c4;
   pcl::compute3DCentroid(*scene, c4);
@@ -439,10 +523,8 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   timer.lap("seeds");
 
   // Every hypothesis refined on the sparse clouds; the best ones refined densely.
-  pcl::KdTreeFLANN<PointN> coarse_tree;
-  coarse_tree.setInputCloud(coarse);
-  pcl::search::KdTree<PointN>::Ptr icp_search(new pcl::search::KdTree<PointN>);
-  icp_search->setInputCloud(icp_model);
+  const NearestIndex coarse_tree(*coarse);
+  const NearestIndex icp_search(*icp_model);
   const double coarse_threshold = std::max(params.inlier_threshold, params.feature_spacing);
   std::vector<std::pair<Score, Eigen::Isometry3d>> ranked;
   // The coarse ICP runs on at most max_icp_points of the sparse scene, with half the
