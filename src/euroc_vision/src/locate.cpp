@@ -425,6 +425,98 @@ std::vector<CloudRGB::Ptr> euclideanClusters(const CloudRGB& cloud, double toler
   return out;
 }
 
+// The pose turned about the line of sight (and shifted across it) so that the cluster, seen
+// along that line, and the model's sensor-facing side have the same outline: a 2D
+// point-to-point ICP both ways in the plane across the line of sight, where the depth noise
+// (along the rays) does not reach. With one face seen (a cube from straight above) the 3D
+// ICP weighs the face's outline little against its depth noise and leaves the yaw a few
+// degrees off. A turn about the line of sight keeps it in the object frame, so the model's
+// projection is made once; `shift` false keeps the object origin where it was.
+Eigen::Isometry3d refineOutline(const CloudN& scene, const CloudN& model,
+                                const Eigen::Isometry3d& T0, const Eigen::Vector3d& viewpoint,
+                                double max_distance, int iterations, bool shift) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : scene) c += Eigen::Vector3d(p.x, p.y, p.z);
+  c /= static_cast<double>(scene.size());
+  const Eigen::Vector3d v = (c - viewpoint).normalized();
+  const Eigen::Vector3d e1 = v.unitOrthogonal(), e2 = v.cross(e1);
+  const Eigen::Matrix3d R0 = T0.linear();
+  const Eigen::Vector3d vo = R0.transpose() * v, f1 = vo.unitOrthogonal(), f2 = vo.cross(f1);
+  auto cloud2 = [](const std::vector<Eigen::Vector2d>& pts) {
+    CloudN out;
+    out.resize(pts.size());
+    for (size_t i = 0; i < pts.size(); ++i) {
+      out[i].x = static_cast<float>(pts[i].x());
+      out[i].y = static_cast<float>(pts[i].y());
+      out[i].z = 0.0f;
+    }
+    return out;
+  };
+  std::vector<Eigen::Vector2d> a2, b2;  // model (object plane), cluster (world plane)
+  for (const auto& m : model) {
+    if (Eigen::Vector3d(m.normal_x, m.normal_y, m.normal_z).dot(-vo) <= 0.0) continue;
+    const Eigen::Vector3d q(m.x, m.y, m.z);
+    a2.emplace_back(q.dot(f1), q.dot(f2));
+  }
+  for (const auto& p : scene) {
+    const Eigen::Vector3d w = Eigen::Vector3d(p.x, p.y, p.z) - c;
+    b2.emplace_back(w.dot(e1), w.dot(e2));
+  }
+  if (a2.size() < 10 || b2.size() < 10) return T0;
+  const NearestIndex ta(cloud2(a2)), tb(cloud2(b2));
+  // object plane -> world plane: q -> R2 q + t2
+  Eigen::Matrix2d R2;
+  R2 << (R0 * f1).dot(e1), (R0 * f2).dot(e1), (R0 * f1).dot(e2), (R0 * f2).dot(e2);
+  const Eigen::Vector3d o0 = T0.translation() - c;
+  Eigen::Vector2d t2(o0.dot(e1), o0.dot(e2));
+  const double angle0 = std::atan2(R2(1, 0), R2(0, 0));
+  double angle = angle0;
+  std::vector<int> idx;
+  std::vector<float> d2;
+  const float md2 = static_cast<float>(max_distance * max_distance);
+  std::vector<float> qa(3 * a2.size(), 0.0f), qb(3 * b2.size(), 0.0f);
+  for (int it = 0; it < iterations; ++it) {
+    std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;  // (object, world)
+    for (size_t i = 0; i < a2.size(); ++i) {
+      const Eigen::Vector2d w = R2 * a2[i] + t2;
+      qa[3 * i] = static_cast<float>(w.x()), qa[3 * i + 1] = static_cast<float>(w.y());
+    }
+    tb.nearest(qa.data(), a2.size(), &idx, &d2);
+    for (size_t i = 0; i < a2.size(); ++i)
+      if (idx[i] >= 0 && d2[i] <= md2) pairs.emplace_back(a2[i], b2[idx[i]]);
+    for (size_t i = 0; i < b2.size(); ++i) {
+      const Eigen::Vector2d o = R2.transpose() * (b2[i] - t2);
+      qb[3 * i] = static_cast<float>(o.x()), qb[3 * i + 1] = static_cast<float>(o.y());
+    }
+    ta.nearest(qb.data(), b2.size(), &idx, &d2);
+    for (size_t i = 0; i < b2.size(); ++i)
+      if (idx[i] >= 0 && d2[i] <= md2) pairs.emplace_back(a2[idx[i]], b2[i]);
+    if (pairs.size() < 10) return T0;
+    Eigen::Vector2d ma = Eigen::Vector2d::Zero(), mb = Eigen::Vector2d::Zero();
+    for (const auto& pr : pairs) ma += pr.first, mb += pr.second;
+    ma /= static_cast<double>(pairs.size());
+    mb /= static_cast<double>(pairs.size());
+    if (!shift) ma.setZero(), mb = t2;  // turn about the object origin only
+    double sxx = 0.0, sxy = 0.0;
+    for (const auto& pr : pairs) {
+      const Eigen::Vector2d x = pr.first - ma, y = pr.second - mb;
+      sxx += x.dot(y);
+      sxy += x.x() * y.y() - x.y() * y.x();
+    }
+    const double next = std::atan2(sxy, sxx);
+    R2 << std::cos(next), -std::sin(next), std::sin(next), std::cos(next);
+    const Eigen::Vector2d t_next = shift ? Eigen::Vector2d(mb - R2 * ma) : t2;
+    const bool done = std::abs(next - angle) < 1e-5 && (t_next - t2).norm() < 1e-6;
+    angle = next;
+    t2 = t_next;
+    if (done) break;
+  }
+  Eigen::Isometry3d T = T0;
+  T.linear() = Eigen::AngleAxisd(angle - angle0, v).toRotationMatrix() * R0;
+  T.translation() = c + t2.x() * e1 + t2.y() * e2 + o0.dot(v) * v;
+  return T;
+}
+
 LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const CloudN& icp_in,
                         const CloudRGB& cluster, const Eigen::Vector3d& viewpoint,
                         const LocateParams& params) {
@@ -642,6 +734,32 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     if (ransac()) denseStage({ranked.begin() + before, ranked.end()});
   }
   timer.lap("dense icp");
+  // The outline across the line of sight (see refineOutline), kept if the 3D score holds.
+  // Only where one face is seen (the cluster's normals about along the line of sight):
+  // where side faces show, the 3D ICP has them to pin the turn, and the outline, lopsided
+  // by them, does worse (a puzzle part 0.4 -> 2.9 deg offline).
+  size_t facing = 0;
+  for (const auto& p : *scene) {
+    const Eigen::Vector3d to_view = (viewpoint - Eigen::Vector3d(p.x, p.y, p.z)).normalized();
+    if (Eigen::Vector3d(p.normal_x, p.normal_y, p.normal_z).dot(to_view) >= params.outline_face_cos)
+      ++facing;
+  }
+  const bool one_face =
+      !scene->empty() && facing >= params.outline_face_share * static_cast<double>(scene->size());
+  if (params.outline_iterations > 0 && best.value >= 0.0 && one_face) {
+    const Eigen::Isometry3d T =
+        refineOutline(*scene, *model, best_T, viewpoint, params.outline_max_distance,
+                      params.outline_iterations, params.outline_shift);
+    CloudN obj;
+    pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
+    const Score sc = score(obj, model, model_tree, T.inverse() * viewpoint, params.inlier_threshold,
+                           params.unreliable_normal_curvature, params.decision_threshold);
+    if (sc.value >= best.value - params.outline_score_margin) {
+      best = sc;
+      best_T = T;
+    }
+    timer.lap("outline");
+  }
   res.pose = best_T;
   // The decision on the chosen pose: at the view's own noise (decision_threshold), with the
   // points whose normals cannot tell counted by distance. The ranking above keeps the tight

@@ -111,6 +111,16 @@ int main(int argc, char** argv) {
       params.model_spacing = v;
     else if (k == "icp_model_spacing")
       params.icp_model_spacing = v;
+    else if (k == "outline_iterations")
+      params.outline_iterations = static_cast<int>(v);
+    else if (k == "outline_shift")
+      params.outline_shift = v != 0.0;
+    else if (k == "outline_score_margin")
+      params.outline_score_margin = v;
+    else if (k == "outline_face_cos")
+      params.outline_face_cos = v;
+    else if (k == "outline_face_share")
+      params.outline_face_share = v;
     else if (k == "seed")
       params.seed = static_cast<unsigned>(v);
     else

@@ -176,6 +176,12 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     l.seed_accept_inliers = param(sn, "seed_accept_inliers", d.seed_accept_inliers);
     l.seed_accept_fitness = param(sn, "seed_accept_fitness", d.seed_accept_fitness);
     l.max_dense_points = param(sn, "max_dense_points", d.max_dense_points);
+    l.outline_iterations = param(sn, "outline_iterations", d.outline_iterations);
+    l.outline_shift = param(sn, "outline_shift", d.outline_shift);
+    l.outline_max_distance = param(sn, "outline_max_distance", d.outline_max_distance);
+    l.outline_score_margin = param(sn, "outline_score_margin", d.outline_score_margin);
+    l.outline_face_cos = param(sn, "outline_face_cos", d.outline_face_cos);
+    l.outline_face_share = param(sn, "outline_face_share", d.outline_face_share);
     l.seed = static_cast<unsigned>(seed);
     sensors_[name] = s;
   }

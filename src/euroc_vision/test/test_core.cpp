@@ -8,6 +8,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <tuple>
 
 #include "euroc_vision/cloud.h"
 #include "euroc_vision/description.h"
@@ -476,24 +477,37 @@ INSTANTIATE_TEST_SUITE_P(FarEndOutOfView, RecordedHandle,
                            return info.param.first.substr(0, info.param.first.find("_tcp"));
                          });
 
-// A cube seen from straight above (task4_v1_3, TCP view with 4 mm depth noise per frame):
-// only its top face, so the yaw rests on the face's outline. The coarse ICP against the
-// 5 mm feature model turned it from the footprint's 85 deg to 89.8, where that model's lattice
-// lines up with the world-aligned voxels of the cloud (5.2 deg off the truth).
-TEST(Alignment, RecordedCubeSeenFromAboveKeepsItsYaw) {
-  const Recorded rec = loadRecorded("task4_v1_3_tcp_yellow_cube.xyz");
+// Cubes seen from straight above at close range (bench dumps, TCP views with 4 mm depth
+// noise per frame): only their top faces, so the yaw rests on the face's outline.
+// task4_v1_3: the coarse ICP against the 5 mm feature model turned it from the footprint's
+// 85 deg to 89.8, where that model's lattice lines up with the world-aligned voxels of the
+// cloud (5.2 deg off the truth). task2_v3_1: the 3D ICP against the 1 mm model left it at
+// 0.3 deg, the truth 5.24 (its inlier ratio the same at both): the outline across the line
+// of sight (refineOutline) tells them apart. Parameter: the file and the decision distance
+// the node set from that view's table (0: none recorded), the cube's edge.
+using RecordedCube = std::tuple<std::string, double, double>;
+class RecordedCubeFromAbove : public ::testing::TestWithParam<RecordedCube> {};
+
+TEST_P(RecordedCubeFromAbove, KeepsItsYaw) {
+  const auto& [file, decision, edge] = GetParam();
+  const Recorded rec = loadRecorded(file);
   ASSERT_GT(rec.cloud.size(), 500u);
-  const std::vector<Shape> cube{box(0.05, 0.05, 0.05)};
+  const std::vector<Shape> cube{box(edge, edge, edge)};
   ObjectSpec obj;
   obj.name = "cube";
   obj.shapes = cube;
   LocateParams params = defaultLocateParams(true);
-  params.decision_threshold = 0.00305;  // as the node set it from that view's table
+  if (decision > 0.0) params.decision_threshold = decision;
   const LocateResult r = locateObject(rec.cloud, obj, rec.viewpoint, params);
   ASSERT_EQ(r.status, LocateResult::FOUND) << r.message;
   EXPECT_LT((r.pose.translation() - rec.truth.translation()).norm() * 1000, 2.0);
   EXPECT_LT(angleModulo(rec.truth.linear(), r.pose.linear(), findSymmetries(cube)), 1.5);
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    Alignment, RecordedCubeFromAbove,
+    ::testing::Values(RecordedCube{"task4_v1_3_tcp_yellow_cube.xyz", 0.00305, 0.05},
+                      RecordedCube{"task2_v3_1_tcp_green_cube.xyz", 0.0, 0.045}));
 
 // A stepped puzzle part seen from straight above shows only its tops, 5 cm apart in height:
 // separate clusters, merged because together they still fit the part's size.

@@ -26,6 +26,16 @@ struct LocateParams {
   // voxel lattice: with a 5 mm model the coarse ICP locked a cube seen from above into the
   // yaw at which the model's lattice lines up with the world-aligned voxels (5 deg off).
   double icp_model_spacing = 0.001;
+  // After the 3D ICP: a 2D ICP of the cluster onto the model's outline across the line of
+  // sight (refineOutline; 0 iterations: off), kept if the 3D score drops by at most the margin.
+  int outline_iterations = 30;
+  bool outline_shift = false;  // the 2D ICP may shift the pose across the line of sight
+  // Only for a cluster with this share of its normals within acos(outline_face_cos) of the
+  // line of sight (one face seen).
+  double outline_face_cos = 0.94;
+  double outline_face_share = 0.9;
+  double outline_max_distance = 0.005;
+  double outline_score_margin = 0.02;
   int ransac_iterations = 4000;
   int ransac_samples = 3;
   int ransac_randomness = 5;
