@@ -237,9 +237,7 @@ Eigen::Isometry3d refine(const CloudN::Ptr& scene, const CloudN::Ptr& model,
     CloudN moved;
     pcl::transformPointCloudWithNormals(*scene, moved, T.inverse().matrix().cast<float>());
     Eigen::Isometry3d D;
-    if (!icpPointToPoint(moved, *model, model_index, dist, params.icp_iterations, &D) ||
-        !D.matrix().allFinite())
-      continue;
+    if (!icpPointToPoint(moved, *model, model_index, dist, params.icp_iterations, &D)) continue;
     // D maps (T^-1 * scene) onto the model: the object pose becomes T * D^-1.
     T = T * D.inverse();
   }
@@ -550,7 +548,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
       if (len > 0) p.normal_x /= len, p.normal_y /= len, p.normal_z /= len;
     }
   }
-  const NearestIndex model_tree(*model);
+  const NearestIndex model_index(*model);
 
   Eigen::Vector4f c4;
   pcl::compute3DCentroid(*scene, c4);
@@ -614,8 +612,8 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   timer.lap("seeds");
 
   // Every hypothesis refined on the sparse clouds; the best ones refined densely.
-  const NearestIndex coarse_tree(*coarse);
-  const NearestIndex icp_search(*icp_model);
+  const NearestIndex coarse_index(*coarse);
+  const NearestIndex icp_index(*icp_model);
   const double coarse_threshold = std::max(params.inlier_threshold, params.feature_spacing);
   std::vector<std::pair<Score, Eigen::Isometry3d>> ranked;
   // The coarse ICP runs on at most max_icp_points of the sparse scene, with half the
@@ -630,10 +628,10 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   coarse_params.icp_iterations = std::max(5, params.icp_iterations / 2);
   auto coarseFit = [&](const Eigen::Isometry3d& h) {
     const Eigen::Isometry3d T =
-        refine(thin, icp_model, icp_search, h, coarse_params, {params.icp_max_correspondence});
+        refine(thin, icp_model, icp_index, h, coarse_params, {params.icp_max_correspondence});
     CloudN obj;
     pcl::transformPointCloudWithNormals(*sparse, obj, T.inverse().matrix().cast<float>());
-    ranked.emplace_back(score(obj, coarse, coarse_tree, T.inverse() * viewpoint, coarse_threshold,
+    ranked.emplace_back(score(obj, coarse, coarse_index, T.inverse() * viewpoint, coarse_threshold,
                               params.unreliable_normal_curvature, params.decision_threshold),
                         T);
   };
@@ -645,7 +643,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
       CloudN obj;
       pcl::transformPointCloudWithNormals(*thin, obj,
                                           hypotheses[i].inverse().matrix().cast<float>());
-      pre.emplace_back(score(obj, coarse, coarse_tree, hypotheses[i].inverse() * viewpoint,
+      pre.emplace_back(score(obj, coarse, coarse_index, hypotheses[i].inverse() * viewpoint,
                              params.icp_max_correspondence)
                            .value,
                        i);
@@ -714,12 +712,12 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     if (cands.size() > 2) cands.resize(2);
     for (const auto& h : cands) {
       const Eigen::Isometry3d T =
-          refine(dense, icp_model, icp_search, h.second, params,
+          refine(dense, icp_model, icp_index, h.second, params,
                  {params.icp_max_correspondence / 2, params.icp_max_correspondence / 4});
       CloudN obj;
       pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
       const Score sc =
-          score(obj, model, model_tree, T.inverse() * viewpoint, params.inlier_threshold,
+          score(obj, model, model_index, T.inverse() * viewpoint, params.inlier_threshold,
                 params.unreliable_normal_curvature, params.decision_threshold);
       if (sc.value > best.value) {
         best = sc;
@@ -738,22 +736,25 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   // Only where one face is seen (the cluster's normals about along the line of sight):
   // where side faces show, the 3D ICP has them to pin the turn, and the outline, lopsided
   // by them, does worse (a puzzle part 0.4 -> 2.9 deg offline).
-  size_t facing = 0;
-  for (const auto& p : *scene) {
-    const Eigen::Vector3d to_view = (viewpoint - Eigen::Vector3d(p.x, p.y, p.z)).normalized();
-    if (Eigen::Vector3d(p.normal_x, p.normal_y, p.normal_z).dot(to_view) >= params.outline_face_cos)
-      ++facing;
-  }
-  const bool one_face =
-      !scene->empty() && facing >= params.outline_face_share * static_cast<double>(scene->size());
-  if (params.outline_iterations > 0 && best.value >= 0.0 && one_face) {
+  auto oneFace = [&]() {
+    size_t facing = 0;
+    for (const auto& p : *scene) {
+      const Eigen::Vector3d to_view = (viewpoint - Eigen::Vector3d(p.x, p.y, p.z)).normalized();
+      if (Eigen::Vector3d(p.normal_x, p.normal_y, p.normal_z).dot(to_view) >=
+          params.outline_face_cos)
+        ++facing;
+    }
+    return facing >= params.outline_face_share * static_cast<double>(scene->size());
+  };
+  if (params.outline_iterations > 0 && best.value >= 0.0 && oneFace()) {
     const Eigen::Isometry3d T =
         refineOutline(*scene, *model, best_T, viewpoint, params.outline_max_distance,
                       params.outline_iterations, params.outline_shift);
     CloudN obj;
     pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
-    const Score sc = score(obj, model, model_tree, T.inverse() * viewpoint, params.inlier_threshold,
-                           params.unreliable_normal_curvature, params.decision_threshold);
+    const Score sc =
+        score(obj, model, model_index, T.inverse() * viewpoint, params.inlier_threshold,
+              params.unreliable_normal_curvature, params.decision_threshold);
     if (sc.value >= best.value - params.outline_score_margin) {
       best = sc;
       best_T = T;
@@ -768,7 +769,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   if (best.value >= 0.0) {
     CloudN obj;
     pcl::transformPointCloudWithNormals(*scene, obj, best_T.inverse().matrix().cast<float>());
-    decision = score(obj, model, model_tree, best_T.inverse() * viewpoint,
+    decision = score(obj, model, model_index, best_T.inverse() * viewpoint,
                      std::max(params.inlier_threshold, params.decision_threshold),
                      params.unreliable_normal_curvature);
   }

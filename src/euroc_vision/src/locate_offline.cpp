@@ -4,7 +4,8 @@
 // NAME=VALUE overrides a LocateParams field (yaw_seeds, seed_keep, seed_accept_inliers,
 // seed_accept_fitness, max_dense_points, icp_iterations, axis_seeds, box_yaw_seeds,
 // ransac_iterations, inlier_threshold, decision_threshold, unreliable_normal_curvature,
-// model_spacing, icp_model_spacing, seed).
+// model_spacing, icp_model_spacing, outline_iterations, outline_shift, outline_max_distance,
+// outline_score_margin, outline_face_cos, outline_face_share, seed).
 // CLOUD.pcd: ASCII PCD with fields x y z rgb (rgb a packed float). Prints one line:
 //   status inlier_ratio fitness seconds m00 m01 ... m23 (row-major 3x4 of the pose)
 // and on stderr the message and the symmetries (x,y,z,w quaternions, then the axis).
@@ -115,6 +116,8 @@ int main(int argc, char** argv) {
       params.outline_iterations = static_cast<int>(v);
     else if (k == "outline_shift")
       params.outline_shift = v != 0.0;
+    else if (k == "outline_max_distance")
+      params.outline_max_distance = v;
     else if (k == "outline_score_margin")
       params.outline_score_margin = v;
     else if (k == "outline_face_cos")

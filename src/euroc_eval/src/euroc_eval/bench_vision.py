@@ -703,8 +703,6 @@ class Runner:
         against, for offline runs of the node's library (euroc_vision's locate_offline,
         python -m euroc_eval.offline_vision); decision_threshold: the node's (m); calib:
         whether the scene has calibration errors."""
-        import json
-
         from sensor_msgs import point_cloud2
 
         out = Path(self.args.dump)
