@@ -103,11 +103,17 @@ class ViewModules:
     def __init__(self):
         self.poses = []
 
-    def capture(self, sensor, fresh=False):
+    def capture(self, sensor, fresh=False, refit=False):
         return Result(True)
 
     def move_pan_tilt(self, pan, tilt):
         return Result(True)
+
+    def move_joints(self, names, positions, **kw):
+        return Result(True, "SUCCEEDED")
+
+    def move_home(self, **kw):
+        return Result(True, "SUCCEEDED")
 
     def move_to_pose(self, T, **kw):
         self.poses.append(T)
@@ -137,28 +143,46 @@ class CallLog(ViewModules):
         super().__init__()
         self.calls = []
 
-    def capture(self, sensor, fresh=False):
-        self.calls.append(f"capture {sensor}")
+    def capture(self, sensor, fresh=False, refit=False):
+        self.calls.append(f"capture {sensor}" + (" refit" if refit else ""))
         return Result(True)
 
     def move_pan_tilt(self, pan, tilt):
         self.calls.append("pan_tilt")
         return Result(True)
 
+    def move_joints(self, names, positions, **kw):
+        self.calls.append("move_joints")
+        return Result(True, "SUCCEEDED")
+
+    def move_home(self, **kw):
+        self.calls.append("home")
+        return Result(True, "SUCCEEDED")
+
     def move_to_pose(self, T, **kw):
         self.calls.append("move_to_pose")
         return Result(True, "SUCCEEDED")
 
 
-def test_the_scan_starts_where_the_cameras_stand_and_zone_looks_skip_the_shadow_later():
-    """The first capture is from where the cameras stand (the arm at home up close: the
-    scene camera's view correction); the arm's shadow is captured again by the first look
-    at a zone only."""
+def test_the_scan_starts_with_the_calibration_look_and_zone_looks_skip_the_shadow_later():
+    """The first captures are the calibration look (the arm at home, then leaned out and
+    the scene camera's view correction refitted, the arm home again); the arm's shadow is
+    captured again by the first look at a zone only."""
     d = SceneLibrary().load("task1_v1").description
     m = CallLog()
     ex = Executor(m, d)
-    assert ex.run(Step(Kind.SCAN))[0] == Outcome.SUCCESS
-    assert m.calls[:2] == ["capture scene", "pan_tilt"]
+    outcome, reason, _ = ex.run(Step(Kind.SCAN))
+    assert outcome == Outcome.SUCCESS and "calibration" not in reason
+    assert m.calls[:7] == [
+        "pan_tilt",
+        "capture scene",
+        "pan_tilt",
+        "move_joints",
+        "capture scene refit",
+        "home",
+        "pan_tilt",
+    ]
+    assert m.calls.count("capture scene refit") == 1
     obj = next(iter(d.objects))
     m.calls.clear()
     assert ex.run(Step(Kind.LOOK_AT_ZONE, obj))[0] == Outcome.SUCCESS
@@ -166,6 +190,38 @@ def test_the_scan_starts_where_the_cameras_stand_and_zone_looks_skip_the_shadow_
     m.calls.clear()
     assert ex.run(Step(Kind.LOOK_AT_ZONE, obj))[0] == Outcome.SUCCESS
     assert m.calls.count("capture scene") == 3 < first
+
+
+class LeanRefused(CallLog):
+    """The planner refuses the lean to the first side (or to both)."""
+
+    def __init__(self, refused):
+        super().__init__()
+        self.refused, self.leans = refused, []
+
+    def move_joints(self, names, positions, **kw):
+        self.calls.append("move_joints")
+        self.leans.append(tuple(positions))
+        if len(self.leans) <= self.refused:
+            return Result(False, "GOAL_IN_COLLISION", "occupied at (0, -0.4, 0.8)")
+        return Result(True, "SUCCEEDED")
+
+
+def test_a_refused_lean_is_tried_on_the_other_side_and_a_second_refusal_is_said():
+    from euroc_state_machine import views
+
+    d = SceneLibrary().load("task1_v1").description
+    looks = views.calibration_looks(d)
+    m = LeanRefused(1)
+    outcome, reason, _ = Executor(m, d).run(Step(Kind.SCAN))
+    assert outcome == Outcome.SUCCESS and "calibration" not in reason
+    assert m.leans == [looks[0].arm, looks[1].arm]
+    assert m.calls.count("capture scene refit") == 1 and "home" in m.calls
+    m = LeanRefused(2)
+    outcome, reason, _ = Executor(m, d).run(Step(Kind.SCAN))
+    assert outcome == Outcome.SUCCESS
+    assert "no calibration look" in reason and "GOAL_IN_COLLISION" in reason
+    assert "capture scene refit" not in m.calls and "home" not in m.calls
 
 
 class ReachModules(CallLog):
@@ -431,6 +487,7 @@ def test_the_survey_views_come_first_in_the_second_scan_round_and_once():
     assert not any(np.allclose(T, S) for T in ex.m.poses for S in survey)
     ex.m = PoseLog()
     ex.run(Step(Kind.SCAN, scan_round=1))
+    assert "move_joints" not in ex.m.calls and "capture scene refit" not in ex.m.calls
     n = min(len(survey), TCP_VIEWS_PER_ROUND)
     assert all(np.allclose(T, S) for T, S in zip(ex.m.poses[:n], survey[:n], strict=True))
     ex.m = PoseLog()

@@ -166,3 +166,38 @@ def test_a_zone_look_sees_the_column_above_a_far_zone_from_where_the_arm_reaches
         assert any(k.ik(P, np.zeros(9), group="all") for P in turns), zone
     near = replace(next(iter(d.target_zones.values())), target_position=(0.1, 0.1, 0.0))
     assert views.zone_look(d, near) is None
+
+
+@pytest.mark.parametrize("name", ["task1_v1", "task3_v2", "task4_v3_3", "task5_v1"])
+def test_the_calibration_look_leans_the_forearm_across_the_line_of_sight_in_view(name):
+    """Leaned out across the mast's line of sight (where a turn about the arm base moves it
+    along the line of sight), above the elbow's height at home, to both sides, and the
+    scene depth camera's image holds the elbow, the wrist and the TCP."""
+    d = LIB.load(name).description
+    model = build_model(d)
+    looks = views.calibration_looks(d)
+    assert len(looks) == 2
+    home = model.forward()
+    base, elbow_home = home["lwr_base"][:3, 3], home["lwr_link_4"][:3, 3]
+    sight, _ = views.away_from_the_mast(d)
+    sensor = d.sensors["scene_depth_cam"]
+    half_h = sensor.horizontal_fov / 2
+    half_v = math.atan(math.tan(half_h) * sensor.height / sensor.width)
+    sides = []
+    for look in looks:
+        q = dict(zip(views.robot.ARM_JOINTS, look.arm, strict=True))
+        q.update(cam_pan=look.view.pan, cam_tilt=look.view.tilt)
+        F = model.forward(q)
+        out = F["lwr_link_6"][:3, 3] - base
+        assert abs(float(out[:2] @ sight)) < 1e-6
+        sides.append(float(out[0] * sight[1] - out[1] * sight[0]))
+        assert abs(sides[-1]) > 0.3
+        cam = F["scene_depth_cam"]
+        for frame in ("lwr_link_4", "lwr_link_5", "lwr_link_6", "lwr_link_7", "tcp"):
+            p = F[frame][:3, 3]
+            assert p[2] >= elbow_home[2] - 1e-9, frame
+            c = np.linalg.inv(cam) @ np.append(p, 1.0)  # x forward, y left, z up
+            assert c[0] > 0
+            assert abs(math.atan2(c[1], c[0])) < half_h, (frame, c)
+            assert abs(math.atan2(c[2], c[0])) < half_v, (frame, c)
+    assert sides[0] * sides[1] < 0

@@ -584,10 +584,11 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   std::string corrected = "off";
   if (sensor.correct_view) {
     // The camera's believed pose is off by the calibration errors: the table and the robot
-    // in this view tell by how much (kept for the next view where they do not).
-    const ViewCorrection vc =
-        fitViewCorrection(*cloud, sensor.correct_with_robot ? robot : std::vector<Primitive>{}, sx,
-                          sy, prior, sensor.correction);
+    // in this view tell by how much (kept for the next view where they do not). A refit
+    // starts from the believed pose and is judged against it (srv: refit_correction).
+    const ViewCorrection vc = fitViewCorrection(
+        *cloud, sensor.correct_with_robot ? robot : std::vector<Primitive>{}, sx, sy,
+        req.refit_correction ? Eigen::Isometry3d::Identity() : prior, sensor.correction);
     const Eigen::Isometry3d C = vc.ok ? vc.correction : prior;
     if (vc.ok) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -603,8 +604,8 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     T_world_depth = C * T_world_depth;
     std::ostringstream os;
     os.precision(3);
-    os << (vc.ok ? "" : "kept (") << (vc.ok ? "" : vc.why) << (vc.ok ? "" : ") ")
-       << C.translation().norm() * 1000.0 << " mm, "
+    os << (req.refit_correction ? "refit: " : "") << (vc.ok ? "" : "kept (")
+       << (vc.ok ? "" : vc.why) << (vc.ok ? "" : ") ") << C.translation().norm() * 1000.0 << " mm, "
        << Eigen::AngleAxisd(C.linear()).angle() * 180.0 / M_PI << " deg (x y z "
        << C.translation().x() * 1000.0 << " " << C.translation().y() * 1000.0 << " "
        << C.translation().z() * 1000.0 << " mm, yaw "

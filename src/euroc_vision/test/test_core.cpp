@@ -593,6 +593,72 @@ TEST(ViewCorrection, TableAndRobotGiveTheCameraError) {
   EXPECT_LT(table_only.correction.translation().head<2>().norm(), 0.005);
 }
 
+// The arm standing straight up at the world origin is a body of revolution about the
+// vertical through it: seen from the mast, it leaves the turn about that vertical at the
+// prior. With the forearm leaned out across the line of sight (the scan's calibration
+// look), the turn moves the forearm along the line of sight and the fit finds it.
+TEST(ViewCorrection, ALeanedForearmShowsTheTurnAboutTheArmBase) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.002);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const Eigen::Vector3d cam(1.2, 0.0, 1.25);  // the mast's head (euroc_sim's base.yml)
+  auto cylinder = [](const Eigen::Vector3d& from, const Eigen::Vector3d& to, double radius) {
+    Primitive c;
+    c.type = Shape::CYLINDER;
+    c.radius = radius;
+    c.length = (to - from).norm();
+    c.pose = Eigen::Translation3d((from + to) / 2) *
+             Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), to - from);
+    return c;
+  };
+  const Eigen::Vector3d elbow(0.0, 0.0, 0.71);
+  const Primitive upper = cylinder(Eigen::Vector3d::Zero(), elbow, 0.07);
+  const Primitive upright = cylinder(elbow, elbow + Eigen::Vector3d(0, 0, 0.45), 0.06);
+  const Primitive leaned =
+      cylinder(elbow, elbow + 0.45 * Eigen::Vector3d(0, std::sin(1.0), std::cos(1.0)), 0.06);
+  // The side of a cylinder that the camera sees, and the table top.
+  auto visible = [&](const Primitive& c, int n, std::vector<Eigen::Vector3d>* out) {
+    for (int i = 0; i < n; ++i) {
+      const double phi = 2 * M_PI * u(rng), h = (u(rng) - 0.5) * c.length;
+      const Eigen::Vector3d nl(std::cos(phi), std::sin(phi), 0.0);
+      const Eigen::Vector3d p = c.pose * (c.radius * nl + Eigen::Vector3d(0, 0, h));
+      if ((c.pose.linear() * nl).dot(cam - p) <= 0) continue;
+      out->push_back(p + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    }
+  };
+  const Eigen::Isometry3d E = Eigen::Translation3d(0.01, -0.02, 0.008) *
+                              Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitZ()) *
+                              Eigen::AngleAxisd(0.004, Eigen::Vector3d::UnitX());
+  auto fittedYaw = [&](const Primitive& forearm, double* rms) {
+    std::vector<Eigen::Vector3d> truth;
+    for (int i = 0; i < 6000; ++i)
+      truth.emplace_back(1.8 * u(rng) - 0.9, 1.8 * u(rng) - 0.9, noise(rng));
+    visible(upper, 6000, &truth);
+    visible(forearm, 4000, &truth);
+    CloudRGB seen;
+    for (const auto& p : truth) {
+      const Eigen::Vector3d q = E.inverse() * p;
+      PointRGB pt;
+      pt.x = q.x();
+      pt.y = q.y();
+      pt.z = q.z();
+      seen.push_back(pt);
+    }
+    const ViewCorrection vc = fitViewCorrection(
+        seen, {upper, forearm}, 2.0, 2.0, Eigen::Isometry3d::Identity(), ViewCorrectionParams());
+    EXPECT_TRUE(vc.ok) << vc.why;
+    *rms = vc.robot_rms_after;
+    const Eigen::Matrix3d R = vc.correction.linear();
+    return std::atan2(R(1, 0), R(0, 0)) * 180 / M_PI;
+  };
+  double rms_upright, rms_leaned;
+  const double yaw_upright = fittedYaw(upright, &rms_upright);
+  const double yaw_leaned = fittedYaw(leaned, &rms_leaned);
+  EXPECT_LT(std::abs(yaw_upright), 0.05);  // left at the prior (identity)
+  EXPECT_NEAR(yaw_leaned, 0.5, 0.05);
+  EXPECT_LT(rms_leaned, 0.0025);
+}
+
 TEST(Locate, StatusWithoutAPose) {
   ObjectSpec obj;
   obj.name = "cube";

@@ -40,6 +40,7 @@ CAM_IN_TCP = np.array([-0.055 + 0.0, 0.02 - 0.04, 0.03 - 0.093])
 DOWN = (1.0, 0.0, 0.0, 0.0)  # TCP z pointing down (x, y, z, w)
 SEED7 = [0.0, 0.6, 0.0, -1.2, 0.0, 1.0, 0.0]
 HOME7 = [0.0, 0.0, 0.0, -1.6, 0.0, 0.0, 0.0]
+START7 = [0.0] * 7  # the arm at the start, straight up (the state machine's home)
 TILT = math.radians(30.0)  # the third look at the first object: the TCP tilted by this
 REACHED_TOLERANCE = 0.02  # m between a view's TCP and where the measured joints put it
 
@@ -265,14 +266,45 @@ class Runner:
                 time.sleep(0.5)
         return False
 
-    def capture(self, sensor, update_map, clear):
+    def capture(self, sensor, update_map, clear, refit=False):
         from euroc_msgs.srv import VisionCapture
 
         self.cloud_msg = None
         r = self.srv("/euroc_vision/capture", VisionCapture)(
-            sensor=sensor, frames=0, update_map=update_map, clear_previous=clear, timeout=0.0
+            sensor=sensor,
+            frames=0,
+            update_map=update_map,
+            clear_previous=clear,
+            timeout=0.0,
+            refit_correction=refit,
         )
         return r
+
+    def _calibration_look(self, scene, desc):
+        """The state machine's first scan views (Executor._calibration_look): the scene
+        camera at the calibration look, a capture with the arm at home (straight up, as at
+        the start), then one with the arm leaned out across the mast's line of sight that
+        refits the view correction (the turn about the arm base), the arm home again. The
+        lean is a straight joint path high above the table (no planner here)."""
+        from euroc_state_machine import views
+
+        looks = views.calibration_looks(desc)
+        self.client.move(["cam_pan", "cam_tilt"], [[looks[0].view.pan, looks[0].view.tilt]])
+        r = self.capture("scene", True, False)
+        if not r.success:
+            print(f"[bench vision] {scene}: capture failed: {r.error_message}", file=sys.stderr)
+        for look in looks:
+            self.client.move(["cam_pan", "cam_tilt"], [[look.view.pan, look.view.tilt]])
+            reason = self.client.move(ARM, [list(look.arm)])
+            if "finish" not in reason and reason != "":
+                print(f"[bench vision] {scene}: no lean to {look.arm[0]:.2f}: {reason}")
+                self.client.move(ARM, [START7])
+                continue
+            r = self.capture("scene", True, False, refit=True)
+            if not r.success:
+                print(f"[bench vision] {scene}: capture failed: {r.error_message}", file=sys.stderr)
+            break
+        self.client.move(ARM, [START7])
 
     def locate(self, name, sensor):
         from euroc_msgs.srv import LocateObject
@@ -332,6 +364,8 @@ class Runner:
         from euroc_state_machine import views
 
         # 1. scene camera views, merged
+        if self.args.calibration_look:
+            self._calibration_look(scene, desc)
         for pan, tilt in SCENE_VIEWS:
             self.client.move(["cam_pan", "cam_tilt"], [[pan, tilt]])
             r = self.capture("scene", True, False)
@@ -1025,6 +1059,13 @@ def main(argv=None) -> int:
         action="store_false",
         help="no third look (TCP tilted) at a scene's first object: the mount offset along "
         "the look stays unobserved",
+    )
+    parser.add_argument(
+        "--no-calibration-look",
+        dest="calibration_look",
+        action="store_false",
+        help="no calibration look first (the arm leaned out): the scene views' correction "
+        "then lacks the turn about the arm base",
     )
     parser.add_argument("--dump", default="", help="save each located cloud + truth here")
     parser.add_argument(

@@ -196,12 +196,10 @@ class Executor:
         """Alg. 3: the scene camera over the table, then TCP views of the primary set and,
         from the second round on, of the secondary set."""
         captured = 0
+        note = ""
         if step.scan_round == 0:
-            # the first view from where the cameras stand sees the arm at home up close:
-            # the view correction of the scene camera's calibration error comes from it
-            # (task4_v1_1: 32.7 mm, 1.37 deg from the robot alone; the views after it
-            # kept it), and it gives the first map
-            captured += int(self.m.capture("scene").ok)
+            n, note = self._calibration_look()
+            captured += n
             scene_views = self.scene_views
         else:
             # later rounds look again at the table top: objects move, and a box cleared
@@ -259,8 +257,44 @@ class Executor:
         seen = self._remember_tcp_sightings() if taken + looked and step.scan_round >= 1 else 0
         return (
             Outcome.SUCCESS,
-            f"{captured} views" + (f"; {seen} seen by the TCP views" if seen else ""),
+            f"{captured} views"
+            + (f"; {seen} seen by the TCP views" if seen else "")
+            + (f"; {note}" if note else ""),
             {},
+        )
+
+    def _calibration_look(self) -> tuple[int, str]:
+        """The scan's first views: the scene camera's view correction (of its calibration
+        error) comes from the arm and the table it sees. The arm at home first (task4_v1_1:
+        32.7 mm, 1.37 deg from the robot alone; the views after it kept it), which also
+        gives the first map; then leaned out across the mast's line of sight, where the
+        turn about the arm base's vertical shows (views.calibration_looks), refitted from
+        the believed camera pose; the arm home again. A lean the planner refuses on one side
+        is tried on the other; refused on both, the correction stays without that turn
+        (said in the scan's outcome). Returns the views captured and that note."""
+        looks = views.calibration_looks(self.d)
+        captured = 0
+        if self.m.move_pan_tilt(looks[0].view.pan, looks[0].view.tilt).ok:
+            captured += int(self.m.capture("scene").ok)
+        leaned = False
+        why = []
+        for look in looks:
+            if not self.m.move_pan_tilt(look.view.pan, look.view.tilt).ok:
+                continue
+            r = self.m.move_joints(robot.ARM_JOINTS, look.arm)
+            if not r.ok:
+                why.append(f"{r.status}: {r.message}")
+                continue
+            leaned = True
+            captured += int(self.m.capture("scene", refit=True).ok)
+            break
+        if leaned:
+            self.m.move_home()
+            return captured, ""
+        return captured, (
+            "no calibration look: the arm could not lean out ("
+            + ("; ".join(why) or "the pan-tilt did not move")
+            + "); the scene views' correction lacks the turn about the arm base"
         )
 
     def _zone_looks(self, step: Step) -> list:

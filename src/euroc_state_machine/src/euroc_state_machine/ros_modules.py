@@ -162,7 +162,7 @@ class RosModules:
         return resp, err
 
     # --- vision ----------------------------------------------------------------------
-    def capture(self, sensor: str, fresh: bool = False) -> Result:
+    def capture(self, sensor: str, fresh: bool = False, refit: bool = False) -> Result:
         resp, err = self._call(
             f"{VISION}/capture",
             VisionCapture,
@@ -171,6 +171,7 @@ class RosModules:
             update_map=True,
             clear_previous=fresh,
             timeout=0.0,
+            refit_correction=refit,
         )
         if resp is None or err or not resp.success:
             return Result(False, "CAPTURE_FAILED", err or "no points")

@@ -42,6 +42,10 @@ ARM_SHADOW_WIDTH = 0.35  # m: half-width of the band behind the arm that it hide
 # stayed unknown in task1_v1 after every scene view, and the forearm of every place on
 # zone 3 stood in them); top-down views of the ring and the zones do not look that far in
 SHOULDER_SHADOW_VIEW = 0.35
+# rad of lwr_joint_4 in the calibration look: the forearm leans out by this from the
+# vertical, across the mast's line of sight (the wrist 0.33 m out, everything above the
+# elbow's height at home, 0.71 m above the arm base)
+CALIBRATION_ELBOW = -1.0
 
 
 @dataclass(frozen=True)
@@ -147,6 +151,45 @@ def shadowed_by_the_arm(description, views, width: float = ARM_SHADOW_WIDTH) -> 
         across = abs(float(d[0] * axis[1] - d[1] * axis[0]))
         if along > length - width and across < width:
             out.append(v)
+    return out
+
+
+@dataclass(frozen=True)
+class CalibrationLook:
+    """The arm leaned out (lwr_joint_1..7) and the scene cameras' view of it."""
+
+    arm: tuple[float, ...]
+    view: PanTilt
+
+
+def calibration_looks(description) -> list[CalibrationLook]:
+    """The scan's calibration look, to the right of the mast's line of sight (as the mast
+    looks at the arm), then to its left: the second where something stands in the first.
+
+    The scene views' correction (euroc_vision's fitViewCorrection) puts the map where tf
+    puts the robot; the arm at home stands straight up, a body of revolution about the
+    vertical through its base, which leaves the turn about that vertical unseen (task 4:
+    0.46 deg, 7 mm at a block 0.9 m out). With the forearm leaned out across the line of
+    sight, the turn moves its points along the line of sight, where depth sees them. The
+    forearm and the hand stay above the elbow's height at home (0.71 m above the arm
+    base). The view aims at the wrist's column at the elbow's height: the whole forearm,
+    the upper arm and the table behind them in one image."""
+    model = build_model(description)
+    home = model.forward()
+    T_base = home["lwr_base"]
+    away = away_from_the_mast(description)
+    sight = away[0] if away is not None else np.array([-1.0, 0.0])
+    out = []
+    for side in (1.0, -1.0):
+        d_world = side * np.array([sight[1], -sight[0], 0.0])  # across the line of sight
+        d = T_base[:3, :3].T @ d_world
+        q1 = math.atan2(float(d[1]), float(d[0]))
+        arm = (q1, 0.0, 0.0, CALIBRATION_ELBOW, 0.0, 0.0, 0.0)
+        F = model.forward(dict(zip(robot.ARM_JOINTS, arm, strict=True)))
+        wrist, elbow = F["lwr_link_6"][:3, 3], F["lwr_link_4"][:3, 3]
+        aim = (float(wrist[0]), float(wrist[1]), float(elbow[2]))
+        view = pan_tilt_towards(description, aim)
+        out.append(CalibrationLook(tuple(float(v) for v in arm), view))
     return out
 
 
