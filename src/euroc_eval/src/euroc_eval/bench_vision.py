@@ -289,7 +289,8 @@ class Runner:
         from euroc_state_machine import views
 
         looks = views.calibration_looks(desc)
-        self.client.move(["cam_pan", "cam_tilt"], [[looks[0].view.pan, looks[0].view.tilt]])
+        home = views.calibration_home_view(desc)
+        self.client.move(["cam_pan", "cam_tilt"], [[home.pan, home.tilt]])
         r = self.capture("scene", True, False)
         if not r.success:
             print(f"[bench vision] {scene}: capture failed: {r.error_message}", file=sys.stderr)

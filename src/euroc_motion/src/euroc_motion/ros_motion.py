@@ -100,6 +100,10 @@ class MotionNode:
         self.max_wall = float(p("~max_wall_planning_time", 10.0))
         self.require_observer = bool(p("~require_observer", False))
         self.require_map = bool(p("~require_map", True))
+        # wall s a request waits for the first map (the vision node publishes it after its
+        # first capture; a move asked for right after that capture may come first)
+        self.map_wait = float(p("~map_wait", 5.0))
+        self._map_arrived = threading.Event()
         self.execution_timeout = float(p("~execution_timeout", 120.0))
         self.reach_time_per_pose = float(p("~reach_time_per_pose", REACH_TIME_PER_POSE))
         self._lock = threading.Lock()
@@ -172,6 +176,7 @@ class MotionNode:
             return
         with self._lock:
             self._map = (grid, origin, resolution, msg.header.stamp)
+        self._map_arrived.set()
 
     def _on_grip(self, msg):
         with self._lock:
@@ -195,6 +200,8 @@ class MotionNode:
     def _current(self) -> tuple[MotionCore, np.ndarray]:
         """The core (rebuilt when the description changed, updated with the latest map and
         grip) and the current q9; raises Failure when something is missing."""
+        if self.require_map and not self._map_arrived.is_set():
+            self._map_arrived.wait(max(0.0, self.map_wait))
         with self._lock:
             yaml_text, grid, grip, q12 = self._description_yaml, self._map, self._grip, self._q12
         if yaml_text is None:
@@ -212,7 +219,10 @@ class MotionNode:
             self._grip_applied = None
         core = self._core
         if grid is None and self.require_map:
-            raise Failure(R.INVALID_REQUEST, "no map on /euroc_vision/voxels yet")
+            raise Failure(
+                R.INVALID_REQUEST,
+                f"no map on /euroc_vision/voxels yet (waited {self.map_wait:g} s)",
+            )
         if grid is not None and grid is not self._map_applied:
             t0 = time.perf_counter()
             core.set_map(grid[0], grid[1], grid[2])

@@ -273,8 +273,9 @@ class Executor:
         is tried on the other; refused on both, the correction stays without that turn
         (said in the scan's outcome). Returns the views captured and that note."""
         looks = views.calibration_looks(self.d)
+        home = views.calibration_home_view(self.d)
         captured = 0
-        if self.m.move_pan_tilt(looks[0].view.pan, looks[0].view.tilt).ok:
+        if self.m.move_pan_tilt(home.pan, home.tilt).ok:
             captured += int(self.m.capture("scene").ok)
         leaned = False
         why = []

@@ -46,6 +46,10 @@ SHOULDER_SHADOW_VIEW = 0.35
 # vertical, across the mast's line of sight (the wrist 0.33 m out, everything above the
 # elbow's height at home, 0.71 m above the arm base)
 CALIBRATION_ELBOW = -1.0
+# m above the arm base where the first view of the scan aims (the arm at home): the image
+# then holds the arm from below its elbow to its top and the space the forearm leans into
+# on either side, which the planner must know free before the lean
+CALIBRATION_HOME_AIM = 0.9
 
 
 @dataclass(frozen=True)
@@ -191,6 +195,13 @@ def calibration_looks(description) -> list[CalibrationLook]:
         view = pan_tilt_towards(description, aim)
         out.append(CalibrationLook(tuple(float(v) for v in arm), view))
     return out
+
+
+def calibration_home_view(description) -> PanTilt:
+    """The scan's first view: the arm at home and the space of both calibration looks'
+    leans (calibration_looks) around it."""
+    base = build_model(description).forward()["lwr_base"][:3, 3]
+    return pan_tilt_towards(description, (base[0], base[1], base[2] + CALIBRATION_HOME_AIM))
 
 
 def _arm_base_xy(description) -> np.ndarray:
