@@ -23,6 +23,21 @@ using namespace euroc_vision;
 
 namespace {
 
+// What a camera whose believed pose is off by E (true = E * believed) makes of the true
+// points: E^-1 * truth.
+CloudRGB believedView(const std::vector<Eigen::Vector3d>& truth, const Eigen::Isometry3d& E) {
+  CloudRGB seen;
+  for (const auto& p : truth) {
+    const Eigen::Vector3d q = E.inverse() * p;
+    PointRGB pt;
+    pt.x = q.x();
+    pt.y = q.y();
+    pt.z = q.z();
+    seen.push_back(pt);
+  }
+  return seen;
+}
+
 Intrinsics camera(int w, int h, double hfov) {
   Intrinsics k;
   k.width = w;
@@ -565,15 +580,7 @@ TEST(ViewCorrection, TableAndRobotGiveTheCameraError) {
   }
   const Eigen::Isometry3d E = Eigen::Translation3d(0.02, -0.015, 0.012) *
                               Eigen::AngleAxisd(0.012, Eigen::Vector3d(0.3, -0.5, 1).normalized());
-  CloudRGB seen;  // what the believed camera pose makes of it: E^-1 * truth
-  for (const auto& p : truth) {
-    const Eigen::Vector3d q = E.inverse() * p;
-    PointRGB pt;
-    pt.x = q.x();
-    pt.y = q.y();
-    pt.z = q.z();
-    seen.push_back(pt);
-  }
+  const CloudRGB seen = believedView(truth, E);
   ViewCorrectionParams params;
   const ViewCorrection vc =
       fitViewCorrection(seen, {link, upper}, 2.0, 2.0, Eigen::Isometry3d::Identity(), params);
@@ -635,15 +642,7 @@ TEST(ViewCorrection, ALeanedForearmShowsTheTurnAboutTheArmBase) {
       truth.emplace_back(1.8 * u(rng) - 0.9, 1.8 * u(rng) - 0.9, noise(rng));
     visible(upper, 6000, &truth);
     visible(forearm, 4000, &truth);
-    CloudRGB seen;
-    for (const auto& p : truth) {
-      const Eigen::Vector3d q = E.inverse() * p;
-      PointRGB pt;
-      pt.x = q.x();
-      pt.y = q.y();
-      pt.z = q.z();
-      seen.push_back(pt);
-    }
+    const CloudRGB seen = believedView(truth, E);
     const ViewCorrection vc = fitViewCorrection(
         seen, {upper, forearm}, 2.0, 2.0, Eigen::Isometry3d::Identity(), ViewCorrectionParams());
     EXPECT_TRUE(vc.ok) << vc.why;
