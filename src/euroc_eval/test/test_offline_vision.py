@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from euroc_eval.bench_vision import pose6_to_matrix
-from euroc_eval.offline_vision import changes, judge, parse_output, summary
+from euroc_eval.offline_vision import changes, judge, parse_args, parse_output, summary
 
 CUBE_SYMS = "0,0,0.707107,0.707107 0,0,1,0 0,0,-0.707107,0.707107"
 
@@ -93,3 +93,9 @@ def test_summary_and_changes():
     better, worse = changes(rows, after)
     assert better[0] == "task2_v1_1 tcp b: 5.00 -> 1.00"
     assert worse[0] == "task1_v1 tcp a: 0.50 -> 0.50"
+
+
+def test_overrides_count_before_and_after_the_options():
+    for argv in (["d", "a=1", "b=2", "--mode", "tcp"], ["d", "--mode", "tcp", "a=1", "b=2"]):
+        args = parse_args(argv)
+        assert args.overrides == ["a=1", "b=2"] and args.mode == "tcp"

@@ -164,7 +164,8 @@ def changes(before, after, n=5):
     return [fmt(d) for d in diffs[:n]], [fmt(d) for d in diffs[::-1][:n]]
 
 
-def main(argv=None) -> int:
+def parse_args(argv=None) -> argparse.Namespace:
+    """The command line; NAME=VALUE overrides may stand before or after the options."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("dump", type=Path)
     ap.add_argument("overrides", nargs="*", help="NAME=VALUE for locate_offline")
@@ -172,7 +173,11 @@ def main(argv=None) -> int:
     ap.add_argument("--against", type=Path)
     ap.add_argument("--mode", choices=("scene", "tcp"))
     ap.add_argument("--jobs", type=int, default=1, help="parallel runs (times then overlap)")
-    args = ap.parse_args(argv)
+    return ap.parse_intermixed_args(argv)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
     binary = locate_offline_binary()
     if not binary.exists():
         print(f"{binary} is missing: build the workspace (catkin_make)", file=sys.stderr)
