@@ -203,8 +203,8 @@ def test_the_calibration_look_leans_the_forearm_across_the_line_of_sight_in_view
             assert abs(math.atan2(c[2], c[0])) < half_v, (frame, c)
     assert sides[0] * sides[1] < 0
     # the first view (the arm at home) holds the arm above its elbow and both leans
-    home = views.calibration_home_view(d)
-    cam = model.forward({"cam_pan": home.pan, "cam_tilt": home.tilt})["scene_depth_cam"]
+    first = views.calibration_home_view(d)
+    cam = model.forward({"cam_pan": first.pan, "cam_tilt": first.tilt})["scene_depth_cam"]
     for look in looks:
         F = model.forward(dict(zip(views.robot.ARM_JOINTS, look.arm, strict=True)))
         for p in [F[f][:3, 3] for f in ("lwr_link_4", "lwr_link_6", "tcp")] + [home_tcp]:

@@ -40,7 +40,6 @@ CAM_IN_TCP = np.array([-0.055 + 0.0, 0.02 - 0.04, 0.03 - 0.093])
 DOWN = (1.0, 0.0, 0.0, 0.0)  # TCP z pointing down (x, y, z, w)
 SEED7 = [0.0, 0.6, 0.0, -1.2, 0.0, 1.0, 0.0]
 HOME7 = [0.0, 0.0, 0.0, -1.6, 0.0, 0.0, 0.0]
-START7 = [0.0] * 7  # the arm at the start, straight up (the state machine's home)
 TILT = math.radians(30.0)  # the third look at the first object: the TCP tilted by this
 REACHED_TOLERANCE = 0.02  # m between a view's TCP and where the measured joints put it
 
@@ -299,13 +298,13 @@ class Runner:
             reason = self.client.move(ARM, [list(look.arm)])
             if "finish" not in reason and reason != "":
                 print(f"[bench vision] {scene}: no lean to {look.arm[0]:.2f}: {reason}")
-                self.client.move(ARM, [START7])
+                self.client.move(ARM, [list(views.HOME_ARM)])
                 continue
             r = self.capture("scene", True, False, refit=True)
             if not r.success:
                 print(f"[bench vision] {scene}: capture failed: {r.error_message}", file=sys.stderr)
             break
-        self.client.move(ARM, [START7])
+        self.client.move(ARM, [list(views.HOME_ARM)])
 
     def locate(self, name, sensor):
         from euroc_msgs.srv import LocateObject

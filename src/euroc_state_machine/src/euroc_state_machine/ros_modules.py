@@ -47,6 +47,7 @@ from euroc_msgs.srv import (
 )
 from euroc_state_machine.executor import Grasp, Located, Result, extent_corners
 from euroc_state_machine.timing import CallTimes
+from euroc_state_machine.views import HOME_ARM
 
 IFACE = "/euroc_interface_node"
 SELECTOR = "/euroc_c2_task_selector"
@@ -66,7 +67,6 @@ MOTION_STATUS = {
     8: "INVALID_REQUEST",
     9: "NO_OBSERVER",
 }
-HOME_ARM = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 ARM = tuple(f"lwr_joint_{i}" for i in range(1, 8))
 TOUCH_MARGIN = 0.03  # m around the object to be gripped that the fingers may touch
 CLEAR_MARGIN = 0.03  # m around an object cleared from the map before grasping it

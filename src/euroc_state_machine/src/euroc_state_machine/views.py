@@ -42,6 +42,9 @@ ARM_SHADOW_WIDTH = 0.35  # m: half-width of the band behind the arm that it hide
 # stayed unknown in task1_v1 after every scene view, and the forearm of every place on
 # zone 3 stood in them); top-down views of the ring and the zones do not look that far in
 SHOULDER_SHADOW_VIEW = 0.35
+# The arm at home (lwr_joint_1..7): straight up, as at the start; the calibration looks
+# lean out from it and the state machine folds back to it.
+HOME_ARM = (0.0,) * len(robot.ARM_JOINTS)
 # rad of lwr_joint_4 in the calibration look: the forearm leans out by this from the
 # vertical, across the mast's line of sight (the wrist 0.33 m out, everything above the
 # elbow's height at home, 0.71 m above the arm base)
@@ -179,7 +182,7 @@ def calibration_looks(description) -> list[CalibrationLook]:
     base). The view aims at the wrist's column at the elbow's height: the whole forearm,
     the upper arm and the table behind them in one image."""
     model = build_model(description)
-    home = model.forward()
+    home = model.forward(dict(zip(robot.ARM_JOINTS, HOME_ARM, strict=True)))
     T_base = home["lwr_base"]
     away = away_from_the_mast(description)
     sight = away[0] if away is not None else np.array([-1.0, 0.0])
