@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 from euroc_eval.bench_vision import pose6_to_matrix
-from euroc_eval.offline_vision import changes, judge, parse_args, parse_output, summary
+from euroc_eval.offline_vision import (
+    changes,
+    judge,
+    parse_args,
+    parse_output,
+    summary,
+    support_plane,
+)
 
 CUBE_SYMS = "0,0,0.707107,0.707107 0,0,1,0 0,0,-0.707107,0.707107"
 
@@ -53,6 +60,23 @@ def test_judge_is_modulo_the_symmetries_and_relative_to_the_tcp():
     # without the symmetries: the quarter turn; a scene view: no errors relative to the TCP
     plain = judge(est, dict(meta, mode="scene"), [], None)
     assert plain["ang_deg"] > 80.0 and "rel_ang_deg" not in plain
+
+
+def test_support_plane_is_the_table_as_the_believed_tcp_saw_it():
+    # The table (z = 0) seen through a TCP believed 2 deg tilted and 1 cm high: the plane in
+    # the believed world carries the same turn and shift.
+    tcp_true = pose6_to_matrix([0.4, 0.1, 0.3, math.pi, 0.0, 0.0])
+    err = pose6_to_matrix([0.0, 0.0, 0.01, math.radians(2), 0.0, 0.0])
+    meta = {"mode": "tcp", "tcp_true": tcp_true.tolist(), "tcp_belief": (err @ tcp_true).tolist()}
+    a, b, c, d = support_plane(meta)
+    assert np.allclose([a, b, c], err[:3, :3] @ [0.0, 0.0, 1.0])
+    # points of the true table, moved as the belief moves them, lie on it
+    for x, y in ((0.4, 0.1), (0.6, -0.2)):
+        q = err @ [x, y, 0.0, 1.0]
+        assert a * q[0] + b * q[1] + c * q[2] + d == pytest.approx(0.0, abs=1e-12)
+    # what the node saw wins; the scene views: z = 0
+    assert support_plane(dict(meta, support=[0, 0, 1, -0.002])) == [0, 0, 1, -0.002]
+    assert support_plane({"mode": "scene"}) == [0.0, 0.0, 1.0, 0.0]
 
 
 def test_summary_and_changes():

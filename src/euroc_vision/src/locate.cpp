@@ -348,6 +348,96 @@ std::vector<Eigen::Isometry3d> axisSeeds(const CloudN& coarse, const CloudN& sce
   return out;
 }
 
+// The lowest point of the model at pose T above the plane n . x + d = 0 (m; negative: below).
+double lowestAbove(const CloudN& model, const Eigen::Isometry3d& T, const Eigen::Vector3d& n,
+                   double d) {
+  double low = std::numeric_limits<double>::infinity();
+  for (const auto& m : model) low = std::min(low, n.dot(T * Eigen::Vector3d(m.x, m.y, m.z)) + d);
+  return low;
+}
+
+// The pose T0 set upright on the support plane of `params` (the rest direction of the shape
+// nearest to the plane's normal turned onto it, about the cluster's centroid) and refitted
+// by a point-to-point ICP of `dense` (world) onto `icp_model` whose rotations are turns about
+// the normal only (the pairs' 2D Procrustes across it, the translation from their centroids).
+// False (with the reason) when no rest direction is within rest_snap_angle of the normal or
+// the refitted pose's lowest point is not within rest_contact_distance of the plane.
+bool restOnSupport(const CloudN& dense, const CloudN& icp_model, const NearestIndex& icp_index,
+                   const RestDirections& rest, const Eigen::Isometry3d& T0,
+                   const LocateParams& params, Eigen::Isometry3d* out, std::string* why) {
+  const Eigen::Vector3d n = params.support_normal.normalized();
+  const double d = params.support_offset / params.support_normal.norm();
+  Eigen::Vector3d r;
+  const Eigen::Vector3d up = T0.linear().transpose() * n;
+  const double tilt = nearestRestDirection(rest, up, &r);
+  if (!(tilt <= params.rest_snap_angle)) {
+    *why = "tilted " + std::to_string(tilt * 180.0 / M_PI) + " deg from resting";
+    return false;
+  }
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : dense) c += Eigen::Vector3d(p.x, p.y, p.z);
+  c /= static_cast<double>(std::max<size_t>(1, dense.size()));
+  // Q maps r onto up (object frame): R0 Q has r along n.
+  const Eigen::Matrix3d turn = T0.linear() *
+                               Eigen::Quaterniond::FromTwoVectors(r, up).toRotationMatrix() *
+                               T0.linear().transpose();
+  Eigen::Isometry3d T = T0;
+  T.linear() = turn * T0.linear();
+  T.translation() = c + turn * (T0.translation() - c);
+  const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+  const size_t count = dense.size();
+  std::vector<float> q(3 * count);
+  std::vector<int> idx;
+  std::vector<float> d2;
+  for (const double dist : {params.icp_max_correspondence / 2, params.icp_max_correspondence / 4}) {
+    const float md2 = static_cast<float>(dist * dist);
+    for (int it = 0; it < params.rest_iterations; ++it) {
+      const Eigen::Isometry3d Ti = T.inverse();
+      for (size_t i = 0; i < count; ++i) {
+        const Eigen::Vector3d o = Ti * Eigen::Vector3d(dense[i].x, dense[i].y, dense[i].z);
+        q[3 * i] = static_cast<float>(o.x()), q[3 * i + 1] = static_cast<float>(o.y());
+        q[3 * i + 2] = static_cast<float>(o.z());
+      }
+      icp_index.nearest(q.data(), count, &idx, &d2);
+      std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> pairs;  // (model, scene), world
+      for (size_t i = 0; i < count; ++i) {
+        if (idx[i] < 0 || d2[i] > md2) continue;
+        const auto& m = icp_model[idx[i]];
+        pairs.emplace_back(T * Eigen::Vector3d(m.x, m.y, m.z),
+                           Eigen::Vector3d(dense[i].x, dense[i].y, dense[i].z));
+      }
+      if (pairs.size() < 3) break;
+      Eigen::Vector3d cm = Eigen::Vector3d::Zero(), cs = Eigen::Vector3d::Zero();
+      for (const auto& pr : pairs) cm += pr.first, cs += pr.second;
+      cm /= static_cast<double>(pairs.size());
+      cs /= static_cast<double>(pairs.size());
+      double sdot = 0.0, scross = 0.0;
+      for (const auto& pr : pairs) {
+        const Eigen::Vector2d a((pr.first - cm).dot(e1), (pr.first - cm).dot(e2));
+        const Eigen::Vector2d b((pr.second - cs).dot(e1), (pr.second - cs).dot(e2));
+        sdot += a.dot(b);
+        scross += a.x() * b.y() - a.y() * b.x();
+      }
+      const double angle = std::atan2(scross, sdot);
+      Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
+      step.linear() = Eigen::AngleAxisd(angle, n).toRotationMatrix();
+      Eigen::Vector3d shift = cs - step.linear() * cm;
+      if (params.rest_height) shift -= n * n.dot(shift);
+      step.translation() = shift;
+      T = step * T;
+      if (std::abs(angle) < 1e-6 && shift.norm() < 1e-7) break;
+    }
+  }
+  if (params.rest_height) T.translation() -= n * lowestAbove(icp_model, T, n, d);
+  const double low = lowestAbove(icp_model, T, n, d);
+  if (!(std::abs(low) <= params.rest_contact_distance)) {
+    *why = "lowest point " + std::to_string(low * 1000.0) + " mm from the plane";
+    return false;
+  }
+  *out = T;
+  return true;
+}
+
 }  // namespace
 
 LocateParams defaultLocateParams(bool tcp) {
@@ -432,11 +522,14 @@ std::vector<CloudRGB::Ptr> euclideanClusters(const CloudRGB& cloud, double toler
 // projection is made once; `shift` false keeps the object origin where it was.
 Eigen::Isometry3d refineOutline(const CloudN& scene, const CloudN& model,
                                 const Eigen::Isometry3d& T0, const Eigen::Vector3d& viewpoint,
-                                double max_distance, int iterations, bool shift) {
+                                double max_distance, int iterations, int shift_mode,
+                                const Eigen::Vector3d& along = Eigen::Vector3d::Zero()) {
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (const auto& p : scene) c += Eigen::Vector3d(p.x, p.y, p.z);
   c /= static_cast<double>(scene.size());
-  const Eigen::Vector3d v = (c - viewpoint).normalized();
+  // Projected along the line of sight, or along `along` (the turn then keeps that axis).
+  const Eigen::Vector3d v =
+      along.norm() > 0.5 ? Eigen::Vector3d(along.normalized()) : (c - viewpoint).normalized();
   const Eigen::Vector3d e1 = v.unitOrthogonal(), e2 = v.cross(e1);
   const Eigen::Matrix3d R0 = T0.linear();
   const Eigen::Vector3d vo = R0.transpose() * v, f1 = vo.unitOrthogonal(), f2 = vo.cross(f1);
@@ -468,47 +561,66 @@ Eigen::Isometry3d refineOutline(const CloudN& scene, const CloudN& model,
   const Eigen::Vector3d o0 = T0.translation() - c;
   Eigen::Vector2d t2(o0.dot(e1), o0.dot(e2));
   const double angle0 = std::atan2(R2(1, 0), R2(0, 0));
-  double angle = angle0;
+  const Eigen::Vector2d t0 = t2;
+  const bool shift = shift_mode != 0;
   std::vector<int> idx;
   std::vector<float> d2;
   const float md2 = static_cast<float>(max_distance * max_distance);
   std::vector<float> qa(3 * a2.size(), 0.0f), qb(3 * b2.size(), 0.0f);
-  for (int it = 0; it < iterations; ++it) {
-    std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;  // (object, world)
+  auto rot = [](double a) {
+    Eigen::Matrix2d R;
+    R << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
+    return R;
+  };
+  // Both ways nearest neighbours within max_distance at (angle, t): (object, world) pairs.
+  auto match = [&](double angle, const Eigen::Vector2d& t,
+                   std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>* pairs) {
+    const Eigen::Matrix2d R = rot(angle);
+    pairs->clear();
     for (size_t i = 0; i < a2.size(); ++i) {
-      const Eigen::Vector2d w = R2 * a2[i] + t2;
+      const Eigen::Vector2d w = R * a2[i] + t;
       qa[3 * i] = static_cast<float>(w.x()), qa[3 * i + 1] = static_cast<float>(w.y());
     }
     tb.nearest(qa.data(), a2.size(), &idx, &d2);
     for (size_t i = 0; i < a2.size(); ++i)
-      if (idx[i] >= 0 && d2[i] <= md2) pairs.emplace_back(a2[i], b2[idx[i]]);
+      if (idx[i] >= 0 && d2[i] <= md2) pairs->emplace_back(a2[i], b2[idx[i]]);
     for (size_t i = 0; i < b2.size(); ++i) {
-      const Eigen::Vector2d o = R2.transpose() * (b2[i] - t2);
+      const Eigen::Vector2d o = R.transpose() * (b2[i] - t);
       qb[3 * i] = static_cast<float>(o.x()), qb[3 * i + 1] = static_cast<float>(o.y());
     }
     ta.nearest(qb.data(), b2.size(), &idx, &d2);
     for (size_t i = 0; i < b2.size(); ++i)
-      if (idx[i] >= 0 && d2[i] <= md2) pairs.emplace_back(a2[idx[i]], b2[i]);
-    if (pairs.size() < 10) return T0;
-    Eigen::Vector2d ma = Eigen::Vector2d::Zero(), mb = Eigen::Vector2d::Zero();
-    for (const auto& pr : pairs) ma += pr.first, mb += pr.second;
-    ma /= static_cast<double>(pairs.size());
-    mb /= static_cast<double>(pairs.size());
-    if (!shift) ma.setZero(), mb = t2;  // turn about the object origin only
-    double sxx = 0.0, sxy = 0.0;
-    for (const auto& pr : pairs) {
-      const Eigen::Vector2d x = pr.first - ma, y = pr.second - mb;
-      sxx += x.dot(y);
-      sxy += x.x() * y.y() - x.y() * y.x();
+      if (idx[i] >= 0 && d2[i] <= md2) pairs->emplace_back(a2[idx[i]], b2[i]);
+  };
+  // The 2D ICP from (angle, t): returns false with fewer than 10 pairs.
+  auto icp2 = [&](double* angle, Eigen::Vector2d* t) {
+    std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;  // (object, world)
+    for (int it = 0; it < iterations; ++it) {
+      match(*angle, *t, &pairs);
+      if (pairs.size() < 10) return false;
+      Eigen::Vector2d ma = Eigen::Vector2d::Zero(), mb = Eigen::Vector2d::Zero();
+      for (const auto& pr : pairs) ma += pr.first, mb += pr.second;
+      ma /= static_cast<double>(pairs.size());
+      mb /= static_cast<double>(pairs.size());
+      if (!shift) ma.setZero(), mb = *t;  // turn about the object origin only
+      double sxx = 0.0, sxy = 0.0;
+      for (const auto& pr : pairs) {
+        const Eigen::Vector2d x = pr.first - ma, y = pr.second - mb;
+        sxx += x.dot(y);
+        sxy += x.x() * y.y() - x.y() * y.x();
+      }
+      const double next = std::atan2(sxy, sxx);
+      const Eigen::Vector2d t_next = shift ? Eigen::Vector2d(mb - rot(next) * ma) : *t;
+      const bool done = std::abs(next - *angle) < 1e-5 && (t_next - *t).norm() < 1e-6;
+      *angle = next;
+      *t = t_next;
+      if (done) break;
     }
-    const double next = std::atan2(sxy, sxx);
-    R2 << std::cos(next), -std::sin(next), std::sin(next), std::cos(next);
-    const Eigen::Vector2d t_next = shift ? Eigen::Vector2d(mb - R2 * ma) : t2;
-    const bool done = std::abs(next - angle) < 1e-5 && (t_next - t2).norm() < 1e-6;
-    angle = next;
-    t2 = t_next;
-    if (done) break;
-  }
+    return true;
+  };
+  double angle = angle0;
+  if (!icp2(&angle, &t2)) return T0;
+  if (shift_mode == 2) t2 = t0;  // the turn found with the shift, about the object origin
   Eigen::Isometry3d T = T0;
   T.linear() = Eigen::AngleAxisd(angle - angle0, v).toRotationMatrix() * R0;
   T.translation() = c + t2.x() * e1 + t2.y() * e2 + o0.dot(v) * v;
@@ -517,7 +629,7 @@ Eigen::Isometry3d refineOutline(const CloudN& scene, const CloudN& model,
 
 LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const CloudN& icp_in,
                         const CloudRGB& cluster, const Eigen::Vector3d& viewpoint,
-                        const LocateParams& params) {
+                        const LocateParams& params, const RestDirections* rest) {
   LocateResult res;
   res.point_count = cluster.size();
   if (model_in.empty() || coarse_in.empty() || icp_in.empty() || cluster.size() < 3) {
@@ -732,6 +844,25 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     if (ransac()) denseStage({ranked.begin() + before, ranked.end()});
   }
   timer.lap("dense icp");
+  // Upright on the support plane (restOnSupport), kept if the score holds.
+  bool rested = false;
+  if (rest != nullptr && params.support_normal.norm() > 0.5 && best.value >= 0.0) {
+    Eigen::Isometry3d T;
+    std::string why;
+    if (restOnSupport(*dense, *icp_model, icp_index, *rest, best_T, params, &T, &why)) {
+      CloudN obj;
+      pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
+      const Score sc =
+          score(obj, model, model_index, T.inverse() * viewpoint, params.inlier_threshold,
+                params.unreliable_normal_curvature, params.decision_threshold);
+      if (sc.value >= best.value - params.rest_score_margin) {
+        best = sc;
+        best_T = T;
+        rested = true;
+      }
+    }
+    timer.lap("rest");
+  }
   // The outline across the line of sight (see refineOutline), kept if the 3D score holds.
   // Only where one face is seen (the cluster's normals about along the line of sight):
   // where side faces show, the 3D ICP has them to pin the turn, and the outline, lopsided
@@ -746,10 +877,12 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     }
     return facing >= params.outline_face_share * static_cast<double>(scene->size());
   };
-  if (params.outline_iterations > 0 && best.value >= 0.0 && oneFace()) {
+  if (params.outline_iterations > 0 && best.value >= 0.0 &&
+      ((rested && params.rest_outline) || oneFace())) {
     const Eigen::Isometry3d T =
         refineOutline(*scene, *model, best_T, viewpoint, params.outline_max_distance,
-                      params.outline_iterations, params.outline_shift);
+                      params.outline_iterations, params.outline_shift,
+                      rested ? Eigen::Vector3d(-params.support_normal) : Eigen::Vector3d::Zero());
     CloudN obj;
     pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
     const Score sc =
@@ -762,6 +895,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     timer.lap("outline");
   }
   res.pose = best_T;
+  res.rested = rested;
   // The decision on the chosen pose: at the view's own noise (decision_threshold), with the
   // points whose normals cannot tell counted by distance. The ranking above keeps the tight
   // inlier_threshold and the normals: a wide band ranks tilted fits of a noisy face alike.
@@ -850,9 +984,10 @@ LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,
   CloudN::Ptr coarse = modelCloud(object.shapes, params.feature_spacing);
   CloudN::Ptr icp_model = modelCloud(object.shapes, params.icp_model_spacing);
   timer.lap("models");
+  const RestDirections rest = restDirections(object.shapes);
   std::vector<LocateResult> results;
   for (const auto& c : fitting)
-    results.push_back(alignModel(*coarse, *model, *icp_model, *c, viewpoint, params));
+    results.push_back(alignModel(*coarse, *model, *icp_model, *c, viewpoint, params, &rest));
   size_t best = 0;
   auto value = [](const LocateResult& r) { return r.inlier_ratio + 0.25 * r.fitness; };
   for (size_t i = 1; i < results.size(); ++i)

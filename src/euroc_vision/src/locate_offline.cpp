@@ -5,11 +5,14 @@
 // seed_accept_fitness, max_dense_points, icp_iterations, axis_seeds, box_yaw_seeds,
 // ransac_iterations, inlier_threshold, decision_threshold, unreliable_normal_curvature,
 // model_spacing, icp_model_spacing, outline_iterations, outline_shift, outline_max_distance,
-// outline_score_margin, outline_face_cos, outline_face_share, seed).
+// outline_score_margin, outline_face_cos, outline_face_share, rest_snap_angle,
+// rest_contact_distance, rest_score_margin, rest_iterations, rest_height, rest_outline, seed) and
+// support=A,B,C,D the support plane (A x + B y + C z + D = 0, (A, B, C) its upward normal).
 // CLOUD.pcd: ASCII PCD with fields x y z rgb (rgb a packed float). Prints one line:
 //   status inlier_ratio fitness seconds m00 m01 ... m23 (row-major 3x4 of the pose)
 // and on stderr the message and the symmetries (x,y,z,w quaternions, then the axis).
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -84,6 +87,16 @@ int main(int argc, char** argv) {
     if (eq == std::string::npos) continue;
     const std::string k = kv.substr(0, eq);
     const double v = std::atof(kv.c_str() + eq + 1);
+    if (k == "support") {  // a,b,c,d: the plane a x + b y + c z + d = 0, (a, b, c) up
+      double s[4];
+      if (std::sscanf(kv.c_str() + eq + 1, "%lf,%lf,%lf,%lf", &s[0], &s[1], &s[2], &s[3]) != 4) {
+        std::cerr << "support=a,b,c,d: four numbers\n";
+        return 2;
+      }
+      params.support_normal = Eigen::Vector3d(s[0], s[1], s[2]);
+      params.support_offset = s[3];
+      continue;
+    }
     if (k == "yaw_seeds")
       params.yaw_seeds = static_cast<int>(v);
     else if (k == "seed_keep")
@@ -115,7 +128,7 @@ int main(int argc, char** argv) {
     else if (k == "outline_iterations")
       params.outline_iterations = static_cast<int>(v);
     else if (k == "outline_shift")
-      params.outline_shift = v != 0.0;
+      params.outline_shift = static_cast<int>(v);
     else if (k == "outline_max_distance")
       params.outline_max_distance = v;
     else if (k == "outline_score_margin")
@@ -124,6 +137,18 @@ int main(int argc, char** argv) {
       params.outline_face_cos = v;
     else if (k == "outline_face_share")
       params.outline_face_share = v;
+    else if (k == "rest_snap_angle")
+      params.rest_snap_angle = v;
+    else if (k == "rest_contact_distance")
+      params.rest_contact_distance = v;
+    else if (k == "rest_score_margin")
+      params.rest_score_margin = v;
+    else if (k == "rest_iterations")
+      params.rest_iterations = static_cast<int>(v);
+    else if (k == "rest_height")
+      params.rest_height = v != 0.0;
+    else if (k == "rest_outline")
+      params.rest_outline = v != 0.0;
     else if (k == "seed")
       params.seed = static_cast<unsigned>(v);
     else
@@ -135,7 +160,8 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 4; ++j) std::cout << " " << r.pose.matrix()(i, j);
   std::cout << "\n";
-  std::cerr << colour.size() << " colour points; " << r.message << "\n";
+  std::cerr << colour.size() << " colour points; " << r.message << (r.rested ? " (rested)" : "")
+            << "\n";
   // The symmetries the node would report (for errors modulo them).
   const Symmetries sym = findSymmetries(it->second.shapes);
   std::cerr << "symmetries:";

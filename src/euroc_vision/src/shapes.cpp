@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "euroc_vision/filters.h"
 
@@ -175,6 +176,44 @@ bool mapsOntoItself(const CloudN::Ptr& model, const pcl::KdTreeFLANN<PointN>& tr
   return true;
 }
 }  // namespace
+
+RestDirections restDirections(const std::vector<Shape>& shapes) {
+  RestDirections out;
+  auto add = [](std::vector<Eigen::Vector3d>* v, const Eigen::Vector3d& d) {
+    for (const auto& e : *v)
+      if (e.dot(d) > 1.0 - 1e-9) return;
+    v->push_back(d);
+  };
+  for (const auto& s : shapes) {
+    const Eigen::Matrix3d R = s.pose.linear();
+    if (s.type == Shape::BOX) {
+      for (int k = 0; k < 3; ++k) add(&out.fixed, R.col(k)), add(&out.fixed, -R.col(k));
+    } else if (s.type == Shape::CYLINDER) {
+      add(&out.fixed, R.col(2));
+      add(&out.fixed, -R.col(2));
+      bool known = false;
+      for (const auto& a : out.across) known = known || std::abs(a.dot(R.col(2))) > 1.0 - 1e-9;
+      if (!known) out.across.push_back(R.col(2));
+    }
+  }
+  return out;
+}
+
+double nearestRestDirection(const RestDirections& rest, const Eigen::Vector3d& up,
+                            Eigen::Vector3d* nearest) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& f : rest.fixed) {
+    const double a = std::acos(std::max(-1.0, std::min(1.0, f.dot(up))));
+    if (a < best) best = a, *nearest = f;
+  }
+  for (const auto& axis : rest.across) {
+    const Eigen::Vector3d r = up - axis * axis.dot(up);
+    if (r.norm() < 1e-9) continue;
+    const double a = std::asin(std::min(1.0, std::abs(axis.dot(up))));
+    if (a < best) best = a, *nearest = r.normalized();
+  }
+  return best;
+}
 
 Symmetries findSymmetries(const std::vector<Shape>& shapes, double tolerance) {
   Symmetries sym;

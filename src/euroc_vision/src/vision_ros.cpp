@@ -182,6 +182,10 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     l.outline_score_margin = param(sn, "outline_score_margin", d.outline_score_margin);
     l.outline_face_cos = param(sn, "outline_face_cos", d.outline_face_cos);
     l.outline_face_share = param(sn, "outline_face_share", d.outline_face_share);
+    s.rest_on_table = param(sn, "rest_on_table", s.rest_on_table);
+    l.rest_snap_angle = param(sn, "rest_snap_angle", d.rest_snap_angle);
+    l.rest_contact_distance = param(sn, "rest_contact_distance", d.rest_contact_distance);
+    l.rest_score_margin = param(sn, "rest_score_margin", d.rest_score_margin);
     l.seed = static_cast<unsigned>(seed);
     sensors_[name] = s;
   }
@@ -727,6 +731,8 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     if (!req.clear_previous && sc.cloud->size() != view->size())
       sc.cloud = voxelize(*sc.cloud, sensor.leaf);
     sc.viewpoint = origin;
+    // The table as this view saw it: what the objects rest on (locate's support plane).
+    sc.support = plane.fitted ? plane.coefficients : Eigen::Vector4d::Zero();
     sc.stamp = stamp;
     sc.views = req.clear_previous ? 1 : sc.views + 1;
     sc.noise = sc.views == 1 ? noise : std::max(sc.noise, noise);
@@ -820,6 +826,10 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   LocateParams lp = sensors_[sensor_name].locate;
   lp.decision_threshold =
       std::max(lp.inlier_threshold, sensors_[sensor_name].inlier_noise_factor * sc.noise);
+  if (sensors_[sensor_name].rest_on_table && sc.support.head<3>().norm() > 0.5) {
+    lp.support_normal = sc.support.head<3>();
+    lp.support_offset = sc.support.w();
+  }
   const LocateResult r = locateObject(colour, obj, sc.viewpoint, lp);
   res.inlier_threshold = lp.decision_threshold;
   res.object.status = static_cast<uint8_t>(r.status);
@@ -835,6 +845,8 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
     res.cluster_centre.z = r.cluster_centre.z();
   }
   res.message = r.message;
+  res.upright_on_table = r.rested;
+  for (int i = 0; i < 4; ++i) res.table_plane[i] = sc.support(i);
   const SensorConfig& scfg = sensors_[sensor_name];
   if (scfg.mount_offset && r.status == LocateResult::FOUND && sc.views == 1 && sc.have_tcp) {
     // The estimate as it would be without the offset taken out; with earlier sightings of
@@ -876,10 +888,11 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   }
   res.duration = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ROS_INFO_NAMED(kLogger,
-                 "locate %s (%s, %zu colour points): status %d, inliers %.2f (within %.1f mm), "
+                 "locate %s (%s, %zu colour points): status %d, inliers %.2f (within %.1f mm)%s, "
                  "%.3f s %s",
                  obj.name.c_str(), sensor_name.c_str(), colour.size(), r.status, r.inlier_ratio,
-                 lp.decision_threshold * 1000.0, res.duration, r.message.c_str());
+                 lp.decision_threshold * 1000.0, r.rested ? ", upright on the table" : "",
+                 res.duration, r.message.c_str());
   return true;
 }
 

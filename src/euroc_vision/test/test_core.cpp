@@ -433,6 +433,7 @@ struct Recorded {
   CloudRGB cloud;
   Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
   Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
+  Eigen::Vector4d support = Eigen::Vector4d::Zero();  // "# support a b c d", if recorded
 };
 
 Recorded loadRecorded(const std::string& name) {
@@ -451,6 +452,11 @@ Recorded loadRecorded(const std::string& name) {
       }
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 4; ++j) is >> rec.truth.matrix()(i, j);
+    } else if (line.rfind("# support", 0) == 0) {
+      std::string word;
+      while (is >> word && word.back() != ')') {
+      }
+      for (int i = 0; i < 4; ++i) is >> rec.support(i);
     } else if (!line.empty() && line[0] != '#') {
       PointRGB p;
       is >> p.x >> p.y >> p.z;
@@ -523,6 +529,95 @@ INSTANTIATE_TEST_SUITE_P(
     Alignment, RecordedCubeFromAbove,
     ::testing::Values(RecordedCube{"task4_v1_3_tcp_yellow_cube.xyz", 0.00305, 0.05},
                       RecordedCube{"task2_v3_1_tcp_green_cube.xyz", 0.0, 0.045}));
+
+// Cubes from straight above through heavy depth noise (the _3 scenes of task 2, calibration
+// errors 2.4 times the typical ones; their dumped TCP views noised once more, 1 mm along the
+// rays): the dense ICP tilted them 2.5 deg and left the yaw 9.5 / 7.6 deg off (relative to
+// the TCP). The table plane the view saw sets them upright (the tilt is the table's, seen by
+// the same camera), and the outline along its normal finds the yaw. Parameter: the file and
+// the decision distance the node set from that view's table, the cube's edge.
+using RecordedNoisy = std::tuple<std::string, double, double>;
+class RecordedNoisyCube : public ::testing::TestWithParam<RecordedNoisy> {};
+
+TEST_P(RecordedNoisyCube, SetUprightOnTheTable) {
+  const auto& [file, decision, edge] = GetParam();
+  const Recorded rec = loadRecorded(file);
+  ASSERT_GT(rec.cloud.size(), 500u);
+  ASSERT_GT(rec.support.head<3>().norm(), 0.5) << "no support plane recorded";
+  const std::vector<Shape> cube{box(edge, edge, edge)};
+  ObjectSpec obj;
+  obj.name = "cube";
+  obj.shapes = cube;
+  LocateParams params = defaultLocateParams(true);
+  params.decision_threshold = decision;
+  params.support_normal = rec.support.head<3>();
+  params.support_offset = rec.support.w();
+  const LocateResult r = locateObject(rec.cloud, obj, rec.viewpoint, params);
+  ASSERT_EQ(r.status, LocateResult::FOUND) << r.message;
+  EXPECT_TRUE(r.rested);
+  // Upright: one of the cube's axes along the plane's normal.
+  const Eigen::Vector3d up = r.pose.linear().transpose() * rec.support.head<3>().normalized();
+  EXPECT_GT(up.cwiseAbs().maxCoeff(), std::cos(1e-4));
+  EXPECT_LT((r.pose.translation() - rec.truth.translation()).norm() * 1000, 3.0);
+  EXPECT_LT(angleModulo(rec.truth.linear(), r.pose.linear(), findSymmetries(cube)), 1.5);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Alignment, RecordedNoisyCube,
+    ::testing::Values(RecordedNoisy{"task2_v3_3_tcp_green_cube_noisy.xyz", 0.00535, 0.045},
+                      RecordedNoisy{"task2_v1_3_tcp_red_cube_noisy.xyz", 0.00533, 0.05}));
+
+TEST(Model, RestDirections) {
+  const RestDirections b = restDirections({box(0.05, 0.03, 0.02)});
+  EXPECT_EQ(b.fixed.size(), 6u);
+  EXPECT_TRUE(b.across.empty());
+  const RestDirections c = restDirections({cylinder(0.02, 0.1, {0, 0, 0, 0, M_PI / 2, 0})});
+  ASSERT_EQ(c.fixed.size(), 2u);
+  ASSERT_EQ(c.across.size(), 1u);
+  EXPECT_GT(std::abs(c.across[0].x()), 1.0 - 1e-9);  // the axis, along the object's x
+  // Lying down, rolled about its axis and tilted 3 deg: the nearest rest direction is the
+  // radial one under the tilt, 3 deg away.
+  const Eigen::Vector3d up =
+      Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX()) *
+      (Eigen::AngleAxisd(3.0 * M_PI / 180, Eigen::Vector3d::UnitY()) * Eigen::Vector3d::UnitZ());
+  Eigen::Vector3d nearest;
+  EXPECT_NEAR(nearestRestDirection(c, up, &nearest) * 180 / M_PI, 3.0, 1e-6);
+  EXPECT_NEAR(nearest.x(), 0.0, 1e-9);
+  Eigen::Vector3d none;
+  EXPECT_FALSE(std::isfinite(nearestRestDirection(RestDirections{}, up, &none)));
+}
+
+// The support plane sets upright only what rests on it: a cube lying on a 5 cm block and one
+// leaning 20 deg keep the free fit; a cylinder lying on the table is set on its side.
+TEST(Alignment, SetUprightOnlyWhatRestsOnTheTable) {
+  struct Case {
+    std::vector<Shape> shapes;
+    std::array<double, 6> pose;
+    bool rests;
+  };
+  const std::vector<Case> cases{{{box(0.05, 0.05, 0.05)}, {0.4, 0.2, 0.025, 0, 0, 0.3}, true},
+                                {{box(0.05, 0.05, 0.05)}, {0.4, 0.2, 0.075, 0, 0, 0.3}, false},
+                                {{box(0.05, 0.05, 0.05)}, {0.4, 0.2, 0.04, 0.35, 0, 0.3}, false},
+                                {{cylinder(0.02, 0.1)}, {0.4, 0.2, 0.02, M_PI / 2, 0, 0.5}, true}};
+  for (size_t k = 0; k < cases.size(); ++k) {
+    const Eigen::Isometry3d T = poseFromXyzRpy(cases[k].pose);
+    const Eigen::Vector3d viewpoint = T.translation() + Eigen::Vector3d(0.03, -0.02, 0.3);
+    LocateParams params = defaultLocateParams(true);
+    params.support_normal = Eigen::Vector3d::UnitZ();
+    params.support_offset = 0.0;
+    ObjectSpec obj;
+    obj.name = "object";
+    obj.shapes = cases[k].shapes;
+    const CloudRGB::Ptr cloud =
+        voxelize(view(cases[k].shapes, T, viewpoint, 0.001, 3 + k), params.leaf);
+    const LocateResult r = locateObject(*cloud, obj, viewpoint, params);
+    ASSERT_EQ(r.status, LocateResult::FOUND) << r.message << " (case " << k << ")";
+    EXPECT_EQ(r.rested, cases[k].rests) << "case " << k;
+    EXPECT_LT((r.pose.translation() - T.translation()).norm() * 1000, 2.0) << "case " << k;
+    EXPECT_LT(angleModulo(T.linear(), r.pose.linear(), findSymmetries(cases[k].shapes)), 2.0)
+        << "case " << k;
+  }
+}
 
 // A stepped puzzle part seen from straight above shows only its tops, 5 cm apart in height:
 // separate clusters, merged because together they still fit the part's size.

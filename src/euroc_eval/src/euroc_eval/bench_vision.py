@@ -731,12 +731,22 @@ class Runner:
         return list(r.final_configuration[2:9])
 
     def _dump(
-        self, scene, mode, name, viewpoint, t_true, extra, decision_threshold=None, calib=None
+        self,
+        scene,
+        mode,
+        name,
+        viewpoint,
+        t_true,
+        extra,
+        decision_threshold=None,
+        calib=None,
+        support=None,
     ):
         """The sensor's object cloud (ASCII PCD, x y z rgb) and what the estimate is judged
         against, for offline runs of the node's library (euroc_vision's locate_offline,
         python -m euroc_eval.offline_vision); decision_threshold: the node's (m); calib:
-        whether the scene has calibration errors."""
+        whether the scene has calibration errors; support: the table plane [a, b, c, d] the
+        node's view saw."""
         from sensor_msgs import point_cloud2
 
         out = Path(self.args.dump)
@@ -768,6 +778,7 @@ class Runner:
             "truth": np.asarray(t_true).tolist(),
             "decision_threshold": decision_threshold,
             "calib": calib,
+            "support": support,
             **{k: np.asarray(v).tolist() for k, v in extra.items() if v is not None},
         }
         (out / f"{stem}.json").write_text(json.dumps(meta), encoding="utf-8")
@@ -786,6 +797,7 @@ class Runner:
                 {"tcp_belief": t_tcp_belief, "tcp_true": t_tcp_true},
                 r.inlier_threshold if not r.error_message else None,
                 calib,
+                list(r.table_plane) if any(r.table_plane) else None,
             )
         row = {"scene": scene, "mode": mode, "object": name, "calib": calib, "time": r.duration}
         status = {0: "not found", 1: "found", 2: "ambiguous"}.get(r.object.status, "?")

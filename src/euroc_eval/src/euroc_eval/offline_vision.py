@@ -82,6 +82,23 @@ def judge(pose, meta, discrete, axis):
     )
 
 
+def support_plane(meta):
+    """The plane (a, b, c, d) the dumped object rests on as its view saw it: the node's
+    table plane when the dump has it ("support"); else the true table (z = 0) seen through
+    the believed TCP at close range (its plane, in the believed world, off by the arm's
+    calibration errors as the view was; the cameras' own mount errors left out), and z = 0
+    for the scene views (which the node corrects by the table)."""
+    if meta.get("support") is not None:
+        return [float(v) for v in meta["support"]]
+    if meta.get("mode") == "tcp" and meta.get("tcp_true") is not None:
+        b, t = np.asarray(meta["tcp_belief"], float), np.asarray(meta["tcp_true"], float)
+        to_belief = b @ np.linalg.inv(t)
+        n = to_belief[:3, :3] @ np.array([0.0, 0.0, 1.0])
+        p = to_belief @ np.array([t[0, 3], t[1, 3], 0.0, 1.0])
+        return [*n, -float(n @ p[:3])]
+    return [0.0, 0.0, 1.0, 0.0]
+
+
 def run_one(binary: Path, dump: Path, meta_file: Path, overrides):
     meta = json.loads(meta_file.read_text(encoding="utf-8"))
     scene, mode, name = meta["scene"], meta["mode"], meta["object"]
@@ -89,6 +106,8 @@ def run_one(binary: Path, dump: Path, meta_file: Path, overrides):
     cmd += [repr(float(v)) for v in meta["viewpoint"]]
     if meta.get("decision_threshold") is not None:
         cmd.append(f"decision_threshold={meta['decision_threshold']}")
+    if not any(o.startswith("support=") for o in overrides):
+        cmd.append("support=" + ",".join(f"{v:.9g}" for v in support_plane(meta)))
     cmd += list(overrides)
     p = subprocess.run(cmd, capture_output=True, text=True, check=False)
     row = {"scene": scene, "mode": mode, "object": name, "calib": calibrated(meta)}

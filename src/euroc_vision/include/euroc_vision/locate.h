@@ -29,13 +29,32 @@ struct LocateParams {
   // After the 3D ICP: a 2D ICP of the cluster onto the model's outline across the line of
   // sight (refineOutline; 0 iterations: off), kept if the 3D score drops by at most the margin.
   int outline_iterations = 30;
-  bool outline_shift = false;  // the 2D ICP may shift the pose across the line of sight
+  // 0: the 2D ICP turns about the object origin; 1: it shifts across the line of sight too;
+  // 2: it shifts while it searches, and the pose takes its turn only (about the origin).
+  // 2: offline on the dumped close looks of the last benches (rested), worst 5.9 -> 1.5 deg.
+  int outline_shift = 2;
   // Only for a cluster with this share of its normals within acos(outline_face_cos) of the
   // line of sight (one face seen).
   double outline_face_cos = 0.94;
   double outline_face_share = 0.9;
   double outline_max_distance = 0.005;
   double outline_score_margin = 0.02;
+  // The plane the object may rest on, in the cloud frame: normal (unit, upward; zero: none
+  // known) . x + offset = 0, e.g. the table the same view saw (the node sets it). A pose
+  // within rest_snap_angle of resting on it (a rest direction of the shape up: restDirections)
+  // and whose lowest point lies within rest_contact_distance of it is set upright and refitted
+  // with turns about the normal only (rest_iterations per stage), kept if the score drops by
+  // at most rest_score_margin. The tilt is the noisy top face's to get wrong; the plane,
+  // seen by the same camera, is not (close looks with calibration errors: a cube 8 deg off).
+  Eigen::Vector3d support_normal = Eigen::Vector3d::Zero();
+  double support_offset = 0.0;
+  double rest_snap_angle = 0.09;
+  double rest_contact_distance = 0.01;
+  double rest_score_margin = 0.03;
+  int rest_iterations = 20;
+  bool rest_height = false;  // also put the lowest point onto the plane
+  // A rested pose gets the outline step (projected along the normal) whatever faces show.
+  bool rest_outline = true;
   int ransac_iterations = 4000;
   int ransac_samples = 3;
   int ransac_randomness = 5;
@@ -78,6 +97,7 @@ struct LocateResult {
   double inlier_ratio = 0.0;
   double rmse = 0.0;       // of the inliers, m
   size_t point_count = 0;  // points of the chosen cluster
+  bool rested = false;     // the pose is set upright on LocateParams' support plane
   int candidates = 0;      // clusters that passed the size check
   // Centroid (cloud frame) of the cluster the result comes from, whatever the status: where
   // to look closer when the fit failed (valid when candidates > 0).
@@ -101,9 +121,10 @@ double clusterDiameter(const CloudRGB& cluster);
 // feature_spacing for the features, `model` at model_spacing for scoring, `icp_model` at
 // icp_model_spacing for the ICP) to a cluster (world) seen from `viewpoint`. Returns the
 // object pose, and its scores in the result.
+// `rest`: the shape's rest directions (the support plane step; none: skipped).
 LocateResult alignModel(const CloudN& coarse, const CloudN& model, const CloudN& icp_model,
                         const CloudRGB& cluster, const Eigen::Vector3d& viewpoint,
-                        const LocateParams& params);
+                        const LocateParams& params, const RestDirections* rest = nullptr);
 
 // The whole pipeline on a cloud that holds the object's colour.
 LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,

@@ -33,6 +33,20 @@ struct Symmetries {
 // model cloud onto itself (largest nearest-neighbour distance below `tolerance`).
 Symmetries findSymmetries(const std::vector<Shape>& shapes, double tolerance = 0.002);
 
+// The directions (object frame, unit) that can point straight up while the object rests on
+// a plane: the face normals of its boxes and the axes of its cylinders, both ways (`fixed`),
+// and any direction across a cylinder's axis (`across`: the axes; a cylinder lying down).
+struct RestDirections {
+  std::vector<Eigen::Vector3d> fixed;
+  std::vector<Eigen::Vector3d> across;
+};
+RestDirections restDirections(const std::vector<Shape>& shapes);
+
+// The rest direction nearest to `up` (object frame, unit): the angle between them (rad) and
+// the direction in `nearest`; infinity (and `nearest` untouched) when there is none.
+double nearestRestDirection(const RestDirections& rest, const Eigen::Vector3d& up,
+                            Eigen::Vector3d* nearest);
+
 // The 24 proper rotations that map the axis-aligned cube onto itself.
 std::vector<Eigen::Matrix3d> cubeRotations();
 

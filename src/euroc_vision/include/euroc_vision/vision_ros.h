@@ -54,6 +54,9 @@ struct SensorConfig {
   double mount_offset_moved = 0.01;    // m beyond 2 mount_offset_max: the object moved
   // locate's decision_threshold: this many times the views' depth noise (planeNoise)
   double inlier_noise_factor = 2.0;
+  // Estimates near resting on the table plane of the view are set upright on it
+  // (LocateParams::support_normal).
+  bool rest_on_table = true;
   LocateParams locate;
 };
 
@@ -61,6 +64,8 @@ struct SensorConfig {
 struct SensorCloud {
   CloudRGB::Ptr cloud{new CloudRGB};
   Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
+  // The table plane of the latest view (a, b, c, d; (a, b, c) up; zero: not fitted).
+  Eigen::Vector4d support = Eigen::Vector4d::Zero();
   ros::Time stamp;
   int views = 0;       // merged since the last clear_previous
   double noise = 0.0;  // m: the largest depth noise (planeNoise) of the merged views
