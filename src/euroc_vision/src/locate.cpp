@@ -466,6 +466,10 @@ LocateParams defaultLocateParams(bool tcp) {
   // (offline, locate_offline) 0.61 -> 0.36 s median with the same errors.
   l.max_dense_points = tcp ? 1500 : 600;
   l.seed_keep = tcp ? 10 : 5;
+  // The scene views' outline along the table's normal blurs with their depth noise along the
+  // oblique rays: offline on the scene clouds of the last bench, without it median 0.95 ->
+  // 1.04 deg but worst 5.8 -> 4.3 (no calibration errors).
+  l.rest_outline = tcp;
   return l;
 }
 

@@ -186,6 +186,7 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     l.rest_snap_angle = param(sn, "rest_snap_angle", d.rest_snap_angle);
     l.rest_contact_distance = param(sn, "rest_contact_distance", d.rest_contact_distance);
     l.rest_score_margin = param(sn, "rest_score_margin", d.rest_score_margin);
+    l.rest_outline = param(sn, "rest_outline", d.rest_outline);
     l.seed = static_cast<unsigned>(seed);
     sensors_[name] = s;
   }
