@@ -18,10 +18,11 @@ from euroc_c2_msgs.srv import (
     StartSimulator,
     StopSimulator,
 )
+from euroc_description import robot
 
 SELECTOR = "/euroc_c2_task_selector"
 INTERFACE = "/euroc_interface_node"
-ARM = [f"lwr_joint_{i}" for i in range(1, 8)]
+ARM = list(robot.ARM_JOINTS)
 
 
 class ClientError(RuntimeError):

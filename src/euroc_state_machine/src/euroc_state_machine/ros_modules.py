@@ -21,6 +21,7 @@ from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Vector3
 from std_msgs.msg import Header
 
 from euroc_c2_msgs.srv import SaveLog, SetSensorUpdateDivisor, StopSimulator
+from euroc_description import robot
 from euroc_description.poses import (
     matrix_to_position_quaternion,
     msg_to_matrix,
@@ -67,7 +68,7 @@ MOTION_STATUS = {
     8: "INVALID_REQUEST",
     9: "NO_OBSERVER",
 }
-ARM = tuple(f"lwr_joint_{i}" for i in range(1, 8))
+ARM = robot.ARM_JOINTS
 TOUCH_MARGIN = 0.03  # m around the object to be gripped that the fingers may touch
 CLEAR_MARGIN = 0.03  # m around an object cleared from the map before grasping it
 MAX_GRASPS = 4  # ranked grasps asked for: enough to move on when one has no plan
