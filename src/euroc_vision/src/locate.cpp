@@ -819,6 +819,13 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   }
   Score best;
   Eigen::Isometry3d best_T = Eigen::Isometry3d::Identity();
+  // The ranking score of a pose: the whole cluster against the dense model.
+  auto rankAt = [&](const Eigen::Isometry3d& T) {
+    CloudN obj;
+    pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
+    return score(obj, model, model_index, T.inverse() * viewpoint, params.inlier_threshold,
+                 params.unreliable_normal_curvature, params.decision_threshold);
+  };
   auto denseStage = [&](std::vector<std::pair<Score, Eigen::Isometry3d>> cands) {
     std::sort(cands.begin(), cands.end(),
               [](const auto& a, const auto& b) { return a.first.value > b.first.value; });
@@ -830,11 +837,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
       const Eigen::Isometry3d T =
           refine(dense, icp_model, icp_index, h.second, params,
                  {params.icp_max_correspondence / 2, params.icp_max_correspondence / 4});
-      CloudN obj;
-      pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
-      const Score sc =
-          score(obj, model, model_index, T.inverse() * viewpoint, params.inlier_threshold,
-                params.unreliable_normal_curvature, params.decision_threshold);
+      const Score sc = rankAt(T);
       if (sc.value > best.value) {
         best = sc;
         best_T = T;
@@ -852,17 +855,14 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   bool rested = false;
   if (rest != nullptr && params.support_normal.norm() > 0.5 && best.value >= 0.0) {
     Eigen::Isometry3d T;
-    std::string why;
-    if (restOnSupport(*dense, *icp_model, icp_index, *rest, best_T, params, &T, &why)) {
-      CloudN obj;
-      pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
-      const Score sc =
-          score(obj, model, model_index, T.inverse() * viewpoint, params.inlier_threshold,
-                params.unreliable_normal_curvature, params.decision_threshold);
+    if (restOnSupport(*dense, *icp_model, icp_index, *rest, best_T, params, &T, &res.rest_note)) {
+      const Score sc = rankAt(T);
       if (sc.value >= best.value - params.rest_score_margin) {
         best = sc;
         best_T = T;
         rested = true;
+      } else {
+        res.rest_note = "upright the score drops " + std::to_string(best.value - sc.value);
       }
     }
     timer.lap("rest");
@@ -887,11 +887,7 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
         refineOutline(*scene, *model, best_T, viewpoint, params.outline_max_distance,
                       params.outline_iterations, params.outline_shift,
                       rested ? Eigen::Vector3d(-params.support_normal) : Eigen::Vector3d::Zero());
-    CloudN obj;
-    pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
-    const Score sc =
-        score(obj, model, model_index, T.inverse() * viewpoint, params.inlier_threshold,
-              params.unreliable_normal_curvature, params.decision_threshold);
+    const Score sc = rankAt(T);
     if (sc.value >= best.value - params.outline_score_margin) {
       best = sc;
       best_T = T;

@@ -160,7 +160,10 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 4; ++j) std::cout << " " << r.pose.matrix()(i, j);
   std::cout << "\n";
-  std::cerr << colour.size() << " colour points; " << r.message << (r.rested ? " (rested)" : "")
+  std::cerr << colour.size() << " colour points; " << r.message
+            << (r.rested              ? " (rested)"
+                : r.rest_note.empty() ? ""
+                                      : " (not rested: " + r.rest_note + ")")
             << "\n";
   // The symmetries the node would report (for errors modulo them).
   const Symmetries sym = findSymmetries(it->second.shapes);

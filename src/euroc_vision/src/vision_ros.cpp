@@ -888,12 +888,14 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
     publishLocated(obj.name, r.pose, obj, sc.stamp, obj.rgb);
   }
   res.duration = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::string upright = r.rested              ? ", upright on the table"
+                              : r.rest_note.empty() ? ""
+                                                    : ", not upright: " + r.rest_note;
   ROS_INFO_NAMED(kLogger,
                  "locate %s (%s, %zu colour points): status %d, inliers %.2f (within %.1f mm)%s, "
                  "%.3f s %s",
                  obj.name.c_str(), sensor_name.c_str(), colour.size(), r.status, r.inlier_ratio,
-                 lp.decision_threshold * 1000.0, r.rested ? ", upright on the table" : "",
-                 res.duration, r.message.c_str());
+                 lp.decision_threshold * 1000.0, upright.c_str(), res.duration, r.message.c_str());
   return true;
 }
 

@@ -594,11 +594,13 @@ TEST(Alignment, SetUprightOnlyWhatRestsOnTheTable) {
     std::vector<Shape> shapes;
     std::array<double, 6> pose;
     bool rests;
+    std::string why;  // the start of rest_note when it does not
   };
-  const std::vector<Case> cases{{{box(0.05, 0.05, 0.05)}, {0.4, 0.2, 0.025, 0, 0, 0.3}, true},
-                                {{box(0.05, 0.05, 0.05)}, {0.4, 0.2, 0.075, 0, 0, 0.3}, false},
-                                {{box(0.05, 0.05, 0.05)}, {0.4, 0.2, 0.04, 0.35, 0, 0.3}, false},
-                                {{cylinder(0.02, 0.1)}, {0.4, 0.2, 0.02, M_PI / 2, 0, 0.5}, true}};
+  const std::vector<Case> cases{
+      {{box(0.05, 0.05, 0.05)}, {0.4, 0.2, 0.025, 0, 0, 0.3}, true, ""},
+      {{box(0.05, 0.05, 0.05)}, {0.4, 0.2, 0.075, 0, 0, 0.3}, false, "lowest point"},
+      {{box(0.05, 0.05, 0.05)}, {0.4, 0.2, 0.04, 0.35, 0, 0.3}, false, "tilted"},
+      {{cylinder(0.02, 0.1)}, {0.4, 0.2, 0.02, M_PI / 2, 0, 0.5}, true, ""}};
   for (size_t k = 0; k < cases.size(); ++k) {
     const Eigen::Isometry3d T = poseFromXyzRpy(cases[k].pose);
     const Eigen::Vector3d viewpoint = T.translation() + Eigen::Vector3d(0.03, -0.02, 0.3);
@@ -612,7 +614,8 @@ TEST(Alignment, SetUprightOnlyWhatRestsOnTheTable) {
         voxelize(view(cases[k].shapes, T, viewpoint, 0.001, 3 + k), params.leaf);
     const LocateResult r = locateObject(*cloud, obj, viewpoint, params);
     ASSERT_EQ(r.status, LocateResult::FOUND) << r.message << " (case " << k << ")";
-    EXPECT_EQ(r.rested, cases[k].rests) << "case " << k;
+    EXPECT_EQ(r.rested, cases[k].rests) << "case " << k << ": " << r.rest_note;
+    EXPECT_EQ(r.rest_note.rfind(cases[k].why, 0), 0u) << "case " << k << ": " << r.rest_note;
     EXPECT_LT((r.pose.translation() - T.translation()).norm() * 1000, 2.0) << "case " << k;
     EXPECT_LT(angleModulo(T.linear(), r.pose.linear(), findSymmetries(cases[k].shapes)), 2.0)
         << "case " << k;

@@ -98,6 +98,7 @@ struct LocateResult {
   double rmse = 0.0;       // of the inliers, m
   size_t point_count = 0;  // points of the chosen cluster
   bool rested = false;     // the pose is set upright on LocateParams' support plane
+  std::string rest_note;   // with a support plane and not rested: why not
   int candidates = 0;      // clusters that passed the size check
   // Centroid (cloud frame) of the cluster the result comes from, whatever the status: where
   // to look closer when the fit failed (valid when candidates > 0).
