@@ -39,8 +39,17 @@ def test_a_map_shifted_by_three_cells_misses_the_faces_and_is_far_until_moved_al
     world = map_quality(grid, ORIGIN, RES, [], [(t_block, BLOCK)], CAM, np.eye(4))
     assert world["far"] > 0 and world["missing"] > 0
     assert "free" in world["lost"] and world["far_bins"]
+    # one lost point per missing one, each on the true block's surface, on a face the camera
+    # sees (+x or the top)
+    lost = np.array(world["lost_points"])
+    assert len(lost) == world["missing"]
+    local = lost - t_block[:3, 3]
+    on_x = np.isclose(local[:, 0], 0.05, atol=1e-6)
+    on_top = np.isclose(local[:, 2], 0.15, atol=1e-6)
+    assert np.all(on_x | on_top)
+    assert np.all(np.abs(local) <= np.array([0.05, 0.1, 0.15]) + 1e-6)
     moved = map_quality(grid, ORIGIN, RES, [], [(t_block, BLOCK)], CAM, shift)
-    assert moved["far"] == 0 and moved["missing"] == 0
+    assert moved["far"] == 0 and moved["missing"] == 0 and moved["lost_points"] == []
 
 
 def test_the_planar_part_keeps_yaw_and_horizontal_shift_and_drops_the_rest():
