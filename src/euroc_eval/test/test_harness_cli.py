@@ -33,6 +33,11 @@ def test_scene_selection(tmp_path):
     assert "task1_v1" in default and "task4_v3_3" in default
     assert not any(s.startswith(("task5", "task6")) for s in default)
     assert harness.select_scenes(["task6_v1", "task1_v1"], []) == ["task6_v1", "task1_v1"]
+    # a typo or a comma-separated list is refused before any run starts
+    with pytest.raises(ValueError, match="unknown scene.*'task1_v9'"):
+        harness.select_scenes(["task1_v1", "task1_v9"], [])
+    with pytest.raises(ValueError, match="separate them by spaces"):
+        harness.select_scenes(["task1_v1,task1_v2"], [])
     # --scene-dirs: the scenes of those folders only (not the built-in ones).
     (tmp_path / "mine_a.yml").write_text("x: 1\n")
     (tmp_path / "task1_v1.yml").write_text("x: 1\n")  # shadows the built-in one

@@ -39,6 +39,18 @@ def select_scenes(scenes: list[str] | None, scene_dirs: list[str]) -> list[str]:
     from euroc_sim.scenes import SceneLibrary
 
     if scenes:
+        known = set(SceneLibrary(scene_dirs).names())
+        unknown = [s for s in scenes if s not in known]
+        if unknown:
+            hint = (
+                " (several scenes: separate them by spaces)"
+                if any("," in s for s in unknown)
+                else ""
+            )
+            raise ValueError(
+                f"unknown scene(s) {', '.join(repr(s) for s in unknown)}{hint}; known: "
+                + ", ".join(sorted(known))
+            )
         return list(scenes)
     if scene_dirs:
         names = set()
