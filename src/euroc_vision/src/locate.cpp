@@ -421,14 +421,12 @@ bool restOnSupport(const CloudN& dense, const CloudN& icp_model, const NearestIn
       const double angle = std::atan2(scross, sdot);
       Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
       step.linear() = Eigen::AngleAxisd(angle, n).toRotationMatrix();
-      Eigen::Vector3d shift = cs - step.linear() * cm;
-      if (params.rest_height) shift -= n * n.dot(shift);
+      const Eigen::Vector3d shift = cs - step.linear() * cm;
       step.translation() = shift;
       T = step * T;
       if (std::abs(angle) < 1e-6 && shift.norm() < 1e-7) break;
     }
   }
-  if (params.rest_height) T.translation() -= n * lowestAbove(icp_model, T, n, d);
   const double low = lowestAbove(icp_model, T, n, d);
   if (!(std::abs(low) <= params.rest_contact_distance)) {
     *why = "lowest point " + std::to_string(low * 1000.0) + " mm from the plane";
@@ -523,7 +521,9 @@ std::vector<CloudRGB::Ptr> euclideanClusters(const CloudRGB& cloud, double toler
 // (along the rays) does not reach. With one face seen (a cube from straight above) the 3D
 // ICP weighs the face's outline little against its depth noise and leaves the yaw a few
 // degrees off. A turn about the line of sight keeps it in the object frame, so the model's
-// projection is made once; `shift` false keeps the object origin where it was.
+// projection is made once. `shift_mode` (LocateParams::outline_shift): 0 turns about the
+// object origin only, 1 shifts across the line of sight too, 2 shifts while it searches and
+// returns the turn alone; `along` (non-zero) projects along it instead of the line of sight.
 Eigen::Isometry3d refineOutline(const CloudN& scene, const CloudN& model,
                                 const Eigen::Isometry3d& T0, const Eigen::Vector3d& viewpoint,
                                 double max_distance, int iterations, int shift_mode,
@@ -567,63 +567,47 @@ Eigen::Isometry3d refineOutline(const CloudN& scene, const CloudN& model,
   const double angle0 = std::atan2(R2(1, 0), R2(0, 0));
   const Eigen::Vector2d t0 = t2;
   const bool shift = shift_mode != 0;
+  double angle = angle0;
   std::vector<int> idx;
   std::vector<float> d2;
   const float md2 = static_cast<float>(max_distance * max_distance);
   std::vector<float> qa(3 * a2.size(), 0.0f), qb(3 * b2.size(), 0.0f);
-  auto rot = [](double a) {
-    Eigen::Matrix2d R;
-    R << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
-    return R;
-  };
-  // Both ways nearest neighbours within max_distance at (angle, t): (object, world) pairs.
-  auto match = [&](double angle, const Eigen::Vector2d& t,
-                   std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>* pairs) {
-    const Eigen::Matrix2d R = rot(angle);
-    pairs->clear();
+  for (int it = 0; it < iterations; ++it) {
+    std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;  // (object, world)
     for (size_t i = 0; i < a2.size(); ++i) {
-      const Eigen::Vector2d w = R * a2[i] + t;
+      const Eigen::Vector2d w = R2 * a2[i] + t2;
       qa[3 * i] = static_cast<float>(w.x()), qa[3 * i + 1] = static_cast<float>(w.y());
     }
     tb.nearest(qa.data(), a2.size(), &idx, &d2);
     for (size_t i = 0; i < a2.size(); ++i)
-      if (idx[i] >= 0 && d2[i] <= md2) pairs->emplace_back(a2[i], b2[idx[i]]);
+      if (idx[i] >= 0 && d2[i] <= md2) pairs.emplace_back(a2[i], b2[idx[i]]);
     for (size_t i = 0; i < b2.size(); ++i) {
-      const Eigen::Vector2d o = R.transpose() * (b2[i] - t);
+      const Eigen::Vector2d o = R2.transpose() * (b2[i] - t2);
       qb[3 * i] = static_cast<float>(o.x()), qb[3 * i + 1] = static_cast<float>(o.y());
     }
     ta.nearest(qb.data(), b2.size(), &idx, &d2);
     for (size_t i = 0; i < b2.size(); ++i)
-      if (idx[i] >= 0 && d2[i] <= md2) pairs->emplace_back(a2[idx[i]], b2[i]);
-  };
-  // The 2D ICP from (angle, t): returns false with fewer than 10 pairs.
-  auto icp2 = [&](double* angle, Eigen::Vector2d* t) {
-    std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;  // (object, world)
-    for (int it = 0; it < iterations; ++it) {
-      match(*angle, *t, &pairs);
-      if (pairs.size() < 10) return false;
-      Eigen::Vector2d ma = Eigen::Vector2d::Zero(), mb = Eigen::Vector2d::Zero();
-      for (const auto& pr : pairs) ma += pr.first, mb += pr.second;
-      ma /= static_cast<double>(pairs.size());
-      mb /= static_cast<double>(pairs.size());
-      if (!shift) ma.setZero(), mb = *t;  // turn about the object origin only
-      double sxx = 0.0, sxy = 0.0;
-      for (const auto& pr : pairs) {
-        const Eigen::Vector2d x = pr.first - ma, y = pr.second - mb;
-        sxx += x.dot(y);
-        sxy += x.x() * y.y() - x.y() * y.x();
-      }
-      const double next = std::atan2(sxy, sxx);
-      const Eigen::Vector2d t_next = shift ? Eigen::Vector2d(mb - rot(next) * ma) : *t;
-      const bool done = std::abs(next - *angle) < 1e-5 && (t_next - *t).norm() < 1e-6;
-      *angle = next;
-      *t = t_next;
-      if (done) break;
+      if (idx[i] >= 0 && d2[i] <= md2) pairs.emplace_back(a2[idx[i]], b2[i]);
+    if (pairs.size() < 10) return T0;
+    Eigen::Vector2d ma = Eigen::Vector2d::Zero(), mb = Eigen::Vector2d::Zero();
+    for (const auto& pr : pairs) ma += pr.first, mb += pr.second;
+    ma /= static_cast<double>(pairs.size());
+    mb /= static_cast<double>(pairs.size());
+    if (!shift) ma.setZero(), mb = t2;  // turn about the object origin only
+    double sxx = 0.0, sxy = 0.0;
+    for (const auto& pr : pairs) {
+      const Eigen::Vector2d x = pr.first - ma, y = pr.second - mb;
+      sxx += x.dot(y);
+      sxy += x.x() * y.y() - x.y() * y.x();
     }
-    return true;
-  };
-  double angle = angle0;
-  if (!icp2(&angle, &t2)) return T0;
+    const double next = std::atan2(sxy, sxx);
+    R2 << std::cos(next), -std::sin(next), std::sin(next), std::cos(next);
+    const Eigen::Vector2d t_next = shift ? Eigen::Vector2d(mb - R2 * ma) : t2;
+    const bool done = std::abs(next - angle) < 1e-5 && (t_next - t2).norm() < 1e-6;
+    angle = next;
+    t2 = t_next;
+    if (done) break;
+  }
   if (shift_mode == 2) t2 = t0;  // the turn found with the shift, about the object origin
   Eigen::Isometry3d T = T0;
   T.linear() = Eigen::AngleAxisd(angle - angle0, v).toRotationMatrix() * R0;

@@ -6,7 +6,7 @@
 // ransac_iterations, inlier_threshold, decision_threshold, unreliable_normal_curvature,
 // model_spacing, icp_model_spacing, outline_iterations, outline_shift, outline_max_distance,
 // outline_score_margin, outline_face_cos, outline_face_share, rest_snap_angle,
-// rest_contact_distance, rest_score_margin, rest_iterations, rest_height, rest_outline, seed) and
+// rest_contact_distance, rest_score_margin, rest_iterations, rest_outline, seed) and
 // support=A,B,C,D the support plane (A x + B y + C z + D = 0, (A, B, C) its upward normal).
 // CLOUD.pcd: ASCII PCD with fields x y z rgb (rgb a packed float). Prints one line:
 //   status inlier_ratio fitness seconds m00 m01 ... m23 (row-major 3x4 of the pose)
@@ -145,8 +145,6 @@ int main(int argc, char** argv) {
       params.rest_score_margin = v;
     else if (k == "rest_iterations")
       params.rest_iterations = static_cast<int>(v);
-    else if (k == "rest_height")
-      params.rest_height = v != 0.0;
     else if (k == "rest_outline")
       params.rest_outline = v != 0.0;
     else if (k == "seed")

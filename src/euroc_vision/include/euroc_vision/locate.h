@@ -30,8 +30,8 @@ struct LocateParams {
   // sight (refineOutline; 0 iterations: off), kept if the 3D score drops by at most the margin.
   int outline_iterations = 30;
   // 0: the 2D ICP turns about the object origin; 1: it shifts across the line of sight too;
-  // 2: it shifts while it searches, and the pose takes its turn only (about the origin).
-  // 2: offline on the dumped close looks of the last benches (rested), worst 5.9 -> 1.5 deg.
+  // 2: it shifts while it searches, and the pose takes its turn only (about the origin;
+  // offline on the dumped close looks of the last benches, rested: worst 5.9 -> 1.5 deg).
   int outline_shift = 2;
   // Only for a cluster with this share of its normals within acos(outline_face_cos) of the
   // line of sight (one face seen).
@@ -52,7 +52,6 @@ struct LocateParams {
   double rest_contact_distance = 0.01;
   double rest_score_margin = 0.03;
   int rest_iterations = 20;
-  bool rest_height = false;  // also put the lowest point onto the plane
   // A rested pose gets the outline step (projected along the normal) whatever faces show.
   bool rest_outline = true;
   int ransac_iterations = 4000;
