@@ -14,10 +14,11 @@ import numpy as np
 import rospy
 import rostest
 import yaml
+from check_common import ARM, IFACE, SLOW, proxy
 from geometry_msgs.msg import Pose
 from std_msgs.msg import String
 
-from euroc_c2_msgs.msg import CartesianLimits, Configuration, Limits, Telemetry
+from euroc_c2_msgs.msg import CartesianLimits, Configuration, Telemetry
 from euroc_c2_msgs.srv import MoveAlongJointPath, SearchIkSolution
 from euroc_description import robot
 from euroc_description.description import TaskDescription
@@ -28,15 +29,7 @@ from euroc_msgs.srv import ComputeGrasps
 from euroc_sim.scenes import SceneLibrary
 from euroc_sim.srv import GetWorldState
 
-IFACE = "/euroc_interface_node"
-ARM = [f"lwr_joint_{i}" for i in range(1, 8)]
-SLOW = [Limits(max_velocity=0.3, max_acceleration=1.0)] * 7
 LIMITS = np.array([robot.POSITION_LIMITS[j][1] for j in robot.ARM_JOINTS]) - 1e-6
-
-
-def proxy(name, srv, timeout=60):
-    rospy.wait_for_service(name, timeout=timeout)
-    return rospy.ServiceProxy(name, srv)
 
 
 class GraspingPlaceTest(unittest.TestCase):

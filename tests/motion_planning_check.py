@@ -17,6 +17,7 @@ import actionlib
 import numpy as np
 import rospy
 import rostest
+from check_common import IFACE, proxy
 from euroc_motion.maps import boxes_of_shapes, grid_from_boxes
 from geometry_msgs.msg import Point, Pose, PoseStamped
 from std_msgs.msg import Header, String
@@ -37,14 +38,8 @@ from euroc_msgs.srv import CheckReachability, ComputeIK
 from euroc_sim.scenes import SceneLibrary
 
 SEL = "/euroc_c2_task_selector"
-IFACE = "/euroc_interface_node"
 NODE = "/euroc_motion_node"
 SCENE = "task4_v1_2"
-
-
-def proxy(name, srv, timeout=60):
-    rospy.wait_for_service(name, timeout=timeout)
-    return rospy.ServiceProxy(name, srv)
 
 
 def pose_msg(T):

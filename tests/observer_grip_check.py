@@ -19,6 +19,7 @@ import unittest
 import numpy as np
 import rospy
 import rostest
+from check_common import ARM, IFACE, SLOW, proxy
 from geometry_msgs.msg import Pose
 from std_msgs.msg import String
 
@@ -39,17 +40,8 @@ from euroc_msgs.srv import (
 )
 from euroc_sim.scenes import SceneLibrary
 
-IFACE = "/euroc_interface_node"
 OBS = "/euroc_observer_node"
-ARM = [f"lwr_joint_{i}" for i in range(1, 8)]
 SCENE = "task1_v1"
-# Approach, lift and the table probe: slow and smooth, as near objects.
-SLOW = [Limits(max_velocity=0.3, max_acceleration=1.0)] * 7
-
-
-def proxy(name, srv, timeout=60):
-    rospy.wait_for_service(name, timeout=timeout)
-    return rospy.ServiceProxy(name, srv)
 
 
 class ObserverGripTest(unittest.TestCase):

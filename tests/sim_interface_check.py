@@ -15,6 +15,7 @@ import unittest
 import rospy
 import rostest
 import yaml
+from check_common import ARM, IFACE, proxy
 from geometry_msgs.msg import PoseStamped
 
 from euroc_c2_msgs.msg import CartesianLimits, Configuration, Limits, Telemetry
@@ -30,15 +31,8 @@ from euroc_c2_msgs.srv import (
 )
 
 SEL = "/euroc_c2_task_selector"
-IFACE = "/euroc_interface_node"
-ARM = [f"lwr_joint_{i}" for i in range(1, 8)]
 JOINTS = ["axis_x", "axis_y", *ARM, "gripper", "cam_pan", "cam_tilt"]
 INTERNAL_WORDS = ("start_pose", "obstacles", "noise", "calibration_errors", "range")
-
-
-def proxy(name, srv):
-    rospy.wait_for_service(name, timeout=60)
-    return rospy.ServiceProxy(name, srv)
 
 
 class SimInterfaceTest(unittest.TestCase):

@@ -9,6 +9,7 @@ import unittest
 import numpy as np
 import rospy
 import rostest
+from check_common import ARM, IFACE, proxy
 from geometry_msgs.msg import Vector3
 from sensor_msgs.msg import CameraInfo, Image
 
@@ -27,14 +28,7 @@ from euroc_c2_msgs.srv import (
 )
 
 SEL = "/euroc_c2_task_selector"
-IFACE = "/euroc_interface_node"
-ARM = [f"lwr_joint_{i}" for i in range(1, 8)]
 STREAMS = ("scene_rgb_cam", "scene_depth_cam", "tcp_rgb_cam", "tcp_depth_cam")
-
-
-def proxy(name, srv, timeout=60):
-    rospy.wait_for_service(name, timeout=timeout)
-    return rospy.ServiceProxy(name, srv)
 
 
 class SimSensorsTest(unittest.TestCase):

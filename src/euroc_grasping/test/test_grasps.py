@@ -12,7 +12,7 @@ from euroc_grasping.grasps import (
     translation,
 )
 from euroc_grasping.places import PlacePlanner, resting_height
-from euroc_grasping.solid import GripperModel, ObjectSolid, Primitive
+from euroc_grasping.solid import GripperModel, ObjectSolid, Primitive, cube_rotations
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -46,16 +46,31 @@ def handle_solid():
 
 
 def cube_group():
-    """The 24 rotations of a cube (3x3)."""
-    out = []
-    for perm in [(0, 1, 2), (1, 2, 0), (2, 0, 1), (0, 2, 1), (2, 1, 0), (1, 0, 2)]:
-        for signs in np.ndindex(2, 2, 2):
-            M = np.zeros((3, 3))
-            for i, p in enumerate(perm):
-                M[i, p] = 1.0 if signs[i] == 0 else -1.0
-            if np.linalg.det(M) > 0:
-                out.append(M)
-    return out
+    """The 24 rotations of a cube (3x3), the identity first."""
+    return [np.eye(3), *cube_rotations()]
+
+
+def test_cube_rotations_are_the_cube_group_without_the_identity():
+    rots = cube_rotations()
+    assert len(rots) == 23
+    for R in rots:
+        assert np.allclose(R @ R.T, np.eye(3)) and np.isclose(np.linalg.det(R), 1.0)
+        assert not np.allclose(R, np.eye(3))
+    assert len({tuple(R.ravel()) for R in rots}) == 23
+
+
+def test_cube_symmetries_are_the_turns_that_keep_the_solid():
+    assert len(box_solid((0.05, 0.05, 0.05)).cube_symmetries()) == 23
+    # an upright cylinder: quarter turns about its axis, half turns about four axes across
+    cyl = cylinder_solid(0.025, 0.1).cube_symmetries()
+    assert len(cyl) == 7
+    assert all(
+        np.allclose(R @ [0, 0, 1], [0, 0, 1]) or np.allclose(R @ [0, 0, 1], [0, 0, -1]) for R in cyl
+    )
+    # a flat box 4 x 6 x 2 cm: the three half turns about its axes
+    assert len(box_solid((0.04, 0.06, 0.02)).cube_symmetries()) == 3
+    # the handle (bar along x, a cube at each end): as the cylinder, about x
+    assert len(handle_solid().cube_symmetries()) == 7
 
 
 def rotation(draw):

@@ -13,7 +13,6 @@ same poses, scores, widths and place poses; the dropped candidates as the same s
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 import sys
@@ -23,24 +22,6 @@ import numpy as np
 import pytest
 
 FIXTURE = Path(__file__).parent / "fixtures" / "pinned_grasps.json"
-
-
-def cube_rotations():
-    out = []
-    for p in itertools.permutations(range(3)):
-        for s in range(8):
-            R = np.zeros((3, 3))
-            for r in range(3):
-                R[r, p[r]] = -1.0 if (s >> r) & 1 else 1.0
-            if np.linalg.det(R) > 0 and not np.allclose(R, np.eye(3)):
-                out.append(R)
-    return out
-
-
-def symmetries(solid):
-    """The rotations of the cube's group under which the solid's points stay in it."""
-    P = solid.points[::5]
-    return [R for R in cube_rotations() if np.all(solid.contains(P @ R.T, tol=-1e-6))]
 
 
 def offline_case():
@@ -89,7 +70,7 @@ def plan_all():
             solid, T, zone, d.target_zones[zone].target_position, obstacles
         )
         grasps, dropped = planner.plan(
-            solid, T, symmetries(solid), obstacles, BatchReach(fixed_reach), target
+            solid, T, solid.cube_symmetries(), obstacles, BatchReach(fixed_reach), target
         )
         out[name] = {
             "grasps": [

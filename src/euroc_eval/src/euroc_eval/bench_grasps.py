@@ -18,7 +18,6 @@ on the machine); "reachability" is the part spent in the batches (the motion nod
 from __future__ import annotations
 
 import argparse
-import itertools
 import math
 import statistics
 import time
@@ -26,23 +25,6 @@ import time
 import numpy as np
 
 from euroc_eval.report import machine, table, write_section
-
-
-def cube_rotations():
-    out = []
-    for p in itertools.permutations(range(3)):
-        for s in range(8):
-            R = np.zeros((3, 3))
-            for r in range(3):
-                R[r, p[r]] = -1.0 if (s >> r) & 1 else 1.0
-            if np.linalg.det(R) > 0 and not np.allclose(R, np.eye(3)):
-                out.append(R)
-    return out
-
-
-def symmetries(solid):
-    P = solid.points[::5]
-    return [R for R in cube_rotations() if np.all(solid.contains(P @ R.T, tol=-1e-6))]
 
 
 def scene_case(scene_name: str, resolution: float = 0.01):
@@ -98,7 +80,7 @@ def plan_once(d, core, voxels, T_wo, name, touch_margin=0.02, touch_above=0.06):
     gripper = GripperModel(d.robot.gripper_tcp)
     planner = GraspPlanner(cfg, gripper)
     solid = ObjectSolid.from_description(d.objects[name], cfg.point_spacing)
-    syms = symmetries(solid)
+    syms = solid.cube_symmetries()
     obstacles = planner.obstacles(solid, T_wo, *voxels)
     pts = solid.world_points(T_wo)
     lo, hi = pts.min(axis=0) - touch_margin, pts.max(axis=0) + touch_margin

@@ -9,6 +9,7 @@ boxes in the TCP frame (two fingers at a given opening, the body), from the cons
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -134,6 +135,26 @@ class ObjectSolid:
                     np.abs(q[:, 2]) < length / 2 - tol
                 )
         return inside
+
+    def cube_symmetries(self, stride: int = 5) -> list[np.ndarray]:
+        """The rotations of the cube's group (`cube_rotations`) that map the solid into
+        itself: every `stride`-th sample point stays strictly inside after the turn."""
+        P = self.points[::stride]
+        return [R for R in cube_rotations() if np.all(self.contains(P @ R.T, tol=-1e-6))]
+
+
+def cube_rotations() -> list[np.ndarray]:
+    """The 23 proper rotations of the cube's group other than the identity: the signed
+    permutation matrices with determinant +1."""
+    out = []
+    for perm in itertools.permutations(range(3)):
+        for signs in range(8):
+            R = np.zeros((3, 3))
+            for r in range(3):
+                R[r, perm[r]] = -1.0 if (signs >> r) & 1 else 1.0
+            if np.linalg.det(R) > 0 and not np.allclose(R, np.eye(3)):
+                out.append(R)
+    return out
 
 
 @dataclass(frozen=True)

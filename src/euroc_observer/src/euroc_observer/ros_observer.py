@@ -137,7 +137,15 @@ class Observer:
         rospy.wait_for_service(full, timeout=self.call_timeout)
         return rospy.ServiceProxy(full, srv)
 
-    def _send(self, conditions):
+    def _send(self, conditions, failed="set_stop_conditions failed"):
+        """Sets the conditions on the interface node; the error message ("" when set),
+        prefixed by ``failed`` when the call itself fails."""
+        try:
+            return self._call_set(conditions)
+        except (rospy.ROSException, rospy.ServiceException) as exc:
+            return f"{failed}: {exc}"
+
+    def _call_set(self, conditions):
         msgs = []
         for c in conditions:
             m = StopCondition(
@@ -303,10 +311,7 @@ class Observer:
             plain = stop_conditions.phase_conditions(req.phase, req.relaxation_level)
             present = None if t is None else self._condition_values(t, plain)
             conds = trial.arm(req.phase, req.relaxation_level, present=present)
-            try:
-                err = self._send(conds)
-            except (rospy.ROSException, rospy.ServiceException) as exc:
-                err = f"set_stop_conditions failed: {exc}"
+            err = self._send(conds)
             if err:
                 resp.error_message = err
                 return resp
@@ -331,10 +336,7 @@ class Observer:
                 self.stop_now_segment = segment
                 t0 = self.telemetry
             conds = book.stop_now(req.reason)
-            try:
-                err = self._send(conds)
-            except (rospy.ROSException, rospy.ServiceException) as exc:
-                err = f"set_stop_conditions failed: {exc}"
+            err = self._send(conds)
             if err:
                 resp.error_message = err
                 return resp
@@ -355,10 +357,7 @@ class Observer:
                 if not moving:
                     break
                 rospy.sleep(0.01)
-            try:
-                err = self._send(book.armed)
-            except (rospy.ROSException, rospy.ServiceException) as exc:
-                err = f"restoring the armed conditions failed: {exc}"
+            err = self._send(book.armed, failed="restoring the armed conditions failed")
             with self.lock:
                 self.armed_phase = book.phase
             resp.error_message = err
