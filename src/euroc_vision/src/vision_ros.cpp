@@ -58,11 +58,22 @@ bool toRgb(const sensor_msgs::Image& img, RgbImage* out, std::string* why) {
   return true;
 }
 
+const char* typeName(double) { return "a number"; }
+const char* typeName(int) { return "an integer"; }
+const char* typeName(bool) { return "true or false"; }
+const char* typeName(const std::string&) { return "a string"; }
+
+// The parameter's value, or `fallback` when it is not set; one that is set but of
+// another type (a bool where an integer is wanted, a string for a number) is named in a
+// warning instead of being dropped without a word.
 template <typename T>
 T param(const ros::NodeHandle& nh, const std::string& name, const T& fallback) {
   T value;
-  nh.param<T>(name, value, fallback);
-  return value;
+  if (nh.getParam(name, value)) return value;
+  if (nh.hasParam(name))
+    ROS_WARN("parameter %s is set but not as %s: its default is used", nh.resolveName(name).c_str(),
+             typeName(fallback));
+  return fallback;
 }
 
 Primitive fromUrdf(const urdf::Geometry& g, const urdf::Pose& origin, bool* ok) {
@@ -127,7 +138,7 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     s.rgb_camera = name + "_rgb_cam";
     s.depth_camera = name + "_depth_cam";
     ros::NodeHandle sn(pnh_, name);
-    s.frames = param(sn, "frames", tcp ? 6 : 6);
+    s.frames = param(sn, "frames", 6);
     s.leaf = param(sn, "leaf", tcp ? 0.003 : 0.005);
     s.table_height = param(sn, "table_height", tcp ? 0.006 : 0.015);
     s.min_range = param(sn, "min_range", 0.05);
