@@ -18,6 +18,7 @@ from std_msgs.msg import String
 
 from euroc_c2_msgs.msg import Telemetry
 from euroc_common.conversions import quaternion_to_matrix, voxelgrid_to_numpy
+from euroc_common.params import param
 from euroc_description import robot
 from euroc_description.description import TaskDescription
 from euroc_description.model import build_model
@@ -38,18 +39,10 @@ def _pose(T):
 
 
 def _config_from_params(cls, prefix):
+    """A config dataclass with each field read from ``<prefix><field>`` as its default's type."""
     cfg = cls()
     for name, default in vars(cls()).items():
-        value = rospy.get_param(f"{prefix}{name}", default)
-        if isinstance(default, tuple):
-            value = tuple(float(v) for v in value)
-        elif isinstance(default, bool):
-            value = bool(value)
-        elif isinstance(default, int):
-            value = int(value)
-        elif isinstance(default, float):
-            value = float(value)
-        setattr(cfg, name, value)
+        setattr(cfg, name, param(f"{prefix}{name}", default))
     return cfg
 
 
@@ -57,15 +50,13 @@ class GraspingNode:
     def __init__(self):
         self.grasp_cfg = _config_from_params(GraspConfig, "~")
         self.place_cfg = _config_from_params(PlaceConfig, "~place_")
-        self.reach_service = rospy.get_param(
-            "~reachability_service", "/euroc_motion_node/check_reachability"
-        )
-        self.reach_timeout = float(rospy.get_param("~reachability_timeout", 0.5))
-        self.touch_margin = float(rospy.get_param("~touch_margin", 0.02))
-        self.touch_above = float(rospy.get_param("~touch_above", 0.06))
+        self.reach_service = param("~reachability_service", "/euroc_motion_node/check_reachability")
+        self.reach_timeout = param("~reachability_timeout", 0.5)
+        self.touch_margin = param("~touch_margin", 0.02)
+        self.touch_above = param("~touch_above", 0.06)
         # A request right after a scene start may come while the description is still
         # being parsed: it waits up to this long for one (then "no task description").
-        self.description_wait = float(rospy.get_param("~description_wait", 10.0))
+        self.description_wait = param("~description_wait", 10.0)
         self.described = threading.Event()
         self.lock = threading.Lock()
         self.description = None
@@ -74,7 +65,7 @@ class GraspingNode:
         self.voxels = None
         self.q12 = None
         rospy.Subscriber(
-            rospy.get_param("~description_topic", "/euroc/description"),
+            param("~description_topic", "/euroc/description"),
             String,
             self._on_description,
             queue_size=1,

@@ -16,6 +16,7 @@ from std_msgs.msg import String
 
 from euroc_c2_msgs.msg import StopCondition, Telemetry
 from euroc_c2_msgs.srv import GetEstimatedExternalForce, SetObjectLoad, SetStopConditions
+from euroc_common.params import param
 from euroc_description import robot
 from euroc_description.description import TaskDescription
 from euroc_description.model import build_model
@@ -54,23 +55,23 @@ WATCH_PHASES = (
 
 class Observer:
     def __init__(self):
-        self.iface = rospy.get_param("~interface_ns", "/euroc_interface_node").rstrip("/")
-        self.samples = int(rospy.get_param("~samples", 10))
-        self.sample_period = float(rospy.get_param("~sample_period", 0.02))
-        self.history = int(rospy.get_param("~history", 50))
-        self.settle_timeout = float(rospy.get_param("~stop_settle_timeout", 1.0))
-        self.call_timeout = float(rospy.get_param("~service_timeout", 5.0))
+        self.iface = param("~interface_ns", "/euroc_interface_node").rstrip("/")
+        self.samples = param("~samples", 10)
+        self.sample_period = param("~sample_period", 0.02)
+        self.history = param("~history", 50)
+        self.settle_timeout = param("~stop_settle_timeout", 1.0)
+        self.call_timeout = param("~service_timeout", 5.0)
         self.grip_cfg = grip_check.GripConfig(
-            stall_margin=float(rospy.get_param("~stall_margin", 0.002)),
-            min_mass=float(rospy.get_param("~min_mass", 0.03)),
-            close_margin=float(rospy.get_param("~close_margin", 0.004)),
-            vanish_fraction=float(rospy.get_param("~vanish_fraction", 0.5)),
-            partial_fraction=float(rospy.get_param("~partial_fraction", 0.7)),
-            samples=int(rospy.get_param("~loss_samples", 5)),
+            stall_margin=param("~stall_margin", 0.002),
+            min_mass=param("~min_mass", 0.03),
+            close_margin=param("~close_margin", 0.004),
+            vanish_fraction=param("~vanish_fraction", 0.5),
+            partial_fraction=param("~partial_fraction", 0.7),
+            samples=param("~loss_samples", 5),
         )
         # A grip check right after a scene start may come while the description is still
         # being parsed: it waits up to this long for one (then "no task description").
-        self.description_wait = float(rospy.get_param("~description_wait", 10.0))
+        self.description_wait = param("~description_wait", 10.0)
         self.described = threading.Event()
         self.lock = threading.Lock()  # guards the state below (copied out by readers)
         self.send_lock = threading.Lock()  # serialises set_stop_conditions
@@ -95,7 +96,7 @@ class Observer:
         self.grip_pub = rospy.Publisher("/euroc_observer/grip", GripState, queue_size=1, latch=True)
         self.grip_pub.publish(self.grip)
         rospy.Subscriber(
-            rospy.get_param("~description_topic", "/euroc/description"),
+            param("~description_topic", "/euroc/description"),
             String,
             self._on_description,
             queue_size=1,

@@ -18,6 +18,7 @@ import traceback
 import rospy
 from std_msgs.msg import Header
 
+from euroc_common.params import param
 from euroc_description.description import TaskDescription
 from euroc_msgs.msg import ObserverEvent, StateMachineStatus
 from euroc_state_machine.executor import Executor
@@ -64,15 +65,15 @@ class Worker:
 
 class StateMachineNode:
     def __init__(self):
-        self.scene = str(rospy.get_param("~scene", "task1_v1"))
-        self.user_id = str(rospy.get_param("~user_id", "am-robotics-repro"))
-        self.time_reserve = float(rospy.get_param("~time_reserve", 25.0))
-        self.module_timeout = float(rospy.get_param("~module_timeout", 60.0))
-        self.planning_time = float(rospy.get_param("~planning_time", 5.0))
+        self.scene = param("~scene", "task1_v1")
+        self.user_id = param("~user_id", "am-robotics-repro")
+        self.time_reserve = param("~time_reserve", 25.0)
+        self.module_timeout = param("~module_timeout", 60.0)
+        self.planning_time = param("~planning_time", 5.0)
         # 0: the host's rate. 1 (30 Hz) should make a capture's six frames cost 0.2 s of
         # simulated time instead of 1.2 s; not measured yet on an idle machine (on the
         # loaded one the two rates' capture times varied with the load more than by rate)
-        self.camera_divisor = int(rospy.get_param("~camera_update_divisor", 1))
+        self.camera_divisor = param("~camera_update_divisor", 1)
         self.status_pub = rospy.Publisher(
             "/euroc_state_machine/status", StateMachineStatus, queue_size=10, latch=True
         )
