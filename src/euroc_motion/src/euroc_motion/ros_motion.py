@@ -20,6 +20,7 @@ from std_msgs.msg import String
 from euroc_c2_msgs.msg import CartesianLimits, Configuration, Limits, Telemetry
 from euroc_c2_msgs.srv import GetTimingAlongJointPath, MoveAlongJointPath
 from euroc_common.conversions import voxelgrid_to_numpy
+from euroc_common.params import param
 from euroc_description import robot
 from euroc_description.description import TaskDescription
 from euroc_description.errors import DescriptionError
@@ -87,25 +88,25 @@ class Failure(Exception):
 class MotionNode:
     def __init__(self):
         self.log = "euroc_motion"
-        p = rospy.get_param
+        p = param
         self.params = dict(
-            margin=float(p("~clearance_margin", 0.015)),
-            self_margin=float(p("~self_margin", 0.005)),
-            via_delta=float(p("~via_delta", 0.01)),
-            plan_delta=float(p("~plan_delta", 0.02)),
-            seed=int(p("~seed", 0)),
+            margin=p("~clearance_margin", 0.015),
+            self_margin=p("~self_margin", 0.005),
+            via_delta=p("~via_delta", 0.01),
+            plan_delta=p("~plan_delta", 0.02),
+            seed=p("~seed", 0),
         )
-        self.default_planner = str(p("~planner", "RRTConnect"))
-        self.default_budget = float(p("~planning_time", 5.0))
-        self.max_wall = float(p("~max_wall_planning_time", 10.0))
-        self.require_observer = bool(p("~require_observer", False))
-        self.require_map = bool(p("~require_map", True))
+        self.default_planner = p("~planner", "RRTConnect")
+        self.default_budget = p("~planning_time", 5.0)
+        self.max_wall = p("~max_wall_planning_time", 10.0)
+        self.require_observer = p("~require_observer", False)
+        self.require_map = p("~require_map", True)
         # wall s a request waits for the first map (the vision node publishes it after its
         # first capture; a move asked for right after that capture may come first)
-        self.map_wait = float(p("~map_wait", 5.0))
+        self.map_wait = p("~map_wait", 5.0)
         self._map_arrived = threading.Event()
-        self.execution_timeout = float(p("~execution_timeout", 120.0))
-        self.reach_time_per_pose = float(p("~reach_time_per_pose", REACH_TIME_PER_POSE))
+        self.execution_timeout = p("~execution_timeout", 120.0)
+        self.reach_time_per_pose = p("~reach_time_per_pose", REACH_TIME_PER_POSE)
         self._lock = threading.Lock()
         self._motion_lock = threading.Lock()
         self._core_lock = threading.RLock()  # the core is used by one thread at a time
