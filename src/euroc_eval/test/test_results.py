@@ -166,3 +166,12 @@ def test_merge(tmp_path):
     (tmp_path / "bad.json").write_text("{}")
     with pytest.raises(ValueError):
         res.load_json(tmp_path / "bad.json")
+
+
+def test_machine_line_names_each_machine_once_also_after_a_merge():
+    a = "AMD EPYC, 2 cores, 24 GiB, Debian; measured 2026-12-17"
+    b = "AMD EPYC, 2 cores, 24 GiB, Debian; measured 2026-12-22"
+    merged = {"machine": f"{a}; {b}; {b}"}
+    assert res.machine_line([merged, {"machine": b}]) == f"{a}; {b}"
+    assert res.machine_line([{"machine": b}, {"machine": a}, {}]) == f"{b}; {a}; ?"
+    assert res.machine_line([]) == ""

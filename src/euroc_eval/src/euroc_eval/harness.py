@@ -453,8 +453,7 @@ def merge_main(argv) -> int:
     records, warnings = res.merge(docs)
     for w in warnings:
         print(f"merge: {w}", file=sys.stderr)
-    machines = list(dict.fromkeys(d.get("machine", "?") for d in docs))
-    machine_line = "; ".join(machines)
+    machine_line = res.machine_line(docs)
     commits = list(dict.fromkeys(d.get("settings", {}).get("commit", "?") for d in docs))
     settings = {"merged": " ".join(args.inputs), "commits": " ".join(commits)}
     out = Path(args.out).resolve()
@@ -492,7 +491,7 @@ def agree_main(argv) -> int:
         print("agree: no scene was run both ways", file=sys.stderr)
         return 2
     docs = test_docs + f1_docs
-    machine_line = "; ".join(dict.fromkeys(d.get("machine", "?") for d in docs))
+    machine_line = res.machine_line(docs)
     commits = " ".join(dict.fromkeys(d.get("settings", {}).get("commit", "?") for d in docs))
     n_ok = sum(a["agree"] for a in rows)
     body = (

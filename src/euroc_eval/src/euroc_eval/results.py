@@ -330,6 +330,21 @@ def load_json(path: Path) -> dict:
     return doc
 
 
+def machine_line(docs: list[dict]) -> str:
+    """The machines of several results.json documents, each once, in order. A merged
+    document's line (`report.machine()` lines, "<machine>; measured <date>", joined by
+    "; ") is split into its entries again, so that merging into it repeats none."""
+    entries: list[str] = []
+    for d in docs:
+        for part in str(d.get("machine", "?")).split("; "):
+            part = part.strip()
+            if part.startswith("measured ") and entries:
+                entries[-1] += f"; {part}"
+            elif part:
+                entries.append(part)
+    return "; ".join(dict.fromkeys(entries))
+
+
 def merge(docs: list[dict]) -> tuple[list[dict], list[str]]:
     """The runs of several results.json documents, sorted by key; a key that two shards
     both ran keeps the later document's record. Success is judged again by the present
