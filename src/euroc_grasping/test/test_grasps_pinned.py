@@ -14,7 +14,6 @@ same poses, scores, widths and place poses; the dropped candidates as the same s
 from __future__ import annotations
 
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -25,24 +24,19 @@ FIXTURE = Path(__file__).parent / "fixtures" / "pinned_grasps.json"
 
 
 def offline_case():
-    from euroc_motion.maps import boxes_of_shapes, grid_from_boxes
+    from euroc_motion.maps import boxes_of_shapes, table_grid
 
     from euroc_description.poses import pose_to_matrix
     from euroc_sim.scenes import SceneLibrary
 
     scene = SceneLibrary().load("task1_v1")
     d = scene.description
-    sx, sy = d.table.size
     res = 0.01
     poses, boxes = {}, []
     for name, obj in d.objects.items():
         poses[name] = pose_to_matrix(scene.start_pose(name))
         boxes += boxes_of_shapes(obj.shapes, poses[name])
-    lo = (math.floor((-sx / 2 - 0.1) / res) * res, math.floor((-sy / 2 - 0.1) / res) * res, -0.05)
-    hi = (math.ceil((sx / 2 + 0.1) / res) * res, math.ceil((sy / 2 + 0.1) / res) * res, 1.5)
-    grid, origin, res = grid_from_boxes(boxes, lo, hi, res)
-    c = [origin[k] + (np.arange(grid.shape[k]) + 0.5) * res for k in range(3)]
-    grid[np.ix_(np.abs(c[0]) < sx / 2, np.abs(c[1]) < sy / 2, c[2] < 0.0)] = 1
+    grid, origin, res = table_grid(d.table.size, boxes, res)
     return d, (grid, origin, res), poses
 
 

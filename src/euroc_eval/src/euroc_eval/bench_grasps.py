@@ -18,7 +18,6 @@ on the machine); "reachability" is the part spent in the batches (the motion nod
 from __future__ import annotations
 
 import argparse
-import math
 import statistics
 import time
 
@@ -29,24 +28,19 @@ from euroc_eval.report import machine, table, write_section
 
 def scene_case(scene_name: str, resolution: float = 0.01):
     """(description, (grid, origin, resolution), true object poses)."""
-    from euroc_motion.maps import boxes_of_shapes, grid_from_boxes
+    from euroc_motion.maps import boxes_of_shapes, table_grid
 
     from euroc_description.poses import pose_to_matrix
     from euroc_sim.scenes import SceneLibrary
 
     scene = SceneLibrary().load(scene_name)
     d = scene.description
-    sx, sy = d.table.size
     r = resolution
     poses, boxes = {}, []
     for name, obj in d.objects.items():
         poses[name] = pose_to_matrix(scene.start_pose(name))
         boxes += boxes_of_shapes(obj.shapes, poses[name])
-    lo = (math.floor((-sx / 2 - 0.1) / r) * r, math.floor((-sy / 2 - 0.1) / r) * r, -0.05)
-    hi = (math.ceil((sx / 2 + 0.1) / r) * r, math.ceil((sy / 2 + 0.1) / r) * r, 1.5)
-    grid, origin, r = grid_from_boxes(boxes, lo, hi, r)
-    c = [origin[k] + (np.arange(grid.shape[k]) + 0.5) * r for k in range(3)]
-    grid[np.ix_(np.abs(c[0]) < sx / 2, np.abs(c[1]) < sy / 2, c[2] < 0.0)] = 1
+    grid, origin, r = table_grid(d.table.size, boxes, r)
     return d, (grid, origin, r), poses
 
 

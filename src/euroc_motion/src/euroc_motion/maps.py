@@ -56,3 +56,22 @@ def boxes_of_shapes(shapes, T_world_object):
         else:
             out.append((T, np.array([2 * s.radius, 2 * s.radius, s.length])))
     return out
+
+
+def table_grid(table_size, boxes, resolution=0.01, margin=0.1, z_range=(-0.05, 1.5)):
+    """(grid, origin, resolution) over a table of ``table_size`` (x, y, centred on the world
+    origin, its top at z = 0) and ``margin`` around it, from ``z_range``: the boxes
+    (T_world_box, size) and the table's cells below z = 0 OCCUPIED, the rest FREE. The grid's
+    corners lie on multiples of the resolution."""
+    sx, sy = (float(v) for v in table_size)
+    r = float(resolution)
+    lo = (
+        math.floor((-sx / 2 - margin) / r) * r,
+        math.floor((-sy / 2 - margin) / r) * r,
+        z_range[0],
+    )
+    hi = (math.ceil((sx / 2 + margin) / r) * r, math.ceil((sy / 2 + margin) / r) * r, z_range[1])
+    grid, origin, r = grid_from_boxes(boxes, lo, hi, r)
+    c = [origin[k] + (np.arange(grid.shape[k]) + 0.5) * r for k in range(3)]
+    grid[np.ix_(np.abs(c[0]) < sx / 2, np.abs(c[1]) < sy / 2, c[2] < 0.0)] = OCCUPIED
+    return grid, origin, r
