@@ -8,6 +8,7 @@ the action thread watches for a cancel (then it asks the observer to stop now).
 
 from __future__ import annotations
 
+import contextlib
 import re
 import threading
 import time
@@ -595,6 +596,21 @@ class MotionNode:
         return resp.time_at_via_point[-1].to_sec()
 
     # --- services ----------------------------------------------------------------------
+    @contextlib.contextmanager
+    def _answering(self, resp, service):
+        """What the service's work raises goes into ``resp.error_message``: a Failure or
+        MotionError its message, anything else "internal error" (logged): an answer, never
+        a dead node."""
+        try:
+            yield
+        except Failure as f:
+            resp.error_message = f.message
+        except MotionError as exc:
+            resp.error_message = str(exc)
+        except Exception as exc:  # noqa: BLE001 (answer, never die)
+            rospy.logerr(f"[{self.log}] {service}: {exc!r}")
+            resp.error_message = f"internal error: {exc!r}"
+
     def _seed(self, q9, seed):
         if len(seed) == 0:
             return q9
@@ -604,7 +620,7 @@ class MotionNode:
 
     def _compute_ik(self, req):
         resp = ComputeIKResponse(joint_names=list(PLAN_JOINTS))
-        try:
+        with self._answering(resp, "compute_ik"):
             with self._core_lock:
                 core, q9 = self._current()
                 seed = self._seed(q9, req.seed)
@@ -619,27 +635,12 @@ class MotionNode:
             resp.solutions = [float(x) for s in sols for x in s]
             resp.n_solutions = len(sols)
             resp.reason = why
-        except Failure as f:
-            resp.error_message = f.message
-        except MotionError as exc:
-            resp.error_message = str(exc)
-        except Exception as exc:  # noqa: BLE001 (answer, never die)
-            rospy.logerr(f"[{self.log}] compute_ik: {exc!r}")
-            resp.error_message = f"internal error: {exc!r}"
         return resp
 
     def _check_reachability(self, req):
         resp = CheckReachabilityResponse(joint_names=list(PLAN_JOINTS))
-        try:
-            with self._core_lock:
-                self._reachability(req, resp)
-        except Failure as f:
-            resp.error_message = f.message
-        except MotionError as exc:
-            resp.error_message = str(exc)
-        except Exception as exc:  # noqa: BLE001 (answer, never die)
-            rospy.logerr(f"[{self.log}] check_reachability: {exc!r}")
-            resp.error_message = f"internal error: {exc!r}"
+        with self._answering(resp, "check_reachability"), self._core_lock:
+            self._reachability(req, resp)
         return resp
 
     def _reachability(self, req, resp):
