@@ -615,7 +615,10 @@ TEST(Alignment, SetUprightOnlyWhatRestsOnTheTable) {
     const LocateResult r = locateObject(*cloud, obj, viewpoint, params);
     ASSERT_EQ(r.status, LocateResult::FOUND) << r.message << " (case " << k << ")";
     EXPECT_EQ(r.rested, cases[k].rests) << "case " << k << ": " << r.rest_note;
-    EXPECT_EQ(r.rest_note.rfind(cases[k].why, 0), 0u) << "case " << k << ": " << r.rest_note;
+    if (cases[k].why.empty())
+      EXPECT_EQ(r.rest_note, "") << "case " << k;  // rested: nothing to explain
+    else
+      EXPECT_EQ(r.rest_note.rfind(cases[k].why, 0), 0u) << "case " << k << ": " << r.rest_note;
     EXPECT_LT((r.pose.translation() - T.translation()).norm() * 1000, 2.0) << "case " << k;
     EXPECT_LT(angleModulo(T.linear(), r.pose.linear(), findSymmetries(cases[k].shapes)), 2.0)
         << "case " << k;

@@ -62,7 +62,7 @@ def table_grid(table_size, boxes, resolution=0.01, margin=0.1, z_range=(-0.05, 1
     """(grid, origin, resolution) over a table of ``table_size`` (x, y, centred on the world
     origin, its top at z = 0) and ``margin`` around it, from ``z_range``: the boxes
     (T_world_box, size) and the table's cells below z = 0 OCCUPIED, the rest FREE. The grid's
-    corners lie on multiples of the resolution."""
+    corners in x and y lie on multiples of the resolution."""
     sx, sy = (float(v) for v in table_size)
     r = float(resolution)
     lo = (
