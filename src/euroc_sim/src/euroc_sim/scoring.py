@@ -255,6 +255,7 @@ def build_log(
     collisions: Sequence = (),
     refused_requests: Sequence = (),
     extra: Mapping | None = None,
+    touches: Sequence = (),
 ) -> dict:
     """The run's log as plain JSON types, with its ``score`` summary.
 
@@ -342,6 +343,7 @@ def build_log(
         "puzzle_parts": part_entries,
         "collisions": list(collisions),
         "collision_count": len(collisions),
+        "touches": list(touches),
         "refused_requests": list(refused_requests),
         "refused_request_count": len(refused_requests),
         "extra": dict(extra or {}),

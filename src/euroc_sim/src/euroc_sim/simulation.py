@@ -137,6 +137,9 @@ class Simulation:
                 self._feed_path()
                 if self.servo_active:
                     self._feed_servo()
+                self.world.activity = (
+                    "path" if self.path is not None else "servo" if self.servo_active else "idle"
+                )
                 self.world.step()
                 if self.path is None:
                     continue
@@ -645,17 +648,8 @@ def scoring_snapshot(sim: Simulation) -> dict:
             name: scoring.PartSpec(name=name, target_pose=T_fixture @ pose_to_matrix(p))
             for name, p in rel.items()
         }
-    collisions = [
-        {
-            "start": round(c.start, 4),
-            "end": round(c.end, 4),
-            "robot_link": c.robot_link,
-            "other": c.other,
-            "kind": c.kind,
-            "max_depth": round(c.max_depth, 5),
-        }
-        for c in world.collisions
-    ]
+    collisions = [e.to_log() for e in world.referee.collisions]
+    touches = [e.to_log() for e in world.referee.touches]
     extra = {
         "robot_final_configuration": dict(
             zip(robot.JOINT_NAMES, world.measured()[0].round(5).tolist(), strict=True)
@@ -675,6 +669,7 @@ def scoring_snapshot(sim: Simulation) -> dict:
         zones=zones,
         parts=parts,
         collisions=collisions,
+        touches=touches,
         refused_requests=list(sim.refused),
         extra=extra,
     )

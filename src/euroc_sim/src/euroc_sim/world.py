@@ -4,7 +4,13 @@ One `World` owns one pybullet client in DIRECT mode (no global state), built fro
 `Scene` (public and internal part), a seed and flags. It steps the physics at 1 kHz,
 drives the joints with position control towards the targets it is given, applies the
 PG70's squeeze-force law to the fingers, and keeps what the log needs: which object is
-held, how far an object fell when it was released, and the robot's collisions.
+held, how far an object fell when it was released, and, through `euroc_sim.referee`, the
+collisions and touches of every physics step.
+
+Friction comes from the scene's `physics.friction`: Bullet multiplies the coefficients of
+the two bodies in contact, so every body gets sqrt(default) and the fingers
+gripper_finger / sqrt(default). Any pair then has `default`, a finger on an object
+`gripper_finger`, and so has a finger on anything else (the table, an obstacle).
 
 This module and `euroc_sim.cameras` are the only ones that import pybullet.
 """
@@ -28,15 +34,21 @@ from euroc_description.poses import (
 )
 from euroc_description.urdf import model_to_urdf
 from euroc_sim.bodies import body_urdf
+from euroc_sim.referee import (
+    FINGER_LINKS,
+    ROBOT,
+    SQUEEZE,
+    STANDING_LINKS,
+    Contact,
+    Referee,
+    self_exemptions,
+)
 
 TIME_STEP = 0.001
-CONTACT_EVERY = 10  # physics steps between contact bookkeeping passes
 TABLE_THICKNESS = 0.05
 TABLE_HEIGHT = 0.75  # the table top above the floor
-FRICTION_TABLE = 0.6
-FRICTION_OBJECT = 1.0  # Bullet multiplies both bodies' coefficients: object x table = 0.6
-FRICTION_FINGER = 1.0  # finger x object = 1.0 (finger on aluminium)
-FRICTION_ROBOT = 0.6
+FRICTION_DEFAULT = 0.6  # any pair (docs/scene_schema.md, physics.friction)
+FRICTION_FINGER = 1.0  # a finger on an object (aluminium)
 ROLLING_FRICTION = 0.002  # m: a lying cylinder stays put instead of rolling off on jitter
 REST_SPEED = 0.005  # m/s: below this an object counts as at rest
 TORQUE_NOISE = 0.02  # Nm, Gaussian, on each measured arm joint torque
@@ -79,16 +91,6 @@ class BodyInfo:
     mass: float = 0.0
 
 
-@dataclass
-class CollisionEvent:
-    robot_link: str
-    other: str
-    kind: str
-    start: float
-    end: float
-    max_depth: float
-
-
 class World:
     """The physics of one scene (see the module docstring)."""
 
@@ -109,14 +111,20 @@ class World:
         pb.setPhysicsEngineParameter(
             deterministicOverlappingPairs=1, numSolverIterations=50, physicsClientId=self.cid
         )
+        friction = physics.get("friction", {}) or {}
+        default = float(friction.get("default", FRICTION_DEFAULT))
+        self.friction_body = float(np.sqrt(default))
+        self.friction_finger = float(friction.get("gripper_finger", FRICTION_FINGER)) / max(
+            self.friction_body, 1e-6
+        )
+        self.activity = "idle"  # what the host does: path, servo or idle (for the log)
         self.offsets = self._calibration_offsets(internal) if calibration_errors else {}
         self.bodies: dict[int, BodyInfo] = {}
         self._build_static()
         self._build_robot()
         self._build_objects()
         self.conveyor = Conveyor(self) if scene.description.conveyor_belt is not None else None
-        self.collisions: list[CollisionEvent] = []
-        self._open_contacts: dict[tuple[str, str], CollisionEvent] = {}
+        self.referee = Referee(exempt=self._self_exemptions)
         self.target_position = np.array([START_CONFIGURATION[j] for j in robot.JOINT_NAMES])
         self.target_velocity = np.zeros(robot.N_JOINTS)
         self.torque_noise = np.zeros(len(robot.ARM_JOINTS))
@@ -142,7 +150,7 @@ class World:
             f.write(text)
         return path
 
-    def _load_body(self, name, kind, shapes, rgba, pose, static, friction) -> BodyInfo:
+    def _load_body(self, name, kind, shapes, rgba, pose, static, friction=None) -> BodyInfo:
         path = self._write(f"{kind}_{name}", body_urdf(name, shapes, rgba, static=static))
         uid = pb.loadURDF(
             path,
@@ -157,7 +165,7 @@ class World:
         pb.changeDynamics(
             uid,
             -1,
-            lateralFriction=friction,
+            lateralFriction=self.friction_body if friction is None else friction,
             spinningFriction=0.001,
             rollingFriction=ROLLING_FRICTION,
             physicsClientId=self.cid,
@@ -174,13 +182,11 @@ class World:
         ]
         pose = [0, 0, robot.TABLE_TOP_Z - TABLE_THICKNESS / 2, 0, 0, 0]
         grey = (0.55, 0.5, 0.45, 1.0)
-        self.table = self._load_body(
-            "table", "table", table_shape, grey, pose, True, FRICTION_TABLE
-        )
+        self.table = self._load_body("table", "table", table_shape, grey, pose, True)
         floor_shape = [{"type": "box", "size": [10.0, 10.0, 0.1], "pose": [0] * 6}]
         floor_pose = [0, 0, robot.TABLE_TOP_Z - TABLE_HEIGHT - 0.05, 0, 0, 0]
         self.floor = self._load_body(
-            "floor", "floor", floor_shape, (0.3, 0.3, 0.3, 1), floor_pose, True, FRICTION_TABLE
+            "floor", "floor", floor_shape, (0.3, 0.3, 0.3, 1), floor_pose, True
         )
         fixture = self.scene.public.get("puzzle_fixture")
         self.fixture = None
@@ -192,13 +198,12 @@ class World:
                 (0.7, 0.7, 0.7, 1),
                 fixture["pose"],
                 True,
-                FRICTION_TABLE,
             )
         self.obstacles: dict[str, BodyInfo] = {}
         for name, spec in (self.scene.internal.get("obstacles", {}) or {}).items():
             rgba = (*colors.hex_to_rgb(spec.get("color", "808080")), 1.0)
             self.obstacles[name] = self._load_body(
-                name, "obstacle", spec["shape"], rgba, spec["start_pose"], True, FRICTION_TABLE
+                name, "obstacle", spec["shape"], rgba, spec["start_pose"], True
             )
 
     def _build_robot(self) -> None:
@@ -208,7 +213,9 @@ class World:
         self.robot = pb.loadURDF(
             path,
             useFixedBase=True,
-            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            flags=pb.URDF_USE_INERTIA_FROM_FILE
+            | pb.URDF_USE_SELF_COLLISION
+            | pb.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT,
             physicsClientId=self.cid,
         )
         self.joint_index: dict[str, int] = {}
@@ -223,7 +230,7 @@ class World:
             pb.changeDynamics(
                 self.robot,
                 i,
-                lateralFriction=FRICTION_ROBOT,
+                lateralFriction=self.friction_body,
                 linearDamping=0.0,
                 angularDamping=0.0,
                 jointDamping=0.0,
@@ -254,7 +261,7 @@ class World:
         self.finger_links = set(self.fingers)  # a joint's child link has the joint's index
         for i in self.fingers:
             pb.changeDynamics(
-                self.robot, i, lateralFriction=FRICTION_FINGER, physicsClientId=self.cid
+                self.robot, i, lateralFriction=self.friction_finger, physicsClientId=self.cid
             )
         # Joints driven by position control, in the interface order (the gripper joint
         # itself is virtual: its fingers carry the opening).
@@ -264,9 +271,19 @@ class World:
         self._gripper_col = robot.JOINT_NAMES.index(robot.GRIPPER_JOINT)
         # Carriages and the mast base never touch the table in this model: no drag.
         for i, lname in self.link_name.items():
-            if lname in _NO_TABLE_CONTACT:
+            if lname in STANDING_LINKS:
                 for body in (self.table.uid, self.floor.uid):
                     pb.setCollisionFilterPair(self.robot, body, i, -1, 0, physicsClientId=self.cid)
+        # the self-contacts the referee exempts are not simulated either
+        joints = [(j.parent, j.child, j.type) for j in self.model.joints.values()]
+        self._self_exemptions = self_exemptions(joints)
+        for pair in self._self_exemptions:
+            a, b = sorted(pair)
+            if a in self.link_index and b in self.link_index:
+                ia, ib = self.link_index[a], self.link_index[b]
+                pb.setCollisionFilterPair(
+                    self.robot, self.robot, ia, ib, 0, physicsClientId=self.cid
+                )
 
     def _build_objects(self) -> None:
         self.objects: dict[str, BodyInfo] = {}
@@ -274,14 +291,12 @@ class World:
         for name, spec in (self.scene.public.get("objects", {}) or {}).items():
             rgba = (*colors.hex_to_rgb(spec["color"]), 1.0)
             start = internal_objects[name]["start_pose"]
-            self.objects[name] = self._load_body(
-                name, "object", spec["shape"], rgba, start, False, FRICTION_OBJECT
-            )
+            self.objects[name] = self._load_body(name, "object", spec["shape"], rgba, start, False)
 
     def add_object(self, name: str, shapes, color: str, pose) -> BodyInfo:
         """Adds a dynamic object while the scene runs (the conveyor's cubes)."""
         rgba = (*colors.hex_to_rgb(color), 1.0)
-        info = self._load_body(name, "object", shapes, rgba, pose, False, FRICTION_OBJECT)
+        info = self._load_body(name, "object", shapes, rgba, pose, False)
         self.objects[name] = info
         return info
 
@@ -401,52 +416,56 @@ class World:
             self.torque_noise = self.rng.normal(0.0, TORQUE_NOISE, len(robot.ARM_JOINTS))
             self.steps += 1
             self.time = self.steps * self.time_step
-            if self.steps % CONTACT_EVERY == 0:
-                self._update_contacts()
+            self._update_contacts()
 
     # --- contacts ----------------------------------------------------------------------
     def _update_contacts(self) -> None:
-        touching: dict[int, set[int]] = {}
-        seen: dict[tuple[str, str], tuple[str, float]] = {}
-        for c in pb.getContactPoints(bodyA=self.robot, physicsClientId=self.cid):
-            other, link, depth = c[2], c[3], c[8]
-            if other == self.robot or depth > 0.0:
-                continue
-            touching.setdefault(other, set()).add(link)
-            info = self.bodies.get(other)
-            if info is None or info.kind == "floor":
-                continue
-            if info.kind == "object" and (link in self.finger_links or info.held):
-                continue
-            key = (self.link_name.get(link, str(link)), info.name)
-            prev = seen.get(key)
-            if prev is None or -depth > prev[1]:
-                seen[key] = (info.kind, -depth)
-        for key, (kind, depth) in seen.items():
-            event = self._open_contacts.get(key)
-            if event is None:
-                event = CollisionEvent(key[0], key[1], kind, self.time, self.time, depth)
-                self._open_contacts[key] = event
-                self.collisions.append(event)
-            event.end = self.time
-            event.max_depth = max(event.max_depth, depth)
-        for key in [k for k in self._open_contacts if k not in seen]:
-            del self._open_contacts[key]
+        """This step's contacts of the robot and of the held objects, to the referee; then
+        which objects the fingers hold and how far a released one fell."""
+        points = list(pb.getContactPoints(bodyA=self.robot, physicsClientId=self.cid))
         for info in self.objects.values():
-            links = touching.get(info.uid, set())
-            held = self.finger_links <= links
-            if info.held and not held:
-                info.falling_from = self.body_min_z(info.uid)
-            info.held = held
-            if info.falling_from is not None and not held:
-                lin, ang = self.body_velocity(info.uid)
-                if np.linalg.norm(lin) < REST_SPEED and np.linalg.norm(ang) < 0.05:
-                    drop = info.falling_from - self.body_min_z(info.uid)
-                    info.max_drop = max(info.max_drop, drop)
-                    info.falling_from = None
-            elif held:
+            if info.held:
+                points += pb.getContactPoints(bodyA=info.uid, physicsClientId=self.cid)
+        contacts, fingers_on = [], {}
+        for c in points:
+            if c[8] >= 0.0:
+                continue
+            a, b = self._contact_side(c[1], c[3]), self._contact_side(c[2], c[4])
+            if a is None or b is None or (a[0] == ROBOT and b[0] == ROBOT and c[3] > c[4]):
+                continue  # unknown bodies; each self-contact once
+            contacts.append(Contact(a[0], a[1], b[0], b[1], b[2], -float(c[8])))
+            if a[0] == ROBOT and a[1] in FINGER_LINKS and b[2] == "object":
+                fingers_on.setdefault(b[0], set()).add(a[1])
+        g = self._gripper_col
+        closing = self.target_velocity[g] < 0.0
+        squeezing = closing or self.target_position[g] < self.gripper_width() - SQUEEZE
+        held_now = next((o.name for o in self.objects.values() if o.held), "")
+        self.referee.step(self.time, contacts, squeezing, self.activity, held_now)
+        held = self.referee.held(fingers_on)
+        for info in self.objects.values():
+            self._track_drop(info, info.name in held)
+
+    def _contact_side(self, uid: int, link: int) -> tuple[str, str, str] | None:
+        """(body name, link name, kind) of one side of a contact point."""
+        if uid == self.robot:
+            return ROBOT, self.link_name.get(link, str(link)), "robot"
+        info = self.bodies.get(uid)
+        return None if info is None else (info.name, "", info.kind)
+
+    def _track_drop(self, info: BodyInfo, held: bool) -> None:
+        """Held or not; the drop of a released object is measured once it rests."""
+        if info.held and not held:
+            info.falling_from = self.body_min_z(info.uid)
+        info.held = held
+        if info.falling_from is not None and not held:
+            lin, ang = self.body_velocity(info.uid)
+            if np.linalg.norm(lin) < REST_SPEED and np.linalg.norm(ang) < 0.05:
+                drop = info.falling_from - self.body_min_z(info.uid)
+                info.max_drop = max(info.max_drop, drop)
                 info.falling_from = None
-                info.max_drop = 0.0  # the drop counts from the last release on
+        elif held:
+            info.falling_from = None
+            info.max_drop = 0.0  # the drop counts from the last release on
 
     def close(self) -> None:
         if self.cid is not None and pb.isConnected(self.cid):
@@ -546,6 +565,3 @@ class Conveyor:
             pb.applyExternalForce(
                 uid, -1, force.tolist(), pos, pb.WORLD_FRAME, physicsClientId=w.cid
             )
-
-
-_NO_TABLE_CONTACT = {"axes_base", "axis_x_carriage", "axis_y_carriage", "lwr_base", "mast_base"}
