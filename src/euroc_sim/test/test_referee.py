@@ -16,7 +16,9 @@ from euroc_sim.referee import FINGER_LINKS, ROBOT, Contact, Referee, classify, s
 from euroc_sim.scenes import SceneLibrary
 
 LEFT, RIGHT = sorted(FINGER_LINKS)
-EXEMPT = self_exemptions([("a", "b", "revolute"), ("b", "c", "fixed"), ("c", "d", "revolute")])
+JOINTS = [("a", "b", "revolute"), ("b", "c", "fixed"), ("c", "d", "revolute")]
+JOINTS += [("d", "e", "revolute"), ("e", "f", "revolute")]
+EXEMPT = self_exemptions(JOINTS, solid={"a", "b", "c", "d", "f"})
 
 
 def robot_on(link, body, kind, depth=0.001) -> Contact:
@@ -31,6 +33,7 @@ def test_self_exemptions_are_parent_child_one_rigid_body_and_the_fingers():
     assert frozenset(("b", "c")) in EXEMPT
     assert frozenset(("a", "c")) not in EXEMPT  # a joint moves them against each other
     assert frozenset(("b", "d")) not in EXEMPT
+    assert frozenset(("d", "f")) in EXEMPT  # e has no geometry: d is f's nearest parent
     assert FINGER_LINKS in EXEMPT
 
 
@@ -78,8 +81,11 @@ def test_referee_joins_steps_into_events_and_releases_a_grip():
     assert [(e.body_a, e.body_b, e.start, e.end, e.held) for e in ref.touches] == [
         ("cube", "table", 1.001, 1.002, "cube")
     ]
-    ref.step(1.004, [], squeezing=False, activity="idle", held="")
-    ref.step(1.005, both[:1], squeezing=False, activity="idle", held="")  # pushed, open
+    ref.step(1.004, [], squeezing=False, activity="idle", held="", opening=True)
+    ref.step(1.005, both[:1], squeezing=False, activity="idle", held="", opening=True)
+    assert ref.collisions == []  # the released object bounced back while the fingers opened
+    ref.step(1.006, [], squeezing=False, activity="idle", held="")
+    ref.step(1.007, both[:1], squeezing=False, activity="idle", held="")  # pushed, open
     assert [(e.link_a, e.body_b, e.activity) for e in ref.collisions] == [(LEFT, "cube", "idle")]
 
 

@@ -11,8 +11,9 @@ the TCP cameras and the camera mast with its pan-tilt unit):
   are not simulated either);
 - a link of `STANDING_LINKS` with the table or the floor: nothing (they stand on it);
 - a finger with an object while the gripper closes (its commanded opening shrinks) or
-  squeezes (commanded opening below the measured one), or with an object it grips already
-  (until no finger touches it): a grip contact;
+  squeezes (commanded opening below the measured one), or with an object it gripped
+  (until no finger touches it with the gripper at rest: while the opening widens after a
+  grip, the release may slide and bounce the object along the fingers): a grip contact;
 - any other finger contact, and any other robot link with anything: a collision;
 - a held object with the table, the belt or the floor: a touch (a set-down), recorded;
 - a held object with an obstacle, the fixture or another object: a collision (with a robot
@@ -87,12 +88,20 @@ class Event:
         }
 
 
-def self_exemptions(joints) -> set[frozenset]:
+def self_exemptions(joints, solid) -> set[frozenset]:
     """The self-contact pairs that never count, from the model's joints as (parent, child,
-    type) triples: parent-child; two links of one rigid body (only fixed joints between
-    them: they cannot move against each other); finger-finger; EXEMPT_SELF_PAIRS."""
+    type) triples and the links that have collision geometry: parent-child, where the
+    parent is the nearest ancestor with geometry (a pan-tilt unit and the camera it turns
+    through two links without any); two links of one rigid body (only fixed joints
+    between them: they cannot move against each other); finger-finger; EXEMPT_SELF_PAIRS."""
     joints = list(joints)
-    pairs = {frozenset((p, c)) for p, c, _ in joints}
+    parent_of = {c: p for p, c, _ in joints}
+    pairs = set()
+    for _, c, _ in joints:
+        p = parent_of[c]
+        while p not in solid and p in parent_of:
+            p = parent_of[p]
+        pairs.add(frozenset((p, c)))
     root = {c: p for p, c, kind in joints if kind == "fixed"}
 
     def body(link: str) -> str:
@@ -142,8 +151,9 @@ class Referee:
             o for o, links in finger_touches.items() if o in self.gripped and links >= FINGER_LINKS
         }
 
-    def step(self, time: float, contacts, squeezing: bool, activity: str, held: str) -> None:
-        """One physics step's contacts (a list of `Contact`)."""
+    def step(self, time, contacts, squeezing, activity, held, opening=False) -> None:
+        """One physics step's contacts (a list of `Contact`); `opening`: the commanded
+        opening widens."""
         finger_on = {c.b for c in contacts if c.a == ROBOT and c.link_a in FINGER_LINKS}
         seen: dict[tuple, tuple[str, Contact]] = {}
         for c in contacts:
@@ -156,7 +166,8 @@ class Referee:
             prev = seen.get(key)
             if prev is None or c.depth > prev[1].depth:
                 seen[key] = (verdict, c)
-        self.gripped &= finger_on
+        if not opening:
+            self.gripped &= finger_on
         for key, (verdict, c) in seen.items():
             event = self._open.get(key)
             if event is None:

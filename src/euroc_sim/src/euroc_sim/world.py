@@ -276,7 +276,8 @@ class World:
                     pb.setCollisionFilterPair(self.robot, body, i, -1, 0, physicsClientId=self.cid)
         # the self-contacts the referee exempts are not simulated either
         joints = [(j.parent, j.child, j.type) for j in self.model.joints.values()]
-        self._self_exemptions = self_exemptions(joints)
+        solid = {name for name, link in self.model.links.items() if link.primitives}
+        self._self_exemptions = self_exemptions(joints, solid)
         for pair in self._self_exemptions:
             a, b = sorted(pair)
             if a in self.link_index and b in self.link_index:
@@ -437,10 +438,10 @@ class World:
             if a[0] == ROBOT and a[1] in FINGER_LINKS and b[2] == "object":
                 fingers_on.setdefault(b[0], set()).add(a[1])
         g = self._gripper_col
-        closing = self.target_velocity[g] < 0.0
+        closing, opening = self.target_velocity[g] < 0.0, self.target_velocity[g] > 0.0
         squeezing = closing or self.target_position[g] < self.gripper_width() - SQUEEZE
         held_now = next((o.name for o in self.objects.values() if o.held), "")
-        self.referee.step(self.time, contacts, squeezing, self.activity, held_now)
+        self.referee.step(self.time, contacts, squeezing, self.activity, held_now, opening)
         held = self.referee.held(fingers_on)
         for info in self.objects.values():
             self._track_drop(info, info.name in held)
