@@ -1,23 +1,28 @@
 """The harness's command line and outputs without ROS: scene selection, specs and
-their watchdog caps, outputs from records, publishing, merge."""
+their watchdog caps, outputs from records, merge."""
 
 import json
 
 import pytest
 
 from euroc_eval import harness
+from euroc_eval import results as res
 from euroc_eval.jobs import make_jobs
 
 
 def _rec(key, task, in_zone, total, status="ok"):
+    reason = "" if status == "ok" else "hung: stopped"
+    log = {"score": {"objects_in_zone": in_zone, "objects_total": total}}
+    success, failures = res.judge(log, reason)
     return {
         "key": key,
         "scene": key.rsplit("_s", 1)[0],
         "task": task,
         "seed": 0,
         "status": status,
-        "success": status == "ok" and in_zone == total,
-        "reason": "" if status == "ok" else "hung: stopped",
+        "success": success,
+        "failures": failures,
+        "reason": reason,
         "objects_in_zone": in_zone,
         "objects_total": total,
         "sim_time": 80.0,
@@ -69,11 +74,11 @@ def test_bad_arguments(capsys):
         harness.main(["--runner", "nonsense"])
 
 
-def test_outputs_publish_and_merge(tmp_path):
+def test_outputs_and_merge(tmp_path, capsys):
     a = [_rec("task1_v1_s0", 1, 3, 3), _rec("task2_v1_1_s0", 2, 0, 3, status="failed")]
     b = [_rec("task3_v1_s0", 3, 1, 3)]
     for name, records in (("a", a), ("b", b)):
-        settings = {"commit": f"c{name}"}
+        settings = {"commit": "c1"}
         md = harness.write_outputs(records, tmp_path / name, f"shard {name}", "m-" + name, settings)
         assert md.is_file()
         for f in ("results.json", "results.csv", "success_per_task.png", "time_by_phase.png"):
@@ -83,41 +88,27 @@ def test_outputs_publish_and_merge(tmp_path):
     doc = json.loads((out / "results.json").read_text())
     assert [r["key"] for r in doc["runs"]] == ["task1_v1_s0", "task2_v1_1_s0", "task3_v1_s0"]
     assert doc["machine"] == "m-a; m-b"
-    assert doc["settings"]["commits"] == "ca cb"  # the code each part measured
-    assert [r["commit"] for r in doc["runs"]] == ["ca", "ca", "cb"]  # and each run's
-    assert "| ok | ca |" in (out / "results.md").read_text()
+    assert doc["settings"]["commit"] == "c1"
+    assert [r["commit"] for r in doc["runs"]] == ["c1", "c1", "c1"]
+    md = (out / "results.md").read_text()
+    assert "| ok | c1 |" in md
     assert [(t["task"], t["successes"]) for t in doc["tasks"]] == [(1, 1), (2, 0), (3, 0)]
-    assert "`task2_v1_1_s0`: hung: stopped" in (out / "results.md").read_text()
+    assert "- `task2_v1_1_s0`: hung: stopped; 0/3 objects in zone" in md
+    assert "- `task3_v1_s0`: 1/3 objects in zone" in md
     assert harness.main(["merge", str(out), str(tmp_path / "missing")]) == 2
+    # the same run in two inputs: refused, not silently replaced
+    assert harness.main(["merge", str(out), str(tmp_path / "a"), str(tmp_path / "a")]) == 2
+    assert "appears in two inputs" in capsys.readouterr().err
 
-    bench, readme = tmp_path / "benchmarks.md", tmp_path / "README.md"
-    readme.write_text("# X\n\nno markers\n")
-    a_json = json.loads((tmp_path / "a" / "results.json").read_text())["runs"]
-    written = harness.publish(
-        a_json, "machine", {"command": "--jobs 2", "commit": "ca"}, True, True, bench, readme
-    )
-    published = tmp_path / "end_to_end.json"
-    assert written == [bench, published]
-    text = bench.read_text()
-    # what was published merges with later runs into the same rows, local paths left out
-    doc = json.loads(published.read_text())
-    assert all("job_dir" not in r and "log" not in r for r in doc["runs"])
-    again = tmp_path / "again"
-    assert harness.main(["merge", str(again), str(published), str(tmp_path / "b")]) == 0
-    rows = (again / "results.md").read_text()
-    assert "| `task1_v1_s0` | 3/3 | yes |" in rows and "| `task3_v1_s0` | 1/3 | no |" in rows
-    assert [r["commit"] for r in json.loads((again / "results.json").read_text())["runs"]] == [
-        "ca",
-        "ca",
-        "cb",
-    ]
-    assert "<!-- section:end_to_end -->" in text and "## End to end" in text
-    assert "| `task1_v1_s0` | 3/3 | yes |" in text and "Machine: machine." in text
-    assert readme.read_text() == "# X\n\nno markers\n"
-    readme.write_text("# X\n\n<!-- section:results -->\nold\n<!-- /section:results -->\n")
-    assert harness.publish(b, "machine", {}, False, True, bench, readme) == [readme]
-    assert "| `task3_v1_s0` | 1/3 | no |" in readme.read_text()
-    assert "old" not in readme.read_text()
+
+def test_merge_refuses_shards_at_different_commits(tmp_path, capsys):
+    for name, key, commit in (("a", "task1_v1_s0", "c1"), ("b", "task3_v1_s0", "c2")):
+        records = [_rec(key, int(key[4]), 3, 3)]
+        harness.write_outputs(records, tmp_path / name, name, "m", {"commit": commit})
+    out = tmp_path / "merged"
+    assert harness.main(["merge", str(out), str(tmp_path / "a"), str(tmp_path / "b")]) == 2
+    assert "different commits: c1, c2" in capsys.readouterr().err
+    assert not out.exists()
 
 
 def test_the_commit_of_the_code_that_ran():

@@ -1,4 +1,4 @@
-"""Run records: the phase clock, log fields, success, tables, CSV, JSON, merge."""
+"""Run records: the success rule, the phase clock, log fields, tables, CSV, JSON, combine."""
 
 import csv
 import json
@@ -6,6 +6,19 @@ import json
 import pytest
 
 from euroc_eval import results as res
+
+
+def _log(in_zone=3, total=3, **kw):
+    """A simulator log as build_log writes it (the fields the rule reads)."""
+    return {
+        "score": {"objects_in_zone": in_zone, "objects_total": total},
+        "sim_time": 100.0,
+        "time_limit": 600.0,
+        "timed_out": False,
+        "collisions": [],
+        "refused_requests": [],
+        **kw,
+    }
 
 
 def _record(key, task, in_zone, total, status="ok", sim=100.0, phases=None, **kw):
@@ -26,8 +39,63 @@ def _record(key, task, in_zone, total, status="ok", sim=100.0, phases=None, **kw
         "phases": phases or {},
         **kw,
     }
-    r["success"] = res.is_success(r)
+    r["success"], r["failures"] = res.judge(_log(in_zone, total), r["reason"])
     return r
+
+
+GRAZE = {
+    "start": 12.0,
+    "end": 12.1,
+    "body_a": "robot",
+    "link_a": "gripper_base",
+    "body_b": "red_cube",
+    "link_b": "",
+    "kind": "object",
+    "max_depth": 0.00002,
+}
+
+
+def test_the_whole_task_without_a_flaw_succeeds():
+    assert res.judge(_log()) == (True, [])
+    puzzle = _log(0, 0, score={"puzzle_parts_ok": 2, "puzzle_parts_total": 2})
+    assert res.judge(puzzle) == (True, [])
+    # a held object set down on the table is a touch, not a collision
+    touch = {**GRAZE, "body_a": "blue_cylinder", "link_a": "", "body_b": "table", "kind": "table"}
+    assert res.judge(_log(touches=[touch, touch])) == (True, [])
+
+
+def test_each_flaw_fails_with_its_reason():
+    assert res.judge(_log(2, 3)) == (False, ["2/3 objects in zone"])
+    # a graze of 0.02 mm is a collision: the rule allows none
+    assert res.judge(_log(collisions=[GRAZE])) == (
+        False,
+        ["1 collision: gripper_base with red_cube"],
+    )
+    mast = {**GRAZE, "link_a": "lwr_link_4", "body_b": "robot", "link_b": "mast_link"}
+    two = res.judge(_log(collisions=[mast, mast, GRAZE]))[1]
+    assert two == ["3 collisions: lwr_link_4 with mast_link (2x), gripper_base with red_cube"]
+    flat = {"robot_link": "lwr_link_4", "other": "mast", "kind": "robot", "max_depth": 0.01}
+    assert res.judge(_log(collisions=[flat]))[1] == ["1 collision: lwr_link_4 with mast"]
+    refused = {"time": 3.0, "service": "move_along_joint_path", "reason": "limit " * 40}
+    ok, reasons = res.judge(_log(refused_requests=[refused]))
+    assert not ok and reasons[0].startswith("refused: move_along_joint_path: limit limit")
+    assert len(reasons[0]) < 160
+    assert res.judge(_log(timed_out=True)) == (False, ["timed out"])
+    parts = _log(0, 0, score={"puzzle_parts_ok": 1, "puzzle_parts_total": 2})
+    assert res.judge(parts) == (False, ["1/2 puzzle parts placed"])
+    assert res.judge(_log(0, 0)) == (False, ["nothing to place"])
+
+
+def test_a_run_that_did_not_end_by_itself_fails():
+    assert res.judge(_log(), "hung: stopped") == (False, ["hung: stopped"])
+    assert res.judge(None) == (False, ["no log"])
+    assert res.judge(None, "runner exited with code 1") == (False, ["runner exited with code 1"])
+    # every flaw is listed, the harness's reason first
+    both = res.judge(_log(1, 3, timed_out=True, collisions=[GRAZE]), "hung: stopped")[1]
+    assert both[:3] == ["hung: stopped", "timed out", "1/3 objects in zone"]
+    assert both[3].startswith("1 collision") and len(both) == 4
+    r = res.failed_record({"key": "a_s0", "scene": "a", "seed": 0}, "job process died")
+    assert (r["success"], r["failures"], r["status"]) == (False, ["job process died"], "failed")
 
 
 def test_phase_names_match_the_message():
@@ -81,33 +149,14 @@ def test_group_phases():
 
 
 def test_record_from_log():
-    log = {
-        "score": {"objects_in_zone": 2, "objects_total": 3},
-        "sim_time": 42.5,
-        "time_limit": 600,
-        "timed_out": False,
-        "collisions": {"count": 4, "events": []},
-        "refused_requests": [{"a": 1}],
-    }
+    log = _log(2, 3, sim_time=42.5, collisions=[GRAZE] * 4, refused_requests=[{"a": 1}])
     r = res.record_from_log(log)
-    assert r["objects_in_zone"] == 2 and r["objects_total"] == 3
+    assert r["objects_in_zone"] == 2 and r["objects_total"] == 3 and r["sim_time"] == 42.5
     assert r["collisions"] == 4 and r["refused_requests"] == 1
     assert "puzzle_parts_total" not in r
     log["score"].update(puzzle_parts_ok=1, puzzle_parts_total=2)
     assert res.record_from_log(log)["puzzle_parts_total"] == 2
     assert res.record_from_log(None) == {}
-
-
-def test_success():
-    assert _record("a_s0", 1, 3, 3)["success"]
-    assert not _record("a_s0", 1, 2, 3)["success"]
-    assert not _record("a_s0", 1, 3, 3, status="failed")["success"]
-    assert not _record("a_s0", 1, 0, 0)["success"]
-    assert not _record("a_s0", 5, 0, 0, puzzle_parts_ok=1, puzzle_parts_total=2)["success"]
-    assert _record("a_s0", 5, 0, 0, puzzle_parts_ok=2, puzzle_parts_total=2)["success"]
-    # every object in its zone, but the robot hit something it did not hold, or late
-    assert not _record("a_s0", 1, 3, 3, collisions=1)["success"]
-    assert not _record("a_s0", 1, 3, 3, timed_out=True)["success"]
 
 
 def test_agreement_of_the_test_factor_and_factor_1():
@@ -123,22 +172,47 @@ def test_agreement_of_the_test_factor_and_factor_1():
 def test_summary_and_markdown():
     records = [
         _record("task1_v1_s0", 1, 3, 3, phases={"scan": 5.0, "execution": 20.0}),
-        _record("task1_v2_s0", 1, 1, 3),
+        _record("task1_v2_s0", 1, 1, 3, sim=140.0, collisions=2),
+        _record("task1_v2_s1", 1, 3, 3, sim=90.0),
         _record("task3_v1_s0", 3, 0, 3, status="failed"),
     ]
     s = {t["task"]: t for t in res.summarize(records)}
-    assert s[1]["runs"] == 2 and s[1]["successes"] == 1 and s[1]["success_rate"] == 0.5
-    assert s[3]["success_rate"] == 0.0 and s[1]["objects_in_zone"] == 4
-    md = res.markdown(records, "Results: x", "some machine", {"runner": "scripted"})
+    assert s[1]["runs"] == 3 and s[1]["successes"] == 2 and s[1]["success_rate"] == 2 / 3
+    assert s[1]["objects_in_zone"] == 7 and s[1]["objects_total"] == 9
+    assert (s[1]["collisions"], s[1]["median_sim_time"], s[1]["worst_sim_time"]) == (2, 100, 140)
+    assert s[3]["success_rate"] == 0.0
+    md = res.markdown(records, "Results: x", "some machine", {"runner": "scripted", "l": [1]})
+    assert "Settings: runner `scripted`." in md  # lists and dicts are not settings lines
     runs = [line for line in md.splitlines() if line.startswith("| `task")]
-    assert len(runs) == 6  # runs table and phase table
+    assert len(runs) == 8  # runs table and phase table
     assert "| `task1_v1_s0` | 3/3 | yes |" in md
-    assert "| 1 | 2 | 1 | 50 % | 4/3 |" not in md  # objects are summed per task
-    assert "| 1 | 2 | 1 | 50 % | 4/6 |" in md
-    assert "| 3 | 1 | 0 | 0 % | 0/3 |" in md
+    head = "| task | runs | successes | objects in zone | collisions | sim time median (s) |"
+    assert head in md
+    assert "| 1 | 3 | 2 | 7/9 | 2 | 100.0 | 140.0 | 67 % |" in md
+    assert "| 3 | 1 | 0 | 0/3 | 0 | 100.0 | 100.0 | 0 % |" in md
     assert "| `task1_v1_s0` | 5.0 | 0.0 | 0.0 | 20.0 | 0.0 | 0.0 |" in md
     assert "| `task1_v2_s0` |  |  |  |  |  |  |" in md
-    assert "## Failures" in md and "`task3_v1_s0`: hung: stopped" in md
+    # every run that did not succeed, with the rule's reasons
+    assert "## Failures" in md and "- `task3_v1_s0`: hung: stopped" in md
+    assert "- `task1_v2_s0`: 1/3 objects in zone" in md and "`task1_v2_s1`:" not in md
+
+
+def test_scenes_table_sums_per_scene_and_keeps_what_did_not_run():
+    records = [
+        _record("task1_v1_s0", 1, 3, 3, sim=100.0),
+        _record("task1_v1_s1", 1, 2, 3, sim=130.0, collisions=1),
+        _record("task2_v1_1_s0", 2, 3, 3, sim=110.0),
+    ]
+    not_run = [{"key": "task1_v1_s2", "scene": "task1_v1"}, {"key": "t4_s0", "scene": "t4"}]
+    md = res.scenes_table(records, not_run)
+    lines = md.splitlines()
+    assert lines[0] == (
+        "| scene | runs | successes | objects in zone | collisions | sim time median (s) "
+        "| sim time worst (s) |"
+    )
+    assert lines[2] == "| `t4` | 0 (1 not run) | 0 | 0/0 | 0 |  |  |"
+    assert lines[3] == "| `task1_v1` | 2 (1 not run) | 1 | 5/6 | 1 | 115.0 | 130.0 |"
+    assert lines[4] == "| `task2_v1_1` | 1 | 1 | 3/3 | 0 | 110.0 | 110.0 |"
 
 
 def test_csv_and_json(tmp_path):
@@ -154,15 +228,17 @@ def test_csv_and_json(tmp_path):
     assert [t["task"] for t in doc["tasks"]] == [1, None]
 
 
-def test_merge(tmp_path):
-    a = {"runs": [_record("x_s0", 1, 1, 1), _record("y_s0", 1, 0, 1)]}
-    b = {"runs": [_record("w_s1", 2, 1, 1), _record("y_s0", 1, 1, 1)]}
-    records, warnings = res.merge([a, b])
-    assert [r["key"] for r in records] == ["w_s1", "x_s0", "y_s0"]
-    assert records[2]["objects_in_zone"] == 1 and len(warnings) == 1
-    # a record judged by an older rule (collisions did not count) is judged again
-    old = {**_record("z_s0", 1, 1, 1, collisions=2), "success": True}
-    assert not res.merge([{"runs": [old]}])[0][0]["success"]
+def test_combine_refuses_a_run_in_two_inputs(tmp_path):
+    a = {"settings": {"commit": "c1"}, "runs": [_record("x_s0", 1, 1, 1), _record("y_s0", 1, 0, 1)]}
+    b = {"runs": [_record("w_s1", 2, 1, 1, commit="c2")]}
+    records = res.combine([a, b])
+    assert [(r["key"], r["commit"]) for r in records] == [
+        ("w_s1", "c2"),
+        ("x_s0", "c1"),
+        ("y_s0", "c1"),
+    ]
+    with pytest.raises(ValueError, match="y_s0 appears in two inputs"):
+        res.combine([a, {"runs": [_record("y_s0", 1, 1, 1)]}])
     (tmp_path / "bad.json").write_text("{}")
     with pytest.raises(ValueError):
         res.load_json(tmp_path / "bad.json")

@@ -2,11 +2,14 @@
 own; a table, JSON, CSV, plots and (on request) a GIF per run.
 
     python -m euroc_eval.bench scenes [options]          # = python -m euroc_eval.harness
-    python -m euroc_eval.harness merge OUT RUN_DIR...    # combine shards' results
+    python -m euroc_eval.harness suite [--shard I/N] [--ray ADDRESS] [--publish]
+    python -m euroc_eval.harness merge OUT RUN_DIR... [--publish]   # combine shards
 
 Scenes: every scene of FRAMEWORK_TASKS by default, or --scenes, or every scene of
---scene-dirs. Each job runs `python -m euroc_eval.job` (see there) and leaves its logs
-in OUT/<scene>_s<seed>/. See src/euroc_eval/README.md.
+--scene-dirs. Each job runs `python -m euroc_eval.job` (see there), here or on a Ray
+cluster (--ray), and leaves its logs in OUT/<scene>_s<seed>/. `suite` runs the suite of
+euroc_eval.suite, whose merged shards are what the README publishes. See
+src/euroc_eval/README.md.
 """
 
 from __future__ import annotations
@@ -22,16 +25,14 @@ from datetime import datetime
 from pathlib import Path
 
 from euroc_eval import results as res
+from euroc_eval import suite
 from euroc_eval.job import RUNNERS
 from euroc_eval.jobs import FRAMEWORK_TASKS, Job, default_scenes, make_jobs, parse_shard, shard
 from euroc_eval.report import BENCHMARKS_MD, REPO, machine, write_section
 
 README = REPO / "README.md"
-# the runs behind the published end-to-end table (results/ is not kept): a later session
-# merges it with its own runs, `harness merge OUT docs/end_to_end.json RUN_DIR...`
+# the records behind the README's results section (results/ is not kept)
 PUBLISHED_JSON = BENCHMARKS_MD.parent / "end_to_end.json"
-# where a record points into one machine's results folder: not published
-LOCAL_FIELDS = ("job_dir", "log", "master", "gif")
 OUTER_SLACK = 90.0  # wall s a job process gets beyond its own cap before it is killed
 
 
@@ -107,57 +108,55 @@ def _read_json(path: Path) -> dict | None:
         return None
 
 
-def _failed_record(spec: dict, reason: str) -> dict:
-    keep = ("key", "scene", "task", "seed", "repeat", "runner", "job_dir")
-    return {
-        **{k: spec.get(k) for k in keep},
-        "status": "failed",
-        "success": False,
-        "reason": reason,
-        "phases": {},
-    }
+def start_job(spec: dict) -> tuple[subprocess.Popen, object]:
+    """Starts `python -m euroc_eval.job` on the spec (written to its folder), its output
+    into job.log; returns the process and that open file."""
+    job_dir = Path(spec["job_dir"])
+    job_dir.mkdir(parents=True, exist_ok=True)
+    (job_dir / "result.json").unlink(missing_ok=True)
+    spec_path = job_dir / "spec.json"
+    spec_path.write_text(json.dumps(spec, indent=2) + "\n", encoding="utf-8")
+    out = open(job_dir / "job.log", "w", encoding="utf-8")  # noqa: SIM115
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "euroc_eval.job", str(spec_path)],
+        stdout=out,
+        stderr=subprocess.STDOUT,
+        env=dict(os.environ, PYTHONUNBUFFERED="1"),
+        start_new_session=True,
+    )
+    return proc, out
+
+
+def finish_job(spec: dict, proc: subprocess.Popen, out, overdue: bool) -> dict:
+    """The record of a job process that exited (or is overdue: killed first)."""
+    if proc.poll() is None:
+        _kill(proc)
+    out.close()
+    record = _read_json(Path(spec["job_dir"]) / "result.json")
+    if record is None:
+        why = "did not finish in time" if overdue else f"exited with code {proc.returncode}"
+        record = res.failed_record(spec, f"job process {why} without a result (see job.log)")
+    return record
 
 
 def run_jobs(specs: list[dict], parallel: int, quiet: bool = False) -> list[dict]:
-    """Runs the job specs, at most `parallel` at a time; returns their records in order."""
+    """Runs the job specs here, at most `parallel` at a time; returns their records in
+    order."""
     pending = list(specs)
     running: dict[str, tuple[dict, subprocess.Popen, float, object]] = {}
     done: dict[str, dict] = {}
     progress = Progress(len(specs))
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
     try:
         while pending or running:
             while pending and len(running) < max(1, parallel):
                 spec = pending.pop(0)
-                job_dir = Path(spec["job_dir"])
-                job_dir.mkdir(parents=True, exist_ok=True)
-                (job_dir / "result.json").unlink(missing_ok=True)
-                spec_path = job_dir / "spec.json"
-                spec_path.write_text(json.dumps(spec, indent=2) + "\n", encoding="utf-8")
-                out = open(job_dir / "job.log", "w", encoding="utf-8")  # noqa: SIM115
-                proc = subprocess.Popen(
-                    [sys.executable, "-m", "euroc_eval.job", str(spec_path)],
-                    stdout=out,
-                    stderr=subprocess.STDOUT,
-                    env=env,
-                    start_new_session=True,
-                )
+                proc, out = start_job(spec)
                 running[spec["key"]] = (spec, proc, time.monotonic(), out)
             for key, (spec, proc, started, out) in list(running.items()):
-                code = proc.poll()
                 overdue = time.monotonic() - started > spec["wall_cap"] + OUTER_SLACK
-                if code is None and not overdue:
+                if proc.poll() is None and not overdue:
                     continue
-                if code is None:
-                    _kill(proc)
-                out.close()
-                record = _read_json(Path(spec["job_dir"]) / "result.json")
-                if record is None:
-                    why = "did not finish in time" if overdue else f"exited with code {code}"
-                    record = _failed_record(
-                        spec, f"job process {why} without a result (see job.log)"
-                    )
-                done[key] = record
+                done[key] = finish_job(spec, proc, out, overdue)
                 del running[key]
             if not quiet:
                 snaps = {
@@ -192,13 +191,14 @@ def _kill(proc: subprocess.Popen) -> None:
 
 
 def write_outputs(
-    records: list[dict], out: Path, title: str, machine_line: str, settings: dict
+    records: list[dict], out: Path, title: str, machine_line: str, settings: dict, extra: str = ""
 ) -> Path:
-    """results.md, results.json, results.csv and the plots into `out`."""
+    """results.md (with `extra` Markdown after the tables), results.json, results.csv and
+    the plots into `out`."""
     from euroc_eval.plots import write_plots
 
     out.mkdir(parents=True, exist_ok=True)
-    md = res.markdown(records, title, machine_line, settings)
+    md = res.markdown(records, title, machine_line, settings) + extra
     gifs = [r for r in records if r.get("gif")]
     if gifs:
         md += (
@@ -215,56 +215,6 @@ def write_outputs(
     res.write_json(records, out / "results.json", machine_line, settings)
     res.write_csv(records, out / "results.csv")
     return out / "results.md"
-
-
-def publish(
-    records: list[dict],
-    machine_line: str,
-    settings: dict,
-    benchmarks: bool,
-    readme: bool,
-    benchmarks_md: Path = BENCHMARKS_MD,
-    readme_md: Path = README,
-    published_json: Path | None = None,
-) -> list[Path]:
-    """The tables into docs/benchmarks.md (section "end to end"), with the records behind
-    them in ``published_json`` (default: end_to_end.json beside benchmarks_md; a results
-    document that ``merge`` takes), and/or the README's results section (only where its
-    markers `<!-- section:results -->` already are). Returns the files written."""
-    command = settings.get("command")
-    body = (
-        (f"`python -m euroc_eval.bench scenes {command}`\n\n" if command else "")
-        + res.runs_table(records)
-        + "\n\n"
-        + res.tasks_table(records)
-        + f"\n\nMachine: {machine_line}."
-    )
-    written = []
-    if benchmarks:
-        write_section("end_to_end", "End to end", body, path=benchmarks_md)
-        written.append(benchmarks_md)
-        path = published_json or benchmarks_md.parent / PUBLISHED_JSON.name
-        commit = settings.get("commit", "")
-        runs = [
-            {
-                **{k: v for k, v in r.items() if k not in LOCAL_FIELDS},
-                "commit": r.get("commit") or commit,
-            }
-            for r in records
-        ]
-        doc = {"machine": machine_line, "settings": settings, "runs": runs}
-        path.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n", encoding="utf-8")
-        written.append(path)
-    if readme:
-        text = readme_md.read_text(encoding="utf-8") if readme_md.exists() else ""
-        if "<!-- section:results -->" in text:
-            write_section("results", "End-to-end table", body, path=readme_md)
-            written.append(readme_md)
-        else:
-            print(
-                f"{readme_md} has no <!-- section:results --> markers; not written", file=sys.stderr
-            )
-    return written
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -287,12 +237,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", nargs="+", type=int, default=[0])
     p.add_argument("--repeat", type=int, default=1, help="runs per scene and seed")
     p.add_argument(
-        "--jobs",
-        type=int,
-        default=max(1, (os.cpu_count() or 2) // 2),
-        help="parallel jobs (each a ROS master, a simulator and a runner)",
-    )
-    p.add_argument(
         "--real-time-factor",
         type=float,
         default=0.0,
@@ -308,7 +252,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--launch-dir", help="where the launch runner finds task<N>.launch (default launch/)"
     )
-    p.add_argument("--out", help="results folder (default results/<date-time>)")
     p.add_argument(
         "--margin",
         type=float,
@@ -331,17 +274,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--record-period", type=float, default=1.0, help="simulated s between two video frames"
     )
+    add_common_options(p)
+    return p
+
+
+def add_common_options(p: argparse.ArgumentParser) -> None:
+    """The options of `bench scenes` and `harness suite` alike."""
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=max(1, (os.cpu_count() or 2) // 2),
+        help="parallel jobs here (each a ROS master, a simulator and a runner)",
+    )
     p.add_argument("--shard", help="i/n: run only shard i of n (merge the shards later)")
     p.add_argument(
-        "--write-benchmarks",
-        action="store_true",
-        help="put the table into docs/benchmarks.md, section 'end to end'",
+        "--ray",
+        metavar="ADDRESS",
+        help="run the jobs on a Ray cluster: 'local' starts one here, or host:port",
     )
     p.add_argument(
-        "--write-readme", action="store_true", help="put the table into README.md's results section"
+        "--ray-cpus",
+        type=float,
+        default=2.0,
+        help="CPUs a job reserves on the Ray cluster (its simulator, framework and runner)",
     )
+    p.add_argument("--out", help="results folder (default results/<date-time>)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    return p
 
 
 def make_specs(jobs: list[Job], args, out: Path) -> list[dict]:
@@ -376,6 +334,53 @@ def make_specs(jobs: list[Job], args, out: Path) -> list[dict]:
     return specs
 
 
+def run_specs(specs: list[dict], args) -> list[dict]:
+    """The jobs here (at most --jobs at a time) or on the Ray cluster of --ray."""
+    if args.ray:
+        from euroc_eval.ray_jobs import run_jobs_ray
+
+        return run_jobs_ray(specs, args.ray, args.ray_cpus, args.quiet)
+    return run_jobs(specs, args.jobs, args.quiet)
+
+
+def execute(jobs: list[Job], args, commit: str, settings: dict) -> tuple[list[dict], dict, Path]:
+    """Runs the jobs with the options `args`; returns the records, the settings (the given
+    ones, the run's and its wall time) and the output folder."""
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    out = Path(args.out or REPO / "results" / stamp).resolve()
+    specs = make_specs(jobs, args, out)
+    where = f"on Ray ({args.ray})" if args.ray else f"{args.jobs} in parallel"
+    print(f"harness: {len(specs)} runs, {where}, results in {out}", file=sys.stderr)
+    started = time.monotonic()
+    records = run_specs(specs, args)
+    for r in records:
+        r.setdefault("commit", commit)
+    settings = {
+        "commit": commit,
+        "runner": args.runner,
+        "real_time_factor": args.real_time_factor,
+        "jobs": f"ray {args.ray}" if args.ray else args.jobs,
+        "seeds": " ".join(map(str, args.seeds)),
+        "shard": args.shard or "",
+        **settings,
+        "wall_time_s": round(time.monotonic() - started, 1),
+    }
+    return records, settings, out
+
+
+def finish(records: list[dict], settings: dict, out: Path, machine_line: str, title: str) -> dict:
+    """Writes the outputs (with the suite's section for suite runs on an unchanged tree)
+    and prints results.md; returns the suite's info (None for other runs)."""
+    info, extra = None, ""
+    if "suite" in settings and not settings.get("tree_changed"):
+        doc = {"settings": settings, "runs": records}
+        _records, info = suite.combine_shards([doc])
+        extra = "\n## Suite\n\n" + suite.body(records, info, machine_line) + "\n"
+    md = write_outputs(records, out, title, machine_line, settings, extra)
+    print(md.read_text(encoding="utf-8"))
+    return info
+
+
 def run(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -389,31 +394,66 @@ def run(argv=None) -> int:
     if not jobs:
         print("harness: this shard has no runs", file=sys.stderr)
         return 0
-    out = (
-        Path(args.out) if args.out else REPO / "results" / datetime.now().strftime("%Y%m%d-%H%M%S")
+    command = " ".join(argv if argv is not None else sys.argv[1:])
+    records, settings, out = execute(jobs, args, code_commit(), {"command": command})
+    finish(records, settings, out, machine(), f"Results: {out.name}")
+    return 0
+
+
+def suite_main(argv) -> int:
+    p = argparse.ArgumentParser(
+        prog="python -m euroc_eval.harness suite",
+        description="run the suite (euroc_eval.suite) on committed code, or one shard of it",
     )
-    out = out.resolve()
-    specs = make_specs(jobs, args, out)
-    print(f"harness: {len(specs)} runs, {args.jobs} in parallel, results in {out}", file=sys.stderr)
-    started = time.monotonic()
-    commit = code_commit()  # the code as the runs start
-    records = run_jobs(specs, args.jobs, args.quiet)
-    for r in records:
-        r.setdefault("commit", commit)
+    add_common_options(p)
+    p.add_argument(
+        "--publish",
+        action="store_true",
+        help="then write README.md's results section and docs/end_to_end.json (whole suite)",
+    )
+    args = p.parse_args(argv)
+    try:
+        if args.publish and args.shard:
+            raise ValueError("--publish needs the whole suite: merge the shards with --publish")
+        commit = suite.clean_commit(REPO)
+        from euroc_sim.scenes import SceneLibrary
+
+        every = suite.suite_jobs(SceneLibrary().names())
+        jobs = shard(every, *parse_shard(args.shard)) if args.shard else every
+    except ValueError as exc:
+        print(f"suite: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out or REPO / "results" / datetime.now().strftime("suite-%Y%m%d-%H%M%S"))
+    scene_args = build_parser().parse_args([])
+    vars(scene_args).update({k: v for k, v in vars(args).items() if k != "publish"})
+    scene_args.out = str(out)
+    scene_args.scene_dirs = [str(suite.write_variants(out.resolve() / suite.VARIANTS_DIR))]
+    extra = {"command": " ".join(["suite", *argv]), "suite": suite.job_dicts(every)}
+    records, settings, out = execute(jobs, scene_args, commit, extra)
+    settings["shard"] = args.shard or "1/1"
+    try:
+        after = suite.clean_commit(REPO)
+    except suite.SuiteError as exc:
+        after = str(exc)
+    if after != commit:
+        settings["tree_changed"] = f"{commit} when the suite started; at its end: {after}"
     machine_line = machine()
-    settings = {
-        "commit": commit,
-        "command": " ".join(argv if argv is not None else sys.argv[1:]),
-        "runner": args.runner,
-        "real_time_factor": args.real_time_factor,
-        "jobs": args.jobs,
-        "seeds": " ".join(map(str, args.seeds)),
-        "shard": args.shard or "",
-        "wall_time": f"{time.monotonic() - started:.0f} s",
-    }
-    md = write_outputs(records, out, f"Results: {out.name}", machine_line, settings)
-    print(md.read_text(encoding="utf-8"))
-    publish(records, machine_line, settings, args.write_benchmarks, args.write_readme)
+    info = finish(records, settings, out, machine_line, f"Suite: {out.name}")
+    if settings.get("tree_changed"):
+        print(f"suite: the tree changed while it ran ({settings['tree_changed']})", file=sys.stderr)
+        return 1
+    if args.publish:
+        return _publish(records, info, machine_line)
+    return 0
+
+
+def _publish(records: list[dict], info: dict, machine_line: str) -> int:
+    try:
+        written = suite.publish(records, info, machine_line, README, PUBLISHED_JSON)
+    except suite.SuiteError as exc:
+        print(f"publish: {exc}", file=sys.stderr)
+        return 2
+    print("published: " + ", ".join(str(p) for p in written), file=sys.stderr)
     return 0
 
 
@@ -438,29 +478,35 @@ def code_commit() -> str:
 def merge_main(argv) -> int:
     p = argparse.ArgumentParser(
         prog="python -m euroc_eval.harness merge",
-        description="combine the results of several shards",
+        description="combine the results of several shards (all at one commit)",
     )
     p.add_argument("out", help="folder of the merged results")
     p.add_argument("inputs", nargs="+", help="shard folders (or their results.json)")
-    p.add_argument("--write-benchmarks", action="store_true")
-    p.add_argument("--write-readme", action="store_true")
+    p.add_argument(
+        "--publish",
+        action="store_true",
+        help="suite shards: write README.md's results section and docs/end_to_end.json "
+        "from them alone",
+    )
     args = p.parse_args(argv)
     try:
         docs = _load_docs(args.inputs)
+        commits = sorted({d.get("settings", {}).get("commit", "?") for d in docs})
+        if len(commits) > 1:
+            raise ValueError(f"the shards are at different commits: {', '.join(commits)}")
+        settings = {"merged": " ".join(args.inputs), "commit": commits[0]}
+        if args.publish or all("suite" in d.get("settings", {}) for d in docs):
+            records, info = suite.combine_shards(docs)
+            settings.update({k: info[k] for k in ("suite", "shards", "wall_time_s")})
+        else:
+            records, info = res.combine(docs), None
     except (OSError, ValueError) as exc:
         print(f"merge: {exc}", file=sys.stderr)
         return 2
-    records, warnings = res.merge(docs)
-    for w in warnings:
-        print(f"merge: {w}", file=sys.stderr)
     machine_line = res.machine_line(docs)
-    commits = list(dict.fromkeys(d.get("settings", {}).get("commit", "?") for d in docs))
-    settings = {"merged": " ".join(args.inputs), "commits": " ".join(commits)}
     out = Path(args.out).resolve()
-    md = write_outputs(records, out, f"Results: {out.name} (merged)", machine_line, settings)
-    print(md.read_text(encoding="utf-8"))
-    publish(records, machine_line, settings, args.write_benchmarks, args.write_readme)
-    return 0
+    finish(records, settings, out, machine_line, f"Results: {out.name} (merged)")
+    return _publish(records, info, machine_line) if args.publish else 0
 
 
 def _load_docs(inputs) -> list[dict]:
@@ -471,8 +517,8 @@ def _load_docs(inputs) -> list[dict]:
 
 
 def agree_main(argv) -> int:
-    """Issue 9: one scene per task also at the real-time factor 1, whose result must agree
-    with the run at the test factor. Exit 1 when some scene disagrees."""
+    """One scene per task also at the real-time factor 1, whose result must agree with the
+    run at the test factor. Exit 1 when some scene disagrees."""
     p = argparse.ArgumentParser(
         prog="python -m euroc_eval.harness agree",
         description="compare runs at the test factor with runs of the same scenes at factor 1",
@@ -483,10 +529,10 @@ def agree_main(argv) -> int:
     args = p.parse_args(argv)
     try:
         test_docs, f1_docs = _load_docs(args.test), _load_docs(args.factor1)
+        rows = res.agreement(res.combine(test_docs), res.combine(f1_docs))
     except (OSError, ValueError) as exc:
         print(f"agree: {exc}", file=sys.stderr)
         return 2
-    rows = res.agreement(res.merge(test_docs)[0], res.merge(f1_docs)[0])
     if not rows:
         print("agree: no scene was run both ways", file=sys.stderr)
         return 2
@@ -512,6 +558,8 @@ def main(argv=None) -> int:
         return merge_main(argv[1:])
     if argv and argv[0] == "agree":
         return agree_main(argv[1:])
+    if argv and argv[0] == "suite":
+        return suite_main(argv[1:])
     return run(argv)
 
 

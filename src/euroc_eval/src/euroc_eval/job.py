@@ -21,7 +21,7 @@ import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from euroc_eval.results import PhaseClock, is_success, record_from_log
+from euroc_eval.results import PhaseClock, failed_record, judge, record_from_log
 from euroc_eval.session import LAUNCH, RosSession
 
 RUNNERS = ("auto", "scripted", "launch", "sleep")
@@ -268,7 +268,7 @@ def run(spec: dict) -> dict:
         record["reason"] = "runner finished without a log"
     else:
         record["status"] = "ok"
-    record["success"] = is_success(record)
+    record["success"], record["failures"] = judge(log, record["reason"])
     if record_video:
         from euroc_eval.video import make_gif
 
@@ -293,11 +293,14 @@ def main(argv=None) -> int:
         raise SystemExit(143)
 
     signal.signal(signal.SIGTERM, _terminate)
+    # The session stops roscore and roslaunch with SIGINT, and they inherit this process's
+    # signal mask: unblock it (a Ray worker, which starts the job there, blocks it).
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     out = Path(spec["job_dir"]) / "result.json"
     try:
         record = run(spec)
     except SystemExit:
-        record = {**spec, "status": "failed", "reason": "job stopped by the harness"}
+        record = failed_record(spec, "job stopped by the harness")
         _write_atomic(out, record)
         raise
     _write_atomic(out, record)

@@ -1,8 +1,10 @@
-"""The harness's results: one record per run, the phase clock, tables, JSON and CSV.
+"""The harness's results: the success rule, one record per run, the phase clock, tables,
+JSON and CSV.
 
-ROS-free. A run's record (`result.json` in its folder, one entry of `results.json`) is
-a flat dict; `summarize` adds the per-task success rates; `markdown`, `write_csv` and
-`write_json` render them; `merge` combines the `results.json` of several shards.
+ROS-free. `judge` is the one success rule (of the harness and of the end-to-end
+rostests). A run's record (`result.json` in its folder, one entry of `results.json`) is
+a flat dict; `summarize` adds the per-task figures; `markdown`, `write_csv` and
+`write_json` render them; `combine` joins the `results.json` of several shards.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import statistics
 from pathlib import Path
 
 from euroc_eval.report import table
@@ -29,7 +32,7 @@ PHASES: dict[int, str] = {
     9: "done",
 }
 
-# The columns of "time by phase": where the time went, grouped as the issue asks.
+# The columns of "time by phase": where the time went, in the framework's stages.
 PHASE_GROUPS: dict[str, tuple[str, ...]] = {
     "scan": ("scan",),
     "vision": ("locate",),
@@ -38,6 +41,8 @@ PHASE_GROUPS: dict[str, tuple[str, ...]] = {
     "recovery": ("recovery",),
     "other": ("idle", "done", "unknown"),
 }
+
+ROBOT_BODY = "robot"  # the simulator's name of the robot's body in its log
 
 RUN_COLUMNS = (
     "key",
@@ -130,22 +135,14 @@ def record_from_log(log: dict | None) -> dict:
     if not log:
         return {}
     score = log.get("score") or {}
-
-    def count(v):
-        if isinstance(v, dict):
-            return int(v.get("count", 0))
-        if isinstance(v, list):
-            return len(v)
-        return int(v or 0)
-
     out = {
         "objects_in_zone": int(score.get("objects_in_zone", 0)),
         "objects_total": int(score.get("objects_total", 0)),
         "sim_time": log.get("sim_time"),
         "time_limit": log.get("time_limit"),
         "timed_out": bool(log.get("timed_out", False)),
-        "collisions": count(log.get("collisions")),
-        "refused_requests": count(log.get("refused_requests")),
+        "collisions": len(log.get("collisions") or []),
+        "refused_requests": len(log.get("refused_requests") or []),
     }
     if "puzzle_parts_total" in score:
         out["puzzle_parts_ok"] = int(score.get("puzzle_parts_ok", 0))
@@ -153,43 +150,116 @@ def record_from_log(log: dict | None) -> dict:
     return out
 
 
-def is_success(record: dict) -> bool:
-    """Every object in its zone (and every puzzle part placed) in a run that finished
-    within the time limit, with no collision of the robot with anything it did not hold
-    (issue 9's "solved")."""
-    if record.get("status") != "ok" or record.get("timed_out") or record.get("collisions"):
-        return False
-    total = record.get("objects_total") or 0
-    parts = record.get("puzzle_parts_total") or 0
+def judge(log: dict | None, failure: str = "") -> tuple[bool, list[str]]:
+    """The success rule of every run, for the harness and the end-to-end rostests alike.
+
+    A run succeeds only when it ended by itself (``failure`` is empty: the harness's
+    reason when the runner was stopped, failed or left no log), before the time limit,
+    with every object in its zone and every puzzle part placed, with no entry at all in
+    the simulator's ``collisions`` (a graze of 0.01 mm is a collision: the rule allows
+    none; ``touches`` are not collisions) and no refused request. Returns (success, the
+    reasons it failed, short strings)."""
+    reasons = [failure] if failure else []
+    if not log:
+        return False, reasons or ["no log"]
+    if log.get("timed_out"):
+        reasons.append("timed out")
+    score = log.get("score") or {}
+    in_zone, total = int(score.get("objects_in_zone", 0)), int(score.get("objects_total", 0))
+    parts_ok, parts = int(score.get("puzzle_parts_ok", 0)), int(score.get("puzzle_parts_total", 0))
     if total + parts == 0:
-        return False
-    return (record.get("objects_in_zone") or 0) == total and (
-        record.get("puzzle_parts_ok") or 0
-    ) == parts
+        reasons.append("nothing to place")
+    if in_zone < total:
+        reasons.append(f"{in_zone}/{total} objects in zone")
+    if parts_ok < parts:
+        reasons.append(f"{parts_ok}/{parts} puzzle parts placed")
+    collisions = list(log.get("collisions") or [])
+    if collisions:
+        reasons.append(collisions_reason(collisions))
+    refused = list(log.get("refused_requests") or [])
+    if refused:
+        reasons.append(refused_reason(refused))
+    return not reasons, reasons
+
+
+def failed_record(spec: dict, reason: str) -> dict:
+    """The record of a job that left none of its own (its process died, or never ran)."""
+    keep = ("key", "scene", "task", "seed", "repeat", "runner", "job_dir")
+    success, failures = judge(None, reason)
+    return {
+        **{k: spec.get(k) for k in keep},
+        "status": "failed",
+        "success": success,
+        "reason": reason,
+        "failures": failures,
+        "phases": {},
+    }
+
+
+def collisions_reason(collisions: list[dict]) -> str:
+    """The collisions as a reason, e.g. `1 collision: lwr_link_4 with mast`; several name
+    each pair once, with its count."""
+    pairs: dict[str, int] = {}
+    for c in collisions:
+        pair = collision_pair(c)
+        pairs[pair] = pairs.get(pair, 0) + 1
+    n = len(collisions)
+    listed = ", ".join(p + (f" ({k}x)" if k > 1 else "") for p, k in pairs.items())
+    return f"{n} collision{'s' if n > 1 else ''}: {listed}"
+
+
+def collision_pair(c: dict) -> str:
+    """`lwr_link_4 with mast_link`: the two sides of a logged collision, a robot side by its
+    link, any other body by its name. The log names the sides as body and link a and b;
+    a flat entry (robot_link, other) reads the same."""
+
+    def side(body, link) -> str:
+        return (link or ROBOT_BODY) if body == ROBOT_BODY else str(body)
+
+    if "body_a" in c:
+        a = side(c["body_a"], c.get("link_a"))
+        return f"{a} with {side(c.get('body_b', '?'), c.get('link_b'))}"
+    return f"{c.get('robot_link', '?')} with {c.get('other', '?')}"
+
+
+def refused_reason(refused: list[dict]) -> str:
+    """The refused requests as a reason, `refused: <service>: <why>` (each why cut to 120
+    characters)."""
+    items = [f"{r.get('service', '?')}: {str(r.get('reason', ''))[:120]}" for r in refused]
+    return "refused: " + "; ".join(items)
+
+
+def sim_times(records: list[dict]) -> tuple[float | None, float | None]:
+    """The median and the worst (longest) simulation time of runs (None, None: none)."""
+    times = sorted(r["sim_time"] for r in records if _num(r.get("sim_time")))
+    if not times:
+        return None, None
+    return statistics.median(times), times[-1]
+
+
+def figures(records: list[dict]) -> dict:
+    """Runs, successes, objects in zone and collisions summed, sim time median and worst."""
+    median, worst = sim_times(records)
+    ok = sum(1 for r in records if r.get("success"))
+    return {
+        "runs": len(records),
+        "successes": ok,
+        "success_rate": ok / len(records) if records else 0.0,
+        "objects_in_zone": sum(r.get("objects_in_zone") or 0 for r in records),
+        "objects_total": sum(r.get("objects_total") or 0 for r in records),
+        "collisions": sum(r.get("collisions") or 0 for r in records),
+        "median_sim_time": median,
+        "worst_sim_time": worst,
+    }
 
 
 def summarize(records: list[dict]) -> list[dict]:
-    """Per task: runs, successes, success rate, objects in zone, mean simulation time."""
+    """Per task (in task order, runs without a task last): its `figures`."""
     by_task: dict[object, list[dict]] = {}
     for r in records:
         by_task.setdefault(r.get("task"), []).append(r)
-    out = []
-    for task in sorted(by_task, key=lambda t: (t is None, t if t is not None else 0)):
-        rs = by_task[task]
-        ok = sum(1 for r in rs if r.get("success"))
-        times = [r["sim_time"] for r in rs if _num(r.get("sim_time"))]
-        out.append(
-            {
-                "task": task,
-                "runs": len(rs),
-                "successes": ok,
-                "success_rate": ok / len(rs),
-                "objects_in_zone": sum(r.get("objects_in_zone") or 0 for r in rs),
-                "objects_total": sum(r.get("objects_total") or 0 for r in rs),
-                "mean_sim_time": sum(times) / len(times) if times else None,
-            }
-        )
-    return out
+    order = sorted(by_task, key=lambda t: (t is None, t if t is not None else 0))
+    return [{"task": task, **figures(by_task[task])} for task in order]
 
 
 def _num(v) -> bool:
@@ -243,21 +313,62 @@ def runs_table(records: list[dict]) -> str:
     return table(headers, rows)
 
 
+FIGURE_HEADERS = [
+    "runs",
+    "successes",
+    "objects in zone",
+    "collisions",
+    "sim time median (s)",
+    "sim time worst (s)",
+]
+
+
+def _figure_cells(f: dict) -> list[str]:
+    return [
+        str(f["runs"]),
+        str(f["successes"]),
+        f"{f['objects_in_zone']}/{f['objects_total']}",
+        str(f["collisions"]),
+        _fmt(f["median_sim_time"]),
+        _fmt(f["worst_sim_time"]),
+    ]
+
+
 def tasks_table(records: list[dict]) -> str:
     rows = []
     for s in summarize(records):
-        rows.append(
-            [
-                "–" if s["task"] is None else str(s["task"]),
-                str(s["runs"]),
-                str(s["successes"]),
-                f"{100 * s['success_rate']:.0f} %",
-                f"{s['objects_in_zone']}/{s['objects_total']}",
-                _fmt(s["mean_sim_time"]),
-            ]
-        )
-    headers = ["task", "runs", "successes", "success rate", "objects in zone", "mean sim time (s)"]
-    return table(headers, rows)
+        task = "–" if s["task"] is None else str(s["task"])
+        rows.append([task, *_figure_cells(s), f"{100 * s['success_rate']:.0f} %"])
+    return table(["task", *FIGURE_HEADERS, "success rate"], rows)
+
+
+def scenes_table(records: list[dict], not_run: list[dict] = ()) -> str:
+    """Per scene: its runs' `figures`. `not_run` (jobs, dicts with `scene`, that should have
+    run and did not) are counted beside their scene's runs; a scene none of whose runs
+    exist still has its row."""
+    by_scene: dict[str, list[dict]] = {}
+    missing: dict[str, int] = {}
+    for r in records:
+        by_scene.setdefault(r.get("scene") or r["key"], []).append(r)
+    for job in not_run:
+        by_scene.setdefault(job["scene"], [])
+        missing[job["scene"]] = missing.get(job["scene"], 0) + 1
+    rows = []
+    for scene in sorted(by_scene):
+        cells = _figure_cells(figures(by_scene[scene]))
+        if missing.get(scene):
+            cells[0] += f" ({missing[scene]} not run)"
+        rows.append([f"`{scene}`", *cells])
+    return table(["scene", *FIGURE_HEADERS], rows)
+
+
+def failure_lines(records: list[dict]) -> list[str]:
+    """`- `key`: reason; reason` for every run that did not succeed."""
+    return [
+        f"- `{r['key']}`: " + "; ".join(r.get("failures") or [r.get("reason") or "unknown"])
+        for r in records
+        if not r.get("success")
+    ]
 
 
 def phases_table(records: list[dict]) -> str:
@@ -272,8 +383,9 @@ def phases_table(records: list[dict]) -> str:
 def markdown(records: list[dict], title: str, machine: str, settings: dict) -> str:
     """results.md: the runs, the per-task success rate, the time by phase, the failures."""
     lines = [f"# {title}", "", f"Machine: {machine}.", ""]
-    if settings:
-        lines += ["Settings: " + ", ".join(f"{k} `{v}`" for k, v in settings.items()) + ".", ""]
+    scalars = {k: v for k, v in settings.items() if not isinstance(v, list | dict)}
+    if scalars:
+        lines += ["Settings: " + ", ".join(f"{k} `{v}`" for k, v in scalars.items()) + ".", ""]
     lines += ["## Runs", "", runs_table(records), ""]
     lines += ["## Success per task", "", tasks_table(records), ""]
     lines += [
@@ -285,11 +397,9 @@ def markdown(records: list[dict], title: str, machine: str, settings: dict) -> s
         phases_table(records),
         "",
     ]
-    failed = [r for r in records if r.get("status") != "ok"]
+    failed = failure_lines(records)
     if failed:
-        lines += ["## Failures", ""]
-        lines += [f"- `{r['key']}`: {r.get('reason') or 'unknown'}" for r in failed]
-        lines.append("")
+        lines += ["## Failures", "", *failed, ""]
     return "\n".join(lines)
 
 
@@ -345,20 +455,18 @@ def machine_line(docs: list[dict]) -> str:
     return "; ".join(dict.fromkeys(entries))
 
 
-def merge(docs: list[dict]) -> tuple[list[dict], list[str]]:
-    """The runs of several results.json documents, sorted by key; a key that two shards
-    both ran keeps the later document's record. Success is judged again by the present
-    rule (``is_success``), so that older results read the same; each record keeps the
-    commit of its document's code (``commit``). Returns (records, warnings)."""
+def combine(docs: list[dict]) -> list[dict]:
+    """The runs of several results.json documents, sorted by key; each record keeps the
+    commit of its document's code (``commit``). A key in two documents raises ValueError:
+    shards are disjoint, and a run made twice is a choice the caller makes by passing one."""
     by_key: dict[str, dict] = {}
-    warnings = []
     for doc in docs:
         for r in doc["runs"]:
             if r["key"] in by_key:
-                warnings.append(f"run {r['key']} appears twice; keeping the later one")
+                raise ValueError(f"run {r['key']} appears in two inputs")
             commit = r.get("commit") or doc.get("settings", {}).get("commit", "")
-            by_key[r["key"]] = {**r, "success": is_success(r), "commit": commit}
-    return [by_key[k] for k in sorted(by_key)], warnings
+            by_key[r["key"]] = {**r, "commit": commit}
+    return [by_key[k] for k in sorted(by_key)]
 
 
 def agreement(test_records: list[dict], factor1_records: list[dict]) -> list[dict]:
