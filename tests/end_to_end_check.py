@@ -4,11 +4,11 @@
 The scene file was written into ``~scene_dir`` by ``stage_scene.py`` when the launch
 was parsed; this check deletes that directory as soon as the simulator has loaded the
 scene (the description is on ``/euroc/description``), so that the framework solves a
-scene whose file no longer exists. Then it waits for the state machine to finish and
-reads the simulator's log (the test may; the framework never does): the run ended by
-itself, in time, with no collision (a graze of an object by at most 1 mm is reported,
-not failed), no refused request, and at least ``~min_in_zone`` objects in their zones by
-the host's rule. The evaluation-only service must not exist.
+scene whose file no longer exists. Then it waits for the state machine to finish (the
+run ended by itself) and reads the simulator's log (the test may; the framework never
+does): the whole task must be solved by the harness's success rule
+(``euroc_eval.results.judge``: every object in its zone, before the time limit, no
+collision at all, no refused request). The evaluation-only service must not exist.
 """
 
 from __future__ import annotations
@@ -25,10 +25,10 @@ import rospy
 import rostest
 from std_msgs.msg import String
 
+from euroc_eval.results import judge
 from euroc_msgs.msg import StateMachineStatus
 
 EVAL_SERVICE = "/euroc_sim_eval/world_state"
-GRAZE_DEPTH = 0.001  # m
 
 
 class EndToEnd(unittest.TestCase):
@@ -37,7 +37,6 @@ class EndToEnd(unittest.TestCase):
         rospy.init_node("end_to_end_check", anonymous=True)
         cls.scene_dir = Path(rospy.get_param("~scene_dir"))
         cls.log_dir = Path(rospy.get_param("~log_dir"))
-        cls.min_in_zone = int(rospy.get_param("~min_in_zone", 1))
         cls.expected_scene = rospy.get_param("~expected_scene", "")
         cls.run_timeout = float(rospy.get_param("~run_timeout", 1500.0))  # wall s
         cls.lock = threading.Lock()
@@ -106,28 +105,10 @@ class EndToEnd(unittest.TestCase):
             )
         rospy.loginfo("\n".join(lines))
         print("\n".join(lines), file=sys.stderr)
-        problems = []
-        if log["timed_out"]:
-            problems.append("the run hit the time limit")
-        # a graze of at most GRAZE_DEPTH by the gripper of an object (the host counts every
-        # contact of a link other than the fingers with an object not held, down to
-        # 0.01 mm) is reported, not failed; any other contact fails
-        hard = [
-            c
-            for c in log["collisions"]
-            if not (c.get("kind") == "object" and float(c.get("max_depth", 1.0)) <= GRAZE_DEPTH)
-        ]
-        if hard:
-            problems.append(f"collisions: {hard}")
-        elif log["collision_count"]:
-            rospy.logwarn("end_to_end: grazes only: %s", log["collisions"])
-        if log["refused_request_count"]:
-            problems.append(f"refused requests: {log['refused_requests']}")
-        if log["score"]["objects_in_zone"] < self.min_in_zone:
-            problems.append(
-                f"objects in zone {log['score']['objects_in_zone']} < {self.min_in_zone}"
-            )
-        self.assertFalse(problems, "; ".join(problems) + "\n" + "\n".join(lines))
+        success, problems = judge(log)  # status DONE: the run ended by itself
+        if log.get("touches"):
+            rospy.loginfo("end_to_end: touches (not collisions): %s", log["touches"])
+        self.assertTrue(success, "; ".join(problems) + "\n" + "\n".join(lines))
 
 
 def _services():

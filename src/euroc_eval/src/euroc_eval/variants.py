@@ -4,8 +4,8 @@ ROS-free. A variant is a self-contained scene file (includes flattened: one YAML
 ``public_description`` and ``internal_description``) that ``SceneLibrary([out_dir])``
 loads, named ``<scene>_var<seed>`` (``<scene>_identity`` for ``--identity``), with its
 ``task_name`` and ``log_filename`` renamed so that the logs of variants never collide.
-It answers the issue's "and the same for scenes that nobody tuned for": other positions,
-turns, sizes and colours in the same schema, brought in through ``scene_dirs``.
+Variants are scenes that nobody tuned for: other positions, turns, sizes and colours in
+the same schema, brought in through ``scene_dirs``.
 
 What a variant changes (ranges are the ``Limits`` defaults):
 
