@@ -20,26 +20,15 @@ from euroc_eval.session import REPO, RosSession
 
 def _scripted_run(scene: str) -> None:
     import rospy
-    from geometry_msgs.msg import Point, Pose, Quaternion
 
-    from euroc_eval.client import ARM, ChallengeClient
+    from euroc_eval.client import ChallengeClient
+    from euroc_eval.scripted import motion as scripted_motion
 
     rospy.init_node("euroc_demo", anonymous=True, disable_signals=True)
     client = ChallengeClient("demo")
     print(f"[demo] starting {scene}", flush=True)
     client.start(scene)
-    home = [0.0] * 7
-    # Over the table in front of the robot, gripper pointing down.
-    down = Quaternion(1.0, 0.0, 0.0, 0.0)
-    waypoints = [Pose(Point(0.5, y, 0.3), down) for y in (-0.3, 0.0, 0.3)]
-    path, seed = [], [0.0, 0.6, 0.0, -1.2, 0.0, 1.0, 0.0]
-    for pose in waypoints:
-        seed = client.ik(seed, pose)
-        path.append(seed)
-    print(f"[demo] arm over the table: {client.move(ARM, path)}", flush=True)
-    print(f"[demo] gripper closed: {client.move(['gripper'], [[0.0]])}", flush=True)
-    print(f"[demo] gripper opened: {client.move(['gripper'], [[0.07]])}", flush=True)
-    print(f"[demo] arm back home: {client.move(ARM, [path[1], home])}", flush=True)
+    scripted_motion(client, status=lambda *_: None)
     client.save_log()
     client.stop()
 

@@ -53,17 +53,12 @@ class _Status:
         self.pub.publish(msg)
 
 
-def _motion(client, status) -> None:
-    from geometry_msgs.msg import Point, Pose, Quaternion
-
+def motion(client, status) -> None:
     from euroc_eval.client import ARM
 
-    down = Quaternion(1.0, 0.0, 0.0, 0.0)
-    path, seed = [], [0.0, 0.6, 0.0, -1.2, 0.0, 1.0, 0.0]
-    status("MOTION_PLANNING", "plan over the table")
-    for y in (-0.3, 0.0, 0.3):
-        seed = client.ik(seed, Pose(Point(0.5, y, 0.3), down))
-        path.append(seed)
+    # the arm bent over the table, turned across it: clear of the table, the mast and itself
+    status("MOTION_PLANNING", "a path over the table")
+    path = [[j1, 0.6, 0.0, -1.2, 0.0, 1.0, 0.0] for j1 in (-0.5, 0.0, 0.5)]
     status("EXECUTION", "move over the table")
     print(f"[scripted] arm over the table: {client.move(ARM, path)}", flush=True)
     status("GRIP", "close and open the gripper")
@@ -96,7 +91,7 @@ def main(argv=None) -> int:
             print("[scripted] sleeping (never finishes)", flush=True)
             while True:
                 time.sleep(1.0)
-        _motion(client, _Status())
+        motion(client, _Status())
         client.save_log()
         client.stop()
     except (ClientError, rospy.ROSException) as exc:

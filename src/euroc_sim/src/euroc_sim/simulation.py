@@ -239,9 +239,13 @@ class Simulation:
             path.done.set()
 
     def _stop_path(self, reason: str) -> None:
-        """Stops the robot where it is (holds the measured configuration)."""
+        """Stops the path's joints where they are (they hold the measured configuration);
+        the others keep their command (a gripper that squeezes an object goes on)."""
         q, _, _ = self.world.measured()
-        self.world.set_targets(q, np.zeros(robot.N_JOINTS))
+        target = self.world.target_position.copy()
+        if self.path is not None:
+            target[self.path.joints] = q[self.path.joints]
+        self.world.set_targets(target, np.zeros(robot.N_JOINTS))
         self.commanded_acceleration = np.zeros(robot.N_JOINTS)
         self._finish(reason)
 
