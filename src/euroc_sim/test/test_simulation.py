@@ -532,6 +532,20 @@ def test_stop_condition_against_a_hidden_obstacle(make_sim):
     assert tip == pytest.approx(top, abs=0.005)
 
 
+def test_a_stop_leaves_a_squeezing_gripper_squeezing(make_sim):
+    sim = make_sim("task1_v1")
+    x, y, z, yaw = grasp(sim, "red_cube", lift=0.05)
+    q = sim.search_ik(arm_q(sim), down(x, y, z - 0.05, yaw))  # into the table
+    sim.set_stop_conditions([condition("tool_force_threshold", "|>", 15.0)])
+    a = run(sim, ARM, [q], limits(sim, ARM, 0.1, acc=2.0))
+    assert a.stop_reason == "stop_condition 0"
+    assert sim.world.target_position[robot.JOINT_INDEX[robot.GRIPPER_JOINT]] == 0.0  # closing
+    sim.set_stop_conditions([])
+    sim.advance(500)
+    assert sim.world.objects["red_cube"].held
+    assert sim.world.referee.collisions == []
+
+
 def test_condition_that_holds_stops_at_once_and_invalid_conditions(make_sim):
     sim = make_sim("task1_v1")
     a = sim.start_path(ARM, [cfg([0.5] * 7)], 0.0, limits(sim, ARM, 0.3), None)
