@@ -54,7 +54,7 @@ def plan_all():
     out = {}
     for name in sorted(d.objects):
         cfg = GraspConfig(max_grasps=4, max_reach_checks=24)
-        gripper = GripperModel(d.robot.gripper_tcp)
+        gripper = GripperModel.from_description(d)
         planner = GraspPlanner(cfg, gripper)
         solid = ObjectSolid.from_description(d.objects[name], cfg.point_spacing)
         T = poses[name]

@@ -3,11 +3,19 @@
 from __future__ import annotations
 
 import numpy as np
-from euroc_motion.collision import CollisionChecker, DistanceField, box_spheres, cylinder_spheres
+from euroc_motion.collision import (
+    HELD_RIGID_MIN_GAP,
+    CollisionChecker,
+    DistanceField,
+    box_spheres,
+    cylinder_spheres,
+)
 from euroc_motion.kinematics import Kinematics
 from euroc_motion.maps import grid_from_boxes
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+from euroc_description import robot
 
 UP = np.zeros(9)  # arm straight up
 READY = np.array([0.0, 0.0, 0.0, 0.5, 0.0, -1.2, 0.0, 1.4, 0.0])  # TCP ahead, pointing down
@@ -299,7 +307,7 @@ def test_compiled_checks_equal_a_numpy_reference(task4):
             c.set_held_object([bar], np.eye(4))
         got = np.column_stack(list(c.clearances(Q).values()))
         ref = _reference_gaps(c, Q)
-        assert list(c.clearances(Q)) == ["map", "table", "mast", "self"]
+        assert list(c.clearances(Q)) == ["map", "table", "mast", "self", "held"]
         for k in (0, 1, 3):
             np.testing.assert_allclose(got[:, k], ref[:, k], atol=1e-6, err_msg=f"{stage} {k}")
         # the mast: exact within reach, a lower bound (the bounding box) farther away
@@ -307,7 +315,7 @@ def test_compiled_checks_equal_a_numpy_reference(task4):
         np.testing.assert_allclose(got[near, 2], ref[near, 2], atol=1e-6)
         assert np.all(got[:, 2] <= ref[:, 2] + 1e-9)
         ok = c.check(Q)
-        margins = [c.margin, c.margin, c.margin, c.self_margin]
+        margins = [c.margin, c.margin, c.margin, c.self_margin, HELD_RIGID_MIN_GAP]
         want = np.all(got >= margins, axis=1)
         assert np.array_equal(ok, want), stage
         assert 0 < ok.sum() < len(Q)
@@ -380,3 +388,87 @@ def test_warm_up_compiles_every_type_the_checker_passes(task4):
         c.explain(X[0])
         c._world_centres(X, coarse=True)
     assert {k: len(getattr(fastcheck, k).signatures) for k in kernels} == before
+
+
+def _held_box(size, xyz):
+    """A box-shaped held object of full edges ``size``, its centre at xyz in the TCP frame."""
+    from euroc_description.description import Shape
+
+    T = np.eye(4)
+    T[:3, 3] = xyz
+    return [Shape(type="box", pose=(0.0,) * 6, density=1000.0, size=tuple(size))], T
+
+
+def test_held_object_against_the_bodies_fixed_to_the_tcp_is_taken_at_attach(task4):
+    """The palm, the TCP camera and the flange do not move against a held object: its gap
+    to them is taken once, exactly, and a grip within HELD_RIGID_MIN_GAP of one of them
+    is refused (every configuration invalid, explained) until the object is released."""
+    desc, _ = task4
+    c = CollisionChecker(Kinematics(desc, 0.07))
+    assert sorted({f for f, _ in c._tcp_rigid}) == ["gripper_base", "lwr_link_7", "tcp_rgb_cam"]
+    Q = np.array([READY, UP, READY + [0, 0, 0, 0, 0, 0, 0, 0, 2.5]])
+    assert c.check(Q).all()
+    # a 5 cm cube as the grasps hold it: its near face 5 mm before the palm (the TCP is
+    # 33 mm before it)
+    palm = robot.GRIPPER_TCP_DEFAULT - robot.GRIPPER_BODY_SIZE[2]
+    assert c.set_held_object(*_held_box((0.05,) * 3, (0, 0, 0.025 + 0.005 - palm))) == ""
+    assert abs(c.held_rigid[0] - 0.005) < 1e-6 and c.held_rigid[1] == "gripper_base"
+    assert c.check(Q).all()
+    assert np.allclose(c.clearances(Q)["held"], c.held_rigid[0])
+    # overlapping the palm, the TCP camera (beside the body, 7-10 cm behind the TCP), the
+    # flange (behind the body, 4.5 cm in radius): refused, the body named
+    for xyz, frame in (
+        ((0, 0, 0.005 - palm), "gripper_base"),
+        ((-0.055, 0.02, -0.083), "tcp_rgb_cam"),
+        ((0.04, 0.0, -0.11), "lwr_link_7"),
+    ):
+        why = c.set_held_object(*_held_box((0.02,) * 3, xyz))
+        assert f"from {frame}" in why, (frame, why)
+        assert c.held_rigid[1] == frame and c.held_rigid[0] < HELD_RIGID_MIN_GAP
+        assert not c.check(Q).any()
+        assert not c.is_valid(READY) and c.first_invalid(Q) == 0
+        assert not c.check_motion(READY, READY + 0.01)
+        assert why in c.explain(READY)
+    c.set_held_object(None)
+    assert c.held_rigid_refusal() == "" and c.check(Q).all()
+
+
+def test_held_object_swung_into_the_arm_or_the_mast_is_invalid(task4):
+    """A held bar (50 cm across the fingers) that the configuration brings into the
+    forearm or the mast: invalid, though the robot alone is valid there and the bar is
+    valid at READY."""
+    desc, _ = task4
+    c = CollisionChecker(Kinematics(desc, 0.07))
+    into_forearm = np.array([0.34, 0.5, -0.6, -1.6, 1.89, -0.65, 1.14, 2.22, 1.2])
+    into_mast = np.array([0.55, 0.29, -0.06, 1.63, -0.39, -1.06, 1.67, 0.29, -2.17])
+    assert c.is_valid(into_forearm) and c.is_valid(into_mast)
+    c.set_held_object(*_held_box((0.02, 0.5, 0.02), (0, 0, 0)))
+    assert c.is_valid(READY)
+    assert not c.is_valid(into_forearm)
+    assert "self-collision held_object/lwr_link_4" in c.explain(into_forearm)
+    assert not c.is_valid(into_mast)
+    assert "mast clearance" in c.explain(into_mast) and "(held_object)" in c.explain(into_mast)
+
+
+def test_held_object_is_paired_with_every_moving_link_but_the_fingers(task4):
+    """The sphere pairs of a held object: every link but the fingers and the bodies fixed
+    to the TCP, the wrist (lwr_link_6) among them; an object reaching back beside the
+    wrist overlaps it there."""
+    desc, _ = task4
+    c = CollisionChecker(Kinematics(desc, 0.07))
+    c.set_held_object(*_held_box((0.01,) * 3, (0, 0, 0)))
+    paired = {b for a, b in c._held_pairs()}
+    assert "lwr_link_6" in paired and {f"lwr_link_{k}" for k in range(1, 6)} <= paired
+    assert "lwr_base" in paired
+    assert not paired & {"gripper_finger_left", "gripper_finger_right", "gripper_base"}
+    assert not paired & {"lwr_link_7", "tcp_rgb_cam"}
+    # beside lwr_link_6's cylinder (4.5 cm in radius, from J6 5 cm towards the flange,
+    # J6 17.3 cm behind the TCP), clear of the flange by 2 mm
+    why = c.set_held_object(*_held_box((0.01,) * 3, (0.045, 0.0, -0.173 + 0.043)))
+    assert why == "" and c.held_rigid[1] == "lwr_link_7"
+    assert not c.is_valid(READY)
+    _, pair_gaps = c._sphere_gaps(READY)
+    wrist = c._groups.index("lwr_link_6")
+    held = c._groups.index("held_object")
+    on = (c.self_owner[c._pa] == held) & (c.self_owner[c._pb] == wrist)
+    assert on.any() and pair_gaps[on].min() < c.self_margin

@@ -68,7 +68,10 @@ class GraspConfig:
     pregrasp_distance: float = 0.10  # pre-grasp: back along the TCP's -z
     retreat_height: float = 0.10  # retreat: up along world z from the grasp
     tip_clearance: float = 0.005  # finger tip before the primitive's far face
-    body_clearance: float = 0.005  # gripper body before the approached face
+    # gripper body before the approached face, and the gap every body fixed to the TCP
+    # (body, TCP cameras, flange) keeps from the whole object: the host counts any contact
+    # of a held object with the robot but the fingers'
+    body_clearance: float = 0.005
     min_contact_depth: float = 0.01  # finger overlap with a box face (along the approach)
     min_contact_below_axis: float = 0.005  # finger tip beyond a cylinder's axis line
     tilt_angles_deg: tuple[float, ...] = (30.0,)  # box variants turned about the closing line
@@ -482,6 +485,12 @@ class GraspPlanner:
             Q = S @ Ti[:3, :3].T + Ti[:3, 3]
             if np.any(solid.contains(Q, tol=1e-6)):
                 return Dropped(prop.label, fam, COLLISION, f"{b.name} inside the object", T)
+        # (a micrometre of slack: the depth rule puts the body at the clearance exactly)
+        least = cfg.body_clearance - 1e-6
+        gap, frame = g.rigid_gap(solid, invert_transform(T) @ T_wo, enough=least)
+        if gap < least:
+            detail = f"object {gap * 1000:.1f} mm from {frame} (< body_clearance)"
+            return Dropped(prop.label, fam, COLLISION, detail, T)
         return T, P, slab, width, opening, boxes
 
     def _reach_x(self) -> float:

@@ -210,7 +210,7 @@ class GraspingNode:
         cfg = GraspConfig(**vars(self.grasp_cfg))
         if req.max_grasps:
             cfg.max_grasps = int(req.max_grasps)
-        gripper = GripperModel(d.robot.gripper_tcp)
+        gripper = GripperModel.from_description(d, model)
         planner = GraspPlanner(cfg, gripper)
         places = PlacePlanner(self.place_cfg, gripper)
         obstacles = None

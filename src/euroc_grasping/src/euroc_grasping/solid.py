@@ -4,7 +4,9 @@
 into sample points on and inside every primitive (used for finger widths, collisions and
 resting heights), its mass and centre of mass. `GripperModel` holds the PG70 as three
 boxes in the TCP frame (two fingers at a given opening, the body), from the constants of
-`euroc_description.robot` and the description's `gripper_tcp`.
+`euroc_description.robot` and the description's `gripper_tcp`, and the bodies fixed to
+the TCP (the body, and from a description's model the TCP cameras and the flange) as
+exact primitives.
 """
 
 from __future__ import annotations
@@ -14,8 +16,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from euroc_motion.convex import Convex, held_rigid_gap, tcp_rigid_bodies
 
 from euroc_description import robot
+from euroc_description.model import build_model
 from euroc_description.poses import invert_transform, pose_to_matrix
 from euroc_grasping.errors import GraspingError
 
@@ -220,10 +224,15 @@ class GripperModel:
     Fingers: inner faces at y = +-opening/2, ``FINGER_THICKNESS`` outward, ``FINGER_WIDTH``
     along x, spanning z from ``FINGER_TIP_BEYOND_TCP - FINGER_LENGTH`` to
     ``FINGER_TIP_BEYOND_TCP``. Body: ``GRIPPER_BODY_SIZE`` in the gripper_base frame
-    (z from 0 up), placed by the description's ``gripper_tcp``.
+    (z from 0 up), placed by the description's ``gripper_tcp``. ``rigid``: (frame,
+    primitive in the TCP frame) of the bodies fixed to the TCP, which a gripped object
+    must keep clear of (the body alone, or what ``from_description`` takes from the
+    robot model: the body, the TCP cameras, the flange).
     """
 
-    def __init__(self, gripper_tcp=(0.0, 0.0, robot.GRIPPER_TCP_DEFAULT, 0.0, 0.0, 0.0)):
+    def __init__(
+        self, gripper_tcp=(0.0, 0.0, robot.GRIPPER_TCP_DEFAULT, 0.0, 0.0, 0.0), rigid=None
+    ):
         self.T_gb_tcp = pose_to_matrix(gripper_tcp)
         self.tip = robot.FINGER_TIP_BEYOND_TCP
         self.finger_length = robot.FINGER_LENGTH
@@ -237,6 +246,24 @@ class GripperModel:
         self.body = Box("gripper body", T_tcp_gb @ centre, size / 2.0)
         # The finger root (where the body begins) measured along TCP z from the TCP.
         self.root_z = self.tip - self.finger_length
+        if rigid is None:
+            rigid = [("gripper_base", Convex("box", self.body.T, tuple(2.0 * self.body.half)))]
+        self.rigid = list(rigid)
+
+    @classmethod
+    def from_description(cls, description, model=None) -> GripperModel:
+        """The gripper of a TaskDescription: its gripper_tcp, and every body fixed to the
+        TCP in its robot model (``model``, built from the description if not given)."""
+        model = build_model(description) if model is None else model
+        return cls(description.robot.gripper_tcp, tcp_rigid_bodies(model))
+
+    def rigid_gap(self, solid: ObjectSolid, T_tcp_obj, enough=math.inf) -> tuple[float, str]:
+        """The exact gap between the object (its primitives, placed by T_tcp_obj) and the
+        bodies fixed to the TCP, and the nearest one's frame (a gap of at least
+        ``enough`` may be answered by a bound >= enough)."""
+        T = np.asarray(T_tcp_obj, float)
+        held = [Convex(p.kind, T @ p.T, tuple(p.dims)) for p in solid.primitives]
+        return held_rigid_gap(self.rigid, held, enough)
 
     def finger(self, side: int, opening: float) -> Box:
         """Finger box for ``side`` +1 (left, +y) or -1 (right, -y) at an opening width."""

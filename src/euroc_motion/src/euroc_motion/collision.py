@@ -19,7 +19,12 @@ the linear axes): it is exempt from the table, and it sees only the map's occupi
 from ``BASE_MAP_FLOOR`` up (what lies on the table; not the table-top noise, nor the space
 unknown around its own foot, which no camera can see) where the axes move; where they are
 locked it never moves and is exempt from the map. A held object (shapes in the TCP
-frame) is part of the robot. The "allowed touch" box lets the gripper and the held object
+frame) is part of the robot: spheres against the map, the table, the mast and every link
+whose pose to the TCP the configuration changes (not the fingers, which hold it); against
+the bodies fixed to the TCP (gripper body, TCP cameras, flange) its gap is the same in
+every configuration, so it is taken once when the object is attached, exactly between the
+primitives (``convex``), and a gap below ``HELD_RIGID_MIN_GAP`` makes every configuration
+invalid. The "allowed touch" box lets the gripper and the held object
 touch what lies inside it (the object to be gripped): their spheres (and the flange's) see
 the map with the box's cells freed, and those whose centres lie in the box are not checked
 against the table.
@@ -37,7 +42,7 @@ import numpy as np
 from euroc_description import robot
 from euroc_description.poses import pose_to_matrix
 
-from . import fastcheck
+from . import convex, fastcheck
 from .errors import MotionError
 from .kinematics import PLAN_JOINTS, Kinematics
 
@@ -58,6 +63,10 @@ BATCH_RATE_MIN = 32  # batches this large update CollisionChecker.batch_seconds
 BASE_MAP_CEILING = 0.4  # m: the base's field covers the layers up to here (the base is 0.11 high)
 TOUCH_FIELDS_KEPT = 3  # touch fields (allowed-touch boxes) kept per map, most recent first
 GROUP_SIZE = 6  # spheres per bounding sphere of the compiled check (fastcheck._group_clear)
+# m: a held object nearer a body fixed to the TCP touches it, as far as the host can tell
+# (it counts every contact but the fingers'; the grasps keep GraspConfig.body_clearance)
+HELD_RIGID_MIN_GAP = 0.001
+FINGER_FRAMES = ("gripper_finger_left", "gripper_finger_right")
 
 
 def box_spheres(size, origin=None, cell: float = BOX_CELL, coarse: bool = False):
@@ -247,6 +256,9 @@ class CollisionChecker:
         d = kinematics.description
         self.table_half = np.array([d.table.size[0] / 2, d.table.size[1] / 2])
         self._held: tuple[np.ndarray, np.ndarray] | None = None
+        # the held object's gap to the bodies fixed to the TCP, and the nearest one's frame
+        self.held_rigid: tuple[float, str] = (math.inf, "")
+        self._tcp_rigid = convex.tcp_rigid_bodies(kinematics.model)
         # where the base can stand (the axes' whole range), and room around it; where the
         # axes are locked it never moves, and nothing on the map can come its way
         self._base_xy = None
@@ -396,9 +408,11 @@ class CollisionChecker:
         self._pack_cache = None
 
     def _held_pairs(self) -> list[tuple[str, str]]:
+        """The held object against every link but the fingers and the bodies fixed to the
+        TCP (whose gap set_held_object takes once)."""
         if self._held is None:
             return []
-        skip = set(GRIPPER_FRAMES) | {"lwr_link_7", "lwr_link_6"}
+        skip = set(FINGER_FRAMES) | {f for f, _ in self._tcp_rigid}
         return [(HELD, f) for f in self.sphere_frames if f not in skip]
 
     # --- state ---------------------------------------------------------------------------
@@ -434,8 +448,12 @@ class CollisionChecker:
                     :TOUCH_FIELDS_KEPT
                 ]
 
-    def set_held_object(self, shapes=None, T_tcp_object=None) -> None:
-        """Attach an object (description shapes, placed by T_tcp_object) or detach (None)."""
+    def set_held_object(self, shapes=None, T_tcp_object=None) -> str:
+        """Attach an object (description shapes, placed by T_tcp_object) or detach (None).
+        Returns why the grip is refused ('' if it is not): the object within
+        HELD_RIGID_MIN_GAP of a body fixed to the TCP, which makes every configuration
+        invalid while it is held."""
+        self.held_rigid = (math.inf, "")
         if shapes is None:
             self._held = None
         else:
@@ -443,7 +461,20 @@ class CollisionChecker:
             cs, rs = zip(*(shape_spheres(s, T) for s in shapes), strict=True)
             cc, rc = zip(*(shape_spheres(s, T, coarse=True) for s in shapes), strict=True)
             self._held = (np.vstack(cs), np.concatenate(rs), np.vstack(cc), np.concatenate(rc))
+            held = [convex.Convex.of_shape(s, T) for s in shapes]
+            self.held_rigid = convex.held_rigid_gap(self._tcp_rigid, held)
         self._assemble()
+        return self.held_rigid_refusal()
+
+    def held_rigid_refusal(self) -> str:
+        """'' or why the held object's grip is refused (see set_held_object)."""
+        g, frame = self.held_rigid
+        if g >= HELD_RIGID_MIN_GAP:
+            return ""
+        return (
+            f"held object {g * 1000:.1f} mm from {frame} (fixed to the TCP, so in every "
+            f"configuration; < {HELD_RIGID_MIN_GAP * 1000:.0f} mm counts as touching)"
+        )
 
     def set_allowed_touch(self, lo=None, hi=None) -> None:
         """World box whose content the gripper (and a held object) may touch, or None."""
@@ -493,6 +524,8 @@ class CollisionChecker:
         par[fastcheck.HAS_TOUCH] = self._touch_field is not None
         par[fastcheck.HAS_BASE] = self._base_field is not None
         par[fastcheck.HAS_BOX] = self.allowed_box is not None
+        par[fastcheck.HELD_GAP] = self.held_rigid[0]
+        par[fastcheck.HELD_MIN] = HELD_RIGID_MIN_GAP
         mc = np.hstack([self.static_a, self.static_b, self.static_radii[:, None]])
         par[fastcheck.HAS_MAST] = self.static_radii.size > 0
         gc, gk, gm = self._sphere_groups(sc, sk)
@@ -603,7 +636,8 @@ class CollisionChecker:
 
     def clearances(self, Q) -> dict[str, np.ndarray]:
         """Per configuration (N,): the smallest signed gap (m) to the map, the table, the
-        mast and between links (gap minus the radii; margins not subtracted)."""
+        mast and between links (gap minus the radii; margins not subtracted), and the held
+        object's to the bodies fixed to the TCP (inf without one; the same everywhere)."""
         g = fastcheck.batch_gaps(fastcheck.c_array(self.kin._as_batch(Q)), self._pack().args())
         return {k: g[:, i] for i, k in enumerate(fastcheck.GAPS)}
 
@@ -658,6 +692,8 @@ class CollisionChecker:
                     bad[-1] = bad[-1][:-1] + self._what_is_near(q9) + ")"
         if c["self"] < self.self_margin:
             bad.append(f"self-collision {self._worst_pair(q9)} (gap {c['self']:.3f} m)")
+        if self.held_rigid_refusal():
+            bad.append(self.held_rigid_refusal())
         return "; ".join(bad)
 
     def _worst(self, q9, kind: str) -> str:

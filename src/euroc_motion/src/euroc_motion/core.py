@@ -15,7 +15,7 @@ import numpy as np
 from euroc_description import robot
 
 from . import planning
-from .collision import CollisionChecker, DistanceField
+from .collision import HELD_RIGID_MIN_GAP, CollisionChecker, DistanceField
 from .errors import MotionError
 from .kinematics import PLAN_JOINTS, Kinematics, ReachModel, group_indices, rotation_log
 from .planning import Planner, PlanResult, densify, path_length
@@ -338,7 +338,8 @@ class MotionCore:
             return False
         c = self.checker.clearances(np.asarray(start9, dtype=float))
         if not (
-            float(c["table"][0]) >= 0.0
+            float(c["held"][0]) >= HELD_RIGID_MIN_GAP
+            and float(c["table"][0]) >= 0.0
             and float(c["mast"][0]) >= 0.0
             and float(c["self"][0]) >= self.checker.self_margin
         ):

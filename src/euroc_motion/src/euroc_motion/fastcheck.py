@@ -31,7 +31,9 @@ as one tuple ``m = Packed.args()`` in this order:
   (3, 4): origin and resolution of each.
 - the mast's capsules ``mc`` (M, 7): end a, end b, radius.
 - ``par`` (PARAMS,): table centre and half edges, the mast's bounding box, the allowed
-  box, and the flags HAS_MAP, HAS_TOUCH, HAS_BASE, HAS_BOX, HAS_MAST (1.0 / 0.0).
+  box, the flags HAS_MAP, HAS_TOUCH, HAS_BASE, HAS_BOX, HAS_MAST (1.0 / 0.0), and the
+  held object's gap to the bodies fixed to the TCP with its least allowed value
+  (HELD_GAP < HELD_MIN: no configuration is valid).
 """
 
 from __future__ import annotations
@@ -48,11 +50,14 @@ TOUCH, BASE = 1, 2
 # indices into par
 TABLE_C, TABLE_H, MAST_LO, MAST_HI, BOX_LO, BOX_HI = 0, 3, 6, 9, 12, 15
 HAS_MAP, HAS_TOUCH, HAS_BASE, HAS_BOX, HAS_MAST = 18, 19, 20, 21, 22
-PARAMS = 23
+# the held object's gap to the bodies fixed to the TCP (one for every configuration) and
+# the least it may have
+HELD_GAP, HELD_MIN = 23, 24
+PARAMS = 25
 HALF_SQRT3 = 0.5 * math.sqrt(3.0)  # half a cell's diagonal, in cells
 MAIN, TOUCH_FIELD, BASE_FIELD, NO_MAP = 0, 1, 2, 3  # the field a group of spheres sees
 MAST_NEAR = 0.3  # m: farther from the mast's bounding box, the box's distance stands for it
-GAPS = ("map", "table", "mast", "self")  # the columns of batch_gaps
+GAPS = ("map", "table", "mast", "self", "held")  # the columns of batch_gaps
 
 
 @dataclass
@@ -371,6 +376,8 @@ def _pair_gap(W, pp, pr, p):
 def _valid(q, m, margins, T, W):
     """One configuration within every margin (map, table, mast, self)?"""
     sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par = m
+    if par[HELD_GAP] < par[HELD_MIN]:
+        return False
     _fk(q, sf, si, T)
     for g in range(gc.shape[0]):
         if _group_clear(T, g, gc, gk, f0, f1, f2, fo, par, margins):
@@ -446,6 +453,8 @@ def _clearance(q, m, margins, Lg, Lp, span, gact, ng, pact, npr, T, W):
     covers ``span`` unit steps is safe along the whole motion and is dropped from them
     (moved past the new ng, npr)."""
     sf, si, sc, sk, gc, gk, gm, gl, cc, ck, pp, pr, pl, f0, f1, f2, fo, mc, par = m
+    if par[HELD_GAP] < par[HELD_MIN]:
+        return False, 0.0, ng, npr
     _fk(q, sf, si, T)
     adv = np.inf
     i = 0
@@ -605,10 +614,13 @@ def sphere_gaps(q, m):
 
 @nb.njit(cache=True)
 def batch_gaps(Q, m):
-    """(N, 4): per configuration the smallest gap (m, radii subtracted, margins not) to the
-    map, the table, the mast and between two links (GAPS)."""
-    out = np.full((Q.shape[0], 4), np.inf)
+    """(N, 5): per configuration the smallest gap (m, radii subtracted, margins not) to the
+    map, the table, the mast, between two links, and the held object's to the bodies fixed
+    to the TCP (GAPS)."""
+    par = m[18]
+    out = np.full((Q.shape[0], 5), np.inf)
     for n in range(Q.shape[0]):
+        out[n, 4] = par[HELD_GAP]
         g, pg = sphere_gaps(Q[n], m)
         for j in range(3):
             for s in range(g.shape[0]):

@@ -251,8 +251,13 @@ class MotionNode:
             rospy.logwarn(f"[{self.log}] gripped object {grip.object_name!r} not described")
             core.checker.set_held_object(None)
             return
-        core.checker.set_held_object(obj.shapes, msg_to_matrix(grip.object_in_tcp))
-        rospy.loginfo("[%s] holding %s", self.log, grip.object_name)
+        refused = core.checker.set_held_object(obj.shapes, msg_to_matrix(grip.object_in_tcp))
+        if refused:
+            rospy.logwarn(
+                "[%s] holding %s: every motion refused, %s", self.log, grip.object_name, refused
+            )
+        else:
+            rospy.loginfo("[%s] holding %s", self.log, grip.object_name)
 
     def _target_matrix(self, core, q9, pose_stamped) -> np.ndarray:
         T = msg_to_matrix(pose_stamped.pose)
