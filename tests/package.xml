@@ -8,4 +8,5 @@
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>rostest</exec_depend>
   <exec_depend>euroc_sim</exec_depend>
+  <exec_depend>euroc_eval</exec_depend>
 </package>

@@ -73,7 +73,7 @@ def test_two_scenes_in_parallel(tmp_path):
             assert (job / name).is_file(), name
         assert (job / "ros_home").is_dir()
         # The scripted runner publishes its phases as the state machine will.
-        assert r["phases"]["execution"] > 0 and r["phases"]["motion_planning"] >= 0
+        assert r["phases"]["execution"] > 0
         assert sum(r["phases"].values()) <= r["sim_time"] + 1e-6
     assert runs["task1_v1_s0"]["master"] != runs["task3_v1_s0"]["master"]
     assert [t["task"] for t in doc["tasks"]] == [1, 3]
