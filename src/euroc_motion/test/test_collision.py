@@ -434,20 +434,20 @@ def test_held_object_against_the_bodies_fixed_to_the_tcp_is_taken_at_attach(task
 
 
 def test_held_object_swung_into_the_arm_or_the_mast_is_invalid(task4):
-    """A held bar (50 cm across the fingers) that the configuration brings into the
-    forearm or the mast: invalid, though the robot alone is valid there and the bar is
-    valid at READY."""
+    """A held bar (50 cm across the fingers) that the configuration brings into the mast,
+    and a bar held beside the gripper reaching back along the bent wrist: invalid, though
+    the robot alone is valid there and the bar across the fingers is valid at READY."""
     desc, _ = task4
     c = CollisionChecker(Kinematics(desc, 0.07))
-    into_forearm = np.array([0.34, 0.5, -0.6, -1.6, 1.89, -0.65, 1.14, 2.22, 1.2])
     into_mast = np.array([0.55, 0.29, -0.06, 1.63, -0.39, -1.06, 1.67, 0.29, -2.17])
-    assert c.is_valid(into_forearm) and c.is_valid(into_mast)
+    assert c.is_valid(READY) and c.is_valid(into_mast)
     c.set_held_object(*_held_box((0.02, 0.5, 0.02), (0, 0, 0)))
     assert c.is_valid(READY)
-    assert not c.is_valid(into_forearm)
-    assert "self-collision held_object/lwr_link_4" in c.explain(into_forearm)
     assert not c.is_valid(into_mast)
     assert "mast clearance" in c.explain(into_mast) and "(held_object)" in c.explain(into_mast)
+    assert c.set_held_object(*_held_box((0.02, 0.02, 0.2), (0.1, 0, -0.2))) == ""
+    assert not c.is_valid(READY)
+    assert "self-collision held_object/lwr_link_5" in c.explain(READY)
 
 
 def test_held_object_is_paired_with_every_moving_link_but_the_fingers(task4):
@@ -472,3 +472,20 @@ def test_held_object_is_paired_with_every_moving_link_but_the_fingers(task4):
     held = c._groups.index("held_object")
     on = (c.self_owner[c._pa] == held) & (c.self_owner[c._pb] == wrist)
     assert on.any() and pair_gaps[on].min() < c.self_margin
+
+
+def test_the_tool_folded_onto_the_forearm_is_invalid(task1):
+    """Joint 6 folds the gripper onto lwr_link_5 (the host's contact begins near
+    |q6| = 1.75 on the camera's side, 2.0 on the gripper's): the checker finds it from
+    the spheres of the two links that do not overlap at every configuration, and leaves
+    out only the wrist housing's pair of robot.SELF_CONTACT_EXEMPT."""
+    c = CollisionChecker(Kinematics(task1, 0.07))
+    pairs = {tuple(sorted(p)) for p in c._pair_links}
+    assert ("gripper_base", "lwr_link_5") in pairs and ("lwr_link_5", "tcp_rgb_cam") in pairs
+    assert ("lwr_link_5", "lwr_link_7") not in pairs
+    arm = [0.0, 0.6, 0.0, -1.2, 0.0]
+    for q6 in (0.0, 1.0, 1.5, -1.0):
+        assert c.is_valid(np.array([0.0, 0.0, *arm, q6, 0.0])), q6
+    for q6, near in ((2.0, "lwr_link_5/gripper_base"), (-2.0, "lwr_link_5/tcp_rgb_cam")):
+        q = np.array([0.0, 0.0, *arm, q6, 0.0])
+        assert not c.is_valid(q) and near in c.explain(q), (q6, c.explain(q))

@@ -109,6 +109,15 @@ LWR_JOINT_AXES: tuple[tuple[float, float, float], ...] = (
 LWR_REACH: float = LWR_BASE_TO_J2 + LWR_J2_TO_J3 + LWR_J3_TO_J4 + LWR_J4_TO_J5 + LWR_J5_TO_J6
 
 # --- Schunk PG70 gripper (geometry in the gripper_base frame, z along the approach) -------
+# Link pairs of the model, beyond parent and child, whose collision shapes overlap by
+# construction and which never collide: the pair, and why. The host's referee neither
+# simulates nor counts them, and the motion planner does not check them.
+SELF_CONTACT_EXEMPT: dict[frozenset, str] = {
+    frozenset(("lwr_link_5", "lwr_link_7")): "both enclose the spherical wrist's housing "
+    "around joint 6 (the model's capsule and flange overlap by 11 mm); the real wrist turns "
+    "inside it and cannot collide",
+}
+
 GRIPPER_TCP_DEFAULT: float = 0.093  # default of robot.gripper_tcp: [0, 0, 0.093, 0, 0, 0]
 GRIPPER_BODY_SIZE: tuple[float, float, float] = (0.06, 0.10, 0.06)  # x, y, z; z from 0 up
 FINGER_TIP_BEYOND_TCP: float = 0.02

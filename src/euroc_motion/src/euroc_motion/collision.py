@@ -56,7 +56,10 @@ GRIPPER_FRAMES = (
     "tcp_depth_cam",
 )
 HELD = "held_object"
-ALWAYS_COLLIDING = 0.9  # pairs in collision in this fraction of random samples are ignored
+# sphere pairs of two links in collision in this fraction of random samples are ignored
+# (where the links' models overlap around the joint between them, as the wrist housing
+# around joint 6); the rest of the two links' spheres are checked
+ALWAYS_COLLIDING = 0.9
 TABLE_THICKNESS = 0.75
 BASE_MAP_FLOOR = 0.02  # m above the table top: the map cells below it do not block the base
 BATCH_RATE_MIN = 32  # batches this large update CollisionChecker.batch_seconds
@@ -355,7 +358,8 @@ class CollisionChecker:
             self._static_lo, self._static_hi = ends.min(axis=0), ends_hi.max(axis=0)
 
     def _adjacent(self) -> set[tuple[str, str]]:
-        """Link pairs next to each other in the tree (skipping frames without spheres)."""
+        """Link pairs next to each other in the tree (skipping frames without spheres), the
+        gripper's links with each other, and the pairs of robot.SELF_CONTACT_EXEMPT."""
         have = set(self.sphere_frames)
         pairs = set()
         for f in self.sphere_frames:
@@ -364,6 +368,7 @@ class CollisionChecker:
                 if anc in have:
                     pairs.add(tuple(sorted((f, anc))))
                     break
+        pairs |= {tuple(sorted(p)) for p in robot.SELF_CONTACT_EXEMPT if p <= have}
         g = [f for f in self.sphere_frames if f in GRIPPER_FRAMES] + ["lwr_link_7"]
         for a in g:
             for b in g:
@@ -372,22 +377,28 @@ class CollisionChecker:
         return pairs
 
     def _build_pairs(self, seed: int) -> None:
+        """The self-collision pairs: every two links not adjacent, without the sphere
+        pairs that collide in ALWAYS_COLLIDING of 2000 seeded random configurations."""
         frames = self.sphere_frames
         adjacent = self._adjacent()
-        candidates = [
+        self._pair_links = [
             (a, b)
             for i, a in enumerate(frames)
             for b in frames[i + 1 :]
             if tuple(sorted((a, b))) not in adjacent
         ]
-        self._pair_links = candidates
+        self._always: set[tuple[int, int]] = set()
         self._make_pair_index()
         rng = np.random.default_rng(seed)
         Q = rng.uniform(self.kin.lower, self.kin.upper, size=(2000, 9))
-        hits = self._pair_hits(self._world_centres(Q, coarse=True))  # (N, n_link_pairs)
-        frac = hits.mean(axis=0)
-        keep = [p for p, f in zip(candidates, frac, strict=True) if f < ALWAYS_COLLIDING]
-        self._pair_links = keep
+        P = self._world_centres(Q, coarse=True)
+        diff = P[:, self._pa] - P[:, self._pb]
+        frac = (np.einsum("nki,nki->nk", diff, diff) < self._pair_r2).mean(axis=0)
+        always = frac >= ALWAYS_COLLIDING
+        self._always = set(zip(self._pa[always].tolist(), self._pb[always].tolist(), strict=True))
+        self._make_pair_index()
+        left = set(self._pk.tolist())
+        self._pair_links = [p for k, p in enumerate(self._pair_links) if k in left]
         self._make_pair_index()
 
     def _make_pair_index(self) -> None:
@@ -396,9 +407,10 @@ class CollisionChecker:
             ia = np.flatnonzero(self.self_owner == self._groups.index(a))
             ib = np.flatnonzero(self.self_owner == self._groups.index(b))
             A, B = np.meshgrid(ia, ib, indexing="ij")
-            idx_a.append(A.ravel())
-            idx_b.append(B.ravel())
-            which.append(np.full(A.size, k))
+            keep = [(x, y) not in self._always for x, y in zip(A.ravel(), B.ravel(), strict=True)]
+            idx_a.append(A.ravel()[keep])
+            idx_b.append(B.ravel()[keep])
+            which.append(np.full(int(np.sum(keep)), k))
         self._pa = np.concatenate(idx_a) if idx_a else np.zeros(0, int)
         self._pb = np.concatenate(idx_b) if idx_b else np.zeros(0, int)
         self._pk = np.concatenate(which) if which else np.zeros(0, int)

@@ -28,6 +28,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from euroc_description import robot
+
 ROBOT = "robot"
 # Robot links that stand on the table (or on the floor beside it) and slide on it.
 STANDING_LINKS = frozenset(
@@ -35,12 +37,8 @@ STANDING_LINKS = frozenset(
 )
 FINGER_LINKS = frozenset({"gripper_finger_left", "gripper_finger_right"})
 # Self-contact pairs beyond parent-child, one rigid body and finger-finger that never
-# count: the pair, and why (test_referee shows that no other pair touches at rest).
-EXEMPT_SELF_PAIRS: dict[frozenset, str] = {
-    frozenset(("lwr_link_5", "lwr_link_7")): "both enclose the spherical wrist's housing "
-    "around joint 6 (the model's capsule and flange overlap by 11 mm); the real wrist turns "
-    "inside it and cannot collide",
-}
+# count, with why (test_referee shows that no other pair touches at rest).
+EXEMPT_SELF_PAIRS: dict[frozenset, str] = robot.SELF_CONTACT_EXEMPT
 TOUCH_KINDS = frozenset({"table", "belt", "floor"})  # what a held object may be set down on
 SQUEEZE = 5e-4  # m: commanded opening this far below the measured one = squeezing
 
