@@ -56,6 +56,10 @@ GRIPPER_FRAMES = (
     "tcp_depth_cam",
 )
 HELD = "held_object"
+# Links whose self-collision spheres are the fine ones: joint 6 folds the tool (gripper
+# body, TCP camera) onto the forearm (lwr_link_5), and the coarse spheres would forbid
+# about 0.45 rad of that joint's range short of the contact (the fine: about 0.2 rad)
+FINE_SELF_FRAMES = frozenset({"gripper_base", "tcp_rgb_cam", "lwr_link_5"})
 # sphere pairs of two links in collision in this fraction of random samples are ignored
 # (where the links' models overlap around the joint between them, as the wrist housing
 # around joint 6); the rest of the two links' spheres are checked
@@ -285,8 +289,9 @@ class CollisionChecker:
             frames.append(f)
             centres.append(c)
             radii.append(r)
-            cs, rs = zip(*(primitive_spheres(p, coarse=True) for p in prims), strict=True)
-            c, r = drop_contained(np.vstack(cs), np.concatenate(rs))
+            if f not in FINE_SELF_FRAMES:
+                cs, rs = zip(*(primitive_spheres(p, coarse=True) for p in prims), strict=True)
+                c, r = drop_contained(np.vstack(cs), np.concatenate(rs))
             self_c.append(c)
             self_r.append(r)
         self.sphere_frames = frames
