@@ -82,7 +82,11 @@ def test_two_scenes_in_parallel(tmp_path):
     md = (out / "results.md").read_text()
     assert "| `task1_v1_s0` | 0/3 | no |" in md and "| `task3_v1_s0` | 0/3 | no |" in md
     assert "| 1 | 1 | 0 | 0/3 | 0 |" in md and "| 3 | 1 | 0 | 0/3 | 0 |" in md
-    assert "## Time by phase" in md and "## Failures" not in md
+    assert "## Time by phase" in md
+    # every run that is not a success is listed with its reason
+    failures = md.split("## Failures")[1]
+    assert "- `task1_v1_s0`: 0/3 objects in zone" in failures
+    assert "- `task3_v1_s0`: 0/3 objects in zone" in failures
     phase_rows = [ln for ln in md.split("## Time by phase")[1].splitlines() if ln.startswith("| `")]
     assert len(phase_rows) == 2 and all("|  |" not in line for line in phase_rows)
 
