@@ -643,14 +643,6 @@ class CollisionChecker:
             return fastcheck.centres(Q, pk.sf, pk.si, pk.cc, pk.ck)
         return fastcheck.centres(Q, pk.sf, pk.si, pk.sc, pk.sk[:, 0].copy())
 
-    def _pair_hits(self, P) -> np.ndarray:
-        diff = P[:, self._pa] - P[:, self._pb]
-        hit = np.einsum("nki,nki->nk", diff, diff) < self._pair_r2
-        out = np.zeros((P.shape[0], self._n_pairs), dtype=bool)
-        rows, cols = np.nonzero(hit)
-        out[rows, self._pk[cols]] = True
-        return out
-
     def clearances(self, Q) -> dict[str, np.ndarray]:
         """Per configuration (N,): the smallest signed gap (m) to the map, the table, the
         mast and between links (gap minus the radii; margins not subtracted), and the held
@@ -709,8 +701,9 @@ class CollisionChecker:
                     bad[-1] = bad[-1][:-1] + self._what_is_near(q9) + ")"
         if c["self"] < self.self_margin:
             bad.append(f"self-collision {self._worst_pair(q9)} (gap {c['self']:.3f} m)")
-        if self.held_rigid_refusal():
-            bad.append(self.held_rigid_refusal())
+        refused = self.held_rigid_refusal()
+        if refused:
+            bad.append(refused)
         return "; ".join(bad)
 
     def _worst(self, q9, kind: str) -> str:
