@@ -1,6 +1,6 @@
 // Locating one object of the description in a colour cloud: Euclidean clusters of its
 // colour, a size check against its shapes, FPFH + SampleConsensusPrerejective for the coarse
-// pose (plus upright seeds), ICP (point-to-plane) to refine, and a status that never
+// pose (plus upright seeds), point-to-point ICP to refine, and a status that never
 // invents a pose.
 #pragma once
 
