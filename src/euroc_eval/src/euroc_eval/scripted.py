@@ -1,15 +1,15 @@
-"""The scripted runner: a stand-in for the framework until its state machine exists.
+"""The scripted runner: a stand-in for the framework that exercises the harness alone.
 
     python -m euroc_eval.scripted --scene task1_v1 [--mode motion|sleep]
 
 Run by the harness as a child process against the job's ROS master. `motion` starts
 the scene through the task selector, moves the arm over the table and back, closes and
 opens the gripper, saves the log and stops the scene (it places nothing, so the score
-is 0 of n); like the state machine will, it publishes euroc_msgs/StateMachineStatus on
+is 0 of n); as the state machine does, it publishes euroc_msgs/StateMachineStatus on
 /euroc_state_machine/status at each step (phases motion planning, execution, grip,
-done), so that the harness's phase columns are exercised before the state machine
-exists. `sleep` (for the harness's tests of hung runs) starts the scene and then waits
-forever. Only the challenge interface is used (never /euroc_sim_eval/*).
+done), so that the harness's phase columns are tested without the framework. `sleep`
+(for the harness's tests of hung runs) starts the scene and then waits forever. Only
+the challenge interface is used (never /euroc_sim_eval/*).
 Exit code 0 when the run went through, 1 with the reason on stderr otherwise.
 """
 
