@@ -401,8 +401,8 @@ def build_model(description: TaskDescription, offsets=None) -> RobotModel:
     t, w, length = robot.FINGER_THICKNESS, robot.FINGER_WIDTH, robot.FINGER_LENGTH
     zc = robot.FINGER_TIP_BEYOND_TCP - length / 2.0
     for joint, link, sign in (
-        (robot.FINGER_JOINTS[0], "gripper_finger_left", 1.0),
-        (robot.FINGER_JOINTS[1], "gripper_finger_right", -1.0),
+        (robot.FINGER_JOINTS[0], robot.FINGER_LINKS[0], 1.0),
+        (robot.FINGER_JOINTS[1], robot.FINGER_LINKS[1], -1.0),
     ):
         links[link] = _make_link(
             link, [_box((w, t, length), (0.0, sign * t / 2.0, zc))], robot.FINGER_MASS, GREY_DARK

@@ -167,6 +167,7 @@ CAMERA_MOUNTS: dict[str, str] = {
 }
 DEPTH_CAMERAS: tuple[str, ...] = ("scene_depth_cam", "tcp_depth_cam")
 LWR_LINKS: tuple[str, ...] = tuple(f"lwr_link_{i}" for i in range(1, 8))
+FINGER_LINKS: tuple[str, ...] = ("gripper_finger_left", "gripper_finger_right")
 ROBOT_FRAMES: tuple[str, ...] = (
     "world",
     "axes_base",
@@ -177,8 +178,7 @@ ROBOT_FRAMES: tuple[str, ...] = (
     "gripper_base",
     "tcp",
     "gripper_opening",
-    "gripper_finger_left",
-    "gripper_finger_right",
+    *FINGER_LINKS,
     "mast_base",
     "pan_tilt_base",
     "cam_pan_link",

@@ -50,8 +50,7 @@ BOX_CELL = 0.03  # largest cell edge when covering a box with spheres
 CYLINDER_SPACING = 0.5  # sphere spacing along a cylinder, in radii
 GRIPPER_FRAMES = (
     "gripper_base",
-    "gripper_finger_left",
-    "gripper_finger_right",
+    *robot.FINGER_LINKS,
     "tcp_rgb_cam",
     "tcp_depth_cam",
 )
@@ -73,7 +72,7 @@ GROUP_SIZE = 6  # spheres per bounding sphere of the compiled check (fastcheck._
 # m: a held object nearer a body fixed to the TCP touches it, as far as the host can tell
 # (it counts every contact but the fingers'; the grasps keep GraspConfig.body_clearance)
 HELD_RIGID_MIN_GAP = 0.001
-FINGER_FRAMES = ("gripper_finger_left", "gripper_finger_right")
+FINGER_FRAMES = robot.FINGER_LINKS
 
 
 def box_spheres(size, origin=None, cell: float = BOX_CELL, coarse: bool = False):

@@ -35,7 +35,7 @@ ROBOT = "robot"
 STANDING_LINKS = frozenset(
     {"axes_base", "axis_x_carriage", "axis_y_carriage", "lwr_base", "mast_base"}
 )
-FINGER_LINKS = frozenset({"gripper_finger_left", "gripper_finger_right"})
+FINGER_LINKS = frozenset(robot.FINGER_LINKS)
 # Self-contact pairs beyond parent-child, one rigid body and finger-finger that never
 # count, with why (test_referee shows that no other pair touches at rest).
 EXEMPT_SELF_PAIRS: dict[frozenset, str] = robot.SELF_CONTACT_EXEMPT
