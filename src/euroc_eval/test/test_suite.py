@@ -219,11 +219,40 @@ def test_publishing_replaces_the_results_and_lists_every_failure(tmp_path, monke
     assert doc["not_run"] == ["task3_v1_s1"] and doc["commit"] == "abc1234"
     assert doc["wall_time_s"] == 200.0 and len(doc["suite"]) == 4
     assert all("job_dir" not in r and "log" not in r for r in doc["runs"])
+    for name in suite.PUBLISHED_PLOTS:
+        assert (published.parent / name).read_bytes().startswith(b"\x89PNG")
     # a README without the markers: nothing is written
     readme.write_text("# X\n")
     assert harness.main(["merge", str(out), str(a), str(b), "--publish"]) == 2
     assert "no <!-- section:results --> markers" in capsys.readouterr().err
     assert readme.read_text() == "# X\n"
+
+
+def test_a_published_suite_merges_with_the_shards_run_after_it(tmp_path, monkeypatch):
+    readme, published = tmp_path / "README.md", tmp_path / "docs" / "end_to_end.json"
+    readme.write_text("# X\n\n<!-- section:results -->\n<!-- /section:results -->\n")
+    monkeypatch.setattr(harness, "README", readme)
+    monkeypatch.setattr(harness, "PUBLISHED_JSON", published)
+    a = _shard(tmp_path, "1/2", [_run("task1_v1_s0"), _run("task1_v1_s1", in_zone=2)])
+    b = _shard(tmp_path, "2/2", [_run("task3_v1_s0"), _run("task3_v1_s1")], wall=80.0)
+    assert harness.main(["merge", str(tmp_path / "m1"), str(a), "--publish"]) == 0
+    first = tmp_path / "first.json"
+    first.write_text(published.read_text())
+    assert json.loads(first.read_text())["not_run"] == ["task3_v1_s0", "task3_v1_s1"]
+    assert harness.main(["merge", str(tmp_path / "m2"), str(first), str(b), "--publish"]) == 0
+    doc = json.loads(published.read_text())
+    assert [r["key"] for r in doc["runs"]] == [
+        "task1_v1_s0",
+        "task1_v1_s1",
+        "task3_v1_s0",
+        "task3_v1_s1",
+    ]
+    assert doc["not_run"] == [] and doc["shards"] == {"1/2": 100.0, "2/2": 80.0}
+    assert doc["machine"] == "machine A" and doc["commit"] == "abc1234"
+    assert "Commit `abc1234`: 3 of 4 runs succeeded; wall time 180 s" in readme.read_text()
+    # a published suite at another commit is refused like any shard
+    other = _shard(tmp_path, "2/2", [_run("task3_v1_s0")], commit="def5678")
+    assert harness.main(["merge", str(tmp_path / "m3"), str(first), str(other), "--publish"]) == 2
 
 
 def test_a_shard_cannot_publish_alone(capsys):

@@ -510,9 +510,13 @@ def merge_main(argv) -> int:
 
 
 def _load_docs(inputs) -> list[dict]:
-    """The results.json documents of result folders (or the files themselves)."""
+    """The results.json documents of result folders (or the files themselves); a published
+    suite (docs/end_to_end.json) counts as the shards it holds."""
     return [
-        res.load_json(Path(i) / "results.json" if Path(i).is_dir() else Path(i)) for i in inputs
+        suite.shard_of_published(
+            res.load_json(Path(i) / "results.json" if Path(i).is_dir() else Path(i))
+        )
+        for i in inputs
     ]
 
 

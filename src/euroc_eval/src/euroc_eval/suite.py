@@ -39,6 +39,8 @@ VARIANT_SEED = 5
 VARIANTS_DIR = "variants"  # under the suite's output folder
 # Tracked paths that may differ from HEAD while the suite runs: where it publishes.
 MAY_DIFFER = ("README.md", "docs/")
+# The plots published beside docs/end_to_end.json (the README shows them).
+PUBLISHED_PLOTS = ("end_to_end_success.png", "end_to_end_phases.png")
 # Where a record points into one machine's results folder: not published.
 LOCAL_FIELDS = ("job_dir", "log", "master", "gif")
 
@@ -102,6 +104,16 @@ def clean_commit(repo: Path) -> str:
 
 def job_dicts(jobs: list[Job]) -> list[dict]:
     return [{"key": j.key, "scene": j.scene, "seed": j.seed, "task": j.task} for j in jobs]
+
+
+def shard_of_published(doc: dict) -> dict:
+    """A published suite (docs/end_to_end.json) as a shard document for combine_shards:
+    the shards it holds, at its commit, so that the rest of the suite can be run later and
+    merged with it. A document that is not a published suite is returned as it is."""
+    if "settings" in doc or not {"suite", "shards", "commit", "runs"} <= doc.keys():
+        return doc
+    settings = {k: doc[k] for k in ("commit", "suite", "shards", "wall_time_s") if k in doc}
+    return {"settings": settings, "runs": doc["runs"], "machine": doc.get("machine", "?")}
 
 
 def combine_shards(docs: list[dict]) -> tuple[list[dict], dict]:
@@ -182,8 +194,10 @@ def publish(
     records: list[dict], info: dict, machine_line: str, readme: Path, published_json: Path
 ) -> list[Path]:
     """Replaces the README's results section (between `<!-- section:results -->` and
-    `<!-- /section:results -->`, which must be there) and `published_json` with this
-    suite's results alone. Returns the files written."""
+    `<!-- /section:results -->`, which must be there), `published_json` and its plots
+    (PUBLISHED_PLOTS, beside it) with this suite's results alone. Returns the files
+    written."""
+    from euroc_eval import plots
     from euroc_eval.report import write_section
 
     text = readme.read_text(encoding="utf-8") if readme.exists() else ""
@@ -193,4 +207,7 @@ def publish(
     doc = published_doc(records, info, machine_line)
     published_json.parent.mkdir(parents=True, exist_ok=True)
     published_json.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n", encoding="utf-8")
-    return [readme, published_json]
+    pictures = [published_json.parent / name for name in PUBLISHED_PLOTS]
+    plots.success_per_task(records, pictures[0])
+    plots.time_by_phase(records, pictures[1])
+    return [readme, published_json, *pictures]
