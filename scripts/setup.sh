@@ -3,7 +3,17 @@
 #   1. Debian packages (scripts/debian-packages.txt), as root;
 #   2. .venv from /usr/bin/python3 --system-site-packages with requirements.txt (exact pins);
 #   3. catkin_make in Release with /usr/bin/python3.
+# Options: --bench (also requirements-bench.txt), --deps (steps 1 and 2 only: the
+# Dockerfile installs them before it copies the sources, so that a source edit keeps them).
 set -euo pipefail
+bench=0 deps_only=0
+for arg in "$@"; do
+  case "$arg" in
+    --bench) bench=1 ;;
+    --deps) deps_only=1 ;;
+    *) echo "[setup] error: unknown option $arg (known: --bench, --deps)" >&2; exit 2 ;;
+  esac
+done
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 mkdir -p .stamps
@@ -29,7 +39,7 @@ fi
 
 # 2. the venv (with --bench also the benchmarks' extra packages); one stamp per file
 reqs=(requirements.txt)
-[ "${1:-}" = "--bench" ] && reqs+=(requirements-bench.txt)
+((bench)) && reqs+=(requirements-bench.txt)
 [ -x .venv/bin/python ] || {
   log "creating .venv"
   /usr/bin/python3 -m venv --system-site-packages .venv
@@ -50,6 +60,11 @@ done
   echo "[setup] error: the venv lacks packages" >&2
   exit 1
 }
+
+if ((deps_only)); then
+  log "Debian packages and venv ready"
+  exit 0
+fi
 
 # message files are globbed when cmake configures: a new or removed one needs a new
 # configure, which --force-cmake does
