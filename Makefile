@@ -5,11 +5,12 @@ ROOT := $(CURDIR)
 ENV := source $(ROOT)/env.sh
 PY := $(ROOT)/.venv/bin/python
 
-.PHONY: build demo test unit lint rostest bench clean help
+.PHONY: build demo test check lint bench clean help
 
 help:
 	@echo "make demo   run task1_v1 headless on defaults and print its score"
-	@echo "make test   lint, unit tests, rostests (one pytest summary)"
+	@echo "make test   lint, unit tests, gtests, rostests (one pytest summary; what CI runs)"
+	@echo "make check  lint, unit tests and gtests without ROS nodes (the edit loop)"
 	@echo "make bench  benchmarks (BENCH=sim|... ARGS=...), tables into docs/benchmarks.md"
 	@echo "make build  install what is missing and catkin_make (Release)"
 
@@ -27,8 +28,9 @@ lint: build
 test: build
 	@$(ENV) && bash scripts/lint.sh && python -m pytest $(PYTEST_ARGS)
 
-unit: build
-	@$(ENV) && python -m pytest src $(PYTEST_ARGS)
+# The edit loop: lint, the ROS-free tests of every package and the gtests, no rostest.
+check: build
+	@$(ENV) && bash scripts/lint.sh && python -m pytest src -m "not integration" $(PYTEST_ARGS)
 
 bench:
 	@bash scripts/setup.sh --bench

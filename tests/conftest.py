@@ -3,7 +3,8 @@
 Each `*.test` file is run with `rostest` (its own ROS master on a free port) and its
 junit results are read back: the item fails with every failed testcase's message, so
 that pytest's closing line counts the integration tests too. The Python files of this
-folder are rostest nodes, not pytest modules.
+folder are rostest nodes, not pytest modules. Every item is marked `integration`, the
+end-to-end runs also `e2e` (`pytest -m "not e2e"` leaves them out).
 
 Each rostest's whole output is kept in build/rostest_logs/<name>.log, and the closing
 summary of an end-to-end run (the state machine's outcome per object, its last simulated
@@ -67,7 +68,11 @@ def pytest_collect_file(parent, file_path: Path):
 
 class RostestFile(pytest.File):
     def collect(self):
-        yield RostestItem.from_parent(self, name=self.path.stem)
+        item = RostestItem.from_parent(self, name=self.path.stem)
+        item.add_marker(pytest.mark.integration)
+        if self.path.stem.startswith("end_to_end"):
+            item.add_marker(pytest.mark.e2e)
+        yield item
 
 
 class RostestFailure(Exception):

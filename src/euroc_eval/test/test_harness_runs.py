@@ -18,7 +18,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-pytestmark = pytest.mark.skipif(shutil.which("roscore") is None, reason="needs ROS (env.sh)")
+pytestmark = [
+    pytest.mark.integration,
+    pytest.mark.skipif(shutil.which("roscore") is None, reason="needs ROS (env.sh)"),
+]
 
 TIMEOUT = 240  # wall s for one harness invocation before the test gives up
 

@@ -18,6 +18,7 @@ from euroc_eval import harness, suite
 from euroc_eval.jobs import make_jobs
 
 pytestmark = [
+    pytest.mark.integration,
     pytest.mark.ray_integration,
     pytest.mark.skipif(shutil.which("roscore") is None, reason="needs ROS (env.sh)"),
 ]
