@@ -1,28 +1,9 @@
 <?xml version="1.0"?>
 <!-- Task 3: objects far apart, the linear axes enabled (9 DOF, transport configuration).
-     Starts the simulator (unless sim:=false), the framework and the state machine, runs the
-     scene to its end without any input, writes the log and exits on its own.
+     launch/task.launch with this task's first scene as the default; every argument of
+     task.launch can be given here too.
        roslaunch launch/task3.launch [scene:=task3_v1...] [real_time_factor:=1] -->
 <launch>
   <arg name="scene" default="task3_v1" doc="the scene to run"/>
-  <arg name="scene_dirs" default="" doc="extra directories of scene files"/>
-  <arg name="seed" default="0" doc="seed of the simulator's and the framework's random choices"/>
-  <arg name="real_time_factor" default="1.0" doc="1 = as the challenge; 0 = as fast as possible"/>
-  <arg name="log_dir" default="$(env HOME)/.ros/euroc_logs" doc="where the simulator writes the log"/>
-  <arg name="sim" default="true" doc="start the simulator too (the harness runs its own)"/>
-  <arg name="exit_when_done" default="true"
-       doc="end the launch when the state machine ends (false: a rostest's checker decides)"/>
-  <include if="$(arg sim)" file="$(dirname)/sim.launch">
-    <arg name="scene_dirs" value="$(arg scene_dirs)"/>
-    <arg name="seed" value="$(arg seed)"/>
-    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
-    <arg name="log_dir" value="$(arg log_dir)"/>
-  </include>
-  <include file="$(dirname)/framework.launch">
-    <arg name="seed" value="$(arg seed)"/>
-  </include>
-  <node pkg="euroc_state_machine" type="state_machine" name="euroc_state_machine"
-        output="screen" required="$(arg exit_when_done)">
-    <param name="scene" value="$(arg scene)"/>
-  </node>
+  <include file="$(dirname)/task.launch" pass_all_args="true"/>
 </launch>

@@ -66,3 +66,25 @@ def test_default_scenes_are_the_framework_tasks():
     assert {task_of(s) for s in scenes} == set(FRAMEWORK_TASKS)
     assert not any(s.startswith(("task5", "task6")) for s in scenes)
     assert set(scenes) == {n for n in names if task_of(n) in FRAMEWORK_TASKS}
+
+
+def test_launch_args_follow_includes_that_pass_all_args(tmp_path):
+    from euroc_eval.job import launch_args
+    from euroc_eval.report import REPO
+
+    (tmp_path / "inner.launch").write_text(
+        '<launch><arg name="scene"/><arg name="sim" default="true"/>'
+        '<include file="$(dirname)/outer.launch" pass_all_args="true"/></launch>'
+    )
+    (tmp_path / "outer.launch").write_text(
+        '<launch><arg name="scene" default="a"/>'
+        '<include file="$(dirname)/inner.launch" pass_all_args="true"/>'
+        '<include file="$(dirname)/other.launch"><arg name="x" value="1"/></include></launch>'
+    )
+    (tmp_path / "other.launch").write_text('<launch><arg name="hidden"/></launch>')
+    # an include that does not pass its arguments on takes none from the command line;
+    # an include cycle ends
+    assert launch_args(tmp_path / "outer.launch") == {"scene", "sim"}
+    assert launch_args(tmp_path / "missing.launch") == set()
+    for task in FRAMEWORK_TASKS:  # the harness gives every task launch file sim:=false
+        assert {"scene", "sim", "seed"} <= launch_args(REPO / "launch" / f"task{task}.launch")

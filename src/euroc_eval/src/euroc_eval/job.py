@@ -43,13 +43,21 @@ def resolve_runner(runner: str, task: int | None, launch_dir=None) -> str:
     return runner
 
 
-def launch_args(path: Path) -> set[str]:
-    """The names of the top-level <arg>s a launch file declares."""
+def launch_args(path: Path, _seen: frozenset = frozenset()) -> set[str]:
+    """The names of the arguments a launch file takes: its top-level <arg>s and those of
+    the files it includes with pass_all_args="true" (`$(dirname)` resolved), as roslaunch
+    hands a command-line argument on to them."""
+    path = Path(path).resolve()
     try:
         root = ET.parse(path).getroot()
     except (ET.ParseError, OSError):
         return set()
-    return {a.get("name") for a in root.findall("arg") if a.get("name")}
+    names = {a.get("name") for a in root.findall("arg") if a.get("name")}
+    for inc in root.findall("include"):
+        target = (inc.get("file") or "").replace("$(dirname)", str(path.parent))
+        if inc.get("pass_all_args") == "true" and "$(" not in target and path not in _seen:
+            names |= launch_args(Path(target), _seen | {path})
+    return names
 
 
 def _write_atomic(path: Path, doc: dict) -> None:
