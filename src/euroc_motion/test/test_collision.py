@@ -219,7 +219,7 @@ def test_nearest_obstacle_names_the_cell_and_the_border():
 
 
 def _reference_gaps(c: CollisionChecker, Q) -> np.ndarray:
-    """A numpy oracle of the compiled kernels (fastcheck): per configuration the smallest
+    """A numpy oracle of the compiled kernels (collision_kernels): per configuration the smallest
     gap to the map, the table, the mast (exact capsules) and between links, (N, 4)."""
     from euroc_motion.collision import HELD
 
@@ -266,14 +266,14 @@ def _reference_gaps(c: CollisionChecker, Q) -> np.ndarray:
 
 
 def test_compiled_frames_equal_the_numpy_kinematics(task4):
-    from euroc_motion import fastcheck
+    from euroc_motion import collision_kernels
 
     desc, _ = task4
     kin = Kinematics(desc, 0.05)
     rng = np.random.default_rng(11)
     Q = rng.uniform(kin.lower, kin.upper, (50, 9))
     sf, si, rows = kin.packed_steps()
-    T = fastcheck.frames(Q, sf, si)
+    T = collision_kernels.frames(Q, sf, si)
     F = kin.frames(Q)
     assert len(rows) > 10
     for name, row in rows.items():
@@ -282,7 +282,7 @@ def test_compiled_frames_equal_the_numpy_kinematics(task4):
     kin.set_gripper_opening(0.01)  # the fingers' frames follow: new packed steps
     sf2, si2, _ = kin.packed_steps()
     assert sf2 is not sf
-    T2 = fastcheck.frames(Q, sf2, si2)
+    T2 = collision_kernels.frames(Q, sf2, si2)
     F2 = kin.frames(Q)
     for name in ("gripper_finger_left", "gripper_finger_right"):
         assert not np.allclose(F2[name], F[name])
@@ -328,19 +328,19 @@ def test_compiled_checks_equal_a_numpy_reference(task4):
 
 
 def _check_motions(c: CollisionChecker, V, rng) -> None:
-    """Conservative advancement (fastcheck.motion_checked) on motions between the valid
+    """Conservative advancement (collision_kernels.motion_checked) on motions between the valid
     configurations V: a motion it rejects has an invalid configuration where it says; one
     whose every configuration (at 2 mm) is valid it accepts; and a configuration moved
     by less than its advance is valid."""
     from euroc_motion.planning import densify
 
-    from euroc_motion import fastcheck
+    from euroc_motion import collision_kernels
 
     pk, margins, lever = c._pack(), c._margins(), c.lever_arms()
     verdicts = set()
     for qa, qb in zip(V[:20], V[20:], strict=True):
         for skip in (False, True):
-            n, t = fastcheck.motion_checked(qa, qb, lever, 0.02, skip, pk.args(), margins)
+            n, t = collision_kernels.motion_checked(qa, qb, lever, 0.02, skip, pk.args(), margins)
             assert n >= 1
             if t >= 0:
                 assert not c.is_valid(qa + (qb - qa) * t)
@@ -353,7 +353,7 @@ def _check_motions(c: CollisionChecker, V, rng) -> None:
     for q in V:
         for _ in range(20):
             dq = rng.normal(size=9) * 0.1
-            ok, adv = fastcheck.clearance(q, dq, pk.args(), margins)
+            ok, adv = collision_kernels.clearance(q, dq, pk.args(), margins)
             assert ok and adv >= 0.0
             for u in (1.0, rng.uniform(0.0, 1.0)):
                 assert c.is_valid(q + dq * adv * u), (q, dq, adv)
@@ -362,15 +362,15 @@ def _check_motions(c: CollisionChecker, V, rng) -> None:
 
 
 def test_warm_up_compiles_every_type_the_checker_passes(task4):
-    """After fastcheck.warm_up no checker call compiles again (a compile takes seconds):
+    """After collision_kernels.warm_up no checker call compiles again (a compile takes seconds):
     with a map, an allowed box, a held object, and read-only or strided inputs."""
     from euroc_description.description import Shape
-    from euroc_motion import fastcheck
+    from euroc_motion import collision_kernels
 
     kernels = ("batch_valid", "one_valid", "first_invalid", "motion_checked", "batch_gaps")
     kernels += ("sphere_gaps", "centres")
-    fastcheck.warm_up()
-    before = {k: len(getattr(fastcheck, k).signatures) for k in kernels}
+    collision_kernels.warm_up()
+    before = {k: len(getattr(collision_kernels, k).signatures) for k in kernels}
     kin, c = _mapped(task4)
     tcp = kin.tcp_one(READY)[:3, 3]
     c.set_allowed_touch(tcp - 0.05, tcp + 0.05)
@@ -387,7 +387,7 @@ def test_warm_up_compiles_every_type_the_checker_passes(task4):
         c.check_motion(X[0], X[1] + 0.1, 0.02)
         c.explain(X[0])
         c._world_centres(X, coarse=True)
-    assert {k: len(getattr(fastcheck, k).signatures) for k in kernels} == before
+    assert {k: len(getattr(collision_kernels, k).signatures) for k in kernels} == before
 
 
 def _held_box(size, xyz):

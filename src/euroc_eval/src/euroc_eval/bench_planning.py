@@ -376,7 +376,7 @@ def run(scenes, n_queries, seed, log_dir, execute=True, only=None):
     from euroc_description.poses import pose_to_matrix
     from euroc_eval.client import ChallengeClient
     from euroc_eval.session import RosSession
-    from euroc_motion import fastcheck
+    from euroc_motion import collision_kernels
     from euroc_sim.srv import GetWorldState
 
     rows = {}
@@ -396,7 +396,7 @@ def run(scenes, n_queries, seed, log_dir, execute=True, only=None):
             boxes = true_boxes(ws)
             core = MotionCore(desc, seed=seed)
             core.set_map(*grid_from_boxes(boxes, resolution=0.02))
-            fastcheck.warm_up()  # no query pays for a compile
+            collision_kernels.warm_up()  # no query pays for a compile
             joints = ws["robot"]["joints"]
             start = np.array(
                 [joints[n] for n in ("axis_x", "axis_y", *[f"lwr_joint_{i}" for i in range(1, 8)])]

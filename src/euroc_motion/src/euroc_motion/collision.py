@@ -42,7 +42,7 @@ import numpy as np
 from euroc_description import robot
 from euroc_description.poses import pose_to_matrix
 
-from . import convex, fastcheck
+from . import collision_kernels, convex
 from .errors import MotionError
 from .kinematics import PLAN_JOINTS, Kinematics
 
@@ -68,7 +68,7 @@ BASE_MAP_FLOOR = 0.02  # m above the table top: the map cells below it do not bl
 BATCH_RATE_MIN = 32  # batches this large update CollisionChecker.batch_seconds
 BASE_MAP_CEILING = 0.4  # m: the base's field covers the layers up to here (the base is 0.11 high)
 TOUCH_FIELDS_KEPT = 3  # touch fields (allowed-touch boxes) kept per map, most recent first
-GROUP_SIZE = 6  # spheres per bounding sphere of the compiled check (fastcheck._group_clear)
+GROUP_SIZE = 6  # spheres per bounding sphere of the compiled check (collision_kernels._group_clear)
 # m: a held object nearer a body fixed to the TCP touches it, as far as the host can tell
 # (it counts every contact but the fingers'; the grasps keep GraspConfig.body_clearance)
 HELD_RIGID_MIN_GAP = 0.001
@@ -500,18 +500,19 @@ class CollisionChecker:
             self.allowed_box = (np.asarray(lo, float).reshape(3), np.asarray(hi, float).reshape(3))
         self.set_map(self.field)
 
-    # --- checks (the compiled kernels of fastcheck) -------------------------------------
-    def _pack(self) -> fastcheck.Packed:
-        """The model, the fields and the boxes as fastcheck's arrays (rebuilt when one of
-        them changes: a map, an allowed-touch box, a held object, the gripper opening)."""
+    # --- checks (the compiled kernels of collision_kernels) ------------------------------
+    def _pack(self) -> collision_kernels.Packed:
+        """The model, the fields and the boxes as the arrays of collision_kernels (rebuilt
+        when one of them changes: a map, an allowed-touch box, a held object, the gripper
+        opening)."""
         sf, si, rows = self.kin.packed_steps()
         pk = self._pack_cache
         if pk is not None and pk.sf is sf:
             return pk
         frame_rows = [rows["tcp" if f == HELD else f] for f in self._groups]
         sc = np.hstack([np.vstack(self._centres), self.radii[:, None]])
-        flags = np.where(self._touch_ok, fastcheck.TOUCH, 0) | np.where(
-            self._on_table_exempt, fastcheck.BASE, 0
+        flags = np.where(self._touch_ok, collision_kernels.TOUCH, 0) | np.where(
+            self._on_table_exempt, collision_kernels.BASE, 0
         )
         sk = np.stack([np.asarray(frame_rows)[self.owner], flags], 1).astype(np.int64)
         cc = np.vstack(self._self_centres)
@@ -521,29 +522,29 @@ class CollisionChecker:
         fields = []
         for k, f in enumerate((self.field, self._touch_field, self._base_field)):
             if f is None:
-                fields.append(fastcheck.NO_FIELD)
+                fields.append(collision_kernels.NO_FIELD)
                 continue
             fields.append(np.ascontiguousarray(f._field, dtype=np.float32))
             fo[k, :3] = f.origin
             fo[k, 3] = f.resolution
-        par = np.zeros(fastcheck.PARAMS)
+        par = np.zeros(collision_kernels.PARAMS)
         c, h = self._table_box()
-        par[fastcheck.TABLE_C : fastcheck.TABLE_C + 3] = c
-        par[fastcheck.TABLE_H : fastcheck.TABLE_H + 3] = h
+        par[collision_kernels.TABLE_C : collision_kernels.TABLE_C + 3] = c
+        par[collision_kernels.TABLE_H : collision_kernels.TABLE_H + 3] = h
         if self.static_radii.size:
-            par[fastcheck.MAST_LO : fastcheck.MAST_LO + 3] = self._static_lo
-            par[fastcheck.MAST_HI : fastcheck.MAST_HI + 3] = self._static_hi
+            par[collision_kernels.MAST_LO : collision_kernels.MAST_LO + 3] = self._static_lo
+            par[collision_kernels.MAST_HI : collision_kernels.MAST_HI + 3] = self._static_hi
         if self.allowed_box is not None:
-            par[fastcheck.BOX_LO : fastcheck.BOX_LO + 3] = self.allowed_box[0]
-            par[fastcheck.BOX_HI : fastcheck.BOX_HI + 3] = self.allowed_box[1]
-        par[fastcheck.HAS_MAP] = self.field is not None
-        par[fastcheck.HAS_TOUCH] = self._touch_field is not None
-        par[fastcheck.HAS_BASE] = self._base_field is not None
-        par[fastcheck.HAS_BOX] = self.allowed_box is not None
-        par[fastcheck.HELD_GAP] = self.held_rigid[0]
-        par[fastcheck.HELD_MIN] = HELD_RIGID_MIN_GAP
+            par[collision_kernels.BOX_LO : collision_kernels.BOX_LO + 3] = self.allowed_box[0]
+            par[collision_kernels.BOX_HI : collision_kernels.BOX_HI + 3] = self.allowed_box[1]
+        par[collision_kernels.HAS_MAP] = self.field is not None
+        par[collision_kernels.HAS_TOUCH] = self._touch_field is not None
+        par[collision_kernels.HAS_BASE] = self._base_field is not None
+        par[collision_kernels.HAS_BOX] = self.allowed_box is not None
+        par[collision_kernels.HELD_GAP] = self.held_rigid[0]
+        par[collision_kernels.HELD_MIN] = HELD_RIGID_MIN_GAP
         mc = np.hstack([self.static_a, self.static_b, self.static_radii[:, None]])
-        par[fastcheck.HAS_MAST] = self.static_radii.size > 0
+        par[collision_kernels.HAS_MAST] = self.static_radii.size > 0
         gc, gk, gm = self._sphere_groups(sc, sk)
         frame_of_row = {row: name for name, row in rows.items()}
         gl = np.array(
@@ -559,7 +560,7 @@ class CollisionChecker:
         la, lb = own[self._pa], own[self._pb]
         common = (la > 0) & (lb > 0)  # joints before both spheres move them as one
         pl = np.where(common, 0.0, la + lb)
-        self._pack_cache = fastcheck.Packed(
+        self._pack_cache = collision_kernels.Packed(
             sf=sf,
             si=si,
             sc=np.ascontiguousarray(sc),
@@ -598,17 +599,25 @@ class CollisionChecker:
         return out
 
     def _sphere_groups(self, sc, sk) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """fastcheck's groups: the spheres of one frame that see the same field, in chunks
+        """collision_kernels' groups: the spheres of one frame that see the same field, in chunks
         of at most GROUP_SIZE neighbours along the chunk's longest extent, each with its
         bounding sphere (gc: centre in the frame, radius; gk: frame row, field, the
         members' span in gm; gm: sphere indices)."""
         if self.field is None:
-            seen = np.full(len(sc), fastcheck.NO_MAP)
+            seen = np.full(len(sc), collision_kernels.NO_MAP)
         else:
-            base = fastcheck.BASE_FIELD if self._base_field is not None else fastcheck.NO_MAP
-            touch = fastcheck.TOUCH_FIELD if self._touch_field is not None else fastcheck.MAIN
+            base = (
+                collision_kernels.BASE_FIELD
+                if self._base_field is not None
+                else collision_kernels.NO_MAP
+            )
+            touch = (
+                collision_kernels.TOUCH_FIELD
+                if self._touch_field is not None
+                else collision_kernels.MAIN
+            )
             seen = np.where(
-                self._on_table_exempt, base, np.where(self._touch_ok, touch, fastcheck.MAIN)
+                self._on_table_exempt, base, np.where(self._touch_ok, touch, collision_kernels.MAIN)
             )
         gc, gk, gm = [], [], []
         for key in sorted({(int(f), int(k)) for f, k in zip(sk[:, 0], seen, strict=True)}):
@@ -637,17 +646,19 @@ class CollisionChecker:
     def _world_centres(self, Q, coarse: bool = False) -> np.ndarray:
         """(N, S, 3) world centres of the spheres (the self-collision ones if coarse)."""
         pk = self._pack()
-        Q = fastcheck.c_array(self.kin._as_batch(Q))
+        Q = collision_kernels.c_array(self.kin._as_batch(Q))
         if coarse:
-            return fastcheck.centres(Q, pk.sf, pk.si, pk.cc, pk.ck)
-        return fastcheck.centres(Q, pk.sf, pk.si, pk.sc, pk.sk[:, 0].copy())
+            return collision_kernels.centres(Q, pk.sf, pk.si, pk.cc, pk.ck)
+        return collision_kernels.centres(Q, pk.sf, pk.si, pk.sc, pk.sk[:, 0].copy())
 
     def clearances(self, Q) -> dict[str, np.ndarray]:
         """Per configuration (N,): the smallest signed gap (m) to the map, the table, the
         mast and between links (gap minus the radii; margins not subtracted), and the held
         object's to the bodies fixed to the TCP (inf without one; the same everywhere)."""
-        g = fastcheck.batch_gaps(fastcheck.c_array(self.kin._as_batch(Q)), self._pack().args())
-        return {k: g[:, i] for i, k in enumerate(fastcheck.GAPS)}
+        g = collision_kernels.batch_gaps(
+            collision_kernels.c_array(self.kin._as_batch(Q)), self._pack().args()
+        )
+        return {k: g[:, i] for i, k in enumerate(collision_kernels.GAPS)}
 
     def _table_box(self) -> tuple[np.ndarray, np.ndarray]:
         """Centre and half edges of the table model: its top at the table top, its size."""
@@ -656,8 +667,8 @@ class CollisionChecker:
 
     def _sphere_gaps(self, q9) -> tuple[np.ndarray, np.ndarray]:
         """((S, 3) map, table and mast gap of each sphere, (P,) each self pair's gap)."""
-        q = fastcheck.c_array(self.kin._as_batch(q9)[0])
-        return fastcheck.sphere_gaps(q, self._pack().args())
+        q = collision_kernels.c_array(self.kin._as_batch(q9)[0])
+        return collision_kernels.sphere_gaps(q, self._pack().args())
 
     def check(
         self, Q, map_margin: float | None = None, table_margin: float | None = None
@@ -666,8 +677,10 @@ class CollisionChecker:
         ``table_margin``: another clearance to the map, to the table, than the checker's
         margin)."""
         t0 = time.perf_counter()
-        Q = fastcheck.c_array(self.kin._as_batch(Q))
-        ok = fastcheck.batch_valid(Q, self._pack().args(), self._margins(map_margin, table_margin))
+        Q = collision_kernels.c_array(self.kin._as_batch(Q))
+        ok = collision_kernels.batch_valid(
+            Q, self._pack().args(), self._margins(map_margin, table_margin)
+        )
         self._count(Q.shape[0], t0)
         return ok
 
@@ -679,11 +692,11 @@ class CollisionChecker:
 
     def is_valid(self, q9) -> bool:
         """check() of one q9 (9,), with less overhead (OMPL's state validity callback)."""
-        q = fastcheck.c_array(q9)
+        q = collision_kernels.c_array(q9)
         if q.shape != (9,):
             return bool(self.check(q9)[0])
         self.checks += 1
-        return bool(fastcheck.one_valid(q, self._pack().args(), self._margins()))
+        return bool(collision_kernels.one_valid(q, self._pack().args(), self._margins()))
 
     def explain(
         self, q9, map_margin: float | None = None, table_margin: float | None = None
@@ -754,12 +767,12 @@ class CollisionChecker:
     def check_motion(self, qa, qb, delta: float = 0.005, include_start: bool = True) -> bool:
         """The straight joint-space segment, sampled so that no sphere moves more than
         delta between samples, and farther apart where the clearance proves the
-        configurations between valid (conservative advancement: fastcheck.motion_checked;
+        configurations between valid (conservative advancement: collision_kernels.motion_checked;
         the end first, an invalid motion is found early)."""
         t0 = time.perf_counter()
-        qa = fastcheck.c_array(np.reshape(qa, 9))
-        qb = fastcheck.c_array(np.reshape(qb, 9))
-        n, t_bad = fastcheck.motion_checked(
+        qa = collision_kernels.c_array(np.reshape(qa, 9))
+        qb = collision_kernels.c_array(np.reshape(qb, 9))
+        n, t_bad = collision_kernels.motion_checked(
             qa,
             qb,
             self.lever_arms(),
@@ -775,8 +788,8 @@ class CollisionChecker:
         """Index of the first invalid configuration of Q, or -1 (in the order ``order``,
         if given: the configurations after the first invalid one are not checked)."""
         t0 = time.perf_counter()
-        Q = fastcheck.c_array(self.kin._as_batch(Q))
+        Q = collision_kernels.c_array(self.kin._as_batch(Q))
         order = np.arange(len(Q)) if order is None else np.asarray(order, dtype=np.int64)
-        k = fastcheck.first_invalid(Q, order, self._pack().args(), self._margins())
+        k = collision_kernels.first_invalid(Q, order, self._pack().args(), self._margins())
         self._count(len(order) if k < 0 else k + 1, t0)
         return -1 if k < 0 else int(order[k])

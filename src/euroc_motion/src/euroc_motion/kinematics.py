@@ -21,7 +21,7 @@ from euroc_description import robot
 from euroc_description.description import TaskDescription
 from euroc_description.model import build_model
 
-from . import fastcheck
+from . import collision_kernels
 from .errors import MotionError
 
 PLAN_JOINTS: tuple[str, ...] = robot.AXIS_JOINTS + robot.ARM_JOINTS
@@ -146,21 +146,24 @@ class Kinematics:
             )
 
     def packed_steps(self) -> tuple[np.ndarray, np.ndarray, dict[str, int]]:
-        """The steps as flat arrays for the compiled kernels (fastcheck's ``sf``, ``si``)
-        and each frame's row in their frame table (row 0 the world)."""
+        """The steps as flat arrays for the compiled kernels (``sf``, ``si`` in
+        collision_kernels) and each frame's row in their frame table (row 0 the world)."""
         if self._packed is None:
             rows = {"world": 0}
             sf = np.zeros((len(self._steps), 16))
             si = np.zeros((len(self._steps), 3), dtype=np.int64)
             # as _forward: a kind other than revolute or prismatic does not move
-            kinds = {"revolute": fastcheck.REVOLUTE, "prismatic": fastcheck.PRISMATIC}
+            kinds = {
+                "revolute": collision_kernels.REVOLUTE,
+                "prismatic": collision_kernels.PRISMATIC,
+            }
             for k, s in enumerate(self._steps):
                 sf[k, :12] = s.origin[:3, :4].ravel()
                 sf[k, 12:15] = s.axis
                 sf[k, 15] = s.constant
                 si[k] = (
                     rows[s.parent],
-                    kinds.get(s.kind, fastcheck.FIXED),
+                    kinds.get(s.kind, collision_kernels.FIXED),
                     -1 if s.index is None else s.index,
                 )
                 rows[s.frame] = k + 1

@@ -50,7 +50,7 @@ from euroc_msgs.srv import (
     StopNow,
 )
 
-from . import fastcheck, planning
+from . import collision_kernels, planning
 from .core import REACH_TIME_PER_POSE, MotionCore
 from .errors import MotionError
 from .kinematics import GROUPS, PLAN_JOINTS
@@ -129,7 +129,7 @@ class MotionNode:
         rospy.loginfo(
             "[%s] collision kernels ready in %.1f s (compiled once, then numba's cache)",
             self.log,
-            fastcheck.warm_up(),
+            collision_kernels.warm_up(),
         )
         rospy.Subscriber("/euroc/description", String, self._on_description, queue_size=1)
         rospy.Subscriber(f"{IFACE}/telemetry", Telemetry, self._on_telemetry, queue_size=1)
