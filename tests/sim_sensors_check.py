@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""rostest node: the challenge host's interface, part 2 (cameras, forces, stops, servo,
-conveyor, evaluation service), with good and bad requests; the node survives each."""
+"""rostest node: the challenge host's sensors and actuators (cameras, forces, stops, servo,
+conveyor, evaluation service), with good and bad requests; the node survives each.
+sim_interface_check.py covers the rest of the interface."""
 
 import math
 import threading
@@ -56,7 +57,7 @@ class SimSensorsTest(unittest.TestCase):
             tcp_limits=CartesianLimits(),
         )
 
-    def test_part2(self):
+    def test_sensors_forces_stops_servo_and_conveyor(self):
         self.assertEqual(self.start(user_id="t", scene_name="task1_v1").error_message, "")
         self.services()
 

@@ -135,10 +135,10 @@ class VisionScan(unittest.TestCase):
         self.assertFalse(r.success)
         self.assertIn("unknown sensor", r.error_message)
 
-    def test_z_clear_box_forgets_the_object(self):
-        # Runs last (unittest sorts by name): clear_box around the red cube (the object about
-        # to be picked) frees its cells and drops its points from the object clouds, so that
-        # a later locate cannot find it where it was; the other objects stay.
+    def test_clear_box_forgets_the_object(self):
+        # Runs last (LAST, below): clear_box around the red cube (the object about to be
+        # picked) frees its cells and drops its points from the object clouds, so that a
+        # later locate cannot find it where it was; the other objects stay.
         from geometry_msgs.msg import PoseStamped, Vector3
 
         from euroc_msgs.srv import ClearMapBox
@@ -159,5 +159,14 @@ class VisionScan(unittest.TestCase):
         self.assertEqual(kept.object.status, kept.object.FOUND, kept.message)
 
 
+# The test that changes the node's state runs after the others, which see the scene whole.
+LAST = "test_clear_box_forgets_the_object"
+
+
+def _last_after_the_rest(a: str, b: str) -> int:
+    return ((a == LAST) - (b == LAST)) or ((a > b) - (a < b))
+
+
 if __name__ == "__main__":
+    unittest.TestLoader.sortTestMethodsUsing = staticmethod(_last_after_the_rest)
     rostest.rosrun(PKG, "vision_scan", VisionScan)
