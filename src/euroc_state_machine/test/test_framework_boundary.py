@@ -78,7 +78,9 @@ def test_the_checks_catch_what_they_look_for():
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4])
 def test_task_launches_never_start_the_evaluation_service(n):
-    text = (ROOT / "launch" / f"task{n}.launch").read_text()
+    wrapper = (ROOT / "launch" / f"task{n}.launch").read_text()
+    assert "evaluation" not in wrapper and '"$(dirname)/task.launch"' in wrapper
+    text = (ROOT / "launch" / "task.launch").read_text()
     assert "evaluation" not in text
     assert "framework.launch" in text and "state_machine" in text
     sim = (ROOT / "launch" / "sim.launch").read_text()
