@@ -288,7 +288,7 @@ def test_a_transport_out_of_planning_time_is_tried_once_more_with_a_longer_budge
     m.move_to_pose = lambda T, **kw: (
         m.patience.append(kw.get("patience", 1.0)) or Result(False, "GOAL_IN_COLLISION", "x")
     )
-    ex.m = m
+    ex.modules = m
     assert ex.run(Step(Kind.MOVE_TO_ZONE, obj))[0] == Outcome.NO_PLAN
     assert m.patience == [1.0]
 
@@ -484,15 +484,15 @@ def test_the_survey_views_come_first_in_the_second_scan_round_and_once():
     survey = [v.tcp_pose() for v in views.survey_views(d)]
     ex = Executor(PoseLog(), d)
     ex.run(Step(Kind.SCAN, scan_round=0))
-    assert not any(np.allclose(T, S) for T in ex.m.poses for S in survey)
-    ex.m = PoseLog()
+    assert not any(np.allclose(T, S) for T in ex.modules.poses for S in survey)
+    ex.modules = PoseLog()
     ex.run(Step(Kind.SCAN, scan_round=1))
-    assert "move_joints" not in ex.m.calls and "capture scene refit" not in ex.m.calls
+    assert "move_joints" not in ex.modules.calls and "capture scene refit" not in ex.modules.calls
     n = min(len(survey), TCP_VIEWS_PER_ROUND)
-    assert all(np.allclose(T, S) for T, S in zip(ex.m.poses[:n], survey[:n], strict=True))
-    ex.m = PoseLog()
+    assert all(np.allclose(T, S) for T, S in zip(ex.modules.poses[:n], survey[:n], strict=True))
+    ex.modules = PoseLog()
     ex.run(Step(Kind.SCAN, scan_round=2))
-    assert not any(np.allclose(T, S) for T in ex.m.poses for S in survey)
+    assert not any(np.allclose(T, S) for T in ex.modules.poses for S in survey)
 
 
 def test_a_scan_for_a_zone_looks_at_it_from_afar_first_besides_the_rounds_views():

@@ -1,6 +1,7 @@
 """The executor's geometric helpers, without ROS."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -8,7 +9,7 @@ import pytest
 from euroc_description.poses import pose_to_matrix
 from euroc_sim.scenes import SceneLibrary
 from euroc_state_machine import views
-from euroc_state_machine.executor import TABLE_SNAP, rest_on_table
+from euroc_state_machine.executor import TABLE_SNAP, MotionStatus, rest_on_table
 
 D = SceneLibrary().load("task1_v1").description
 
@@ -44,3 +45,13 @@ def test_close_range_alternatives_keep_the_cameras_over_the_object():
     for v in alternatives:
         cam = v.tcp_pose() @ np.array([*offset, 1.0])
         assert np.allclose(cam[:2], obj[:2], atol=1e-9)
+
+
+def test_motion_status_names_every_result_of_the_motion_actions():
+    actions = Path(__file__).resolve().parents[2] / "euroc_msgs" / "action"
+    for name in ("MoveToPose", "MoveToJoints", "MoveLinear"):
+        result = (actions / f"{name}.action").read_text().split("---")[1]
+        codes = [ln.split()[1].split("=") for ln in result.splitlines() if "=" in ln]
+        assert [c for c, _ in codes] == [m.value for m in MotionStatus][: len(codes)], name
+        assert [int(v) for _, v in codes] == list(range(len(codes))), name
+    assert MotionStatus.TIMEOUT == "TIMEOUT" and f"{MotionStatus.NO_PLAN}" == "NO_PLAN"

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from enum import StrEnum
 
 import numpy as np
 
@@ -47,10 +48,38 @@ OWN_COPY_DISTANCE = 0.005
 PUT_DOWN_CLEARANCE = 0.005  # m above the pick height where a put-down ends (guarded)
 
 
+class MotionStatus(StrEnum):
+    """The outcome of a motion request: the status names of euroc_msgs' MoveToPose,
+    MoveToJoints and MoveLinear results, and TIMEOUT when no result came in time."""
+
+    SUCCEEDED = "SUCCEEDED"
+    NO_IK = "NO_IK"
+    START_IN_COLLISION = "START_IN_COLLISION"
+    GOAL_IN_COLLISION = "GOAL_IN_COLLISION"
+    NO_PLAN = "NO_PLAN"
+    STOPPED_BY_CONDITION = "STOPPED_BY_CONDITION"
+    REJECTED_BY_SIMULATOR = "REJECTED_BY_SIMULATOR"
+    CANCELLED = "CANCELLED"
+    INVALID_REQUEST = "INVALID_REQUEST"
+    NO_OBSERVER = "NO_OBSERVER"
+    TIMEOUT = "TIMEOUT"
+
+
+# a motion that found no way there: the scheduler's NO_PLAN
+NO_WAY = frozenset(
+    {
+        MotionStatus.NO_IK,
+        MotionStatus.NO_PLAN,
+        MotionStatus.START_IN_COLLISION,
+        MotionStatus.GOAL_IN_COLLISION,
+    }
+)
+
+
 @dataclass
 class Result:
     ok: bool
-    status: str = ""  # a module's status name, e.g. NO_PLAN, STOPPED_BY_CONDITION
+    status: str = ""  # a MotionStatus for motions; other modules' status names otherwise
     message: str = ""
 
 
@@ -99,17 +128,17 @@ class ObjectMemory:
 def motion_outcome(r: Result) -> Outcome:
     if r.ok:
         return Outcome.SUCCESS
-    if r.status in ("STOPPED_BY_CONDITION", "STOPPED"):
+    if r.status == MotionStatus.STOPPED_BY_CONDITION:
         return Outcome.STOPPED
-    if r.status in ("NO_IK", "NO_PLAN", "START_IN_COLLISION", "GOAL_IN_COLLISION"):
+    if r.status in NO_WAY:
         return Outcome.NO_PLAN
     return Outcome.FAILED
 
 
 class Executor:
     def __init__(self, modules, description):
-        self.m = modules
-        self.d = description
+        self.modules = modules
+        self.description = description
         self.memory = {name: ObjectMemory() for name in description.objects}
         self.primary, self.secondary = views.tcp_view_sets(description)
         self.survey = views.survey_views(description)  # taken once, from scan round 1 on
@@ -133,9 +162,9 @@ class Executor:
 
     def _base_now(self) -> np.ndarray:
         """Where the arm base stands now (the modules' tf), else the description's."""
-        where = getattr(self.m, "base_xy", None)
+        where = getattr(self.modules, "base_xy", None)
         base = where() if where is not None else None
-        return np.asarray(self.d.robot.pose[:2]) if base is None else base
+        return np.asarray(self.description.robot.pose[:2]) if base is None else base
 
     @staticmethod
     def _group_from(base, target) -> str:
@@ -158,7 +187,7 @@ class Executor:
         if linear:
             # where the axes move, a straight line may use them too (at a corner of the
             # table the arm alone often runs out of reach half-way down)
-            return self.m.move_linear(
+            return self.modules.move_linear(
                 T,
                 phase=phase,
                 relaxation=step.relaxation,
@@ -169,20 +198,22 @@ class Executor:
             )
         group = self.group_for(T)
         kw = dict(phase=phase, relaxation=step.relaxation, speed=speed, allowed_object=obj)
-        r = self.m.move_to_pose(
+        r = self.modules.move_to_pose(
             T, group=group, via_transport=group == "all", patience=patience, **kw
         )
-        if not r.ok and r.status == "NO_IK" and group == "arm" and self.nine_dof:
+        if not r.ok and r.status == MotionStatus.NO_IK and group == "arm" and self.nine_dof:
             # near the base, but the arm alone does not reach the pose from where the
             # axes stand (task4_v3_2: every pre-grasp of a cylinder): all nine joints
-            r = self.m.move_to_pose(T, group="all", via_transport=False, patience=patience, **kw)
+            r = self.modules.move_to_pose(
+                T, group="all", via_transport=False, patience=patience, **kw
+            )
         return r
 
     def target_of(self, obj: str) -> str:
         """Where the object goes: its zone's name, or "puzzle" for a puzzle part."""
-        if obj in self.d.relative_puzzle_part_target_poses:
+        if obj in self.description.relative_puzzle_part_target_poses:
             return "puzzle"
-        for name, z in self.d.target_zones.items():
+        for name, z in self.description.target_zones.items():
             if z.expected_object == obj:
                 return name
         return ""
@@ -206,7 +237,7 @@ class Executor:
             # before an approach took the object's points with it
             scene_views = [v for v in self.scene_views if v.target[2] == 0.0]
         for v in scene_views:
-            if self.m.move_pan_tilt(v.pan, v.tilt).ok and self.m.capture("scene").ok:
+            if self.modules.move_pan_tilt(v.pan, v.tilt).ok and self.modules.capture("scene").ok:
                 captured += 1
         view_set = self.primary if step.scan_round <= 1 else self.secondary
         offset = step.scan_round * 3
@@ -223,14 +254,14 @@ class Executor:
         if not shadow_done and pending:
             # the first TCP view towards the mast: the arm then stands out of the way of
             # the mast's rays to what it hid at home, which are captured again next
-            head = views.mast_head_xy(self.d)
+            head = views.mast_head_xy(self.description)
             first = min(pending, key=lambda v: math.dist(v.target[:2], head))
             pending.remove(first)
             pending.insert(0, first)
         taken = looked = 0
         for v in looks:
             # besides the round's views: what the step came for
-            if self._reach_view(v, step).ok and self.m.capture("tcp").ok:
+            if self._reach_view(v, step).ok and self.modules.capture("tcp").ok:
                 captured += 1
                 looked += 1
         no_ik = self._no_ik_turns(pending)
@@ -241,13 +272,16 @@ class Executor:
                 if not shadow_done:
                     skipped.append(v)  # perhaps behind the arm's shadow: once more later
                 continue  # an unreachable view: the next one
-            if self.m.capture("tcp").ok:
+            if self.modules.capture("tcp").ok:
                 captured += 1
                 taken += 1
             if not shadow_done:
                 # the arm stands away from home now: what it hid from the mast is seen
-                for sv in views.shadowed_by_the_arm(self.d, self.scene_views):
-                    if self.m.move_pan_tilt(sv.pan, sv.tilt).ok and self.m.capture("scene").ok:
+                for sv in views.shadowed_by_the_arm(self.description, self.scene_views):
+                    if (
+                        self.modules.move_pan_tilt(sv.pan, sv.tilt).ok
+                        and self.modules.capture("scene").ok
+                    ):
                         captured += 1
                 shadow_done = True
                 pending = skipped + pending
@@ -272,25 +306,25 @@ class Executor:
         the believed camera pose; the arm home again. A lean the planner refuses on one side
         is tried on the other; refused on both, the correction stays without that turn
         (said in the scan's outcome). Returns the views captured and that note."""
-        looks = views.calibration_looks(self.d)
-        home = views.calibration_home_view(self.d)
+        looks = views.calibration_looks(self.description)
+        home = views.calibration_home_view(self.description)
         captured = 0
-        if self.m.move_pan_tilt(home.pan, home.tilt).ok:
-            captured += int(self.m.capture("scene").ok)
+        if self.modules.move_pan_tilt(home.pan, home.tilt).ok:
+            captured += int(self.modules.capture("scene").ok)
         leaned = False
         why = []
         for look in looks:
-            if not self.m.move_pan_tilt(look.view.pan, look.view.tilt).ok:
+            if not self.modules.move_pan_tilt(look.view.pan, look.view.tilt).ok:
                 continue
-            r = self.m.move_joints(robot.ARM_JOINTS, look.arm)
+            r = self.modules.move_joints(robot.ARM_JOINTS, look.arm)
             if not r.ok:
                 why.append(f"{r.status}: {r.message}")
                 continue
             leaned = True
-            captured += int(self.m.capture("scene", refit=True).ok)
+            captured += int(self.modules.capture("scene", refit=True).ok)
             break
         if leaned:
-            self.m.move_home()
+            self.modules.move_home()
             return captured, ""
         return captured, (
             "no calibration look: the arm could not lean out ("
@@ -304,12 +338,16 @@ class Executor:
         if not step.zone_of:
             return []
         zone = next(
-            (z for z in self.d.target_zones.values() if z.expected_object == step.zone_of),
+            (
+                z
+                for z in self.description.target_zones.values()
+                if z.expected_object == step.zone_of
+            ),
             None,
         )
         if zone is None:
             return []
-        v = views.zone_look(self.d, zone)
+        v = views.zone_look(self.description, zone)
         return [] if v is None else [v]
 
     def _remember_tcp_sightings(self) -> int:
@@ -319,7 +357,7 @@ class Executor:
         gone with the close look at another object before its own turn came)."""
         n = 0
         for name, mem in self.memory.items():
-            located = self.m.locate(name, close_range=True)
+            located = self.modules.locate(name, close_range=True)
             mem.seen_by_tcp = located if located.found else None
             n += int(located.found)
         return n
@@ -328,7 +366,7 @@ class Executor:
         """Per TCP pose whether the motion node finds no IK solution at all (one batch
         call; what the map says may change while the scan goes on, the arm's reach does
         not). All False when the modules cannot tell (then every move is tried)."""
-        check = getattr(self.m, "reachability", None)
+        check = getattr(self.modules, "reachability", None)
         if check is None or not poses:
             return [False] * len(poses)
         base = self._base_now() if self.nine_dof else None  # one tf lookup for the batch
@@ -343,13 +381,13 @@ class Executor:
         as it is (no IK, or every IK solution collides: the TCP camera against the
         wrist, often): the view covers about the same square either way. Turns in
         ``no_ik`` (their yaw) are known to have no IK solution and are not tried."""
-        r = Result(False, "NO_IK", "no turn of the view within the arm's reach")
+        r = Result(False, MotionStatus.NO_IK, "no turn of the view within the arm's reach")
         for turn in SCAN_VIEW_TURNS:
             yaw = v.yaw + turn
             if (v.target, round(yaw, 9)) in no_ik:
                 continue
             r = self._move(replace(v, yaw=yaw).tcp_pose(), step, "free_motion")
-            if r.ok or r.status not in ("NO_IK", "GOAL_IN_COLLISION"):
+            if r.ok or r.status not in (MotionStatus.NO_IK, MotionStatus.GOAL_IN_COLLISION):
                 return r
         return r
 
@@ -363,7 +401,7 @@ class Executor:
         """The TCP cameras over point, still, and a fresh capture: the first close-range
         view as it is (mostly taken); when the arm cannot take it, one batch question
         about the others, of which those without any IK solution are not tried."""
-        lo, hi = self.d.objects[step.obj].extents
+        lo, hi = self.description.objects[step.obj].extents
         size = float(np.max(np.asarray(hi) - np.asarray(lo)))
         alternatives = views.close_range_views(point, size=size, camera_offset=self.camera_offset)
         poses = [view.tcp_pose() for view in alternatives]
@@ -378,8 +416,8 @@ class Executor:
                     break
         if not r.ok:
             return Result(False, r.status, f"no close view ({r.status} {r.message})")
-        self.m.wait(SETTLE_TIME)  # the arm still, before the frames are averaged
-        c = self.m.capture("tcp", fresh=True)
+        self.modules.wait(SETTLE_TIME)  # the arm still, before the frames are averaged
+        c = self.modules.capture("tcp", fresh=True)
         if not c.ok:
             return Result(False, c.status, f"no close capture ({c.message})")
         return Result(True, "", "captured")
@@ -390,12 +428,12 @@ class Executor:
             r = self._close_view(step, mem.pose[:3, 3])
             if not r.ok:
                 return self._keep_estimate(mem, r.message)
-        located = self.m.locate(step.obj, close_range=step.close_range)
+        located = self.modules.locate(step.obj, close_range=step.close_range)
         from_scene = located.found and not step.close_range
         if not located.found and not step.close_range:
             # what the scan's TCP views saw since the last close look: an object the mast
             # cannot see (behind something tall) is in their cloud only
-            seen = self.m.locate(step.obj, close_range=True)
+            seen = self.modules.locate(step.obj, close_range=True)
             if not seen.found and mem.seen_by_tcp is not None:
                 seen, mem.seen_by_tcp = mem.seen_by_tcp, None  # once: the close look checks
             if seen.found:
@@ -419,7 +457,7 @@ class Executor:
             # (task2_v2_3: a cylinder read 12 mm into the table and set on it; the close
             # look's grasps were all dropped for 18 cells of the copy where it was read)
             mem.scene_pose = located.pose.copy()
-            located.pose, snapped = rest_on_table(self.d, step.obj, located.pose)
+            located.pose, snapped = rest_on_table(self.description, step.obj, located.pose)
         mem.pose, mem.located = located.pose, located
         note = f"; set on the table ({snapped * 1000:+.0f} mm)" if snapped else ""
         return Outcome.SUCCESS, f"found {located.message}{note}", {}
@@ -433,7 +471,7 @@ class Executor:
         r = self._close_view(step, near)
         if not r.ok:
             return scene
-        close = self.m.locate(step.obj, close_range=True)
+        close = self.modules.locate(step.obj, close_range=True)
         if not close.found:
             return scene
         close.message = f"{close.message} (close look at its colour's cluster: {scene.message})"
@@ -451,7 +489,7 @@ class Executor:
         if mem.located is None:
             return Outcome.NO_GRASP, "no pose to plan from", {}
         own = self._scene_copy(mem)
-        grasps, dropped = self.m.plan_grasps(
+        grasps, dropped = self.modules.plan_grasps(
             step.obj, mem.located, self.target_of(step.obj), own_poses=own
         )
         # Alg. 2: after a failed grip the next grasp; the planner ranks the same way again,
@@ -484,11 +522,11 @@ class Executor:
         g = self._grasp(step)
         if g is None:
             return Outcome.NO_PLAN, f"no grasp {step.grasp_index}", {}
-        self.m.gripper(g.open_width)
+        self.modules.gripper(g.open_width)
         r = self._move(g.pre_grasp, step, "free_motion", obj=step.obj)
         if not r.ok:
             return motion_outcome(r), f"pre-grasp: {r.status} {r.message}", {}
-        self.m.clear_object(step.obj)
+        self.modules.clear_object(step.obj)
         r = self._move(g.grasp, step, "approach", linear=True, obj=step.obj)
         if not r.ok:
             return motion_outcome(r), f"approach: {r.status} {r.message}", {}
@@ -500,16 +538,16 @@ class Executor:
         g = self._grasp(step)
         if g is None:
             return Outcome.NOT_GRIPPED, "no grasp", {}
-        r = self.m.gripper(g.opening, step.obj)
-        if not r.ok and r.status != "STOPPED_BY_CONDITION":
+        r = self.modules.gripper(g.opening, step.obj)
+        if not r.ok and r.status != MotionStatus.STOPPED_BY_CONDITION:
             return Outcome.FAILED, f"gripper: {r.message}", {}
         r = self._move(g.retreat, step, "grasp", linear=True, obj=step.obj)
         if not r.ok:
             return motion_outcome(r), f"lift: {r.status} {r.message}", {}
-        check = self.m.check_grip(step.obj, g)
+        check = self.modules.check_grip(step.obj, g)
         if not check.ok:
-            self.m.gripper(OPEN_WIDTH)
-            self.m.release(step.obj)
+            self.modules.gripper(OPEN_WIDTH)
+            self.modules.release(step.obj)
             if g.label:
                 self.memory[step.obj].failed.add(g.label)
             return Outcome.NOT_GRIPPED, check.message, {}
@@ -521,14 +559,18 @@ class Executor:
         if g is None or g.pre_place is None:
             return Outcome.FAILED, "no place pose for the grasp held", {}
         r = self._move(g.pre_place, step, "transport", obj=step.obj)
-        if not r.ok and r.status == "NO_PLAN" and self.m.grip_state(step.obj) != "LOST":
+        if (
+            not r.ok
+            and r.status == MotionStatus.NO_PLAN
+            and self.modules.grip_state(step.obj) != "LOST"
+        ):
             # the planner's budget ran out (no collision at either end): once more with
             # TRANSPORT_PATIENCE times the budget before the recoveries that cost captures
             # or a new pick (a look at the zone, a set-down: 20-60 s of simulated time)
             r = self._move(
                 g.pre_place, step, "transport", obj=step.obj, patience=TRANSPORT_PATIENCE
             )
-        if self.m.grip_state(step.obj) == "LOST":
+        if self.modules.grip_state(step.obj) == "LOST":
             return Outcome.DROPPED, "the observer lost the object in transport", {}
         if not r.ok:
             return motion_outcome(r), f"transport: {r.status} {r.message}", {}
@@ -559,8 +601,8 @@ class Executor:
             return motion_outcome(r), f"set down: {r.status} {r.message}", {}
         # a stop by the force guard while setting down means the object touched down
         # the observer first, so that the opening is not judged a loss of the load
-        self.m.release(step.obj)
-        self.m.gripper(g.open_width, step.obj)
+        self.modules.release(step.obj)
+        self.modules.gripper(g.open_width, step.obj)
         up = g.post_place if g.post_place is not None else g.place.copy()
         if g.post_place is None:
             up[2, 3] += LIFT_HEIGHT
@@ -572,18 +614,19 @@ class Executor:
     def _touched_down(self, T_place) -> bool:
         """Whether the TCP stopped within TOUCH_DOWN_BAND above (or below) the place pose;
         no TCP pose: not known, so not."""
-        T = self.m.tcp_pose()
+        T = self.modules.tcp_pose()
         return T is not None and T[2, 3] - T_place[2, 3] <= TOUCH_DOWN_BAND
 
     def _check_placed(self, step: Step):
         zone = next(
-            (z for z in self.d.target_zones.values() if z.expected_object == step.obj), None
+            (z for z in self.description.target_zones.values() if z.expected_object == step.obj),
+            None,
         )
         if zone is None:
             return Outcome.SUCCESS, "no zone to check", {}
         centre = np.asarray(zone.target_position, dtype=float)
-        self.m.capture("tcp", fresh=True)
-        located = self.m.locate(step.obj, close_range=True)
+        self.modules.capture("tcp", fresh=True)
+        located = self.modules.locate(step.obj, close_range=True)
         from_retreat = located.found
         if not located.found:
             # from where the retreat ended the object may lie at the image's edge or too
@@ -616,30 +659,34 @@ class Executor:
         r = self._close_view(step, point)
         if not r.ok:
             return Located(False, message=r.message or "no close view")
-        return self.m.locate(step.obj, close_range=True)
+        return self.modules.locate(step.obj, close_range=True)
 
     def _look_at_zone(self, step: Step):
         """Maps the way to the object's zone: the scene camera at the zone and at the
         space between the arm and the zone (the arm, where it is now, no longer shadows
         what it hid from the mast at home)."""
         zone = next(
-            (z for z in self.d.target_zones.values() if z.expected_object == step.obj), None
+            (z for z in self.description.target_zones.values() if z.expected_object == step.obj),
+            None,
         )
         if zone is None:
             return Outcome.SUCCESS, "no zone to look at", {}
-        base = np.asarray(self.d.robot.pose[:3], dtype=float)
+        base = np.asarray(self.description.robot.pose[:3], dtype=float)
         goal = np.asarray(zone.target_position, dtype=float)
         points = [goal, (goal + base) / 2, goal + np.array([0.0, 0.0, 0.3])]
         captured = 0
         for p in points:
-            v = views.pan_tilt_towards(self.d, tuple(float(c) for c in p))
-            if self.m.move_pan_tilt(v.pan, v.tilt).ok and self.m.capture("scene").ok:
+            v = views.pan_tilt_towards(self.description, tuple(float(c) for c in p))
+            if self.modules.move_pan_tilt(v.pan, v.tilt).ok and self.modules.capture("scene").ok:
                 captured += 1
         if not self._zone_shadow_seen:
             # once per run: the scan saw them with the arm at its first TCP view, and the
             # arm away from home again now; more looks from the same mast add little
-            for v in views.shadowed_by_the_arm(self.d, self.scene_views):
-                if self.m.move_pan_tilt(v.pan, v.tilt).ok and self.m.capture("scene").ok:
+            for v in views.shadowed_by_the_arm(self.description, self.scene_views):
+                if (
+                    self.modules.move_pan_tilt(v.pan, v.tilt).ok
+                    and self.modules.capture("scene").ok
+                ):
                     captured += 1
                     self._zone_shadow_seen = True
         if captured == 0:
@@ -650,21 +697,21 @@ class Executor:
         """Sets a held object down where the gripper is: straight down, with the place
         phase's force guard, to the height at which it was picked, then releases it and
         goes up. Nothing held: nothing to do."""
-        if self.m.grip_state(step.obj) == "EMPTY":
+        if self.modules.grip_state(step.obj) == "EMPTY":
             # (LOST may still be in the fingers: a load misjudged in motion)
             return Outcome.SUCCESS, "nothing held", {}
         mem = self.memory[step.obj]
         if step.last_resort:
-            self.m.release(step.obj)
-            self.m.gripper(OPEN_WIDTH, step.obj)
-            T = self.m.tcp_pose()
+            self.modules.release(step.obj)
+            self.modules.gripper(OPEN_WIDTH, step.obj)
+            T = self.modules.tcp_pose()
             if T is not None and mem.grasps and mem.grasp_used is not None:
                 g = mem.grasps[mem.grasp_used]
                 if g.object_in_tcp is not None:
                     mem.pose = T @ g.object_in_tcp
             return Outcome.SUCCESS, "let go where it was (no way down)", {}
         g = self._grasp(replace_grasp(step, mem.grasp_used))
-        T = self.m.tcp_pose()
+        T = self.modules.tcp_pose()
         if g is None or T is None:
             return Outcome.FAILED, "no grasp or no TCP pose to set the object down from", {}
         down = T.copy()
@@ -674,8 +721,8 @@ class Executor:
         if not r.ok and motion_outcome(r) != Outcome.STOPPED:
             return motion_outcome(r), f"put down: {r.status} {r.message}", {}
         # the observer first, so that the opening is not judged a loss of the load
-        self.m.release(step.obj)
-        self.m.gripper(g.open_width, step.obj)
+        self.modules.release(step.obj)
+        self.modules.gripper(g.open_width, step.obj)
         if at is not None:  # where it will be looked for first
             mem.pose = at
         up = down.copy()
@@ -685,15 +732,15 @@ class Executor:
         return Outcome.SUCCESS, how, {}
 
     def _home(self, step: Step):
-        r = self.m.move_home(relaxation=step.relaxation, speed=self.speed(step))
+        r = self.modules.move_home(relaxation=step.relaxation, speed=self.speed(step))
         return motion_outcome(r), r.message or r.status, {}
 
     def _save_log(self, step: Step):
-        r = self.m.save_log()
+        r = self.modules.save_log()
         return (Outcome.SUCCESS if r.ok else Outcome.FAILED), r.message, {}
 
     def _stop(self, step: Step):
-        r = self.m.stop_scene()
+        r = self.modules.stop_scene()
         return (Outcome.SUCCESS if r.ok else Outcome.FAILED), r.message, {}
 
 

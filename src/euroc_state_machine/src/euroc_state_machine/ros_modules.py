@@ -35,6 +35,7 @@ from euroc_msgs.msg import (
     MoveToJointsGoal,
     MoveToPoseAction,
     MoveToPoseGoal,
+    MoveToPoseResult,
     ObjectPose,
 )
 from euroc_msgs.srv import (
@@ -46,7 +47,7 @@ from euroc_msgs.srv import (
     ReleaseObject,
     VisionCapture,
 )
-from euroc_state_machine.executor import Grasp, Located, Result, extent_corners
+from euroc_state_machine.executor import Grasp, Located, MotionStatus, Result, extent_corners
 from euroc_state_machine.timing import CallTimes
 from euroc_state_machine.views import HOME_ARM
 
@@ -56,17 +57,10 @@ VISION = "/euroc_vision"
 MOTION = "/euroc_motion_node"
 GRASPING = "/euroc_grasping_node"
 OBSERVER = "/euroc_observer_node"
+# the result's status code -> its name (the codes are equal in the three motion results;
+# TIMEOUT is the client's own)
 MOTION_STATUS = {
-    0: "SUCCEEDED",
-    1: "NO_IK",
-    2: "START_IN_COLLISION",
-    3: "GOAL_IN_COLLISION",
-    4: "NO_PLAN",
-    5: "STOPPED_BY_CONDITION",
-    6: "REJECTED_BY_SIMULATOR",
-    7: "CANCELLED",
-    8: "INVALID_REQUEST",
-    9: "NO_OBSERVER",
+    getattr(MoveToPoseResult, m.name): m for m in MotionStatus if hasattr(MoveToPoseResult, m.name)
 }
 ARM = robot.ARM_JOINTS
 TOUCH_MARGIN = 0.03  # m around the object to be gripped that the fingers may touch
@@ -109,7 +103,7 @@ class TrackingClient(actionlib.SimpleActionClient):
 
 class RosModules:
     def __init__(self, description, timeout: float = 60.0, planning_time: float = 5.0):
-        self.d = description
+        self.description = description
         self.timeout = timeout
         self.planning_time = planning_time
         self.lock = threading.Lock()
@@ -205,7 +199,7 @@ class RosModules:
         T = self.poses.get(obj)
         if T is None:
             return Result(False, "UNKNOWN", "no pose")
-        lo, hi = self.d.objects[obj].extents
+        lo, hi = self.description.objects[obj].extents
         size = np.asarray(hi) - np.asarray(lo) + 2 * CLEAR_MARGIN
         center = T.copy()
         center[:3, 3] = T[:3, :3] @ ((np.asarray(lo) + np.asarray(hi)) / 2) + T[:3, 3]
@@ -224,7 +218,7 @@ class RosModules:
         T = self.poses.get(obj) if at is None else at
         if not obj or T is None:
             return Point(), Point()
-        corners = extent_corners(self.d.objects[obj].extents)
+        corners = extent_corners(self.description.objects[obj].extents)
         world = corners @ T[:3, :3].T + T[:3, 3]
         a = world.min(axis=0) - TOUCH_MARGIN
         b = world.max(axis=0) + TOUCH_MARGIN
@@ -241,18 +235,18 @@ class RosModules:
                 if not client.wait_for_result(rospy.Duration(self.timeout * 4)):
                     client.cancel_goal()
                     client.wait_for_result(rospy.Duration(10.0))
-                    return Result(False, "TIMEOUT", "the motion did not end in time")
+                    return Result(False, MotionStatus.TIMEOUT, "the motion did not end in time")
                 res = client.get_result()
         finally:
             with self.lock:
                 self._active = None
         if res is None:
-            return Result(False, "CANCELLED", "no result")
+            return Result(False, MotionStatus.CANCELLED, "no result")
         status = MOTION_STATUS.get(res.status, str(res.status))
         message = res.message
         if res.condition_meaning:
             message = f"{message} ({res.condition_meaning})"
-        return Result(status == "SUCCEEDED", status, message)
+        return Result(status == MotionStatus.SUCCEEDED, status, message)
 
     def cancel(self) -> None:
         with self.lock:
@@ -468,7 +462,7 @@ class RosModules:
         0.2 s at 30 Hz; the host renders a stream only while it is captured). Returns the
         errors, one per camera that refused."""
         errors = []
-        for name in self.d.sensors:
+        for name in self.description.sensors:
             resp, err = self._call(
                 f"{IFACE}/set_sensor_update_divisor",
                 SetSensorUpdateDivisor,
