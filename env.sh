@@ -1,8 +1,11 @@
+# shellcheck shell=bash
 # Source this at the repository root after `make build`:  source env.sh
 # Gives a shell in which roslaunch, rosservice, rostest and the nodes work.
 _euroc_root=$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")" && pwd)
 if [ ! -f "$_euroc_root/devel/setup.bash" ]; then
   echo "env.sh: no build yet; run 'make build' first" >&2
+  # exit only when the file is run instead of sourced
+  # shellcheck disable=SC2317
   return 1 2>/dev/null || exit 1
 fi
 # shellcheck disable=SC1091

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# ruff on every Python file (cores, nodes, tests); clang-format on the C++ sources.
+# ruff on every Python file (cores, nodes, tests), clang-format on the C++ sources and
+# ShellCheck on the shell scripts.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mapfile -t nodes < <(find src -path '*/nodes/*' -type f ! -name '*.*' 2>/dev/null)
@@ -9,4 +10,5 @@ mapfile -t cpp < <(find src -name '*.cpp' -o -name '*.h' -o -name '*.hpp' 2>/dev
 if ((${#cpp[@]})); then
   clang-format --dry-run --Werror "${cpp[@]}"
 fi
+shellcheck -x scripts/*.sh env.sh .ci/run
 echo "lint: ok"

@@ -18,7 +18,6 @@ import numpy as np
 import rospy
 import rostest
 from check_common import IFACE, proxy
-from euroc_motion.maps import boxes_of_shapes, grid_from_boxes
 from geometry_msgs.msg import Point, Pose, PoseStamped
 from std_msgs.msg import Header, String
 
@@ -26,6 +25,7 @@ from euroc_c2_msgs.msg import Configuration
 from euroc_c2_msgs.srv import GetForwardKinematics, SaveLog, StartSimulator, StopSimulator
 from euroc_common.conversions import numpy_to_voxelgrid
 from euroc_description.poses import matrix_to_position_quaternion, pose_to_matrix
+from euroc_motion.maps import boxes_of_shapes, grid_from_boxes
 from euroc_msgs.msg import (
     MoveLinearAction,
     MoveLinearGoal,

@@ -41,7 +41,7 @@ def main(argv=None) -> int:
 
         identity = args.identity or args.seed is None
         path = write_variant(args.scene, args.out_dir, args.seed, identity, args.scene_dirs)
-    except Exception as err:  # every failure: a message on stderr and exit code 1
+    except Exception as err:  # noqa: BLE001 - every failure: a message on stderr, exit code 1
         print(f"stage_scene: {type(err).__name__}: {err}", file=sys.stderr)
         return 1
     sys.stdout.write(path.stem)

@@ -73,12 +73,12 @@ class CommonGround(unittest.TestCase):
         when = rospy.Time(0) if stamp is None else stamp
         try:
             tf = self.buffer.lookup_transform(parent, child, when, rospy.Duration(timeout))
-        except Exception as err:  # tf2 lookup, connectivity or extrapolation errors
+        except Exception as err:  # noqa: BLE001 - tf2's lookup, connectivity, extrapolation errors
             self.fail(f"tf {parent} -> {child} at {when.to_sec():.3f}: {err}")
         t = tf.transform
         return _pose_msg_matrix(t.translation, t.rotation)
 
-    def assertPose(self, actual, expected, what):
+    def assertPose(self, actual, expected, what):  # noqa: N802 - unittest's naming
         dist = float(np.linalg.norm(actual[:3, 3] - expected[:3, 3]))
         angle = _angle(actual[:3, :3], expected[:3, :3])
         self.rospy.loginfo("%s: %.2e m, %.2e rad", what, dist, angle)

@@ -93,7 +93,7 @@ def test_two_scenes_in_parallel(tmp_path):
     phase_rows = [ln for ln in md.split("## Time by phase")[1].splitlines() if ln.startswith("| `")]
     assert len(phase_rows) == 2 and all("|  |" not in line for line in phase_rows)
 
-    rows = list(csv.DictReader(open(out / "results.csv", encoding="utf-8")))
+    rows = list(csv.DictReader((out / "results.csv").read_text(encoding="utf-8").splitlines()))
     assert sorted(r["key"] for r in rows) == ["task1_v1_s0", "task3_v1_s0"]
     assert {r["objects_total"] for r in rows} == {"3"}
 

@@ -218,7 +218,7 @@ def test_scenes_table_sums_per_scene_and_keeps_what_did_not_run():
 def test_csv_and_json(tmp_path):
     records = [_record("task1_v1_s0", 1, 3, 3, phases={"locate": 2.0}), _record("b_s1", None, 0, 1)]
     res.write_csv(records, tmp_path / "r.csv")
-    rows = list(csv.DictReader(open(tmp_path / "r.csv", encoding="utf-8")))
+    rows = list(csv.DictReader((tmp_path / "r.csv").read_text(encoding="utf-8").splitlines()))
     assert [r["key"] for r in rows] == ["task1_v1_s0", "b_s1"]
     assert rows[0]["phase_vision"] == "2.0" and rows[1]["phase_vision"] == ""
     assert rows[0]["success"] == "True"

@@ -7,11 +7,11 @@ import math
 
 import numpy as np
 import pytest
+
+from euroc_description.poses import pose_to_matrix, rpy_to_matrix
 from euroc_grasping.grasps import COLLISION, Grasp, GraspConfig, GraspPlanner, Proposal
 from euroc_grasping.solid import GripperModel, ObjectSolid
 from euroc_motion.convex import Convex, gap
-
-from euroc_description.poses import pose_to_matrix, rpy_to_matrix
 
 LEAST = GraspConfig().body_clearance - 1e-6
 

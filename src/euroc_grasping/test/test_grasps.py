@@ -3,6 +3,11 @@
 import math
 
 import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from euroc_description import robot
+from euroc_description.poses import invert_transform, make_transform, pose_to_matrix, rpy_to_matrix
 from euroc_grasping.grasps import (
     COLLISION,
     OUT_OF_STROKE,
@@ -13,11 +18,6 @@ from euroc_grasping.grasps import (
 )
 from euroc_grasping.places import PlacePlanner, resting_height
 from euroc_grasping.solid import GripperModel, ObjectSolid, Primitive, cube_rotations
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
-from euroc_description import robot
-from euroc_description.poses import invert_transform, make_transform, pose_to_matrix, rpy_to_matrix
 
 SETTINGS = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 G = GripperModel()

@@ -24,9 +24,8 @@ FIXTURE = Path(__file__).parent / "fixtures" / "pinned_grasps.json"
 
 
 def offline_case():
-    from euroc_motion.maps import boxes_of_shapes, table_grid
-
     from euroc_description.poses import pose_to_matrix
+    from euroc_motion.maps import boxes_of_shapes, table_grid
     from euroc_sim.scenes import SceneLibrary
 
     scene = SceneLibrary().load("task1_v1")

@@ -4,15 +4,15 @@ import math
 
 import numpy as np
 import pytest
-from euroc_grasping.errors import GraspingError
-from euroc_grasping.reach import KinematicReach
-from euroc_grasping.squeeze import closing_command, required_force, squeeze_for_force
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from euroc_description import robot
 from euroc_description.description import TaskDescription
 from euroc_description.model import build_model
+from euroc_grasping.errors import GraspingError
+from euroc_grasping.reach import KinematicReach
+from euroc_grasping.squeeze import closing_command, required_force, squeeze_for_force
 
 DESCRIPTION = """
 task_name: t

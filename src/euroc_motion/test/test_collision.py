@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from euroc_description import robot
 from euroc_motion.collision import (
     HELD_RIGID_MIN_GAP,
     CollisionChecker,
@@ -12,10 +16,6 @@ from euroc_motion.collision import (
 )
 from euroc_motion.kinematics import Kinematics
 from euroc_motion.maps import grid_from_boxes
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
-from euroc_description import robot
 
 UP = np.zeros(9)  # arm straight up
 READY = np.array([0.0, 0.0, 0.0, 0.5, 0.0, -1.2, 0.0, 1.4, 0.0])  # TCP ahead, pointing down
@@ -332,9 +332,8 @@ def _check_motions(c: CollisionChecker, V, rng) -> None:
     configurations V: a motion it rejects has an invalid configuration where it says; one
     whose every configuration (at 2 mm) is valid it accepts; and a configuration moved
     by less than its advance is valid."""
-    from euroc_motion.planning import densify
-
     from euroc_motion import collision_kernels
+    from euroc_motion.planning import densify
 
     pk, margins, lever = c._pack(), c._margins(), c.lever_arms()
     verdicts = set()

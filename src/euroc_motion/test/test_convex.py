@@ -5,11 +5,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from euroc_motion.convex import Convex, gap, held_rigid_gap, separation
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from euroc_description.poses import make_transform, rpy_to_matrix
+from euroc_motion.convex import Convex, gap, held_rigid_gap, separation
 
 
 def _random_pose(rng, spread=0.1):

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from euroc_motion.errors import MotionError
-from euroc_motion.kinematics import PLAN_JOINTS, Kinematics
 
 from euroc_description import robot
 from euroc_description.urdf import generate_urdf
+from euroc_motion.errors import MotionError
+from euroc_motion.kinematics import PLAN_JOINTS, Kinematics
 
 SEED = 20240611
 

@@ -1,6 +1,7 @@
 """euroc_motion.maps.table_grid: the table below z = 0 and the boxes on it, nothing else."""
 
 import numpy as np
+
 from euroc_motion.maps import FREE, OCCUPIED, table_grid
 
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from euroc_motion.core import MotionCore
-from euroc_motion.errors import MotionError
-from euroc_motion.maps import grid_from_boxes
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from euroc_motion import planning
+from euroc_motion.core import MotionCore
+from euroc_motion.errors import MotionError
+from euroc_motion.maps import grid_from_boxes
 
 START = np.array([0.0, 0.0, 0.0, 0.3, 0.0, -1.2, 0.0, 1.0, 0.0])
 DOWN = np.diag([1.0, -1.0, -1.0])

@@ -22,9 +22,8 @@ SCENES = ("task4_v1_1", "task4_v2_2", "task4_v3_3")
 
 
 def task_map(scene_name: str, resolution: float = 0.01):
-    from euroc_motion.maps import grid_from_boxes
-
     from euroc_description.poses import pose_to_matrix
+    from euroc_motion.maps import grid_from_boxes
     from euroc_sim.scenes import SceneLibrary
 
     scene = SceneLibrary().load(scene_name)

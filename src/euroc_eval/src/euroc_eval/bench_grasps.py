@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -28,9 +29,8 @@ from euroc_eval.report import machine, table, write_section
 
 def scene_case(scene_name: str, resolution: float = 0.01):
     """(description, (grid, origin, resolution), true object poses)."""
-    from euroc_motion.maps import boxes_of_shapes, table_grid
-
     from euroc_description.poses import pose_to_matrix
+    from euroc_motion.maps import boxes_of_shapes, table_grid
     from euroc_sim.scenes import SceneLibrary
 
     scene = SceneLibrary().load(scene_name)
@@ -109,9 +109,8 @@ def plan_once(d, core, voxels, T_wo, name, touch_margin=0.02, touch_above=0.06):
 
 
 def run(scene_name: str, repeat: int) -> list[list]:
-    from euroc_motion.core import MotionCore
-
     from euroc_description import robot
+    from euroc_motion.core import MotionCore
 
     d, voxels, poses = scene_case(scene_name)
     core = MotionCore(d)
@@ -163,9 +162,9 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-write", action="store_true")
     args = ap.parse_args(argv)
-    load0 = open("/proc/loadavg").read().split()[0]
+    load0 = Path("/proc/loadavg").read_text().split()[0]
     rows = run(args.scene, max(1, args.repeat))
-    load1 = open("/proc/loadavg").read().split()[0]
+    load1 = Path("/proc/loadavg").read_text().split()[0]
     body = table(HEADERS, rows)
     text = (
         f"Machine: {machine()}. `python -m euroc_eval.bench grasps`: one "

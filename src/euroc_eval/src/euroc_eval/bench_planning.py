@@ -294,15 +294,14 @@ def grasp_timing(scene_name="task1_v1", seed=1):
     on a 2 cm map of the true objects (no ROS): one batch for the candidates and one for
     their places, against one reachability call per pose. Rows: object, mode, seconds,
     calls, poses, grasps."""
+    from euroc_description.description import TaskDescription
+    from euroc_description.poses import pose_to_matrix
     from euroc_grasping.grasps import GraspConfig, GraspPlanner
     from euroc_grasping.places import PlaceConfig, PlacePlanner
     from euroc_grasping.reach import BatchReach
     from euroc_grasping.solid import GripperModel, ObjectSolid
     from euroc_motion.core import MotionCore
     from euroc_motion.maps import boxes_of_shapes, grid_from_boxes
-
-    from euroc_description.description import TaskDescription
-    from euroc_description.poses import pose_to_matrix
     from euroc_sim.scenes import SceneLibrary
     from euroc_sim.world import START_CONFIGURATION
 
@@ -367,8 +366,6 @@ def parse_only(items) -> dict[str, set[int]]:
 
 def run(scenes, n_queries, seed, log_dir, execute=True, only=None):
     import rospy
-    from euroc_motion.core import MotionCore
-    from euroc_motion.maps import grid_from_boxes
 
     from euroc_c2_msgs.msg import CartesianLimits, Configuration, Limits
     from euroc_c2_msgs.srv import GetTimingAlongJointPath
@@ -377,6 +374,8 @@ def run(scenes, n_queries, seed, log_dir, execute=True, only=None):
     from euroc_eval.client import ChallengeClient
     from euroc_eval.session import RosSession
     from euroc_motion import collision_kernels
+    from euroc_motion.core import MotionCore
+    from euroc_motion.maps import grid_from_boxes
     from euroc_sim.srv import GetWorldState
 
     rows = {}

@@ -83,7 +83,7 @@ class GraspingNode:
             model = build_model(d)
             spacing = self.grasp_cfg.point_spacing
             solids = {n: ObjectSolid.from_description(o, spacing) for n, o in d.objects.items()}
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - a bad description must not end the node
             rospy.logerr("[grasping] description not usable: %s", exc)
             return
         with self.lock:
@@ -163,7 +163,7 @@ class GraspingNode:
     def _serve(self, req):
         try:
             return self._compute(req)
-        except Exception:  # the node must answer, whatever went wrong inside
+        except Exception:  # noqa: BLE001 - the node must answer, whatever went wrong inside
             rospy.logerr("[grasping] compute_grasps failed:\n%s", traceback.format_exc())
             return ComputeGraspsResponse(error_message="internal error (see the node's log)")
 
@@ -192,7 +192,7 @@ class GraspingNode:
         try:
             T_wo = msg_to_matrix(req.object_pose.pose.pose)
             syms = [quaternion_to_matrix(q) for q in req.object_pose.discrete_symmetries]
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - a malformed pose is answered, not raised
             resp.error_message = f"object_pose: {exc}"
             return resp
         if not np.all(np.isfinite(T_wo)):
@@ -200,7 +200,7 @@ class GraspingNode:
             return resp
         try:
             own = [msg_to_matrix(p) for p in req.own_poses]
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - a malformed pose is answered, not raised
             resp.error_message = f"own_poses: {exc}"
             return resp
         if not all(np.all(np.isfinite(T)) for T in own):

@@ -16,12 +16,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from euroc_motion.convex import Convex, held_rigid_gap, tcp_rigid_bodies
 
 from euroc_description import robot
 from euroc_description.model import build_model
 from euroc_description.poses import invert_transform, pose_to_matrix
 from euroc_grasping.errors import GraspingError
+from euroc_motion.convex import Convex, held_rigid_gap, tcp_rigid_bodies
 
 
 @dataclass(frozen=True)

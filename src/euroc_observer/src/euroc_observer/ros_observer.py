@@ -221,7 +221,7 @@ class Observer:
         try:
             d = TaskDescription.from_yaml(msg.data, source="/euroc/description")
             model = build_model(d)
-        except Exception as exc:  # a bad description must not take the observer down
+        except Exception as exc:  # noqa: BLE001 - a bad description must not end the observer
             rospy.logerr("[observer] description not usable: %s", exc)
             return
         with self.lock:
@@ -410,7 +410,7 @@ class Observer:
         resp.expected_mass = obj.mass
         try:
             T_obj_in_tcp = msg_to_matrix(req.object_in_tcp)
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - a malformed pose is answered, not raised
             resp.error_message = f"object_in_tcp: {exc}"
             return resp
         n = int(req.samples) or self.samples

@@ -85,7 +85,7 @@ class CameraModel:
         return 2.0 * math.atan(math.tan(self.horizontal_fov / 2.0) * self.height / self.width)
 
     @property
-    def K(self) -> np.ndarray:
+    def K(self) -> np.ndarray:  # noqa: N802 - the intrinsic matrix's usual name
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
     @property

@@ -113,7 +113,7 @@ class TaskSelector:
             **self.settings,
         }
         args = [sys.executable, node, f"__name:={INTERFACE_NODE.lstrip('/')}"]
-        errors = tempfile.TemporaryFile()
+        errors = tempfile.TemporaryFile()  # noqa: SIM115 - the child's stderr, read on failure
         child = subprocess.Popen(
             args, stdin=subprocess.PIPE, stdout=None, stderr=errors, start_new_session=True
         )
