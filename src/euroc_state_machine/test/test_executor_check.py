@@ -46,6 +46,13 @@ def _zone(d, obj):
     return next(z for z in d.target_zones.values() if z.expected_object == obj)
 
 
+def test_every_step_kind_has_its_handler():
+    d, _ = task1()
+    handlers = Executor(object(), d).handlers()
+    assert set(handlers) == set(Kind)
+    assert len({h.__name__ for h in handlers.values()}) == len(Kind)
+
+
 def test_an_object_missed_from_the_retreat_is_looked_for_closer():
     d, obj = task1()
     zone = np.asarray(_zone(d, obj).target_position, dtype=float)

@@ -21,7 +21,7 @@ import numpy as np
 
 from euroc_description import robot
 from euroc_state_machine import views
-from euroc_state_machine.scheduler import Outcome, Step
+from euroc_state_machine.scheduler import Kind, Outcome, Step
 
 LIFT_HEIGHT = 0.12  # m the object is lifted after the grip, before the check
 NEAR_DISTANCE = 0.55  # m: within this XY distance of the arm base the arm plans alone
@@ -219,9 +219,27 @@ class Executor:
         return ""
 
     # --- steps -----------------------------------------------------------------------
+    def handlers(self) -> dict:
+        """The step kinds and what runs each: every Kind of the scheduler has one."""
+        return {
+            Kind.SCAN: self._scan,
+            Kind.LOCATE: self._locate,
+            Kind.PLAN_GRASPS: self._plan_grasps,
+            Kind.MOVE_TO_OBJECT: self._move_to_object,
+            Kind.GRIP: self._grip,
+            Kind.MOVE_TO_ZONE: self._move_to_zone,
+            Kind.PLACE: self._place,
+            Kind.CHECK_PLACED: self._check_placed,
+            Kind.LOOK_AT_ZONE: self._look_at_zone,
+            Kind.PUT_DOWN: self._put_down,
+            Kind.HOME: self._home,
+            Kind.SAVE_LOG: self._save_log,
+            Kind.STOP: self._stop,
+        }
+
     def run(self, step: Step) -> tuple[Outcome, str, dict]:
-        handler = getattr(self, f"_{step.kind.value}")
-        return handler(step)
+        """Runs one step: (its outcome, a note for the log, facts for the scheduler)."""
+        return self.handlers()[step.kind](step)
 
     def _scan(self, step: Step):
         """Alg. 3: the scene camera over the table, then TCP views of the primary set and,
