@@ -2,15 +2,20 @@
 
 Reusable by any node (the ``scene_starter`` node, the state machine, module tests):
 ``RosSceneStarter(...).start_scene("task1_v1")``. Needs ``rospy.init_node`` first.
+``main`` is the ``scene_starter`` node (nodes/scene_starter).
 """
 
 from __future__ import annotations
 
+import sys
+
 import rospy
 from std_msgs.msg import String
+from std_srvs.srv import Trigger, TriggerResponse
 
 from euroc_c2_msgs.srv import ListScenes, StartSimulator, StopSimulator
-from euroc_state_machine.errors import TransportError
+from euroc_common.params import param
+from euroc_state_machine.errors import SceneStartError, SceneStopError, TransportError
 from euroc_state_machine.scene_starter import SceneStarter
 
 TASK_SELECTOR = "/euroc_c2_task_selector"
@@ -78,3 +83,57 @@ class RosSceneStarter(SceneStarter):
 
     def _publish_yaml(self, text: str) -> None:
         self._pub.publish(String(data=text))
+
+
+# the scene_starter node's parameters and their defaults
+NODE_DEFAULTS = {
+    "scene": "task1_v1",
+    "user_id": "euroc_repro",
+    "stop_on_shutdown": True,
+    "service_timeout": 30.0,
+    "retries": 2,
+    "restart_if_running": False,
+}
+
+
+def main() -> None:
+    """The scene_starter node: starts ~scene, publishes its public description latched,
+    stops it on ~stop or at shutdown (~stop_on_shutdown). Exits 1 when the scene does not
+    start."""
+    rospy.init_node("scene_starter")
+    p = {k: param(f"~{k}", v) for k, v in NODE_DEFAULTS.items()}
+    starter = RosSceneStarter(
+        service_timeout=p["service_timeout"],
+        retries=p["retries"],
+        restart_if_running=p["restart_if_running"],
+    )
+
+    def handle_stop(_req):
+        if not starter.running:
+            return TriggerResponse(success=True, message="no scene running")
+        try:
+            starter.stop_scene()
+        except SceneStopError as err:
+            rospy.logerr(str(err))
+            return TriggerResponse(success=False, message=str(err))
+        rospy.loginfo("scene '%s' stopped", starter.scene)
+        return TriggerResponse(success=True, message=f"scene '{starter.scene}' stopped")
+
+    def on_shutdown():
+        if p["stop_on_shutdown"] and starter.running:
+            try:
+                starter.stop_scene()
+                rospy.loginfo("scene '%s' stopped on shutdown", starter.scene)
+            except SceneStopError as err:
+                rospy.logwarn("on shutdown: %s", err)
+
+    try:
+        starter.wait_for_task_selector()
+        starter.start_scene(p["scene"], p["user_id"])
+    except (SceneStartError, TransportError) as err:
+        rospy.logfatal(str(err))
+        sys.exit(1)
+    rospy.on_shutdown(on_shutdown)
+    rospy.Service("~stop", Trigger, handle_stop)
+    rospy.loginfo("scene '%s' started; description published on %s", p["scene"], DESCRIPTION_TOPIC)
+    rospy.spin()
