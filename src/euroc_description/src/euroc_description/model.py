@@ -311,85 +311,132 @@ class RobotModel:
 
 
 def build_model(description: TaskDescription, offsets=None) -> RobotModel:
-    """The robot, gripper, mast and camera tree of a scene (see the module docstring)."""
-    offsets = dict(offsets or {})
+    """The robot, gripper, mast and camera tree of a scene (see the module docstring).
+
+    Each part is appended in turn, parents before children, so that the links and joints
+    come out in the order ``RobotModel`` checks and the URDF lists them."""
+    offset_mats = _offset_matrices(offsets)
+    tree = _Tree()
+    _add_axes(tree, description.robot)
+    _add_arm(tree)
+    opening_origin = _add_gripper(tree, description.robot, offset_mats)
+    _add_fingers(tree, opening_origin)
+    _add_mast(tree, description.mast_of_cam)
+    _add_pan_tilt(tree)
+    _add_cameras(tree, description.sensors)
+    _apply_offsets(tree.joints, offset_mats)
+    return RobotModel(tree.links, tree.joints)
+
+
+@dataclass
+class _Tree:
+    """The links (by name) and joints of a model being built, both in insertion order."""
+
+    links: dict[str, Link] = field(default_factory=dict)
+    joints: list[Joint] = field(default_factory=list)
+
+    def add(self, name, kind, parent, child, origin, axis=_Z, limit=None, mimic=None) -> None:
+        """Append a joint; ``axis`` may be any 3-sequence."""
+        self.joints.append(
+            Joint(name, kind, parent, child, origin, np.asarray(axis, float), limit, mimic)
+        )
+
+
+def _offset_matrices(offsets) -> dict[str, np.ndarray]:
+    """``offsets`` ({joint: [dx, dy, dz, droll, dpitch, dyaw]}) as 4x4 matrices, parsed
+    before the tree is built because the gripper already needs the TCP's offset."""
     offset_mats = {}
-    for name, off in offsets.items():
+    for name, off in dict(offsets or {}).items():
         try:
             offset_mats[name] = pose_to_matrix(off)
         except ValueError as exc:
             raise DescriptionError(f"offsets.{name}", str(exc)) from None
-    links: dict[str, Link] = {}
-    joints: list[Joint] = []
+    return offset_mats
 
-    def add(name, kind, parent, child, origin, axis=_Z, limit=None, mimic=None):
-        joints.append(
-            Joint(name, kind, parent, child, origin, np.asarray(axis, float), limit, mimic)
-        )
 
-    r = description.robot
-    links["world"] = _make_link("world")
-    links["axes_base"] = _make_link("axes_base")
-    add("world_to_axes_base", "fixed", "world", "axes_base", pose_to_matrix(r.pose))
+def _add_axes(tree: _Tree, r) -> None:
+    """World, the axes' base at the robot pose, and the x and y carriages (prismatic, one
+    on the other).  The carriages have no collision shape but a real mass and the inertia
+    of a 0.3 x 0.3 x 0.05 slab, so the axes carry dynamics of their own."""
+    tree.links["world"] = _make_link("world")
+    tree.links["axes_base"] = _make_link("axes_base")
+    tree.add("world_to_axes_base", "fixed", "world", "axes_base", pose_to_matrix(r.pose))
+    parent = "axes_base"
     for joint, child, axis in (
         ("axis_x", "axis_x_carriage", _X),
         ("axis_y", "axis_y_carriage", _Y),
     ):
-        parent = joints[-1].child
-        links[child] = Link(
+        tree.links[child] = Link(
             child,
             (),
             robot.AXIS_CARRIAGE_MASS,
             np.zeros(3),
             geometry.box_inertia(robot.AXIS_CARRIAGE_MASS, (0.3, 0.3, 0.05)),
         )
-        add(joint, "prismatic", parent, child, np.eye(4), axis, _robot_limit(joint))
-    links["lwr_base"] = _make_link(
+        tree.add(joint, "prismatic", parent, child, np.eye(4), axis, _robot_limit(joint))
+        parent = child
+
+
+def _arm_link_primitives(i: int) -> list[Primitive]:
+    """Collision shapes of LWR link ``i`` (0-based): links 1-5 are capsules reaching up to
+    the next joint, link 6 is the wrist sphere with a short stub of link 7's radius, and
+    link 7 is the flange disc just below its frame."""
+    radius = robot.LWR_LINK_RADII[i]
+    if i < 5:
+        return _capsule(radius, 0.0, robot.LWR_JOINT_OFFSETS[i + 1])
+    if i == 5:
+        return [_sphere(radius), _cylinder(robot.LWR_LINK_RADII[6], 0.0, 0.05)]
+    return [_cylinder(radius, -0.03, 0.0)]
+
+
+def _add_arm(tree: _Tree) -> None:
+    """The LWR: its base fixed on the y carriage, then the seven revolute links, each
+    joint ``LWR_JOINT_OFFSETS[i]`` along z above the previous frame."""
+    tree.links["lwr_base"] = _make_link(
         "lwr_base",
         [_cylinder(robot.LWR_BASE_RADIUS, 0.0, robot.LWR_BASE_TO_J1)],
         robot.LWR_BASE_MASS,
         GREY_ARM,
     )
-    add("axes_to_lwr_base", "fixed", "axis_y_carriage", "lwr_base", np.eye(4))
-
+    tree.add("axes_to_lwr_base", "fixed", "axis_y_carriage", "lwr_base", np.eye(4))
     parent = "lwr_base"
-    offsets_z = robot.LWR_JOINT_OFFSETS
     for i, (joint, link) in enumerate(zip(robot.ARM_JOINTS, robot.LWR_LINKS, strict=True)):
-        radius = robot.LWR_LINK_RADII[i]
-        if i < 5:
-            prims = _capsule(radius, 0.0, offsets_z[i + 1])
-        elif i == 5:
-            prims = [_sphere(radius), _cylinder(robot.LWR_LINK_RADII[6], 0.0, 0.05)]
-        else:
-            prims = [_cylinder(radius, -0.03, 0.0)]
-        links[link] = _make_link(link, prims, robot.LWR_LINK_MASSES[i], GREY_ARM)
-        add(
+        tree.links[link] = _make_link(
+            link, _arm_link_primitives(i), robot.LWR_LINK_MASSES[i], GREY_ARM
+        )
+        tree.add(
             joint,
             "revolute",
             parent,
             link,
-            make_transform(t=(0.0, 0.0, offsets_z[i])),
+            make_transform(t=(0.0, 0.0, robot.LWR_JOINT_OFFSETS[i])),
             robot.LWR_JOINT_AXES[i],
             _robot_limit(joint),
         )
         parent = link
 
+
+def _add_gripper(tree: _Tree, r, offset_mats: dict[str, np.ndarray]) -> np.ndarray:
+    """The gripper body on the flange, its TCP, and the ``gripper`` opening joint (along
+    y at the TCP).  Returns the origin of the opening joint, which the fingers share: the
+    TCP pose with any ``gripper_base_to_tcp`` offset already applied, so the opening and
+    the fingers follow the offset TCP."""
     body = robot.GRIPPER_BODY_SIZE
-    links["gripper_base"] = _make_link(
+    tree.links["gripper_base"] = _make_link(
         "gripper_base", [_box(body, (0.0, 0.0, body[2] / 2.0))], robot.GRIPPER_MASS, GREY_DARK
     )
-    add(
+    tree.add(
         "lwr_link_7_to_gripper_base",
         "fixed",
         "lwr_link_7",
         "gripper_base",
         pose_to_matrix(r.gripper_pose),
     )
-    links["tcp"] = _make_link("tcp")
-    add("gripper_base_to_tcp", "fixed", "gripper_base", "tcp", pose_to_matrix(r.gripper_tcp))
+    tree.links["tcp"] = _make_link("tcp")
+    tree.add("gripper_base_to_tcp", "fixed", "gripper_base", "tcp", pose_to_matrix(r.gripper_tcp))
     tcp_origin = pose_to_matrix(r.gripper_tcp) @ offset_mats.get("gripper_base_to_tcp", np.eye(4))
-    links["gripper_opening"] = _make_link("gripper_opening")
-    add(
+    tree.links["gripper_opening"] = _make_link("gripper_opening")
+    tree.add(
         "gripper",
         "prismatic",
         "gripper_base",
@@ -398,16 +445,23 @@ def build_model(description: TaskDescription, offsets=None) -> RobotModel:
         _Y,
         _robot_limit("gripper"),
     )
+    return tcp_origin
+
+
+def _add_fingers(tree: _Tree, tcp_origin: np.ndarray) -> None:
+    """The two fingers: boxes whose tips reach ``FINGER_TIP_BEYOND_TCP`` past the TCP,
+    each on a prismatic joint at ``tcp_origin`` moving along +y / -y and mimicking the
+    ``gripper`` joint."""
     t, w, length = robot.FINGER_THICKNESS, robot.FINGER_WIDTH, robot.FINGER_LENGTH
     zc = robot.FINGER_TIP_BEYOND_TCP - length / 2.0
     for joint, link, sign in (
         (robot.FINGER_JOINTS[0], robot.FINGER_LINKS[0], 1.0),
         (robot.FINGER_JOINTS[1], robot.FINGER_LINKS[1], -1.0),
     ):
-        links[link] = _make_link(
+        tree.links[link] = _make_link(
             link, [_box((w, t, length), (0.0, sign * t / 2.0, zc))], robot.FINGER_MASS, GREY_DARK
         )
-        add(
+        tree.add(
             joint,
             "prismatic",
             "gripper_base",
@@ -418,32 +472,43 @@ def build_model(description: TaskDescription, offsets=None) -> RobotModel:
             (robot.GRIPPER_JOINT, robot.FINGER_MIMIC_MULTIPLIER, 0.0),
         )
 
-    m = description.mast_of_cam
-    links["mast_base"] = _make_link("mast_base")
-    add("world_to_mast_base", "fixed", "world", "mast_base", pose_to_matrix(m.base_pose))
+
+def _add_mast(tree: _Tree, m) -> None:
+    """The camera mast at its base pose and the pan-tilt housing on top of it.  The mast
+    column runs up to the underside of the 0.04 m housing; when the pan-tilt base is no
+    more than 0.05 m above the mast base there is no column and ``mast_base`` is
+    virtual."""
     height = m.pan_tilt_base[2]
     if height > 0.05:
-        links["mast_base"] = _make_link(
+        tree.links["mast_base"] = _make_link(
             "mast_base",
             [_cylinder(robot.MAST_RADIUS, 0.0, height - 0.04)],
             robot.MAST_MASS,
             GREY_MID,
         )
-    links["pan_tilt_base"] = _make_link(
+    else:
+        tree.links["mast_base"] = _make_link("mast_base")
+    tree.add("world_to_mast_base", "fixed", "world", "mast_base", pose_to_matrix(m.base_pose))
+    tree.links["pan_tilt_base"] = _make_link(
         "pan_tilt_base",
         [_box((0.08, 0.08, 0.04), (0.0, 0.0, -0.02))],
         robot.PAN_TILT_MASS,
         GREY_DARK,
     )
-    add(
+    tree.add(
         "mast_base_to_pan_tilt_base",
         "fixed",
         "mast_base",
         "pan_tilt_base",
         pose_to_matrix(m.pan_tilt_base),
     )
-    links["cam_pan_link"] = _make_link("cam_pan_link", (), robot.PAN_TILT_MASS / 2.0)
-    add(
+
+
+def _add_pan_tilt(tree: _Tree) -> None:
+    """The pan (about z) and tilt (about y) joints, both at the pan-tilt base's origin;
+    the two shapeless links share the pan-tilt unit's mass."""
+    tree.links["cam_pan_link"] = _make_link("cam_pan_link", (), robot.PAN_TILT_MASS / 2.0)
+    tree.add(
         "cam_pan",
         "revolute",
         "pan_tilt_base",
@@ -452,8 +517,8 @@ def build_model(description: TaskDescription, offsets=None) -> RobotModel:
         _Z,
         _robot_limit("cam_pan"),
     )
-    links["cam_tilt_link"] = _make_link("cam_tilt_link", (), robot.PAN_TILT_MASS / 2.0)
-    add(
+    tree.links["cam_tilt_link"] = _make_link("cam_tilt_link", (), robot.PAN_TILT_MASS / 2.0)
+    tree.add(
         "cam_tilt",
         "revolute",
         "cam_pan_link",
@@ -463,31 +528,47 @@ def build_model(description: TaskDescription, offsets=None) -> RobotModel:
         _robot_limit("cam_tilt"),
     )
 
-    pending = dict(description.sensors)
+
+def _add_cameras(tree: _Tree, sensors) -> None:
+    """Every camera on its parent frame.  A camera may be placed relative to another
+    camera, so the sensors are swept in their described order, each sweep adding those
+    whose parent exists, until all are placed; a sweep that places none means a chain
+    with no mount."""
+    pending = dict(sensors)
     while pending:
         progressed = False
         for name, s in list(pending.items()):
-            if s.parent_frame not in links:
+            if s.parent_frame not in tree.links:
                 continue
-            body_prims = [] if s.is_depth else [_box((0.03, 0.06, 0.03), (-0.02, 0.0, 0.0))]
-            links[name] = _make_link(
-                name, body_prims, 0.1 if body_prims else robot.VIRTUAL_MASS, GREY_DARK
-            )
-            add(
-                camera_joint_name(s.parent_frame, name),
-                "fixed",
-                s.parent_frame,
-                name,
-                pose_to_matrix(s.pose),
-            )
-            optical = robot.optical_frame(name)
-            links[optical] = _make_link(optical)
-            add(camera_joint_name(name, optical), "fixed", name, optical, OPTICAL_ROTATION.copy())
+            _add_camera(tree, name, s)
             del pending[name]
             progressed = True
         if not progressed:
             raise DescriptionError(f"sensors.{next(iter(pending))}", "camera chain has no mount")
 
+
+def _add_camera(tree: _Tree, name: str, s) -> None:
+    """One camera frame on ``s.parent_frame`` and its optical frame.  RGB cameras get a
+    small 0.1 kg housing box behind the frame; depth cameras are virtual frames."""
+    body_prims = [] if s.is_depth else [_box((0.03, 0.06, 0.03), (-0.02, 0.0, 0.0))]
+    tree.links[name] = _make_link(
+        name, body_prims, 0.1 if body_prims else robot.VIRTUAL_MASS, GREY_DARK
+    )
+    tree.add(
+        camera_joint_name(s.parent_frame, name),
+        "fixed",
+        s.parent_frame,
+        name,
+        pose_to_matrix(s.pose),
+    )
+    optical = robot.optical_frame(name)
+    tree.links[optical] = _make_link(optical)
+    tree.add(camera_joint_name(name, optical), "fixed", name, optical, OPTICAL_ROTATION.copy())
+
+
+def _apply_offsets(joints: list[Joint], offset_mats: dict[str, np.ndarray]) -> None:
+    """Post-multiply each offset joint's origin by its offset (in the joint's own frame);
+    an offset naming no joint of the model is an error."""
     names = {j.name for j in joints}
     for name in offset_mats:
         if name not in names:
@@ -495,4 +576,3 @@ def build_model(description: TaskDescription, offsets=None) -> RobotModel:
     for j in joints:
         if j.name in offset_mats:
             j.origin = j.origin @ offset_mats[j.name]
-    return RobotModel(links, joints)
