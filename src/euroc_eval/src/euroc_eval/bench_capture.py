@@ -88,7 +88,7 @@ def _run(args) -> list[dict]:
     return rows
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scene", default="task1_v1")
     parser.add_argument("--divisors", default="6,1", help="comma-separated; 6 = the host's 5 Hz")
@@ -97,6 +97,11 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--no-write", dest="write", action="store_false", help="do not touch docs/benchmarks.md"
     )
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     args.divisors = [int(v) for v in args.divisors.split(",") if v.strip()]
     if not args.divisors or min(args.divisors) < 1 or args.views < 1:
@@ -108,6 +113,16 @@ def main(argv=None) -> int:
         session.launch("robot.launch")
         session.launch("vision.launch", seed=args.seed)
         rows = _run(args)
+    text = report(args, rows)
+    print(text)
+    if args.write:
+        write_section("capture", "Capture cost by camera rate", text)
+    return 0
+
+
+def report(args: argparse.Namespace, rows: list[dict]) -> str:
+    """The section's text: cost per capture by rate and sensor, and the sim time relative
+    to that of the first divisor given."""
     base = {r["sensor"]: r for r in rows if r["divisor"] == args.divisors[0]}
     body = table(
         [
@@ -132,7 +147,7 @@ def main(argv=None) -> int:
             for r in rows
         ],
     )
-    text = (
+    return (
         f"Scene {args.scene}, {args.views} captures per sensor and rate (medians), six frames"
         " each (the node's default), the simulator at real_time_factor 0 with only the"
         " robot's tf and euroc_vision beside it. Sim s is what the challenge's clock"
@@ -140,10 +155,6 @@ def main(argv=None) -> int:
         f"{body}\n\nMachine: {machine()}.\n"
         "Run: `python -m euroc_eval.bench capture`."
     )
-    print(text)
-    if args.write:
-        write_section("capture", "Capture cost by camera rate", text)
-    return 0
 
 
 if __name__ == "__main__":

@@ -82,12 +82,16 @@ def run(scenes, repeat: int) -> list[list]:
     return rows
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m euroc_eval.bench field", description=__doc__)
     ap.add_argument("--scenes", nargs="+", default=list(SCENES))
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-write", action="store_true")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
     rows = run(args.scenes, max(1, args.repeat))
     body = table(
         ["scene", "cells", "scipy s", "edt s", "scipy / edt", "max difference (cells)"], rows

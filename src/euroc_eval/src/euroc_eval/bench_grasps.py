@@ -156,12 +156,16 @@ HEADERS = [
 ]
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m euroc_eval.bench grasps", description=__doc__)
     ap.add_argument("--scene", default="task1_v1")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-write", action="store_true")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
     load0 = Path("/proc/loadavg").read_text().split()[0]
     rows = run(args.scene, max(1, args.repeat))
     load1 = Path("/proc/loadavg").read_text().split()[0]

@@ -581,7 +581,7 @@ def time_split(rows) -> list[list]:
     return out
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--queries", type=int, default=8, help="queries per scene")
     parser.add_argument("--quick", action="store_true", help="3 queries, two scenes")
@@ -597,7 +597,13 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--no-grasps", action="store_true", help="skip the grasp-planning timing (and writing)"
     )
-    args = parser.parse_args(argv)
+    return parser
+
+
+def selection(args: argparse.Namespace) -> tuple[tuple[str, ...], dict[str, set[int]], int]:
+    """The scenes, the queries of ``--only`` (by scene) and the number of queries per
+    scene. ``--only`` sets ``args.no_execute`` and ``args.no_write``, ``--no-grasps`` sets
+    ``args.no_write``: a partial run does not rewrite docs/benchmarks.md."""
     only = parse_only(args.only)
     scenes = SCENES[:2] if args.quick else SCENES
     if only:
@@ -609,28 +615,28 @@ def main(argv=None) -> int:
     if args.no_grasps:
         args.no_write = True
     n = 3 if args.quick else args.queries
-    load0 = os.getloadavg()[0]
-    grasp_rows = [] if args.no_grasps else grasp_timing("task1_v1", args.seed)
-    with tempfile.TemporaryDirectory(prefix="bench_planning_") as log_dir:
-        rows = run(scenes, n, args.seed, log_dir, execute=not args.no_execute, only=only)
-    load1 = os.getloadavg()[0]
-    lines, goals = summarise(rows)
-    headers = [
-        "scene",
-        "planner",
-        "solved",
-        "plan ms median",
-        "plan ms p95",
-        "path length (rad, m)",
-        "checks/s",
-        "max penetration mm",
-        "executed s (median)",
-        "executed / law optimum",
-        "executed / polyline optimum",
-        "executed / TOPP-RA (median)",
-        "executed / TOPP-RA (max)",
-    ]
-    text = table(headers, lines)
+    return scenes, only, n
+
+
+HEADERS = [
+    "scene",
+    "planner",
+    "solved",
+    "plan ms median",
+    "plan ms p95",
+    "path length (rad, m)",
+    "checks/s",
+    "max penetration mm",
+    "executed s (median)",
+    "executed / law optimum",
+    "executed / polyline optimum",
+    "executed / TOPP-RA (median)",
+    "executed / TOPP-RA (max)",
+]
+
+
+def goal_lines(goals: dict) -> list[str]:
+    """The goals of `summarise` as Markdown list items, each with "met" or "NOT met"."""
     med = float(np.median(goals["median_9dof_ms"])) if goals["median_9dof_ms"] else float("nan")
     worst_ratio = max(goals["ratio"]) if goals["ratio"] else float("nan")
     topp = {k: v for k, v in goals["toppra"].items() if v}
@@ -639,11 +645,6 @@ def main(argv=None) -> int:
     topp_line = ", ".join(
         f"{k} median {np.median(v):.3f} (range {min(v):.3f}-{max(v):.3f})" for k, v in topp.items()
     )
-    exec_lines = [
-        f"- {s}: executed {r['executed']}/{r['n']} RRTConnect paths in the simulator; "
-        f"collisions in the host's log: {_count(r['collisions'])}"
-        for s, r in rows.items()
-    ]
     verdict = [
         f"- 9-DOF median planning time (ours, all three planners): {med:.0f} ms "
         f"(goal <= 50 ms: {'met' if med <= 50 else 'NOT met'})",
@@ -662,6 +663,21 @@ def main(argv=None) -> int:
         f"{worst_ratio:.3f}), so the ratio only measures how closely two discretisations "
         "of the same optimum agree: it says nothing about how fast the path itself is.",
     ]
+    return verdict
+
+
+def report(rows: dict, grasp_rows: list, seed: int, n: int, loads: tuple[float, float]) -> str:
+    """The section's text from the runs of `run` and `grasp_timing`; `loads` is the load
+    average at the start and at the end."""
+    load0, load1 = loads
+    lines, goals = summarise(rows)
+    text = table(HEADERS, lines)
+    exec_lines = [
+        f"- {s}: executed {r['executed']}/{r['n']} RRTConnect paths in the simulator; "
+        f"collisions in the host's log: {_count(r['collisions'])}"
+        for s, r in rows.items()
+    ]
+    verdict = goal_lines(goals)
     grasp_text = table(
         ["object", "reachability", "grasp planning s", "checker calls", "poses checked", "grasps"],
         grasp_rows,
@@ -670,7 +686,7 @@ def main(argv=None) -> int:
         [
             f"Machine: {machine()}; load average {load0:.1f} at the start, {load1:.1f} at the "
             "end (every time here is wall time, and a load above the 2 cores stretches it). "
-            f"Seed {args.seed}, {n} queries per scene (9 DOF, a chain of "
+            f"Seed {seed}, {n} queries per scene (9 DOF, a chain of "
             "TCP goals above the table, gripper down, collision-free IK goals). Ours: "
             f"euroc_motion (sphere model, distance field of a 2 cm VoxelGrid from the true "
             f"obstacles and objects, margin 1.5 cm), budget {BUDGET} s, simplification and dense "
@@ -712,6 +728,18 @@ def main(argv=None) -> int:
             grasp_text,
         ]
     )
+    return body
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    scenes, only, n = selection(args)
+    load0 = os.getloadavg()[0]
+    grasp_rows = [] if args.no_grasps else grasp_timing("task1_v1", args.seed)
+    with tempfile.TemporaryDirectory(prefix="bench_planning_") as log_dir:
+        rows = run(scenes, n, args.seed, log_dir, execute=not args.no_execute, only=only)
+    load1 = os.getloadavg()[0]
+    body = report(rows, grasp_rows, args.seed, n, (load0, load1))
     print(body)
     if not args.no_write:
         write_section("planning", "Motion planning (euroc_motion)", body)

@@ -140,7 +140,7 @@ def baseline_rows(rev: str, scene: str, seconds: float) -> tuple[list[list[str]]
     return rows, note
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scene", default="task1_v1")
     parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per case")
@@ -148,17 +148,28 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--baseline", metavar="REV", help="also compare the no-camera case with git revision REV"
     )
-    args = parser.parse_args(argv)
+    return parser
+
+
+def case_rows(scene: str, seconds: float) -> list[list[str]]:
+    """One table row per camera case (no camera, the scene RGB stream, all four), each
+    case run as `run_case` runs it; "n/a" for a case that gave no result."""
     cases = [("no camera", ()), ("one stream (scene RGB)", STREAMS[:1]), ("all four", STREAMS)]
     rows = []
     for label, streams in cases:
-        r = run_case(args.scene, args.seconds, streams)
+        r = run_case(scene, seconds, streams)
         if not r:
             rows.append([label, "n/a", "n/a", "n/a"])
             continue
         frame = "–" if np.isnan(r["frame_ms"]) else f"{r['frame_ms']:.0f}"
         rows.append([label, f"{r['steps_per_s']:.0f}", f"{r['rtf']:.1f}", frame])
         print(f"{label}: {r}", flush=True)
+    return rows
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    rows = case_rows(args.scene, args.seconds)
     body = (
         f"Scene `{args.scene}`, the arm moving back and forth between two configurations for "
         f"{args.seconds:g} s of simulated time, physics at 1 kHz, streams rendered at the "

@@ -1039,7 +1039,7 @@ def _summary(rows, mode, calib, key_pos, key_ang):
     ]
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", default="", help="comma-separated scenes (default: tasks 1-5)")
     parser.add_argument("--no-open3d", dest="open3d", action="store_false")
@@ -1092,21 +1092,64 @@ def main(argv=None) -> int:
         action="store_false",
         help="the simulator without its hidden calibration errors (diagnosis)",
     )
-    args = parser.parse_args(argv)
-    if args.open3d:
-        try:
-            import open3d  # noqa: F401
-        except ImportError:
-            print("[bench vision] open3d not installed: no baseline", file=sys.stderr)
-            args.open3d = False
+    return parser
+
+
+def scene_names(names: str) -> list[str]:
+    """The scenes of ``--scenes`` (comma-separated), by default every scene of tasks 1-5."""
     from euroc_sim.scenes import SceneLibrary
 
-    if args.scenes:
-        scenes = [s.strip() for s in args.scenes.split(",") if s.strip()]
-    else:
-        scenes = [s for s in SceneLibrary().names() if s.split("_")[0] in TASKS]
+    if names:
+        return [s.strip() for s in names.split(",") if s.strip()]
+    return [s for s in SceneLibrary().names() if s.split("_")[0] in TASKS]
+
+
+def run_scenes(runner: Runner, scenes: list[str]) -> tuple[list[dict], list[dict]]:
+    """The rows (one per look at an object) and the maps of every scene; a scene that
+    fails is one error row, and the next scene runs."""
     rows, maps = [], []
-    started = time.monotonic()
+    for scene in scenes:
+        try:
+            r, m = runner.run_scene(scene)
+        except Exception as exc:  # noqa: BLE001 - one scene's failure is a row, not the end
+            print(f"[bench vision] {scene} failed: {exc}", file=sys.stderr)
+            try:
+                runner.client.stop()
+            except Exception:  # noqa: BLE001
+                pass
+            rows.append(
+                {
+                    "scene": scene,
+                    "mode": "scene",
+                    "object": "?",
+                    "calib": True,
+                    "status": "error",
+                }
+            )
+            continue
+        rows += r
+        maps += m
+    return rows, maps
+
+
+def vision_log(folder) -> tuple[str, list[str], int, int]:
+    """The node's own account of its captures in the session's `folder`: its lines of
+    rosout's log (the nodes' stdout is buffered and may be cut off at the end), those that
+    say frames were dropped because the camera moved, the number of captures, and of those
+    that failed because the camera never stood still."""
+    logs = sorted(Path(folder).glob("ros_home/log/**/rosout*.log*"))
+    text = "".join(p.read_text(encoding="utf-8", errors="replace") for p in logs)
+    text = "\n".join(ln for ln in text.splitlines() if "euroc_vision" in ln)
+    moved = [ln for ln in text.splitlines() if "the camera moved" in ln]
+    captures = len(re.findall(r"capture (?:scene|tcp): \d+ points,", text))
+    failed_still = sum(1 for ln in text.splitlines() if "kept moving" in ln)
+    return text, moved, captures, failed_still
+
+
+def measure(args: argparse.Namespace, scenes: list[str]) -> tuple[list, list, tuple]:
+    """Runs `scenes` in one ROS session (simulator, framework.launch and the benchmark's
+    Runner): the rows and maps of `run_scenes`, and the capture counts of `vision_log`
+    (captures, with frames dropped, failed)."""
     with tempfile.TemporaryDirectory(prefix="bench_vision_") as tmp, RosSession(tmp) as session:
         session.launch(
             "sim.launch",
@@ -1123,51 +1166,57 @@ def main(argv=None) -> int:
             )
         session.launch("framework.launch", seed=args.seed)  # includes vision.launch
         runner = Runner(args)
-        for scene in scenes:
-            try:
-                r, m = runner.run_scene(scene)
-            except Exception as exc:  # noqa: BLE001 - one scene's failure is a row, not the end
-                print(f"[bench vision] {scene} failed: {exc}", file=sys.stderr)
-                try:
-                    runner.client.stop()
-                except Exception:  # noqa: BLE001
-                    pass
-                rows.append(
-                    {
-                        "scene": scene,
-                        "mode": "scene",
-                        "object": "?",
-                        "calib": True,
-                        "status": "error",
-                    }
-                )
-                continue
-            rows += r
-            maps += m
-        # The node's own account of its captures (rosout's log: the nodes' stdout is
-        # buffered and may be cut off at the end).
-        logs = sorted(Path(tmp).glob("ros_home/log/**/rosout*.log*"))
-        text = "".join(p.read_text(encoding="utf-8", errors="replace") for p in logs)
-        text = "\n".join(ln for ln in text.splitlines() if "euroc_vision" in ln)
-        moved = [ln for ln in text.splitlines() if "the camera moved" in ln]
-        captures = len(re.findall(r"capture (?:scene|tcp): \d+ points,", text))
-        failed_still = sum(1 for ln in text.splitlines() if "kept moving" in ln)
+        rows, maps = run_scenes(runner, scenes)
+        text, moved, captures, failed_still = vision_log(tmp)
         for ln in moved:
             print(f"[bench vision] {ln.strip()}", flush=True)
         if args.dump:
             (Path(args.dump) / "vision.log").write_text(text, encoding="utf-8")
-    wall = time.monotonic() - started
-    head = [
-        "view",
-        "calib. errors",
-        "found",
-        "pos. median mm",
-        "pos. max mm",
-        "ang. median °",
-        "ang. max °",
-        "time median s",
-        "time max s",
-    ]
+    return rows, maps, (captures, len(moved), failed_still)
+
+
+HEAD = [
+    "view",
+    "calib. errors",
+    "found",
+    "pos. median mm",
+    "pos. max mm",
+    "ang. median °",
+    "ang. max °",
+    "time median s",
+    "time max s",
+]
+
+MAP_HEAD = [
+    "scene",
+    "occupied cells",
+    "far %",
+    "hidden seen",
+    "hidden missing",
+    "far % (robot)",
+    "hidden missing (robot)",
+    "unknown %",
+]
+DETAIL_HEAD = [
+    "scene",
+    "view",
+    "object",
+    "status",
+    "pos mm",
+    "ang °",
+    "rel. pos mm",
+    "rel. ang °",
+    "time s",
+    "inliers",
+    "within mm",
+    "o3d pos mm",
+    "o3d ang °",
+]
+
+
+def accuracy_rows(rows: list[dict], open3d: bool) -> tuple[list, list, list]:
+    """The summary rows of euroc_vision's estimates (by view and calibration errors), of
+    their pose relative to the TCP, and of Open3D's (empty without ``open3d``)."""
     body_rows = []
     for mode in ("scene", "tcp"):
         for calib in (False, True):
@@ -1179,7 +1228,7 @@ def main(argv=None) -> int:
         else []
     )
     o3d_rows = []
-    if args.open3d:
+    if open3d:
         for mode in ("scene", "tcp"):
             for calib in (False, True):
                 sel = [
@@ -1201,7 +1250,12 @@ def main(argv=None) -> int:
                         "o3d_ang_deg",
                     )
                     o3d_rows.append(s)
-    detail = [
+    return body_rows, rel_rows, o3d_rows
+
+
+def detail_rows(rows: list[dict]) -> list[list]:
+    """One row per estimate ("nan" where a value is missing)."""
+    return [
         [
             r["scene"],
             r["mode"],
@@ -1219,7 +1273,11 @@ def main(argv=None) -> int:
         ]
         for r in rows
     ]
-    map_rows = [
+
+
+def map_rows_of(maps: list[dict]) -> list[list]:
+    """One row per scene's OctoMap."""
+    return [
         [
             m["scene"],
             m["occupied"],
@@ -1232,10 +1290,16 @@ def main(argv=None) -> int:
         ]
         for m in maps
     ]
-    map_head = ["scene", "occupied cells", "far %", "hidden seen", "hidden missing"]
-    map_head += ["far % (robot)", "hidden missing (robot)", "unknown %"]
-    detail_head = ["scene", "view", "object", "status", "pos mm", "ang °", "rel. pos mm"]
-    detail_head += ["rel. ang °", "time s", "inliers", "within mm", "o3d pos mm", "o3d ang °"]
+
+
+def report(
+    args: argparse.Namespace, scenes: list[str], wall: float, rows: list, maps: list, counts
+) -> str:
+    """The section's text; `counts` are the capture counts of `measure`."""
+    captures, n_moved, failed_still = counts
+    body_rows, rel_rows, o3d_rows = accuracy_rows(rows, args.open3d)
+    detail = detail_rows(rows)
+    map_rows = map_rows_of(maps)
     views = list(SCENE_VIEWS)
     close_view = (
         f"the state machine's view: the TCP cameras centred {SM_TCP_HEIGHT} m above the scan's"
@@ -1261,18 +1325,18 @@ estimates the TCP cameras' mount offset and takes it out of the later views (--n
 --no-tilt: not).
 Errors against /euroc_sim_eval/world_state; angles modulo the symmetries that the node reports.
 Time: wall seconds per locate call (the capture is not included), on the shared machine.
-Captures: {captures}; with frames dropped because the camera still moved: {len(moved)}; failed
+Captures: {captures}; with frames dropped because the camera still moved: {n_moved}; failed
 because it never stood still: {failed_still}.
 
 ### euroc_vision (FPFH + SampleConsensusPrerejective + ICP)
-{table(head, body_rows)}
+{table(HEAD, body_rows)}
 
 With calibration errors, the object's pose relative to the TCP (estimate relative to the TCP in tf,
 truth relative to the true TCP), close range:
-{table(head[:7], rel_rows) if rel_rows else "(no scene with calibration errors in this run)"}
+{table(HEAD[:7], rel_rows) if rel_rows else "(no scene with calibration errors in this run)"}
 
 ### Open3D 0.20 FPFH + RANSAC + ICP on the same clouds (baseline)
-{table(head, o3d_rows) if o3d_rows else "(not run)"}
+{table(HEAD, o3d_rows) if o3d_rows else "(not run)"}
 
 ### OctoMap (1 cm) after the scene views
 "far" = occupied cells above z = 0 more than one cell (centre distance > 1.87 cells) from every
@@ -1283,7 +1347,7 @@ moved by the turn about the vertical and the horizontal shift of believed-robot-
 (the robot base's hidden calibration error), the frame in which a planner that puts the robot
 where tf says meets them: the node corrects each scene view by the believed robot (x, y, yaw)
 and the table top (z, roll, pitch), so its map stands there where the correction was accepted.
-{table(map_head, map_rows)}
+{table(MAP_HEAD, map_rows)}
 
 <details><summary>Every estimate</summary>
 
@@ -1291,9 +1355,25 @@ and the table top (z, roll, pitch), so its map stands there where the correction
 sensor's inlier_threshold, or inlier_noise_factor times the depth noise it measured on the table
 of the same views, when larger).
 
-{table(detail_head, detail)}
+{table(DETAIL_HEAD, detail)}
 </details>
 """
+    return body
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.open3d:
+        try:
+            import open3d  # noqa: F401
+        except ImportError:
+            print("[bench vision] open3d not installed: no baseline", file=sys.stderr)
+            args.open3d = False
+    scenes = scene_names(args.scenes)
+    started = time.monotonic()
+    rows, maps, counts = measure(args, scenes)
+    wall = time.monotonic() - started
+    body = report(args, scenes, wall, rows, maps, counts)
     print(body)
     if args.write:
         write_section("vision", "Vision (euroc_vision)", body)

@@ -19,6 +19,7 @@ import sys
 import threading
 import time
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
 from pathlib import Path
 
 from euroc_eval.results import PhaseClock, failed_record, judge, record_from_log
@@ -125,13 +126,30 @@ class Watch:
             }
 
 
-def run(spec: dict) -> dict:
-    """Runs one job and returns its record (never raises for a failed run)."""
-    job_dir = Path(spec["job_dir"])
-    launch_dir = spec.get("launch_dir") or None
-    job_dir.mkdir(parents=True, exist_ok=True)
-    log_dir, frames = job_dir / "log", job_dir / "frames"
-    record = {
+@dataclass(frozen=True)
+class _Plan:
+    """What a job runs, from its spec and its scene: the folders, the limits that stop a
+    hung runner, the runner and whether the job starts the simulator itself."""
+
+    job_dir: Path
+    log_dir: Path
+    frames: Path
+    scene_dirs: list
+    time_limit: float
+    zones: dict
+    margin: float
+    rtf: float
+    wall_cap: float
+    record_video: bool
+    runner: str
+    launch_file: Path | None
+    declared: set
+    own_sim: bool
+
+
+def _new_record(spec: dict, job_dir: Path, launch_dir) -> dict:
+    """The record of a run that has not succeeded (yet): status failed, no reason."""
+    return {
         "key": spec["key"],
         "scene": spec["scene"],
         "task": spec.get("task"),
@@ -145,6 +163,12 @@ def run(spec: dict) -> dict:
         "recoveries": None,
         "gif": None,
     }
+
+
+def _plan(spec: dict, record: dict, job_dir: Path, launch_dir) -> _Plan | None:
+    """The job's plan, or None when it cannot run (a scene that does not load, a launch
+    runner without its launch file): then `record` says why."""
+    log_dir, frames = job_dir / "log", job_dir / "frames"
     from euroc_sim.scenes import SceneLibrary
 
     scene_dirs = [d for d in spec.get("scene_dirs", []) if d]
@@ -152,7 +176,7 @@ def run(spec: dict) -> dict:
         scene = SceneLibrary(scene_dirs).load(spec["scene"])
     except Exception as exc:  # noqa: BLE001 - a bad scene is a failed run, not a crash
         record["reason"] = f"scene {spec['scene']!r} does not load: {exc}"
-        return record
+        return None
     time_limit = float(scene.description.time_limit)
     zones = scene.public.get("target_zones") or {}
     record["time_limit"] = time_limit
@@ -166,90 +190,140 @@ def run(spec: dict) -> dict:
     if runner == "launch" and launch_file is None:
         where = Path(launch_dir or LAUNCH) / f"task{spec.get('task')}.launch"
         record["reason"] = f"runner 'launch': there is no {where}"
-        return record
+        return None
     declared = launch_args(launch_file) if launch_file else set()
     own_sim = runner != "launch" or "sim" in declared
+    return _Plan(
+        job_dir=job_dir,
+        log_dir=log_dir,
+        frames=frames,
+        scene_dirs=scene_dirs,
+        time_limit=time_limit,
+        zones=zones,
+        margin=margin,
+        rtf=rtf,
+        wall_cap=wall_cap,
+        record_video=record_video,
+        runner=runner,
+        launch_file=launch_file,
+        declared=declared,
+        own_sim=own_sim,
+    )
 
-    watch = Watch()
-    progress = job_dir / "progress.json"
-    with RosSession(job_dir) as session:
-        record["master"] = session.uri
-        common = {"seed": spec["seed"], "real_time_factor": rtf, "log_dir": log_dir}
-        if scene_dirs:
-            common["scene_dirs"] = ":".join(scene_dirs)
-        if own_sim:
-            extra = {}
-            if record_video:
-                extra = {"record_dir": frames, "record_period": spec.get("record_period", 1.0)}
-            session.launch("sim.launch", name="sim", evaluation="true", **common, **extra)
-        else:
-            record["notes"] = "the task launch file starts the simulator (no arg 'sim'): no video"
 
-        import rospy
-        from rosgraph_msgs.msg import Clock
+def _start_sim(session: RosSession, spec: dict, record: dict, plan: _Plan) -> dict:
+    """Starts the simulator unless the task launch file does; returns the arguments that
+    the simulator and the runner share."""
+    common = {"seed": spec["seed"], "real_time_factor": plan.rtf, "log_dir": plan.log_dir}
+    if plan.scene_dirs:
+        common["scene_dirs"] = ":".join(plan.scene_dirs)
+    if plan.own_sim:
+        extra = {}
+        if plan.record_video:
+            extra = {"record_dir": plan.frames, "record_period": spec.get("record_period", 1.0)}
+        session.launch("sim.launch", name="sim", evaluation="true", **common, **extra)
+    else:
+        record["notes"] = "the task launch file starts the simulator (no arg 'sim'): no video"
+    return common
 
-        rospy.init_node("euroc_eval_job", anonymous=True, disable_signals=True)
-        rospy.Subscriber("/clock", Clock, watch.on_clock, queue_size=10)
-        try:
-            from euroc_msgs.msg import StateMachineStatus
 
-            rospy.Subscriber(
-                "/euroc_state_machine/status", StateMachineStatus, watch.on_status, queue_size=50
-            )
-        except ImportError:
-            pass
+def _subscribe(watch: Watch) -> None:
+    """This process as a ROS node that feeds `watch` with /clock and the state machine's
+    status (when euroc_msgs is there)."""
+    import rospy
+    from rosgraph_msgs.msg import Clock
 
-        if runner == "launch":
-            args = {k: v for k, v in {**common, "scene": spec["scene"]}.items() if k in declared}
-            if "sim" in declared:
-                args["sim"] = "false"
-            proc = session.launch(str(launch_file), name="runner", **args)
-        else:
-            mode = "sleep" if runner == "sleep" else "motion"
-            cmd = [sys.executable, "-m", "euroc_eval.scripted", "--scene", spec["scene"]]
-            proc = session._spawn("runner", cmd + ["--mode", mode])
+    rospy.init_node("euroc_eval_job", anonymous=True, disable_signals=True)
+    rospy.Subscriber("/clock", Clock, watch.on_clock, queue_size=10)
+    try:
+        from euroc_msgs.msg import StateMachineStatus
 
-        start = time.monotonic()
-        hung = ""
-        last_write = 0.0
-        while True:
-            now = time.monotonic()
-            snap = watch.snapshot()
-            if now - last_write >= 1.0:
-                _write_atomic(progress, {**snap, "wall": now - start, "time_limit": time_limit})
-                last_write = now
-            if proc.poll() is not None:
-                break
-            if snap["sim_time"] > time_limit + margin:
-                hung = (
-                    f"hung: still running at {snap['sim_time']:.1f} s of simulation time "
-                    f"(time limit {time_limit:g} s + margin {margin:g} s); stopped"
-                )
-                break
-            if now - start > wall_cap:
-                hung = (
-                    f"hung: still running after {now - start:.0f} s of wall time (cap "
-                    f"{wall_cap:.0f} s) at {snap['sim_time']:.1f} s of simulation time; stopped"
-                )
-                break
-            time.sleep(POLL)
-        wall = time.monotonic() - start
-        code = proc.returncode
-        if hung:
-            _stop(proc)
-        log_path = _newest_log(log_dir)
-        if log_path is None and own_sim:
-            # The runner left no log: take the score as it stands now (evaluation side).
-            try:
-                from euroc_eval.client import ChallengeClient
+        rospy.Subscriber(
+            "/euroc_state_machine/status", StateMachineStatus, watch.on_status, queue_size=50
+        )
+    except ImportError:
+        pass
 
-                ChallengeClient("euroc_eval").save_log()
-                log_path = _newest_log(log_dir)
-                if log_path is not None:
-                    record["notes"] = "log saved by the harness after the runner"
-            except Exception as exc:  # noqa: BLE001 - no scene running, or it died
-                record.setdefault("notes", f"no log: {exc}")
+
+def _start_runner(session: RosSession, spec: dict, plan: _Plan, common: dict) -> subprocess.Popen:
+    """The task launch file with the arguments it declares (sim:=false when it has that
+    one), or the scripted runner."""
+    if plan.runner == "launch":
+        args = {k: v for k, v in {**common, "scene": spec["scene"]}.items() if k in plan.declared}
+        if "sim" in plan.declared:
+            args["sim"] = "false"
+        return session.launch(str(plan.launch_file), name="runner", **args)
+    mode = "sleep" if plan.runner == "sleep" else "motion"
+    cmd = [sys.executable, "-m", "euroc_eval.scripted", "--scene", spec["scene"]]
+    return session._spawn("runner", cmd + ["--mode", mode])
+
+
+def _watch_runner(proc: subprocess.Popen, watch: Watch, plan: _Plan) -> tuple[float, str]:
+    """Waits for the runner, writing progress.json about once a second, until it exits or
+    runs beyond the time limit plus the margin in simulation time or beyond the wall-clock
+    cap. Returns the wall seconds it ran and, when it was still running, why it counts as
+    hung ("" when it exited); it does not stop a hung runner."""
+    progress = plan.job_dir / "progress.json"
+    time_limit, margin, wall_cap = plan.time_limit, plan.margin, plan.wall_cap
+    start = time.monotonic()
+    hung = ""
+    last_write = 0.0
+    while True:
+        now = time.monotonic()
         snap = watch.snapshot()
+        if now - last_write >= 1.0:
+            _write_atomic(progress, {**snap, "wall": now - start, "time_limit": time_limit})
+            last_write = now
+        if proc.poll() is not None:
+            break
+        if snap["sim_time"] > time_limit + margin:
+            hung = (
+                f"hung: still running at {snap['sim_time']:.1f} s of simulation time "
+                f"(time limit {time_limit:g} s + margin {margin:g} s); stopped"
+            )
+            break
+        if now - start > wall_cap:
+            hung = (
+                f"hung: still running after {now - start:.0f} s of wall time (cap "
+                f"{wall_cap:.0f} s) at {snap['sim_time']:.1f} s of simulation time; stopped"
+            )
+            break
+        time.sleep(POLL)
+    wall = time.monotonic() - start
+    return wall, hung
+
+
+def _find_log(plan: _Plan, record: dict) -> Path | None:
+    """The newest log of the run; when the runner left none and the job runs the
+    simulator, the one the evaluation side saves now (while the simulator still runs)."""
+    log_path = _newest_log(plan.log_dir)
+    if log_path is None and plan.own_sim:
+        # The runner left no log: take the score as it stands now (evaluation side).
+        try:
+            from euroc_eval.client import ChallengeClient
+
+            ChallengeClient("euroc_eval").save_log()
+            log_path = _newest_log(plan.log_dir)
+            if log_path is not None:
+                record["notes"] = "log saved by the harness after the runner"
+        except Exception as exc:  # noqa: BLE001 - no scene running, or it died
+            record.setdefault("notes", f"no log: {exc}")
+    return log_path
+
+
+def _collect(
+    record: dict,
+    plan: _Plan,
+    watch: Watch,
+    *,
+    log_path: Path | None,
+    snap: dict,
+    wall: float,
+    code: int | None,
+    hung: str,
+) -> None:
+    """Fills `record` from the log, the job's watch and how the runner ended: times,
+    phases, status, reason and the judgement."""
     log = None
     if log_path is not None:
         try:
@@ -262,7 +336,7 @@ def run(spec: dict) -> dict:
     if not isinstance(sim_time, int | float):
         sim_time = snap["sim_time"]
         record["sim_time"] = sim_time
-    record["time_limit"] = time_limit
+    record["time_limit"] = plan.time_limit
     record["wall_time"] = wall
     record["real_time_factor"] = sim_time / wall if wall > 0 else None
     # The last phase lasts until the end of the run (the log's time when there is one).
@@ -271,21 +345,57 @@ def run(spec: dict) -> dict:
     if hung:
         record["reason"] = hung
     elif code != 0:
-        record["reason"] = f"runner exited with code {code}: {_last_line(job_dir / 'runner.log')}"
+        runner_log = plan.job_dir / "runner.log"
+        record["reason"] = f"runner exited with code {code}: {_last_line(runner_log)}"
     elif log is None:
         record["reason"] = "runner finished without a log"
     else:
         record["status"] = "ok"
     record["success"], record["failures"] = judge(log, record["reason"])
-    if record_video:
-        from euroc_eval.video import make_gif
 
-        gif = job_dir / f"{spec['key']}.gif"
-        try:
-            if make_gif(frames, zones, gif, title=spec["key"]):
-                record["gif"] = str(gif)
-        except Exception as exc:  # noqa: BLE001 - a failed video does not fail the run
-            record["notes"] = f"no GIF: {exc}"
+
+def _add_gif(record: dict, spec: dict, plan: _Plan) -> None:
+    """The GIF of the recorded frames with the target zones, named by the job's key."""
+    from euroc_eval.video import make_gif
+
+    gif = plan.job_dir / f"{spec['key']}.gif"
+    try:
+        if make_gif(plan.frames, plan.zones, gif, title=spec["key"]):
+            record["gif"] = str(gif)
+    except Exception as exc:  # noqa: BLE001 - a failed video does not fail the run
+        record["notes"] = f"no GIF: {exc}"
+
+
+def run(spec: dict) -> dict:
+    """Runs one job and returns its record (never raises for a failed run).
+
+    Everything that runs under ROS runs inside the job's RosSession: leaving it (also by
+    an exception) stops the runner, the simulator and the master. A hung runner is
+    stopped before the log is looked for, and the evaluation side is asked for a log
+    before the session ends, while the simulator still answers."""
+    job_dir = Path(spec["job_dir"])
+    launch_dir = spec.get("launch_dir") or None
+    job_dir.mkdir(parents=True, exist_ok=True)
+    record = _new_record(spec, job_dir, launch_dir)
+    plan = _plan(spec, record, job_dir, launch_dir)
+    if plan is None:
+        return record
+
+    watch = Watch()
+    with RosSession(job_dir) as session:
+        record["master"] = session.uri
+        common = _start_sim(session, spec, record, plan)
+        _subscribe(watch)
+        proc = _start_runner(session, spec, plan, common)
+        wall, hung = _watch_runner(proc, watch, plan)
+        code = proc.returncode
+        if hung:
+            _stop(proc)
+        log_path = _find_log(plan, record)
+        snap = watch.snapshot()
+    _collect(record, plan, watch, log_path=log_path, snap=snap, wall=wall, code=code, hung=hung)
+    if plan.record_video:
+        _add_gif(record, spec, plan)
     return record
 
 
