@@ -1,0 +1,172 @@
+"""The executor's motions: handlers, transports, grips, set-downs, joint groups (no ROS)."""
+
+import numpy as np
+from executor_fakes import CallLog, GripModules, task1
+
+from euroc_sim.scenes import SceneLibrary
+from euroc_state_machine.executor import Executor, Located, Result
+from euroc_state_machine.scheduler import Kind, Outcome, Step
+
+
+def test_every_step_kind_has_its_handler():
+    d, _ = task1()
+    handlers = Executor(object(), d).handlers()
+    assert set(handlers) == set(Kind)
+    assert len({h.__name__ for h in handlers.values()}) == len(Kind)
+
+
+class PatientModules(CallLog):
+    """Transport: no plan within the planning budget unless it is at least twice the
+    default; then through."""
+
+    def __init__(self):
+        super().__init__()
+        self.patience = []
+
+    def grip_state(self, obj):
+        return "GRIPPED"
+
+    def move_to_pose(self, T, **kw):
+        self.patience.append(kw.get("patience", 1.0))
+        if self.patience[-1] < 2.0:
+            return Result(False, "NO_PLAN", "no plan within the budget")
+        return Result(True, "SUCCEEDED")
+
+
+def test_a_transport_out_of_planning_time_is_tried_once_more_with_a_longer_budget():
+    from euroc_state_machine.executor import Grasp
+
+    d, obj = task1()
+    m = PatientModules()
+    ex = Executor(m, d)
+    T = np.eye(4)
+    ex.memory[obj].grasps = [Grasp(T, T, T, 0.04, pre_place=T, place=T)]
+    ex.memory[obj].grasp_used = 0
+    outcome, reason, _ = ex.run(Step(Kind.MOVE_TO_ZONE, obj))
+    assert outcome == Outcome.SUCCESS, reason
+    assert m.patience == [1.0, 2.0]
+    # a goal in collision is not a matter of time: no second try
+    m = PatientModules()
+    m.move_to_pose = lambda T, **kw: (
+        m.patience.append(kw.get("patience", 1.0)) or Result(False, "GOAL_IN_COLLISION", "x")
+    )
+    ex.modules = m
+    assert ex.run(Step(Kind.MOVE_TO_ZONE, obj))[0] == Outcome.NO_PLAN
+    assert m.patience == [1.0]
+
+
+def test_a_grasp_that_did_not_hold_the_object_goes_last_when_planned_again():
+    d, obj = task1()
+    m = GripModules()
+    ex = Executor(m, d)
+    T = np.eye(4)
+    ex.memory[obj].pose, ex.memory[obj].located = T, Located(True, T, "found")
+    assert ex.run(Step(Kind.PLAN_GRASPS, obj))[0] == Outcome.SUCCESS
+    assert ex.run(Step(Kind.GRIP, obj, grasp_index=0))[0] == Outcome.NOT_GRIPPED
+    assert ex.run(Step(Kind.PLAN_GRASPS, obj))[0] == Outcome.SUCCESS
+    assert [g.label for g in ex.memory[obj].grasps] == ["b", "a"]
+    assert ex.run(Step(Kind.GRIP, obj, grasp_index=0))[0] == Outcome.SUCCESS
+
+
+class SetDownModules(CallLog):
+    """Each set-down is stopped by the force guard `stop_at` m above the place pose (the
+    z of the TCP where the stop left it); the retreat runs."""
+
+    def __init__(self, stop_at):
+        super().__init__()
+        self.stop_at, self.z, self.downs = stop_at, 0.5, []
+
+    def move_linear(self, T, phase="", relaxation=0, **kw):
+        if phase == "place":
+            self.downs.append(relaxation)
+            self.z = T[2, 3] + self.stop_at
+            return Result(False, "STOPPED_BY_CONDITION", "stop_condition 0: touch-down")
+        self.z = T[2, 3]
+        return Result(True, "SUCCEEDED")
+
+    def tcp_pose(self):
+        T = np.eye(4)
+        T[2, 3] = self.z
+        return T
+
+    def release(self, obj):
+        self.calls.append("release")
+        return Result(True)
+
+    def gripper(self, opening, obj=""):
+        self.calls.append("open")
+        return Result(True)
+
+
+def test_a_set_down_stopped_at_the_table_lets_go_there_and_one_stopped_above_goes_on():
+    """A stop within TOUCH_DOWN_BAND of the place pose is the object on the table: it is
+    released at once, not pushed down again relaxed (a tall object slides up in the fingers
+    and tilts); a stop well above it goes on down, relaxed, before letting go."""
+    from euroc_state_machine.executor import PLACE_RETRIES, TOUCH_DOWN_BAND, Grasp
+
+    d, obj = task1()
+    place = np.eye(4)
+    place[:3, 3] = [0.4, 0.3, 0.1]
+    for stop_at, downs in ((0.004, [0]), (TOUCH_DOWN_BAND + 0.02, list(range(PLACE_RETRIES + 1)))):
+        m = SetDownModules(stop_at)
+        ex = Executor(m, d)
+        ex.memory[obj].grasps = [Grasp(place, place, place, 0.04, pre_place=place, place=place)]
+        ex.memory[obj].grasp_used = 0
+        outcome, reason, _ = ex.run(Step(Kind.PLACE, obj))
+        assert outcome == Outcome.SUCCESS, reason
+        assert m.downs == downs
+        assert m.calls[:2] == ["release", "open"]
+
+
+def test_the_arm_alone_takes_targets_near_where_its_base_stands_now():
+    """With the axes free, a target near the arm base as it stands now (moved by the
+    axes) is the arm's alone; one near the description's base but far from where the
+    base stands now needs all nine joints. Without the base's position, the
+    description's."""
+    d = SceneLibrary().load("task4_v2_2").description
+    assert not d.axes_locked
+
+    class Moved(CallLog):
+        def base_xy(self):
+            return np.array([0.6, 0.0])
+
+    def at(x, y):
+        T = np.eye(4)
+        T[:2, 3] = (x, y)
+        return T
+
+    ex = Executor(Moved(), d)
+    assert ex.group_for(at(0.5, 0.1)) == "arm"
+    assert ex.group_for(at(-0.3, 0.0)) == "all"
+    ex = Executor(CallLog(), d)
+    assert ex.group_for(at(-0.3, 0.0)) == "arm"
+
+
+def test_a_pose_the_arm_alone_cannot_reach_from_where_the_axes_stand_is_tried_with_all():
+    d = SceneLibrary().load("task4_v2_2").description
+
+    class ArmShort(CallLog):
+        def __init__(self):
+            super().__init__()
+            self.groups = []
+
+        def base_xy(self):
+            return np.array([0.4, 0.0])
+
+        def move_to_pose(self, T, group="", via_transport=False, **kw):
+            self.groups.append((group, via_transport))
+            if group == "arm":
+                return Result(False, "NO_IK", "no IK solution within the joint limits")
+            return Result(True, "SUCCEEDED")
+
+    m = ArmShort()
+    ex = Executor(m, d)
+    T = np.eye(4)
+    T[:3, 3] = (0.6, 0.1, 0.3)
+    assert ex._move(T, Step(Kind.LOCATE, "x"), "free_motion").ok
+    assert m.groups == [("arm", False), ("all", False)]
+    # with the axes locked there is nothing else to try
+    d1, _ = task1()
+    m = ArmShort()
+    assert not Executor(m, d1)._move(T, Step(Kind.LOCATE, "x"), "free_motion").ok
+    assert m.groups == [("arm", False)]
