@@ -224,134 +224,159 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
     tilts = [math.radians(t) for t in cfg.tilt_angles_deg if t != 0]
     for i, prim in enumerate(solid.primitives):
         T_ws = T_wo @ prim.T
-        R, o = T_ws[:3, :3], T_ws[:3, 3]
         com_s = (invert_transform(prim.T) @ np.append(solid.com, 1.0))[:3]
         if prim.kind == "box":
-            h = np.asarray(prim.dims) / 2.0
-            for a in range(3):
-                for b in [k for k in range(3) if k != a]:
-                    c = 3 - a - b
-                    for sign in (1.0, -1.0):
-                        name = (
-                            f"shape {i} box: close {_AXES[a]}, approach {'-+'[sign > 0]}{_AXES[b]}"
-                        )
-                        lo, hi = _depth_range(h[b], cfg, g)
-                        if lo > hi:
-                            dropped.append(
-                                Dropped(
-                                    name,
-                                    "",
-                                    FINGER_DEPTH,
-                                    f"face {2 * h[b]:.3f} m deep cannot hold the fingers",
-                                )
-                            )
-                            continue
-                        u = float(np.clip(2 * sign * com_s[b] - h[b] + g.tip, lo, hi))
-                        z = -sign * R[:, b]
-                        for j, v in enumerate(_laterals(com_s[c], h[c], g)):
-                            p = o + R[:, b] * sign * u + R[:, c] * v
-                            at = "" if j == 0 else f", offset {v:+.3f} along {_AXES[c]}"
-                            for ys in (1.0, -1.0):
-                                y = ys * R[:, a]
-                                T = _frame(_cross(y, z), y, z, p)
-                                twin = "" if ys > 0 else " (180° twin)"
-                                out.append(Proposal(T, name + at + twin, i))
-                                for t in tilts:
-                                    for tt in (t, -t):
-                                        Tt = T @ make_transform(rpy_to_matrix(0.0, tt, 0.0))
-                                        out.append(
-                                            Proposal(
-                                                Tt,
-                                                name
-                                                + at
-                                                + twin
-                                                + f", tilted {math.degrees(tt):+.0f}°",
-                                                i,
-                                            )
-                                        )
+            out += _propose_box(i, np.asarray(prim.dims) / 2.0, T_ws, com_s, tilts, cfg, g, dropped)
         else:
-            r, length = prim.dims
-            e = R[:, 2]
-            ref = np.array([0.0, 0.0, 1.0]) - e[2] * e
-            if np.linalg.norm(ref) < 0.2:
-                ref = np.array([1.0, 0.0, 0.0]) - e[0] * e
-            ref /= np.linalg.norm(ref)
-            ref2 = _cross(e, ref)
-            n = max(2, int(cfg.cylinder_angles))
-            angles = [2 * math.pi * k / n for k in range(n)]
-            com_axis = float(com_s[2])
-            # (a) across the diameter from the side
-            lo, hi = _depth_range(r, cfg, g, cylinder_axis=True)
-            if lo > hi:
-                dropped.append(
-                    Dropped(
-                        f"shape {i} cylinder: side",
-                        "",
-                        FINGER_DEPTH,
-                        f"radius {r:.3f} m too small for the finger depth",
-                    )
-                )
-            else:
-                u = float(np.clip(0.0, lo, hi))
-                for j, a_pos in enumerate(_laterals(com_axis, length / 2.0, g)):
-                    at = "" if j == 0 else f", offset {a_pos:+.3f} along the axis"
-                    for k, th in enumerate(angles):
-                        nout = math.cos(th) * ref + math.sin(th) * ref2
-                        z = -nout
-                        p = o + e * a_pos + nout * u
-                        for xs in (1.0, -1.0):
-                            x = xs * e
-                            y = _cross(z, x)
-                            twin = "" if xs > 0 else " (180° twin)"
-                            deg = k * 360 // n
-                            label = f"shape {i} cylinder: across, from the side at {deg}°{at}{twin}"
-                            out.append(Proposal(_frame(x, y, z, p), label, i))
-            # (b) across the diameter from either end
-            lo, hi = _depth_range(length / 2.0, cfg, g)
+            cyl = _Cylinder.of(i, prim, T_ws, com_s, cfg)
+            out += _propose_cylinder_side(cyl, cfg, g, dropped)
+            out += _propose_cylinder_ends(cyl, cfg, g, dropped)
+            if cyl.length <= g.max_opening - cfg.stroke_margin:
+                out += _propose_cylinder_along(cyl, cfg, g, dropped)
+    return out
+
+
+def _propose_box(i, h, T_ws, com_s, tilts, cfg, g: GripperModel, dropped):
+    """Box ``i`` (half sizes h, pose T_ws, COM com_s in its frame): every closing axis a,
+    each other axis b as approach from either side, the finger contact as near the COM
+    as the depth range allows, at each lateral position along the third axis c."""
+    R, o = T_ws[:3, :3], T_ws[:3, 3]
+    out = []
+    for a in range(3):
+        for b in [k for k in range(3) if k != a]:
+            c = 3 - a - b
             for sign in (1.0, -1.0):
-                name = f"shape {i} cylinder: across, from the {'+' if sign > 0 else '-'}z end"
+                name = f"shape {i} box: close {_AXES[a]}, approach {'-+'[sign > 0]}{_AXES[b]}"
+                lo, hi = _depth_range(h[b], cfg, g)
                 if lo > hi:
-                    dropped.append(
-                        Dropped(name, "", FINGER_DEPTH, "cylinder too short for the fingers")
-                    )
+                    detail = f"face {2 * h[b]:.3f} m deep cannot hold the fingers"
+                    dropped.append(Dropped(name, "", FINGER_DEPTH, detail))
                     continue
-                u = float(np.clip(2 * sign * com_axis - length / 2.0 + g.tip, lo, hi))
-                z = -sign * e
-                p = o + e * sign * u
-                for k, th in enumerate(angles):
-                    y = math.cos(th) * ref + math.sin(th) * ref2
-                    out.append(
-                        Proposal(_frame(_cross(y, z), y, z, p), f"{name} at {k * 360 // n}°", i)
-                    )
-            # (c) along the axis, on the end caps
-            if length <= g.max_opening - cfg.stroke_margin:
-                lo, hi = _depth_range(r, cfg, g)
-                if lo > hi:
-                    dropped.append(
-                        Dropped(
-                            f"shape {i} cylinder: along the axis",
-                            "",
-                            FINGER_DEPTH,
-                            f"caps of radius {r:.3f} m too small for the fingers",
-                        )
-                    )
-                else:
-                    u = float(np.clip(-r + g.tip, lo, hi))
-                    for k, th in enumerate(angles):
-                        nout = math.cos(th) * ref + math.sin(th) * ref2
-                        z = -nout
-                        p = o + nout * u
-                        for ys in (1.0, -1.0):
-                            y = ys * e
-                            twin = "" if ys > 0 else " (180° twin)"
-                            out.append(
-                                Proposal(
-                                    _frame(_cross(y, z), y, z, p),
-                                    f"shape {i} cylinder: along the axis, from {k * 360 // n}°"
-                                    + twin,
-                                    i,
-                                )
-                            )
+                u = float(np.clip(2 * sign * com_s[b] - h[b] + g.tip, lo, hi))
+                z = -sign * R[:, b]
+                for j, v in enumerate(_laterals(com_s[c], h[c], g)):
+                    p = o + R[:, b] * sign * u + R[:, c] * v
+                    at = "" if j == 0 else f", offset {v:+.3f} along {_AXES[c]}"
+                    out += _box_twins(name + at, R[:, a], z, p, tilts, i)
+    return out
+
+
+def _box_twins(name, closing, z, p, tilts, i):
+    """The box grasp at p approaching along z and closing along ``closing``, then its 180°
+    twin, each followed by its variants tilted by ±each of ``tilts`` about the closing
+    line."""
+    out = []
+    for ys in (1.0, -1.0):
+        y = ys * closing
+        T = _frame(_cross(y, z), y, z, p)
+        label = name + ("" if ys > 0 else " (180° twin)")
+        out.append(Proposal(T, label, i))
+        for t in tilts:
+            for tt in (t, -t):
+                Tt = T @ make_transform(rpy_to_matrix(0.0, tt, 0.0))
+                out.append(Proposal(Tt, label + f", tilted {math.degrees(tt):+.0f}°", i))
+    return out
+
+
+@dataclass
+class _Cylinder:
+    """Cylinder ``i`` in world: centre o, axis e, and the radial directions ``radial(th)``
+    at the candidate angles, measured from ``ref`` (the world's z, or x when the axis is
+    near vertical, made normal to the axis) towards ``ref2`` = e x ref (see the module:
+    angles anchored to the world)."""
+
+    i: int
+    r: float
+    length: float
+    o: np.ndarray
+    e: np.ndarray
+    ref: np.ndarray
+    ref2: np.ndarray
+    n: int
+    angles: list
+    com_axis: float  # the COM's coordinate along the axis
+
+    @classmethod
+    def of(cls, i, prim, T_ws, com_s, cfg: GraspConfig):
+        r, length = prim.dims
+        e = T_ws[:3, :3][:, 2]
+        ref = np.array([0.0, 0.0, 1.0]) - e[2] * e
+        if np.linalg.norm(ref) < 0.2:
+            ref = np.array([1.0, 0.0, 0.0]) - e[0] * e
+        ref /= np.linalg.norm(ref)
+        n = max(2, int(cfg.cylinder_angles))
+        angles = [2 * math.pi * k / n for k in range(n)]
+        return cls(i, r, length, T_ws[:3, 3], e, ref, _cross(e, ref), n, angles, float(com_s[2]))
+
+    def radial(self, th) -> np.ndarray:
+        return math.cos(th) * self.ref + math.sin(th) * self.ref2
+
+
+def _propose_cylinder_side(cyl: _Cylinder, cfg, g: GripperModel, dropped):
+    """(a) Across the diameter from the side: at each lateral position along the axis and
+    each angle, closing across the axis, and the 180° twin."""
+    lo, hi = _depth_range(cyl.r, cfg, g, cylinder_axis=True)
+    if lo > hi:
+        detail = f"radius {cyl.r:.3f} m too small for the finger depth"
+        dropped.append(Dropped(f"shape {cyl.i} cylinder: side", "", FINGER_DEPTH, detail))
+        return []
+    out = []
+    u = float(np.clip(0.0, lo, hi))
+    for j, a_pos in enumerate(_laterals(cyl.com_axis, cyl.length / 2.0, g)):
+        at = "" if j == 0 else f", offset {a_pos:+.3f} along the axis"
+        for k, th in enumerate(cyl.angles):
+            nout = cyl.radial(th)
+            z = -nout
+            p = cyl.o + cyl.e * a_pos + nout * u
+            for xs in (1.0, -1.0):
+                x = xs * cyl.e
+                y = _cross(z, x)
+                twin = "" if xs > 0 else " (180° twin)"
+                deg = k * 360 // cyl.n
+                label = f"shape {cyl.i} cylinder: across, from the side at {deg}°{at}{twin}"
+                out.append(Proposal(_frame(x, y, z, p), label, cyl.i))
+    return out
+
+
+def _propose_cylinder_ends(cyl: _Cylinder, cfg, g: GripperModel, dropped):
+    """(b) Across the diameter from either end: approaching along the axis, closing at
+    each angle."""
+    out = []
+    lo, hi = _depth_range(cyl.length / 2.0, cfg, g)
+    for sign in (1.0, -1.0):
+        name = f"shape {cyl.i} cylinder: across, from the {'+' if sign > 0 else '-'}z end"
+        if lo > hi:
+            dropped.append(Dropped(name, "", FINGER_DEPTH, "cylinder too short for the fingers"))
+            continue
+        u = float(np.clip(2 * sign * cyl.com_axis - cyl.length / 2.0 + g.tip, lo, hi))
+        z = -sign * cyl.e
+        p = cyl.o + cyl.e * sign * u
+        for k, th in enumerate(cyl.angles):
+            y = cyl.radial(th)
+            label = f"{name} at {k * 360 // cyl.n}°"
+            out.append(Proposal(_frame(_cross(y, z), y, z, p), label, cyl.i))
+    return out
+
+
+def _propose_cylinder_along(cyl: _Cylinder, cfg, g: GripperModel, dropped):
+    """(c) Along the axis, on the end caps (for a cylinder short enough for the stroke):
+    from the side at each angle, and the 180° twin."""
+    lo, hi = _depth_range(cyl.r, cfg, g)
+    if lo > hi:
+        detail = f"caps of radius {cyl.r:.3f} m too small for the fingers"
+        dropped.append(Dropped(f"shape {cyl.i} cylinder: along the axis", "", FINGER_DEPTH, detail))
+        return []
+    out = []
+    u = float(np.clip(-cyl.r + g.tip, lo, hi))
+    for k, th in enumerate(cyl.angles):
+        nout = cyl.radial(th)
+        z = -nout
+        p = cyl.o + nout * u
+        for ys in (1.0, -1.0):
+            y = ys * cyl.e
+            twin = "" if ys > 0 else " (180° twin)"
+            label = f"shape {cyl.i} cylinder: along the axis, from {k * 360 // cyl.n}°" + twin
+            out.append(Proposal(_frame(_cross(y, z), y, z, p), label, cyl.i))
     return out
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import threading
 import time
 import traceback
+from dataclasses import dataclass
 
 import numpy as np
 import rospy
@@ -36,6 +37,22 @@ ARM_IDX = [robot.JOINT_INDEX[j] for j in robot.ARM_JOINTS]
 
 def _pose(T):
     return to_pose_msg(T, Pose)
+
+
+class _BadRequest(Exception):
+    """A request the service answers with this error_message (and no grasps)."""
+
+
+@dataclass
+class _Request:
+    """A checked request: the object's name and solid, its pose (world) and symmetry
+    rotations, and the other poses whose map cells are its own."""
+
+    name: str
+    solid: ObjectSolid
+    T_wo: np.ndarray
+    syms: list
+    own: list
 
 
 def _config_from_params(cls, prefix):
@@ -169,145 +186,31 @@ class GraspingNode:
 
     def _compute(self, req):
         resp = ComputeGraspsResponse(reachability_source="none")
-        self.described.wait(self.description_wait)
-        with self.lock:
-            d, model, solids, voxels, q12 = (
-                self.description,
-                self.model,
-                self.solids,
-                self.voxels,
-                self.q12,
-            )
-        if d is None:
-            resp.error_message = "no task description received yet on /euroc/description"
-            return resp
-        name = req.object_name or req.object_pose.name
-        if name not in solids:
-            resp.error_message = f"unknown object {name!r} (known: {', '.join(sorted(solids))})"
-            return resp
-        frame = req.object_pose.pose.header.frame_id
-        if frame not in ("", "world", "/world"):
-            resp.error_message = f"object_pose must be in world, not {frame!r}"
-            return resp
+        d, model, solids, voxels, q12 = self._state()
         try:
-            T_wo = msg_to_matrix(req.object_pose.pose.pose)
-            syms = [quaternion_to_matrix(q) for q in req.object_pose.discrete_symmetries]
-        except Exception as exc:  # noqa: BLE001 - a malformed pose is answered, not raised
-            resp.error_message = f"object_pose: {exc}"
-            return resp
-        if not np.all(np.isfinite(T_wo)):
-            resp.error_message = "object_pose is not finite"
-            return resp
-        try:
-            own = [msg_to_matrix(p) for p in req.own_poses]
-        except Exception as exc:  # noqa: BLE001 - a malformed pose is answered, not raised
-            resp.error_message = f"own_poses: {exc}"
-            return resp
-        if not all(np.all(np.isfinite(T)) for T in own):
-            resp.error_message = "own_poses must be finite"
-            return resp
-        solid = solids[name]
-        cfg = GraspConfig(**vars(self.grasp_cfg))
-        if req.max_grasps:
-            cfg.max_grasps = int(req.max_grasps)
-        gripper = GripperModel.from_description(d, model)
-        planner = GraspPlanner(cfg, gripper)
-        places = PlacePlanner(self.place_cfg, gripper)
-        obstacles = None
-        if voxels is not None:
-            obstacles = planner.obstacles(solid, T_wo, *voxels, also=own)
-
-        pts = solid.world_points(T_wo)
-        # The box the fingers may touch: the object, a margin around it, and the space just
-        # above it that depth noise on its top face speckles with cells (a top grasp's
-        # gripper body sits there).
-        lo = pts.min(axis=0) - self.touch_margin
-        hi = pts.max(axis=0) + self.touch_margin
-        hi[2] = pts.max(axis=0)[2] + self.touch_above
-        touch = (lo, hi)
-        reach = None
-        if not req.skip_reachability:
-            reach = self._motion_reach(touch)
-            if reach is not None:
-                resp.reachability_source = f"motion:{self.reach_service}"
-                reach = BatchReach(reach, takes_linear=True)
-            else:
-                reach = BatchReach(self._kinematic_reach(model, d, q12))
-                resp.reachability_source = "kinematics"
-
-        place_target = None
-        target = req.target
-        if target == "puzzle":
-            if d.puzzle_fixture is None or name not in d.relative_puzzle_part_target_poses:
-                resp.error_message = f"no puzzle target for {name!r} in the description"
-                return resp
-            place_target = places.puzzle_target(
-                solid,
-                name,
-                d.puzzle_fixture.pose,
-                d.relative_puzzle_part_target_poses[name],
-                syms,
-                obstacles,
-            )
-        elif target:
-            if target not in d.target_zones:
-                resp.error_message = (
-                    f"unknown target {target!r} (zones: "
-                    f"{', '.join(sorted(d.target_zones))}, or 'puzzle')"
-                )
-                return resp
-            zone = d.target_zones[target].target_position
-            held = None
+            r = self._check_request(req, d, solids)
+            planner, places = self._planners(req, d, model)
+            obstacles = None
             if voxels is not None:
-                # what the motion planner counts as taken around the zone, unknown included
-                box = places.held_space(solid, zone)
-                held = planner.obstacles(solid, T_wo, *voxels, unknown=True, within=box, also=own)
-            place_target = places.zone_target(solid, T_wo, target, zone, obstacles, held)
+                obstacles = planner.obstacles(r.solid, r.T_wo, *voxels, also=r.own)
+            reach = None
+            if not req.skip_reachability:
+                reach, resp.reachability_source = self._reach(r, model, d, q12)
+            # the target is checked once the reachability source is set: its error answer
+            # names that source
+            place_target = self._place_target(req.target, r, d, planner, places, voxels, obstacles)
+        except _BadRequest as exc:
+            resp.error_message = str(exc)
+            return resp
 
         t0 = time.perf_counter()
-        grasps, dropped = planner.plan(solid, T_wo, syms, obstacles, reach, place_target)
+        grasps, dropped = planner.plan(r.solid, r.T_wo, r.syms, obstacles, reach, place_target)
         elapsed = time.perf_counter() - t0
-        for g in grasps:
-            m = Grasp(
-                object_name=name,
-                label=g.label,
-                family=g.family,
-                pre_grasp=_pose(g.T_pre),
-                grasp=_pose(g.T_grasp),
-                retreat=_pose(g.T_retreat),
-                object_in_tcp=_pose(g.T_obj_in_tcp),
-                object_width=g.width,
-                open_width=g.open_width,
-                close_width=g.close_width,
-                grip_force=g.grip_force,
-                score=g.score,
-                com_distance=g.com_distance,
-                approach_angle=g.approach_angle,
-                clearance=g.clearance,
-                reachability_checked=bool(g.reachable),
-                pre_grasp_configuration=[] if g.q_pre is None else [float(v) for v in g.q_pre],
-                grasp_configuration=[] if g.q_grasp is None else [float(v) for v in g.q_grasp],
-            )
-            for p in g.places:
-                m.places.append(
-                    PlacePose(
-                        target=p.target,
-                        pre_place=_pose(p.T_pre),
-                        place=_pose(p.T_place),
-                        retreat=_pose(p.T_retreat),
-                        object_pose=_pose(p.T_object),
-                        release_height=p.release_height,
-                        yaw=p.yaw,
-                    )
-                )
-            resp.grasps.append(m)
-        for x in dropped:
-            m = DroppedGrasp(label=x.label, family=x.family, reason=x.reason, detail=x.detail)
-            m.grasp = _pose(x.T_grasp if x.T_grasp is not None else np.eye(4))
-            resp.dropped.append(m)
+        resp.grasps = [_grasp_msg(r.name, g) for g in grasps]
+        resp.dropped = [_dropped_msg(x) for x in dropped]
         rospy.loginfo(
             "[grasping] %s: %d grasps, %d dropped in %.2f s (reachability: %s, %d calls, %d poses)",
-            name,
+            r.name,
             len(resp.grasps),
             len(resp.dropped),
             elapsed,
@@ -316,6 +219,141 @@ class GraspingNode:
             0 if reach is None else reach.checked,
         )
         return resp
+
+    def _state(self):
+        """(description, model, solids, voxels, q12) as last received, after waiting up to
+        description_wait for a description."""
+        self.described.wait(self.description_wait)
+        with self.lock:
+            return self.description, self.model, self.solids, self.voxels, self.q12
+
+    @staticmethod
+    def _check_request(req, d, solids) -> _Request:
+        """The request's object and poses, checked in this order: a description received,
+        a known object, a pose in world, the pose and symmetries readable, the pose
+        finite, the own poses readable and finite. The first that fails raises
+        _BadRequest with the answer's error_message."""
+        if d is None:
+            raise _BadRequest("no task description received yet on /euroc/description")
+        name = req.object_name or req.object_pose.name
+        if name not in solids:
+            raise _BadRequest(f"unknown object {name!r} (known: {', '.join(sorted(solids))})")
+        frame = req.object_pose.pose.header.frame_id
+        if frame not in ("", "world", "/world"):
+            raise _BadRequest(f"object_pose must be in world, not {frame!r}")
+        try:
+            T_wo = msg_to_matrix(req.object_pose.pose.pose)
+            syms = [quaternion_to_matrix(q) for q in req.object_pose.discrete_symmetries]
+        except Exception as exc:  # whatever makes a pose unreadable is answered
+            raise _BadRequest(f"object_pose: {exc}") from exc
+        if not np.all(np.isfinite(T_wo)):
+            raise _BadRequest("object_pose is not finite")
+        try:
+            own = [msg_to_matrix(p) for p in req.own_poses]
+        except Exception as exc:  # whatever makes a pose unreadable is answered
+            raise _BadRequest(f"own_poses: {exc}") from exc
+        if not all(np.all(np.isfinite(T)) for T in own):
+            raise _BadRequest("own_poses must be finite")
+        return _Request(name, solids[name], T_wo, syms, own)
+
+    def _planners(self, req, d, model):
+        """The grasp planner (the node's config, with the request's max_grasps when it
+        gives one) and the place planner, for the description's gripper."""
+        cfg = GraspConfig(**vars(self.grasp_cfg))
+        if req.max_grasps:
+            cfg.max_grasps = int(req.max_grasps)
+        gripper = GripperModel.from_description(d, model)
+        return GraspPlanner(cfg, gripper), PlacePlanner(self.place_cfg, gripper)
+
+    def _reach(self, r: _Request, model, d, q12):
+        """The reachability check for the request and its reachability_source: motion's
+        batch service when it is there, else the kinematics alone."""
+        pts = r.solid.world_points(r.T_wo)
+        # The box the fingers may touch: the object, a margin around it, and the space just
+        # above it that depth noise on its top face speckles with cells (a top grasp's
+        # gripper body sits there).
+        lo = pts.min(axis=0) - self.touch_margin
+        hi = pts.max(axis=0) + self.touch_margin
+        hi[2] = pts.max(axis=0)[2] + self.touch_above
+        check = self._motion_reach((lo, hi))
+        if check is not None:
+            return BatchReach(check, takes_linear=True), f"motion:{self.reach_service}"
+        return BatchReach(self._kinematic_reach(model, d, q12)), "kinematics"
+
+    @staticmethod
+    def _place_target(target, r: _Request, d, planner, places, voxels, obstacles):
+        """The place target named by the request: None for none, the puzzle fixture for
+        "puzzle", else a target zone; an unknown zone, or a puzzle target the description
+        lacks for the object, raises _BadRequest."""
+        if target == "puzzle":
+            if d.puzzle_fixture is None or r.name not in d.relative_puzzle_part_target_poses:
+                raise _BadRequest(f"no puzzle target for {r.name!r} in the description")
+            return places.puzzle_target(
+                r.solid,
+                r.name,
+                d.puzzle_fixture.pose,
+                d.relative_puzzle_part_target_poses[r.name],
+                r.syms,
+                obstacles,
+            )
+        if not target:
+            return None
+        if target not in d.target_zones:
+            raise _BadRequest(
+                f"unknown target {target!r} (zones: "
+                f"{', '.join(sorted(d.target_zones))}, or 'puzzle')"
+            )
+        zone = d.target_zones[target].target_position
+        held = None
+        if voxels is not None:
+            # what the motion planner counts as taken around the zone, unknown included
+            box = places.held_space(r.solid, zone)
+            held = planner.obstacles(r.solid, r.T_wo, *voxels, unknown=True, within=box, also=r.own)
+        return places.zone_target(r.solid, r.T_wo, target, zone, obstacles, held)
+
+
+def _grasp_msg(name, g) -> Grasp:
+    """The message of one grasp of object ``name``, with its place poses."""
+    return Grasp(
+        object_name=name,
+        label=g.label,
+        family=g.family,
+        pre_grasp=_pose(g.T_pre),
+        grasp=_pose(g.T_grasp),
+        retreat=_pose(g.T_retreat),
+        object_in_tcp=_pose(g.T_obj_in_tcp),
+        object_width=g.width,
+        open_width=g.open_width,
+        close_width=g.close_width,
+        grip_force=g.grip_force,
+        score=g.score,
+        com_distance=g.com_distance,
+        approach_angle=g.approach_angle,
+        clearance=g.clearance,
+        reachability_checked=bool(g.reachable),
+        pre_grasp_configuration=[] if g.q_pre is None else [float(v) for v in g.q_pre],
+        grasp_configuration=[] if g.q_grasp is None else [float(v) for v in g.q_grasp],
+        places=[_place_msg(p) for p in g.places],
+    )
+
+
+def _place_msg(p) -> PlacePose:
+    return PlacePose(
+        target=p.target,
+        pre_place=_pose(p.T_pre),
+        place=_pose(p.T_place),
+        retreat=_pose(p.T_retreat),
+        object_pose=_pose(p.T_object),
+        release_height=p.release_height,
+        yaw=p.yaw,
+    )
+
+
+def _dropped_msg(x) -> DroppedGrasp:
+    """The message of one dropped candidate (its grasp pose the identity when it has none)."""
+    m = DroppedGrasp(label=x.label, family=x.family, reason=x.reason, detail=x.detail)
+    m.grasp = _pose(x.T_grasp if x.T_grasp is not None else np.eye(4))
+    return m
 
 
 def main():
