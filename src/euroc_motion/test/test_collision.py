@@ -272,17 +272,17 @@ def test_compiled_frames_equal_the_numpy_kinematics(task4):
     kin = Kinematics(desc, 0.05)
     rng = np.random.default_rng(11)
     Q = rng.uniform(kin.lower, kin.upper, (50, 9))
-    sf, si, rows = kin.packed_steps()
-    T = collision_kernels.frames(Q, sf, si)
+    step_floats, step_ints, rows = kin.packed_steps()
+    T = collision_kernels.frames(Q, step_floats, step_ints)
     F = kin.frames(Q)
     assert len(rows) > 10
     for name, row in rows.items():
         if name != "world":
             np.testing.assert_allclose(T[:, row], F[name][:, :3, :], atol=1e-12, err_msg=name)
     kin.set_gripper_opening(0.01)  # the fingers' frames follow: new packed steps
-    sf2, si2, _ = kin.packed_steps()
-    assert sf2 is not sf
-    T2 = collision_kernels.frames(Q, sf2, si2)
+    step_floats2, step_ints2, _ = kin.packed_steps()
+    assert step_floats2 is not step_floats
+    T2 = collision_kernels.frames(Q, step_floats2, step_ints2)
     F2 = kin.frames(Q)
     for name in ("gripper_finger_left", "gripper_finger_right"):
         assert not np.allclose(F2[name], F[name])
@@ -335,11 +335,13 @@ def _check_motions(c: CollisionChecker, V, rng) -> None:
     from euroc_motion import collision_kernels
     from euroc_motion.planning import densify
 
-    pk, margins, lever = c._pack(), c._margins(), c.lever_arms()
+    packed, margins, lever = c._pack(), c._margins(), c.lever_arms()
     verdicts = set()
     for qa, qb in zip(V[:20], V[20:], strict=True):
         for skip in (False, True):
-            n, t = collision_kernels.motion_checked(qa, qb, lever, 0.02, skip, pk.args(), margins)
+            n, t = collision_kernels.motion_checked(
+                qa, qb, lever, 0.02, skip, packed.args(), margins
+            )
             assert n >= 1
             if t >= 0:
                 assert not c.is_valid(qa + (qb - qa) * t)
@@ -352,7 +354,7 @@ def _check_motions(c: CollisionChecker, V, rng) -> None:
     for q in V:
         for _ in range(20):
             dq = rng.normal(size=9) * 0.1
-            ok, adv = collision_kernels.clearance(q, dq, pk.args(), margins)
+            ok, adv = collision_kernels.clearance(q, dq, packed.args(), margins)
             assert ok and adv >= 0.0
             for u in (1.0, rng.uniform(0.0, 1.0)):
                 assert c.is_valid(q + dq * adv * u), (q, dq, adv)

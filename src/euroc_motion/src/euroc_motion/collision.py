@@ -474,9 +474,16 @@ class CollisionChecker:
             self._held = None
         else:
             T = np.asarray(T_tcp_object, dtype=float)
-            cs, rs = zip(*(shape_spheres(s, T) for s in shapes), strict=True)
-            cc, rc = zip(*(shape_spheres(s, T, coarse=True) for s in shapes), strict=True)
-            self._held = (np.vstack(cs), np.concatenate(rs), np.vstack(cc), np.concatenate(rc))
+            centres, radii = zip(*(shape_spheres(s, T) for s in shapes), strict=True)
+            self_centres, self_radii = zip(
+                *(shape_spheres(s, T, coarse=True) for s in shapes), strict=True
+            )
+            self._held = (
+                np.vstack(centres),
+                np.concatenate(radii),
+                np.vstack(self_centres),
+                np.concatenate(self_radii),
+            )
             held = [convex.Convex.of_shape(s, T) for s in shapes]
             self.held_rigid = convex.held_rigid_gap(self._tcp_rigid, held)
         self._assemble()
@@ -505,83 +512,103 @@ class CollisionChecker:
         """The model, the fields and the boxes as the arrays of collision_kernels (rebuilt
         when one of them changes: a map, an allowed-touch box, a held object, the gripper
         opening)."""
-        sf, si, rows = self.kin.packed_steps()
-        pk = self._pack_cache
-        if pk is not None and pk.sf is sf:
-            return pk
+        step_floats, step_ints, rows = self.kin.packed_steps()
+        packed = self._pack_cache
+        if packed is not None and packed.step_floats is step_floats:
+            return packed
         frame_rows = [rows["tcp" if f == HELD else f] for f in self._groups]
-        sc = np.hstack([np.vstack(self._centres), self.radii[:, None]])
+        spheres = np.hstack([np.vstack(self._centres), self.radii[:, None]])
         flags = np.where(self._touch_ok, collision_kernels.TOUCH, 0) | np.where(
             self._on_table_exempt, collision_kernels.BASE, 0
         )
-        sk = np.stack([np.asarray(frame_rows)[self.owner], flags], 1).astype(np.int64)
-        cc = np.vstack(self._self_centres)
-        ck = np.asarray(frame_rows, dtype=np.int64)[self.self_owner]
-        fo = np.zeros((3, 4))
-        fo[:, 3] = 1.0
+        sphere_frame_flags = np.stack([np.asarray(frame_rows)[self.owner], flags], 1).astype(
+            np.int64
+        )
+        self_centres = np.vstack(self._self_centres)
+        self_frame_rows = np.asarray(frame_rows, dtype=np.int64)[self.self_owner]
+        fields, field_origins = self._pack_fields()
+        mast_capsules = np.hstack([self.static_a, self.static_b, self.static_radii[:, None]])
+        group_spheres, group_frame_field_span, group_members = self._sphere_groups(
+            spheres, sphere_frame_flags
+        )
+        frame_of_row = {row: name for name, row in rows.items()}
+        group_levers = np.array(
+            [
+                self._levers(frame_of_row[int(k[0])], np.linalg.norm(c[:3]) + c[3])
+                for c, k in zip(group_spheres, group_frame_field_span, strict=True)
+            ]
+        ).reshape(-1, 9)
+        self_frames = [frame_of_row[int(k)] for k in self_frame_rows]
+        self_levers = np.array(
+            [
+                self._levers(f, np.linalg.norm(c))
+                for f, c in zip(self_frames, self_centres, strict=True)
+            ]
+        ).reshape(-1, 9)
+        levers_a, levers_b = self_levers[self._pa], self_levers[self._pb]
+        common = (levers_a > 0) & (levers_b > 0)  # joints before both spheres move them as one
+        pair_levers = np.where(common, 0.0, levers_a + levers_b)
+        pair_spheres = np.stack([self._pa, self._pb], 1).astype(np.int64)
+        self._pack_cache = collision_kernels.Packed(
+            step_floats=step_floats,
+            step_ints=step_ints,
+            spheres=np.ascontiguousarray(spheres),
+            sphere_frame_flags=sphere_frame_flags,
+            group_spheres=group_spheres,
+            group_frame_field_span=group_frame_field_span,
+            group_members=group_members,
+            group_levers=np.ascontiguousarray(group_levers),
+            self_centres=np.ascontiguousarray(self_centres),
+            self_frame_rows=self_frame_rows,
+            pair_spheres=np.ascontiguousarray(pair_spheres),
+            pair_radii=np.ascontiguousarray(self._pair_r, dtype=float),
+            pair_levers=np.ascontiguousarray(pair_levers),
+            main_field=fields[0],
+            touch_field=fields[1],
+            base_field=fields[2],
+            field_origins=field_origins,
+            mast_capsules=np.ascontiguousarray(mast_capsules.reshape(-1, 7)),
+            params=self._pack_params(),
+        )
+        return self._pack_cache
+
+    def _pack_fields(self) -> tuple[list[np.ndarray], np.ndarray]:
+        """The main, touch and base fields as collision_kernels takes them (NO_FIELD for
+        one not set), and (3, 4) the origin and resolution of each."""
+        field_origins = np.zeros((3, 4))
+        field_origins[:, 3] = 1.0
         fields = []
         for k, f in enumerate((self.field, self._touch_field, self._base_field)):
             if f is None:
                 fields.append(collision_kernels.NO_FIELD)
                 continue
             fields.append(np.ascontiguousarray(f._field, dtype=np.float32))
-            fo[k, :3] = f.origin
-            fo[k, 3] = f.resolution
-        par = np.zeros(collision_kernels.PARAMS)
-        c, h = self._table_box()
-        par[collision_kernels.TABLE_C : collision_kernels.TABLE_C + 3] = c
-        par[collision_kernels.TABLE_H : collision_kernels.TABLE_H + 3] = h
+            field_origins[k, :3] = f.origin
+            field_origins[k, 3] = f.resolution
+        return fields, field_origins
+
+    def _pack_params(self) -> np.ndarray:
+        """collision_kernels' ``params``: the table box, the mast's bounding box, the
+        allowed-touch box, which of the fields and boxes are there, and the held object's
+        gap to the bodies fixed to the TCP with its least allowed value."""
+        params = np.zeros(collision_kernels.PARAMS)
+        centre, half = self._table_box()
+        params[collision_kernels.TABLE_C : collision_kernels.TABLE_C + 3] = centre
+        params[collision_kernels.TABLE_H : collision_kernels.TABLE_H + 3] = half
         if self.static_radii.size:
-            par[collision_kernels.MAST_LO : collision_kernels.MAST_LO + 3] = self._static_lo
-            par[collision_kernels.MAST_HI : collision_kernels.MAST_HI + 3] = self._static_hi
+            params[collision_kernels.MAST_LO : collision_kernels.MAST_LO + 3] = self._static_lo
+            params[collision_kernels.MAST_HI : collision_kernels.MAST_HI + 3] = self._static_hi
         if self.allowed_box is not None:
-            par[collision_kernels.BOX_LO : collision_kernels.BOX_LO + 3] = self.allowed_box[0]
-            par[collision_kernels.BOX_HI : collision_kernels.BOX_HI + 3] = self.allowed_box[1]
-        par[collision_kernels.HAS_MAP] = self.field is not None
-        par[collision_kernels.HAS_TOUCH] = self._touch_field is not None
-        par[collision_kernels.HAS_BASE] = self._base_field is not None
-        par[collision_kernels.HAS_BOX] = self.allowed_box is not None
-        par[collision_kernels.HELD_GAP] = self.held_rigid[0]
-        par[collision_kernels.HELD_MIN] = HELD_RIGID_MIN_GAP
-        mc = np.hstack([self.static_a, self.static_b, self.static_radii[:, None]])
-        par[collision_kernels.HAS_MAST] = self.static_radii.size > 0
-        gc, gk, gm = self._sphere_groups(sc, sk)
-        frame_of_row = {row: name for name, row in rows.items()}
-        gl = np.array(
-            [
-                self._levers(frame_of_row[int(k[0])], np.linalg.norm(c[:3]) + c[3])
-                for c, k in zip(gc, gk, strict=True)
-            ]
-        ).reshape(-1, 9)
-        self_frames = [frame_of_row[int(k)] for k in ck]
-        own = np.array(
-            [self._levers(f, np.linalg.norm(c)) for f, c in zip(self_frames, cc, strict=True)]
-        ).reshape(-1, 9)
-        la, lb = own[self._pa], own[self._pb]
-        common = (la > 0) & (lb > 0)  # joints before both spheres move them as one
-        pl = np.where(common, 0.0, la + lb)
-        self._pack_cache = collision_kernels.Packed(
-            sf=sf,
-            si=si,
-            sc=np.ascontiguousarray(sc),
-            sk=sk,
-            gc=gc,
-            gk=gk,
-            gm=gm,
-            gl=np.ascontiguousarray(gl),
-            cc=np.ascontiguousarray(cc),
-            ck=ck,
-            pp=np.ascontiguousarray(np.stack([self._pa, self._pb], 1).astype(np.int64)),
-            pr=np.ascontiguousarray(self._pair_r, dtype=float),
-            pl=np.ascontiguousarray(pl),
-            f0=fields[0],
-            f1=fields[1],
-            f2=fields[2],
-            fo=fo,
-            mc=np.ascontiguousarray(mc.reshape(-1, 7)),
-            par=par,
-        )
-        return self._pack_cache
+            params[collision_kernels.BOX_LO : collision_kernels.BOX_LO + 3] = self.allowed_box[0]
+            params[collision_kernels.BOX_HI : collision_kernels.BOX_HI + 3] = self.allowed_box[1]
+        params[collision_kernels.HAS_MAP] = self.field is not None
+        params[collision_kernels.HAS_TOUCH] = self._touch_field is not None
+        params[collision_kernels.HAS_BASE] = self._base_field is not None
+        params[collision_kernels.HAS_BOX] = self.allowed_box is not None
+        params[collision_kernels.HELD_GAP] = self.held_rigid[0]
+        params[collision_kernels.HELD_MIN] = HELD_RIGID_MIN_GAP
+        params[collision_kernels.HAS_MAST] = self.static_radii.size > 0
+        return params
 
     def _levers(self, frame: str, reach: float) -> np.ndarray:
         """(9,) per joint of q9, how far a point of ``frame`` at most ``reach`` from its
@@ -598,13 +625,16 @@ class CollisionChecker:
             tail += float(np.linalg.norm(j.origin[:3, 3]))
         return out
 
-    def _sphere_groups(self, sc, sk) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """collision_kernels' groups: the spheres of one frame that see the same field, in chunks
-        of at most GROUP_SIZE neighbours along the chunk's longest extent, each with its
-        bounding sphere (gc: centre in the frame, radius; gk: frame row, field, the
-        members' span in gm; gm: sphere indices)."""
+    def _sphere_groups(
+        self, spheres, sphere_frame_flags
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """collision_kernels' groups: the spheres of one frame that see the same field, in
+        chunks of at most GROUP_SIZE neighbours along the chunk's longest extent, each with
+        its bounding sphere (``group_spheres``: centre in the frame, radius;
+        ``group_frame_field_span``: frame row, field, the members' span in
+        ``group_members``; ``group_members``: sphere indices)."""
         if self.field is None:
-            seen = np.full(len(sc), collision_kernels.NO_MAP)
+            seen = np.full(len(spheres), collision_kernels.NO_MAP)
         else:
             base = (
                 collision_kernels.BASE_FIELD
@@ -619,23 +649,27 @@ class CollisionChecker:
             seen = np.where(
                 self._on_table_exempt, base, np.where(self._touch_ok, touch, collision_kernels.MAIN)
             )
-        gc, gk, gm = [], [], []
-        for key in sorted({(int(f), int(k)) for f, k in zip(sk[:, 0], seen, strict=True)}):
-            members = np.flatnonzero((sk[:, 0] == key[0]) & (seen == key[1]))
-            c = sc[members, :3]
+        sphere_frames = sphere_frame_flags[:, 0]
+        group_spheres, group_frame_field_span, group_members = [], [], []
+        for key in sorted({(int(f), int(k)) for f, k in zip(sphere_frames, seen, strict=True)}):
+            members = np.flatnonzero((sphere_frames == key[0]) & (seen == key[1]))
+            c = spheres[members, :3]
             if len(members) > 1:
                 axis = np.linalg.svd(c - c.mean(axis=0))[2][0]
                 members = members[np.argsort(c @ axis, kind="stable")]
             for chunk in np.array_split(members, math.ceil(len(members) / GROUP_SIZE)):
-                centre = sc[chunk, :3].mean(axis=0)
-                reach = np.max(np.linalg.norm(sc[chunk, :3] - centre, axis=1) + sc[chunk, 3])
-                gk.append((key[0], key[1], len(gm), len(gm) + len(chunk)))
-                gc.append((*centre, reach))
-                gm.extend(chunk.tolist())
+                centre = spheres[chunk, :3].mean(axis=0)
+                reach = np.max(
+                    np.linalg.norm(spheres[chunk, :3] - centre, axis=1) + spheres[chunk, 3]
+                )
+                first = len(group_members)
+                group_frame_field_span.append((key[0], key[1], first, first + len(chunk)))
+                group_spheres.append((*centre, reach))
+                group_members.extend(chunk.tolist())
         return (
-            np.asarray(gc, dtype=float).reshape(-1, 4),
-            np.asarray(gk, dtype=np.int64).reshape(-1, 4),
-            np.asarray(gm, dtype=np.int64),
+            np.asarray(group_spheres, dtype=float).reshape(-1, 4),
+            np.asarray(group_frame_field_span, dtype=np.int64).reshape(-1, 4),
+            np.asarray(group_members, dtype=np.int64),
         )
 
     def _margins(self, map_margin=None, table_margin=None) -> np.ndarray:
@@ -645,11 +679,19 @@ class CollisionChecker:
 
     def _world_centres(self, Q, coarse: bool = False) -> np.ndarray:
         """(N, S, 3) world centres of the spheres (the self-collision ones if coarse)."""
-        pk = self._pack()
+        packed = self._pack()
         Q = collision_kernels.c_array(self.kin._as_batch(Q))
         if coarse:
-            return collision_kernels.centres(Q, pk.sf, pk.si, pk.cc, pk.ck)
-        return collision_kernels.centres(Q, pk.sf, pk.si, pk.sc, pk.sk[:, 0].copy())
+            return collision_kernels.centres(
+                Q, packed.step_floats, packed.step_ints, packed.self_centres, packed.self_frame_rows
+            )
+        return collision_kernels.centres(
+            Q,
+            packed.step_floats,
+            packed.step_ints,
+            packed.spheres,
+            packed.sphere_frame_flags[:, 0].copy(),
+        )
 
     def clearances(self, Q) -> dict[str, np.ndarray]:
         """Per configuration (N,): the smallest signed gap (m) to the map, the table, the

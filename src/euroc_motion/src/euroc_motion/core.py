@@ -219,30 +219,12 @@ class MotionCore:
         planned one keep the straight line's map clearance (``LINE_MAP_MARGIN``), not the
         planner's: the line is what will take the arm there. They keep it from the table
         too: the line that sets an object down lets the fingers touch around the object
-        (its allowed-touch box), which a batch of poses elsewhere cannot give each pose (a
-        lying cylinder's fingers stood 13 mm above the zone, and every place was refused)."""
+        (its allowed-touch box), which a batch of poses elsewhere cannot give each pose,
+        so the planner's table margin would refuse fingers that end just above a zone."""
 
         t0 = time.perf_counter()
-        seed9 = np.asarray(seed9, dtype=float).reshape(-1)
-        if seed9.size != 9 or not np.all(np.isfinite(seed9)):
-            raise MotionError("seed configuration needs 9 finite values")
-        idx = np.array(group_indices(group))
-        if self.kin.axes_locked:
-            if group == "axes":
-                raise MotionError("the axes are locked in this scene")
-            idx = idx[idx >= 2]
-        if linear is not None and len(linear) != len(poses):
-            raise MotionError(f"linear has {len(linear)} entries for {len(poses)} poses")
-        flags = [False] * len(poses) if linear is None else [bool(x) for x in linear]
-        margins = np.array([LINE_MAP_MARGIN if f else np.nan for f in flags])
-        out: list[Reachability | None] = [None] * len(poses)
-        Ts = []
-        for i, T in enumerate(poses):
-            T = np.asarray(T, dtype=float)
-            if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-                out[i] = Reachability(False, None, "target must be a finite 4x4 transform")
-                T = np.eye(4)
-            Ts.append(T)
+        seed9, idx, margins = self._reach_request(poses, seed9, group, linear)
+        out, Ts = self._reach_targets(poses)
         if not poses:
             return []
         Ts = np.array(Ts)
@@ -255,60 +237,118 @@ class MotionCore:
                     out[i] = Reachability(False, None, OUT_OF_REACH)
         self._ik_calls += 1
         rng = np.random.default_rng(self.seed * 7919 + self._ik_calls * 31)
-        lo, hi = self.kin.lower, self.kin.upper
-        base = np.clip(seed9, lo, hi)
+        base = np.clip(seed9, self.kin.lower, self.kin.upper)
         rounds = np.zeros(len(poses), dtype=int)
         first_bad: dict[int, np.ndarray] = {}
+        # (2)-(4) the IK rounds
         for round_, k in enumerate(restarts):
             todo = [i for i in range(len(poses)) if out[i] is None]
             if not todo or time.perf_counter() > deadline:
                 break
-            rows, tgt = [], []
-            solved = [i for i in range(len(poses)) if out[i] is not None and out[i].reachable]
-            for i in todo:
-                seeds = [base] if round_ == 0 else []
-                if round_ > 0 and solved:  # solved neighbours (pre-grasp, grasp, retreat)
-                    d = np.linalg.norm(Ts[solved, :3, 3] - Ts[i, :3, 3], axis=1)
-                    for j in np.argsort(d)[:2]:
-                        if d[j] < REACH_NEIGHBOUR:
-                            seeds.append(out[solved[j]].q9)
-                R = np.repeat(base[None], int(k), axis=0)
-                R[:, idx] = rng.uniform(lo[idx], hi[idx], size=(int(k), idx.size))
-                seeds.extend(R)
-                rows.extend(seeds)
-                tgt.extend([i] * len(seeds))
+            rows, tgt = self._reach_seeds(Ts, out, todo, round_, k, base, idx, rng)
             rounds[todo] += 1
             Q, done = self.kin.ik_rows(
                 Ts, np.array(rows), np.array(tgt), group, need=2, deadline=deadline
             )
             tgt = np.array(tgt)
-            if not np.any(done):
-                continue
-            Qd, td = Q[done], tgt[done]
-            valid = self._check_with(Qd, margins[td])
-            for i in np.unique(td):
-                mine = td == i
-                good = Qd[mine & valid] if np.any(valid[mine]) else None
-                if good is None:
-                    first_bad.setdefault(int(i), Qd[mine][0])
-                    continue
-                order = np.argsort(np.max(np.abs(good - seed9), axis=1))
-                out[int(i)] = Reachability(True, good[order[0]].copy(), "")
+            if np.any(done):
+                self._take_solutions(Q[done], tgt[done], margins, seed9, out, first_bad)
         for i in range(len(poses)):
-            if out[i] is not None:
-                continue
-            if i in first_bad:
-                m = None if np.isnan(margins[i]) else float(margins[i])
-                why = (
-                    "every IK solution collides "
-                    f"(first: {self.checker.explain(first_bad[i], map_margin=m, table_margin=m)})"
+            if out[i] is None:
+                every_round_run = rounds[i] >= len(restarts)
+                why = self._unreached_reason(
+                    i, first_bad, margins, every_round_run, deadline, time_per_pose
                 )
-            elif rounds[i] < len(restarts) or time.perf_counter() > deadline:
-                why = f"undecided: time budget of the batch ({time_per_pose:g} s per pose) spent"
-            else:
-                why = "no IK solution within the joint limits"
-            out[i] = Reachability(False, None, why)
+                out[i] = Reachability(False, None, why)
         return out
+
+    def _reach_request(
+        self, poses, seed9, group: str, linear
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """reachability()'s seed (9,), the joints its IK moves (the group's, without the
+        axes where they are locked) and each pose's margin to the map and the table
+        (LINE_MAP_MARGIN for a linear pose, NaN: the checker's own); MotionError for a bad
+        seed, a group the scene cannot move, or ``linear`` of another length."""
+        seed9 = np.asarray(seed9, dtype=float).reshape(-1)
+        if seed9.size != 9 or not np.all(np.isfinite(seed9)):
+            raise MotionError("seed configuration needs 9 finite values")
+        idx = np.array(group_indices(group))
+        if self.kin.axes_locked:
+            if group == "axes":
+                raise MotionError("the axes are locked in this scene")
+            idx = idx[idx >= 2]
+        if linear is not None and len(linear) != len(poses):
+            raise MotionError(f"linear has {len(linear)} entries for {len(poses)} poses")
+        flags = [False] * len(poses) if linear is None else [bool(x) for x in linear]
+        margins = np.array([LINE_MAP_MARGIN if f else np.nan for f in flags])
+        return seed9, idx, margins
+
+    @staticmethod
+    def _reach_targets(poses) -> tuple[list[Reachability | None], list[np.ndarray]]:
+        """The answers so far (a bad pose's, None for the others) and the poses as 4x4
+        arrays (the identity standing in for a bad one)."""
+        out: list[Reachability | None] = [None] * len(poses)
+        Ts = []
+        for i, T in enumerate(poses):
+            T = np.asarray(T, dtype=float)
+            if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+                out[i] = Reachability(False, None, "target must be a finite 4x4 transform")
+                T = np.eye(4)
+            Ts.append(T)
+        return out, Ts
+
+    def _reach_seeds(self, Ts, out, todo, round_: int, k, base, idx, rng) -> tuple[list, list]:
+        """The IK seed rows of one round and the index of the pose each is for: per pose of
+        ``todo``, the seed configuration (``base``) in the first round, the solutions of
+        the (at most two) nearest solved poses within REACH_NEIGHBOUR in the later ones,
+        then ``k`` seeded restarts (the joints ``idx`` uniform within their limits)."""
+        lo, hi = self.kin.lower, self.kin.upper
+        rows, tgt = [], []
+        solved = [i for i in range(len(out)) if out[i] is not None and out[i].reachable]
+        for i in todo:
+            seeds = [base] if round_ == 0 else []
+            if round_ > 0 and solved:  # solved neighbours (pre-grasp, grasp, retreat)
+                d = np.linalg.norm(Ts[solved, :3, 3] - Ts[i, :3, 3], axis=1)
+                for j in np.argsort(d)[:2]:
+                    if d[j] < REACH_NEIGHBOUR:
+                        seeds.append(out[solved[j]].q9)
+            R = np.repeat(base[None], int(k), axis=0)
+            R[:, idx] = rng.uniform(lo[idx], hi[idx], size=(int(k), idx.size))
+            seeds.extend(R)
+            rows.extend(seeds)
+            tgt.extend([i] * len(seeds))
+        return rows, tgt
+
+    def _take_solutions(self, Q, tgt, margins, seed9, out, first_bad) -> None:
+        """From converged IK solutions Q (their poses' indices ``tgt``), checked with each
+        pose's margins: a pose with a collision-free one is answered reachable with the
+        one nearest the seed (largest joint difference); otherwise its first colliding
+        solution is kept in ``first_bad`` (to explain why it is unreachable)."""
+        valid = self._check_with(Q, margins[tgt])
+        for i in np.unique(tgt):
+            mine = tgt == i
+            good = Q[mine & valid] if np.any(valid[mine]) else None
+            if good is None:
+                first_bad.setdefault(int(i), Q[mine][0])
+                continue
+            order = np.argsort(np.max(np.abs(good - seed9), axis=1))
+            out[int(i)] = Reachability(True, good[order[0]].copy(), "")
+
+    def _unreached_reason(
+        self, i, first_bad, margins, every_round_run: bool, deadline: float, time_per_pose
+    ) -> str:
+        """Why pose i has no collision-free solution: its IK solutions collide (the first
+        one explained), the batch's time ran out before its rounds did, or IK found
+        none."""
+        if i in first_bad:
+            m = None if np.isnan(margins[i]) else float(margins[i])
+            return (
+                "every IK solution collides "
+                f"(first: {self.checker.explain(first_bad[i], map_margin=m, table_margin=m)})"
+            )
+        if not every_round_run or time.perf_counter() > deadline:
+            return f"undecided: time budget of the batch ({time_per_pose:g} s per pose) spent"
+        return "no IK solution within the joint limits"
 
     def _check_with(self, Q, margins) -> np.ndarray:
         """Valid (N,) for configurations Q, row i against the map and the table with

@@ -146,28 +146,28 @@ class Kinematics:
             )
 
     def packed_steps(self) -> tuple[np.ndarray, np.ndarray, dict[str, int]]:
-        """The steps as flat arrays for the compiled kernels (``sf``, ``si`` in
+        """The steps as flat arrays for the compiled kernels (``step_floats``, ``step_ints`` in
         collision_kernels) and each frame's row in their frame table (row 0 the world)."""
         if self._packed is None:
             rows = {"world": 0}
-            sf = np.zeros((len(self._steps), 16))
-            si = np.zeros((len(self._steps), 3), dtype=np.int64)
+            step_floats = np.zeros((len(self._steps), 16))
+            step_ints = np.zeros((len(self._steps), 3), dtype=np.int64)
             # as _forward: a kind other than revolute or prismatic does not move
             kinds = {
                 "revolute": collision_kernels.REVOLUTE,
                 "prismatic": collision_kernels.PRISMATIC,
             }
             for k, s in enumerate(self._steps):
-                sf[k, :12] = s.origin[:3, :4].ravel()
-                sf[k, 12:15] = s.axis
-                sf[k, 15] = s.constant
-                si[k] = (
+                step_floats[k, :12] = s.origin[:3, :4].ravel()
+                step_floats[k, 12:15] = s.axis
+                step_floats[k, 15] = s.constant
+                step_ints[k] = (
                     rows[s.parent],
                     kinds.get(s.kind, collision_kernels.FIXED),
                     -1 if s.index is None else s.index,
                 )
                 rows[s.frame] = k + 1
-            self._packed = (sf, si, rows)
+            self._packed = (step_floats, step_ints, rows)
         return self._packed
 
     def set_gripper_opening(self, opening: float) -> None:

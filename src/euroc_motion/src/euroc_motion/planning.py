@@ -112,6 +112,29 @@ def densify(P: np.ndarray, lever: np.ndarray, delta: float) -> np.ndarray:
     return np.vstack(out)
 
 
+@dataclass
+class _Query:
+    """One single-goal query of Planner.plan: its endpoints, the joints it moves, the
+    planner's name, and its clock (``deadline`` for the whole query, ``ompl_deadline``
+    for OMPL, which leaves time for simplification and the dense re-check)."""
+
+    start: np.ndarray
+    goal: np.ndarray
+    idx: np.ndarray
+    planner: str
+    t0: float
+    checks0: int
+    deadline: float
+    ompl_deadline: float
+    should_stop: Callable[[], bool] | None
+
+    def stop(self) -> bool:
+        return time.perf_counter() > self.deadline or bool(self.should_stop and self.should_stop())
+
+    def ompl_stop(self) -> bool:
+        return time.perf_counter() > self.ompl_deadline or self.stop()
+
+
 class Planner:
     """OMPL planning for one CollisionChecker (see the module docstring)."""
 
@@ -173,6 +196,40 @@ class Planner:
         path ends at whichever it reaches."""
         t0 = time.perf_counter()
         checks0 = self.checker.checks
+        request = self._parse_request(start9, goal9, group)
+        if isinstance(request, PlanResult):
+            return request
+        start, goals, idx = request
+        if len(goals) > 1:
+            return self._plan_region(start, goals, group, planner, budget, should_stop, t0)
+        goal = goals[0]
+        endpoints = self._checked_endpoints(start, goal, idx, group)
+        if isinstance(endpoints, PlanResult):
+            return endpoints
+        start, idx = endpoints
+        self._queries += 1
+        query = _Query(
+            start=start,
+            goal=goal,
+            idx=idx,
+            planner=planner,
+            t0=t0,
+            checks0=checks0,
+            deadline=t0 + float(budget),
+            ompl_deadline=t0 + float(budget) * OMPL_SHARE,
+            should_stop=should_stop,
+        )
+        direct = np.vstack([start, goal])
+        dense = self._straight_via_points(direct)
+        if dense is not None:
+            return self._result(direct, direct, dense, t0, checks0, 0)
+        return self._plan_with_ompl(query, simplify)
+
+    def _parse_request(
+        self, start9, goal9, group: str
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | PlanResult:
+        """(start (9,), goals (k, 9), the group's joint indices), or the INVALID_REQUEST
+        result for a malformed, empty or non-finite request."""
         try:
             start = np.asarray(start9, dtype=float).reshape(9)
             goals = np.asarray(goal9, dtype=float).reshape(-1, 9)
@@ -183,9 +240,16 @@ class Planner:
             return PlanResult(INVALID_REQUEST, "no goal configuration")
         if not (np.all(np.isfinite(start)) and np.all(np.isfinite(goals))):
             return PlanResult(INVALID_REQUEST, "start and goal must be finite")
-        if len(goals) > 1:
-            return self._plan_region(start, goals, group, planner, budget, should_stop, t0)
-        goal = goals[0]
+        return start, goals, idx
+
+    def _checked_endpoints(
+        self, start: np.ndarray, goal: np.ndarray, idx: np.ndarray, group: str
+    ) -> tuple[np.ndarray, np.ndarray] | PlanResult:
+        """(start, the joints to plan) for one goal: the group's joints without the axes
+        where they are locked, the start clipped onto a limit it overshoots by at most
+        START_LIMIT_TOLERANCE. Or the result that refuses the query: INVALID_REQUEST (the
+        goal moves other joints, or lies outside the limits), START_IN_COLLISION,
+        GOAL_IN_COLLISION."""
         if self.kin.axes_locked:
             idx = idx[idx >= 2]
             if idx.size == 0:
@@ -205,69 +269,74 @@ class Planner:
             return PlanResult(START_IN_COLLISION, self.checker.explain(start))
         if not self.checker.is_valid(goal):
             return PlanResult(GOAL_IN_COLLISION, self.checker.explain(goal))
-        self._queries += 1
-        deadline = t0 + float(budget)
-        # OMPL stops early enough to leave time for simplification and the dense re-check
-        ompl_deadline = t0 + float(budget) * OMPL_SHARE
+        return start, idx
 
-        def stop() -> bool:
-            return time.perf_counter() > deadline or bool(should_stop and should_stop())
-
-        def ompl_stop() -> bool:
-            return time.perf_counter() > ompl_deadline or stop()
-
-        # The straight segment first: often enough for short moves. Its via points, a
-        # coarse subset of them first, so that a blocked one costs little (and a free one
-        # about 1/8 more than its re-check alone).
-        direct = np.vstack([start, goal])
-        attempts = 0
+    def _straight_via_points(self, direct: np.ndarray) -> np.ndarray | None:
+        """The via points of the straight segment ``direct`` (start, goal) if they pass
+        the re-check, else None: often enough for short moves. A coarse subset of them is
+        checked first, so that a blocked segment costs little (and a free one about 1/8
+        more than its re-check alone)."""
         dense = densify(direct, self.checker.lever_arms(), self.via_delta)
         if np.all(self.checker.check(dense[:: max(1, len(dense) // 8)])):
             ok, _ = self.verify(dense)
             if ok:
-                return self._result(direct, direct, dense, t0, checks0, attempts)
+                return dense
+        return None
+
+    def _plan_with_ompl(self, query: _Query, simplify: bool) -> PlanResult:
+        """OMPL, then simplification and the dense re-check, until a path passes or the
+        time is up. A path whose re-check fails is simplified again from the same raw
+        path with every segment checked at the via points' spacing; if that fails too,
+        OMPL plans anew with motions checked at half the previous spacing."""
         delta = self.plan_delta
+        attempts = 0
         message = "no plan within the budget"
-        while not ompl_stop():
+        while not query.ompl_stop():
             attempts += 1
             ta = time.perf_counter()
-            raw = self._ompl_plan(start, goal, idx, planner, ompl_stop, delta)
+            raw = self._ompl_plan(
+                query.start, query.goal, query.idx, query.planner, query.ompl_stop, delta
+            )
             tb = time.perf_counter()
             self.timing["ompl"] += tb - ta
             if raw is None:
                 break
-            # simplification stops early enough for the dense re-check of its path
-            reserve = self._reserve_stop(deadline, stop)
-            way = self._simplify(raw, idx, reserve, delta) if simplify else raw
-            tc = time.perf_counter()
-            self.timing["simplify"] += tc - tb
-            dense = densify(way, self.checker.lever_arms(), self.via_delta)
-            ok, why = self.verify(dense)
-            self.timing["verify"] += time.perf_counter() - tc
-            if ok:
-                return self._result(raw, way, dense, t0, checks0, attempts)
-            if simplify and delta > self.via_delta and not stop():
+            way, dense, ok, why = self._simplify_and_verify(raw, query, delta, simplify, tb)
+            if not ok and simplify and delta > self.via_delta and not query.stop():
                 # a shortcut checked at delta grazed between its samples: simplify the same
                 # raw path again with every segment checked at the via points' spacing
                 # (the samples of the re-check), rather than planning from scratch
-                td = time.perf_counter()
-                way = self._simplify(raw, idx, self._reserve_stop(deadline, stop), self.via_delta)
-                te = time.perf_counter()
-                self.timing["simplify"] += te - td
-                dense = densify(way, self.checker.lever_arms(), self.via_delta)
-                ok, why = self.verify(dense)
-                self.timing["verify"] += time.perf_counter() - te
-                if ok:
-                    return self._result(raw, way, dense, t0, checks0, attempts)
+                way, dense, ok, why = self._simplify_and_verify(
+                    raw, query, self.via_delta, True, time.perf_counter()
+                )
+            if ok:
+                return self._result(raw, way, dense, query.t0, query.checks0, attempts)
             message = f"re-check failed ({why}); replanning finer"
             delta /= 2.0
         return PlanResult(
             NO_PLAN,
             message,
-            planning_time=time.perf_counter() - t0,
-            checks=self.checker.checks - checks0,
+            planning_time=time.perf_counter() - query.t0,
+            checks=self.checker.checks - query.checks0,
             attempts=attempts,
         )
+
+    def _simplify_and_verify(
+        self, raw: np.ndarray, query: _Query, delta: float, simplify: bool, since: float
+    ) -> tuple[np.ndarray, np.ndarray, bool, str]:
+        """(waypoints, via points, passed, why): the raw path simplified with its new
+        segments checked at ``delta`` (the raw path itself without ``simplify``), densified
+        and re-checked (verify). Simplification stops early enough for the re-check of its
+        path (_reserve_stop). The time from ``since`` goes to timing["simplify"], the
+        re-check's to timing["verify"]."""
+        reserve = self._reserve_stop(query.deadline, query.stop)
+        way = self._simplify(raw, query.idx, reserve, delta) if simplify else raw
+        simplified = time.perf_counter()
+        self.timing["simplify"] += simplified - since
+        dense = densify(way, self.checker.lever_arms(), self.via_delta)
+        ok, why = self.verify(dense)
+        self.timing["verify"] += time.perf_counter() - simplified
+        return way, dense, ok, why
 
     def dense_count(self, P: np.ndarray) -> int:
         """Number of via points that densify(P) gives (without building them)."""
