@@ -91,7 +91,9 @@ class Packed:
         self._args = tuple(getattr(self, f.name) for f in fields(self))
 
     def args(self) -> tuple:
-        """The kernels' model tuple ``model``: the arrays in the order above."""
+        """The kernels' model tuple ``model``: the arrays in the order above. Each kernel
+        unpacks it into these names: a named tuple read field by field in compiled code
+        makes a check about 2.5 times slower (task4_v1_2, 20 000 random configurations)."""
         return self._args
 
 
