@@ -269,6 +269,22 @@ def test_handle_prefers_the_bar_and_symmetric_poses_agree(data, k):
     assert_no_finger_inside(solid, T, a)
 
 
+def test_side_grasps_keep_the_fingers_off_a_handles_end_blocks():
+    # a finger at the bar's very end lands on the end block when the pose is a few mm off:
+    # the gripper then stalls on the block and lifts the handle at one end only
+    from euroc_grasping.grasps import propose
+
+    cfg = GraspConfig()
+    side = [
+        q
+        for q in propose(handle_solid(), np.eye(4), cfg, G, [])
+        if q.primitive == 0 and "from the side" in q.label
+    ]
+    assert len({round(q.T[0, 3], 4) for q in side}) == 3  # at the COM and at both ends
+    reach = 0.125 - cfg.end_clearance  # the bar's half length less the clearance
+    assert all(abs(q.T[0, 3]) + G.finger_width / 2 <= reach + 1e-9 for q in side)
+
+
 def test_compound_too_wide_between_the_fingers_is_out_of_stroke():
     # Two cubes side by side: closing across both is 0.1 wide.
     cubes = [

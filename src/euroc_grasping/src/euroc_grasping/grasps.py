@@ -73,6 +73,10 @@ class GraspConfig:
     # of a held object with the robot but the fingers'
     body_clearance: float = 0.005
     min_contact_depth: float = 0.01  # finger overlap with a box face (along the approach)
+    # side grasps of a cylinder keep the fingers this far inside its ends (more than a
+    # close look's position error), so that a finger never lands on the part beside it: a
+    # handle's bar ends in its end blocks
+    end_clearance: float = 0.008
     min_contact_below_axis: float = 0.005  # finger tip beyond a cylinder's axis line
     tilt_angles_deg: tuple[float, ...] = (30.0,)  # box variants turned about the closing line
     cylinder_angles: int = 12  # angles around a cylinder's axis (even: twins included)
@@ -204,10 +208,11 @@ def _depth_range(h, cfg, g: GripperModel, cylinder_axis=False):
     return lo, hi
 
 
-def _laterals(c, h, g: GripperModel):
-    """Finger positions across a face: nearest the COM first, then both extremes (which
-    keep a wide gripper body off the table on side grasps)."""
-    lim = h - g.finger_width / 2.0
+def _laterals(c, h, g: GripperModel, end: float = 0.0):
+    """Finger positions across a face or along an axis: nearest the COM first, then both
+    extremes (which keep a wide gripper body off the table on side grasps), `end` inside
+    the ends."""
+    lim = h - g.finger_width / 2.0 - end
     if lim <= 0:
         return [0.0]
     out = [float(np.clip(c, -lim, lim))]
@@ -322,7 +327,7 @@ def _propose_cylinder_side(cyl: _Cylinder, cfg, g: GripperModel, dropped):
         return []
     out = []
     u = float(np.clip(0.0, lo, hi))
-    for j, a_pos in enumerate(_laterals(cyl.com_axis, cyl.length / 2.0, g)):
+    for j, a_pos in enumerate(_laterals(cyl.com_axis, cyl.length / 2.0, g, cfg.end_clearance)):
         at = "" if j == 0 else f", offset {a_pos:+.3f} along the axis"
         for k, th in enumerate(cyl.angles):
             nout = cyl.radial(th)
