@@ -275,14 +275,38 @@ def test_side_grasps_keep_the_fingers_off_a_handles_end_blocks():
     from euroc_grasping.grasps import propose
 
     cfg = GraspConfig()
-    side = [
-        q
-        for q in propose(handle_solid(), np.eye(4), cfg, G, [])
-        if q.primitive == 0 and "from the side" in q.label
-    ]
-    assert len({round(q.T[0, 3], 4) for q in side}) == 3  # at the COM and at both ends
     reach = 0.125 - cfg.end_clearance  # the bar's half length less the clearance
-    assert all(abs(q.T[0, 3]) + G.finger_width / 2 <= reach + 1e-9 for q in side)
+    box_bar = ObjectSolid(
+        "box handle",
+        [
+            Primitive("box", np.eye(4), (0.25, 0.02, 0.02)),
+            *[
+                Primitive("box", pose_to_matrix([x, 0, 0, 0, 0, 0]), (0.05,) * 3)
+                for x in (-0.15, 0.15)
+            ],
+        ],
+        0.49,
+        np.zeros(3),
+    )
+    # the bar's side grasps: the cylinder's from the side, the box's not approaching along x
+    for solid, side_of in (
+        (handle_solid(), lambda label: "from the side" in label),
+        (box_bar, lambda label: "approach +x" not in label and "approach -x" not in label),
+    ):
+        side = [
+            q.T[0, 3]
+            for q in propose(solid, np.eye(4), cfg, G, [])
+            if q.primitive == 0 and side_of(q.label)
+        ]
+        assert len({round(x, 4) for x in side}) == 3, solid.name  # the COM and both ends
+        assert all(abs(x) + G.finger_width / 2 <= reach + 1e-9 for x in side), solid.name
+    # a cylinder on its own keeps its extremes at its ends
+    ends = {
+        round(q.T[2, 3], 4)
+        for q in propose(cylinder_solid(0.02, 0.1), np.eye(4), cfg, G, [])
+        if "from the side" in q.label
+    }
+    assert ends == {0.0, round(0.05 - G.finger_width / 2, 4), round(G.finger_width / 2 - 0.05, 4)}
 
 
 def test_compound_too_wide_between_the_fingers_is_out_of_stroke():

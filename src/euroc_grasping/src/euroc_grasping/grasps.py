@@ -73,9 +73,9 @@ class GraspConfig:
     # of a held object with the robot but the fingers'
     body_clearance: float = 0.005
     min_contact_depth: float = 0.01  # finger overlap with a box face (along the approach)
-    # side grasps of a cylinder keep the fingers this far inside its ends (more than a
-    # close look's position error), so that a finger never lands on the part beside it: a
-    # handle's bar ends in its end blocks
+    # the fingers keep this far inside a face's or an axis's end where another part of the
+    # object begins (more than a close look's position error), so that a finger never
+    # lands on the part beside it: a handle's bar ends in its end blocks
     end_clearance: float = 0.008
     min_contact_below_axis: float = 0.005  # finger tip beyond a cylinder's axis line
     tilt_angles_deg: tuple[float, ...] = (30.0,)  # box variants turned about the closing line
@@ -208,18 +208,28 @@ def _depth_range(h, cfg, g: GripperModel, cylinder_axis=False):
     return lo, hi
 
 
-def _laterals(c, h, g: GripperModel, end: float = 0.0):
-    """Finger positions across a face or along an axis: nearest the COM first, then both
-    extremes (which keep a wide gripper body off the table on side grasps), `end` inside
-    the ends."""
-    lim = h - g.finger_width / 2.0 - end
-    if lim <= 0:
-        return [0.0]
-    out = [float(np.clip(c, -lim, lim))]
-    for v in (lim, -lim):
+def _laterals(c, h, g: GripperModel, ends=(0.0, 0.0)):
+    """Finger positions across a face or along an axis (-h..h): nearest the COM first,
+    then both extremes (which keep a wide gripper body off the table on side grasps),
+    ``ends`` (at -h, at +h) further inside."""
+    lo = -(h - g.finger_width / 2.0) + ends[0]
+    hi = h - g.finger_width / 2.0 - ends[1]
+    if hi <= lo:
+        return [(lo + hi) / 2.0]
+    out = [float(np.clip(c, lo, hi))]
+    for v in (hi, lo):
         if all(abs(v - w) > 1e-4 for w in out):
             out.append(v)
     return out
+
+
+def _abutting_ends(solid: ObjectSolid, prim, axis: int, h: float, cfg: GraspConfig):
+    """The clearances (at -h, at +h) of positions along the primitive's ``axis``:
+    end_clearance at an end where another part of the solid begins (a point 1 mm beyond
+    it, on the primitive's centre line, lies inside the solid), 0 elsewhere."""
+    probes = np.array([prim.T[:3, 3] + prim.T[:3, axis] * s * (h + 1e-3) for s in (-1, 1)])
+    inside = solid.contains(probes)
+    return tuple(cfg.end_clearance if x else 0.0 for x in inside)
 
 
 def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, dropped: list):
@@ -231,9 +241,12 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
         T_ws = T_wo @ prim.T
         com_s = (invert_transform(prim.T) @ np.append(solid.com, 1.0))[:3]
         if prim.kind == "box":
-            out += _propose_box(i, np.asarray(prim.dims) / 2.0, T_ws, com_s, tilts, cfg, g, dropped)
+            h = np.asarray(prim.dims) / 2.0
+            ends = [_abutting_ends(solid, prim, k, h[k], cfg) for k in range(3)]
+            out += _propose_box(i, h, ends, T_ws, com_s, tilts, cfg, g, dropped)
         else:
-            cyl = _Cylinder.of(i, prim, T_ws, com_s, cfg)
+            ends = _abutting_ends(solid, prim, 2, prim.dims[1] / 2.0, cfg)
+            cyl = _Cylinder.of(i, prim, T_ws, com_s, cfg, ends)
             out += _propose_cylinder_side(cyl, cfg, g, dropped)
             out += _propose_cylinder_ends(cyl, cfg, g, dropped)
             if cyl.length <= g.max_opening - cfg.stroke_margin:
@@ -241,8 +254,9 @@ def propose(solid: ObjectSolid, T_world_obj, cfg: GraspConfig, g: GripperModel, 
     return out
 
 
-def _propose_box(i, h, T_ws, com_s, tilts, cfg, g: GripperModel, dropped):
-    """Box ``i`` (half sizes h, pose T_ws, COM com_s in its frame): every closing axis a,
+def _propose_box(i, h, ends, T_ws, com_s, tilts, cfg, g: GripperModel, dropped):
+    """Box ``i`` (half sizes h, each axis's end clearances ``ends``, pose T_ws, COM com_s
+    in its frame): every closing axis a,
     each other axis b as approach from either side, the finger contact as near the COM
     as the depth range allows, at each lateral position along the third axis c."""
     R, o = T_ws[:3, :3], T_ws[:3, 3]
@@ -259,7 +273,7 @@ def _propose_box(i, h, T_ws, com_s, tilts, cfg, g: GripperModel, dropped):
                     continue
                 u = float(np.clip(2 * sign * com_s[b] - h[b] + g.tip, lo, hi))
                 z = -sign * R[:, b]
-                for j, v in enumerate(_laterals(com_s[c], h[c], g)):
+                for j, v in enumerate(_laterals(com_s[c], h[c], g, ends[c])):
                     p = o + R[:, b] * sign * u + R[:, c] * v
                     at = "" if j == 0 else f", offset {v:+.3f} along {_AXES[c]}"
                     out += _box_twins(name + at, R[:, a], z, p, tilts, i)
@@ -300,9 +314,10 @@ class _Cylinder:
     n: int
     angles: list
     com_axis: float  # the COM's coordinate along the axis
+    ends: tuple  # the side grasps' clearances at its -z and +z ends (_abutting_ends)
 
     @classmethod
-    def of(cls, i, prim, T_ws, com_s, cfg: GraspConfig):
+    def of(cls, i, prim, T_ws, com_s, cfg: GraspConfig, ends=(0.0, 0.0)):
         r, length = prim.dims
         e = T_ws[:3, :3][:, 2]
         ref = np.array([0.0, 0.0, 1.0]) - e[2] * e
@@ -311,7 +326,8 @@ class _Cylinder:
         ref /= np.linalg.norm(ref)
         n = max(2, int(cfg.cylinder_angles))
         angles = [2 * math.pi * k / n for k in range(n)]
-        return cls(i, r, length, T_ws[:3, 3], e, ref, _cross(e, ref), n, angles, float(com_s[2]))
+        o, ref2 = T_ws[:3, 3], _cross(e, ref)
+        return cls(i, r, length, o, e, ref, ref2, n, angles, float(com_s[2]), tuple(ends))
 
     def radial(self, th) -> np.ndarray:
         return math.cos(th) * self.ref + math.sin(th) * self.ref2
@@ -327,7 +343,7 @@ def _propose_cylinder_side(cyl: _Cylinder, cfg, g: GripperModel, dropped):
         return []
     out = []
     u = float(np.clip(0.0, lo, hi))
-    for j, a_pos in enumerate(_laterals(cyl.com_axis, cyl.length / 2.0, g, cfg.end_clearance)):
+    for j, a_pos in enumerate(_laterals(cyl.com_axis, cyl.length / 2.0, g, cyl.ends)):
         at = "" if j == 0 else f", offset {a_pos:+.3f} along the axis"
         for k, th in enumerate(cyl.angles):
             nout = cyl.radial(th)
