@@ -146,6 +146,7 @@ class Executor:
         self.nine_dof = not description.axes_locked
         self.camera_offset = views.tcp_camera_offset(description)
         self._zone_shadow_seen = False  # look_at_zone captured the arm's shadow once
+        self._handlers = self.handlers()
 
     # --- helpers ---------------------------------------------------------------------
     def speed(self, step: Step) -> float:
@@ -239,7 +240,7 @@ class Executor:
 
     def run(self, step: Step) -> tuple[Outcome, str, dict]:
         """Runs one step: (its outcome, a note for the log, facts for the scheduler)."""
-        return self.handlers()[step.kind](step)
+        return self._handlers[step.kind](step)
 
     def _scan(self, step: Step):
         """Alg. 3: the scene camera over the table, then TCP views of the primary set and,
