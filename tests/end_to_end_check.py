@@ -103,6 +103,8 @@ class EndToEnd(unittest.TestCase):
                 f"  {o['name']}: in_zone={o['in_zone']} distance={o.get('distance')} "
                 f"reasons={o.get('reasons')}"
             )
+        for c in log.get("collisions") or []:
+            lines.append(f"  collision: {json.dumps(c, sort_keys=True)}")
         rospy.loginfo("\n".join(lines))
         print("\n".join(lines), file=sys.stderr)
         success, problems = judge(log)  # status DONE: the run ended by itself
