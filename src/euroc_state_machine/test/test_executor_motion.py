@@ -55,6 +55,48 @@ def test_a_transport_out_of_planning_time_is_tried_once_more_with_a_longer_budge
     assert m.patience == [1.0]
 
 
+class SpeedModules(CallLog):
+    """Transport: through; records the speed of each move_to_pose."""
+
+    def __init__(self):
+        super().__init__()
+        self.speeds = []
+
+    def grip_state(self, obj):
+        return "GRIPPED"
+
+    def move_to_pose(self, T, **kw):
+        self.speeds.append(kw.get("speed", 1.0))
+        return Result(True, "SUCCEEDED")
+
+
+def test_a_handle_is_carried_slower_than_a_cube_task4_v1_1():
+    """task4_v1_1's red handle turned by 45° in the grip at full speed and hit the TCP
+    camera: an object with much inertia about the closing line is carried slower (its
+    accelerations at the square of the factor); a cube or a cylinder at full speed."""
+    from euroc_state_machine.executor import Grasp, transport_speed_factor
+
+    d = SceneLibrary().load("task4_v1_1").description
+    speeds = {}
+    for obj in d.objects:
+        m = SpeedModules()
+        ex = Executor(m, d)
+        T = np.eye(4)
+        ex.memory[obj].grasps = [Grasp(T, T, T, 0.04, pre_place=T, place=T, object_in_tcp=T)]
+        ex.memory[obj].grasp_used = 0
+        outcome, reason, _ = ex.run(Step(Kind.MOVE_TO_ZONE, obj))
+        assert outcome == Outcome.SUCCESS, reason
+        speeds[obj] = m.speeds[-1]
+    assert speeds["yellow_cube"] == speeds["cyan_cylinder"] == 1.0
+    assert 0.3 < speeds["red_handle"] < 0.7
+    handle = d.objects["red_handle"]
+    # about its long axis (x) the handle turns easily: gripped with the closing line along
+    # it (as no grasp does), the handle would be carried at full speed
+    along_x = np.array([[0.0, 1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0, 0, -1.0, 0], [0, 0, 0, 1]])
+    assert transport_speed_factor(handle, along_x) == 1.0
+    assert transport_speed_factor(handle, None) == speeds["red_handle"]
+
+
 def test_a_grasp_that_did_not_hold_the_object_goes_last_when_planned_again():
     d, obj = task1()
     m = GripModules()

@@ -46,6 +46,26 @@ SCAN_VIEW_TURNS = (0.0, math.pi / 2, math.pi)  # TCP yaws tried for a scan view,
 # the map (see Executor._scene_copy); nearer, the grasp planner's own-cell margin covers it
 OWN_COPY_DISTANCE = 0.005
 PUT_DOWN_CLEARANCE = 0.005  # m above the pick height where a put-down ends (guarded)
+# kg m²: a held object with more inertia than this about the fingers' closing line is
+# carried at sqrt(ref / inertia) of full speed (accelerations at its square): two finger
+# pads hold a turn about that line by friction on a patch of a few mm, and at full speed
+# a 0.5 kg handle (0.008 kg m²) turned by 45° in the grip in task4_v1_1 until it hit the
+# TCP camera
+TRANSPORT_INERTIA_REF = 0.002
+
+
+def transport_speed_factor(obj, object_in_tcp) -> float:
+    """The share of full speed at which a held object is carried: 1, or
+    sqrt(TRANSPORT_INERTIA_REF / I) for an inertia I (about its centre of mass, kg m²)
+    about the fingers' closing line (TCP y) above the reference. ``obj``: its
+    ObjectDescription; ``object_in_tcp``: its pose in the TCP (None: its axes taken as
+    the TCP's)."""
+    R = np.eye(3) if object_in_tcp is None else np.asarray(object_in_tcp)[:3, :3]
+    axis = R.T @ np.array([0.0, 1.0, 0.0])  # the closing line in the object's axes
+    inertia = float(axis @ obj.inertia @ axis)
+    if not math.isfinite(inertia) or inertia <= TRANSPORT_INERTIA_REF:
+        return 1.0
+    return math.sqrt(TRANSPORT_INERTIA_REF / inertia)
 
 
 class MotionStatus(StrEnum):
@@ -180,11 +200,12 @@ class Executor:
         obj: str = "",
         object_at=None,
         patience: float = 1.0,
+        speed_factor: float = 1.0,
     ) -> Result:
         """A motion of the TCP to T: straight lines with the arm; free motions with the
         arm where the axes are locked or the target is near, else through the transport
         configuration with the axes and then all nine joints (C-space adaptation)."""
-        speed = self.speed(step)
+        speed = self.speed(step) * speed_factor
         if linear:
             # where the axes move, a straight line may use them too (at a corner of the
             # table the arm alone often runs out of reach half-way down)
@@ -577,7 +598,10 @@ class Executor:
         g = self._grasp(replace_grasp(step, self.memory[step.obj].grasp_used))
         if g is None or g.pre_place is None:
             return Outcome.FAILED, "no place pose for the grasp held", {}
-        r = self._move(g.pre_place, step, "transport", obj=step.obj)
+        obj = self.description.objects.get(step.obj)
+        factor = transport_speed_factor(obj, g.object_in_tcp) if obj is not None else 1.0
+        kw = dict(obj=step.obj, speed_factor=factor)
+        r = self._move(g.pre_place, step, "transport", **kw)
         if (
             not r.ok
             and r.status == MotionStatus.NO_PLAN
@@ -586,13 +610,13 @@ class Executor:
             # the planner's budget ran out (no collision at either end): once more with
             # TRANSPORT_PATIENCE times the budget before the recoveries that cost captures
             # or a new pick (a look at the zone, a set-down: 20-60 s of simulated time)
-            r = self._move(
-                g.pre_place, step, "transport", obj=step.obj, patience=TRANSPORT_PATIENCE
-            )
+            r = self._move(g.pre_place, step, "transport", patience=TRANSPORT_PATIENCE, **kw)
         if self.modules.grip_state(step.obj) == "LOST":
             return Outcome.DROPPED, "the observer lost the object in transport", {}
         if not r.ok:
             return motion_outcome(r), f"transport: {r.status} {r.message}", {}
+        if factor < 1.0:
+            return Outcome.SUCCESS, f"above the zone (carried at {factor:.2f} of full speed)", {}
         return Outcome.SUCCESS, "above the zone", {}
 
     def _place(self, step: Step):
