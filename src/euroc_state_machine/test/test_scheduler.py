@@ -97,29 +97,35 @@ def test_stop_condition_past_the_last_level_before_the_grip_homes_without_put_do
     assert Kind.PUT_DOWN not in kinds(steps)
 
 
-def test_no_plan_to_the_zone_looks_there_then_puts_down_and_picks_again():
+def test_no_plan_to_the_zone_looks_there_then_puts_down_surveys_the_zone_and_picks_again():
     s = Scheduler(["a"])
     steps = run(s, {(Kind.MOVE_TO_ZONE, "a"): [Outcome.NO_PLAN] * 2})
-    k = kinds(steps, "a")
-    i = k.index(Kind.MOVE_TO_ZONE)
-    assert k[i : i + 5] == [
+    i = [j for j, st in enumerate(steps) if st.kind == Kind.MOVE_TO_ZONE][0]
+    assert [st.kind for st in steps[i : i + 6]] == [
         Kind.MOVE_TO_ZONE,
         Kind.LOOK_AT_ZONE,
         Kind.MOVE_TO_ZONE,
         Kind.PUT_DOWN,
+        Kind.SCAN,
         Kind.LOCATE,
     ]
-    relocate = [st for st in steps if st.kind == Kind.LOCATE][2]
-    assert relocate.close_range  # from where it was set down
+    scan = steps[i + 4]
+    assert scan.zone_of == "a" and scan.scan_round == 1  # with empty fingers
+    assert steps[i + 5].close_range  # from where it was set down
     assert s.summary()[0]["outcome"] == "placed"
 
 
-def test_a_second_no_plan_to_the_zone_after_a_look_puts_down_at_once():
-    s = Scheduler(["a"])
+def test_a_second_no_plan_to_the_zone_after_a_look_puts_down_at_once_task2_v1_1():
+    """task2_v1_1: one unknown cell above the handle's zone, looked at with the handle
+    held, blocked every transport; each pick again is preceded by a scan round with a
+    look at the zone (empty fingers) while rounds are left."""
+    s = Scheduler(["a"], limits=Limits(max_scan_rounds=1))
     steps = run(s, {(Kind.MOVE_TO_ZONE, "a"): [Outcome.NO_PLAN, Outcome.NO_PLAN, Outcome.NO_PLAN]})
     k = kinds(steps, "a")
     assert k.count(Kind.LOOK_AT_ZONE) == 1
     assert k.count(Kind.PUT_DOWN) == 2
+    scans = [st for st in steps if st.kind == Kind.SCAN]
+    assert [(st.scan_round, st.zone_of) for st in scans] == [(0, ""), (1, "a")]
     assert s.summary()[0]["outcome"] == "placed"
 
 

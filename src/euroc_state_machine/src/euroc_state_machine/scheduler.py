@@ -304,10 +304,12 @@ class Scheduler:
         home: bool = False,
         put_down: bool = False,
         check: bool = False,
+        survey: int = 0,
     ) -> None:
         """The pick of obj again (from a close look if close_range), after setting it
         down where it is (put_down), checking whether that put it in its zone (check: the
-        pick is then dropped) and going home (home). An object whose attempts are spent
+        pick is then dropped), going home (home) and a scan round of that number with a
+        look at obj's zone (survey; 0: none). An object whose attempts are spent
         is given up instead, whatever failed (a failure that repeats itself, e.g. a
         transport whose goal collides, set down and picked again, is not retried until
         the recoveries or the time run out)."""
@@ -324,6 +326,8 @@ class Scheduler:
             self.queue.append(Step(Kind.CHECK_PLACED, obj))
         if home:
             self.queue.append(Step(Kind.HOME))
+        if survey:
+            self.queue.append(Step(Kind.SCAN, scan_round=survey, zone_of=obj))
         self._queue_pick(obj, close_range=close_range)
         self.queue.extend(rest)
 
@@ -398,6 +402,15 @@ class Scheduler:
                 self._push_front([replace(step, last_resort=True, relaxation=0)])
                 return
             self._restart_object(obj, home=True)
+            return
+        if k == Kind.MOVE_TO_ZONE and outcome == Outcome.NO_PLAN:
+            # no way to the zone after a look there, taken with the object held (its
+            # shadow and the arm's hid part of the way: task2_v1_1's handle found one
+            # unknown cell above its zone at every pick): set it down, a scan round with a
+            # look at the zone while the fingers are empty, then the pick again
+            scan_round = self._next_scan_round()
+            survey = scan_round if scan_round <= self.limits.max_scan_rounds else 0
+            self._restart_object(obj, close_range=True, put_down=True, survey=survey)
             return
         # transport or place failed with the object held (or any other failure): set it
         # down where it is, then the pick again from a close look
