@@ -438,6 +438,32 @@ def test_arm_at_its_joint_limits_reads_no_external_torque(make_sim):
     assert peak < 0.5
 
 
+def test_a_held_object_stays_centred_between_the_fingers_when_carried_sideways(make_sim):
+    """The PG70's jaws move in step: carried to and fro along the closing line, a gripped
+    cube keeps its place between the fingers (two fingers pressing each on its own let it
+    slide to one of them by half the squeeze: 25 mm for this cube)."""
+    sim = make_sim("task1_v1")
+    w = sim.world
+    cube = w.objects["red_cube"]
+    x, y, z, yaw = grasp(sim, "red_cube", lift=0.10)
+    assert cube.held
+
+    def offset():
+        T = invert_transform(w.model.forward(w.measured()[0])["tcp"]) @ w.body_pose(cube.uid)
+        return T[:3, 3]
+
+    assert abs(offset()[1]) < 0.002
+    worst = [0.0]
+    closing = np.array([-math.sin(yaw), math.cos(yaw)])  # the TCP's y (closing) line
+    for d in (0.12, -0.12, 0.12, 0.0):
+        px, py = np.array([x, y]) + d * closing
+        T = down(px, py, z + 0.10, yaw)
+        q = sim.search_ik(arm_q(sim), T)
+        run(sim, ARM, [q], limits(sim, ARM), record=lambda s: worst.append(abs(offset()[1])))
+    assert cube.held
+    assert max(worst) < 0.002
+
+
 def test_held_cube_weight_and_object_load(make_sim):
     sim = make_sim("task1_v1")
     w = sim.world

@@ -54,6 +54,13 @@ REST_SPEED = 0.005  # m/s: below this an object counts as at rest
 TORQUE_NOISE = 0.02  # Nm, Gaussian, on each measured arm joint torque
 ARM_POSITION_GAIN = 0.1
 ARM_VELOCITY_GAIN = 1.0
+# The PG70's jaws are driven by one spindle and move in step: a gear constraint keeps the
+# two finger joints equal, with up to this force (N) and this error reduction, so that a
+# held object stays centred (two fingers each pressing on its own let it slide to one of
+# them, by half the squeeze, at every sideways acceleration, and it turns in the grip
+# while it slides).
+FINGER_COUPLING_FORCE = 50.0
+FINGER_COUPLING_ERP = 0.1
 
 # Hidden calibration errors: the scene's key -> the frame whose fixed parent joint they
 # offset (the model applies offsets by joint name; see euroc_description.model).
@@ -263,6 +270,7 @@ class World:
             pb.changeDynamics(
                 self.robot, i, lateralFriction=self.friction_finger, physicsClientId=self.cid
             )
+        self._couple_fingers()
         # Joints driven by position control, in the interface order (the gripper joint
         # itself is virtual: its fingers carry the opening).
         self.driven = list(robot.JOINT_NAMES)
@@ -379,6 +387,28 @@ class World:
             self.robot, idx, computeForwardKinematics=True, physicsClientId=self.cid
         )
         return position_quaternion_to_matrix(state[4], state[5])
+
+    def _couple_fingers(self) -> None:
+        """The fingers' joints held equal (gear ratio -1 between the two mirrored
+        prismatic joints: both open with a positive value)."""
+        c = pb.createConstraint(
+            self.robot,
+            self.fingers[0],
+            self.robot,
+            self.fingers[1],
+            jointType=pb.JOINT_GEAR,
+            jointAxis=[1, 0, 0],
+            parentFramePosition=[0, 0, 0],
+            childFramePosition=[0, 0, 0],
+            physicsClientId=self.cid,
+        )
+        pb.changeConstraint(
+            c,
+            gearRatio=-1,
+            erp=FINGER_COUPLING_ERP,
+            maxForce=FINGER_COUPLING_FORCE,
+            physicsClientId=self.cid,
+        )
 
     # --- stepping ----------------------------------------------------------------------
     def _apply_controls(self) -> None:
