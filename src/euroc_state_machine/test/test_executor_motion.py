@@ -16,19 +16,22 @@ def test_every_step_kind_has_its_handler():
 
 
 class PatientModules(CallLog):
-    """Transport: no plan within the planning budget unless it is at least twice the
-    default; then through."""
+    """Transport: no plan within the planning budget unless it is at least ``needs``
+    times the default; then through. Records each move_to_pose's patience and speed."""
 
-    def __init__(self):
+    def __init__(self, needs=2.0):
         super().__init__()
+        self.needs = needs
         self.patience = []
+        self.speeds = []
 
     def grip_state(self, obj):
         return "GRIPPED"
 
     def move_to_pose(self, T, **kw):
         self.patience.append(kw.get("patience", 1.0))
-        if self.patience[-1] < 2.0:
+        self.speeds.append(kw.get("speed", 1.0))
+        if self.patience[-1] < self.needs:
             return Result(False, "NO_PLAN", "no plan within the budget")
         return Result(True, "SUCCEEDED")
 
@@ -55,21 +58,6 @@ def test_a_transport_out_of_planning_time_is_tried_once_more_with_a_longer_budge
     assert m.patience == [1.0]
 
 
-class SpeedModules(CallLog):
-    """Transport: through; records the speed of each move_to_pose."""
-
-    def __init__(self):
-        super().__init__()
-        self.speeds = []
-
-    def grip_state(self, obj):
-        return "GRIPPED"
-
-    def move_to_pose(self, T, **kw):
-        self.speeds.append(kw.get("speed", 1.0))
-        return Result(True, "SUCCEEDED")
-
-
 def test_a_handle_is_carried_slower_than_a_cube_task4_v1_1():
     """task4_v1_1's red handle turned by 45° in the grip at full speed and hit the TCP
     camera: an object with much inertia about the closing line is carried slower (its
@@ -79,7 +67,7 @@ def test_a_handle_is_carried_slower_than_a_cube_task4_v1_1():
     d = SceneLibrary().load("task4_v1_1").description
     speeds = {}
     for obj in d.objects:
-        m = SpeedModules()
+        m = PatientModules(needs=1.0)
         ex = Executor(m, d)
         T = np.eye(4)
         ex.memory[obj].grasps = [Grasp(T, T, T, 0.04, pre_place=T, place=T, object_in_tcp=T)]
