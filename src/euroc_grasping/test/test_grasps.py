@@ -738,3 +738,23 @@ def test_the_layers_of_a_noisy_table_are_the_table_what_stands_on_it_is_not():
     high = np.zeros_like(grid)
     high[:, :, layer(TABLE_LAYER_SPAN + 0.015)][noisy] = 1
     assert len(planner.obstacles(solid, T, high, origin, res).centres) > 1000
+
+
+def test_a_handle_gripped_far_off_its_centre_is_a_weak_hold_task2_v1_1():
+    """task2_v1_1: the blue handle (0.49 kg) gripped 10.7 cm from its centre turned by 16°
+    as it was lifted and by 36° in transport: the grasps whose weight's turn about the grip
+    needs more than the fingers can press are dropped as weak_hold; nearer the centre the
+    grip presses harder the farther off it is."""
+    from euroc_grasping.grasps import WEAK_HOLD
+
+    T = pose_to_matrix([0.0, 0.0, 0.05, 0.0, 0.0, 0.0])
+    grasps, dropped = all_grasps(handle_solid(), T)
+    side = [g for g in grasps if "from the side" in g.label]
+    assert side and all(g.com_distance < 0.05 for g in side)
+    weak = [d for d in dropped if d.reason == WEAK_HOLD]
+    assert any("offset +0.107" in d.label for d in weak), [d.label for d in weak]
+    centred = min(side, key=lambda g: g.com_distance)
+    assert centred.com_distance < 1e-3
+    assert abs(centred.grip_force - GraspConfig().min_grip_force) < 1.0
+    for g in side:
+        assert g.grip_force >= centred.grip_force - 1e-9

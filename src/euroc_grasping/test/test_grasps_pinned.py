@@ -5,9 +5,9 @@ of 220x220x155 cells (the vision node's bounds: the table's cells below z = 0 an
 object's bounding boxes occupied), with the symmetries the vision node gives them (the
 cube's rotations that map the object onto itself), a zone target each, and a fixed
 reachability answer (TCP z pointing down by more than 0.3; no motion core, no clock).
-The recorded list (``fixtures/pinned_grasps.json``) was written by the planner before its
-speed-ups (commit 20f20bd); ``python test_grasps_pinned.py --record`` writes it anew (after
-a deliberate change of the results only). The grasps must come in the same order with the
+The recorded list (``fixtures/pinned_grasps.json``) is what the planner answers;
+``python test_grasps_pinned.py --record`` writes it anew (after a deliberate change of the
+results only: a speed-up must leave it as it is). The grasps must come in the same order with the
 same poses, scores, widths and place poses; the dropped candidates as the same set.
 """
 

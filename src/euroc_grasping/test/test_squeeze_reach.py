@@ -12,7 +12,14 @@ from euroc_description.description import TaskDescription
 from euroc_description.model import build_model
 from euroc_grasping.errors import GraspingError
 from euroc_grasping.reach import KinematicReach
-from euroc_grasping.squeeze import closing_command, required_force, squeeze_for_force
+from euroc_grasping.squeeze import (
+    TORSION_RADIUS,
+    closing_command,
+    required_force,
+    squeeze_for_force,
+    strongest,
+    turn_force,
+)
 
 DESCRIPTION = """
 task_name: t
@@ -45,6 +52,21 @@ def test_required_force_bounds_and_errors():
     with pytest.raises(GraspingError):
         squeeze_for_force(0.0, 10.0)
     assert squeeze_for_force(0.05, 1.0) == 0.0
+
+
+def test_a_torque_about_the_closing_line_takes_more_force_up_to_what_the_fingers_press():
+    # 0.49 kg, 2 cm off the centre of mass: 0.096 N m, held twice by two contact lines
+    torque = 0.49 * robot.GRAVITY * 0.02
+    need = turn_force(torque, friction=1.0, safety=2.0)
+    assert need == pytest.approx(2 * torque / (2 * TORSION_RADIUS))
+    close, force = closing_command(0.022, 0.49, hold=need)
+    assert force >= need - 1e-6 and close < 0.022
+    # more than the fingers press on that width: the most they press, closed fully
+    close, force = closing_command(0.022, 0.49, hold=10 * strongest(0.022))
+    assert close == 0.0 and force == pytest.approx(strongest(0.022))
+    assert closing_command(0.022, 0.49)[1] == pytest.approx(20.0, abs=1e-3)
+    with pytest.raises(GraspingError):
+        turn_force(-1.0)
 
 
 def test_kinematic_reach_finds_poses_of_known_configurations():

@@ -7,6 +7,7 @@ string COLLISION=collision
 string UNREACHABLE=unreachable
 string NO_PLACE=no_place
 string NOT_CHECKED=not_checked
+string WEAK_HOLD=weak_hold
 
 string label
 string family

@@ -41,6 +41,7 @@ COLLISION = "collision"
 UNREACHABLE = "unreachable"
 NO_PLACE = "no_place"
 NOT_CHECKED = "not_checked"
+WEAK_HOLD = "weak_hold"  # the fingers cannot hold the weight's turn about the grip
 # m: an object whose lowest point lies this near the table top rests on it, and the table
 # is where its bottom is (a close look sees the object where the arm, calibration error and
 # all, finds it: task2_v2_3's robot base, 12 mm and 1 degree off, put every close estimate
@@ -89,6 +90,7 @@ class GraspConfig:
     safety_factor: float = 4.0
     min_grip_force: float = 20.0
     max_grip_force: float = 60.0
+    turn_safety: float = 2.0  # the grip holds this times the weight's turn about it
     weight_com: float = 10.0  # score per metre of contact-centre-to-COM distance
     weight_approach: float = 0.2  # score per radian of approach away from straight down
     weight_clearance: float = 5.0  # score per metre of clearance below clearance_target
@@ -643,9 +645,18 @@ class GraspPlanner:
         com_w = T_wo[:3, :3] @ solid.com + T_wo[:3, 3]
         d_com = float(np.linalg.norm(centre - com_w))
         ang = approach_angle(T)
+        hold = self._turn_hold(solid, com_w - centre, T[:3, 1], cfg)
+        if hold > min(cfg.max_grip_force, squeeze.strongest(width)):
+            why = (
+                f"{hold:.0f} N per finger needed against the weight's turn about the grip "
+                f"({d_com:.3f} m from the centre of mass); at most "
+                f"{min(cfg.max_grip_force, squeeze.strongest(width)):.0f} N"
+            )
+            return Dropped(prop.label, fam, WEAK_HOLD, why, T)
         close, force = squeeze.closing_command(
             width,
             solid.mass,
+            hold=hold,
             friction=cfg.friction,
             safety=cfg.safety_factor,
             min_force=cfg.min_grip_force,
@@ -673,6 +684,17 @@ class GraspPlanner:
             clearance=clearance,
             score=score,
         )
+
+    @staticmethod
+    def _turn_hold(solid: ObjectSolid, lever, closing, cfg: GraspConfig) -> float:
+        """The per-finger force that holds the weight's turn about the closing line
+        (``closing``, a unit vector): its lever is the centre of mass's distance from
+        the contact centre across that line (``lever``: contact centre to centre of
+        mass), in whatever way the object is turned while carried."""
+        r = np.asarray(lever, float)
+        across = float(np.linalg.norm(r - np.dot(r, closing) * np.asarray(closing)))
+        torque = solid.mass * robot.GRAVITY * across
+        return squeeze.turn_force(torque, friction=cfg.friction, safety=cfg.turn_safety)
 
     def obstacles(
         self,
