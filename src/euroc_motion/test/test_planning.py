@@ -441,3 +441,33 @@ def test_poses_reached_by_a_straight_line_keep_the_line_clearance(task4):
     assert [a.reachable for a in m.reachability([T], START)] == [False]
     with pytest.raises(MotionError):
         m.reachability([T, T], START, linear=[True])
+
+
+def test_a_goal_on_a_joint_limit_is_taken_only_when_no_round_finds_one_inside(core):
+    """motion_planning.test: the one collision-free solution of the first IK round had
+    lwr_joint_4 at its limit, and the straight line up from there found no continuous IK
+    after 5 mm; another round's solution inside the limits is the goal instead."""
+    from euroc_motion.core import GOAL_LIMIT_MARGIN
+
+    goals, _ = core.goal_configurations(target((-0.3, 0.7)), START, "all", n=1)
+    inside = goals[0]
+    on_limit = inside.copy()
+    on_limit[5] = core.kin.lower[5]  # lwr_joint_4 on its limit
+    assert core.checker.check(np.array([on_limit]))[0]
+    rounds = []
+
+    def ik(T, seed9, group, n_solutions, seed, restarts):
+        rounds.append(seed)
+        return [on_limit] if len(rounds) == 1 else [on_limit, inside]
+
+    saved = core.kin.ik
+    try:
+        core.kin.ik = ik
+        got, why = core.goal_configurations(target((-0.3, 0.7)), START, "all", n=2)
+        assert len(rounds) == 2 and len(got) == 1 and np.allclose(got[0], inside), why
+        core.kin.ik = lambda *a, **kw: [on_limit]
+        got, why = core.goal_configurations(target((-0.3, 0.7)), START, "all", n=2)
+        assert len(got) == 1 and np.allclose(got[0], on_limit), why  # none inside: taken
+    finally:
+        core.kin.ik = saved
+    assert np.all(inside[2:] >= core.kin.lower[2:] + GOAL_LIMIT_MARGIN)

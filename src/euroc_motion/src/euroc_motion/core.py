@@ -25,6 +25,11 @@ OUT_OF_REACH = "no IK solution within the joint limits (wrist centre out of the 
 REACH_RESTARTS = (8, 24, 24)  # seeded IK restarts per pose in the rounds of reachability()
 REACH_TIME_PER_POSE = 0.05  # wall s per pose for one reachability() batch
 REACH_NEIGHBOUR = 0.25  # m: solved poses this near seed the later rounds
+# rad: a goal on a joint limit (IK clamps to the limits) is taken only when the IK rounds
+# find none with every arm joint this far inside: from a joint at its limit the straight
+# line that usually follows may need it beyond (motion_planning.test: lwr_joint_4 at
+# -2.094 after the path, then no continuous IK 5 mm up the line)
+GOAL_LIMIT_MARGIN = 0.05
 
 # The transport configuration: the arm folded over its base with the gripper pointing
 # down, the elbow high, so that the axes can carry it across the table: J2 forward
@@ -170,10 +175,12 @@ class MotionCore:
     def goal_configurations(
         self, T_world_tcp, seed9, group: str, n: int = 1, restarts: int = 48, rounds: int = 3
     ) -> tuple[list[np.ndarray], str]:
-        """Collision-free IK solutions (nearest to seed9 first) and, if none, why."""
+        """Collision-free IK solutions (nearest to seed9 first) and, if none, why. Those
+        on a joint limit only if no round finds one inside (``GOAL_LIMIT_MARGIN``)."""
         self._ik_calls += 1
         found_any = False
         first_why = ""
+        on_limit: list[np.ndarray] = []
         for round_ in range(rounds):
             sols = self.kin.ik(
                 T_world_tcp,
@@ -188,12 +195,24 @@ class MotionCore:
             found_any = True
             ok = self.checker.check(np.array(sols))
             valid = [q for q, v in zip(sols, ok, strict=True) if v]
-            if valid:
-                return valid[:n], ""
-            first_why = first_why or self.checker.explain(sols[0])
+            inside = self._inside_limits(valid)
+            if inside:
+                return inside[:n], ""
+            on_limit = on_limit or valid
+            if not valid:
+                first_why = first_why or self.checker.explain(sols[0])
+        if on_limit:
+            return on_limit[:n], ""
         if not found_any:
             return [], "no IK solution within the joint limits"
         return [], f"every IK solution collides (first: {first_why})"
+
+    def _inside_limits(self, sols: list[np.ndarray]) -> list[np.ndarray]:
+        """The solutions (in their order) with every arm joint GOAL_LIMIT_MARGIN inside
+        its limits."""
+        arm = slice(2, 9)
+        lo, hi = self.kin.lower[arm] + GOAL_LIMIT_MARGIN, self.kin.upper[arm] - GOAL_LIMIT_MARGIN
+        return [q for q in sols if np.all(q[arm] >= lo) and np.all(q[arm] <= hi)]
 
     def reachability(
         self,
