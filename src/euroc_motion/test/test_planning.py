@@ -451,6 +451,9 @@ def test_a_goal_on_a_joint_limit_is_taken_only_when_no_round_finds_one_inside(co
 
     goals, _ = core.goal_configurations(target((-0.3, 0.7)), START, "all", n=1)
     inside = goals[0]
+    arm = slice(2, 9)
+    assert np.all(inside[arm] >= core.kin.lower[arm] + GOAL_LIMIT_MARGIN)
+    assert np.all(inside[arm] <= core.kin.upper[arm] - GOAL_LIMIT_MARGIN)
     on_limit = inside.copy()
     on_limit[5] = core.kin.lower[5]  # lwr_joint_4 on its limit
     assert core.checker.check(np.array([on_limit]))[0]
@@ -470,4 +473,3 @@ def test_a_goal_on_a_joint_limit_is_taken_only_when_no_round_finds_one_inside(co
         assert len(got) == 1 and np.allclose(got[0], on_limit), why  # none inside: taken
     finally:
         core.kin.ik = saved
-    assert np.all(inside[2:] >= core.kin.lower[2:] + GOAL_LIMIT_MARGIN)

@@ -646,11 +646,11 @@ class GraspPlanner:
         d_com = float(np.linalg.norm(centre - com_w))
         ang = approach_angle(T)
         hold = self._turn_hold(solid, com_w - centre, T[:3, 1], cfg)
-        if hold > min(cfg.max_grip_force, squeeze.strongest(width)):
+        most = min(cfg.max_grip_force, squeeze.strongest(width))
+        if hold > most:
             why = (
                 f"{hold:.0f} N per finger needed against the weight's turn about the grip "
-                f"({d_com:.3f} m from the centre of mass); at most "
-                f"{min(cfg.max_grip_force, squeeze.strongest(width)):.0f} N"
+                f"({d_com:.3f} m from the centre of mass); at most {most:.0f} N"
             )
             return Dropped(prop.label, fam, WEAK_HOLD, why, T)
         close, force = squeeze.closing_command(

@@ -210,7 +210,7 @@ class MotionCore:
     def _inside_limits(self, sols: list[np.ndarray]) -> list[np.ndarray]:
         """The solutions (in their order) with every arm joint GOAL_LIMIT_MARGIN inside
         its limits."""
-        arm = slice(2, 9)
+        arm = list(group_indices("arm"))
         lo, hi = self.kin.lower[arm] + GOAL_LIMIT_MARGIN, self.kin.upper[arm] - GOAL_LIMIT_MARGIN
         return [q for q in sols if np.all(q[arm] >= lo) and np.all(q[arm] <= hi)]
 
