@@ -11,6 +11,7 @@ collision.
 
 import json
 import os
+import time
 import unittest
 
 import actionlib
@@ -140,6 +141,13 @@ class MotionPlanningTest(unittest.TestCase):
 
         client = actionlib.SimpleActionClient(f"{NODE}/move_to_pose", MoveToPoseAction)
         self.assertTrue(client.wait_for_server(rospy.Duration(30)))
+        # the server's first feedback (planning) goes out at once: the feedback topic must
+        # be connected before the goal, which wait_for_server does not wait for
+        sub = client.action_client.feedback_sub
+        deadline = time.monotonic() + 10.0
+        while sub.get_num_connections() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        self.assertGreater(sub.get_num_connections(), 0, "feedback topic not connected")
         feedback = []
         goal = MoveToPoseGoal(
             target=PoseStamped(header=Header(frame_id="world"), pose=pose_msg(goal_T)),
