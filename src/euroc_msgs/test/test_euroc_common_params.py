@@ -5,7 +5,7 @@ import math
 import pytest
 
 from euroc_common.errors import ConversionError
-from euroc_common.params import coerce
+from euroc_common.params import coerce, load_defaults
 
 
 @pytest.mark.parametrize(
@@ -73,3 +73,40 @@ def test_param_warns_and_keeps_the_default_for_a_value_of_another_type(monkeypat
     assert param("~flag", True, warn) is False
     assert param("~period", 0.02, warn) == 0.04
     assert param("~unset", 7, warn) == 7 and len(said) == 1
+
+
+def test_a_config_file_reads_as_flat_defaults(tmp_path):
+    path = tmp_path / "node.yaml"
+    path.write_text(
+        "rate: 50.0\nname: x\nempty: ''\nscene:\n  leaf: 0.005\n  frames: 6\nspan: [1, 2]\n"
+    )
+    assert load_defaults(path) == {
+        "rate": 50.0,
+        "name": "x",
+        "empty": "",
+        "scene/leaf": 0.005,
+        "scene/frames": 6,
+        "span": (1.0, 2.0),
+    }
+
+
+@pytest.mark.parametrize(
+    ("text", "says"),
+    [
+        ("rate: [1, 2\n", "cannot read"),
+        ("- 1\n- 2\n", "wants a mapping"),
+        ("span: [1, x]\n", "a list of finite numbers"),
+        ("1: 2\n", "is not a string"),
+    ],
+)
+def test_a_malformed_config_file_is_refused_by_its_name(tmp_path, text, says):
+    path = tmp_path / "node.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError) as err:
+        load_defaults(path)
+    assert str(path) in str(err.value) and says in str(err.value)
+
+
+def test_a_missing_config_file_is_refused_by_its_name(tmp_path):
+    with pytest.raises(ValueError, match="missing.yaml"):
+        load_defaults(tmp_path / "missing.yaml")

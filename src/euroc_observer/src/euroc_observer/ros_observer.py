@@ -16,7 +16,7 @@ from std_msgs.msg import String
 
 from euroc_c2_msgs.msg import StopCondition, Telemetry
 from euroc_c2_msgs.srv import GetEstimatedExternalForce, SetObjectLoad, SetStopConditions
-from euroc_common.params import param
+from euroc_common.params import node_params
 from euroc_description import robot
 from euroc_description.description import TaskDescription
 from euroc_description.model import build_model
@@ -55,23 +55,24 @@ WATCH_PHASES = (
 
 class Observer:
     def __init__(self):
-        self.iface = param("~interface_ns", "/euroc_interface_node").rstrip("/")
-        self.samples = param("~samples", 10)
-        self.sample_period = param("~sample_period", 0.02)
-        self.history = param("~history", 50)
-        self.settle_timeout = param("~stop_settle_timeout", 1.0)
-        self.call_timeout = param("~service_timeout", 5.0)
+        p = node_params("euroc_observer", "observer")
+        self.iface = p["interface_ns"].rstrip("/")
+        self.samples = p["samples"]
+        self.sample_period = p["sample_period"]
+        self.history = p["history"]
+        self.settle_timeout = p["stop_settle_timeout"]
+        self.call_timeout = p["service_timeout"]
         self.grip_cfg = grip_check.GripConfig(
-            stall_margin=param("~stall_margin", 0.002),
-            min_mass=param("~min_mass", 0.03),
-            close_margin=param("~close_margin", 0.004),
-            vanish_fraction=param("~vanish_fraction", 0.5),
-            partial_fraction=param("~partial_fraction", 0.7),
-            samples=param("~loss_samples", 5),
+            stall_margin=p["stall_margin"],
+            min_mass=p["min_mass"],
+            close_margin=p["close_margin"],
+            vanish_fraction=p["vanish_fraction"],
+            partial_fraction=p["partial_fraction"],
+            samples=p["loss_samples"],
         )
         # A grip check right after a scene start may come while the description is still
         # being parsed: it waits up to this long for one (then "no task description").
-        self.description_wait = param("~description_wait", 10.0)
+        self.description_wait = p["description_wait"]
         self.described = threading.Event()
         self.lock = threading.Lock()  # guards the state below (copied out by readers)
         self.send_lock = threading.Lock()  # serialises set_stop_conditions
@@ -96,7 +97,7 @@ class Observer:
         self.grip_pub = rospy.Publisher("/euroc_observer/grip", GripState, queue_size=1, latch=True)
         self.grip_pub.publish(self.grip)
         rospy.Subscriber(
-            param("~description_topic", "/euroc/description"),
+            p["description_topic"],
             String,
             self._on_description,
             queue_size=1,

@@ -21,7 +21,7 @@ import traceback
 import rospy
 from std_msgs.msg import String
 
-from euroc_common.params import param
+from euroc_common.params import node_params
 from euroc_observer.errors import ModelError
 from euroc_observer.robot_model import DEBIAN_RSP, ChildProcess, RestartGuard, RobotModelUpdater
 
@@ -40,19 +40,12 @@ def find_rsp():
 
 
 ROBOT_DESCRIPTION = "/robot_description"
-# the robot_model node's parameters and their defaults ("" executable: find_rsp)
-NODE_DEFAULTS = {
-    "description_topic": "/euroc/description",
-    "rsp_executable": "",
-    "rsp_name": "robot_state_publisher",
-    "publish_frequency": 50.0,
-}
 
 
 def main():
     """The robot_model node (nodes/robot_model)."""
     rospy.init_node("robot_model")
-    p = {k: param(f"~{k}", v) for k, v in NODE_DEFAULTS.items()}
+    p = node_params("euroc_observer", "robot_model")
     topic, rsp_name, frequency = p["description_topic"], p["rsp_name"], p["publish_frequency"]
     exe = p["rsp_executable"] or find_rsp()
     rsp = ChildProcess("robot_state_publisher")
