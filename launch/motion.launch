@@ -1,6 +1,6 @@
 <!-- The motion module: /euroc_motion_node (actions move_to_pose, move_to_joints,
-     move_linear; services compute_ik, check_reachability). Parameters: see
-     src/euroc_motion/README.md. -->
+     move_linear; services compute_ik, check_reachability). Parameters and their defaults:
+     src/euroc_motion/config/motion.yaml; interface: src/euroc_motion/README.md. -->
 <launch>
   <arg name="planner" default="RRTConnect" doc="default OMPL planner (by name)"/>
   <arg name="planning_time" default="5.0" doc="default planning budget, simulated s"/>
@@ -10,16 +10,13 @@
   <arg name="require_map" default="true" doc="refuse to plan without /euroc_vision/voxels"/>
   <arg name="seed" default="0" doc="seed of every random choice (OMPL, IK restarts, shortcutting)"/>
   <node pkg="euroc_motion" type="euroc_motion_node" name="euroc_motion_node" output="screen">
+    <rosparam command="load" file="$(find euroc_motion)/config/motion.yaml"/>
     <param name="planner" value="$(arg planner)"/>
     <param name="planning_time" value="$(arg planning_time)"/>
     <param name="max_wall_planning_time" value="$(arg max_wall_planning_time)"/>
     <param name="clearance_margin" value="$(arg clearance_margin)"/>
-    <param name="self_margin" value="0.005"/>
-    <param name="via_delta" value="0.01"/>
-    <param name="plan_delta" value="0.02"/>
     <param name="require_observer" value="$(arg require_observer)"/>
     <param name="require_map" value="$(arg require_map)"/>
-    <param name="execution_timeout" value="120.0"/>
     <param name="seed" value="$(arg seed)"/>
   </node>
 </launch>

@@ -23,7 +23,7 @@ All poses are 4x4 matrices in the world frame (TCP: z approach, y closing line).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
@@ -61,8 +61,10 @@ _AXES = "xyz"
 
 @dataclass
 class GraspConfig:
-    """Parameters of candidate generation, checks and ranking (defaults documented in the
-    README)."""
+    """Parameters of candidate generation, checks and ranking. The node reads every field
+    as a parameter of the same name, its default from config/grasping.yaml
+    (`config_from_params`); these defaults are for offline use and agree with the file but
+    for ``max_reach_checks`` (test/test_config.py)."""
 
     stroke_margin: float = 0.005  # the widest object: GRIPPER_MAX_OPENING - this
     approach_clearance: float = 0.01  # per side: opening on approach = width + 2 * this
@@ -98,8 +100,17 @@ class GraspConfig:
     own_voxel_margin: float = 0.012  # occupied voxels this close to the object are its own
     unknown_is_occupied: bool = False
     max_grasps: int = 10  # stop once this many reachable grasps (0 = all)
-    max_reach_checks: int = 60  # at most this many candidates checked for reachability
+    # at most this many candidates checked for reachability (the node's config: 24)
+    max_reach_checks: int = 60
     point_spacing: float = 0.0025
+
+
+def config_from_params(cls, params: dict, prefix: str = ""):
+    """A config dataclass (`GraspConfig`, `places.PlaceConfig`) with every field from
+    ``params[<prefix><field>]``: the node's parameters (config/grasping.yaml, whose values
+    the node takes over these dataclass defaults); KeyError when one of its fields is
+    missing."""
+    return cls(**{f.name: params[prefix + f.name] for f in fields(cls)})
 
 
 @dataclass

@@ -19,12 +19,12 @@ from std_msgs.msg import String
 
 from euroc_c2_msgs.msg import Telemetry
 from euroc_common.conversions import quaternion_to_matrix, voxelgrid_to_numpy
-from euroc_common.params import param
+from euroc_common.params import node_params
 from euroc_description import robot
 from euroc_description.description import TaskDescription
 from euroc_description.model import build_model
 from euroc_description.poses import msg_to_matrix, to_pose_msg
-from euroc_grasping.grasps import GraspConfig, GraspPlanner
+from euroc_grasping.grasps import GraspConfig, GraspPlanner, config_from_params
 from euroc_grasping.places import PlaceConfig, PlacePlanner
 from euroc_grasping.reach import BatchReach, KinematicReach
 from euroc_grasping.solid import GripperModel, ObjectSolid
@@ -55,25 +55,18 @@ class _Request:
     own: list
 
 
-def _config_from_params(cls, prefix):
-    """A config dataclass with each field read from ``<prefix><field>`` as its default's type."""
-    cfg = cls()
-    for name, default in vars(cls()).items():
-        setattr(cfg, name, param(f"{prefix}{name}", default))
-    return cfg
-
-
 class GraspingNode:
     def __init__(self):
-        self.grasp_cfg = _config_from_params(GraspConfig, "~")
-        self.place_cfg = _config_from_params(PlaceConfig, "~place_")
-        self.reach_service = param("~reachability_service", "/euroc_motion_node/check_reachability")
-        self.reach_timeout = param("~reachability_timeout", 0.5)
-        self.touch_margin = param("~touch_margin", 0.02)
-        self.touch_above = param("~touch_above", 0.06)
+        p = node_params("euroc_grasping", "grasping")  # config/grasping.yaml
+        self.grasp_cfg = config_from_params(GraspConfig, p)
+        self.place_cfg = config_from_params(PlaceConfig, p, "place_")
+        self.reach_service = p["reachability_service"]
+        self.reach_timeout = p["reachability_timeout"]
+        self.touch_margin = p["touch_margin"]
+        self.touch_above = p["touch_above"]
         # A request right after a scene start may come while the description is still
         # being parsed: it waits up to this long for one (then "no task description").
-        self.description_wait = param("~description_wait", 10.0)
+        self.description_wait = p["description_wait"]
         self.described = threading.Event()
         self.lock = threading.Lock()
         self.description = None
@@ -82,7 +75,7 @@ class GraspingNode:
         self.voxels = None
         self.q12 = None
         rospy.Subscriber(
-            param("~description_topic", "/euroc/description"),
+            p["description_topic"],
             String,
             self._on_description,
             queue_size=1,

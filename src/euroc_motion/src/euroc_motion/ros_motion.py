@@ -21,7 +21,7 @@ from std_msgs.msg import String
 from euroc_c2_msgs.msg import CartesianLimits, Configuration, Limits, Telemetry
 from euroc_c2_msgs.srv import GetTimingAlongJointPath, MoveAlongJointPath
 from euroc_common.conversions import voxelgrid_to_numpy
-from euroc_common.params import param
+from euroc_common.params import node_params
 from euroc_description import robot
 from euroc_description.description import TaskDescription
 from euroc_description.errors import DescriptionError
@@ -51,7 +51,7 @@ from euroc_msgs.srv import (
 )
 
 from . import collision_kernels, planning
-from .core import REACH_TIME_PER_POSE, MotionCore
+from .core import MotionCore
 from .errors import MotionError
 from .kinematics import GROUPS, PLAN_JOINTS
 
@@ -89,25 +89,25 @@ class Failure(Exception):
 class MotionNode:
     def __init__(self):
         self.log = "euroc_motion"
-        p = param
+        p = node_params("euroc_motion", "motion")  # config/motion.yaml
         self.params = dict(
-            margin=p("~clearance_margin", 0.015),
-            self_margin=p("~self_margin", 0.005),
-            via_delta=p("~via_delta", 0.01),
-            plan_delta=p("~plan_delta", 0.02),
-            seed=p("~seed", 0),
+            margin=p["clearance_margin"],
+            self_margin=p["self_margin"],
+            via_delta=p["via_delta"],
+            plan_delta=p["plan_delta"],
+            seed=p["seed"],
         )
-        self.default_planner = p("~planner", "RRTConnect")
-        self.default_budget = p("~planning_time", 5.0)
-        self.max_wall = p("~max_wall_planning_time", 10.0)
-        self.require_observer = p("~require_observer", False)
-        self.require_map = p("~require_map", True)
+        self.default_planner = p["planner"]
+        self.default_budget = p["planning_time"]
+        self.max_wall = p["max_wall_planning_time"]
+        self.require_observer = p["require_observer"]
+        self.require_map = p["require_map"]
         # wall s a request waits for the first map (the vision node publishes it after its
         # first capture; a move asked for right after that capture may come first)
-        self.map_wait = p("~map_wait", 5.0)
+        self.map_wait = p["map_wait"]
         self._map_arrived = threading.Event()
-        self.execution_timeout = p("~execution_timeout", 120.0)
-        self.reach_time_per_pose = p("~reach_time_per_pose", REACH_TIME_PER_POSE)
+        self.execution_timeout = p["execution_timeout"]
+        self.reach_time_per_pose = p["reach_time_per_pose"]
         self._lock = threading.Lock()
         self._motion_lock = threading.Lock()
         self._core_lock = threading.RLock()  # the core is used by one thread at a time

@@ -29,6 +29,7 @@ from euroc_c2_msgs.srv import (
     StopSimulator,
     StopSimulatorResponse,
 )
+from euroc_common.params import node_params
 from euroc_sim.errors import SimError
 from euroc_sim.ros_util import guarded, split_dirs
 from euroc_sim.scenes import SceneLibrary
@@ -40,17 +41,19 @@ STOP_TIMEOUT = 10.0
 
 class TaskSelector:
     def __init__(self):
-        self.scene_dirs = split_dirs(rospy.get_param("~scene_dirs", ""))
+        p = node_params("euroc_sim", "task_selector")  # config/task_selector.yaml
+        self.scene_dirs = split_dirs(p["scene_dirs"])
         self.settings = {
-            "seed": int(rospy.get_param("~seed", 0)),
-            "real_time_factor": float(rospy.get_param("~real_time_factor", 1.0)),
+            "seed": p["seed"],
+            "real_time_factor": p["real_time_factor"],
+            # empty: $ROS_HOME/euroc_logs
             "log_dir": os.path.expanduser(
-                str(rospy.get_param("~log_dir", "") or os.path.join(_ros_home(), "euroc_logs"))
+                p["log_dir"] or os.path.join(_ros_home(), "euroc_logs")
             ),
-            "calibration_errors": bool(rospy.get_param("~calibration_errors", True)),
-            "evaluation": bool(rospy.get_param("~evaluation", False)),
-            "record_dir": str(rospy.get_param("~record_dir", "")),
-            "record_period": float(rospy.get_param("~record_period", 1.0)),
+            "calibration_errors": p["calibration_errors"],
+            "evaluation": p["evaluation"],
+            "record_dir": p["record_dir"],
+            "record_period": p["record_period"],
         }
         if self.settings["real_time_factor"] < 0:
             raise SystemExit("~real_time_factor must be >= 0 (0 = as fast as possible)")
