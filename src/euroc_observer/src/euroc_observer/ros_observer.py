@@ -53,6 +53,10 @@ WATCH_PHASES = (
 )
 
 
+class _Refused(Exception):
+    """A request the observer answers with this message in error_message."""
+
+
 class Observer:
     def __init__(self):
         p = node_params("euroc_observer", "observer")
@@ -397,28 +401,71 @@ class Observer:
         return resp
 
     def _check_grip(self, req):
+        """The grip check service: the request validated, the external force sampled, the
+        verdict of `grip_check.classify`, and on GRIPPED the load declared and watched."""
         resp = CheckGripResponse()
+        try:
+            obj, T_obj_in_tcp = self._grip_request(req)
+            resp.expected_mass = obj.mass
+            forces = self._sample_forces(int(req.samples) or self.samples)
+        except _Refused as exc:
+            resp.error_message = str(exc)
+            return resp
+        resp.force_world = Vector3(*[float(v) for v in np.mean(forces, axis=0)])
+        with self.lock:
+            t = self.telemetry
+        resp.measured_opening = float(t.measured.position[GRIPPER_IDX])
+        resp.commanded_opening = float(t.commanded.position[GRIPPER_IDX])
+        verdict = grip_check.classify(
+            resp.measured_opening,
+            resp.commanded_opening,
+            grip_check.mass_from_forces(forces),
+            self.grip_cfg,
+            obj.mass,
+        )
+        resp.state, resp.reason = verdict.state, verdict.reason
+        resp.estimated_mass = verdict.mass
+        if verdict.state != grip_check.GRIPPED:
+            self._publish_grip(self._grip_msg(grip_check.EMPTY, "", None, 0.0))
+        else:
+            try:
+                self._declare_load(
+                    verdict.mass, T_obj_in_tcp[:3, :3] @ obj.center_of_mass + T_obj_in_tcp[:3, 3]
+                )
+            except _Refused as exc:
+                resp.error_message = str(exc)
+                return resp
+            with self.lock:
+                self.watcher = grip_check.LossWatcher(
+                    resp.measured_opening, verdict.mass, self.grip_cfg
+                )
+            self._publish_grip(
+                self._grip_msg(grip_check.GRIPPED, req.object_name, req.object_in_tcp, verdict.mass)
+            )
+        rospy.loginfo("[observer] grip check %s: %s", req.object_name, verdict.reason)
+        return resp
+
+    def _grip_request(self, req):
+        """(the described object, object_in_tcp as a matrix); _Refused with the reason."""
         self.described.wait(self.description_wait)
         with self.lock:
             d = self.description
         if d is None:
-            resp.error_message = "no task description received yet on /euroc/description"
-            return resp
+            raise _Refused("no task description received yet on /euroc/description")
         if req.object_name not in d.objects:
-            resp.error_message = f"unknown object {req.object_name!r}"
-            return resp
-        obj = d.objects[req.object_name]
-        resp.expected_mass = obj.mass
+            raise _Refused(f"unknown object {req.object_name!r}")
         try:
-            T_obj_in_tcp = msg_to_matrix(req.object_in_tcp)
+            return d.objects[req.object_name], msg_to_matrix(req.object_in_tcp)
         except Exception as exc:  # noqa: BLE001 - a malformed pose is answered, not raised
-            resp.error_message = f"object_in_tcp: {exc}"
-            return resp
-        n = int(req.samples) or self.samples
+            raise _Refused(f"object_in_tcp: {exc}") from exc
+
+    def _sample_forces(self, n: int) -> list:
+        """n external forces in world axes, ``sample_period`` apart, with any declared load
+        cleared first (a grip check weighs the object itself); _Refused with the reason."""
+        with self.lock:
+            had_load = self.load_mass > 0
+            self.watcher = None
         try:
-            with self.lock:
-                had_load = self.load_mass > 0
-                self.watcher = None
             if had_load:
                 self._proxy("set_object_load", SetObjectLoad)(mass=0.0, center_of_gravity=Vector3())
                 with self.lock:
@@ -429,58 +476,34 @@ class Observer:
             for _ in range(n):
                 r = force_srv()
                 if r.error_message:
-                    resp.error_message = f"get_estimated_external_force: {r.error_message}"
-                    return resp
+                    raise _Refused(f"get_estimated_external_force: {r.error_message}")
                 with self.lock:
                     t = self.telemetry
                 kin = None if t is None else self._kinematics(t.measured.position)
                 if kin is None:
-                    resp.error_message = "no telemetry or robot model yet"
-                    return resp
+                    raise _Refused("no telemetry or robot model yet")
                 f = r.external_force.force
                 forces.append(grip_check.world_force([f.x, f.y, f.z], kin[0]))
                 rospy.sleep(self.sample_period)
         except (rospy.ROSException, rospy.ServiceException) as exc:
-            resp.error_message = f"interface not answering: {exc}"
-            return resp
-        mean = np.mean(forces, axis=0)
-        resp.force_world = Vector3(*[float(v) for v in mean])
-        mass = grip_check.mass_from_forces(forces)
-        with self.lock:
-            t = self.telemetry
-        resp.measured_opening = float(t.measured.position[GRIPPER_IDX])
-        resp.commanded_opening = float(t.commanded.position[GRIPPER_IDX])
-        verdict = grip_check.classify(
-            resp.measured_opening, resp.commanded_opening, mass, self.grip_cfg, obj.mass
-        )
-        resp.state, resp.reason = verdict.state, verdict.reason
-        resp.estimated_mass = verdict.mass
-        if verdict.state == grip_check.GRIPPED:
-            cog = T_obj_in_tcp[:3, :3] @ obj.center_of_mass + T_obj_in_tcp[:3, 3]
-            if np.linalg.norm(cog) > 0.5:
-                cog = np.zeros(3)
-            try:
-                r = self._proxy("set_object_load", SetObjectLoad)(
-                    mass=float(verdict.mass), center_of_gravity=Vector3(*[float(v) for v in cog])
-                )
-            except (rospy.ROSException, rospy.ServiceException) as exc:
-                resp.error_message = f"set_object_load failed: {exc}"
-                return resp
-            if r.error_message:
-                resp.error_message = f"set_object_load: {r.error_message}"
-                return resp
-            with self.lock:
-                self.load_mass = float(verdict.mass)
-                self.watcher = grip_check.LossWatcher(
-                    resp.measured_opening, verdict.mass, self.grip_cfg
-                )
-            self._publish_grip(
-                self._grip_msg(grip_check.GRIPPED, req.object_name, req.object_in_tcp, verdict.mass)
+            raise _Refused(f"interface not answering: {exc}") from exc
+        return forces
+
+    def _declare_load(self, mass: float, cog) -> None:
+        """set_object_load(mass, centre of gravity in the TCP frame); a centre more than
+        0.5 m off the TCP is a wrong pose and declared at the TCP. _Refused on failure."""
+        if np.linalg.norm(cog) > 0.5:
+            cog = np.zeros(3)
+        try:
+            r = self._proxy("set_object_load", SetObjectLoad)(
+                mass=float(mass), center_of_gravity=Vector3(*[float(v) for v in cog])
             )
-        else:
-            self._publish_grip(self._grip_msg(grip_check.EMPTY, "", None, 0.0))
-        rospy.loginfo("[observer] grip check %s: %s", req.object_name, verdict.reason)
-        return resp
+        except (rospy.ROSException, rospy.ServiceException) as exc:
+            raise _Refused(f"set_object_load failed: {exc}") from exc
+        if r.error_message:
+            raise _Refused(f"set_object_load: {r.error_message}")
+        with self.lock:
+            self.load_mass = float(mass)
 
     def _release(self, _req):
         resp = ReleaseObjectResponse()

@@ -244,6 +244,43 @@ def _pose_entry(T: np.ndarray) -> list[float]:
     return [*T[:3, 3].tolist(), *matrix_to_quaternion(T).tolist()]
 
 
+def _object_entry(state: ObjectState, result) -> dict:
+    """An object's line of the log: its state and, when a zone expects it, its score."""
+    entry = {
+        "name": state.name,
+        "pose": _pose_entry(state.pose),
+        "linear_speed": state.linear_speed,
+        "angular_speed": state.angular_speed,
+        "held": state.held,
+        "max_drop": state.max_drop,
+    }
+    if state.template is not None:
+        entry["template"] = state.template
+    if result is not None:
+        entry.update(
+            zone=result.zone,
+            in_zone=result.in_zone,
+            distance=result.distance,
+            reasons=result.reasons,
+        )
+    return entry
+
+
+def _part_entry(spec: PartSpec, state: ObjectState | None) -> dict:
+    """A puzzle part's line of the log; a part whose object is missing fails."""
+    if state is None:
+        return {"name": spec.name, "ok": False, "reasons": ["missing"]}
+    r = score_puzzle_part(state, spec.target_pose, spec.symmetries)
+    return {
+        "name": r.name,
+        "position_error": r.position_error,
+        "angle_error": r.angle_error,
+        "angle_error_deg": math.degrees(r.angle_error),
+        "ok": r.ok,
+        "reasons": r.reasons,
+    }
+
+
 def build_log(
     scene_name: str,
     seed: int | None,
@@ -269,47 +306,14 @@ def build_log(
 
     results, in_zone, total = score_objects(objects, zones)
     result_by_name = {r.name: r for r in results}
-    object_entries = []
-    for state in objects:
-        entry = {
-            "name": state.name,
-            "pose": _pose_entry(state.pose),
-            "linear_speed": state.linear_speed,
-            "angular_speed": state.angular_speed,
-            "held": state.held,
-            "max_drop": state.max_drop,
-        }
-        if state.template is not None:
-            entry["template"] = state.template
-        r = result_by_name.get(state.name)
-        if r is not None:
-            entry.update(zone=r.zone, in_zone=r.in_zone, distance=r.distance, reasons=r.reasons)
-        object_entries.append(entry)
+    object_entries = [_object_entry(state, result_by_name.get(state.name)) for state in objects]
     missing = [
         {"name": r.name, "zone": r.zone, "in_zone": False, "reasons": r.reasons}
         for r in results
         if r.name not in by_name
     ]
-
-    part_entries = []
-    parts_ok = 0
-    for spec in parts:
-        state = by_name.get(spec.name)
-        if state is None:
-            part_entries.append({"name": spec.name, "ok": False, "reasons": ["missing"]})
-            continue
-        r = score_puzzle_part(state, spec.target_pose, spec.symmetries)
-        parts_ok += r.ok
-        part_entries.append(
-            {
-                "name": r.name,
-                "position_error": r.position_error,
-                "angle_error": r.angle_error,
-                "angle_error_deg": math.degrees(r.angle_error),
-                "ok": r.ok,
-                "reasons": r.reasons,
-            }
-        )
+    part_entries = [_part_entry(spec, by_name.get(spec.name)) for spec in parts]
+    parts_ok = sum(bool(e["ok"]) for e in part_entries)
 
     score = {"objects_in_zone": in_zone, "objects_total": total}
     if parts:
