@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet as pb
+from pybullet_utils import bullet_client
 
 from euroc_description import colors, robot
 from euroc_description.model import build_model
@@ -107,17 +108,16 @@ class World:
         self.rng = np.random.default_rng(self.seed)
         self.time = 0.0
         self.steps = 0
-        self.cid = pb.connect(pb.DIRECT)
+        self.pb = bullet_client.BulletClient(connection_mode=pb.DIRECT)
+        self.cid = self.pb._client  # for callers that pass a client id (cameras, tests)
         self._tmpdir = tempfile.TemporaryDirectory(prefix="euroc_sim_")
         internal = scene.internal or {}
         physics = internal.get("physics", {}) or {}
         self.time_step = float(physics.get("time_step", TIME_STEP))
         self.gravity = float(physics.get("gravity", robot.GRAVITY))
-        pb.setGravity(0, 0, -self.gravity, physicsClientId=self.cid)
-        pb.setTimeStep(self.time_step, physicsClientId=self.cid)
-        pb.setPhysicsEngineParameter(
-            deterministicOverlappingPairs=1, numSolverIterations=50, physicsClientId=self.cid
-        )
+        self.pb.setGravity(0, 0, -self.gravity)
+        self.pb.setTimeStep(self.time_step)
+        self.pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1, numSolverIterations=50)
         friction = physics.get("friction", {}) or {}
         default = float(friction.get("default", FRICTION_DEFAULT))
         self.friction_body = float(np.sqrt(default))
@@ -159,23 +159,17 @@ class World:
 
     def _load_body(self, name, kind, shapes, rgba, pose, static, friction=None) -> BodyInfo:
         path = self._write(f"{kind}_{name}", body_urdf(name, shapes, rgba, static=static))
-        uid = pb.loadURDF(
-            path,
-            useFixedBase=static,
-            flags=pb.URDF_USE_INERTIA_FROM_FILE,
-            physicsClientId=self.cid,
-        )
+        uid = self.pb.loadURDF(path, useFixedBase=static, flags=pb.URDF_USE_INERTIA_FROM_FILE)
         info = BodyInfo(name=name, kind=kind, uid=uid, shapes=list(shapes))
-        dyn = pb.getDynamicsInfo(uid, -1, physicsClientId=self.cid)
+        dyn = self.pb.getDynamicsInfo(uid, -1)
         info.mass = float(dyn[0])
         info.local_inertial = position_quaternion_to_matrix(dyn[3], dyn[4])
-        pb.changeDynamics(
+        self.pb.changeDynamics(
             uid,
             -1,
             lateralFriction=self.friction_body if friction is None else friction,
             spinningFriction=0.001,
             rollingFriction=ROLLING_FRICTION,
-            physicsClientId=self.cid,
         )
         self.bodies[uid] = info
         self.set_body_pose(uid, pose_to_matrix(pose))
@@ -217,36 +211,34 @@ class World:
         self.model = build_model(self.scene.description, offsets=self.offsets)
         urdf = model_to_urdf(self.model)
         path = self._write("robot", urdf)
-        self.robot = pb.loadURDF(
+        self.robot = self.pb.loadURDF(
             path,
             useFixedBase=True,
             flags=pb.URDF_USE_INERTIA_FROM_FILE
             | pb.URDF_USE_SELF_COLLISION
             | pb.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT,
-            physicsClientId=self.cid,
         )
         self.joint_index: dict[str, int] = {}
         self.link_index: dict[str, int] = {}
         self.link_name: dict[int, str] = {-1: "world"}
-        for i in range(pb.getNumJoints(self.robot, physicsClientId=self.cid)):
-            info = pb.getJointInfo(self.robot, i, physicsClientId=self.cid)
+        for i in range(self.pb.getNumJoints(self.robot)):
+            info = self.pb.getJointInfo(self.robot, i)
             jname, lname = info[1].decode(), info[12].decode()
             self.joint_index[jname] = i
             self.link_index[lname] = i
             self.link_name[i] = lname
-            pb.changeDynamics(
+            self.pb.changeDynamics(
                 self.robot,
                 i,
                 lateralFriction=self.friction_body,
                 linearDamping=0.0,
                 angularDamping=0.0,
                 jointDamping=0.0,
-                physicsClientId=self.cid,
             )
         self.dofs = [
             i
-            for i in range(pb.getNumJoints(self.robot, physicsClientId=self.cid))
-            if pb.getJointInfo(self.robot, i, physicsClientId=self.cid)[2] != pb.JOINT_FIXED
+            for i in range(self.pb.getNumJoints(self.robot))
+            if self.pb.getJointInfo(self.robot, i)[2] != pb.JOINT_FIXED
         ]
         self.arm_idx = [self.joint_index[j] for j in robot.ARM_JOINTS]
         # The mechanical stops lie a little beyond the limits that the interface enforces
@@ -255,21 +247,15 @@ class World:
         # as an external torque of tens of Nm.
         for name in (*robot.ARM_JOINTS, *robot.AXIS_JOINTS):
             i = self.joint_index[name]
-            info = pb.getJointInfo(self.robot, i, physicsClientId=self.cid)
+            info = self.pb.getJointInfo(self.robot, i)
             margin = MECHANICAL_STOP_MARGIN[info[2] == pb.JOINT_PRISMATIC]
-            pb.changeDynamics(
-                self.robot,
-                i,
-                jointLowerLimit=info[8] - margin,
-                jointUpperLimit=info[9] + margin,
-                physicsClientId=self.cid,
+            self.pb.changeDynamics(
+                self.robot, i, jointLowerLimit=info[8] - margin, jointUpperLimit=info[9] + margin
             )
         self.fingers = [self.joint_index[j] for j in robot.FINGER_JOINTS]
         self.finger_links = set(self.fingers)  # a joint's child link has the joint's index
         for i in self.fingers:
-            pb.changeDynamics(
-                self.robot, i, lateralFriction=self.friction_finger, physicsClientId=self.cid
-            )
+            self.pb.changeDynamics(self.robot, i, lateralFriction=self.friction_finger)
         self._couple_fingers()
         # Joints driven by position control, in the interface order (the gripper joint
         # itself is virtual: its fingers carry the opening).
@@ -281,7 +267,7 @@ class World:
         for i, lname in self.link_name.items():
             if lname in STANDING_LINKS:
                 for body in (self.table.uid, self.floor.uid):
-                    pb.setCollisionFilterPair(self.robot, body, i, -1, 0, physicsClientId=self.cid)
+                    self.pb.setCollisionFilterPair(self.robot, body, i, -1, 0)
         # the self-contacts the referee exempts are not simulated either
         joints = [(j.parent, j.child, j.type) for j in self.model.joints.values()]
         solid = {name for name, link in self.model.links.items() if link.primitives}
@@ -290,9 +276,7 @@ class World:
             a, b = sorted(pair)
             if a in self.link_index and b in self.link_index:
                 ia, ib = self.link_index[a], self.link_index[b]
-                pb.setCollisionFilterPair(
-                    self.robot, self.robot, ia, ib, 0, physicsClientId=self.cid
-                )
+                self.pb.setCollisionFilterPair(self.robot, self.robot, ia, ib, 0)
 
     def _build_objects(self) -> None:
         self.objects: dict[str, BodyInfo] = {}
@@ -313,20 +297,20 @@ class World:
     def set_body_pose(self, uid: int, T_world_origin: np.ndarray) -> None:
         info = self.bodies[uid]
         pos, quat = matrix_to_position_quaternion(T_world_origin @ info.local_inertial)
-        pb.resetBasePositionAndOrientation(uid, pos, quat, physicsClientId=self.cid)
+        self.pb.resetBasePositionAndOrientation(uid, pos, quat)
 
     def body_pose(self, uid: int) -> np.ndarray:
         """The 4x4 world pose of a body's own origin (not its centre of mass)."""
-        pos, quat = pb.getBasePositionAndOrientation(uid, physicsClientId=self.cid)
+        pos, quat = self.pb.getBasePositionAndOrientation(uid)
         T = position_quaternion_to_matrix(pos, quat)
         return T @ invert_transform(self.bodies[uid].local_inertial)
 
     def body_velocity(self, uid: int) -> tuple[np.ndarray, np.ndarray]:
-        lin, ang = pb.getBaseVelocity(uid, physicsClientId=self.cid)
+        lin, ang = self.pb.getBaseVelocity(uid)
         return np.asarray(lin), np.asarray(ang)
 
     def body_min_z(self, uid: int) -> float:
-        return float(pb.getAABB(uid, -1, physicsClientId=self.cid)[0][2])
+        return float(self.pb.getAABB(uid, -1)[0][2])
 
     def set_configuration(self, q12) -> None:
         """Teleports the robot to q (interface order) at rest; targets follow."""
@@ -334,10 +318,8 @@ class World:
         for name, value in zip(robot.JOINT_NAMES, q12, strict=True):
             if name == robot.GRIPPER_JOINT:
                 for i in self.fingers:
-                    pb.resetJointState(self.robot, i, value / 2.0, 0.0, physicsClientId=self.cid)
-            pb.resetJointState(
-                self.robot, self.joint_index[name], value, 0.0, physicsClientId=self.cid
-            )
+                    self.pb.resetJointState(self.robot, i, value / 2.0, 0.0)
+            self.pb.resetJointState(self.robot, self.joint_index[name], value, 0.0)
         self.target_position = q12.copy()
         self.target_velocity = np.zeros(robot.N_JOINTS)
 
@@ -347,11 +329,11 @@ class World:
 
     def measured(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions, velocities and motor efforts of the 12 joints (interface order)."""
-        states = pb.getJointStates(self.robot, self.driven_idx, physicsClientId=self.cid)
+        states = self.pb.getJointStates(self.robot, self.driven_idx)
         q = np.array([s[0] for s in states])
         qd = np.array([s[1] for s in states])
         tau = np.array([s[3] for s in states])
-        fingers = pb.getJointStates(self.robot, self.fingers, physicsClientId=self.cid)
+        fingers = self.pb.getJointStates(self.robot, self.fingers)
         g = self._gripper_col
         q[g] = sum(s[0] for s in fingers)
         qd[g] = sum(s[1] for s in fingers)
@@ -363,35 +345,33 @@ class World:
         """The arm's 7 joint torques the robot's own model needs for its present motion:
         measured positions and velocities, and the acceleration measured over the last
         step (the robot's own inertia, so that only what acts from outside remains)."""
-        states = pb.getJointStates(self.robot, self.dofs, physicsClientId=self.cid)
+        states = self.pb.getJointStates(self.robot, self.dofs)
         pos = [s[0] for s in states]
         vel = [s[1] for s in states]
         acc = self.dof_acceleration.tolist()
-        tau = pb.calculateInverseDynamics(self.robot, pos, vel, acc, physicsClientId=self.cid)
+        tau = self.pb.calculateInverseDynamics(self.robot, pos, vel, acc)
         return np.array([tau[self.dofs.index(i)] for i in self.arm_idx])
 
     def _measure_acceleration(self) -> None:
-        states = pb.getJointStates(self.robot, self.dofs, physicsClientId=self.cid)
+        states = self.pb.getJointStates(self.robot, self.dofs)
         vel = np.array([s[1] for s in states])
         self.dof_acceleration = (vel - self._dof_velocity) / self.time_step
         self._dof_velocity = vel
 
     def gripper_width(self) -> float:
-        fingers = pb.getJointStates(self.robot, self.fingers, physicsClientId=self.cid)
+        fingers = self.pb.getJointStates(self.robot, self.fingers)
         return float(sum(s[0] for s in fingers))
 
     def link_pose(self, link: str) -> np.ndarray:
         """World pose of a robot link frame (the URDF frame, not the centre of mass)."""
         idx = self.link_index[link]
-        state = pb.getLinkState(
-            self.robot, idx, computeForwardKinematics=True, physicsClientId=self.cid
-        )
+        state = self.pb.getLinkState(self.robot, idx, computeForwardKinematics=True)
         return position_quaternion_to_matrix(state[4], state[5])
 
     def _couple_fingers(self) -> None:
         """The fingers' joints held equal (gear ratio -1 between the two mirrored
         prismatic joints: both open with a positive value)."""
-        c = pb.createConstraint(
+        c = self.pb.createConstraint(
             self.robot,
             self.fingers[0],
             self.robot,
@@ -400,21 +380,16 @@ class World:
             jointAxis=[1, 0, 0],
             parentFramePosition=[0, 0, 0],
             childFramePosition=[0, 0, 0],
-            physicsClientId=self.cid,
         )
-        pb.changeConstraint(
-            c,
-            gearRatio=-1,
-            erp=FINGER_COUPLING_ERP,
-            maxForce=FINGER_COUPLING_FORCE,
-            physicsClientId=self.cid,
+        self.pb.changeConstraint(
+            c, gearRatio=-1, erp=FINGER_COUPLING_ERP, maxForce=FINGER_COUPLING_FORCE
         )
 
     # --- stepping ----------------------------------------------------------------------
     def _apply_controls(self) -> None:
         q = self.target_position
         qd = self.target_velocity
-        pb.setJointMotorControlArray(
+        self.pb.setJointMotorControlArray(
             self.robot,
             self.driven_idx,
             pb.POSITION_CONTROL,
@@ -423,18 +398,16 @@ class World:
             forces=self.driven_force,
             positionGains=[ARM_POSITION_GAIN] * len(self.driven_idx),
             velocityGains=[ARM_VELOCITY_GAIN] * len(self.driven_idx),
-            physicsClientId=self.cid,
         )
         width_cmd = float(q[self._gripper_col])
         force = robot.grip_force(self.gripper_width(), width_cmd)
-        pb.setJointMotorControlArray(
+        self.pb.setJointMotorControlArray(
             self.robot,
             self.fingers,
             pb.POSITION_CONTROL,
             targetPositions=[width_cmd / 2.0] * 2,
             targetVelocities=[float(qd[self._gripper_col]) / 2.0] * 2,
             forces=[force] * 2,
-            physicsClientId=self.cid,
         )
 
     def step(self, n: int = 1) -> None:
@@ -442,7 +415,7 @@ class World:
             self._apply_controls()
             if self.conveyor is not None:
                 self.conveyor.drive()
-            pb.stepSimulation(physicsClientId=self.cid)
+            self.pb.stepSimulation()
             self._measure_acceleration()
             self.torque_noise = self.rng.normal(0.0, TORQUE_NOISE, len(robot.ARM_JOINTS))
             self.steps += 1
@@ -453,10 +426,10 @@ class World:
     def _update_contacts(self) -> None:
         """This step's contacts of the robot and of the held objects, to the referee; then
         which objects the fingers hold and how far a released one fell."""
-        points = list(pb.getContactPoints(bodyA=self.robot, physicsClientId=self.cid))
+        points = list(self.pb.getContactPoints(bodyA=self.robot))
         for info in self.objects.values():
             if info.held:
-                points += pb.getContactPoints(bodyA=info.uid, physicsClientId=self.cid)
+                points += self.pb.getContactPoints(bodyA=info.uid)
         contacts, fingers_on = [], {}
         for c in points:
             if c[8] >= 0.0:
@@ -499,8 +472,8 @@ class World:
             info.max_drop = 0.0  # the drop counts from the last release on
 
     def close(self) -> None:
-        if self.cid is not None and pb.isConnected(self.cid):
-            pb.disconnect(self.cid)
+        if self.cid is not None and self.pb.isConnected():
+            self.pb.disconnect()
         self.cid = None
         self._tmpdir.cleanup()
 
@@ -578,7 +551,7 @@ class Conveyor:
 
     def drive(self) -> None:
         w = self.world
-        touching = {c[2] for c in pb.getContactPoints(bodyA=self.body.uid, physicsClientId=w.cid)}
+        touching = {c[2] for c in w.pb.getContactPoints(bodyA=self.body.uid)}
         g = w.gravity
         for uid in touching:
             info = w.bodies.get(uid)
@@ -592,7 +565,5 @@ class Conveyor:
             norm = float(np.linalg.norm(force))
             if norm > cap:
                 force *= cap / norm
-            pos, _ = pb.getBasePositionAndOrientation(uid, physicsClientId=w.cid)
-            pb.applyExternalForce(
-                uid, -1, force.tolist(), pos, pb.WORLD_FRAME, physicsClientId=w.cid
-            )
+            pos, _ = w.pb.getBasePositionAndOrientation(uid)
+            w.pb.applyExternalForce(uid, -1, force.tolist(), pos, pb.WORLD_FRAME)
