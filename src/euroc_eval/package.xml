@@ -7,6 +7,7 @@
   <license>BSD-3-Clause</license>
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>rospy</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>euroc_sim</exec_depend>
   <exec_depend>euroc_c2_msgs</exec_depend>
 </package>

@@ -24,6 +24,8 @@ import time
 from datetime import datetime
 from pathlib import Path
 
+from tqdm import tqdm
+
 from euroc_eval import results as res
 from euroc_eval import suite
 from euroc_eval.job import RUNNERS
@@ -64,41 +66,34 @@ def select_scenes(scenes: list[str] | None, scene_dirs: list[str]) -> list[str]:
 
 
 class Progress:
-    """A plain-text progress bar on stderr (rewritten in place on a terminal, a line
-    every few seconds otherwise)."""
+    """The runs' progress on stderr (tqdm): runs done and failed, and each running job's
+    sim time, time limit and phase; redrawn in place on a terminal, a line every few
+    seconds otherwise."""
 
     def __init__(self, total: int, stream=sys.stderr):
-        self.total, self.stream = total, stream
-        self.tty = stream.isatty()
-        self.last_line, self.last_time = "", 0.0
+        tty = stream.isatty()
+        self.bar = tqdm(
+            total=total,
+            file=stream,
+            unit="run",
+            mininterval=0.5 if tty else 5.0,
+            dynamic_ncols=tty,
+            ncols=None if tty else 120,
+            ascii=not tty,
+        )
 
     def show(self, done: int, failed: int, running: dict[str, dict]) -> None:
-        width = 24
-        filled = int(width * done / max(self.total, 1))
-        parts = []
+        parts = [f"{failed} failed"] if failed else []
         for key, p in sorted(running.items()):
             t, lim = p.get("sim_time", 0.0), p.get("time_limit")
             phase = f" {p['phase']}" if p.get("phase") else ""
             parts.append(f"{key} {t:.0f}/{lim:.0f} s{phase}" if lim else f"{key} starting")
-        line = (
-            f"[{'#' * filled}{'-' * (width - filled)}] {done}/{self.total} done"
-            + (f", {failed} failed" if failed else "")
-            + (" | " + "; ".join(parts) if parts else "")
-        )
-        now = time.monotonic()
-        if self.tty:
-            self.stream.write("\r" + line[:160].ljust(len(self.last_line[:160])))
-            self.stream.flush()
-        elif line != self.last_line and (now - self.last_time > 5.0 or done == self.total):
-            self.stream.write(line + "\n")
-            self.stream.flush()
-            self.last_time = now
-        self.last_line = line
+        self.bar.set_postfix_str("; ".join(parts), refresh=False)
+        self.bar.update(done - self.bar.n)
+        self.bar.refresh()
 
     def close(self) -> None:
-        if self.tty:
-            self.stream.write("\n")
-            self.stream.flush()
+        self.bar.close()
 
 
 def _read_json(path: Path) -> dict | None:
