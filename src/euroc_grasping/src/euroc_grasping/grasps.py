@@ -64,7 +64,7 @@ class GraspConfig:
     """Parameters of candidate generation, checks and ranking. The node reads every field
     as a parameter of the same name, its default from config/grasping.yaml
     (`config_from_params`); these defaults are for offline use and agree with the file but
-    for ``max_reach_checks`` (test/test_config.py)."""
+    for ``max_reach_checks`` (test/test_grasping_config.py)."""
 
     stroke_margin: float = 0.005  # the widest object: GRIPPER_MAX_OPENING - this
     approach_clearance: float = 0.01  # per side: opening on approach = width + 2 * this
