@@ -1,5 +1,8 @@
 <!-- The challenge host alone: /euroc_c2_task_selector, which starts /euroc_interface_node
-     for a scene on start_simulator. Everything binds to loopback (env.sh sets ROS_IP). -->
+     for a scene on start_simulator. Everything binds to loopback (env.sh sets ROS_IP).
+     The task selector's parameters and their defaults: src/euroc_sim/config/task_selector.yaml
+     (each argument's default is the file's; log_dir's is computed, where the file has
+     "" = $ROS_HOME/euroc_logs); interface: src/euroc_sim/README.md. -->
 <launch>
   <arg name="scene_dirs" default="" doc="extra directories of scene files (':'-separated)"/>
   <arg name="real_time_factor" default="1.0" doc="1 = real time, k = k times faster, 0 = as fast as possible"/>
@@ -11,6 +14,7 @@
   <arg name="record_period" default="1.0" doc="simulated seconds between overview frames"/>
   <param name="/use_sim_time" value="true"/>
   <node pkg="euroc_sim" type="task_selector" name="euroc_c2_task_selector" output="screen" required="true">
+    <rosparam command="load" file="$(find euroc_sim)/config/task_selector.yaml"/>
     <param name="scene_dirs" value="$(arg scene_dirs)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="seed" value="$(arg seed)"/>

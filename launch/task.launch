@@ -2,7 +2,9 @@
 <!-- Any task: the simulator (unless sim:=false), the framework and the state machine run
      the scene to its end without any input, write the log and exit on their own.
      launch/task<N>.launch are this file with task N's first scene as the default.
-       roslaunch launch/task.launch scene:=task2_v3_1 [real_time_factor:=1] -->
+       roslaunch launch/task.launch scene:=task2_v3_1 [real_time_factor:=1]
+     The state machine's parameters and their defaults:
+     src/euroc_state_machine/config/state_machine.yaml. -->
 <launch>
   <arg name="scene" doc="the scene to run"/>
   <arg name="scene_dirs" default="" doc="extra directories of scene files"/>
@@ -23,6 +25,7 @@
   </include>
   <node pkg="euroc_state_machine" type="state_machine" name="euroc_state_machine"
         output="screen" required="$(arg exit_when_done)">
+    <rosparam command="load" file="$(find euroc_state_machine)/config/state_machine.yaml"/>
     <param name="scene" value="$(arg scene)"/>
   </node>
 </launch>

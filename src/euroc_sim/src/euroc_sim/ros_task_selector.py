@@ -47,9 +47,7 @@ class TaskSelector:
             "seed": p["seed"],
             "real_time_factor": p["real_time_factor"],
             # empty: $ROS_HOME/euroc_logs
-            "log_dir": os.path.expanduser(
-                p["log_dir"] or os.path.join(_ros_home(), "euroc_logs")
-            ),
+            "log_dir": os.path.expanduser(p["log_dir"] or os.path.join(_ros_home(), "euroc_logs")),
             "calibration_errors": p["calibration_errors"],
             "evaluation": p["evaluation"],
             "record_dir": p["record_dir"],

@@ -14,7 +14,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger, TriggerResponse
 
 from euroc_c2_msgs.srv import ListScenes, StartSimulator, StopSimulator
-from euroc_common.params import param
+from euroc_common.params import node_params
 from euroc_state_machine.errors import SceneStartError, SceneStopError, TransportError
 from euroc_state_machine.scene_starter import SceneStarter
 
@@ -85,23 +85,12 @@ class RosSceneStarter(SceneStarter):
         self._pub.publish(String(data=text))
 
 
-# the scene_starter node's parameters and their defaults
-NODE_DEFAULTS = {
-    "scene": "task1_v1",
-    "user_id": "euroc_repro",
-    "stop_on_shutdown": True,
-    "service_timeout": 30.0,
-    "retries": 2,
-    "restart_if_running": False,
-}
-
-
 def main() -> None:
     """The scene_starter node: starts ~scene, publishes its public description latched,
     stops it on ~stop or at shutdown (~stop_on_shutdown). Exits 1 when the scene does not
     start."""
     rospy.init_node("scene_starter")
-    p = {k: param(f"~{k}", v) for k, v in NODE_DEFAULTS.items()}
+    p = node_params("euroc_state_machine", "scene_starter")  # config/scene_starter.yaml
     starter = RosSceneStarter(
         service_timeout=p["service_timeout"],
         retries=p["retries"],

@@ -18,7 +18,7 @@ import traceback
 import rospy
 from std_msgs.msg import Header
 
-from euroc_common.params import param
+from euroc_common.params import node_params
 from euroc_description.description import TaskDescription
 from euroc_msgs.msg import ObserverEvent, StateMachineStatus
 from euroc_state_machine.executor import Executor
@@ -65,15 +65,16 @@ class Worker:
 
 class StateMachineNode:
     def __init__(self):
-        self.scene = param("~scene", "task1_v1")
-        self.user_id = param("~user_id", "am-robotics-repro")
-        self.time_reserve = param("~time_reserve", 25.0)
-        self.module_timeout = param("~module_timeout", 60.0)
-        self.planning_time = param("~planning_time", 5.0)
+        p = node_params("euroc_state_machine", "state_machine")  # config/state_machine.yaml
+        self.scene = p["scene"]
+        self.user_id = p["user_id"]
+        self.time_reserve = p["time_reserve"]
+        self.module_timeout = p["module_timeout"]
+        self.planning_time = p["planning_time"]
         # 0: the host's rate. 1 (30 Hz) should make a capture's six frames cost 0.2 s of
         # simulated time instead of 1.2 s; not measured yet on an idle machine (on the
         # loaded one the two rates' capture times varied with the load more than by rate)
-        self.camera_divisor = param("~camera_update_divisor", 1)
+        self.camera_divisor = p["camera_update_divisor"]
         self.status_pub = rospy.Publisher(
             "/euroc_state_machine/status", StateMachineStatus, queue_size=10, latch=True
         )
