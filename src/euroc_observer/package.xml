@@ -14,4 +14,5 @@
   <exec_depend>euroc_c2_msgs</exec_depend>
   <exec_depend>euroc_msgs</exec_depend>
   <exec_depend>euroc_description</exec_depend>
+  <exec_depend>euroc_common</exec_depend>
 </package>

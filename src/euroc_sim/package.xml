@@ -15,4 +15,5 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <depend>std_msgs</depend>
+  <exec_depend>euroc_common</exec_depend>
 </package>

@@ -24,6 +24,7 @@ FRAMEWORK = (
     "euroc_observer",
     "euroc_description",
     "euroc_msgs",
+    "euroc_common",
 )
 CODE_SUFFIXES = {".py", ".cpp", ".hpp", ".h", ".launch", ".yaml", ".yml", ""}
 FORBIDDEN = {
