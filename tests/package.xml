@@ -9,4 +9,5 @@
   <exec_depend>rostest</exec_depend>
   <exec_depend>euroc_sim</exec_depend>
   <exec_depend>euroc_eval</exec_depend>
+  <exec_depend>euroc_common</exec_depend>
 </package>

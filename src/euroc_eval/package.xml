@@ -8,6 +8,7 @@
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>euroc_common</exec_depend>
   <exec_depend>euroc_sim</exec_depend>
   <exec_depend>euroc_c2_msgs</exec_depend>
 </package>
