@@ -43,12 +43,11 @@ NO_PLACE = "no_place"
 NOT_CHECKED = "not_checked"
 WEAK_HOLD = "weak_hold"  # the fingers cannot hold the weight's turn about the grip
 # m: an object whose lowest point lies this near the table top rests on it, and the table
-# is where its bottom is (a close look sees the object where the arm, calibration error and
-# all, finds it: task2_v2_3's robot base, 12 mm and 1 degree off, put every close estimate
-# about 21 mm into the table, and every grasp was dropped as touching it)
+# is where its bottom is: a close look sees the object where the arm, calibration error and
+# all, finds it, which can be centimetres into or above the nominal table
 REST_BAND = 0.03
-# The map's table: depth noise spreads the table top over the layers above it (task2_v2_3
-# has 15 mm of scene depth noise). A layer up to TABLE_LAYER_SPAN above the table top whose
+# The map's table: depth noise spreads the table top over the layers above it (up to 15 mm
+# of scene depth noise in the scenes). A layer up to TABLE_LAYER_SPAN above the table top whose
 # cells cover TABLE_LAYER_COVER of the ring around the object (TABLE_LAYER_RING beyond its
 # footprint) is the table's; what stands on the table covers far less of it.
 TABLE_LAYER_SPAN = 0.03
@@ -868,10 +867,8 @@ class GraspPlanner:
             r = self.evaluate(solid, T_world_obj, p, pts, obstacles, table_z)
             (feasible if isinstance(r, Grasp) else dropped).append(r)
         feasible.sort(key=lambda gr: (gr.score, gr.label))
-        # the best max_reach_checks at a time, until a batch gives a grasp with a place: a
-        # standing cylinder's side grasps, ranked first, were all out of reach, and its
-        # top grasps went unasked; task4_v1_3's top grasps were in reach but had no place
-        # in the far corner, and the side grasps ranked below them went unasked
+        # the best max_reach_checks at a time, until a batch gives a grasp with a place:
+        # the best-ranked grasps can all be out of reach, or without a place in the zone
         rest = list(feasible)
         n = len(rest) if reach is None else max(0, cfg.max_reach_checks)
         out, pending = [], []

@@ -167,11 +167,9 @@ class PlacePlanner:
         """The place poses whose object keeps ``object_clearance`` from the map at the
         pre-place (the transport's goal) first (each group in its order): a long object over a
         zone may reach into what the map holds beside it, where the planner then finds
-        every IK solution of the pre-place in collision (a 35 cm handle, task1_v1). Only
-        an order: with the map unknown around the zone none may be clear yet. The motion
-        planner counts space never observed as taken: the node passes the unknown cells
-        around the zone too (a handle in task4_v1_2 met unknown cells above its zone at
-        the pre-place, every IK solution in collision, four times)."""
+        every IK solution of the pre-place in collision. Only an order: with the map
+        unknown around the zone none may be clear yet. The motion planner counts space
+        never observed as taken: the node passes the unknown cells around the zone too."""
         if obstacles is None or not len(obstacles.centres) or not poses:
             return poses
         pts = solid.world_points(np.eye(4))[::3]

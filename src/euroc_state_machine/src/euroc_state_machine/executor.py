@@ -31,9 +31,8 @@ PLACE_RETRIES = 2  # relaxed repeats of a set-down stopped on the way
 # m above the place pose within which a stop on the way down is the object on the table:
 # it is let go there (at most ~2 cm above its rest, the rules' max_drop), not pushed again
 TOUCH_DOWN_BAND = 0.015
-# m inside its zone's radius a placed object must read to count as in: the read can be off
-# by this much (task3_v3's fallen cylinder read 46 mm from the centre and lay 55 mm off, of
-# 50 mm); an object nearer the edge is picked again and set on the centre
+# m inside its zone's radius a placed object must read to count as in: a read can be off by
+# about a centimetre, so an object nearer the edge is picked again and set on the centre
 ZONE_READ_MARGIN = 0.01
 TABLE_SNAP = 0.03  # m: a scene-camera estimate this near to lying on the table is set on it
 SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
@@ -48,9 +47,7 @@ OWN_COPY_DISTANCE = 0.005
 PUT_DOWN_CLEARANCE = 0.005  # m above the pick height where a put-down ends (guarded)
 # kg m²: a held object with more inertia than this about the fingers' closing line is
 # carried at sqrt(ref / inertia) of full speed (accelerations at its square): two finger
-# pads hold a turn about that line by friction on a patch of a few mm, and at full speed
-# a 0.5 kg handle (0.008 kg m²) turned by 45° in the grip in task4_v1_1 until it hit the
-# TCP camera
+# pads hold a turn about that line only by friction on a patch of a few mm
 TRANSPORT_INERTIA_REF = 0.002
 
 
@@ -174,9 +171,8 @@ class Executor:
 
     def group_for(self, target: np.ndarray) -> str:
         """The arm alone for a target near where the arm base stands now (it moves with
-        the axes: measured from the description's base, a view near the table's centre
-        had no IK for the arm alone once the axes had taken the base elsewhere, as in
-        task4_v2_2's second scan), else all nine joints."""
+        the axes, so a target near the description's base may be out of the arm's reach
+        once the axes have taken the base elsewhere), else all nine joints."""
         if not self.nine_dof:
             return "arm"
         return self._group_from(self._base_now(), target)
@@ -224,8 +220,7 @@ class Executor:
             T, group=group, via_transport=group == "all", patience=patience, **kw
         )
         if not r.ok and r.status == MotionStatus.NO_IK and group == "arm" and self.nine_dof:
-            # near the base, but the arm alone does not reach the pose from where the
-            # axes stand (task4_v3_2: every pre-grasp of a cylinder): all nine joints
+            # the arm alone does not reach the pose from where the axes stand: all nine
             r = self.modules.move_to_pose(
                 T, group="all", via_transport=False, patience=patience, **kw
             )
@@ -339,8 +334,7 @@ class Executor:
 
     def _calibration_look(self) -> tuple[int, str]:
         """The scan's first views: the scene camera's view correction (of its calibration
-        error) comes from the arm and the table it sees. The arm at home first (task4_v1_1:
-        32.7 mm, 1.37 deg from the robot alone; the views after it kept it), which also
+        error) comes from the arm and the table it sees. The arm at home first, which also
         gives the first map; then leaned out across the mast's line of sight, where the
         turn about the arm base's vertical shows (views.calibration_looks), refitted from
         the believed camera pose; the arm home again. A lean the planner refuses on one side
@@ -393,8 +387,7 @@ class Executor:
     def _remember_tcp_sightings(self) -> int:
         """Each object as the scan's TCP views saw it (their cloud), kept in memory: the
         next close look clears that cloud, and an object the mast cannot see is in it
-        only (task4_v2_2's cylinder behind a tall block: seen by a survey view, its points
-        gone with the close look at another object before its own turn came)."""
+        only (an object behind a tall block, seen by a survey view alone)."""
         n = 0
         for name, mem in self.memory.items():
             located = self.modules.locate(name, close_range=True)
@@ -483,19 +476,14 @@ class Executor:
         if not located.found:
             if step.close_range and located.colour_points != 0:
                 return self._keep_estimate(mem, f"not seen close ({located.message})")
-            # (a close view of the estimate with nothing of the object's colour in it: the
-            # estimate is wrong, the object lies elsewhere; gripping there again closes on
-            # nothing, as task1_v1 did seven times with a handle's stale points)
+            # a close view of the estimate with nothing of the object's colour in it: the
+            # estimate is wrong and the object lies elsewhere (a grip there closes on nothing)
             return Outcome.NOT_FOUND, located.message or "not found", {}
         snapped = 0.0
         if from_scene:
-            # (only the mast's estimates: the TCP cameras see the object where
-            # the arm, calibration error and all, will find it; in task2_v1_2 a standing
-            # cylinder read 9 mm above the table from close by, was set down on it, and the
-            # gripper's palm, 5 mm above its top at the grasp, struck it)
-            # the map holds the object where the mast saw it, not where it is set down
-            # (task2_v2_3: a cylinder read 12 mm into the table and set on it; the close
-            # look's grasps were all dropped for 18 cells of the copy where it was read)
+            # only the mast's estimates are set on the table: the TCP cameras see the
+            # object where the arm, calibration error and all, will find it. The map holds
+            # the object where the mast saw it, so that pose is kept for its own cells.
             mem.scene_pose = located.pose.copy()
             located.pose, snapped = rest_on_table(self.description, step.obj, located.pose)
         mem.pose, mem.located = located.pose, located
@@ -504,9 +492,8 @@ class Executor:
 
     def _look_at_cluster(self, step: Step, scene: Located, tcp: Located) -> Located:
         """A cluster of the object's colour and size that the scene cloud's fit did not
-        accept, looked at from close by: the TCP cameras' depth is less noisy (task2_v1_3's
-        handle, its scene points spread by 15 mm noise: 0.41-0.49 of them explained, three
-        scan rounds in vain). The close estimate, or the scene's answer if it fails too."""
+        accept, looked at from close by: the TCP cameras' depth is less noisy than the
+        scene camera's. The close estimate, or the scene's answer if it fails too."""
         near = scene.near if scene.near is not None else tcp.near
         r = self._close_view(step, near)
         if not r.ok:
@@ -545,9 +532,8 @@ class Executor:
     def _scene_copy(mem: ObjectMemory) -> list[np.ndarray]:
         """The scene cameras' pose of the object when the one grasps are planned from is
         another (a close look's) by more than OWN_COPY_DISTANCE: the map cells there are the
-        object's too (task2_v2_3: the robot base's calibration error put the close look
-        21 mm below where the mast saw the cylinder, and its grasps were all dropped for
-        67-85 cells of its own mast copy in the gripper's way)."""
+        object's too (the robot base's calibration error can put the close look centimetres
+        from where the mast saw it, and the grasps would be dropped for its own copy)."""
         if mem.scene_pose is None or mem.pose is None:
             return []
         if np.linalg.norm(mem.scene_pose[:3, 3] - mem.pose[:3, 3]) <= OWN_COPY_DISTANCE:
@@ -638,7 +624,6 @@ class Executor:
             stopped = True
             if self._touched_down(g.place):
                 # pushed harder, a held object slides up in the fingers and tilts
-                # (task3_v3's standing cylinder: three pushes, up to 30 N, then it fell)
                 break
         if not r.ok and not stopped:
             return motion_outcome(r), f"set down: {r.status} {r.message}", {}
@@ -683,8 +668,7 @@ class Executor:
         if d > limit and from_retreat:
             # a second opinion from a close look centred on the zone before the object is
             # picked again: from where the retreat ended a long object is seen in part, and
-            # a part fits along it (a handle in task4_v1_1's corner zone read 67 mm off
-            # twice, and lay 6 mm from the centre; each wrong verdict cost a scan and a pick)
+            # a part fits along it several centimetres off
             again = self._look_closer_at(step, centre)
             if again.found:
                 first, located = d, again

@@ -404,10 +404,9 @@ class Scheduler:
             self._restart_object(obj, home=True)
             return
         if k == Kind.MOVE_TO_ZONE and outcome == Outcome.NO_PLAN:
-            # no way to the zone after a look there, taken with the object held (its
-            # shadow and the arm's hid part of the way: task2_v1_1's handle found one
-            # unknown cell above its zone at every pick): set it down, a scan round with a
-            # look at the zone while the fingers are empty, then the pick again
+            # no way to the zone after a look there, taken with the object held (the object
+            # and the arm shadow part of the way): set it down, a scan round with a look at
+            # the zone while the fingers are empty, then the pick again
             scan_round = self._next_scan_round()
             survey = scan_round if scan_round <= self.limits.max_scan_rounds else 0
             self._restart_object(obj, close_range=True, put_down=True, survey=survey)

@@ -32,15 +32,13 @@ SURVEY_RADIUS = 0.3  # m from the arm base
 SURVEY_TILT = 0.5  # rad from straight down, outwards
 SURVEY_DIRECTIONS = 8  # around the base (those facing the mast left out)
 # m above a zone where the line of sight of a zone look passes: the column the arm stands
-# in when it places there (task4_v1_3: the far corner's zone lay in a tall block's shadow
-# from the mast, and every place IK had the wrist in unknown cells 0.3 m above it)
+# in when it places there, which a tall block can shadow from the mast
 ZONE_LOOK_AIM = 0.15
 ZONE_LOOK_MAX_TILT = 1.2  # rad from straight down
 ARM_SHADOW_WIDTH = 0.35  # m: half-width of the band behind the arm that it hides at home
 # m beyond the arm base, away from the mast: the TCP view of the space behind the shoulder,
-# which the upper arm hides from the mast wherever the arm stands (its cells at 0.1-0.25 m
-# stayed unknown in task1_v1 after every scene view, and the forearm of every place on
-# zone 3 stood in them); top-down views of the ring and the zones do not look that far in
+# which the upper arm hides from the mast wherever the arm stands and where the forearm
+# stands in places near the base; top-down views of the ring and the zones do not look there
 SHOULDER_SHADOW_VIEW = 0.35
 # The arm at home (lwr_joint_1..7): straight up, as at the start; the calibration looks
 # lean out from it and the state machine folds back to it.
@@ -258,8 +256,8 @@ def survey_views(description) -> list[TcpView]:
     """High TCP views near the arm base, tilted outwards, towards the directions away
     from the mast first (those the mast sees least: what stands on the table shadows
     the space beyond it, and the arm, even with the axes, does not go where the map is
-    unknown to look there; task4_v2_2's tall block hid a quadrant with an object and a
-    zone). From SURVEY_HEIGHT a view covers about a metre of table; the arm alone
+    unknown to look there: a tall block can hide a quadrant with an object and a zone).
+    From SURVEY_HEIGHT a view covers about a metre of table; the arm alone
     reaches them from home. Those that point back at the mast are left out."""
     base = _arm_base_xy(description)
     away = away_from_the_mast(description)
