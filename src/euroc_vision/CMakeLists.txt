@@ -9,7 +9,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp std_msgs std_srvs sensor_msgs geometry_msgs tf2 tf2_ros tf2_eigen
-  pcl_conversions pcl_ros urdf euroc_msgs)
+  pcl_conversions pcl_ros urdf roslib euroc_msgs)
 find_package(PCL REQUIRED COMPONENTS common kdtree search filters features registration
   segmentation sample_consensus)
 find_package(octomap REQUIRED)
@@ -40,7 +40,7 @@ add_custom_target(euroc_vision_visualization_msgs DEPENDS ${VIS_HEADERS})
 
 # The ROS-free core.
 add_library(euroc_vision_core
-  src/description.cpp src/cloud.cpp src/filters.cpp src/shapes.cpp src/locate.cpp
+  src/config.cpp src/description.cpp src/cloud.cpp src/filters.cpp src/shapes.cpp src/locate.cpp
   src/occupancy_map.cpp)
 target_include_directories(euroc_vision_core PUBLIC include ${PCL_INCLUDE_DIRS}
   ${OCTOMAP_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIR} ${YAML_INCLUDE_DIRS})
@@ -69,10 +69,11 @@ target_link_libraries(map_bench euroc_vision_core)
 # gtest on the core, as an ordinary target (CATKIN_ENABLE_TESTING is off in our build);
 # test/test_gtest.py runs it under pytest.
 if(GTest_FOUND)
-  add_executable(euroc_vision_gtest test/test_core.cpp)
+  add_executable(euroc_vision_gtest test/test_core.cpp test/test_config.cpp)
   target_link_libraries(euroc_vision_gtest euroc_vision_core GTest::gtest_main)
   target_compile_definitions(euroc_vision_gtest PRIVATE
-    EUROC_VISION_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/test/data")
+    EUROC_VISION_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/test/data"
+    EUROC_VISION_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/config/vision.yaml")
   set_target_properties(euroc_vision_gtest PROPERTIES RUNTIME_OUTPUT_DIRECTORY
     ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
@@ -82,3 +83,4 @@ install(TARGETS euroc_vision_core euroc_vision_ros vision_node
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/ DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION})
+install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -19,6 +19,7 @@
   <depend>pcl_conversions</depend>
   <depend>pcl_ros</depend>
   <depend>urdf</depend>
+  <depend>roslib</depend>
   <depend>euroc_msgs</depend>
   <depend>visualization_msgs</depend>
   <depend>libpcl-all-dev</depend>

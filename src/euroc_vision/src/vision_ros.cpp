@@ -4,6 +4,7 @@
 #include <euroc_msgs/VoxelGrid.h>
 #include <pcl/common/transforms.h>
 #include <pcl_conversions/pcl_conversions.h>
+#include <ros/package.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_eigen/tf2_eigen.h>
 #include <urdf/model.h>
@@ -12,6 +13,7 @@
 #include <chrono>
 #include <cstring>
 #include <sstream>
+#include <stdexcept>
 
 namespace euroc_vision {
 namespace {
@@ -63,18 +65,40 @@ const char* typeName(int) { return "an integer"; }
 const char* typeName(bool) { return "true or false"; }
 const char* typeName(const std::string&) { return "a string"; }
 
-// The parameter's value, or `fallback` when it is not set; one that is set but of
+}  // namespace
+
+template <typename T>
+T VisionNode::fileDefault(const std::string& key) const {
+  const auto it = defaults_.find(key);
+  if (it == defaults_.end())
+    throw std::runtime_error(config_path_ + " names no parameter " + key +
+                             " (every parameter of the node has its default there)");
+  T value{};
+  if (!parseConfigValue(it->second, &value))
+    throw std::runtime_error(config_path_ + ": " + key + ": '" + it->second + "' is not " +
+                             typeName(value));
+  return value;
+}
+
+// The parameter's value, or the file's default when it is not set; one that is set but of
 // another type (a bool where an integer is wanted, a string for a number) is named in a
 // warning instead of being dropped without a word.
 template <typename T>
-T param(const ros::NodeHandle& nh, const std::string& name, const T& fallback) {
-  T value;
+T VisionNode::param(const ros::NodeHandle& nh, const std::string& name) const {
+  const std::string full = nh.resolveName(name);
+  const std::string base = pnh_.getNamespace() + "/";
+  const T fallback =
+      fileDefault<T>(full.compare(0, base.size(), base) == 0 ? full.substr(base.size())
+                                                             : name);  // (nh is pnh_ or below it)
+  T value{};
   if (nh.getParam(name, value)) return value;
   if (nh.hasParam(name))
-    ROS_WARN("parameter %s is set but not as %s: its default is used", nh.resolveName(name).c_str(),
+    ROS_WARN("parameter %s is set but not as %s: its default is used", full.c_str(),
              typeName(fallback));
   return fallback;
 }
+
+namespace {
 
 Primitive fromUrdf(const urdf::Geometry& g, const urdf::Pose& origin, bool* ok) {
   Primitive p;
@@ -109,27 +133,38 @@ geometry_msgs::Pose toPoseMsg(const Eigen::Isometry3d& T) { return tf2::toMsg(T)
 
 VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     : nh_(nh), pnh_(pnh), tf_buffer_(ros::Duration(30.0)), tf_listener_(tf_buffer_) {
-  world_frame_ = param<std::string>(pnh_, "world_frame", "world");
-  camera_prefix_ = param<std::string>(pnh_, "camera_prefix", "/euroc_interface_node/cameras");
-  frame_timeout_ = param(pnh_, "frame_timeout", 5.0);
-  wall_timeout_ = param(pnh_, "wall_timeout", 30.0);
-  held_margin_ = param(pnh_, "held_object_margin", 0.02);
-  held_colour_margin_ = param(pnh_, "held_colour_margin", 0.05);
-  robot_clear_margin_ = param(pnh_, "robot_clear_margin", 0.06);
-  free_ray_stride_ = param(pnh_, "free_ray_stride", 1);
-  still_translation_ = param(pnh_, "still_translation", 0.001);
-  still_rotation_ = param(pnh_, "still_rotation", 0.002);
-  hue_tolerance_ = param(pnh_, "hue_tolerance", 25.0);
-  min_saturation_ = param(pnh_, "min_saturation", 0.45);
-  min_value_ = param(pnh_, "min_value", 0.15);
-  resolution_ = param(pnh_, "resolution", 0.01);
-  map_margin_ = param(pnh_, "map_margin", 0.1);
-  map_z_min_ = param(pnh_, "map_z_min", -0.05);
-  map_z_max_ = param(pnh_, "map_z_max", 1.5);
-  const int seed = param(pnh_, "seed", 0);
+  const std::string package = ros::package::getPath("euroc_vision");
+  if (package.empty())
+    throw std::runtime_error(
+        "package euroc_vision not found (ROS_PACKAGE_PATH): no config/vision.yaml");
+  config_path_ = package + "/config/vision.yaml";
+  std::string error;
+  if (!loadConfigDefaults(config_path_, &defaults_, &error)) throw std::runtime_error(error);
+
+  world_frame_ = param<std::string>(pnh_, "world_frame");
+  camera_prefix_ = param<std::string>(pnh_, "camera_prefix");
+  frame_timeout_ = param<double>(pnh_, "frame_timeout");
+  wall_timeout_ = param<double>(pnh_, "wall_timeout");
+  held_margin_ = param<double>(pnh_, "held_object_margin");
+  held_colour_margin_ = param<double>(pnh_, "held_colour_margin");
+  robot_clear_margin_ = param<double>(pnh_, "robot_clear_margin");
+  free_ray_stride_ = param<int>(pnh_, "free_ray_stride");
+  still_translation_ = param<double>(pnh_, "still_translation");
+  still_rotation_ = param<double>(pnh_, "still_rotation");
+  hue_tolerance_ = param<double>(pnh_, "hue_tolerance");
+  min_saturation_ = param<double>(pnh_, "min_saturation");
+  min_value_ = param<double>(pnh_, "min_value");
+  resolution_ = param<double>(pnh_, "resolution");
+  map_margin_ = param<double>(pnh_, "map_margin");
+  map_z_min_ = param<double>(pnh_, "map_z_min");
+  map_z_max_ = param<double>(pnh_, "map_z_max");
+  const int seed = param<int>(pnh_, "seed");
   if (!(resolution_ > 0.0)) {
-    ROS_ERROR_NAMED(kLogger, "~resolution must be > 0; using 0.01");
-    resolution_ = 0.01;
+    const double fallback = fileDefault<double>("resolution");
+    if (!(fallback > 0.0)) throw std::runtime_error(config_path_ + ": resolution must be > 0");
+    ROS_ERROR_NAMED(kLogger, "~resolution must be > 0; using %g (%s)", fallback,
+                    config_path_.c_str());
+    resolution_ = fallback;
   }
 
   for (const std::string name : {"scene", "tcp"}) {
@@ -138,74 +173,83 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     s.rgb_camera = name + "_rgb_cam";
     s.depth_camera = name + "_depth_cam";
     ros::NodeHandle sn(pnh_, name);
-    s.frames = param(sn, "frames", 6);
-    s.leaf = param(sn, "leaf", tcp ? 0.003 : 0.005);
-    s.table_height = param(sn, "table_height", tcp ? 0.006 : 0.015);
-    s.min_range = param(sn, "min_range", 0.05);
-    s.max_range = param(sn, "max_range", tcp ? 1.5 : 3.5);
-    s.occlusion_tolerance = param(sn, "occlusion_tolerance", tcp ? 0.008 : 0.025);
+    s.frames = param<int>(sn, "frames");
+    s.leaf = param<double>(sn, "leaf");
+    s.table_height = param<double>(sn, "table_height");
+    s.min_range = param<double>(sn, "min_range");
+    s.max_range = param<double>(sn, "max_range");
+    s.occlusion_tolerance = param<double>(sn, "occlusion_tolerance");
     // The scene cameras see the robot from afar, through the mast's calibration error.
-    s.self_filter_margin = param(sn, "self_filter_margin", tcp ? 0.02 : 0.05);
-    s.stale_tolerance = param(sn, "stale_tolerance", tcp ? 0.015 : 0.03);
-    s.stale_margin = param(sn, "stale_margin", tcp ? 0.006 : 0.02);
+    s.self_filter_margin = param<double>(sn, "self_filter_margin");
+    s.stale_tolerance = param<double>(sn, "stale_tolerance");
+    s.stale_margin = param<double>(sn, "stale_margin");
     // The scene views are corrected by the table and the robot they see (README).
-    s.correct_view = param(sn, "correct_view", !tcp);
-    s.correct_with_robot = param(sn, "correct_with_robot", !tcp);
-    s.correction.robot_band = param(sn, "correction_robot_band", s.correction.robot_band);
-    s.correction.max_translation =
-        param(sn, "correction_max_translation", s.correction.max_translation);
-    s.correction.max_rotation = param(sn, "correction_max_rotation", s.correction.max_rotation);
-    s.mount_offset = param(sn, "mount_offset", tcp);
-    s.mount_offset_max = param(sn, "mount_offset_max", s.mount_offset_max);
-    s.mount_offset_min_turn = param(sn, "mount_offset_min_turn", s.mount_offset_min_turn);
-    s.mount_offset_moved = param(sn, "mount_offset_moved", s.mount_offset_moved);
-    s.inlier_noise_factor = param(sn, "inlier_noise_factor", s.inlier_noise_factor);
+    s.correct_view = param<bool>(sn, "correct_view");
+    s.correct_with_robot = param<bool>(sn, "correct_with_robot");
+    s.correction.robot_band = param<double>(sn, "correction_robot_band");
+    s.correction.max_translation = param<double>(sn, "correction_max_translation");
+    s.correction.max_rotation = param<double>(sn, "correction_max_rotation");
+    s.mount_offset = param<bool>(sn, "mount_offset");
+    s.mount_offset_max = param<double>(sn, "mount_offset_max");
+    s.mount_offset_min_turn = param<double>(sn, "mount_offset_min_turn");
+    s.mount_offset_moved = param<double>(sn, "mount_offset_moved");
+    s.inlier_noise_factor = param<double>(sn, "inlier_noise_factor");
+    // The fields that are no parameters (icp_iterations, ransac_samples, ...) as
+    // defaultLocateParams has them; the parameters from the server or the file.
     LocateParams& l = s.locate;
-    const LocateParams d = defaultLocateParams(tcp);
-    l = d;
+    l = defaultLocateParams(tcp);
     l.leaf = s.leaf;
-    l.cluster_tolerance = param(sn, "cluster_tolerance", d.cluster_tolerance);
-    l.min_cluster_points = param(sn, "min_cluster_points", d.min_cluster_points);
-    l.size_tolerance = param(sn, "size_tolerance", d.size_tolerance);
-    l.normal_radius = param(sn, "normal_radius", d.normal_radius);
-    l.feature_radius = param(sn, "feature_radius", d.feature_radius);
-    l.max_correspondence = param(sn, "max_correspondence", d.max_correspondence);
-    l.icp_max_correspondence = param(sn, "icp_max_correspondence", d.icp_max_correspondence);
-    l.inlier_threshold = param(sn, "inlier_threshold", d.inlier_threshold);
-    l.min_inlier_ratio = param(sn, "min_inlier_ratio", d.min_inlier_ratio);
-    l.unreliable_normal_curvature =
-        param(sn, "unreliable_normal_curvature", d.unreliable_normal_curvature);
-    l.min_fitness = param(sn, "min_fitness", d.min_fitness);
-    l.max_icp_points = param(sn, "max_icp_points", d.max_icp_points);
-    l.ransac_iterations = param(sn, "ransac_iterations", d.ransac_iterations);
-    l.yaw_seeds = param(sn, "yaw_seeds", d.yaw_seeds);
-    l.feature_spacing = param(sn, "feature_spacing", d.feature_spacing);
-    l.model_spacing = param(sn, "model_spacing", d.model_spacing);
-    l.icp_model_spacing = param(sn, "icp_model_spacing", d.icp_model_spacing);
-    l.axis_seeds = param(sn, "axis_seeds", d.axis_seeds);
-    l.seed_keep = param(sn, "seed_keep", d.seed_keep);
-    l.seed_accept_inliers = param(sn, "seed_accept_inliers", d.seed_accept_inliers);
-    l.seed_accept_fitness = param(sn, "seed_accept_fitness", d.seed_accept_fitness);
-    l.max_dense_points = param(sn, "max_dense_points", d.max_dense_points);
-    l.outline_iterations = param(sn, "outline_iterations", d.outline_iterations);
-    l.outline_shift = param(sn, "outline_shift", d.outline_shift);
-    l.outline_max_distance = param(sn, "outline_max_distance", d.outline_max_distance);
-    l.outline_score_margin = param(sn, "outline_score_margin", d.outline_score_margin);
-    l.outline_face_cos = param(sn, "outline_face_cos", d.outline_face_cos);
-    l.outline_face_share = param(sn, "outline_face_share", d.outline_face_share);
-    s.rest_on_table = param(sn, "rest_on_table", s.rest_on_table);
-    l.rest_snap_angle = param(sn, "rest_snap_angle", d.rest_snap_angle);
-    l.rest_contact_distance = param(sn, "rest_contact_distance", d.rest_contact_distance);
-    l.rest_score_margin = param(sn, "rest_score_margin", d.rest_score_margin);
-    l.rest_outline = param(sn, "rest_outline", d.rest_outline);
+    l.cluster_tolerance = param<double>(sn, "cluster_tolerance");
+    l.min_cluster_points = param<int>(sn, "min_cluster_points");
+    l.size_tolerance = param<double>(sn, "size_tolerance");
+    l.normal_radius = param<double>(sn, "normal_radius");
+    l.feature_radius = param<double>(sn, "feature_radius");
+    l.max_correspondence = param<double>(sn, "max_correspondence");
+    l.icp_max_correspondence = param<double>(sn, "icp_max_correspondence");
+    l.inlier_threshold = param<double>(sn, "inlier_threshold");
+    l.min_inlier_ratio = param<double>(sn, "min_inlier_ratio");
+    l.unreliable_normal_curvature = param<double>(sn, "unreliable_normal_curvature");
+    l.min_fitness = param<double>(sn, "min_fitness");
+    l.max_icp_points = param<int>(sn, "max_icp_points");
+    l.ransac_iterations = param<int>(sn, "ransac_iterations");
+    l.yaw_seeds = param<int>(sn, "yaw_seeds");
+    l.feature_spacing = param<double>(sn, "feature_spacing");
+    l.model_spacing = param<double>(sn, "model_spacing");
+    l.icp_model_spacing = param<double>(sn, "icp_model_spacing");
+    l.axis_seeds = param<bool>(sn, "axis_seeds");
+    l.seed_keep = param<int>(sn, "seed_keep");
+    l.seed_accept_inliers = param<double>(sn, "seed_accept_inliers");
+    l.seed_accept_fitness = param<double>(sn, "seed_accept_fitness");
+    l.max_dense_points = param<int>(sn, "max_dense_points");
+    l.outline_iterations = param<int>(sn, "outline_iterations");
+    l.outline_shift = param<int>(sn, "outline_shift");
+    l.outline_max_distance = param<double>(sn, "outline_max_distance");
+    l.outline_score_margin = param<double>(sn, "outline_score_margin");
+    l.outline_face_cos = param<double>(sn, "outline_face_cos");
+    l.outline_face_share = param<double>(sn, "outline_face_share");
+    s.rest_on_table = param<bool>(sn, "rest_on_table");
+    l.rest_snap_angle = param<double>(sn, "rest_snap_angle");
+    l.rest_contact_distance = param<double>(sn, "rest_contact_distance");
+    l.rest_score_margin = param<double>(sn, "rest_score_margin");
+    l.rest_outline = param<bool>(sn, "rest_outline");
     l.seed = static_cast<unsigned>(seed);
     sensors_[name] = s;
   }
 
   MapConfig mc;
   mc.resolution = resolution_;
-  mc.surface_guard = param(pnh_, "surface_guard", mc.surface_guard);
+  mc.surface_guard = param<int>(pnh_, "surface_guard");
   map_.reset(new OccupancyMap(mc));
+
+  // A private parameter the file does not name is read by no one: most likely a typo.
+  std::vector<std::string> names;
+  const std::string prefix = pnh_.getNamespace() + "/";
+  if (pnh_.getParamNames(names))
+    for (const std::string& full : names)
+      if (full.compare(0, prefix.size(), prefix) == 0 &&
+          defaults_.count(full.substr(prefix.size())) == 0)
+        ROS_WARN_NAMED(kLogger, "parameter %s is not one of %s and is ignored", full.c_str(),
+                       config_path_.c_str());
 
   octomap_pub_ = pnh_.advertise<euroc_msgs::Octomap>("octomap", 1, true);
   voxels_pub_ = pnh_.advertise<euroc_msgs::VoxelGrid>("voxels", 1, true);

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "euroc_vision/cloud.h"
+#include "euroc_vision/config.h"
 #include "euroc_vision/description.h"
 #include "euroc_vision/filters.h"
 #include "euroc_vision/locate.h"
@@ -28,36 +29,37 @@
 
 namespace euroc_vision {
 
-// Per-sensor settings ("scene", "tcp").
+// Per-sensor settings ("scene", "tcp"): ~scene/... and ~tcp/..., defaults in
+// config/vision.yaml (the members' zeros are never used).
 struct SensorConfig {
   std::string rgb_camera, depth_camera;
-  int frames = 4;
-  double leaf = 0.004;
-  double table_height = 0.015;
-  double min_range = 0.05;
-  double max_range = 3.0;
-  double occlusion_tolerance = 0.02;
-  double self_filter_margin = 0.02;
+  int frames = 0;
+  double leaf = 0.0;
+  double table_height = 0.0;
+  double min_range = 0.0;
+  double max_range = 0.0;
+  double occlusion_tolerance = 0.0;
+  double self_filter_margin = 0.0;
   // A point of the object cloud that a new view sees past (depth beyond it by more than
   // stale_tolerance all around within stale_margin) is dropped before the merge.
-  double stale_tolerance = 0.03;
-  double stale_margin = 0.02;
+  double stale_tolerance = 0.0;
+  double stale_margin = 0.0;
   // Correct each view's world frame by the table and the robot it sees (fitViewCorrection).
   bool correct_view = false;
   bool correct_with_robot = false;
-  ViewCorrectionParams correction;
+  ViewCorrectionParams correction;  // robot_band, max_translation, max_rotation from the file
   // The TCP cameras: estimate their mount error from two views of one object with the TCP
   // turned against each other (estimateMountOffset) and take it out of later views.
   bool mount_offset = false;
-  double mount_offset_max = 0.01;      // m: a longer offset is refused
-  double mount_offset_min_turn = 0.5;  // sqrt(2 eigenvalue) (pi turn: 2; tilt t: 2 sin(t/2))
-  double mount_offset_moved = 0.01;    // m beyond 2 mount_offset_max: the object moved
+  double mount_offset_max = 0.0;       // m: a longer offset is refused
+  double mount_offset_min_turn = 0.0;  // sqrt(2 eigenvalue) (pi turn: 2; tilt t: 2 sin(t/2))
+  double mount_offset_moved = 0.0;     // m beyond 2 mount_offset_max: the object moved
   // locate's decision_threshold: this many times the views' depth noise (planeNoise)
-  double inlier_noise_factor = 2.0;
+  double inlier_noise_factor = 0.0;
   // Estimates near resting on the table plane of the view are set upright on it
   // (LocateParams::support_normal).
-  bool rest_on_table = true;
-  LocateParams locate;
+  bool rest_on_table = false;
+  LocateParams locate;  // defaultLocateParams, its parameters from the file
 };
 
 // Views of one sensor merged since its last clear_previous.
@@ -89,9 +91,18 @@ struct LinkPrimitive {
 
 class VisionNode {
  public:
+  // Reads the parameters, defaults from config/vision.yaml; std::runtime_error (naming the
+  // file) when the file is missing or malformed or does not name a parameter read.
   VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh);
 
  private:
+  // The parameter `name` of `nh` (pnh_ or a namespace below it) as T; the file's default
+  // when it is not set, or set with another type (then with a warning).
+  template <typename T>
+  T param(const ros::NodeHandle& nh, const std::string& name) const;
+  // The file's default of `key` ("scene/leaf") as T; std::runtime_error if it has none.
+  template <typename T>
+  T fileDefault(const std::string& key) const;
   void onDescription(const std_msgs::String::ConstPtr& msg);
   void onGrip(const euroc_msgs::GripState::ConstPtr& msg);
   bool onCapture(euroc_msgs::VisionCapture::Request& req, euroc_msgs::VisionCapture::Response& res);
@@ -123,17 +134,21 @@ class VisionNode {
   ros::Publisher octomap_pub_, voxels_pub_, cloud_pub_, located_pub_, markers_pub_;
   ros::ServiceServer capture_srv_, locate_srv_, clear_srv_, reset_srv_;
 
+  // config/vision.yaml: its path and its defaults ("scene/leaf" -> "0.005").
+  std::string config_path_;
+  ConfigDefaults defaults_;
+  // The parameters (set once in the constructor; defaults in config/vision.yaml).
   std::string world_frame_, camera_prefix_;
-  double frame_timeout_ = 5.0, wall_timeout_ = 20.0;
-  double held_margin_ = 0.02;
-  double held_colour_margin_ = 0.05;  // < 0: the held object's colour is not filtered
-  double robot_clear_margin_ = 0.06;
-  int free_ray_stride_ = 1;
+  double frame_timeout_ = 0.0, wall_timeout_ = 0.0;
+  double held_margin_ = 0.0;
+  double held_colour_margin_ = 0.0;  // < 0: the held object's colour is not filtered
+  double robot_clear_margin_ = 0.0;
+  int free_ray_stride_ = 0;
   // A capture uses frames during which the depth camera moved at most this much (m, rad)
   // relative to its pose at the last frame; <= 0 disables the check.
-  double still_translation_ = 0.001, still_rotation_ = 0.002;
-  double hue_tolerance_ = 25.0, min_saturation_ = 0.45, min_value_ = 0.15;
-  double map_margin_ = 0.1, map_z_min_ = -0.05, map_z_max_ = 1.5, resolution_ = 0.01;
+  double still_translation_ = 0.0, still_rotation_ = 0.0;
+  double hue_tolerance_ = 0.0, min_saturation_ = 0.0, min_value_ = 0.0;
+  double map_margin_ = 0.0, map_z_min_ = 0.0, map_z_max_ = 0.0, resolution_ = 0.0;
   std::map<std::string, SensorConfig> sensors_;
 
   std::mutex mutex_;  // guards everything below

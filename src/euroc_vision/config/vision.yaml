@@ -1,0 +1,131 @@
+# The parameters of the euroc_vision node (~name; scene/... and tcp/... per camera pair) and
+# their defaults: the only place they are set. launch/vision.launch loads this file into the
+# node's private namespace, and the node reads it at start for what the server does not hold.
+# Meanings: src/euroc_vision/README.md (Configuration).
+world_frame: world
+camera_prefix: /euroc_interface_node/cameras
+frame_timeout: 5.0
+wall_timeout: 30.0
+held_object_margin: 0.02
+held_colour_margin: 0.05
+robot_clear_margin: 0.06
+free_ray_stride: 1
+still_translation: 0.001
+still_rotation: 0.002
+hue_tolerance: 25.0
+min_saturation: 0.45
+min_value: 0.15
+resolution: 0.01
+map_margin: 0.1
+map_z_min: -0.05
+map_z_max: 1.5
+surface_guard: 1
+seed: 0
+
+scene:
+  frames: 6
+  leaf: 0.005
+  table_height: 0.015
+  min_range: 0.05
+  max_range: 3.5
+  occlusion_tolerance: 0.025
+  self_filter_margin: 0.05
+  stale_tolerance: 0.03
+  stale_margin: 0.02
+  correct_view: true
+  correct_with_robot: true
+  correction_robot_band: 0.08
+  correction_max_translation: 0.2
+  correction_max_rotation: 0.1
+  mount_offset: false
+  mount_offset_max: 0.01
+  mount_offset_min_turn: 0.5
+  mount_offset_moved: 0.01
+  inlier_noise_factor: 2.0
+  cluster_tolerance: 0.015
+  min_cluster_points: 15
+  size_tolerance: 0.04
+  normal_radius: 0.02
+  feature_radius: 0.04
+  max_correspondence: 0.015
+  icp_max_correspondence: 0.03
+  inlier_threshold: 0.01
+  min_inlier_ratio: 0.6
+  unreliable_normal_curvature: 0.1
+  min_fitness: 0.25
+  max_icp_points: 400
+  ransac_iterations: 3000
+  yaw_seeds: 8
+  feature_spacing: 0.006
+  model_spacing: 0.002
+  icp_model_spacing: 0.002
+  axis_seeds: true
+  seed_keep: 5
+  seed_accept_inliers: 0.85
+  seed_accept_fitness: 0.5
+  max_dense_points: 600
+  outline_iterations: 30
+  outline_shift: 2
+  outline_max_distance: 0.005
+  outline_score_margin: 0.02
+  outline_face_cos: 0.94
+  outline_face_share: 0.9
+  rest_on_table: true
+  rest_snap_angle: 0.09
+  rest_contact_distance: 0.01
+  rest_score_margin: 0.03
+  rest_outline: false
+
+tcp:
+  frames: 6
+  leaf: 0.003
+  table_height: 0.006
+  min_range: 0.05
+  max_range: 1.5
+  occlusion_tolerance: 0.008
+  self_filter_margin: 0.02
+  stale_tolerance: 0.015
+  stale_margin: 0.006
+  correct_view: false
+  correct_with_robot: false
+  correction_robot_band: 0.08
+  correction_max_translation: 0.2
+  correction_max_rotation: 0.1
+  mount_offset: true
+  mount_offset_max: 0.01
+  mount_offset_min_turn: 0.5
+  mount_offset_moved: 0.01
+  inlier_noise_factor: 2.0
+  cluster_tolerance: 0.006
+  min_cluster_points: 40
+  size_tolerance: 0.02
+  normal_radius: 0.008
+  feature_radius: 0.02
+  max_correspondence: 0.006
+  icp_max_correspondence: 0.012
+  inlier_threshold: 0.003
+  min_inlier_ratio: 0.6
+  unreliable_normal_curvature: 0.1
+  min_fitness: 0.25
+  max_icp_points: 400
+  ransac_iterations: 3000
+  yaw_seeds: 8
+  feature_spacing: 0.004
+  model_spacing: 0.002
+  icp_model_spacing: 0.001
+  axis_seeds: true
+  seed_keep: 10
+  seed_accept_inliers: 0.85
+  seed_accept_fitness: 0.5
+  max_dense_points: 1500
+  outline_iterations: 30
+  outline_shift: 2
+  outline_max_distance: 0.005
+  outline_score_margin: 0.02
+  outline_face_cos: 0.94
+  outline_face_share: 0.9
+  rest_on_table: true
+  rest_snap_angle: 0.09
+  rest_contact_distance: 0.01
+  rest_score_margin: 0.03
+  rest_outline: true
