@@ -15,4 +15,5 @@
   <exec_depend>euroc_description</exec_depend>
   <exec_depend>euroc_motion</exec_depend>
   <exec_depend>euroc_common</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
 </package>

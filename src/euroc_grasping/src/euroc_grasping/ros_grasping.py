@@ -15,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import rospy
 from geometry_msgs.msg import Point, Pose
-from std_msgs.msg import String
+from std_msgs.msg import ColorRGBA, String
+from visualization_msgs.msg import Marker, MarkerArray
 
 from euroc_c2_msgs.msg import Telemetry
 from euroc_common.conversions import quaternion_to_matrix, voxelgrid_to_numpy
@@ -84,6 +85,7 @@ class GraspingNode:
         rospy.Subscriber(
             "/euroc_interface_node/telemetry", Telemetry, self._on_telemetry, queue_size=1
         )
+        self.markers_pub = rospy.Publisher("~markers", MarkerArray, queue_size=1, latch=True)
         self.server = rospy.Service("~compute_grasps", ComputeGrasps, self._serve)
 
     # ------------------------------------------------------------------ callbacks
@@ -201,6 +203,7 @@ class GraspingNode:
         elapsed = time.perf_counter() - t0
         resp.grasps = [_grasp_msg(r.name, g) for g in grasps]
         resp.dropped = [_dropped_msg(x) for x in dropped]
+        self.markers_pub.publish(grasp_markers(resp.grasps, rospy.Time.now()))
         rospy.loginfo(
             "[grasping] %s: %d grasps, %d dropped in %.2f s (reachability: %s, %d calls, %d poses)",
             r.name,
@@ -303,6 +306,24 @@ class GraspingNode:
             box = places.held_space(r.solid, zone)
             held = planner.obstacles(r.solid, r.T_wo, *voxels, unknown=True, within=box, also=r.own)
         return places.zone_target(r.solid, r.T_wo, target, zone, obstacles, held)
+
+
+def grasp_markers(grasps, stamp, frame="world") -> MarkerArray:
+    """The answer's grasps for RViz: an arrow from each pre-grasp to its grasp (the TCP's
+    approach), the best first in green, the others grey and thinner; the earlier answer's
+    arrows deleted."""
+    out = MarkerArray(markers=[Marker(action=Marker.DELETEALL)])
+    for i, g in enumerate(grasps):
+        m = Marker(type=Marker.ARROW, action=Marker.ADD, id=i, ns=g.object_name)
+        m.header.frame_id = frame
+        m.header.stamp = stamp
+        m.pose.orientation.w = 1.0
+        m.points = [g.pre_grasp.position, g.grasp.position]
+        width = 0.008 if i == 0 else 0.003
+        m.scale.x, m.scale.y, m.scale.z = width, 2 * width, 0.02
+        m.color = ColorRGBA(0.1, 0.9, 0.2, 1.0) if i == 0 else ColorRGBA(0.6, 0.6, 0.6, 0.6)
+        out.markers.append(m)
+    return out
 
 
 def _grasp_msg(name, g) -> Grasp:
