@@ -5,7 +5,7 @@ ROOT := $(CURDIR)
 ENV := source $(ROOT)/env.sh
 PY := $(ROOT)/.venv/bin/python
 
-.PHONY: build demo test check lint bench clean help
+.PHONY: build demo test check lint bench rviz-shot clean help
 
 help:
 	@echo "make demo   run task1_v1 headless on defaults and print its score"
@@ -13,6 +13,7 @@ help:
 	@echo "make check  lint, unit tests and gtests without ROS nodes (the edit loop)"
 	@echo "make bench  benchmarks (BENCH=sim|... ARGS=...), tables into docs/benchmarks.md"
 	@echo "make build  install what is missing and catkin_make (Release)"
+	@echo "make rviz-shot  RViz watching task1_v1, headless: docs/rviz.png (installs rviz, xvfb)"
 
 build:
 	@bash scripts/setup.sh
@@ -35,6 +36,11 @@ check: build
 bench:
 	@bash scripts/setup.sh --bench
 	@$(ENV) && python -m euroc_eval.bench $(BENCH) $(ARGS)
+
+# RViz on a running task under a virtual X server; the screenshot goes to docs/rviz.png.
+rviz-shot:
+	@bash scripts/setup.sh --rviz
+	@$(ENV) && python -m euroc_eval.rviz_shot $(ARGS)
 
 clean:
 	rm -rf build devel .stamps

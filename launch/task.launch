@@ -14,6 +14,8 @@
   <arg name="sim" default="true" doc="start the simulator too (the harness runs its own)"/>
   <arg name="exit_when_done" default="true"
        doc="end the launch when the state machine ends (false: a rostest's checker decides)"/>
+  <arg name="rviz" default="false" doc="also start RViz (launch/rviz.launch; Debian's rviz)"/>
+  <include if="$(arg rviz)" file="$(dirname)/rviz.launch"/>
   <include if="$(arg sim)" file="$(dirname)/sim.launch">
     <arg name="scene_dirs" value="$(arg scene_dirs)"/>
     <arg name="seed" value="$(arg seed)"/>

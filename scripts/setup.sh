@@ -3,15 +3,19 @@
 #   1. Debian packages (scripts/debian-packages.txt), as root;
 #   2. .venv from /usr/bin/python3 --system-site-packages with requirements.txt (exact pins);
 #   3. catkin_make in Release with /usr/bin/python3.
-# Options: --bench (also requirements-bench.txt), --deps (steps 1 and 2 only: the
-# Dockerfile installs them before it copies the sources, so that a source edit keeps them).
+# Options: --bench (also requirements-bench.txt), --rviz (also
+# scripts/debian-packages-rviz.txt: RViz and a virtual X server, for `make rviz-shot`),
+# --deps (steps 1 and 2 only: the Dockerfile installs them before it copies the sources, so
+# that a source edit keeps them).
 set -euo pipefail
 bench=0 deps_only=0
+lists=(scripts/debian-packages.txt)
 for arg in "$@"; do
   case "$arg" in
     --bench) bench=1 ;;
+    --rviz) lists+=(scripts/debian-packages-rviz.txt) ;;
     --deps) deps_only=1 ;;
-    *) echo "[setup] error: unknown option $arg (known: --bench, --deps)" >&2; exit 2 ;;
+    *) echo "[setup] error: unknown option $arg (known: --bench, --rviz, --deps)" >&2; exit 2 ;;
   esac
 done
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -21,7 +25,7 @@ mkdir -p .stamps
 log() { printf '[setup] %s\n' "$*"; }
 
 # 1. Debian packages
-mapfile -t pkgs < <(grep -vE '^\s*(#|$)' scripts/debian-packages.txt)
+mapfile -t pkgs < <(cat "${lists[@]}" | grep -vE '^\s*(#|$)')
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")

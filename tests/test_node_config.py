@@ -35,12 +35,14 @@ def config_files():
 
 
 def launched_nodes():
-    """(launch file, node element, its args' defaults) for every node started anywhere."""
+    """(launch file, node element, its args' defaults) for every node of this project's
+    packages started anywhere (a node of another package, RViz, keeps its own settings)."""
     for path in LAUNCH_FILES:
         root = ET.parse(path).getroot()
         args = {a.get("name"): a.get("default") for a in root.iter("arg")}
         for node in root.iter("node"):
-            yield path, node, args
+            if (SRC / node.get("pkg", "")).is_dir():
+                yield path, node, args
 
 
 def node_config(node) -> tuple[str, str] | None:
