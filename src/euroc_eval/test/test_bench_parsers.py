@@ -1,5 +1,6 @@
 """The benchmarks' command lines without running them: every module that `bench` runs by
-name has a `build_parser()`, its defaults are these, and its `main` parses with it."""
+name has a `build_parser()`, its defaults are these, and its `main` parses with it; so do
+the other command lines of euroc_eval."""
 
 import importlib
 
@@ -56,6 +57,15 @@ def test_defaults(name):
 @pytest.mark.parametrize("name", sorted(DEFAULTS))
 def test_main_parses_with_build_parser(name, capsys):
     module = importlib.import_module(BENCHMARKS[name])
+    with pytest.raises(SystemExit) as stop:
+        module.main(["--help"])
+    assert stop.value.code == 0
+    assert capsys.readouterr().out == module.build_parser().format_help()
+
+
+@pytest.mark.parametrize("name", ["euroc_eval.variants", "euroc_eval.demo", "euroc_eval.scripted"])
+def test_other_mains_parse_with_build_parser(name, capsys):
+    module = importlib.import_module(name)
     with pytest.raises(SystemExit) as stop:
         module.main(["--help"])
     assert stop.value.code == 0

@@ -1,12 +1,13 @@
-"""The vision benchmark's judgement of a map (no ROS): far cells and hidden cells missing,
-in the world and with the bodies moved (the frame relative to the robot)."""
+"""The vision benchmark's judgement of a map (no ROS): the true bodies it is judged against,
+far cells and hidden cells missing, in the world and with the bodies moved (the frame
+relative to the robot)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from euroc_eval.bench_vision import map_quality, planar, pose6_to_matrix
+from euroc_eval.bench_vision import map_quality, planar, pose6_to_matrix, true_bodies
 
 RES = 0.01
 ORIGIN = np.array([-0.5, -0.5, -0.05])
@@ -61,3 +62,23 @@ def test_the_planar_part_keeps_yaw_and_horizontal_shift_and_drops_the_rest():
     assert p[2, 3] == 0.0 and np.allclose(p[2, :3], [0, 0, 1]) and np.allclose(p[:3, 2], [0, 0, 1])
     assert p[:2, 3] == pytest.approx((yaw @ tilt)[:2, 3])
     assert np.allclose(p[:3, :3] @ p[:3, :3].T, np.eye(3))
+
+
+def test_the_true_bodies_are_the_objects_the_table_top_and_the_fixture_with_obstacles_hidden():
+    cube = [{"type": "box", "size": [0.05] * 3, "pose": [0, 0, 0, 0, 0, 0]}]
+    truth = {
+        "objects": {"red_cube": {"pose": [0.3, 0.1, 0.025, 0, 0, 0.5], "shape": cube}},
+        "obstacles": {"wall": {"pose": [0.0, 0.4, 0.05, 0, 0, 0], "shape": BLOCK}},
+    }
+    fixture = {"pose": [-0.4, 0.2, 0.0, 0, 0, 0], "shape": cube}
+    bodies, hidden = true_bodies(truth, {"table": {"size": [1.2, 0.8]}, "puzzle_fixture": fixture})
+    (t_cube, s_cube), (t_table, s_table), (t_fixture, s_fixture) = bodies
+    assert np.allclose(t_cube, pose6_to_matrix([0.3, 0.1, 0.025, 0, 0, 0.5])) and s_cube is cube
+    assert s_table == [{"type": "box", "size": [1.2, 0.8, 0.05], "pose": [0, 0, 0, 0, 0, 0]}]
+    assert np.allclose(t_table[:3, 3], [0, 0, -0.025])  # its top at z = 0
+    assert np.allclose(t_fixture[:3, 3], [-0.4, 0.2, 0.0]) and s_fixture is cube
+    ((t_wall, s_wall),) = hidden
+    assert np.allclose(t_wall[:3, 3], [0.0, 0.4, 0.05]) and s_wall is BLOCK
+    # without a table size: the 2 m x 2 m default; without obstacles: nothing hidden
+    bodies, hidden = true_bodies({"objects": {}}, {})
+    assert bodies[0][1][0]["size"] == [2.0, 2.0, 0.05] and hidden == []

@@ -8,6 +8,7 @@ shape bounds.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import math
 import os
@@ -346,3 +347,45 @@ def test_stage_scene_prints_only_the_name(tmp_path):
         assert res.stderr.startswith("stage_scene: ")
     assert os.access(STAGE, os.X_OK)
     assert STAGE.read_text().startswith("#!/usr/bin/env python3\n")
+
+
+# sha256 of Variant.text: a seed's draw must not change unnoticed (the suite runs the
+# variants of seed 5). Update a digest only when the draw or its source scene changes on
+# purpose.
+PINNED = {
+    ("task1_v1", 5): "893b818d53b3f2b2858339c7f486f4ff93f3c695f8c65b1e24e69fccc4a835fd",
+    ("task2_v2_1", 5): "f90421da0b1232da8249c655835c67210059aced7570ded91ac4299295d0282e",
+    ("task3_v1", 5): "94f3431234a1e07cc1def9cdd637de7ea341b3adad2b82e9eb4fdbab280d537a",
+    ("task4_v1_1", 5): "a9da58c5ee0ef96e7d643142c9be77b9593372353a6e2c006a8c0af012e9fa9c",
+    ("task4_v3_3", 11): "5ab47e01557593b7282023f7e71c66356a64c7a07fe32f444604638560bdddb7",
+}
+
+
+@pytest.mark.parametrize(("scene", "seed"), sorted(PINNED))
+def test_the_draw_of_a_seed_is_pinned(library, scene, seed):
+    text = make_variant(library.load(scene), seed).text
+    assert hashlib.sha256(text.encode()).hexdigest() == PINNED[(scene, seed)], text
+
+
+def test_check_layout_names_every_violation_in_order(library):
+    public, internal = variants.flatten(library.load("task4_v1_1")).values()
+    internal["two_axes_table"]["range"] = [0.0, 0.0]  # axes locked: the reach counts
+    objs, zones = internal["objects"], public["target_zones"]
+    objs["yellow_cube"]["start_pose"][2] += 0.01
+    objs["cyan_cylinder"]["start_pose"][:2] = [-0.2, 0.45]
+    objs["red_handle"]["start_pose"][:2] = [0.99, 0.0]
+    zones["target_zone_3"]["target_position"][:2] = [-0.8, -0.7]
+    zones["target_zone_1"]["expected_object"] = "blue_cube"
+    internal["obstacles"]["wall"]["start_pose"][1] = 0.2
+    assert variants.check_layout(public, internal) == [
+        "yellow_cube: lowest point at z = 0.010000, not on the table",
+        "red_handle: leaves the table",
+        "red_handle: 0.990 m from the arm base, outside (0.3, 0.75)",
+        "cyan_cylinder: closer than 0.25 m to obstacle wall",
+        "obstacle wall: within 0.25 m of the arm base",
+        "target_zone_1: 1.202 m from the arm base, outside (0.3, 0.75)",
+        "target_zone_1: expects 'blue_cube', not an object of the scene",
+        "target_zone_2: 1.202 m from the arm base, outside (0.3, 0.75)",
+        "target_zone_2 and target_zone_3: centres 0.158 m apart",
+        "target_zone_3: 1.063 m from the arm base, outside (0.3, 0.75)",
+    ]

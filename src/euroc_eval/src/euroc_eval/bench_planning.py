@@ -365,18 +365,13 @@ def parse_only(items) -> dict[str, set[int]]:
 
 
 def run(scenes, n_queries, seed, log_dir, execute=True, only=None):
+    """Each scene in one simulator (evaluation on): its queries planned by ours and by the
+    baseline, every path found judged, and with `execute` the RRTConnect chain run;
+    {scene: {results: {planner: [record]}, executed, collisions, n}}."""
     import rospy
 
-    from euroc_c2_msgs.msg import CartesianLimits, Configuration, Limits
-    from euroc_c2_msgs.srv import GetTimingAlongJointPath
-    from euroc_description.description import TaskDescription
-    from euroc_description.poses import pose_to_matrix
     from euroc_eval.client import ChallengeClient
     from euroc_eval.session import RosSession
-    from euroc_motion import collision_kernels
-    from euroc_motion.core import MotionCore
-    from euroc_motion.maps import grid_from_boxes
-    from euroc_sim.srv import GetWorldState
 
     rows = {}
     with RosSession(log_dir) as session:
@@ -387,110 +382,156 @@ def run(scenes, n_queries, seed, log_dir, execute=True, only=None):
         client = ChallengeClient("bench_planning")
         rospy.wait_for_service("/euroc_c2_task_selector/start_simulator", timeout=60)
         for scene in scenes:
-            desc = TaskDescription.from_yaml(client.start(scene), scene)
-            rospy.wait_for_service("/euroc_sim_eval/world_state", timeout=30)
-            ws = yaml.safe_load(
-                rospy.ServiceProxy("/euroc_sim_eval/world_state", GetWorldState)().world_state_yaml
-            )
-            boxes = true_boxes(ws)
-            core = MotionCore(desc, seed=seed)
-            core.set_map(*grid_from_boxes(boxes, resolution=0.02))
-            collision_kernels.warm_up()  # no query pays for a compile
-            joints = ws["robot"]["joints"]
-            start = np.array(
-                [joints[n] for n in ("axis_x", "axis_y", *[f"lwr_joint_{i}" for i in range(1, 8)])]
-            )
-            T_true = pose_to_matrix(ws["robot"]["frames"]["axes_base"])
-            correction = T_true @ np.linalg.inv(pose_to_matrix(desc.robot.pose))
-            world = PybulletWorld(desc, boxes, correction)
-            queries = make_queries(core, start, n_queries, seed)
-            v, a = core.execution_limits(1.0)
-            timing = rospy.ServiceProxy(
-                "/euroc_interface_node/get_timing_along_joint_path", GetTimingAlongJointPath
-            )
-            names = ["axis_x", "axis_y", *[f"lwr_joint_{i}" for i in range(1, 8)]]
-            limits = [
-                Limits(max_velocity=float(x), max_acceleration=float(y))
-                for x, y in zip(v, a, strict=True)
-            ]
-            results = {p: [] for p in (*PLANNERS, "baseline")}
-            for qi, (qs, qg) in enumerate(queries):
-                if only and qi not in only.get(scene, ()):
-                    continue
-                for name in PLANNERS:
-                    before = dict(core.planner.timing)
-                    res = core.plan_to_joints(qs, qg, "all", name, BUDGET)
-                    split = {k: core.planner.timing[k] - before[k] for k in before}
-                    rec = dict(
-                        ok=res.ok,
-                        split=split,
-                        time=res.planning_time,
-                        checks=res.checks,
-                        length=res.length,
-                        path=res.path,
-                        way=res.waypoints,
-                        query=qi,
-                    )
-                    results[name].append(rec)
-                ok, dt, path, checks = baseline_plan(world, core.kin, qs, qg, BASELINE_BUDGET)
-                length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) if ok else 0
-                results["baseline"].append(
-                    dict(
-                        ok=ok, time=dt, checks=checks, length=length, path=path, way=path, query=qi
-                    )
-                )
-                print(
-                    f"{scene} query {qi}: "
-                    + ", ".join(
-                        f"{k} {'ok' if r[-1]['ok'] else 'FAIL'} {r[-1]['time'] * 1e3:.0f} ms"
-                        for k, r in results.items()
-                    ),
-                    flush=True,
-                )
-            # penetration and timing of every successful path
-            for recs in results.values():
-                for rec in recs:
-                    if not rec["ok"]:
-                        continue
-                    P = rec["path"]
-                    traj, curve = executed_curve(P, v, a, 0.001, core.checker.lever_arms())
-                    rec["penetration"] = max(world.penetration(q) for q in curve)
-                    resp = timing(
-                        joint_names=names,
-                        start_pose=Configuration(q=list(P[0])),
-                        path=[Configuration(q=list(p)) for p in P[1:]],
-                        joint_limits=limits,
-                        tcp_limits=CartesianLimits(),
-                    )
-                    executed = resp.time_at_via_point[-1].to_sec() if resp.time_at_via_point else 0
-                    rec["duration"] = executed
-                    rec["law"] = traj.duration
-                    rec["polyline"] = polyline_time(rec["way"], v, a)
-                    rec["toppra"] = toppra_time(P, v, a)
-            # execute the RRTConnect chain in the simulator
-            executed, collisions = 0, None
-            if execute:
-                for rec in results["RRTConnect"]:
-                    if not rec["ok"]:
-                        break
-                    P = rec["path"]
-                    reason = client.move(names, P[1:], limits)
-                    if "path finished" not in reason:
-                        print(f"{scene}: execution stopped: {reason}")
-                        break
-                    executed += 1
-                client.save_log()
-                log_path = os.path.join(log_dir, _log_name(desc, scene))
-                with open(log_path, encoding="utf-8") as f:
-                    import json
-
-                    collisions = json.load(f)["collisions"]
+            bench = SceneBench(client, scene, n_queries, seed)
+            results = bench.plan(only)
+            bench.judge(results)
+            executed, collisions = bench.execute(results, log_dir) if execute else (0, None)
             client.stop()
-            world.close()
+            bench.world.close()
             rows[scene] = dict(
-                results=results, executed=executed, collisions=collisions, n=len(queries)
+                results=results, executed=executed, collisions=collisions, n=len(bench.queries)
             )
     return rows
+
+
+class SceneBench:
+    """One scene started in the simulator: its truth (world state), our MotionCore on a map
+    of the true boxes, the baseline's pybullet world, the seeded chain of queries and the
+    host's execution limits."""
+
+    JOINTS = ["axis_x", "axis_y", *[f"lwr_joint_{i}" for i in range(1, 8)]]
+
+    def __init__(self, client, scene, n_queries, seed):
+        import rospy
+
+        from euroc_c2_msgs.msg import Limits
+        from euroc_c2_msgs.srv import GetTimingAlongJointPath
+        from euroc_description.description import TaskDescription
+        from euroc_description.poses import pose_to_matrix
+        from euroc_motion import collision_kernels
+        from euroc_motion.core import MotionCore
+        from euroc_motion.maps import grid_from_boxes
+        from euroc_sim.srv import GetWorldState
+
+        self.client, self.scene = client, scene
+        self.desc = desc = TaskDescription.from_yaml(client.start(scene), scene)
+        rospy.wait_for_service("/euroc_sim_eval/world_state", timeout=30)
+        ws = yaml.safe_load(
+            rospy.ServiceProxy("/euroc_sim_eval/world_state", GetWorldState)().world_state_yaml
+        )
+        boxes = true_boxes(ws)
+        self.core = core = MotionCore(desc, seed=seed)
+        core.set_map(*grid_from_boxes(boxes, resolution=0.02))
+        collision_kernels.warm_up()  # no query pays for a compile
+        joints = ws["robot"]["joints"]
+        start = np.array([joints[n] for n in self.JOINTS])
+        T_true = pose_to_matrix(ws["robot"]["frames"]["axes_base"])
+        correction = T_true @ np.linalg.inv(pose_to_matrix(desc.robot.pose))
+        self.world = PybulletWorld(desc, boxes, correction)
+        self.queries = make_queries(core, start, n_queries, seed)
+        self.v, self.a = core.execution_limits(1.0)
+        self.timing = rospy.ServiceProxy(
+            "/euroc_interface_node/get_timing_along_joint_path", GetTimingAlongJointPath
+        )
+        self.limits = [
+            Limits(max_velocity=float(x), max_acceleration=float(y))
+            for x, y in zip(self.v, self.a, strict=True)
+        ]
+
+    def plan(self, only=None) -> dict[str, list[dict]]:
+        """Every query (those of `only` for this scene, when given) planned by each of ours
+        and by the baseline; {planner: [record]}, one line printed per query."""
+        results = {p: [] for p in (*PLANNERS, "baseline")}
+        for qi, (qs, qg) in enumerate(self.queries):
+            if only and qi not in only.get(self.scene, ()):
+                continue
+            for name in PLANNERS:
+                results[name].append(self.ours(name, qs, qg, qi))
+            results["baseline"].append(self.baseline(qs, qg, qi))
+            print(
+                f"{self.scene} query {qi}: "
+                + ", ".join(
+                    f"{k} {'ok' if r[-1]['ok'] else 'FAIL'} {r[-1]['time'] * 1e3:.0f} ms"
+                    for k, r in results.items()
+                ),
+                flush=True,
+            )
+        return results
+
+    def ours(self, name, qs, qg, qi) -> dict:
+        """The record of euroc_motion's planner `name` on one query, with the split of its
+        planning time (OMPL, simplification, dense re-check)."""
+        core = self.core
+        before = dict(core.planner.timing)
+        res = core.plan_to_joints(qs, qg, "all", name, BUDGET)
+        split = {k: core.planner.timing[k] - before[k] for k in before}
+        return dict(
+            ok=res.ok,
+            split=split,
+            time=res.planning_time,
+            checks=res.checks,
+            length=res.length,
+            path=res.path,
+            way=res.waypoints,
+            query=qi,
+        )
+
+    def baseline(self, qs, qg, qi) -> dict:
+        """The record of plain OMPL RRTConnect over pybullet checks on one query."""
+        ok, dt, path, checks = baseline_plan(self.world, self.core.kin, qs, qg, BASELINE_BUDGET)
+        length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) if ok else 0
+        return dict(ok=ok, time=dt, checks=checks, length=length, path=path, way=path, query=qi)
+
+    def judge(self, results: dict[str, list[dict]]) -> None:
+        """Adds to every successful record the penetration of its executed curve and its
+        executed duration against the time-optimal references."""
+        for recs in results.values():
+            for rec in recs:
+                if rec["ok"]:
+                    self.judge_path(rec)
+
+    def judge_path(self, rec: dict) -> None:
+        """penetration (m, of the host's trajectory law sampled at <= 1 mm of motion),
+        duration (get_timing_along_joint_path), law, polyline and toppra (s)."""
+        from euroc_c2_msgs.msg import CartesianLimits, Configuration
+
+        v, a = self.v, self.a
+        P = rec["path"]
+        traj, curve = executed_curve(P, v, a, 0.001, self.core.checker.lever_arms())
+        rec["penetration"] = max(self.world.penetration(q) for q in curve)
+        resp = self.timing(
+            joint_names=self.JOINTS,
+            start_pose=Configuration(q=list(P[0])),
+            path=[Configuration(q=list(p)) for p in P[1:]],
+            joint_limits=self.limits,
+            tcp_limits=CartesianLimits(),
+        )
+        executed = resp.time_at_via_point[-1].to_sec() if resp.time_at_via_point else 0
+        rec["duration"] = executed
+        rec["law"] = traj.duration
+        rec["polyline"] = polyline_time(rec["way"], v, a)
+        rec["toppra"] = toppra_time(P, v, a)
+
+    def execute(self, results: dict[str, list[dict]], log_dir) -> tuple[int, list]:
+        """The RRTConnect chain run in the simulator until a path fails or stops, then the
+        log saved; (paths executed, the log's collisions)."""
+        import json
+
+        executed = 0
+        for rec in results["RRTConnect"]:
+            if not rec["ok"]:
+                break
+            P = rec["path"]
+            reason = self.client.move(self.JOINTS, P[1:], self.limits)
+            if "path finished" not in reason:
+                print(f"{self.scene}: execution stopped: {reason}")
+                break
+            executed += 1
+        self.client.save_log()
+        log_path = os.path.join(log_dir, _log_name(self.desc, self.scene))
+        with open(log_path, encoding="utf-8") as f:
+            collisions = json.load(f)["collisions"]
+        return executed, collisions
 
 
 def _log_name(desc, scene):

@@ -336,23 +336,14 @@ class Runner:
 
     # ------------------------------------------------------------------ one scene
     def run_scene(self, scene):
-        from std_msgs.msg import String
+        """One scene: the scene camera's views merged and each object located in them, the
+        map against the true bodies, then a close look at each object (CloseRange);
+        returns (rows, maps)."""
         from std_srvs.srv import Trigger
-
-        from euroc_description.description import TaskDescription
 
         rows, maps = [], []
         self.planned_last = False
-        desc_yaml = self.client.start(scene)
-        desc = TaskDescription.from_yaml(desc_yaml, scene)
-        from euroc_description.model import build_model
-
-        self.model = build_model(desc)
-        self.desc_pub.publish(String(data=desc_yaml))
-        if self.args.dump:
-            Path(self.args.dump).mkdir(parents=True, exist_ok=True)
-            (Path(self.args.dump) / f"{scene}.yaml").write_text(desc_yaml, encoding="utf-8")
-        time.sleep(1.0)
+        desc_yaml, desc = self._start_scene(scene)
         if not self.wait_tf():
             print(f"[bench vision] {scene}: no tf", file=sys.stderr)
             self.client.stop()
@@ -361,38 +352,80 @@ class Runner:
         truth = self.world_state()
         calib = bool(truth.get("calibration_errors"))
         public = __import__("yaml").safe_load(desc_yaml)
-        from euroc_state_machine import views
-
         # 1. scene camera views, merged
+        self._scene_views(scene, desc)
+        truth, scene_rows, scan, clusters = self._scene_rows(scene, public, calib)
+        rows += scene_rows
+        maps.append(self._map_stats(scene, truth, public))
+        # 2. close range, above each object
+        close = CloseRange(self, scene, desc, public, calib, scan, clusters)
+        for name in truth["objects"] if self.args.close_range else ():
+            rows.append(close.look(name))
+        self._home()
+        self.client.stop()
+        return rows, maps
+
+    def _start_scene(self, scene):
+        """Starts `scene`, builds the robot model that `believed` uses, publishes the
+        description (and saves it with --dump); returns (its YAML, the TaskDescription)."""
+        from std_msgs.msg import String
+
+        from euroc_description.description import TaskDescription
+        from euroc_description.model import build_model
+
+        desc_yaml = self.client.start(scene)
+        desc = TaskDescription.from_yaml(desc_yaml, scene)
+        self.model = build_model(desc)
+        self.desc_pub.publish(String(data=desc_yaml))
+        if self.args.dump:
+            Path(self.args.dump).mkdir(parents=True, exist_ok=True)
+            (Path(self.args.dump) / f"{scene}.yaml").write_text(desc_yaml, encoding="utf-8")
+        time.sleep(1.0)
+        return desc_yaml, desc
+
+    def _scene_capture(self, scene):
+        """A scene camera capture into the map; a failure is reported and the run goes on."""
+        r = self.capture("scene", True, False)
+        if not r.success:
+            print(f"[bench vision] {scene}: capture failed: {r.error_message}", file=sys.stderr)
+
+    def _scene_views(self, scene, desc):
+        """The scene camera's views into the map: the calibration look (unless
+        --no-calibration-look), SCENE_VIEWS, then the views that the arm at home hid."""
         if self.args.calibration_look:
             self._calibration_look(scene, desc)
         for pan, tilt in SCENE_VIEWS:
             self.client.move(["cam_pan", "cam_tilt"], [[pan, tilt]])
-            r = self.capture("scene", True, False)
-            if not r.success:
-                print(f"[bench vision] {scene}: capture failed: {r.error_message}", file=sys.stderr)
-        # What the arm hid at home (an object right behind it, seen from the mast): the
-        # state machine's scan moves the arm away for its first TCP view (the one nearest
-        # the mast) and captures the scene views in the arm's shadow again; so here.
+            self._scene_capture(scene)
+        self._shadowed_views(scene, desc)
+
+    def _shadowed_views(self, scene, desc):
+        """What the arm hid at home (an object right behind it, seen from the mast): the
+        state machine's scan moves the arm away for its first TCP view (the one nearest
+        the mast) and captures the scene views in the arm's shadow again; so here."""
+        from euroc_state_machine import views
+
         shadowed = views.shadowed_by_the_arm(desc, views.scene_views(desc))
-        if shadowed:
-            head = views.mast_head_xy(desc)
-            primary = views.tcp_view_sets(desc)[0]
-            # The nearest one that the arm reaches (a hidden block may hold it back).
-            nearest = sorted(primary, key=lambda v: math.dist(v.target[:2], head))[:3]
-            if any(self._go(desc, v.tcp_pose(), list(SEED7)) is not None for v in nearest):
-                for v in shadowed:
-                    self.client.move(["cam_pan", "cam_tilt"], [[v.pan, v.tilt]])
-                    r = self.capture("scene", True, False)
-                    if not r.success:
-                        print(
-                            f"[bench vision] {scene}: capture failed: {r.error_message}",
-                            file=sys.stderr,
-                        )
-                self._home()
+        if not shadowed:
+            return
+        head = views.mast_head_xy(desc)
+        primary = views.tcp_view_sets(desc)[0]
+        # The nearest one that the arm reaches (a hidden block may hold it back).
+        nearest = sorted(primary, key=lambda v: math.dist(v.target[:2], head))[:3]
+        if any(self._go(desc, v.tcp_pose(), list(SEED7)) is not None for v in nearest):
+            for v in shadowed:
+                self.client.move(["cam_pan", "cam_tilt"], [[v.pan, v.tilt]])
+                self._scene_capture(scene)
+            self._home()
+
+    def _scene_rows(self, scene, public, calib):
+        """Each object located in the merged scene views and judged against the truth as it
+        is now (objects may have rolled since the start); returns (that truth, the rows,
+        {object: the estimate or None}, {object: the centre of the cluster of its colour
+        that the fit rejected})."""
         view_origin = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
-        truth = self.world_state()  # objects may have rolled since the start
-        scan, clusters = {}, {}
+        truth = self.world_state()
+        rows, scan, clusters = [], {}, {}
         for name, obj in truth["objects"].items():
             rows.append(
                 self._evaluate(scene, "scene", name, obj, public, calib, None, None, view_origin)
@@ -401,127 +434,7 @@ class Runner:
             cluster = rows[-1].pop("_cluster", None)
             if scan[name] is None and cluster is not None:
                 clusters[name] = cluster
-        maps.append(self._map_stats(scene, truth, public))
-        # 2. close range, above each object: aimed at the truth (--close-view camera) or at
-        # the scan's estimate (--close-view tcp); an object that the scan did not find is
-        # first searched for as the state machine's scan does (TCP views over the target
-        # zones, around the arm base, then over the rest of the table), and the close look is
-        # aimed at that estimate: the truth never aims a camera at an object the framework
-        # has not found. Before that survey, as the state machine does, a close look at the
-        # cluster of the object's colour that the scan's fit rejected (LocateObject's
-        # cluster_centre: the noisy scene depth of the _3 scenes spreads a handle's points).
-        seed = list(SEED7)
-        paired = False
-        mapped_by_tcp = False
-        for name in truth["objects"] if self.args.close_range else ():
-            shapes = public["objects"][name]["shape"]
-            t_at, by_estimate = scan.get(name), self.args.close_view == "tcp"
-            if t_at is None and name in clusters:
-                t_at, by_estimate = np.eye(4), True
-                t_at[:3, 3] = clusters[name]
-                print(f"[bench vision] {scene} {name}: a close look at the rejected cluster")
-            if t_at is None:
-                t_at, seed = self._survey(scene, desc, name, seed)
-                by_estimate = True
-                if t_at is None:
-                    rows.append(
-                        {
-                            "scene": scene,
-                            "mode": "tcp",
-                            "object": name,
-                            "calib": calib,
-                            "status": "not found",
-                            "message": "not found by the scan nor by the TCP survey",
-                        }
-                    )
-                    continue
-            t_at = self._aim(name, t_at, by_estimate)
-            q = self._reach(desc, name, shapes, seed, t_at, by_estimate)
-            if q is None and not mapped_by_tcp:
-                # The planner refused what the scene views left unknown (behind the shoulder):
-                # the state machine's TCP scan maps it (as the state machine does), then again.
-                mapped_by_tcp = True
-                seed = self._map_scan(scene, desc, seed)
-                t_at = self._aim(name, t_at, by_estimate)
-                q = self._reach(desc, name, shapes, seed, t_at, by_estimate)
-            if q is None:
-                rows.append(
-                    {
-                        "scene": scene,
-                        "mode": "tcp",
-                        "object": name,
-                        "calib": calib,
-                        "status": "unreachable",
-                    }
-                )
-                continue
-            seed = q
-            time.sleep(0.3)
-            r = self.capture("tcp", False, True)
-            if (
-                r.success
-                and self.args.mount_pair
-                and not paired
-                and self.locate(name, "tcp").object.status
-            ):
-                # The TCP cameras' mount offset: the first object found at close range once
-                # more with the TCP turned by half a turn; the node estimates the offset from
-                # the two sightings and takes it out of the views after them (this one is
-                # captured again).
-                if self._reach(desc, name, shapes, seed, t_at, by_estimate, math.pi) is not None:
-                    time.sleep(0.3)
-                    if self.capture("tcp", False, True).success:
-                        turned = self.locate(name, "tcp")
-                        paired = "mount offset" in turned.message
-                        print(f"[bench vision] {scene} {name} turned: {turned.message}", flush=True)
-                    # ... and tilted (the part of the offset along the look, which turns
-                    # about the vertical leave unobserved), to whichever side the arm reaches.
-                    for tilt in (TILT, -TILT) if self.args.tilt else ():
-                        if self._reach(desc, name, shapes, seed, t_at, by_estimate, 0.0, tilt):
-                            time.sleep(0.3)
-                            if self.capture("tcp", False, True).success:
-                                tilted = self.locate(name, "tcp")
-                                paired = paired or "mount offset" in tilted.message
-                                print(
-                                    f"[bench vision] {scene} {name} tilted: {tilted.message}",
-                                    flush=True,
-                                )
-                            break
-                    q = self._reach(desc, name, shapes, seed, t_at, by_estimate)
-                    time.sleep(0.3)
-                    r = self.capture("tcp", False, True)
-            if not r.success:
-                rows.append(
-                    {
-                        "scene": scene,
-                        "mode": "tcp",
-                        "object": name,
-                        "calib": calib,
-                        "status": "no capture",
-                    }
-                )
-                continue
-            state = self.world_state()
-            t_tcp_true = pose6_to_matrix(state["robot"]["frames"]["tcp"])
-            t_tcp_belief = self.believed("tcp", state)
-            origin = self.believed("tcp_depth_cam_optical", state)[:3, 3]
-            rows.append(
-                self._evaluate(
-                    scene,
-                    "tcp",
-                    name,
-                    state["objects"][name],
-                    public,
-                    calib,
-                    t_tcp_belief,
-                    t_tcp_true,
-                    origin,
-                    state,
-                )
-            )
-        self._home()
-        self.client.stop()
-        return rows, maps
+        return truth, rows, scan, clusters
 
     def _aim(self, name, t_at, by_estimate):
         """Where the close look at `name` aims: the estimate, or the truth as it is now (an
@@ -853,16 +766,7 @@ class Runner:
 
         msg = self.rospy.wait_for_message("/euroc_vision/voxels", VoxelGrid, timeout=20.0)
         grid, origin, res = voxelgrid_to_numpy(msg)
-        bodies = [(pose6_to_matrix(o["pose"]), o["shape"]) for o in truth["objects"].values()]
-        size = public.get("table", {}).get("size", [2.0, 2.0])
-        table_shape = {"type": "box", "size": [size[0], size[1], 0.05], "pose": [0, 0, 0, 0, 0, 0]}
-        bodies.append((pose6_to_matrix([0, 0, -0.025, 0, 0, 0]), [table_shape]))
-        hidden = [
-            (pose6_to_matrix(o["pose"]), o["shape"]) for o in truth.get("obstacles", {}).values()
-        ]
-        fixture = public.get("puzzle_fixture")
-        if fixture:
-            bodies.append((pose6_to_matrix(fixture["pose"]), fixture["shape"]))
+        bodies, hidden = true_bodies(truth, public)
         t_cam = self.lookup("world", "scene_depth_cam")
         cam = self.lookup("world", "scene_depth_cam_optical")[:3, 3]
         t_true = pose6_to_matrix(truth["robot"]["frames"]["lwr_base"])
@@ -878,22 +782,7 @@ class Runner:
             flush=True,
         )
         if self.args.dump:
-            # with what map_quality needs to judge the map again (offline)
-            bodies_json = json.dumps(
-                {
-                    "bodies": [(t.tolist(), shapes) for t, shapes in bodies],
-                    "hidden": [(t.tolist(), shapes) for t, shapes in hidden],
-                }
-            )
-            np.savez_compressed(
-                Path(self.args.dump) / f"{scene}__map.npz",
-                grid=grid,
-                origin=origin,
-                res=res,
-                cam=cam,
-                to_robot=to_robot,
-                bodies_json=bodies_json,
-            )
+            self._dump_map(scene, grid, origin, res, cam, to_robot, bodies, hidden)
         world = map_quality(grid, origin, res, bodies, hidden, cam, np.eye(4))
         robot = map_quality(grid, origin, res, bodies, hidden, cam, to_robot)
         for label, q in (("world", world), ("robot", robot)):
@@ -914,6 +803,176 @@ class Runner:
         }
         print(f"[bench vision] {scene} map: {stats}", flush=True)
         return stats
+
+    def _dump_map(self, scene, grid, origin, res, cam, to_robot, bodies, hidden):
+        """The map saved with what map_quality needs to judge it again (offline)."""
+        bodies_json = json.dumps(
+            {
+                "bodies": [(t.tolist(), shapes) for t, shapes in bodies],
+                "hidden": [(t.tolist(), shapes) for t, shapes in hidden],
+            }
+        )
+        np.savez_compressed(
+            Path(self.args.dump) / f"{scene}__map.npz",
+            grid=grid,
+            origin=origin,
+            res=res,
+            cam=cam,
+            to_robot=to_robot,
+            bodies_json=bodies_json,
+        )
+
+
+def true_bodies(truth, public):
+    """(bodies, hidden) as (pose in world, shapes): the objects, the table top and the puzzle
+    fixture, and the hidden obstacles, from the world state and the public description."""
+    bodies = [(pose6_to_matrix(o["pose"]), o["shape"]) for o in truth["objects"].values()]
+    size = public.get("table", {}).get("size", [2.0, 2.0])
+    table_shape = {"type": "box", "size": [size[0], size[1], 0.05], "pose": [0, 0, 0, 0, 0, 0]}
+    bodies.append((pose6_to_matrix([0, 0, -0.025, 0, 0, 0]), [table_shape]))
+    hidden = [(pose6_to_matrix(o["pose"]), o["shape"]) for o in truth.get("obstacles", {}).values()]
+    fixture = public.get("puzzle_fixture")
+    if fixture:
+        bodies.append((pose6_to_matrix(fixture["pose"]), fixture["shape"]))
+    return bodies, hidden
+
+
+class CloseRange:
+    """The close looks at one scene's objects, from above (step 2 of Runner.run_scene).
+
+    Aimed at the truth (--close-view camera) or at the scan's estimate (--close-view tcp);
+    an object that the scan did not find is first searched for as the state machine's scan
+    does (TCP views over the target zones, around the arm base, then over the rest of the
+    table), and the close look is aimed at that estimate: the truth never aims a camera at
+    an object the framework has not found. Before that survey, as the state machine does, a
+    close look at the cluster of the object's colour that the scan's fit rejected
+    (LocateObject's cluster_centre: the noisy scene depth of the _3 scenes spreads a
+    handle's points). From one object to the next it carries the arm configuration to
+    start from, whether the mount offset was paired and whether the TCP scan mapped."""
+
+    def __init__(self, runner, scene, desc, public, calib, scan, clusters):
+        self.runner = runner
+        self.scene, self.desc, self.public, self.calib = scene, desc, public, calib
+        self.scan, self.clusters = scan, clusters
+        self.seed = list(SEED7)
+        self.paired = False
+        self.mapped_by_tcp = False
+
+    def row(self, name, status, **extra):
+        """The row of a close look that was not judged, with its status."""
+        return {
+            "scene": self.scene,
+            "mode": "tcp",
+            "object": name,
+            "calib": self.calib,
+            "status": status,
+            **extra,
+        }
+
+    def look(self, name):
+        """The close look at `name`: aimed, reached, captured (the first object found also
+        turned and tilted for the mount offset) and judged; its row."""
+        run = self.runner
+        shapes = self.public["objects"][name]["shape"]
+        t_at, by_estimate = self.target(name)
+        if t_at is None:
+            return self.row(
+                name, "not found", message="not found by the scan nor by the TCP survey"
+            )
+        t_at, q = self.reach(name, shapes, t_at, by_estimate)
+        if q is None:
+            return self.row(name, "unreachable")
+        self.seed = q
+        time.sleep(0.3)
+        r = run.capture("tcp", False, True)
+        if (
+            r.success
+            and run.args.mount_pair
+            and not self.paired
+            and run.locate(name, "tcp").object.status
+        ):
+            again = self.pair_mount(name, shapes, t_at, by_estimate)
+            if again is not None:
+                r = again
+        if not r.success:
+            return self.row(name, "no capture")
+        return self.judge(name)
+
+    def target(self, name):
+        """Where the close look at `name` aims, (pose or None, whether an estimate): the
+        scan's estimate (or the truth), the rejected cluster, or the TCP survey's find."""
+        run = self.runner
+        t_at, by_estimate = self.scan.get(name), run.args.close_view == "tcp"
+        if t_at is None and name in self.clusters:
+            t_at, by_estimate = np.eye(4), True
+            t_at[:3, 3] = self.clusters[name]
+            print(f"[bench vision] {self.scene} {name}: a close look at the rejected cluster")
+        if t_at is None:
+            t_at, self.seed = run._survey(self.scene, self.desc, name, self.seed)
+            by_estimate = True
+        return t_at, by_estimate
+
+    def reach(self, name, shapes, t_at, by_estimate):
+        """The arm at the close view of `t_at`; returns (the aim, the arm configuration or
+        None). The planner refuses what the scene views left unknown (behind the
+        shoulder): the state machine's TCP scan maps it once per scene, then again."""
+        run = self.runner
+        t_at = run._aim(name, t_at, by_estimate)
+        q = run._reach(self.desc, name, shapes, self.seed, t_at, by_estimate)
+        if q is None and not self.mapped_by_tcp:
+            self.mapped_by_tcp = True
+            self.seed = run._map_scan(self.scene, self.desc, self.seed)
+            t_at = run._aim(name, t_at, by_estimate)
+            q = run._reach(self.desc, name, shapes, self.seed, t_at, by_estimate)
+        return t_at, q
+
+    def pair_mount(self, name, shapes, t_at, by_estimate):
+        """The TCP cameras' mount offset: the first object found at close range once more
+        with the TCP turned by half a turn, and tilted (the part of the offset along the
+        look, which turns about the vertical leave unobserved) to whichever side the arm
+        reaches; the node estimates the offset from the sightings and takes it out of the
+        views after them. Returns the capture of the close view again, or None when the
+        turned view is out of reach."""
+        run, scene = self.runner, self.scene
+        if run._reach(self.desc, name, shapes, self.seed, t_at, by_estimate, math.pi) is None:
+            return None
+        time.sleep(0.3)
+        if run.capture("tcp", False, True).success:
+            turned = run.locate(name, "tcp")
+            self.paired = "mount offset" in turned.message
+            print(f"[bench vision] {scene} {name} turned: {turned.message}", flush=True)
+        for tilt in (TILT, -TILT) if run.args.tilt else ():
+            if run._reach(self.desc, name, shapes, self.seed, t_at, by_estimate, 0.0, tilt):
+                time.sleep(0.3)
+                if run.capture("tcp", False, True).success:
+                    tilted = run.locate(name, "tcp")
+                    self.paired = self.paired or "mount offset" in tilted.message
+                    print(f"[bench vision] {scene} {name} tilted: {tilted.message}", flush=True)
+                break
+        run._reach(self.desc, name, shapes, self.seed, t_at, by_estimate)
+        time.sleep(0.3)
+        return run.capture("tcp", False, True)
+
+    def judge(self, name):
+        """The TCP capture's estimate of `name` judged against the truth, relative to the
+        TCP as tf believes it and as it truly stands."""
+        run = self.runner
+        state = run.world_state()
+        t_tcp_true = pose6_to_matrix(state["robot"]["frames"]["tcp"])
+        t_tcp_belief = run.believed("tcp", state)
+        origin = run.believed("tcp_depth_cam_optical", state)[:3, 3]
+        return run._evaluate(
+            self.scene,
+            "tcp",
+            name,
+            state["objects"][name],
+            self.public,
+            self.calib,
+            t_tcp_belief,
+            t_tcp_true,
+            origin,
+            state,
+        )
 
 
 def planar(t):
@@ -940,27 +999,45 @@ def map_quality(grid, origin, res, bodies, hidden, cam, t_move):
         return [(t_move @ t, shapes) for t, shapes in items]
 
     bodies, hidden = moved(bodies), moved(hidden)  # the camera (tf's) stays: the map's frame
+    centres, far_mask = _far_cells(grid, origin, res, bodies + hidden)
+    seen, lost, on_edge = _missing_faces(grid, origin, res, hidden, cam)
+    return {
+        "occupied": int(len(centres)),
+        "far": int(np.sum(far_mask)),
+        "far_bins": _bins(centres[far_mask]) if np.any(far_mask) else "",
+        "seen": seen,
+        "missing": len(lost),
+        "lost": _lost_text(lost, on_edge, res),
+        "lost_points": [p.tolist() for p, _ in lost],
+    }
+
+
+def _far_cells(grid, origin, res, bodies):
+    """The centres of the map's occupied cells above z = 0, and which of them lie more than
+    one cell (centre distance > 1.87 cells) from every body."""
     idx = np.argwhere(grid == 1)
     centres = origin + (idx + 0.5) * res
     centres = centres[centres[:, 2] > 0.0]
-    d = body_distance(bodies + hidden, centres) if len(centres) else np.zeros(0)
-    far_mask = d > res * (1.0 + math.sqrt(3) / 2)
-    far_bins = ""
-    if np.any(far_mask):
-        cells, counts = np.unique(np.round(centres[far_mask], 1), axis=0, return_counts=True)
-        top = np.argsort(-counts)[:8]
-        far_bins = "; ".join(f"{cells[i].tolist()}x{counts[i]}" for i in top)
-    missing = seen = 0
-    lost = []  # (point, state of its cell) of the missing ones
-    on_edge = 0  # of the missing ones, those on an edge of their body
+    d = body_distance(bodies, centres) if len(centres) else np.zeros(0)
+    return centres, d > res * (1.0 + math.sqrt(3) / 2)
+
+
+def _bins(points):
+    """Where points gather: the eight fullest 0.1 m bins, as "[x, y, z]xcount; ..."."""
+    cells, counts = np.unique(np.round(points, 1), axis=0, return_counts=True)
+    top = np.argsort(-counts)[:8]
+    return "; ".join(f"{cells[i].tolist()}x{counts[i]}" for i in top)
+
+
+def _missing_faces(grid, origin, res, hidden, cam):
+    """Points (res / 2 apart) on the hidden bodies' faces that face the camera: how many are
+    in view (the cell one and a half cells towards the camera free), the (point, state of
+    its cell) of those in view with no occupied cell within one cell, and how many of those
+    lie on an edge of their body."""
+    seen, lost, on_edge = 0, [], 0
     for t_body, shapes in hidden:
-        pts, nrm = sample_surface(shapes, res / 2)
-        pts = pts @ t_body[:3, :3].T + t_body[:3, 3]
-        nrm = nrm @ t_body[:3, :3].T
-        ray = cam - pts
-        ray /= np.linalg.norm(ray, axis=1, keepdims=True)
-        face = np.sum(nrm * ray, axis=1) > 0.2
-        for p, v in zip(pts[face], ray[face], strict=True):
+        pts, rays = _faces_towards(shapes, t_body, cam, res)
+        for p, v in zip(pts, rays, strict=True):
             cell = np.floor((p - origin) / res).astype(int)
             front = np.floor((p + 1.5 * res * v - origin) / res).astype(int)
             if (
@@ -973,47 +1050,61 @@ def map_quality(grid, origin, res, bodies, hidden, cam, t_move):
             if grid[tuple(front)] != 0:
                 continue  # not in view
             seen += 1
-            if grid[tuple(cell)] == 1:
+            if _occupied_near(grid, cell):
                 continue
-            # A neighbour cell occupied counts (the surface lies on a cell boundary).
-            lo, hi = np.maximum(cell - 1, 0), np.minimum(cell + 2, grid.shape)
-            if np.any(grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] == 1):
-                continue
-            missing += 1
             lost.append((p, grid[tuple(cell)]))
-            # on an edge of the body: within a cell of two of its box's faces
-            for sh in shapes:
-                if sh["type"] != "box":
-                    continue
-                t_s = t_body @ pose6_to_matrix(sh["pose"])
-                q = np.linalg.inv(t_s) @ np.append(p, 1.0)
-                near = np.abs(q[:3]) > np.asarray(sh["size"], dtype=float) / 2 - res
-                if np.all(np.abs(q[:3]) <= np.asarray(sh["size"]) / 2 + 1e-6):
-                    on_edge += int(np.sum(near) >= 2)
-                    break
-    lost_text = ""
-    if lost:
-        pts = np.array([p for p, _ in lost])
-        states = np.array([c for _, c in lost])
-        zs, zc = np.unique(np.floor(pts[:, 2] / res).astype(int), return_counts=True)
-        cells, counts = np.unique(np.round(pts, 1), axis=0, return_counts=True)
-        top = np.argsort(-counts)[:8]
-        lost_text = (
-            f"free {int(np.sum(states == 0))}, unknown {int(np.sum(states == 2))}, "
-            f"on an edge {on_edge}; by z cell: "
-            + ", ".join(f"{z}:{c}" for z, c in zip(zs, zc, strict=True))
-            + "; near (0.1 m bins): "
-            + "; ".join(f"{cells[i].tolist()}x{counts[i]}" for i in top)
-        )
-    return {
-        "occupied": int(len(centres)),
-        "far": int(np.sum(far_mask)),
-        "far_bins": far_bins,
-        "seen": seen,
-        "missing": missing,
-        "lost": lost_text,
-        "lost_points": [p.tolist() for p, _ in lost],
-    }
+            on_edge += _on_an_edge(p, t_body, shapes, res)
+    return seen, lost, on_edge
+
+
+def _faces_towards(shapes, t_body, cam, res):
+    """The surface points (res / 2 apart) of a body at `t_body` whose face turns towards the
+    camera, and the unit rays from them to it."""
+    pts, nrm = sample_surface(shapes, res / 2)
+    pts = pts @ t_body[:3, :3].T + t_body[:3, 3]
+    nrm = nrm @ t_body[:3, :3].T
+    ray = cam - pts
+    ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+    face = np.sum(nrm * ray, axis=1) > 0.2
+    return pts[face], ray[face]
+
+
+def _occupied_near(grid, cell):
+    """The cell or a neighbour occupied (a surface on a cell boundary counts for both)."""
+    if grid[tuple(cell)] == 1:
+        return True
+    lo, hi = np.maximum(cell - 1, 0), np.minimum(cell + 2, grid.shape)
+    return bool(np.any(grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] == 1))
+
+
+def _on_an_edge(p, t_body, shapes, res):
+    """1 when `p` lies within a cell of two faces of the body's box that holds it, else 0."""
+    for sh in shapes:
+        if sh["type"] != "box":
+            continue
+        t_s = t_body @ pose6_to_matrix(sh["pose"])
+        q = np.linalg.inv(t_s) @ np.append(p, 1.0)
+        near = np.abs(q[:3]) > np.asarray(sh["size"], dtype=float) / 2 - res
+        if np.all(np.abs(q[:3]) <= np.asarray(sh["size"]) / 2 + 1e-6):
+            return int(np.sum(near) >= 2)
+    return 0
+
+
+def _lost_text(lost, on_edge, res):
+    """The missing points summed up: the states of their cells, how many lie on an edge,
+    their count by z cell and where they gather; "" when none is missing."""
+    if not lost:
+        return ""
+    pts = np.array([p for p, _ in lost])
+    states = np.array([c for _, c in lost])
+    zs, zc = np.unique(np.floor(pts[:, 2] / res).astype(int), return_counts=True)
+    return (
+        f"free {int(np.sum(states == 0))}, unknown {int(np.sum(states == 2))}, "
+        f"on an edge {on_edge}; by z cell: "
+        + ", ".join(f"{z}:{c}" for z, c in zip(zs, zc, strict=True))
+        + "; near (0.1 m bins): "
+        + _bins(pts)
+    )
 
 
 def _summary(rows, mode, calib, key_pos, key_ang):

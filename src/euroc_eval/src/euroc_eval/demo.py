@@ -52,7 +52,7 @@ def _follow(log_file: Path, proc, started: float, wall_cap: float) -> None:
         print(f"[demo] stopped after {wall_cap:.0f} s of wall time", file=sys.stderr)
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scene", default="task1_v1")
     parser.add_argument("--seed", type=int, default=0)
@@ -62,7 +62,11 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--wall-cap", type=float, default=1800.0, help="stop the run after this many wall s"
     )
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
     log_dir = Path(args.log_dir).resolve()
     log_dir.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()

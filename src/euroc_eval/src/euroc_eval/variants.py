@@ -201,29 +201,79 @@ def _on_table(circles, half_x: float, half_y: float, margin: float) -> bool:
     )
 
 
+@dataclass(frozen=True)
+class _Layout:
+    """A scene's merged parts as the layout rules see them: the objects' start poses, the
+    footprints (objects, obstacles, zone circles), the table's half sizes and the arm base."""
+
+    objects: dict
+    zones: dict
+    starts: dict
+    hx: float
+    hy: float
+    base: list[float]
+    locked: bool
+    obj_fp: dict
+    obs_fp: dict
+    zone_fp: dict
+    limits: Limits
+
+    @property
+    def base_circle(self) -> list[tuple[float, float, float]]:
+        return [(self.base[0], self.base[1], 0.0)]
+
+    @classmethod
+    def of(cls, public: dict, internal: dict, limits: Limits) -> _Layout:
+        objects = public.get("objects") or {}
+        zones = public.get("target_zones") or {}
+        obstacles = internal.get("obstacles") or {}
+        starts = {n: internal["objects"][n]["start_pose"] for n in objects}
+        size = (public.get("table") or {}).get("size", robot.TABLE_SIZE_DEFAULT)
+        base = [float(v) for v in (public.get("robot") or {}).get("pose", [0.0] * 6)[:2]]
+        return cls(
+            objects=objects,
+            zones=zones,
+            starts=starts,
+            hx=float(size[0]) / 2.0,
+            hy=float(size[1]) / 2.0,
+            base=base,
+            locked=_axes_locked(public, internal),
+            obj_fp={n: footprint_circles(o["shape"], starts[n]) for n, o in objects.items()},
+            obs_fp={
+                n: footprint_circles(o["shape"], o["start_pose"]) for n, o in obstacles.items()
+            },
+            zone_fp={
+                n: [
+                    (
+                        float(z["target_position"][0]),
+                        float(z["target_position"][1]),
+                        z["max_distance"],
+                    )
+                ]
+                for n, z in zones.items()
+            },
+            limits=limits,
+        )
+
+
 def check_layout(public: dict, internal: dict, limits: Limits = DEFAULT_LIMITS) -> list[str]:
     """Every violation of the layout rules (see the module doc) in a scene's merged parts;
     an empty list when the layout is valid."""
-    bad: list[str] = []
-    objects = public.get("objects") or {}
-    zones = public.get("target_zones") or {}
-    obstacles = internal.get("obstacles") or {}
-    starts = {n: internal["objects"][n]["start_pose"] for n in objects}
-    size = (public.get("table") or {}).get("size", robot.TABLE_SIZE_DEFAULT)
-    hx, hy = float(size[0]) / 2.0, float(size[1]) / 2.0
-    base = [float(v) for v in (public.get("robot") or {}).get("pose", [0.0] * 6)[:2]]
-    base_circle = [(base[0], base[1], 0.0)]
-    locked = _axes_locked(public, internal)
+    layout = _Layout.of(public, internal, limits)
+    return [
+        *_object_violations(layout),
+        *_footprint_violations(layout),
+        *_spacing_violations(layout),
+        *_obstacle_violations(layout),
+        *_zone_violations(layout),
+    ]
 
-    obj_fp = {n: footprint_circles(o["shape"], starts[n]) for n, o in objects.items()}
-    obs_fp = {n: footprint_circles(o["shape"], o["start_pose"]) for n, o in obstacles.items()}
-    zone_fp = {
-        n: [(float(z["target_position"][0]), float(z["target_position"][1]), z["max_distance"])]
-        for n, z in zones.items()
-    }
 
-    for n, o in objects.items():
-        z = lowest_z(o["shape"], starts[n])
+def _object_violations(layout: _Layout) -> list[str]:
+    """Each object rests on the table, fits the gripper and weighs within the mass range."""
+    bad, limits = [], layout.limits
+    for n, o in layout.objects.items():
+        z = lowest_z(o["shape"], layout.starts[n])
         if abs(z) > 1e-5:
             bad.append(f"{n}: lowest point at z = {z:.6f}, not on the table")
         width = grippable_width(o["shape"])
@@ -232,44 +282,70 @@ def check_layout(public: dict, internal: dict, limits: Limits = DEFAULT_LIMITS) 
         mass = shapes_mass(o["shape"])
         if not limits.mass_range[0] - 1e-9 <= mass <= limits.mass_range[1] + 1e-9:
             bad.append(f"{n}: mass {mass:.3f} kg outside {limits.mass_range}")
-    for n, fp in obj_fp.items():
-        if not _on_table(fp, hx, hy, limits.table_margin):
+    return bad
+
+
+def _footprint_violations(layout: _Layout) -> list[str]:
+    """Each object's footprint lies on the table, clear of the arm base, and (axes locked)
+    its start within the arm's reach."""
+    bad, limits = [], layout.limits
+    for n, fp in layout.obj_fp.items():
+        if not _on_table(fp, layout.hx, layout.hy, limits.table_margin):
             bad.append(f"{n}: leaves the table")
-        if circles_gap(fp, base_circle) <= limits.base_clearance:
+        if circles_gap(fp, layout.base_circle) <= limits.base_clearance:
             bad.append(f"{n}: within {limits.base_clearance} m of the arm base")
-        if locked:
-            d = math.dist(starts[n][:2], base)
+        if layout.locked:
+            d = math.dist(layout.starts[n][:2], layout.base)
             if not limits.reach[0] <= d <= limits.reach[1]:
                 bad.append(f"{n}: {d:.3f} m from the arm base, outside {limits.reach}")
+    return bad
+
+
+def _spacing_violations(layout: _Layout) -> list[str]:
+    """Each object keeps its gaps to the other objects, to every zone and to the obstacles."""
+    bad, limits, obj_fp = [], layout.limits, layout.obj_fp
     names = list(obj_fp)
     for i, a in enumerate(names):
         for b in names[i + 1 :]:
             if circles_gap(obj_fp[a], obj_fp[b]) <= limits.object_gap:
                 bad.append(f"{a} and {b}: closer than {limits.object_gap} m")
-        for zn, zfp in zone_fp.items():
+        for zn, zfp in layout.zone_fp.items():
             if circles_gap(obj_fp[a], zfp) <= limits.zone_gap:
                 bad.append(f"{a}: closer than {limits.zone_gap} m to {zn}")
-        for on, ofp in obs_fp.items():
+        for on, ofp in layout.obs_fp.items():
             if circles_gap(obj_fp[a], ofp) < limits.obstacle_gap:
                 bad.append(f"{a}: closer than {limits.obstacle_gap} m to obstacle {on}")
-    for on, ofp in obs_fp.items():
-        if not _on_table(ofp, hx, hy, 0.0):
+    return bad
+
+
+def _obstacle_violations(layout: _Layout) -> list[str]:
+    """Each obstacle stands on the table and clear of the arm base."""
+    bad, limits = [], layout.limits
+    for on, ofp in layout.obs_fp.items():
+        if not _on_table(ofp, layout.hx, layout.hy, 0.0):
             bad.append(f"obstacle {on}: leaves the table")
-        if circles_gap(ofp, base_circle) <= limits.base_clearance:
+        if circles_gap(ofp, layout.base_circle) <= limits.base_clearance:
             bad.append(f"obstacle {on}: within {limits.base_clearance} m of the arm base")
-    znames = list(zone_fp)
+    return bad
+
+
+def _zone_violations(layout: _Layout) -> list[str]:
+    """Each zone lies on the table, clear of the base and the obstacles, (axes locked)
+    within reach, apart from the other zones, and its object can be set down in it."""
+    bad, limits, zones = [], layout.limits, layout.zones
+    znames = list(layout.zone_fp)
     for i, zn in enumerate(znames):
-        zfp = zone_fp[zn]
-        if not _on_table(zfp, hx, hy, limits.table_margin):
+        zfp = layout.zone_fp[zn]
+        if not _on_table(zfp, layout.hx, layout.hy, limits.table_margin):
             bad.append(f"{zn}: leaves the table")
-        if circles_gap(zfp, base_circle) <= limits.base_clearance:
+        if circles_gap(zfp, layout.base_circle) <= limits.base_clearance:
             bad.append(f"{zn}: within {limits.base_clearance} m of the arm base")
         centre = zones[zn]["target_position"]
-        if locked:
-            d = math.dist(centre[:2], base)
+        if layout.locked:
+            d = math.dist(centre[:2], layout.base)
             if not limits.reach[0] <= d <= limits.reach[1]:
                 bad.append(f"{zn}: {d:.3f} m from the arm base, outside {limits.reach}")
-        for on, ofp in obs_fp.items():
+        for on, ofp in layout.obs_fp.items():
             if circles_gap(zfp, ofp) < limits.obstacle_gap:
                 bad.append(f"{zn}: closer than {limits.obstacle_gap} m to obstacle {on}")
         for other in znames[i + 1 :]:
@@ -277,23 +353,25 @@ def check_layout(public: dict, internal: dict, limits: Limits = DEFAULT_LIMITS) 
             if d <= limits.zone_separation:
                 bad.append(f"{zn} and {other}: centres {d:.3f} m apart")
         obj = zones[zn].get("expected_object")
-        if obj not in objects:
+        if obj not in layout.objects:
             bad.append(f"{zn}: expects {obj!r}, not an object of the scene")
-        elif not _placeable(obj, centre, objects, obj_fp, obs_fp, starts, hx, hy, limits):
+        elif not _placeable(layout, obj, centre):
             bad.append(f"{obj}: cannot be set down in {zn} clear of the others")
     return bad
 
 
-def _placeable(obj, centre, objects, obj_fp, obs_fp, starts, hx, hy, limits) -> bool:
-    start = starts[obj]
-    others = [fp for n, fp in obj_fp.items() if n != obj] + list(obs_fp.values())
+def _placeable(layout: _Layout, obj: str, centre) -> bool:
+    """Whether `obj` set down at `centre` at one of 13 yaws stays on the table and clear of
+    the other objects and the obstacles."""
+    start = layout.starts[obj]
+    others = [fp for n, fp in layout.obj_fp.items() if n != obj] + list(layout.obs_fp.values())
     for k in range(13):
         yaw = math.pi * k / 13.0
         pose = [float(centre[0]), float(centre[1]), start[2], start[3], start[4], yaw]
-        fp = footprint_circles(objects[obj]["shape"], pose)
-        if not _on_table(fp, hx, hy, 0.0):
+        fp = footprint_circles(layout.objects[obj]["shape"], pose)
+        if not _on_table(fp, layout.hx, layout.hy, 0.0):
             continue
-        if all(circles_gap(fp, o) > limits.place_gap for o in others):
+        if all(circles_gap(fp, o) > layout.limits.place_gap for o in others):
             return True
     return False
 
@@ -429,88 +507,16 @@ def identity_variant(scene) -> Variant:
 
 
 def make_variant(scene, seed: int, limits: Limits = DEFAULT_LIMITS) -> Variant:
-    """Draw the variant ``seed`` of a loaded ``Scene`` (raises VariantError)."""
+    """Draw the variant ``seed`` of a loaded ``Scene`` (raises VariantError): candidates
+    drawn from one seeded generator until one passes ``check_layout``."""
     check_in_scope(scene)
     seed = int(seed)
     rng = random.Random(f"euroc_eval.variants:{scene.name}:{seed}")
-    src_pub, src_int = scene.public, scene.internal
-    objects = src_pub["objects"]
-    names = list(objects)
-
-    # colours: distinct palette colours, never an obstacle's or the table's
-    palette = _palette(src_pub, src_int)
-    if len(palette) < len(names):
-        raise VariantError(
-            f"{scene.name}: {len(names)} objects but only {len(palette)} free palette colours"
-        )
-    colours = rng.sample(palette, len(names))
-    new_names: dict[str, str] = {}
-    for n, hx in zip(names, colours, strict=True):
-        new_names[n] = _renamed(n, color_name_of(objects[n]["color"]), color_name_of(hx))
-    clash = set(new_names.values()) & set(src_int.get("obstacles") or {})
-    if len(set(new_names.values())) != len(names) or clash:
-        new_names = {n: n for n in names}  # keep the names rather than make two alike
-    caps = {n: _scale_cap(objects[n]["shape"], limits) for n in names}
-
+    colours, new_names = _colours_and_names(scene, rng)
+    caps = {n: _scale_cap(scene.public["objects"][n]["shape"], limits) for n in colours}
     last: list[str] = []
     for attempt in range(1, limits.max_tries + 1):
-        pub = copy.deepcopy(src_pub)
-        internal = copy.deepcopy(src_int)
-        notes = []
-        new_objects, new_starts = {}, {}
-        for n, hx in zip(names, colours, strict=True):
-            spec = copy.deepcopy(objects[n])
-            lo, hi = caps[n]
-            s = _r(rng.uniform(lo, hi), 3)
-            dx = rng.uniform(-limits.xy_shift, limits.xy_shift)
-            dy = rng.uniform(-limits.xy_shift, limits.xy_shift)
-            dyaw = rng.uniform(-limits.yaw_range, limits.yaw_range)
-            old_colour, new_colour = color_name_of(spec["color"]), color_name_of(hx)
-            spec["color"] = hx
-            spec["shape"] = _scaled_shapes(spec["shape"], s)
-            if "description" in spec:
-                text = _scaled_text(spec["description"], s)
-                spec["description"] = _recoloured_text(text, old_colour, new_colour)
-            start = list(src_int["objects"][n]["start_pose"])
-            pose = [
-                _r(start[0] + dx, 4),
-                _r(start[1] + dy, 4),
-                0.0,
-                start[3],
-                start[4],
-                _r(_wrap(start[5] + dyaw), 4),
-            ]
-            pose[2] = _r(-lowest_z(spec["shape"], pose), 6)
-            nn = new_names[n]
-            new_objects[nn] = spec
-            new_starts[nn] = {"start_pose": pose}
-            notes.append(
-                f"{n} -> {nn}: colour {hx}, scale {s:.3f}, start {pose[0]:+.4f} {pose[1]:+.4f} "
-                f"(shift {pose[0] - start[0]:+.4f} {pose[1] - start[1]:+.4f}), "
-                f"yaw {pose[5]:+.4f}"
-            )
-        pub["objects"] = new_objects
-        internal["objects"] = new_starts
-        for zn, zone in (pub.get("target_zones") or {}).items():
-            dx = rng.uniform(-limits.zone_shift, limits.zone_shift)
-            dy = rng.uniform(-limits.zone_shift, limits.zone_shift)
-            p = zone["target_position"]
-            zone["target_position"] = [_r(p[0] + dx, 4), _r(p[1] + dy, 4), p[2]]
-            zone["expected_object"] = new_names.get(
-                zone["expected_object"], zone["expected_object"]
-            )
-            notes.append(
-                f"{zn} ({zone['expected_object']}): at {zone['target_position'][0]:+.4f} "
-                f"{zone['target_position'][1]:+.4f}"
-            )
-        for on, obs in (internal.get("obstacles") or {}).items():
-            dx = rng.uniform(-limits.obstacle_shift, limits.obstacle_shift)
-            dy = rng.uniform(-limits.obstacle_shift, limits.obstacle_shift)
-            p = list(obs["start_pose"])
-            obs["start_pose"] = [_r(p[0] + dx, 4), _r(p[1] + dy, 4), *p[2:]]
-            notes.append(
-                f"obstacle {on}: at {obs['start_pose'][0]:+.4f} {obs['start_pose'][1]:+.4f}"
-            )
+        pub, internal, notes = _draw(scene, colours, new_names, caps, rng, limits)
         last = check_layout(pub, internal, limits)
         if not last:
             data = {"public_description": pub, "internal_description": internal}
@@ -521,6 +527,109 @@ def make_variant(scene, seed: int, limits: Limits = DEFAULT_LIMITS) -> Variant:
         f"{scene.name}, seed {seed}: no valid variant in {limits.max_tries} draws; "
         f"the last one broke: {'; '.join(last[:5])}"
     )
+
+
+def _colours_and_names(scene, rng: random.Random) -> tuple[dict[str, str], dict[str, str]]:
+    """{object: new colour} (distinct palette colours, never an obstacle's or the table's)
+    and {object: new name} (its colour word follows, unless two names or an obstacle's
+    would then be alike: then the names are kept)."""
+    objects = scene.public["objects"]
+    names = list(objects)
+    palette = _palette(scene.public, scene.internal)
+    if len(palette) < len(names):
+        raise VariantError(
+            f"{scene.name}: {len(names)} objects but only {len(palette)} free palette colours"
+        )
+    colours = dict(zip(names, rng.sample(palette, len(names)), strict=True))
+    new_names = {
+        n: _renamed(n, color_name_of(objects[n]["color"]), color_name_of(hx))
+        for n, hx in colours.items()
+    }
+    clash = set(new_names.values()) & set(scene.internal.get("obstacles") or {})
+    if len(set(new_names.values())) != len(names) or clash:
+        new_names = {n: n for n in names}  # keep the names rather than make two alike
+    return colours, new_names
+
+
+def _draw(scene, colours, new_names, caps, rng, limits) -> tuple[dict, dict, list[str]]:
+    """One candidate's public and internal parts and its notes; the generator is drawn in
+    a fixed order (objects, zones, obstacles) so that a seed gives one sequence."""
+    pub = copy.deepcopy(scene.public)
+    internal = copy.deepcopy(scene.internal)
+    notes = []
+    new_objects, new_starts = {}, {}
+    for n, hx in colours.items():
+        start = list(scene.internal["objects"][n]["start_pose"])
+        spec, pose, note = _draw_object(scene.public["objects"][n], start, hx, caps[n], rng, limits)
+        nn = new_names[n]
+        new_objects[nn] = spec
+        new_starts[nn] = {"start_pose": pose}
+        notes.append(f"{n} -> {nn}: {note}")
+    pub["objects"] = new_objects
+    internal["objects"] = new_starts
+    notes += _shift_zones(pub, new_names, rng, limits)
+    notes += _shift_obstacles(internal, rng, limits)
+    return pub, internal, notes
+
+
+def _draw_object(source: dict, start: list, hx: str, cap, rng, limits) -> tuple[dict, list, str]:
+    """An object recoloured (``hx``), scaled within ``cap``, shifted and turned about the
+    vertical, resting on the table: its spec, its start pose and its note."""
+    spec = copy.deepcopy(source)
+    lo, hi = cap
+    s = _r(rng.uniform(lo, hi), 3)
+    dx = rng.uniform(-limits.xy_shift, limits.xy_shift)
+    dy = rng.uniform(-limits.xy_shift, limits.xy_shift)
+    dyaw = rng.uniform(-limits.yaw_range, limits.yaw_range)
+    old_colour, new_colour = color_name_of(spec["color"]), color_name_of(hx)
+    spec["color"] = hx
+    spec["shape"] = _scaled_shapes(spec["shape"], s)
+    if "description" in spec:
+        text = _scaled_text(spec["description"], s)
+        spec["description"] = _recoloured_text(text, old_colour, new_colour)
+    pose = [
+        _r(start[0] + dx, 4),
+        _r(start[1] + dy, 4),
+        0.0,
+        start[3],
+        start[4],
+        _r(_wrap(start[5] + dyaw), 4),
+    ]
+    pose[2] = _r(-lowest_z(spec["shape"], pose), 6)
+    note = (
+        f"colour {hx}, scale {s:.3f}, start {pose[0]:+.4f} {pose[1]:+.4f} "
+        f"(shift {pose[0] - start[0]:+.4f} {pose[1] - start[1]:+.4f}), "
+        f"yaw {pose[5]:+.4f}"
+    )
+    return spec, pose, note
+
+
+def _shift_zones(pub: dict, new_names: dict, rng, limits) -> list[str]:
+    """Shifts every target zone of ``pub`` in place, its expected object renamed; notes."""
+    notes = []
+    for zn, zone in (pub.get("target_zones") or {}).items():
+        dx = rng.uniform(-limits.zone_shift, limits.zone_shift)
+        dy = rng.uniform(-limits.zone_shift, limits.zone_shift)
+        p = zone["target_position"]
+        zone["target_position"] = [_r(p[0] + dx, 4), _r(p[1] + dy, 4), p[2]]
+        zone["expected_object"] = new_names.get(zone["expected_object"], zone["expected_object"])
+        notes.append(
+            f"{zn} ({zone['expected_object']}): at {zone['target_position'][0]:+.4f} "
+            f"{zone['target_position'][1]:+.4f}"
+        )
+    return notes
+
+
+def _shift_obstacles(internal: dict, rng, limits) -> list[str]:
+    """Shifts every obstacle of ``internal`` in place; notes."""
+    notes = []
+    for on, obs in (internal.get("obstacles") or {}).items():
+        dx = rng.uniform(-limits.obstacle_shift, limits.obstacle_shift)
+        dy = rng.uniform(-limits.obstacle_shift, limits.obstacle_shift)
+        p = list(obs["start_pose"])
+        obs["start_pose"] = [_r(p[0] + dx, 4), _r(p[1] + dy, 4), *p[2:]]
+        notes.append(f"obstacle {on}: at {obs['start_pose'][0]:+.4f} {obs['start_pose'][1]:+.4f}")
+    return notes
 
 
 # --- files -----------------------------------------------------------------------------------
@@ -555,7 +664,7 @@ def write_variant(
     return path
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="python -m euroc_eval.variants",
         description="Write seeded, validated variants of task 1-4 scenes as self-contained "
@@ -569,6 +678,11 @@ def main(argv=None) -> int:
         "--identity", action="store_true", help="flatten the scene unchanged (name: _identity)"
     )
     ap.add_argument("--scene-dirs", nargs="*", default=[], help="extra folders to read from")
+    return ap
+
+
+def main(argv=None) -> int:
+    ap = build_parser()
     args = ap.parse_args(argv)
     if args.count < 1:
         ap.error("--count must be >= 1")
