@@ -8,12 +8,14 @@
   <arg name="use_sim_time" default="true"/>
   <arg name="seed" default="0" doc="seed of the framework's random choices"/>
   <arg name="planner" default="RRTConnect" doc="OMPL planner (by name)"/>
+  <arg name="vision_overrides" default="" doc="a YAML file of vision parameters over config/vision.yaml"/>
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
 
   <include file="$(dirname)/robot.launch"/>
   <include file="$(dirname)/observer.launch"/>
   <include file="$(dirname)/vision.launch">
     <arg name="seed" value="$(arg seed)"/>
+    <arg name="overrides" value="$(arg vision_overrides)"/>
   </include>
   <include file="$(dirname)/motion.launch">
     <arg name="seed" value="$(arg seed)"/>

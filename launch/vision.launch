@@ -7,9 +7,11 @@
   <arg name="resolution" default="0.01" doc="OctoMap cell edge, m (config/vision.yaml's)"/>
   <arg name="seed" default="0" doc="seed of the coarse alignment's sampling (config/vision.yaml's)"/>
   <arg name="output" default="screen"/>
+  <arg name="overrides" default="" doc="a YAML file of parameters loaded after config/vision.yaml (benchmarks)"/>
   <node pkg="euroc_vision" type="vision_node" name="euroc_vision" output="$(arg output)">
     <rosparam command="load" file="$(find euroc_vision)/config/vision.yaml"/>
     <param name="resolution" value="$(arg resolution)"/>
     <param name="seed" value="$(arg seed)"/>
+    <rosparam if="$(eval arg('overrides') != '')" command="load" file="$(arg overrides)"/>
   </node>
 </launch>

@@ -82,3 +82,16 @@ def test_the_true_bodies_are_the_objects_the_table_top_and_the_fixture_with_obst
     # without a table size: the 2 m x 2 m default; without obstacles: nothing hidden
     bodies, hidden = true_bodies({"objects": {}}, {})
     assert bodies[0][1][0]["size"] == [2.0, 2.0, 0.05] and hidden == []
+
+
+def test_vision_params_become_a_nested_parameter_file_of_typed_values():
+    import yaml
+
+    from euroc_eval.bench_vision import vision_overrides
+
+    text = vision_overrides(["scene/correct_view=false", "hue_tolerance=30.5", "tcp/leaf=0.004"])
+    assert yaml.safe_load(text) == {
+        "hue_tolerance": 30.5,
+        "scene": {"correct_view": False},
+        "tcp": {"leaf": 0.004},
+    }

@@ -18,13 +18,13 @@ import json
 import math
 import re
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from euroc_eval.client import ARM
 from euroc_eval.report import machine, table, write_section
@@ -1237,6 +1237,22 @@ def vision_log(folder) -> tuple[str, list[str], int, int]:
     return text, moved, captures, failed_still
 
 
+def vision_overrides(pairs: list[str]) -> str:
+    """``NAME=VALUE`` pairs (``scene/correct_view=false``) as the YAML text of a parameter
+    file: each value read as YAML (so ``false`` is a bool), names nested by ``/``."""
+    tree: dict = {}
+    for kv in pairs:
+        name, sep, value = kv.partition("=")
+        if not sep or not name:
+            raise SystemExit(f"--vision-param wants NAME=VALUE, got {kv!r}")
+        *path, leaf = name.strip("/").split("/")
+        node = tree
+        for part in path:
+            node = node.setdefault(part, {})
+        node[leaf] = yaml.safe_load(value)
+    return yaml.safe_dump(tree)
+
+
 def measure(args: argparse.Namespace, scenes: list[str]) -> tuple[list, list, tuple]:
     """Runs `scenes` in one ROS session (simulator, framework.launch and the benchmark's
     Runner): the rows and maps of `run_scenes`, and the capture counts of `vision_log`
@@ -1250,12 +1266,11 @@ def measure(args: argparse.Namespace, scenes: list[str]) -> tuple[list, list, tu
             seed=args.seed,
             log_dir=Path(tmp) / "simlogs",
         )
-        for kv in args.vision_param:  # before the node starts (it reads them once)
-            name, _, value = kv.partition("=")
-            subprocess.run(
-                ["rosparam", "set", f"/euroc_vision/{name}", value], env=session.env, check=True
-            )
-        session.launch("framework.launch", seed=args.seed)  # includes vision.launch
+        extra = {}
+        if args.vision_param:  # loaded after config/vision.yaml by vision.launch
+            extra["vision_overrides"] = Path(tmp) / "vision_overrides.yaml"
+            extra["vision_overrides"].write_text(vision_overrides(args.vision_param), "utf-8")
+        session.launch("framework.launch", seed=args.seed, **extra)
         runner = Runner(args)
         rows, maps = run_scenes(runner, scenes)
         text, moved, captures, failed_still = vision_log(tmp)
