@@ -20,11 +20,14 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from euroc_eval.report import machine, table, write_section
+from euroc_eval.report import REPO, machine, table, write_section
+
+GRASPING_CONFIG = REPO / "src" / "euroc_grasping" / "config" / "grasping.yaml"
 
 
 def scene_case(scene_name: str, resolution: float = 0.01):
@@ -62,15 +65,19 @@ def motion_check(core, seed9, touch, spent):
     return check
 
 
-def plan_once(d, core, voxels, T_wo, name, touch_margin=0.02, touch_above=0.06):
-    from euroc_grasping.grasps import GraspConfig, GraspPlanner
+def plan_once(d, core, voxels, T_wo, name):
+    from euroc_common.params import load_defaults
+    from euroc_grasping.grasps import GraspConfig, GraspPlanner, config_from_params
     from euroc_grasping.places import PlaceConfig, PlacePlanner
     from euroc_grasping.reach import BatchReach
     from euroc_grasping.solid import GripperModel, ObjectSolid
     from euroc_motion.core import TRANSPORT_ARM
+    from euroc_state_machine.ros_modules import MAX_GRASPS
 
-    # the grasping launch file's settings and the state machine's max_grasps
-    cfg = GraspConfig(max_grasps=4, max_reach_checks=24)
+    # the grasping node's configuration and the state machine's max_grasps
+    params = load_defaults(GRASPING_CONFIG)
+    touch_margin, touch_above = params["touch_margin"], params["touch_above"]
+    cfg = replace(config_from_params(GraspConfig, params), max_grasps=MAX_GRASPS)
     gripper = GripperModel(d.robot.gripper_tcp)
     planner = GraspPlanner(cfg, gripper)
     solid = ObjectSolid.from_description(d.objects[name], cfg.point_spacing)
@@ -85,9 +92,9 @@ def plan_once(d, core, voxels, T_wo, name, touch_margin=0.02, touch_above=0.06):
     zone = next((z for z, v in d.target_zones.items() if v.expected_object == name), None)
     target = None
     if zone is not None:
-        target = PlacePlanner(PlaceConfig(), gripper).zone_target(
-            solid, T_wo, zone, d.target_zones[zone].target_position, obstacles
-        )
+        target = PlacePlanner(
+            config_from_params(PlaceConfig, params, "place_"), gripper
+        ).zone_target(solid, T_wo, zone, d.target_zones[zone].target_position, obstacles)
     cache = getattr(core.checker, "_touch_cache", None)
     if cache is not None:
         cache.clear()  # each plan as the first with its object's box
