@@ -69,8 +69,8 @@ def test_default_scenes_are_the_framework_tasks():
 
 
 def test_launch_args_follow_includes_that_pass_all_args(tmp_path):
-    from euroc_eval.job import launch_args
     from euroc_eval.report import REPO
+    from euroc_eval.run_job import launch_args
 
     (tmp_path / "inner.launch").write_text(
         '<launch><arg name="scene"/><arg name="sim" default="true"/>'

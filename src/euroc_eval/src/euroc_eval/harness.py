@@ -6,7 +6,7 @@ own; a table, JSON, CSV, plots and (on request) a GIF per run.
     python -m euroc_eval.harness merge OUT RUN_DIR... [--publish]   # combine shards
 
 Scenes: every scene of FRAMEWORK_TASKS by default, or --scenes, or every scene of
---scene-dirs. Each job runs `python -m euroc_eval.job` (see there), here or on a Ray
+--scene-dirs. Each job runs `python -m euroc_eval.run_job` (see there), here or on a Ray
 cluster (--ray), and leaves its logs in OUT/<scene>_s<seed>/. `suite` runs the suite of
 euroc_eval.suite, whose merged shards are what the README publishes. See
 src/euroc_eval/README.md.
@@ -28,9 +28,9 @@ from tqdm import tqdm
 
 from euroc_eval import results as res
 from euroc_eval import suite
-from euroc_eval.job import RUNNERS
 from euroc_eval.jobs import FRAMEWORK_TASKS, Job, default_scenes, make_jobs, parse_shard, shard
 from euroc_eval.report import BENCHMARKS_MD, REPO, machine, write_section
+from euroc_eval.run_job import RUNNERS
 
 README = REPO / "README.md"
 # the records behind the README's results section (results/ is not kept)
@@ -104,7 +104,7 @@ def _read_json(path: Path) -> dict | None:
 
 
 def start_job(spec: dict) -> tuple[subprocess.Popen, object]:
-    """Starts `python -m euroc_eval.job` on the spec (written to its folder), its output
+    """Starts `python -m euroc_eval.run_job` on the spec (written to its folder), its output
     into job.log; returns the process and that open file."""
     job_dir = Path(spec["job_dir"])
     job_dir.mkdir(parents=True, exist_ok=True)
@@ -113,7 +113,7 @@ def start_job(spec: dict) -> tuple[subprocess.Popen, object]:
     spec_path.write_text(json.dumps(spec, indent=2) + "\n", encoding="utf-8")
     out = open(job_dir / "job.log", "w", encoding="utf-8")  # noqa: SIM115
     proc = subprocess.Popen(
-        [sys.executable, "-m", "euroc_eval.job", str(spec_path)],
+        [sys.executable, "-m", "euroc_eval.run_job", str(spec_path)],
         stdout=out,
         stderr=subprocess.STDOUT,
         env=dict(os.environ, PYTHONUNBUFFERED="1"),

@@ -1,5 +1,5 @@
 """Harness jobs on a Ray cluster (`--ray ADDRESS`): each job is the same process as here,
-`python -m euroc_eval.job` with a ROS master of its own, started by a Ray task on a
+`python -m euroc_eval.run_job` with a ROS master of its own, started by a Ray task on a
 worker in a folder of the worker's; its record and its files come back to the driver,
 which writes them into the job's folder of the results, as a local job leaves them.
 

@@ -1,4 +1,4 @@
-"""One harness job in a process of its own: `python -m euroc_eval.job SPEC.json`.
+"""One harness job in a process of its own: `python -m euroc_eval.run_job SPEC.json`.
 
 The job starts a ROS master of its own (RosSession: free port on loopback, ROS_HOME
 and every log in the job's folder), the simulator with evaluation:=true (and the
@@ -402,7 +402,7 @@ def run(spec: dict) -> dict:
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if len(argv) != 1:
-        print("usage: python -m euroc_eval.job SPEC.json", file=sys.stderr)
+        print("usage: python -m euroc_eval.run_job SPEC.json", file=sys.stderr)
         return 2
     spec_path = Path(argv[0])
     spec = json.loads(spec_path.read_text(encoding="utf-8"))
