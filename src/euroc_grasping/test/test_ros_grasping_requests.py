@@ -10,6 +10,7 @@ service is a fixed answer (TCP z pointing down by more than 0.3).
 from __future__ import annotations
 
 import threading
+import types
 
 import numpy as np
 import pytest
@@ -54,6 +55,8 @@ def node_for(scene, described=True):
         n.solids = {k: ObjectSolid.from_description(o, 0.005) for k, o in d.objects.items()}
         n.described.set()
     n._motion_reach = lambda touch: fixed_reach
+    n.markers_pub = types.SimpleNamespace(published=[])
+    n.markers_pub.publish = n.markers_pub.published.append
     return n
 
 

@@ -598,7 +598,6 @@ class GraspPlanner:
     ):
         """A Grasp or a Dropped for one proposal (the table top at table_z; None: where
         the object rests, see table_under)."""
-        g = self.g
         T_wo = np.asarray(T_world_obj, float)
         pts = solid.world_points(T_wo) if pts_world is None else pts_world
         if table_z is None:
@@ -609,52 +608,22 @@ class GraspPlanner:
         m = self._measure(solid, T_wo, prop, fam, T, pts)
         if isinstance(m, Dropped):
             return m
-        T, P, slab, width, opening, boxes = m
-        corners = np.vstack([b.corners() for b in boxes]) @ T[:3, :3].T + T[:3, 3]
-        low = float(corners[:, 2].min()) - cfg.table_z
-        up = -T[2, 2]  # how much backing off along the approach raises the gripper
-        if low < cfg.table_clearance and up > 0.5:
-            # from above: grip higher on the object, as long as the fingers still hold it
-            back = (cfg.table_clearance - low) / up
-            T_up = T @ translation(z=-back)
-            P_up = (pts - T_up[:3, 3]) @ T_up[:3, :3]
-            if back <= cfg.max_raise and np.count_nonzero(
-                g.contact_slab().inside(P_up, tol=-1e-9)
-            ) >= 0.5 * np.count_nonzero(slab):
-                # measured anew where the fingers now close: width and centring change
-                # when the object's cross-section does
-                m = self._measure(solid, T_wo, prop, fam, T_up, pts)
-                if isinstance(m, Dropped):
-                    return m
-                T, P, slab, width, opening, boxes = m
-                corners = np.vstack([b.corners() for b in boxes]) @ T[:3, :3].T + T[:3, 3]
-                low = float(corners[:, 2].min()) - cfg.table_z
+        m = self._off_the_table(solid, T_wo, prop, fam, pts, m, cfg)
+        if isinstance(m, Dropped):
+            return m
+        (T, P, slab, width, opening, boxes), low = m
         # (a nanometre of slack: a pose raised to the clearance lands on it up to rounding)
         if low < cfg.table_clearance - 1e-9:
             return Dropped(prop.label, fam, COLLISION, f"gripper {low:.4f} m from the table", T)
-        clearance = min(low, 0.1)
-        if obstacles is not None and len(obstacles.centres):
-            Q = (obstacles.centres - T[:3, 3]) @ T[:3, :3]
-            near = np.linalg.norm(Q, axis=1) < 0.5
-            Q = Q[near]
-            if len(Q):
-                d = np.min([b.distance(Q) for b in boxes], axis=0) - obstacles.resolution / 2.0
-                if np.any(d <= 0.0):
-                    return Dropped(
-                        prop.label,
-                        fam,
-                        COLLISION,
-                        f"{int(np.sum(d <= 0))} occupied map cells in the gripper's way",
-                        T,
-                    )
-                clearance = min(clearance, float(d.min()))
+        clearance = self._map_clearance(T, boxes, obstacles, min(low, 0.1))
+        if isinstance(clearance, str):
+            return Dropped(prop.label, fam, COLLISION, clearance, T)
         left = P[slab & (P[:, 1] >= width / 2 - 1e-3)]
         right = P[slab & (P[:, 1] <= -width / 2 + 1e-3)]
         centre_tcp = (left.mean(axis=0) + right.mean(axis=0)) / 2.0
         centre = T[:3, :3] @ centre_tcp + T[:3, 3]
         com_w = T_wo[:3, :3] @ solid.com + T_wo[:3, 3]
         d_com = float(np.linalg.norm(centre - com_w))
-        ang = approach_angle(T)
         hold = self._turn_hold(solid, com_w - centre, T[:3, 1], cfg)
         most = min(cfg.max_grip_force, squeeze.strongest(width))
         if hold > most:
@@ -672,6 +641,7 @@ class GraspPlanner:
             min_force=cfg.min_grip_force,
             max_force=cfg.max_grip_force,
         )
+        ang = approach_angle(T)
         score = (
             cfg.weight_com * d_com
             + cfg.weight_approach * ang
@@ -694,6 +664,48 @@ class GraspPlanner:
             clearance=clearance,
             score=score,
         )
+
+    def _off_the_table(self, solid, T_wo, prop, fam, pts, m, cfg):
+        """(the measure ``m``, the gripper's lowest point above the table): a grasp from
+        above whose gripper comes nearer the table than ``table_clearance`` grips higher on
+        the object, by at most ``max_raise`` and while the fingers still cover half the
+        contact they had, measured anew there; a Dropped if that measure fails."""
+        T, P, slab, width, opening, boxes = m
+        low = self._lowest(T, boxes) - cfg.table_z
+        up = -T[2, 2]  # how much backing off along the approach raises the gripper
+        if low < cfg.table_clearance and up > 0.5:
+            back = (cfg.table_clearance - low) / up
+            T_up = T @ translation(z=-back)
+            P_up = (pts - T_up[:3, 3]) @ T_up[:3, :3]
+            if back <= cfg.max_raise and np.count_nonzero(
+                self.g.contact_slab().inside(P_up, tol=-1e-9)
+            ) >= 0.5 * np.count_nonzero(slab):
+                # width and centring change where the object's cross-section does
+                m = self._measure(solid, T_wo, prop, fam, T_up, pts)
+                if isinstance(m, Dropped):
+                    return m
+                low = self._lowest(m[0], m[5]) - cfg.table_z
+        return m, low
+
+    @staticmethod
+    def _lowest(T, boxes) -> float:
+        corners = np.vstack([b.corners() for b in boxes]) @ T[:3, :3].T + T[:3, 3]
+        return float(corners[:, 2].min())
+
+    @staticmethod
+    def _map_clearance(T, boxes, obstacles: Obstacles | None, clearance: float):
+        """The gripper boxes' clearance to the map's occupied cells within 0.5 m (at most
+        ``clearance``), or the reason the grasp collides with them (a str)."""
+        if obstacles is None or not len(obstacles.centres):
+            return clearance
+        Q = (obstacles.centres - T[:3, 3]) @ T[:3, :3]
+        Q = Q[np.linalg.norm(Q, axis=1) < 0.5]
+        if not len(Q):
+            return clearance
+        d = np.min([b.distance(Q) for b in boxes], axis=0) - obstacles.resolution / 2.0
+        if np.any(d <= 0.0):
+            return f"{int(np.sum(d <= 0))} occupied map cells in the gripper's way"
+        return min(clearance, float(d.min()))
 
     @staticmethod
     def _turn_hold(solid: ObjectSolid, lever, closing, cfg: GraspConfig) -> float:

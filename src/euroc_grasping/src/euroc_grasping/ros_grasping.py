@@ -203,7 +203,7 @@ class GraspingNode:
         elapsed = time.perf_counter() - t0
         resp.grasps = [_grasp_msg(r.name, g) for g in grasps]
         resp.dropped = [_dropped_msg(x) for x in dropped]
-        self.markers_pub.publish(grasp_markers(resp.grasps, rospy.Time.now()))
+        self.markers_pub.publish(grasp_markers(resp.grasps, rospy.Time()))  # 0: the latest tf
         rospy.loginfo(
             "[grasping] %s: %d grasps, %d dropped in %.2f s (reachability: %s, %d calls, %d poses)",
             r.name,
