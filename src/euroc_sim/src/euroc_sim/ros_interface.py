@@ -116,62 +116,8 @@ class InterfaceNode:
         self.telemetry_pub = rospy.Publisher("~telemetry", Telemetry, queue_size=10)
         self.tcp_pub = rospy.Publisher("~lwr_base_to_tcp", PoseStamped, queue_size=10)
         self._services = [
-            rospy.Service(
-                "~move_along_joint_path",
-                MoveAlongJointPath,
-                guarded(self.move_along_joint_path, MoveAlongJointPathResponse),
-            ),
-            rospy.Service(
-                "~get_timing_along_joint_path",
-                GetTimingAlongJointPath,
-                guarded(self.get_timing, GetTimingAlongJointPathResponse),
-            ),
-            rospy.Service(
-                "~get_forward_kinematics",
-                GetForwardKinematics,
-                guarded(self.get_fk, GetForwardKinematicsResponse),
-            ),
-            rospy.Service(
-                "~search_ik_solution",
-                SearchIkSolution,
-                guarded(self.search_ik, SearchIkSolutionResponse),
-            ),
-            rospy.Service("~save_log", SaveLog, guarded(self.save_log, SaveLogResponse)),
-            rospy.Service(
-                "~set_stop_conditions",
-                SetStopConditions,
-                guarded(self.set_stop_conditions, SetStopConditionsResponse),
-            ),
-            rospy.Service(
-                "~get_estimated_external_force",
-                GetEstimatedExternalForce,
-                guarded(self.get_external_force, GetEstimatedExternalForceResponse),
-            ),
-            rospy.Service(
-                "~set_object_load",
-                SetObjectLoad,
-                guarded(self.set_object_load, SetObjectLoadResponse),
-            ),
-            rospy.Service(
-                "~enable_servo_mode",
-                EnableServoMode,
-                guarded(self.enable_servo_mode, EnableServoModeResponse),
-            ),
-            rospy.Service(
-                "~set_servo_target",
-                SetServoTarget,
-                guarded(self.set_servo_target, SetServoTargetResponse),
-            ),
-            rospy.Service(
-                "~set_sensor_update_divisor",
-                SetSensorUpdateDivisor,
-                guarded(self.set_divisor, SetSensorUpdateDivisorResponse),
-            ),
-            rospy.Service(
-                "~request_next_object",
-                RequestNextObject,
-                guarded(self.request_next_object, RequestNextObjectResponse),
-            ),
+            rospy.Service(name, srv, guarded(handler, response))
+            for name, srv, handler, response in self._service_table()
         ]
         self.streams = {
             name: (
@@ -198,6 +144,63 @@ class InterfaceNode:
                 self.sim, config["record_dir"], config.get("record_period", 1.0)
             )
         self.thread = threading.Thread(target=self._run, name="physics", daemon=True)
+
+    def _service_table(self) -> list[tuple]:
+        """(name, service type, handler, response type) of every interface service."""
+        return [
+            (
+                "~move_along_joint_path",
+                MoveAlongJointPath,
+                self.move_along_joint_path,
+                MoveAlongJointPathResponse,
+            ),
+            (
+                "~get_timing_along_joint_path",
+                GetTimingAlongJointPath,
+                self.get_timing,
+                GetTimingAlongJointPathResponse,
+            ),
+            (
+                "~get_forward_kinematics",
+                GetForwardKinematics,
+                self.get_fk,
+                GetForwardKinematicsResponse,
+            ),
+            ("~search_ik_solution", SearchIkSolution, self.search_ik, SearchIkSolutionResponse),
+            ("~save_log", SaveLog, self.save_log, SaveLogResponse),
+            (
+                "~set_stop_conditions",
+                SetStopConditions,
+                self.set_stop_conditions,
+                SetStopConditionsResponse,
+            ),
+            (
+                "~get_estimated_external_force",
+                GetEstimatedExternalForce,
+                self.get_external_force,
+                GetEstimatedExternalForceResponse,
+            ),
+            ("~set_object_load", SetObjectLoad, self.set_object_load, SetObjectLoadResponse),
+            (
+                "~enable_servo_mode",
+                EnableServoMode,
+                self.enable_servo_mode,
+                EnableServoModeResponse,
+            ),
+            ("~set_servo_target", SetServoTarget, self.set_servo_target, SetServoTargetResponse),
+            (
+                "~set_sensor_update_divisor",
+                SetSensorUpdateDivisor,
+                self.set_divisor,
+                SetSensorUpdateDivisorResponse,
+            ),
+            (
+                "~request_next_object",
+                RequestNextObject,
+                self.request_next_object,
+                RequestNextObjectResponse,
+            ),
+        ]
 
     # --- physics loop ------------------------------------------------------------------
     def start(self) -> None:
