@@ -176,36 +176,16 @@ def plan_trajectory(
     move. Raises RequestError naming what is wrong.
     """
     start, path, vmax, amax = _validate(start, path, vmax, amax, joint_names)
-    if tcp is not None:
-        for name, value in zip(
-            (
-                "translational velocity",
-                "rotational velocity",
-                "translational acceleration",
-                "rotational acceleration",
-            ),
-            tcp.limits(),
-            strict=True,
-        ):
-            if not (math.isfinite(value) and value >= 0.0):
-                raise RequestError(f"tcp_limits: {name} must be finite and >= 0, got {value}")
+    _validate_tcp(tcp)
     if grid_per_segment < 1 or not max_step > 0.0:
         raise ValueError("grid_per_segment must be >= 1 and max_step > 0")
-    names = _namer(joint_names)
     points = np.vstack([start[None, :], path])
     moving = np.max(np.abs(points - start), axis=0) > DUPLICATE_TOL
     frozen = moving & ((vmax <= 0.0) | (amax <= 0.0))
     if np.any(frozen):
-        j = int(np.flatnonzero(frozen)[0])
-        raise RequestError(f"{names(j)} has a zero velocity or acceleration limit but must move")
-
-    knots = [0]
-    point_to_knot = np.zeros(points.shape[0], dtype=int)
-    for i in range(1, points.shape[0]):
-        step = np.abs(points[i, moving] - points[knots[-1], moving])
-        if np.max(step, initial=0.0) > DUPLICATE_TOL:
-            knots.append(i)
-        point_to_knot[i] = len(knots) - 1
+        j = _namer(joint_names)(int(np.flatnonzero(frozen)[0]))
+        raise RequestError(f"{j} has a zero velocity or acceleration limit but must move")
+    knots, point_to_knot = _knots(points, moving)
     end = np.where(moving, points[-1], start)
     if len(knots) == 1:
         return Trajectory(start, end, np.zeros(path.shape[0]), moving, vmax)
@@ -245,6 +225,33 @@ def plan_trajectory(
     u = np.diff(x) / (2.0 * h)
     via_times = t[knot_grid[point_to_knot[1:]]]
     return Trajectory(start, end, via_times, moving, vmax, grid=(knot_s, coef, s, x, u, t, seg))
+
+
+def _validate_tcp(tcp: TcpLimits | None) -> None:
+    if tcp is None:
+        return
+    names = (
+        "translational velocity",
+        "rotational velocity",
+        "translational acceleration",
+        "rotational acceleration",
+    )
+    for name, value in zip(names, tcp.limits(), strict=True):
+        if not (math.isfinite(value) and value >= 0.0):
+            raise RequestError(f"tcp_limits: {name} must be finite and >= 0, got {value}")
+
+
+def _knots(points: np.ndarray, moving: np.ndarray) -> tuple[list[int], np.ndarray]:
+    """The via points that move some moving joint by more than DUPLICATE_TOL from the
+    previous knot (the start is one), and for each point the knot it belongs to."""
+    knots = [0]
+    point_to_knot = np.zeros(points.shape[0], dtype=int)
+    for i in range(1, points.shape[0]):
+        step = np.abs(points[i, moving] - points[knots[-1], moving])
+        if np.max(step, initial=0.0) > DUPLICATE_TOL:
+            knots.append(i)
+        point_to_knot[i] = len(knots) - 1
+    return knots, point_to_knot
 
 
 def _namer(joint_names):
