@@ -31,6 +31,7 @@ from euroc_eval import suite
 from euroc_eval.jobs import FRAMEWORK_TASKS, Job, default_scenes, make_jobs, parse_shard, shard
 from euroc_eval.report import BENCHMARKS_MD, REPO, machine, write_section
 from euroc_eval.run_job import RUNNERS
+from euroc_eval.session import stop_group
 
 README = REPO / "README.md"
 # the records behind the README's results section (results/ is not kept)
@@ -172,17 +173,7 @@ def run_jobs(specs: list[dict], parallel: int, quiet: bool = False) -> list[dict
 
 def _kill(proc: subprocess.Popen) -> None:
     """SIGTERM (the job closes its ROS session), then SIGKILL."""
-    for sig, grace in ((signal.SIGTERM, 30.0), (signal.SIGKILL, 5.0)):
-        if proc.poll() is not None:
-            return
-        try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            return
-        try:
-            proc.wait(grace)
-        except subprocess.TimeoutExpired:
-            continue
+    stop_group(proc, ((signal.SIGTERM, 30.0), (signal.SIGKILL, 5.0)))
 
 
 def write_outputs(

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from euroc_eval.results import PhaseClock, failed_record, judge, record_from_log
-from euroc_eval.session import LAUNCH, RosSession
+from euroc_eval.session import LAUNCH, RosSession, stop_group
 
 RUNNERS = ("auto", "scripted", "launch", "sleep")
 POLL = 0.2  # wall seconds between two looks at the runner and the clock
@@ -83,18 +83,7 @@ def _last_line(path: Path) -> str:
 
 
 def _stop(proc: subprocess.Popen, grace: float = 5.0) -> None:
-    if proc.poll() is not None:
-        return
-    for sig in (signal.SIGINT, signal.SIGKILL):
-        try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            return
-        try:
-            proc.wait(grace)
-            return
-        except subprocess.TimeoutExpired:
-            continue
+    stop_group(proc, ((signal.SIGINT, grace), (signal.SIGKILL, grace)))
 
 
 class Watch:

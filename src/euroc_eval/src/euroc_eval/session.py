@@ -24,6 +24,23 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def stop_group(proc: subprocess.Popen, steps) -> None:
+    """Stops a process started with its own session: each (signal, grace in s) of
+    ``steps`` is sent to its process group in turn until it has ended."""
+    for sig, grace in steps:
+        if proc.poll() is not None:
+            return
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(grace)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
 def wait_for_sim_time(caller: str, timeout: float = 30.0) -> bool:
     """Waits until /use_sim_time is set on the master (sim.launch sets it): a node that
     starts before keeps wall time, and its stamps and durations are then not simulated
