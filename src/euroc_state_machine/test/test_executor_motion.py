@@ -200,3 +200,38 @@ def test_a_pose_the_arm_alone_cannot_reach_from_where_the_axes_stand_is_tried_wi
     m = ArmShort()
     assert not Executor(m, d1)._move(T, Step(Kind.LOCATE, "x"), "free_motion").ok
     assert m.groups == [("arm", False)]
+
+
+class TouchModules(GripModules):
+    """Records each move_to_pose's allowed object; the free motion without one is refused
+    with ``refuse`` (None: every motion succeeds)."""
+
+    def __init__(self, refuse=None):
+        super().__init__()
+        self.refuse = refuse
+        self.allowed = []
+
+    def clear_object(self, obj):
+        return Result(True)
+
+    def move_to_pose(self, T, **kw):
+        self.allowed.append(kw.get("allowed_object", ""))
+        if self.refuse and not self.allowed[-1]:
+            return Result(False, self.refuse, "every IK solution collides")
+        return Result(True, "SUCCEEDED")
+
+
+def test_the_way_to_a_pre_grasp_keeps_clear_of_the_object_task3_v3():
+    """task3_v3: the TCP camera brushed the cyan cube on the way to its pre-grasp, where
+    the planner had leave to touch the cube's box: the free motion asks for no leave, and
+    takes it only when its goal or start lies among the object's own cells."""
+    from euroc_state_machine.executor import Grasp
+
+    d, obj = task1()
+    T = np.eye(4)
+    for refuse, want in ((None, [""]), ("GOAL_IN_COLLISION", ["", obj]), ("NO_PLAN", [""])):
+        m = TouchModules(refuse)
+        ex = Executor(m, d)
+        ex.memory[obj].grasps = [Grasp(T, T, T, 0.04)]
+        ex.run(Step(Kind.MOVE_TO_OBJECT, obj))
+        assert m.allowed == want, refuse

@@ -91,6 +91,8 @@ NO_WAY = frozenset(
         MotionStatus.GOAL_IN_COLLISION,
     }
 )
+# a free motion refused for its start or goal: near an object, that may be its own cells
+OWN_CELLS_STATUSES = frozenset({MotionStatus.START_IN_COLLISION, MotionStatus.GOAL_IN_COLLISION})
 
 
 @dataclass
@@ -549,7 +551,12 @@ class Executor:
         if g is None:
             return Outcome.NO_PLAN, f"no grasp {step.grasp_index}", {}
         self.modules.gripper(g.open_width)
-        r = self._move(g.pre_grasp, step, "free_motion", obj=step.obj)
+        # the way to the pre-grasp keeps clear of the object too (the referee counts any
+        # touch of it but the fingers' grip); only a pre-grasp or a start among its own
+        # map cells takes the planner's leave to touch its box
+        r = self._move(g.pre_grasp, step, "free_motion")
+        if not r.ok and r.status in OWN_CELLS_STATUSES:
+            r = self._move(g.pre_grasp, step, "free_motion", obj=step.obj)
         if not r.ok:
             return motion_outcome(r), f"pre-grasp: {r.status} {r.message}", {}
         self.modules.clear_object(step.obj)
