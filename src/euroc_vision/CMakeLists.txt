@@ -41,7 +41,7 @@ add_custom_target(euroc_vision_visualization_msgs DEPENDS ${VIS_HEADERS})
 # The ROS-free core.
 add_library(euroc_vision_core
   src/config.cpp src/description.cpp src/cloud.cpp src/filters.cpp src/shapes.cpp src/locate.cpp
-  src/occupancy_map.cpp)
+  src/occupancy_map.cpp src/view.cpp)
 target_include_directories(euroc_vision_core PUBLIC include ${PCL_INCLUDE_DIRS}
   ${OCTOMAP_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIR} ${YAML_INCLUDE_DIRS})
 target_compile_definitions(euroc_vision_core PUBLIC ${PCL_DEFINITIONS})
@@ -69,7 +69,7 @@ target_link_libraries(map_bench euroc_vision_core)
 # gtest on the core, as an ordinary target (CATKIN_ENABLE_TESTING is off in our build);
 # test/test_gtest.py runs it under pytest.
 if(GTest_FOUND)
-  add_executable(euroc_vision_gtest test/test_core.cpp test/test_config.cpp)
+  add_executable(euroc_vision_gtest test/test_core.cpp test/test_config.cpp test/test_view.cpp)
   target_link_libraries(euroc_vision_gtest euroc_vision_core GTest::gtest_main)
   target_compile_definitions(euroc_vision_gtest PRIVATE
     EUROC_VISION_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/test/data"

@@ -44,13 +44,29 @@ double primitiveDistance(const Primitive& prim, const Eigen::Vector3d& p) {
   return 1e9;
 }
 
-ViewCorrection fitViewCorrection(const CloudRGB& cloud, const std::vector<Primitive>& robot,
-                                 double table_sx, double table_sy, const Eigen::Isometry3d& prior,
-                                 const ViewCorrectionParams& params) {
-  ViewCorrection out;
-  out.correction = prior;
-  // Points in the prior's frame, split into table and robot candidates.
-  std::vector<Eigen::Vector3d> table, near_robot;
+namespace {
+
+// The points a view correction fits, in the prior's frame: those within robot_band of a
+// robot primitive, and the table's (|z| < table_band, table_inset inside its edges).
+struct CorrectionPoints {
+  std::vector<Eigen::Vector3d> table, robot;
+};
+
+// Every (size / n)-th point, n of them (v as it is when it has no more, or n <= 0).
+void thinTo(std::vector<Eigen::Vector3d>* v, int n) {
+  if (n <= 0 || static_cast<int>(v->size()) <= n) return;
+  std::vector<Eigen::Vector3d> t;
+  const double step = static_cast<double>(v->size()) / n;
+  for (double i = 0; i < v->size(); i += step) t.push_back((*v)[static_cast<size_t>(i)]);
+  v->swap(t);
+}
+
+// The cloud's table and robot points (a full image is strided to about a fifth), each
+// thinned to max_points.
+CorrectionPoints correctionPoints(const CloudRGB& cloud, const std::vector<Primitive>& robot,
+                                  double table_sx, double table_sy, const Eigen::Isometry3d& prior,
+                                  const ViewCorrectionParams& params) {
+  CorrectionPoints out;
   const double hx = table_sx / 2 - params.table_inset, hy = table_sy / 2 - params.table_inset;
   const size_t stride = std::max<size_t>(1, cloud.size() / 60000);  // a full image: ~1/5
   for (size_t i = 0; i < cloud.size(); i += stride) {
@@ -63,121 +79,113 @@ ViewCorrection fitViewCorrection(const CloudRGB& cloud, const std::vector<Primit
         break;
       }
     if (robot_point)
-      near_robot.push_back(p);
+      out.robot.push_back(p);
     else if (std::abs(p.z()) < params.table_band && std::abs(p.x()) < hx && std::abs(p.y()) < hy)
-      table.push_back(p);
+      out.table.push_back(p);
   }
-  auto thin = [](std::vector<Eigen::Vector3d>* v, int n) {
-    if (n <= 0 || static_cast<int>(v->size()) <= n) return;
-    std::vector<Eigen::Vector3d> t;
-    const double step = static_cast<double>(v->size()) / n;
-    for (double i = 0; i < v->size(); i += step) t.push_back((*v)[static_cast<size_t>(i)]);
-    v->swap(t);
-  };
-  thin(&table, params.max_points);
-  thin(&near_robot, params.max_points);
-  out.table_points = static_cast<int>(table.size());
-  out.robot_points = static_cast<int>(near_robot.size());
-  const bool use_robot = out.robot_points >= params.min_robot_points;
-  if (!use_robot && out.table_points < params.min_robot_points) {
-    out.why = "too few table and robot points";
-    return out;
+  thinTo(&out.table, params.max_points);
+  thinTo(&out.robot, params.max_points);
+  return out;
+}
+
+// The signed distance of p to the nearest robot primitive, and its gradient (central
+// differences) in *grad; 1e9 (grad untouched) without primitives.
+double robotResidual(const std::vector<Primitive>& robot, const Eigen::Vector3d& p,
+                     Eigen::Vector3d* grad) {
+  double best = 1e9;
+  const Primitive* at = nullptr;
+  for (const auto& prim : robot) {
+    const double d = primitiveDistance(prim, p);
+    if (std::abs(d) < std::abs(best)) best = d, at = &prim;
   }
-  // Residual and gradient of a point against the robot (nearest primitive).
-  auto robotResidual = [&robot](const Eigen::Vector3d& p, Eigen::Vector3d* grad) {
-    double best = 1e9;
-    const Primitive* at = nullptr;
-    for (const auto& prim : robot) {
-      const double d = primitiveDistance(prim, p);
-      if (std::abs(d) < std::abs(best)) best = d, at = &prim;
-    }
-    if (at == nullptr) return 1e9;
-    const double h = 1e-4;
-    for (int i = 0; i < 3; ++i) {
-      Eigen::Vector3d e = Eigen::Vector3d::Zero();
-      e[i] = h;
-      (*grad)[i] = (primitiveDistance(*at, p + e) - primitiveDistance(*at, p - e)) / (2 * h);
-    }
-    return best;
+  if (at == nullptr) return 1e9;
+  const double h = 1e-4;
+  for (int i = 0; i < 3; ++i) {
+    Eigen::Vector3d e = Eigen::Vector3d::Zero();
+    e[i] = h;
+    (*grad)[i] = (primitiveDistance(*at, p + e) - primitiveDistance(*at, p - e)) / (2 * h);
+  }
+  return best;
+}
+
+// The rms of the residuals within `limit` of the robot points (robot_set) or of the table
+// points (their z), moved by D; 0 when none is within it.
+double correctionRms(const CorrectionPoints& pts, const std::vector<Primitive>& robot,
+                     bool robot_set, const Eigen::Isometry3d& D, double limit) {
+  double sq = 0.0;
+  int n = 0;
+  for (const auto& p0 : robot_set ? pts.robot : pts.table) {
+    const Eigen::Vector3d p = D * p0;
+    Eigen::Vector3d g;
+    const double r = robot_set ? robotResidual(robot, p, &g) : p.z();
+    if (std::abs(r) > limit) continue;
+    sq += r * r;
+    ++n;
+  }
+  return n ? std::sqrt(sq / n) : 0.0;
+}
+
+// One Gauss-Newton step of the correction D (on top of the prior) on the residuals within
+// `limit`, the table's and the robot's weighing alike; false when it stops: fewer than 50
+// residuals, a step that is not finite, or one that moved less than 1e-5 (m, rad).
+bool correctionStep(const CorrectionPoints& pts, const std::vector<Primitive>& robot,
+                    bool use_robot, double limit, Eigen::Isometry3d* D) {
+  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+  auto add = [&](const Eigen::Vector3d& p, double r, const Eigen::Vector3d& n, double w) {
+    Eigen::Matrix<double, 6, 1> J;
+    J.head<3>() = p.cross(n);  // d r / d omega (p' = p + omega x p + t)
+    J.tail<3>() = n;
+    H += w * J * J.transpose();
+    b += w * J * r;
   };
-  // D: the correction on top of the prior, as applied to the prior-frame points.
-  Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
-  auto rms = [&](bool robot_set, double limit) {
-    double sq = 0.0;
-    int n = 0;
-    for (const auto& p0 : robot_set ? near_robot : table) {
-      const Eigen::Vector3d p = D * p0;
+  int nt = 0, nr = 0;
+  std::vector<std::pair<Eigen::Vector3d, double>> tr, rr;
+  std::vector<Eigen::Vector3d> rg;
+  for (const auto& p0 : pts.table) {
+    const Eigen::Vector3d p = *D * p0;
+    if (std::abs(p.z()) > limit) continue;
+    tr.emplace_back(p, p.z());
+    ++nt;
+  }
+  if (use_robot)
+    for (const auto& p0 : pts.robot) {
+      const Eigen::Vector3d p = *D * p0;
       Eigen::Vector3d g;
-      const double r = robot_set ? robotResidual(p, &g) : p.z();
-      if (std::abs(r) > limit) continue;
-      sq += r * r;
-      ++n;
+      const double r = robotResidual(robot, p, &g);
+      if (std::abs(r) > limit || g.norm() < 0.5) continue;
+      rr.emplace_back(p, r);
+      rg.push_back(g.normalized());
+      ++nr;
     }
-    return n ? std::sqrt(sq / n) : 0.0;
-  };
-  out.robot_rms_before = use_robot ? rms(true, params.trim) : 0.0;
-  out.table_rms_before = rms(false, params.trim);
-  for (int it = 0; it < params.iterations; ++it) {
-    // Trimming: loose at first (the prior may be centimetres off), then params.trim.
-    const double limit = it < 3 ? 3 * params.trim : params.trim;
-    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    auto add = [&](const Eigen::Vector3d& p, double r, const Eigen::Vector3d& n, double w) {
-      Eigen::Matrix<double, 6, 1> J;
-      J.head<3>() = p.cross(n);  // d r / d omega (p' = p + omega x p + t)
-      J.tail<3>() = n;
-      H += w * J * J.transpose();
-      b += w * J * r;
-    };
-    int nt = 0, nr = 0;
-    std::vector<std::pair<Eigen::Vector3d, double>> tr, rr;
-    std::vector<Eigen::Vector3d> rg;
-    for (const auto& p0 : table) {
-      const Eigen::Vector3d p = D * p0;
-      if (std::abs(p.z()) > limit) continue;
-      tr.emplace_back(p, p.z());
-      ++nt;
-    }
-    if (use_robot)
-      for (const auto& p0 : near_robot) {
-        const Eigen::Vector3d p = D * p0;
-        Eigen::Vector3d g;
-        const double r = robotResidual(p, &g);
-        if (std::abs(r) > limit || g.norm() < 0.5) continue;
-        rr.emplace_back(p, r);
-        rg.push_back(g.normalized());
-        ++nr;
-      }
-    if (nt + nr < 50) break;
-    // The two kinds weigh alike (the table has many more points).
-    const double wt = nt ? 1.0 / nt : 0.0, wr = nr ? 1.0 / nr : 0.0;
-    for (const auto& q : tr) add(q.first, q.second, Eigen::Vector3d::UnitZ(), wt);
-    for (size_t i = 0; i < rr.size(); ++i) add(rr[i].first, rr[i].second, rg[i], wr);
-    // Only the directions the data pin down move (eigenvalues of H within 1e-3 of the
-    // largest; rotations in metres at 1 m): the rest stay at the prior -- e.g. the yaw
-    // about a vertical arm link, or x, y and yaw with the table alone.
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(H);
-    const Eigen::Matrix<double, 6, 1> ev = es.eigenvalues();
-    Eigen::Matrix<double, 6, 1> x = Eigen::Matrix<double, 6, 1>::Zero();
-    for (int k = 0; k < 6; ++k)
-      if (ev(k) > 1e-3 * ev(5) && ev(k) > 1e-12)
-        x -= es.eigenvectors().col(k) * (es.eigenvectors().col(k).dot(b) / ev(k));
-    if (!x.allFinite()) break;
-    Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
-    const double angle = x.head<3>().norm();
-    if (angle > 1e-12)
-      step.linear() = Eigen::AngleAxisd(angle, x.head<3>() / angle).toRotationMatrix();
-    step.translation() = x.tail<3>();
-    D = step * D;
-    if (x.tail<3>().norm() < 1e-5 && angle < 1e-5) break;
-  }
-  out.robot_rms_after = use_robot ? rms(true, params.trim) : 0.0;
-  out.table_rms_after = rms(false, params.trim);
-  const Eigen::Isometry3d C = D * prior;
-  const double rot = Eigen::AngleAxisd(C.linear()).angle();
-  // How far the correction moves the workspace (the table's corners, 0.5 m above its
-  // centre): a rotation about the far-away mast moves the origin a lot, so the bound is on
-  // the points, not on C's translation.
+  if (nt + nr < 50) return false;
+  // The two kinds weigh alike (the table has many more points).
+  const double wt = nt ? 1.0 / nt : 0.0, wr = nr ? 1.0 / nr : 0.0;
+  for (const auto& q : tr) add(q.first, q.second, Eigen::Vector3d::UnitZ(), wt);
+  for (size_t i = 0; i < rr.size(); ++i) add(rr[i].first, rr[i].second, rg[i], wr);
+  // Only the directions the data pin down move (eigenvalues of H within 1e-3 of the
+  // largest; rotations in metres at 1 m): the rest stay at the prior -- e.g. the yaw
+  // about a vertical arm link, or x, y and yaw with the table alone.
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(H);
+  const Eigen::Matrix<double, 6, 1> ev = es.eigenvalues();
+  Eigen::Matrix<double, 6, 1> x = Eigen::Matrix<double, 6, 1>::Zero();
+  for (int k = 0; k < 6; ++k)
+    if (ev(k) > 1e-3 * ev(5) && ev(k) > 1e-12)
+      x -= es.eigenvectors().col(k) * (es.eigenvectors().col(k).dot(b) / ev(k));
+  if (!x.allFinite()) return false;
+  Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
+  const double angle = x.head<3>().norm();
+  if (angle > 1e-12)
+    step.linear() = Eigen::AngleAxisd(angle, x.head<3>() / angle).toRotationMatrix();
+  step.translation() = x.tail<3>();
+  *D = step * *D;
+  return !(x.tail<3>().norm() < 1e-5 && angle < 1e-5);
+}
+
+// How far the correction moves the workspace (the table's corners, 0.5 m above its centre):
+// a rotation about the far-away mast moves the origin a lot, so the bound is on the points,
+// not on C's translation.
+double workspaceMotion(const Eigen::Isometry3d& C, double table_sx, double table_sy) {
   double moved = 0.0;
   for (const Eigen::Vector3d& q :
        {Eigen::Vector3d(table_sx / 2, table_sy / 2, 0),
@@ -185,7 +193,37 @@ ViewCorrection fitViewCorrection(const CloudRGB& cloud, const std::vector<Primit
         Eigen::Vector3d(table_sx / 2, -table_sy / 2, 0),
         Eigen::Vector3d(-table_sx / 2, -table_sy / 2, 0), Eigen::Vector3d(0, 0, 0.5)})
     moved = std::max(moved, (C * q - q).norm());
-  if (moved > params.max_translation || rot > params.max_rotation || !C.matrix().allFinite()) {
+  return moved;
+}
+
+}  // namespace
+
+ViewCorrection fitViewCorrection(const CloudRGB& cloud, const std::vector<Primitive>& robot,
+                                 double table_sx, double table_sy, const Eigen::Isometry3d& prior,
+                                 const ViewCorrectionParams& params) {
+  ViewCorrection out;
+  out.correction = prior;
+  const CorrectionPoints pts = correctionPoints(cloud, robot, table_sx, table_sy, prior, params);
+  out.table_points = static_cast<int>(pts.table.size());
+  out.robot_points = static_cast<int>(pts.robot.size());
+  const bool use_robot = out.robot_points >= params.min_robot_points;
+  if (!use_robot && out.table_points < params.min_robot_points) {
+    out.why = "too few table and robot points";
+    return out;
+  }
+  // D: the correction on top of the prior, as applied to the prior-frame points.
+  Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+  out.robot_rms_before = use_robot ? correctionRms(pts, robot, true, D, params.trim) : 0.0;
+  out.table_rms_before = correctionRms(pts, robot, false, D, params.trim);
+  // Trimming: loose at first (the prior may be centimetres off), then params.trim.
+  for (int it = 0; it < params.iterations; ++it)
+    if (!correctionStep(pts, robot, use_robot, it < 3 ? 3 * params.trim : params.trim, &D)) break;
+  out.robot_rms_after = use_robot ? correctionRms(pts, robot, true, D, params.trim) : 0.0;
+  out.table_rms_after = correctionRms(pts, robot, false, D, params.trim);
+  const Eigen::Isometry3d C = D * prior;
+  const double rot = Eigen::AngleAxisd(C.linear()).angle();
+  if (workspaceMotion(C, table_sx, table_sy) > params.max_translation ||
+      rot > params.max_rotation || !C.matrix().allFinite()) {
     out.why = "correction out of bounds";
     return out;
   }

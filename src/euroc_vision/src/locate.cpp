@@ -87,7 +87,7 @@ Features::Ptr fpfh(const CloudN::Ptr& cloud, double radius) {
 
 // Exact nearest neighbours in a fixed cloud, queried in batches: FLANN's single kd-tree
 // without PCL's per-query conversions and its OpenMP region around every single search
-// (the ICP's searches were most of a close look's time).
+// (the ICP's searches dominate a close look's time).
 class NearestIndex {
  public:
   explicit NearestIndex(const CloudN& cloud) : xyz_(3 * cloud.size()) {
@@ -454,19 +454,16 @@ LocateParams defaultLocateParams(bool tcp) {
   l.yaw_seeds = 8;
   l.feature_spacing = tcp ? 0.004 : 0.006;
   l.model_spacing = 0.002;
-  // The close looks' ICP against a 1 mm model, 20 iterations (offline on the 168 clouds of
-  // the last bench: close-range angles relative to the TCP worst 5.2 -> 2.1 deg, a cube's
-  // yaw no longer locked to the voxel lattice); the scene views' against the 2 mm one.
+  // The close looks' ICP against a 1 mm model, finer than their 3 mm voxels (a coarser one
+  // locks a cube's yaw to the voxel lattice), 20 iterations; the scene views' against 2 mm.
   l.icp_model_spacing = tcp ? 0.001 : 0.002;
   l.icp_iterations = tcp ? 20 : 40;
   // The scene views' clouds (5 mm leaf, their error ~1 cm from the calibration) need fewer
-  // dense points and seeds than the close looks: on the scene clouds of three scenes
-  // (offline, locate_offline) 0.61 -> 0.36 s median with the same errors.
+  // dense points and seeds than the close looks: more cost time and gain no accuracy.
   l.max_dense_points = tcp ? 1500 : 600;
   l.seed_keep = tcp ? 10 : 5;
   // The scene views' outline along the table's normal blurs with their depth noise along the
-  // oblique rays: offline on the scene clouds of the last bench, without it median 0.95 ->
-  // 1.04 deg but worst 5.8 -> 4.3 (no calibration errors).
+  // oblique rays: their rested poses skip it.
   l.rest_outline = tcp;
   return l;
 }
@@ -515,6 +512,88 @@ std::vector<CloudRGB::Ptr> euclideanClusters(const CloudRGB& cloud, double toler
   return out;
 }
 
+namespace {
+
+// Points of a plane as a cloud (z = 0), for a NearestIndex.
+CloudN planeCloud(const std::vector<Eigen::Vector2d>& pts) {
+  CloudN out;
+  out.resize(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) {
+    out[i].x = static_cast<float>(pts[i].x());
+    out[i].y = static_cast<float>(pts[i].y());
+    out[i].z = 0.0f;
+  }
+  return out;
+}
+
+// The pairs of refineOutline's 2D ICP: the model's sensor-facing side projected into the
+// object plane (a), the cluster projected into the world plane (b), each point paired with
+// its nearest neighbour on the other side within max_distance.
+class OutlinePairs {
+ public:
+  OutlinePairs(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::Vector2d>& b,
+               double max_distance)
+      : a_(a),
+        b_(b),
+        ta_(planeCloud(a)),
+        tb_(planeCloud(b)),
+        md2_(static_cast<float>(max_distance * max_distance)),
+        qa_(3 * a.size(), 0.0f),
+        qb_(3 * b.size(), 0.0f) {}
+
+  // The pairs (object, world) with the object plane mapped by q -> R2 q + t2.
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> at(const Eigen::Matrix2d& R2,
+                                                              const Eigen::Vector2d& t2) {
+    std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;
+    for (size_t i = 0; i < a_.size(); ++i) {
+      const Eigen::Vector2d w = R2 * a_[i] + t2;
+      qa_[3 * i] = static_cast<float>(w.x()), qa_[3 * i + 1] = static_cast<float>(w.y());
+    }
+    tb_.nearest(qa_.data(), a_.size(), &idx_, &d2_);
+    for (size_t i = 0; i < a_.size(); ++i)
+      if (idx_[i] >= 0 && d2_[i] <= md2_) pairs.emplace_back(a_[i], b_[idx_[i]]);
+    for (size_t i = 0; i < b_.size(); ++i) {
+      const Eigen::Vector2d o = R2.transpose() * (b_[i] - t2);
+      qb_[3 * i] = static_cast<float>(o.x()), qb_[3 * i + 1] = static_cast<float>(o.y());
+    }
+    ta_.nearest(qb_.data(), b_.size(), &idx_, &d2_);
+    for (size_t i = 0; i < b_.size(); ++i)
+      if (idx_[i] >= 0 && d2_[i] <= md2_) pairs.emplace_back(a_[idx_[i]], b_[i]);
+    return pairs;
+  }
+
+ private:
+  const std::vector<Eigen::Vector2d>& a_;
+  const std::vector<Eigen::Vector2d>& b_;
+  const NearestIndex ta_, tb_;
+  const float md2_;
+  std::vector<float> qa_, qb_;
+  std::vector<int> idx_;
+  std::vector<float> d2_;
+};
+
+// The turn (2D Procrustes) that best maps the pairs' first points onto their second, about
+// their centroids with `shift`, else about the object origin (which t2 maps); returns its
+// angle, sets R2 to it and *t_next to the shift that goes with it (t2 without `shift`).
+double bestTurn(const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>& pairs, bool shift,
+                const Eigen::Vector2d& t2, Eigen::Matrix2d* R2, Eigen::Vector2d* t_next) {
+  Eigen::Vector2d ma = Eigen::Vector2d::Zero(), mb = Eigen::Vector2d::Zero();
+  for (const auto& pr : pairs) ma += pr.first, mb += pr.second;
+  ma /= static_cast<double>(pairs.size());
+  mb /= static_cast<double>(pairs.size());
+  if (!shift) ma.setZero(), mb = t2;  // turn about the object origin only
+  double sxx = 0.0, sxy = 0.0;
+  for (const auto& pr : pairs) {
+    const Eigen::Vector2d x = pr.first - ma, y = pr.second - mb;
+    sxx += x.dot(y);
+    sxy += x.x() * y.y() - x.y() * y.x();
+  }
+  const double next = std::atan2(sxy, sxx);
+  *R2 << std::cos(next), -std::sin(next), std::sin(next), std::cos(next);
+  *t_next = shift ? Eigen::Vector2d(mb - *R2 * ma) : t2;
+  return next;
+}
+
 // The pose turned about the line of sight (and shifted across it) so that the cluster, seen
 // along that line, and the model's sensor-facing side have the same outline: a 2D
 // point-to-point ICP both ways in the plane across the line of sight, where the depth noise
@@ -537,16 +616,6 @@ Eigen::Isometry3d refineOutline(const CloudN& scene, const CloudN& model,
   const Eigen::Vector3d e1 = v.unitOrthogonal(), e2 = v.cross(e1);
   const Eigen::Matrix3d R0 = T0.linear();
   const Eigen::Vector3d vo = R0.transpose() * v, f1 = vo.unitOrthogonal(), f2 = vo.cross(f1);
-  auto cloud2 = [](const std::vector<Eigen::Vector2d>& pts) {
-    CloudN out;
-    out.resize(pts.size());
-    for (size_t i = 0; i < pts.size(); ++i) {
-      out[i].x = static_cast<float>(pts[i].x());
-      out[i].y = static_cast<float>(pts[i].y());
-      out[i].z = 0.0f;
-    }
-    return out;
-  };
   std::vector<Eigen::Vector2d> a2, b2;  // model (object plane), cluster (world plane)
   for (const auto& m : model) {
     if (Eigen::Vector3d(m.normal_x, m.normal_y, m.normal_z).dot(-vo) <= 0.0) continue;
@@ -558,7 +627,7 @@ Eigen::Isometry3d refineOutline(const CloudN& scene, const CloudN& model,
     b2.emplace_back(w.dot(e1), w.dot(e2));
   }
   if (a2.size() < 10 || b2.size() < 10) return T0;
-  const NearestIndex ta(cloud2(a2)), tb(cloud2(b2));
+  OutlinePairs outline(a2, b2, max_distance);
   // object plane -> world plane: q -> R2 q + t2
   Eigen::Matrix2d R2;
   R2 << (R0 * f1).dot(e1), (R0 * f2).dot(e1), (R0 * f1).dot(e2), (R0 * f2).dot(e2);
@@ -566,43 +635,12 @@ Eigen::Isometry3d refineOutline(const CloudN& scene, const CloudN& model,
   Eigen::Vector2d t2(o0.dot(e1), o0.dot(e2));
   const double angle0 = std::atan2(R2(1, 0), R2(0, 0));
   const Eigen::Vector2d t0 = t2;
-  const bool shift = shift_mode != 0;
   double angle = angle0;
-  std::vector<int> idx;
-  std::vector<float> d2;
-  const float md2 = static_cast<float>(max_distance * max_distance);
-  std::vector<float> qa(3 * a2.size(), 0.0f), qb(3 * b2.size(), 0.0f);
   for (int it = 0; it < iterations; ++it) {
-    std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;  // (object, world)
-    for (size_t i = 0; i < a2.size(); ++i) {
-      const Eigen::Vector2d w = R2 * a2[i] + t2;
-      qa[3 * i] = static_cast<float>(w.x()), qa[3 * i + 1] = static_cast<float>(w.y());
-    }
-    tb.nearest(qa.data(), a2.size(), &idx, &d2);
-    for (size_t i = 0; i < a2.size(); ++i)
-      if (idx[i] >= 0 && d2[i] <= md2) pairs.emplace_back(a2[i], b2[idx[i]]);
-    for (size_t i = 0; i < b2.size(); ++i) {
-      const Eigen::Vector2d o = R2.transpose() * (b2[i] - t2);
-      qb[3 * i] = static_cast<float>(o.x()), qb[3 * i + 1] = static_cast<float>(o.y());
-    }
-    ta.nearest(qb.data(), b2.size(), &idx, &d2);
-    for (size_t i = 0; i < b2.size(); ++i)
-      if (idx[i] >= 0 && d2[i] <= md2) pairs.emplace_back(a2[idx[i]], b2[i]);
+    const auto pairs = outline.at(R2, t2);
     if (pairs.size() < 10) return T0;
-    Eigen::Vector2d ma = Eigen::Vector2d::Zero(), mb = Eigen::Vector2d::Zero();
-    for (const auto& pr : pairs) ma += pr.first, mb += pr.second;
-    ma /= static_cast<double>(pairs.size());
-    mb /= static_cast<double>(pairs.size());
-    if (!shift) ma.setZero(), mb = t2;  // turn about the object origin only
-    double sxx = 0.0, sxy = 0.0;
-    for (const auto& pr : pairs) {
-      const Eigen::Vector2d x = pr.first - ma, y = pr.second - mb;
-      sxx += x.dot(y);
-      sxy += x.x() * y.y() - x.y() * y.x();
-    }
-    const double next = std::atan2(sxy, sxx);
-    R2 << std::cos(next), -std::sin(next), std::sin(next), std::cos(next);
-    const Eigen::Vector2d t_next = shift ? Eigen::Vector2d(mb - R2 * ma) : t2;
+    Eigen::Vector2d t_next;
+    const double next = bestTurn(pairs, shift_mode != 0, t2, &R2, &t_next);
     const bool done = std::abs(next - angle) < 1e-5 && (t_next - t2).norm() < 1e-6;
     angle = next;
     t2 = t_next;
@@ -615,6 +653,421 @@ Eigen::Isometry3d refineOutline(const CloudN& scene, const CloudN& model,
   return T;
 }
 
+// The cluster with normals on a voxel grid of `spacing` (the features' sparser copy), its
+// normals unit again after the grid's averaging.
+CloudN::Ptr sparseCopy(const CloudN::Ptr& scene, double spacing) {
+  CloudN::Ptr sparse(new CloudN);
+  pcl::VoxelGrid<PointN> grid;
+  grid.setInputCloud(scene);
+  const float s = static_cast<float>(spacing);
+  grid.setLeafSize(s, s, s);
+  grid.filter(*sparse);
+  for (auto& p : *sparse) {
+    const Eigen::Vector3f n(p.normal_x, p.normal_y, p.normal_z);
+    const float len = n.norm();
+    if (len > 0) p.normal_x /= len, p.normal_y /= len, p.normal_z /= len;
+  }
+  return sparse;
+}
+
+// Every k-th point of the cloud, k the smallest step that leaves at most max_points.
+CloudN::Ptr everyKth(const CloudN& cloud, int max_points) {
+  CloudN::Ptr thin(new CloudN);
+  const size_t step =
+      std::max<size_t>(1, (cloud.size() + max_points - 1) / std::max(1, max_points));
+  for (size_t i = 0; i < cloud.size(); i += step) thin->push_back(cloud[i]);
+  return thin;
+}
+
+// max_points of the cloud evenly spread over its indices (the cloud itself when it has no
+// more, or max_points <= 0).
+CloudN::Ptr evenSubset(const CloudN::Ptr& cloud, int max_points) {
+  if (max_points <= 0 || static_cast<int>(cloud->size()) <= max_points) return cloud;
+  CloudN::Ptr out(new CloudN);
+  const double step = static_cast<double>(cloud->size()) / max_points;
+  for (double i = 0; i < cloud->size(); i += step) out->push_back((*cloud)[static_cast<size_t>(i)]);
+  return out;
+}
+
+// The seed turned by R and placed so that the centroid of the model's part that faces the
+// sensor (normals within kSeedFacing of the line of sight) lies on the cluster's centroid;
+// false when no model point faces the sensor.
+bool placeSeed(const CloudN& coarse, const Eigen::Matrix3d& R, const Eigen::Vector3d& centroid,
+               const Eigen::Vector3d& view_dir, Eigen::Isometry3d* out) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = R;
+  Eigen::Vector3d front = Eigen::Vector3d::Zero();
+  size_t n = 0;
+  for (const auto& m : coarse) {
+    const Eigen::Vector3d nrm = T.linear() * Eigen::Vector3d(m.normal_x, m.normal_y, m.normal_z);
+    if (nrm.dot(-view_dir) < kSeedFacing) continue;
+    front += T.linear() * Eigen::Vector3d(m.x, m.y, m.z);
+    ++n;
+  }
+  if (n == 0) return false;
+  T.translation() = centroid - front / static_cast<double>(n);
+  *out = T;
+  return true;
+}
+
+// The yaw in [0, 90) deg (whole degrees) at which the footprint of the points has the
+// smallest axis-aligned rectangle (a box's edges, a handle's bar).
+double footprintYaw(const CloudN& points) {
+  double best_area = 1e18, best_yaw = 0.0;
+  for (int k = 0; k < 90; ++k) {
+    const double a = k * M_PI / 180.0, c = std::cos(a), s = std::sin(a);
+    double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+    for (const auto& p : points) {
+      const double x = c * p.x + s * p.y, y = -s * p.x + c * p.y;
+      x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    }
+    if ((x1 - x0) * (y1 - y0) < best_area) best_area = (x1 - x0) * (y1 - y0), best_yaw = a;
+  }
+  return best_yaw;
+}
+
+// Whether the cluster shows one face: outline_face_share of its normals within
+// acos(outline_face_cos) of the line of sight.
+bool oneFaceSeen(const CloudN& scene, const Eigen::Vector3d& viewpoint,
+                 const LocateParams& params) {
+  size_t facing = 0;
+  for (const auto& p : scene) {
+    const Eigen::Vector3d to_view = (viewpoint - Eigen::Vector3d(p.x, p.y, p.z)).normalized();
+    if (Eigen::Vector3d(p.normal_x, p.normal_y, p.normal_z).dot(to_view) >= params.outline_face_cos)
+      ++facing;
+  }
+  return facing >= params.outline_face_share * static_cast<double>(scene.size());
+}
+
+using Candidate = std::pair<Score, Eigen::Isometry3d>;
+
+// alignModel's pipeline on one cluster (with normals), step by step: seeds, their coarse
+// ICP, a RANSAC hypothesis when no seed fits, the dense ICP of the best, the support plane
+// and outline refinements, the found / not found decision.
+class Aligner {
+ public:
+  Aligner(const CloudN& coarse, const CloudN& model, const CloudN& icp_model,
+          const CloudN::Ptr& scene, const Eigen::Vector3d& viewpoint, const LocateParams& params,
+          StageTimer* timer)
+      : params_(params),
+        viewpoint_(viewpoint),
+        timer_(*timer),
+        model_(new CloudN(model)),
+        coarse_(new CloudN(coarse)),
+        icp_model_(new CloudN(icp_model)),
+        scene_(scene),
+        // Features on a sparser copy of the scene (as sparse as the coarse model).
+        sparse_(sparseCopy(scene, params.feature_spacing)),
+        model_index_(*model_),
+        coarse_index_(*coarse_),
+        icp_index_(*icp_model_),
+        coarse_threshold_(std::max(params.inlier_threshold, params.feature_spacing)) {}
+
+  // Seeds: upright, turned about z, placed on the cluster (placeSeed); at the yaw of the
+  // cluster's footprint in four quarter turns (box_yaw_seeds: a box seen from above is pinned
+  // in yaw by a few side points only, and ICP from 22.5 degrees off stops short); and for
+  // elongated shapes, the model's long axis on the cluster's (axisSeeds).
+  std::vector<Eigen::Isometry3d> seeds() {
+    Eigen::Vector4f c4;
+    pcl::compute3DCentroid(*scene_, c4);
+    const Eigen::Vector3d centroid = c4.head<3>().cast<double>();
+    const Eigen::Vector3d view_dir = (centroid - viewpoint_).normalized();
+    std::vector<Eigen::Isometry3d> out;
+    const auto upright = [&](double yaw) {
+      Eigen::Isometry3d T;
+      const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      if (placeSeed(*coarse_, R, centroid, view_dir, &T)) out.push_back(T);
+    };
+    const int yaws = std::max(0, params_.yaw_seeds);
+    for (int k = 0; k < yaws; ++k) upright(2 * M_PI * k / yaws);
+    if (params_.box_yaw_seeds) {
+      const double yaw = footprintYaw(*sparse_);
+      for (int k = 0; k < 4; ++k) upright(yaw + k * M_PI / 2);
+    }
+    if (params_.axis_seeds)
+      for (const auto& T : axisSeeds(*coarse_, *sparse_, viewpoint_)) out.push_back(T);
+    timer_.lap("seeds");
+    return out;
+  }
+
+  // The coarse ICP of the hypotheses, on at most max_icp_points of the sparse scene with half
+  // the iterations: it only has to bring a hypothesis into the basin of the dense stage. Of
+  // more than seed_keep hypotheses, only the most promising (scored as they are) go through.
+  void coarseRefine(std::vector<Eigen::Isometry3d> hypotheses) {
+    thin_ = everyKth(*sparse_, params_.max_icp_points);
+    coarse_params_ = params_;
+    coarse_params_.icp_iterations = std::max(5, params_.icp_iterations / 2);
+    if (params_.seed_keep > 0 && static_cast<int>(hypotheses.size()) > params_.seed_keep) {
+      hypotheses = mostPromising(hypotheses);
+      timer_.lap("seed prescore");
+    }
+    for (const auto& h : hypotheses) coarseFit(h);
+    timer_.lap("seed icp");
+  }
+
+  // Whether a score needs no RANSAC hypothesis (the seeds fit well).
+  bool good(const Score& sc) const {
+    return sc.explained >= params_.seed_accept_inliers && sc.fitness >= params_.seed_accept_fitness;
+  }
+
+  bool goodCoarse() const {
+    Score b;
+    for (const auto& r : ranked_)
+      if (r.first.value > b.value) b = r.first;
+    return good(b);
+  }
+
+  // FPFH + prerejective RANSAC (model -> scene): one more hypothesis, coarse-fitted. False
+  // when RANSAC does not converge.
+  bool ransac() {
+    ransac_done_ = true;
+    Features::Ptr fm = cachedModelFeatures(coarse_, params_.feature_radius);
+    Features::Ptr fs = fpfh(sparse_, params_.feature_radius);
+    pcl::SampleConsensusPrerejective<PointN, PointN, pcl::FPFHSignature33> sac;
+    sac.setInputSource(coarse_);
+    sac.setSourceFeatures(fm);
+    sac.setInputTarget(sparse_);
+    sac.setTargetFeatures(fs);
+    sac.setMaximumIterations(params_.ransac_iterations);
+    sac.setNumberOfSamples(params_.ransac_samples);
+    sac.setCorrespondenceRandomness(params_.ransac_randomness);
+    sac.setSimilarityThreshold(static_cast<float>(params_.ransac_similarity));
+    sac.setMaxCorrespondenceDistance(params_.max_correspondence);
+    sac.setInlierFraction(0.15f);
+    std::srand(params_.seed);
+    CloudN aligned;
+    sac.align(aligned);
+    const bool ok = sac.hasConverged();
+    if (ok) coarseFit(Eigen::Isometry3d(sac.getFinalTransformation().cast<double>()));
+    timer_.lap("ransac");
+    return ok;
+  }
+
+  // The dense ICP on at most max_dense_points of the scene (all of them are scored) of the
+  // best coarse candidates; a seed that looked good coarsely but not densely gets RANSAC's
+  // hypothesis after all.
+  void denseRefine() {
+    dense_ = evenSubset(scene_, params_.max_dense_points);
+    denseStage(ranked_);
+    if (!good(best_) && !ransac_done_) {
+      const size_t before = ranked_.size();
+      if (ransac()) denseStage({ranked_.begin() + before, ranked_.end()});
+    }
+    timer_.lap("dense icp");
+  }
+
+  // Upright on the support plane (restOnSupport), kept if the score holds; true if kept.
+  bool rest(const RestDirections* rest, std::string* note) {
+    if (rest == nullptr || !(params_.support_normal.norm() > 0.5) || !(best_.value >= 0.0))
+      return false;
+    bool rested = false;
+    Eigen::Isometry3d T;
+    if (restOnSupport(*dense_, *icp_model_, icp_index_, *rest, best_T_, params_, &T, note)) {
+      const Score sc = rankAt(T);
+      if (sc.value >= best_.value - params_.rest_score_margin) {
+        best_ = sc;
+        best_T_ = T;
+        rested = true;
+      } else {
+        *note = "upright the score drops " + std::to_string(best_.value - sc.value);
+      }
+    }
+    timer_.lap("rest");
+    return rested;
+  }
+
+  // The outline across the line of sight (refineOutline; along the plane's normal when
+  // rested), kept if the 3D score holds. Only where one face is seen (or rested with
+  // rest_outline): where side faces show, the 3D ICP has them to pin the turn, and the
+  // outline, lopsided by them, does worse.
+  void outline(bool rested) {
+    if (params_.outline_iterations <= 0 || !(best_.value >= 0.0) ||
+        !((rested && params_.rest_outline) || oneFaceSeen(*scene_, viewpoint_, params_)))
+      return;
+    const Eigen::Isometry3d T =
+        refineOutline(*scene_, *model_, best_T_, viewpoint_, params_.outline_max_distance,
+                      params_.outline_iterations, params_.outline_shift,
+                      rested ? Eigen::Vector3d(-params_.support_normal) : Eigen::Vector3d::Zero());
+    const Score sc = rankAt(T);
+    if (sc.value >= best_.value - params_.outline_score_margin) {
+      best_ = sc;
+      best_T_ = T;
+    }
+    timer_.lap("outline");
+  }
+
+  // The decision on the chosen pose: at the view's own noise (decision_threshold), with the
+  // points whose normals cannot tell counted by distance. The ranking keeps the tight
+  // inlier_threshold and the normals: a wide band ranks tilted fits of a noisy face alike.
+  void decide(bool rested, LocateResult* res) const {
+    res->pose = best_T_;
+    res->rested = rested;
+    Score decision = best_;
+    if (best_.value >= 0.0) {
+      CloudN obj;
+      pcl::transformPointCloudWithNormals(*scene_, obj, best_T_.inverse().matrix().cast<float>());
+      decision = score(obj, model_, model_index_, best_T_.inverse() * viewpoint_,
+                       std::max(params_.inlier_threshold, params_.decision_threshold),
+                       params_.unreliable_normal_curvature);
+    }
+    res->inlier_ratio = decision.explained;
+    res->fitness = decision.fitness;
+    res->rmse = decision.rmse;
+    if (best_.value < 0.0 || decision.explained < params_.min_inlier_ratio) {
+      res->status = LocateResult::NOT_FOUND;
+      res->message = "best fit explains only " + std::to_string(decision.explained) +
+                     " of the cluster's points (fitness " + std::to_string(decision.fitness) + ")";
+    } else if (decision.fitness < params_.min_fitness) {
+      // The cluster lies on the model, but the model's visible side is mostly unseen: the
+      // pose is not pinned down (a part seen alone fits in several places).
+      res->status = LocateResult::AMBIGUOUS;
+      res->message = "fitness " + std::to_string(decision.fitness) + " < " +
+                     std::to_string(params_.min_fitness) + ": too little of the object seen";
+    } else {
+      res->status = LocateResult::FOUND;
+    }
+  }
+
+ private:
+  // The seed_keep hypotheses that score best as they are (a loose threshold, the thinned
+  // scene).
+  std::vector<Eigen::Isometry3d> mostPromising(const std::vector<Eigen::Isometry3d>& hypotheses) {
+    std::vector<std::pair<double, size_t>> pre;
+    for (size_t i = 0; i < hypotheses.size(); ++i) {
+      CloudN obj;
+      pcl::transformPointCloudWithNormals(*thin_, obj,
+                                          hypotheses[i].inverse().matrix().cast<float>());
+      pre.emplace_back(score(obj, coarse_, coarse_index_, hypotheses[i].inverse() * viewpoint_,
+                             params_.icp_max_correspondence)
+                           .value,
+                       i);
+    }
+    std::sort(pre.begin(), pre.end(),
+              [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::vector<Eigen::Isometry3d> kept;
+    for (int i = 0; i < params_.seed_keep; ++i) kept.push_back(hypotheses[pre[i].second]);
+    return kept;
+  }
+
+  // The coarse ICP of one hypothesis, ranked against the coarse model.
+  void coarseFit(const Eigen::Isometry3d& h) {
+    const Eigen::Isometry3d T =
+        refine(thin_, icp_model_, icp_index_, h, coarse_params_, {params_.icp_max_correspondence});
+    CloudN obj;
+    pcl::transformPointCloudWithNormals(*sparse_, obj, T.inverse().matrix().cast<float>());
+    ranked_.emplace_back(
+        score(obj, coarse_, coarse_index_, T.inverse() * viewpoint_, coarse_threshold_,
+              params_.unreliable_normal_curvature, params_.decision_threshold),
+        T);
+  }
+
+  // The ranking score of a pose: the whole cluster against the dense model.
+  Score rankAt(const Eigen::Isometry3d& T) const {
+    CloudN obj;
+    pcl::transformPointCloudWithNormals(*scene_, obj, T.inverse().matrix().cast<float>());
+    return score(obj, model_, model_index_, T.inverse() * viewpoint_, params_.inlier_threshold,
+                 params_.unreliable_normal_curvature, params_.decision_threshold);
+  }
+
+  // The dense ICP of the best candidate, and of the runner-up only when it scored about as
+  // well; the best of them becomes best_ if it beats it.
+  void denseStage(std::vector<Candidate> cands) {
+    std::sort(cands.begin(), cands.end(),
+              [](const auto& a, const auto& b) { return a.first.value > b.first.value; });
+    if (cands.size() > 1 && cands[1].first.value < cands[0].first.value - params_.dense_margin)
+      cands.resize(1);
+    if (cands.size() > 2) cands.resize(2);
+    for (const auto& h : cands) {
+      const Eigen::Isometry3d T =
+          refine(dense_, icp_model_, icp_index_, h.second, params_,
+                 {params_.icp_max_correspondence / 2, params_.icp_max_correspondence / 4});
+      const Score sc = rankAt(T);
+      if (sc.value > best_.value) {
+        best_ = sc;
+        best_T_ = T;
+      }
+    }
+  }
+
+  const LocateParams& params_;
+  const Eigen::Vector3d viewpoint_;
+  StageTimer& timer_;
+  const CloudN::Ptr model_, coarse_, icp_model_, scene_, sparse_;
+  const NearestIndex model_index_, coarse_index_, icp_index_;
+  const double coarse_threshold_;
+  LocateParams coarse_params_;     // the coarse ICP's (fewer iterations)
+  CloudN::Ptr thin_, dense_;       // the scene of the coarse ICP, of the dense ICP
+  std::vector<Candidate> ranked_;  // the coarse candidates
+  bool ransac_done_ = false;
+  Score best_;  // the best dense candidate so far, at best_T_
+  Eigen::Isometry3d best_T_ = Eigen::Isometry3d::Identity();
+};
+
+// The clusters of the colour cloud no larger than the object (its diameter + size_tolerance),
+// biggest first; `count`: how many clusters there were.
+std::vector<CloudRGB::Ptr> clustersOfTheSize(const CloudRGB& cloud, double diameter,
+                                             const LocateParams& params, size_t* count) {
+  const auto clusters =
+      euclideanClusters(cloud, params.cluster_tolerance, params.min_cluster_points);
+  *count = clusters.size();
+  std::vector<CloudRGB::Ptr> fitting;
+  for (auto& c : clusters) {
+    const double extent = clusterDiameter(*c);
+    if (extent <= diameter + params.size_tolerance) fitting.push_back(c);
+  }
+  std::sort(fitting.begin(), fitting.end(),
+            [](const CloudRGB::Ptr& a, const CloudRGB::Ptr& b) { return a->size() > b->size(); });
+  return fitting;
+}
+
+// Parts of one object that the view sees apart (the tops of a stepped puzzle part seen from
+// above, the two cubes of a handle whose bar is hidden) are separate clusters: clusters
+// (biggest first) whose union still fits within max_diameter are merged, greedily; the
+// groups biggest first.
+std::vector<CloudRGB::Ptr> mergeParts(const std::vector<CloudRGB::Ptr>& fitting,
+                                      double max_diameter) {
+  std::vector<CloudRGB::Ptr> groups;
+  std::vector<bool> used(fitting.size(), false);
+  for (size_t i = 0; i < fitting.size(); ++i) {
+    if (used[i]) continue;
+    used[i] = true;
+    CloudRGB::Ptr group(new CloudRGB(*fitting[i]));
+    for (size_t j = i + 1; j < fitting.size(); ++j) {
+      if (used[j]) continue;
+      CloudRGB::Ptr merged(new CloudRGB(*group));
+      *merged += *fitting[j];
+      if (clusterDiameter(*merged) <= max_diameter) {
+        group = merged;
+        used[j] = true;
+      }
+    }
+    groups.push_back(group);
+  }
+  std::sort(groups.begin(), groups.end(),
+            [](const CloudRGB::Ptr& a, const CloudRGB::Ptr& b) { return a->size() > b->size(); });
+  return groups;
+}
+
+double resultValue(const LocateResult& r) { return r.inlier_ratio + 0.25 * r.fitness; }
+
+// A FOUND best is AMBIGUOUS when another cluster's FOUND fit scores about as well
+// (ambiguity_margin) at least ambiguity_distance away.
+void checkAmbiguity(const std::vector<LocateResult>& results, size_t best,
+                    const LocateParams& params, LocateResult* out) {
+  if (out->status != LocateResult::FOUND) return;
+  for (size_t i = 0; i < results.size(); ++i) {
+    if (i == best || results[i].status != LocateResult::FOUND) continue;
+    const double dist = (results[i].pose.translation() - out->pose.translation()).norm();
+    if (resultValue(results[i]) >= resultValue(*out) - params.ambiguity_margin &&
+        dist > params.ambiguity_distance) {
+      out->status = LocateResult::AMBIGUOUS;
+      out->message = std::to_string(results.size()) + " clusters fit about as well";
+    }
+  }
+}
+
+}  // namespace
+
 LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const CloudN& icp_in,
                         const CloudRGB& cluster, const Eigen::Vector3d& viewpoint,
                         const LocateParams& params, const RestDirections* rest) {
@@ -625,288 +1078,20 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
     return res;
   }
   StageTimer timer;
-  CloudN::Ptr model(new CloudN(model_in));
-  CloudN::Ptr coarse(new CloudN(coarse_in));
-  CloudN::Ptr icp_model(new CloudN(icp_in));
   CloudN::Ptr scene = withNormals(cluster, viewpoint, params.normal_radius);
   timer.lap("normals");
   if (scene->size() < 3) {
     res.message = "no normals on the cluster";
     return res;
   }
-  // Features on a sparser copy of the scene (as sparse as the coarse model).
-  CloudN::Ptr sparse(new CloudN);
-  {
-    pcl::VoxelGrid<PointN> grid;
-    grid.setInputCloud(scene);
-    const float s = static_cast<float>(params.feature_spacing);
-    grid.setLeafSize(s, s, s);
-    grid.filter(*sparse);
-    for (auto& p : *sparse) {
-      const Eigen::Vector3f n(p.normal_x, p.normal_y, p.normal_z);
-      const float len = n.norm();
-      if (len > 0) p.normal_x /= len, p.normal_y /= len, p.normal_z /= len;
-    }
-  }
-  const NearestIndex model_index(*model);
-
-  Eigen::Vector4f c4;
-  pcl::compute3DCentroid(*scene, c4);
-  const Eigen::Vector3d centroid = c4.head<3>().cast<double>();
-  // Seeds: upright, turned about z, placed so that the centroid of the model's part that
-  // faces the sensor lies on the cluster's centroid; and for elongated shapes, the model's
-  // long axis on the cluster's (axisSeeds).
-  std::vector<Eigen::Isometry3d> hypotheses;
-  const Eigen::Vector3d view_dir = (centroid - viewpoint).normalized();
-  const int seeds = std::max(0, params.yaw_seeds);
-  for (int k = 0; k < seeds; ++k) {
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() =
-        Eigen::AngleAxisd(2 * M_PI * k / seeds, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    Eigen::Vector3d front = Eigen::Vector3d::Zero();
-    size_t n = 0;
-    for (const auto& m : *coarse) {
-      const Eigen::Vector3d nrm = T.linear() * Eigen::Vector3d(m.normal_x, m.normal_y, m.normal_z);
-      if (nrm.dot(-view_dir) < kSeedFacing) continue;
-      front += T.linear() * Eigen::Vector3d(m.x, m.y, m.z);
-      ++n;
-    }
-    if (n == 0) continue;
-    T.translation() = centroid - front / static_cast<double>(n);
-    hypotheses.push_back(T);
-  }
-  if (params.box_yaw_seeds) {
-    // The yaw at which the cluster's footprint has the smallest axis-aligned rectangle
-    // (a box's edges, a handle's bar), in four quarter turns: a box seen from above is
-    // pinned in yaw by a few side points only, and ICP from 22.5 degrees off stops short.
-    double best_area = 1e18, best_yaw = 0.0;
-    for (int k = 0; k < 90; ++k) {
-      const double a = k * M_PI / 180.0, c = std::cos(a), s = std::sin(a);
-      double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
-      for (const auto& p : *sparse) {
-        const double x = c * p.x + s * p.y, y = -s * p.x + c * p.y;
-        x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
-      }
-      if ((x1 - x0) * (y1 - y0) < best_area) best_area = (x1 - x0) * (y1 - y0), best_yaw = a;
-    }
-    for (int k = 0; k < 4; ++k) {
-      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-      T.linear() =
-          Eigen::AngleAxisd(best_yaw + k * M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      Eigen::Vector3d front = Eigen::Vector3d::Zero();
-      size_t n = 0;
-      for (const auto& m : *coarse) {
-        const Eigen::Vector3d nrm =
-            T.linear() * Eigen::Vector3d(m.normal_x, m.normal_y, m.normal_z);
-        if (nrm.dot(-view_dir) < kSeedFacing) continue;
-        front += T.linear() * Eigen::Vector3d(m.x, m.y, m.z);
-        ++n;
-      }
-      if (n == 0) continue;
-      T.translation() = centroid - front / static_cast<double>(n);
-      hypotheses.push_back(T);
-    }
-  }
-  if (params.axis_seeds)
-    for (const auto& T : axisSeeds(*coarse, *sparse, viewpoint)) hypotheses.push_back(T);
-  timer.lap("seeds");
-
-  // Every hypothesis refined on the sparse clouds; the best ones refined densely.
-  const NearestIndex coarse_index(*coarse);
-  const NearestIndex icp_index(*icp_model);
-  const double coarse_threshold = std::max(params.inlier_threshold, params.feature_spacing);
-  std::vector<std::pair<Score, Eigen::Isometry3d>> ranked;
-  // The coarse ICP runs on at most max_icp_points of the sparse scene, with half the
-  // iterations: it only has to bring a hypothesis into the basin of the dense stage.
-  CloudN::Ptr thin(new CloudN);
-  {
-    const size_t step = std::max<size_t>(
-        1, (sparse->size() + params.max_icp_points - 1) / std::max(1, params.max_icp_points));
-    for (size_t i = 0; i < sparse->size(); i += step) thin->push_back((*sparse)[i]);
-  }
-  LocateParams coarse_params = params;
-  coarse_params.icp_iterations = std::max(5, params.icp_iterations / 2);
-  auto coarseFit = [&](const Eigen::Isometry3d& h) {
-    const Eigen::Isometry3d T =
-        refine(thin, icp_model, icp_index, h, coarse_params, {params.icp_max_correspondence});
-    CloudN obj;
-    pcl::transformPointCloudWithNormals(*sparse, obj, T.inverse().matrix().cast<float>());
-    ranked.emplace_back(score(obj, coarse, coarse_index, T.inverse() * viewpoint, coarse_threshold,
-                              params.unreliable_normal_curvature, params.decision_threshold),
-                        T);
-  };
-  // Many seeds: only the most promising (scored as they are, with a loose threshold, on the
-  // thinned scene) go through the coarse ICP.
-  if (params.seed_keep > 0 && static_cast<int>(hypotheses.size()) > params.seed_keep) {
-    std::vector<std::pair<double, size_t>> pre;
-    for (size_t i = 0; i < hypotheses.size(); ++i) {
-      CloudN obj;
-      pcl::transformPointCloudWithNormals(*thin, obj,
-                                          hypotheses[i].inverse().matrix().cast<float>());
-      pre.emplace_back(score(obj, coarse, coarse_index, hypotheses[i].inverse() * viewpoint,
-                             params.icp_max_correspondence)
-                           .value,
-                       i);
-    }
-    std::sort(pre.begin(), pre.end(),
-              [](const auto& a, const auto& b) { return a.first > b.first; });
-    std::vector<Eigen::Isometry3d> kept;
-    for (int i = 0; i < params.seed_keep; ++i) kept.push_back(hypotheses[pre[i].second]);
-    hypotheses.swap(kept);
-    timer.lap("seed prescore");
-  }
-  for (const auto& h : hypotheses) coarseFit(h);
-  auto bestCoarse = [&ranked]() {
-    Score b;
-    for (const auto& r : ranked)
-      if (r.first.value > b.value) b = r.first;
-    return b;
-  };
-  timer.lap("seed icp");
-  // FPFH + prerejective RANSAC (model -> scene): one more hypothesis, coarse-fitted.
-  bool ransac_done = false;
-  auto ransac = [&]() {
-    ransac_done = true;
-    Features::Ptr fm = cachedModelFeatures(coarse, params.feature_radius);
-    Features::Ptr fs = fpfh(sparse, params.feature_radius);
-    pcl::SampleConsensusPrerejective<PointN, PointN, pcl::FPFHSignature33> sac;
-    sac.setInputSource(coarse);
-    sac.setSourceFeatures(fm);
-    sac.setInputTarget(sparse);
-    sac.setTargetFeatures(fs);
-    sac.setMaximumIterations(params.ransac_iterations);
-    sac.setNumberOfSamples(params.ransac_samples);
-    sac.setCorrespondenceRandomness(params.ransac_randomness);
-    sac.setSimilarityThreshold(static_cast<float>(params.ransac_similarity));
-    sac.setMaxCorrespondenceDistance(params.max_correspondence);
-    sac.setInlierFraction(0.15f);
-    std::srand(params.seed);
-    CloudN aligned;
-    sac.align(aligned);
-    const bool ok = sac.hasConverged();
-    if (ok) coarseFit(Eigen::Isometry3d(sac.getFinalTransformation().cast<double>()));
-    timer.lap("ransac");
-    return ok;
-  };
-  auto good = [&params](const Score& sc) {
-    return sc.explained >= params.seed_accept_inliers && sc.fitness >= params.seed_accept_fitness;
-  };
+  Aligner align(coarse_in, model_in, icp_in, scene, viewpoint, params, &timer);
+  align.coarseRefine(align.seeds());
   // Coarse-to-fine: RANSAC only when no seed fits well (coarse here, dense below).
-  if (!good(bestCoarse())) ransac();
-  // The dense ICP on at most max_dense_points of the scene (all of them are scored).
-  CloudN::Ptr dense = scene;
-  if (params.max_dense_points > 0 && static_cast<int>(scene->size()) > params.max_dense_points) {
-    dense.reset(new CloudN);
-    const double step = static_cast<double>(scene->size()) / params.max_dense_points;
-    for (double i = 0; i < scene->size(); i += step)
-      dense->push_back((*scene)[static_cast<size_t>(i)]);
-  }
-  Score best;
-  Eigen::Isometry3d best_T = Eigen::Isometry3d::Identity();
-  // The ranking score of a pose: the whole cluster against the dense model.
-  auto rankAt = [&](const Eigen::Isometry3d& T) {
-    CloudN obj;
-    pcl::transformPointCloudWithNormals(*scene, obj, T.inverse().matrix().cast<float>());
-    return score(obj, model, model_index, T.inverse() * viewpoint, params.inlier_threshold,
-                 params.unreliable_normal_curvature, params.decision_threshold);
-  };
-  auto denseStage = [&](std::vector<std::pair<Score, Eigen::Isometry3d>> cands) {
-    std::sort(cands.begin(), cands.end(),
-              [](const auto& a, const auto& b) { return a.first.value > b.first.value; });
-    // The best, and the runner-up only when it scored about as well.
-    if (cands.size() > 1 && cands[1].first.value < cands[0].first.value - params.dense_margin)
-      cands.resize(1);
-    if (cands.size() > 2) cands.resize(2);
-    for (const auto& h : cands) {
-      const Eigen::Isometry3d T =
-          refine(dense, icp_model, icp_index, h.second, params,
-                 {params.icp_max_correspondence / 2, params.icp_max_correspondence / 4});
-      const Score sc = rankAt(T);
-      if (sc.value > best.value) {
-        best = sc;
-        best_T = T;
-      }
-    }
-  };
-  denseStage(ranked);
-  // A seed that looked good coarsely but not densely: RANSAC's hypothesis after all.
-  if (!good(best) && !ransac_done) {
-    const size_t before = ranked.size();
-    if (ransac()) denseStage({ranked.begin() + before, ranked.end()});
-  }
-  timer.lap("dense icp");
-  // Upright on the support plane (restOnSupport), kept if the score holds.
-  bool rested = false;
-  if (rest != nullptr && params.support_normal.norm() > 0.5 && best.value >= 0.0) {
-    Eigen::Isometry3d T;
-    if (restOnSupport(*dense, *icp_model, icp_index, *rest, best_T, params, &T, &res.rest_note)) {
-      const Score sc = rankAt(T);
-      if (sc.value >= best.value - params.rest_score_margin) {
-        best = sc;
-        best_T = T;
-        rested = true;
-      } else {
-        res.rest_note = "upright the score drops " + std::to_string(best.value - sc.value);
-      }
-    }
-    timer.lap("rest");
-  }
-  // The outline across the line of sight (see refineOutline), kept if the 3D score holds.
-  // Only where one face is seen (the cluster's normals about along the line of sight):
-  // where side faces show, the 3D ICP has them to pin the turn, and the outline, lopsided
-  // by them, does worse (a puzzle part 0.4 -> 2.9 deg offline).
-  auto oneFace = [&]() {
-    size_t facing = 0;
-    for (const auto& p : *scene) {
-      const Eigen::Vector3d to_view = (viewpoint - Eigen::Vector3d(p.x, p.y, p.z)).normalized();
-      if (Eigen::Vector3d(p.normal_x, p.normal_y, p.normal_z).dot(to_view) >=
-          params.outline_face_cos)
-        ++facing;
-    }
-    return facing >= params.outline_face_share * static_cast<double>(scene->size());
-  };
-  if (params.outline_iterations > 0 && best.value >= 0.0 &&
-      ((rested && params.rest_outline) || oneFace())) {
-    const Eigen::Isometry3d T =
-        refineOutline(*scene, *model, best_T, viewpoint, params.outline_max_distance,
-                      params.outline_iterations, params.outline_shift,
-                      rested ? Eigen::Vector3d(-params.support_normal) : Eigen::Vector3d::Zero());
-    const Score sc = rankAt(T);
-    if (sc.value >= best.value - params.outline_score_margin) {
-      best = sc;
-      best_T = T;
-    }
-    timer.lap("outline");
-  }
-  res.pose = best_T;
-  res.rested = rested;
-  // The decision on the chosen pose: at the view's own noise (decision_threshold), with the
-  // points whose normals cannot tell counted by distance. The ranking above keeps the tight
-  // inlier_threshold and the normals: a wide band ranks tilted fits of a noisy face alike.
-  Score decision = best;
-  if (best.value >= 0.0) {
-    CloudN obj;
-    pcl::transformPointCloudWithNormals(*scene, obj, best_T.inverse().matrix().cast<float>());
-    decision = score(obj, model, model_index, best_T.inverse() * viewpoint,
-                     std::max(params.inlier_threshold, params.decision_threshold),
-                     params.unreliable_normal_curvature);
-  }
-  res.inlier_ratio = decision.explained;
-  res.fitness = decision.fitness;
-  res.rmse = decision.rmse;
-  if (best.value < 0.0 || decision.explained < params.min_inlier_ratio) {
-    res.status = LocateResult::NOT_FOUND;
-    res.message = "best fit explains only " + std::to_string(decision.explained) +
-                  " of the cluster's points (fitness " + std::to_string(decision.fitness) + ")";
-  } else if (decision.fitness < params.min_fitness) {
-    // The cluster lies on the model, but the model's visible side is mostly unseen: the
-    // pose is not pinned down (a part seen alone fits in several places).
-    res.status = LocateResult::AMBIGUOUS;
-    res.message = "fitness " + std::to_string(decision.fitness) + " < " +
-                  std::to_string(params.min_fitness) + ": too little of the object seen";
-  } else {
-    res.status = LocateResult::FOUND;
-  }
+  if (!align.goodCoarse()) align.ransac();
+  align.denseRefine();
+  const bool rested = align.rest(rest, &res.rest_note);
+  align.outline(rested);
+  align.decide(rested, &res);
   return res;
 }
 
@@ -922,46 +1107,15 @@ LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,
     return res;
   }
   const double diameter = shapeDiameter(object.shapes);
-  auto clusters =
-      euclideanClusters(color_cloud, params.cluster_tolerance, params.min_cluster_points);
-  std::vector<CloudRGB::Ptr> fitting;
-  for (auto& c : clusters) {
-    const double extent = clusterDiameter(*c);
-    if (extent <= diameter + params.size_tolerance) fitting.push_back(c);
-  }
+  size_t clusters = 0;
+  std::vector<CloudRGB::Ptr> fitting = clustersOfTheSize(color_cloud, diameter, params, &clusters);
   res.candidates = static_cast<int>(fitting.size());
   if (fitting.empty()) {
-    res.message = std::to_string(clusters.size()) + " cluster(s) of colour " + object.color_hex +
+    res.message = std::to_string(clusters) + " cluster(s) of colour " + object.color_hex +
                   ", none of the size of '" + object.name + "'";
     return res;
   }
-  std::sort(fitting.begin(), fitting.end(),
-            [](const CloudRGB::Ptr& a, const CloudRGB::Ptr& b) { return a->size() > b->size(); });
-  // Parts of one object that the view sees apart (the tops of a stepped puzzle part seen
-  // from above, the two cubes of a handle whose bar is hidden) are separate clusters:
-  // clusters whose union still fits the shape's size are merged (greedily, biggest first).
-  {
-    std::vector<CloudRGB::Ptr> groups;
-    std::vector<bool> used(fitting.size(), false);
-    for (size_t i = 0; i < fitting.size(); ++i) {
-      if (used[i]) continue;
-      used[i] = true;
-      CloudRGB::Ptr group(new CloudRGB(*fitting[i]));
-      for (size_t j = i + 1; j < fitting.size(); ++j) {
-        if (used[j]) continue;
-        CloudRGB::Ptr merged(new CloudRGB(*group));
-        *merged += *fitting[j];
-        if (clusterDiameter(*merged) <= diameter + params.size_tolerance) {
-          group = merged;
-          used[j] = true;
-        }
-      }
-      groups.push_back(group);
-    }
-    fitting.swap(groups);
-    std::sort(fitting.begin(), fitting.end(),
-              [](const CloudRGB::Ptr& a, const CloudRGB::Ptr& b) { return a->size() > b->size(); });
-  }
+  fitting = mergeParts(fitting, diameter + params.size_tolerance);
   if (fitting.size() > 4) fitting.resize(4);
   StageTimer timer;
   CloudN::Ptr model = modelCloud(object.shapes, params.model_spacing);
@@ -973,27 +1127,14 @@ LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,
   for (const auto& c : fitting)
     results.push_back(alignModel(*coarse, *model, *icp_model, *c, viewpoint, params, &rest));
   size_t best = 0;
-  auto value = [](const LocateResult& r) { return r.inlier_ratio + 0.25 * r.fitness; };
   for (size_t i = 1; i < results.size(); ++i)
-    if (value(results[i]) > value(results[best])) best = i;
+    if (resultValue(results[i]) > resultValue(results[best])) best = i;
   LocateResult out = results[best];
   out.candidates = res.candidates;
-  {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (const auto& p : *fitting[best]) sum += Eigen::Vector3d(p.x, p.y, p.z);
-    out.cluster_centre = sum / static_cast<double>(std::max<size_t>(1, fitting[best]->size()));
-  }
-  if (out.status == LocateResult::FOUND) {
-    for (size_t i = 0; i < results.size(); ++i) {
-      if (i == best || results[i].status != LocateResult::FOUND) continue;
-      const double dist = (results[i].pose.translation() - out.pose.translation()).norm();
-      if (value(results[i]) >= value(out) - params.ambiguity_margin &&
-          dist > params.ambiguity_distance) {
-        out.status = LocateResult::AMBIGUOUS;
-        out.message = std::to_string(results.size()) + " clusters fit about as well";
-      }
-    }
-  }
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& p : *fitting[best]) sum += Eigen::Vector3d(p.x, p.y, p.z);
+  out.cluster_centre = sum / static_cast<double>(std::max<size_t>(1, fitting[best]->size()));
+  checkAmbiguity(results, best, params, &out);
   return out;
 }
 

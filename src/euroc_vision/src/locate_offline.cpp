@@ -25,28 +25,22 @@
 
 using namespace euroc_vision;
 
-int main(int argc, char** argv) {
-  if (argc < 8) {
-    std::cerr << "usage: locate_offline DESCRIPTION.yaml CLOUD.pcd OBJECT scene|tcp VX VY VZ\n";
-    return 2;
-  }
-  std::ifstream fd(argv[1]);
+namespace {
+
+// The description of DESCRIPTION.yaml; false (the error on stderr) if it does not parse.
+bool loadDescription(const char* path, SceneDescription* desc) {
+  std::ifstream fd(path);
   std::stringstream text;
   text << fd.rdbuf();
-  SceneDescription desc;
   std::string error;
-  if (!parseDescription(text.str(), &desc, &error)) {
-    std::cerr << error << "\n";
-    return 1;
-  }
-  auto it = desc.objects.find(argv[3]);
-  if (it == desc.objects.end()) {
-    std::cerr << "unknown object\n";
-    return 1;
-  }
-  const auto classes = colorClasses(desc, 25.0, 0.45, 0.15);
-  const ColorClass& cls = classes.at(it->second.color_hex);
-  std::ifstream fc(argv[2]);
+  if (parseDescription(text.str(), desc, &error)) return true;
+  std::cerr << error << "\n";
+  return false;
+}
+
+// The points of the ASCII PCD (x y z rgb) whose colour is in the class.
+CloudRGB readColourCloud(const char* path, const ColorClass& cls) {
+  std::ifstream fc(path);
   std::string line;
   bool data = false;
   CloudRGB colour;
@@ -77,11 +71,73 @@ int main(int argc, char** argv) {
     p.b = rgb & 255;
     if (inColorClass(cls, p.r, p.g, p.b)) colour.push_back(p);
   }
-  const bool tcp = std::string(argv[4]) == "tcp";
-  const Eigen::Vector3d view(std::atof(argv[5]), std::atof(argv[6]), std::atof(argv[7]));
-  const auto t0 = std::chrono::steady_clock::now();
-  LocateParams params = defaultLocateParams(tcp);
-  for (int i = 8; i < argc; ++i) {
+  return colour;
+}
+
+// The LocateParams field `k` set to v; false if there is no such field.
+bool setParam(const std::string& k, double v, LocateParams* params) {
+  LocateParams& p = *params;
+  if (k == "yaw_seeds")
+    p.yaw_seeds = static_cast<int>(v);
+  else if (k == "seed_keep")
+    p.seed_keep = static_cast<int>(v);
+  else if (k == "seed_accept_inliers")
+    p.seed_accept_inliers = v;
+  else if (k == "seed_accept_fitness")
+    p.seed_accept_fitness = v;
+  else if (k == "max_dense_points")
+    p.max_dense_points = static_cast<int>(v);
+  else if (k == "icp_iterations")
+    p.icp_iterations = static_cast<int>(v);
+  else if (k == "axis_seeds")
+    p.axis_seeds = v != 0.0;
+  else if (k == "box_yaw_seeds")
+    p.box_yaw_seeds = v != 0.0;
+  else if (k == "ransac_iterations")
+    p.ransac_iterations = static_cast<int>(v);
+  else if (k == "inlier_threshold")
+    p.inlier_threshold = v;
+  else if (k == "decision_threshold")
+    p.decision_threshold = v;
+  else if (k == "unreliable_normal_curvature")
+    p.unreliable_normal_curvature = v;
+  else if (k == "model_spacing")
+    p.model_spacing = v;
+  else if (k == "icp_model_spacing")
+    p.icp_model_spacing = v;
+  else if (k == "outline_iterations")
+    p.outline_iterations = static_cast<int>(v);
+  else if (k == "outline_shift")
+    p.outline_shift = static_cast<int>(v);
+  else if (k == "outline_max_distance")
+    p.outline_max_distance = v;
+  else if (k == "outline_score_margin")
+    p.outline_score_margin = v;
+  else if (k == "outline_face_cos")
+    p.outline_face_cos = v;
+  else if (k == "outline_face_share")
+    p.outline_face_share = v;
+  else if (k == "rest_snap_angle")
+    p.rest_snap_angle = v;
+  else if (k == "rest_contact_distance")
+    p.rest_contact_distance = v;
+  else if (k == "rest_score_margin")
+    p.rest_score_margin = v;
+  else if (k == "rest_iterations")
+    p.rest_iterations = static_cast<int>(v);
+  else if (k == "rest_outline")
+    p.rest_outline = v != 0.0;
+  else if (k == "seed")
+    p.seed = static_cast<unsigned>(v);
+  else
+    return false;
+  return true;
+}
+
+// The NAME=VALUE arguments applied to params (an unknown name is named on stderr); false
+// if support= is not four numbers.
+bool applyOverrides(int argc, char** argv, int first, LocateParams* params) {
+  for (int i = first; i < argc; ++i) {
     const std::string kv = argv[i];
     const auto eq = kv.find('=');
     if (eq == std::string::npos) continue;
@@ -91,84 +147,60 @@ int main(int argc, char** argv) {
       double s[4];
       if (std::sscanf(kv.c_str() + eq + 1, "%lf,%lf,%lf,%lf", &s[0], &s[1], &s[2], &s[3]) != 4) {
         std::cerr << "support=a,b,c,d: four numbers\n";
-        return 2;
+        return false;
       }
-      params.support_normal = Eigen::Vector3d(s[0], s[1], s[2]);
-      params.support_offset = s[3];
+      params->support_normal = Eigen::Vector3d(s[0], s[1], s[2]);
+      params->support_offset = s[3];
       continue;
     }
-    if (k == "yaw_seeds")
-      params.yaw_seeds = static_cast<int>(v);
-    else if (k == "seed_keep")
-      params.seed_keep = static_cast<int>(v);
-    else if (k == "seed_accept_inliers")
-      params.seed_accept_inliers = v;
-    else if (k == "seed_accept_fitness")
-      params.seed_accept_fitness = v;
-    else if (k == "max_dense_points")
-      params.max_dense_points = static_cast<int>(v);
-    else if (k == "icp_iterations")
-      params.icp_iterations = static_cast<int>(v);
-    else if (k == "axis_seeds")
-      params.axis_seeds = v != 0.0;
-    else if (k == "box_yaw_seeds")
-      params.box_yaw_seeds = v != 0.0;
-    else if (k == "ransac_iterations")
-      params.ransac_iterations = static_cast<int>(v);
-    else if (k == "inlier_threshold")
-      params.inlier_threshold = v;
-    else if (k == "decision_threshold")
-      params.decision_threshold = v;
-    else if (k == "unreliable_normal_curvature")
-      params.unreliable_normal_curvature = v;
-    else if (k == "model_spacing")
-      params.model_spacing = v;
-    else if (k == "icp_model_spacing")
-      params.icp_model_spacing = v;
-    else if (k == "outline_iterations")
-      params.outline_iterations = static_cast<int>(v);
-    else if (k == "outline_shift")
-      params.outline_shift = static_cast<int>(v);
-    else if (k == "outline_max_distance")
-      params.outline_max_distance = v;
-    else if (k == "outline_score_margin")
-      params.outline_score_margin = v;
-    else if (k == "outline_face_cos")
-      params.outline_face_cos = v;
-    else if (k == "outline_face_share")
-      params.outline_face_share = v;
-    else if (k == "rest_snap_angle")
-      params.rest_snap_angle = v;
-    else if (k == "rest_contact_distance")
-      params.rest_contact_distance = v;
-    else if (k == "rest_score_margin")
-      params.rest_score_margin = v;
-    else if (k == "rest_iterations")
-      params.rest_iterations = static_cast<int>(v);
-    else if (k == "rest_outline")
-      params.rest_outline = v != 0.0;
-    else if (k == "seed")
-      params.seed = static_cast<unsigned>(v);
-    else
-      std::cerr << "unknown parameter " << k << "\n";
+    if (!setParam(k, v, params)) std::cerr << "unknown parameter " << k << "\n";
   }
-  const LocateResult r = locateObject(colour, it->second, view, params);
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return true;
+}
+
+// The result line on stdout; the message and the symmetries the node would report (for
+// errors modulo them) on stderr.
+void printResult(const LocateResult& r, double secs, size_t colour_points, const ObjectSpec& obj) {
   std::cout << r.status << " " << r.inlier_ratio << " " << r.fitness << " " << secs;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 4; ++j) std::cout << " " << r.pose.matrix()(i, j);
   std::cout << "\n";
-  std::cerr << colour.size() << " colour points; " << r.message
+  std::cerr << colour_points << " colour points; " << r.message
             << (r.rested              ? " (rested)"
                 : r.rest_note.empty() ? ""
                                       : " (not rested: " + r.rest_note + ")")
             << "\n";
-  // The symmetries the node would report (for errors modulo them).
-  const Symmetries sym = findSymmetries(it->second.shapes);
+  const Symmetries sym = findSymmetries(obj.shapes);
   std::cerr << "symmetries:";
   for (const auto& q : sym.discrete)
     std::cerr << " " << q.x() << "," << q.y() << "," << q.z() << "," << q.w();
   const Eigen::Vector3d& a = sym.continuous_axis;
   std::cerr << " axis " << a.x() << "," << a.y() << "," << a.z() << "\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 8) {
+    std::cerr << "usage: locate_offline DESCRIPTION.yaml CLOUD.pcd OBJECT scene|tcp VX VY VZ\n";
+    return 2;
+  }
+  SceneDescription desc;
+  if (!loadDescription(argv[1], &desc)) return 1;
+  auto it = desc.objects.find(argv[3]);
+  if (it == desc.objects.end()) {
+    std::cerr << "unknown object\n";
+    return 1;
+  }
+  const auto classes = colorClasses(desc, 25.0, 0.45, 0.15);
+  const CloudRGB colour = readColourCloud(argv[2], classes.at(it->second.color_hex));
+  const bool tcp = std::string(argv[4]) == "tcp";
+  const Eigen::Vector3d view(std::atof(argv[5]), std::atof(argv[6]), std::atof(argv[7]));
+  const auto t0 = std::chrono::steady_clock::now();
+  LocateParams params = defaultLocateParams(tcp);
+  if (!applyOverrides(argc, argv, 8, &params)) return 2;
+  const LocateResult r = locateObject(colour, it->second, view, params);
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  printResult(r, secs, colour.size(), it->second);
   return 0;
 }

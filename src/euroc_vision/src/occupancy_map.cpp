@@ -46,8 +46,8 @@ void OccupancyMap::reset() {
   tree_->setClampingThresMax(config_.clamp_max);
   inner_dirty_ = false;
 
-  // The dense box: the keys that the old leaf iteration over the bounds visited
-  // (begin_leafs_bbx of the bounds as float points), one more on each side.
+  // The dense box: the keys of begin_leafs_bbx over the bounds (as float points), one more
+  // on each side.
   const octomap::point3d bmin(config_.min.x(), config_.min.y(), config_.min.z());
   const octomap::point3d bmax(config_.max.x(), config_.max.y(), config_.max.z());
   const octomap::OcTreeKey kmin = tree_->coordToKey(bmin), kmax = tree_->coordToKey(bmax);
@@ -66,7 +66,7 @@ void OccupancyMap::reset() {
       axis_bounds_[a][j] = c >= config_.min[a] && c < config_.max[a];
       axis_table_[a][j] = a == 2 ? c < 0.0 : std::abs(c) < table_half[a];
     }
-    // The VoxelGrid index of each leaf key, as the leaf iteration computed it.
+    // The VoxelGrid index of each leaf key, as toVoxelGrid's leaf iteration computes it.
     const uint32_t dim =
         static_cast<uint32_t>(std::ceil((config_.max[a] - config_.min[a]) / r - 1e-9));
     voxel_offset_[a].assign(dim, -1);
@@ -164,62 +164,60 @@ void OccupancyMap::addTableBase() {
   inner_dirty_ = true;
 }
 
-void OccupancyMap::insert(const std::vector<Eigen::Vector3d>& hits,
-                          const std::vector<Eigen::Vector3d>& clear_only,
-                          const Eigen::Vector3d& origin_e) {
-  const octomap::point3d origin(origin_e.x(), origin_e.y(), origin_e.z());
-  // The cells of this view: marks_ (zero between inserts) over the dense box, and the
-  // unique cells in free_list_ / occupied_list_. End cells outside the box (rays to points
-  // beyond the bounds) are told apart by a hash set.
-  free_list_.clear();
-  occupied_list_.clear();
-  std::vector<octomap::OcTreeKey> occupied_outside;  // none: a point in bounds is in the box
-  std::unordered_set<uint64_t> hit_ends_outside, clear_ends_outside;
-  octomap::KeyRay ray;
+void OccupancyMap::castFree(const octomap::point3d& origin, const octomap::point3d& end,
+                            octomap::KeyRay* ray) {
+  if (!tree_->computeRayKeys(origin, end, *ray)) return;
   const uint8_t* bx = axis_bounds_[0].data();
   const uint8_t* by = axis_bounds_[1].data();
   const uint8_t* bz = axis_bounds_[2].data();
-  auto cast = [&](const octomap::point3d& end) {
-    if (!tree_->computeRayKeys(origin, end, ray)) return;
-    for (const auto& k : ray) {
-      const unsigned x = static_cast<unsigned>(k[0]) - key_lo_[0];
-      const unsigned y = static_cast<unsigned>(k[1]) - key_lo_[1];
-      const unsigned z = static_cast<unsigned>(k[2]) - key_lo_[2];
-      if (x >= n_[0] || y >= n_[1] || z >= n_[2] || !bx[x] || !by[y] || !bz[z]) continue;
-      const size_t i = x + static_cast<size_t>(n_[0]) * (y + static_cast<size_t>(n_[1]) * z);
-      if (marks_[i] & FREE_MARK) continue;
-      marks_[i] |= FREE_MARK;
-      free_list_.push_back(i);
-    }
-  };
-  // One ray per end cell (a 640x480 view ends in far fewer cells than pixels): the first
-  // point in a cell casts it.
-  auto firstEnd = [&](const octomap::OcTreeKey& key, uint8_t bit,
-                      std::unordered_set<uint64_t>* outside, size_t* i, bool* in_box) {
-    *in_box = indexOf(key, i);
-    if (!*in_box) return outside->insert(packKey(key)).second;
-    if (marks_[*i] & bit) return false;
-    marks_[*i] |= bit;
-    return true;
-  };
+  for (const auto& k : *ray) {
+    const unsigned x = static_cast<unsigned>(k[0]) - key_lo_[0];
+    const unsigned y = static_cast<unsigned>(k[1]) - key_lo_[1];
+    const unsigned z = static_cast<unsigned>(k[2]) - key_lo_[2];
+    if (x >= n_[0] || y >= n_[1] || z >= n_[2] || !bx[x] || !by[y] || !bz[z]) continue;
+    const size_t i = x + static_cast<size_t>(n_[0]) * (y + static_cast<size_t>(n_[1]) * z);
+    if (marks_[i] & FREE_MARK) continue;
+    marks_[i] |= FREE_MARK;
+    free_list_.push_back(i);
+  }
+}
+
+bool OccupancyMap::firstEnd(const octomap::OcTreeKey& key, uint8_t bit,
+                            std::unordered_set<uint64_t>* outside, size_t* i, bool* in_box) {
+  *in_box = indexOf(key, i);
+  if (!*in_box) return outside->insert(packKey(key)).second;
+  if (marks_[*i] & bit) return false;
+  marks_[*i] |= bit;
+  return true;
+}
+
+void OccupancyMap::markHits(const std::vector<Eigen::Vector3d>& hits,
+                            const octomap::point3d& origin, octomap::KeyRay* ray,
+                            std::vector<octomap::OcTreeKey>* occupied_outside) {
+  std::unordered_set<uint64_t> ends_outside;
   for (const auto& h : hits) {
     const octomap::point3d p(h.x(), h.y(), h.z());
     octomap::OcTreeKey key;
     size_t i = 0;
     bool in_box = false;
-    if (!tree_->coordToKeyChecked(p, key) ||
-        !firstEnd(key, HIT_END, &hit_ends_outside, &i, &in_box))
+    if (!tree_->coordToKeyChecked(p, key) || !firstEnd(key, HIT_END, &ends_outside, &i, &in_box))
       continue;
     if (inBounds(p)) {
       if (!in_box) {
-        occupied_outside.push_back(key);
+        occupied_outside->push_back(key);
       } else if (!(marks_[i] & OCC_MARK)) {
         marks_[i] |= OCC_MARK;
         occupied_list_.push_back(i);
       }
     }
-    cast(p);
+    castFree(origin, p, ray);
   }
+}
+
+void OccupancyMap::markClearOnly(const std::vector<Eigen::Vector3d>& clear_only,
+                                 const Eigen::Vector3d& origin_e, octomap::KeyRay* ray) {
+  const octomap::point3d origin(origin_e.x(), origin_e.y(), origin_e.z());
+  std::unordered_set<uint64_t> ends_outside;
   for (const auto& c : clear_only) {
     const Eigen::Vector3d d = c - origin_e;
     const double len = d.norm();
@@ -229,33 +227,35 @@ void OccupancyMap::insert(const std::vector<Eigen::Vector3d>& hits,
     octomap::OcTreeKey key;
     size_t i = 0;
     bool in_box = false;
-    if (!tree_->coordToKeyChecked(p, key) ||
-        !firstEnd(key, CLEAR_END, &clear_ends_outside, &i, &in_box))
+    if (!tree_->coordToKeyChecked(p, key) || !firstEnd(key, CLEAR_END, &ends_outside, &i, &in_box))
       continue;
-    cast(p);
+    castFree(origin, p, ray);
     // computeRayKeys leaves out the end cell (a point in bounds is in the box)
     if (inBounds(p) && in_box && !(marks_[i] & FREE_MARK)) {
       marks_[i] |= FREE_MARK;
       free_list_.push_back(i);
     }
   }
-  // The neighbourhood of this view's surface: occupied cells there stay (see surface_guard).
-  // Free cells are inside the box: guarded cells outside it do not matter.
+}
+
+void OccupancyMap::markSurfaceGuard() {
   const int g = std::max(0, config_.surface_guard);
-  if (g > 0)
-    for (const size_t i : occupied_list_) {
-      const long x = static_cast<long>(i % n_[0]), yz = static_cast<long>(i / n_[0]);
-      const long y = yz % n_[1], z = yz / n_[1];
-      const long x0 = std::max(0L, x - g), x1 = std::min<long>(n_[0] - 1, x + g);
-      const long y0 = std::max(0L, y - g), y1 = std::min<long>(n_[1] - 1, y + g);
-      const long z0 = std::max(0L, z - g), z1 = std::min<long>(n_[2] - 1, z + g);
-      for (long zz = z0; zz <= z1; ++zz)
-        for (long yy = y0; yy <= y1; ++yy) {
-          uint8_t* row =
-              &marks_[static_cast<size_t>(n_[0]) * (yy + static_cast<size_t>(n_[1]) * zz)];
-          for (long xx = x0; xx <= x1; ++xx) row[xx] |= GUARD_MARK;
-        }
-    }
+  if (g == 0) return;
+  for (const size_t i : occupied_list_) {
+    const long x = static_cast<long>(i % n_[0]), yz = static_cast<long>(i / n_[0]);
+    const long y = yz % n_[1], z = yz / n_[1];
+    const long x0 = std::max(0L, x - g), x1 = std::min<long>(n_[0] - 1, x + g);
+    const long y0 = std::max(0L, y - g), y1 = std::min<long>(n_[1] - 1, y + g);
+    const long z0 = std::max(0L, z - g), z1 = std::min<long>(n_[2] - 1, z + g);
+    for (long zz = z0; zz <= z1; ++zz)
+      for (long yy = y0; yy <= y1; ++yy) {
+        uint8_t* row = &marks_[static_cast<size_t>(n_[0]) * (yy + static_cast<size_t>(n_[1]) * zz)];
+        for (long xx = x0; xx <= x1; ++xx) row[xx] |= GUARD_MARK;
+      }
+  }
+}
+
+bool OccupancyMap::applyMarks(const std::vector<octomap::OcTreeKey>& occupied_outside) {
   const uint8_t* tx = axis_table_[0].data();
   const uint8_t* ty = axis_table_[1].data();
   const uint8_t* tz = axis_table_[2].data();
@@ -283,7 +283,26 @@ void OccupancyMap::insert(const std::vector<Eigen::Vector3d>& hits,
     tree_->updateNode(k, true, true);
     changed = true;
   }
-  if (changed) inner_dirty_ = true;
+  return changed;
+}
+
+void OccupancyMap::insert(const std::vector<Eigen::Vector3d>& hits,
+                          const std::vector<Eigen::Vector3d>& clear_only,
+                          const Eigen::Vector3d& origin_e) {
+  const octomap::point3d origin(origin_e.x(), origin_e.y(), origin_e.z());
+  // The cells of this view: marks_ (zero between inserts) over the dense box, and the
+  // unique cells in free_list_ / occupied_list_. End cells outside the box (rays to points
+  // beyond the bounds) are told apart by a hash set.
+  free_list_.clear();
+  occupied_list_.clear();
+  std::vector<octomap::OcTreeKey> occupied_outside;  // none: a point in bounds is in the box
+  octomap::KeyRay ray;
+  markHits(hits, origin, &ray, &occupied_outside);
+  markClearOnly(clear_only, origin_e, &ray);
+  // The neighbourhood of this view's surface: occupied cells there stay (see surface_guard).
+  // Free cells are inside the box: guarded cells outside it do not matter.
+  markSurfaceGuard();
+  if (applyMarks(occupied_outside)) inner_dirty_ = true;
   std::fill(marks_.begin(), marks_.end(), 0);
 }
 
@@ -316,7 +335,7 @@ size_t OccupancyMap::clearBox(const Eigen::Isometry3d& box_pose, const Eigen::Ve
         octomap::OcTreeKey key;
         size_t i;
         if (!tree_->coordToKeyChecked(p, key)) {
-          ++changed;  // as setNodeValue(point) that did nothing was counted
+          ++changed;  // out of the tree's range: counted, though nothing changes
           continue;
         }
         if (indexOf(key, &i)) {

@@ -140,15 +140,20 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   config_path_ = package + "/config/vision.yaml";
   std::string error;
   if (!loadConfigDefaults(config_path_, &defaults_, &error)) throw std::runtime_error(error);
+  readParams();
+  advertise();
+  ROS_INFO_NAMED(kLogger, "euroc_vision ready (resolution %.3f m)", resolution_);
+}
 
+void VisionNode::readParams() {
   world_frame_ = param<std::string>(pnh_, "world_frame");
   camera_prefix_ = param<std::string>(pnh_, "camera_prefix");
   frame_timeout_ = param<double>(pnh_, "frame_timeout");
   wall_timeout_ = param<double>(pnh_, "wall_timeout");
-  held_margin_ = param<double>(pnh_, "held_object_margin");
-  held_colour_margin_ = param<double>(pnh_, "held_colour_margin");
-  robot_clear_margin_ = param<double>(pnh_, "robot_clear_margin");
-  free_ray_stride_ = param<int>(pnh_, "free_ray_stride");
+  view_settings_.held_margin = param<double>(pnh_, "held_object_margin");
+  view_settings_.held_colour_margin = param<double>(pnh_, "held_colour_margin");
+  view_settings_.robot_clear_margin = param<double>(pnh_, "robot_clear_margin");
+  view_settings_.free_ray_stride = param<int>(pnh_, "free_ray_stride");
   still_translation_ = param<double>(pnh_, "still_translation");
   still_rotation_ = param<double>(pnh_, "still_rotation");
   hue_tolerance_ = param<double>(pnh_, "hue_tolerance");
@@ -166,75 +171,7 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
                     config_path_.c_str());
     resolution_ = fallback;
   }
-
-  for (const std::string name : {"scene", "tcp"}) {
-    const bool tcp = name == "tcp";
-    SensorConfig s;
-    s.rgb_camera = name + "_rgb_cam";
-    s.depth_camera = name + "_depth_cam";
-    ros::NodeHandle sn(pnh_, name);
-    s.frames = param<int>(sn, "frames");
-    s.leaf = param<double>(sn, "leaf");
-    s.table_height = param<double>(sn, "table_height");
-    s.min_range = param<double>(sn, "min_range");
-    s.max_range = param<double>(sn, "max_range");
-    s.occlusion_tolerance = param<double>(sn, "occlusion_tolerance");
-    // The scene cameras see the robot from afar, through the mast's calibration error.
-    s.self_filter_margin = param<double>(sn, "self_filter_margin");
-    s.stale_tolerance = param<double>(sn, "stale_tolerance");
-    s.stale_margin = param<double>(sn, "stale_margin");
-    // The scene views are corrected by the table and the robot they see (README).
-    s.correct_view = param<bool>(sn, "correct_view");
-    s.correct_with_robot = param<bool>(sn, "correct_with_robot");
-    s.correction.robot_band = param<double>(sn, "correction_robot_band");
-    s.correction.max_translation = param<double>(sn, "correction_max_translation");
-    s.correction.max_rotation = param<double>(sn, "correction_max_rotation");
-    s.mount_offset = param<bool>(sn, "mount_offset");
-    s.mount_offset_max = param<double>(sn, "mount_offset_max");
-    s.mount_offset_min_turn = param<double>(sn, "mount_offset_min_turn");
-    s.mount_offset_moved = param<double>(sn, "mount_offset_moved");
-    s.inlier_noise_factor = param<double>(sn, "inlier_noise_factor");
-    // The fields that are no parameters (icp_iterations, ransac_samples, ...) as
-    // defaultLocateParams has them; the parameters from the server or the file.
-    LocateParams& l = s.locate;
-    l = defaultLocateParams(tcp);
-    l.leaf = s.leaf;
-    l.cluster_tolerance = param<double>(sn, "cluster_tolerance");
-    l.min_cluster_points = param<int>(sn, "min_cluster_points");
-    l.size_tolerance = param<double>(sn, "size_tolerance");
-    l.normal_radius = param<double>(sn, "normal_radius");
-    l.feature_radius = param<double>(sn, "feature_radius");
-    l.max_correspondence = param<double>(sn, "max_correspondence");
-    l.icp_max_correspondence = param<double>(sn, "icp_max_correspondence");
-    l.inlier_threshold = param<double>(sn, "inlier_threshold");
-    l.min_inlier_ratio = param<double>(sn, "min_inlier_ratio");
-    l.unreliable_normal_curvature = param<double>(sn, "unreliable_normal_curvature");
-    l.min_fitness = param<double>(sn, "min_fitness");
-    l.max_icp_points = param<int>(sn, "max_icp_points");
-    l.ransac_iterations = param<int>(sn, "ransac_iterations");
-    l.yaw_seeds = param<int>(sn, "yaw_seeds");
-    l.feature_spacing = param<double>(sn, "feature_spacing");
-    l.model_spacing = param<double>(sn, "model_spacing");
-    l.icp_model_spacing = param<double>(sn, "icp_model_spacing");
-    l.axis_seeds = param<bool>(sn, "axis_seeds");
-    l.seed_keep = param<int>(sn, "seed_keep");
-    l.seed_accept_inliers = param<double>(sn, "seed_accept_inliers");
-    l.seed_accept_fitness = param<double>(sn, "seed_accept_fitness");
-    l.max_dense_points = param<int>(sn, "max_dense_points");
-    l.outline_iterations = param<int>(sn, "outline_iterations");
-    l.outline_shift = param<int>(sn, "outline_shift");
-    l.outline_max_distance = param<double>(sn, "outline_max_distance");
-    l.outline_score_margin = param<double>(sn, "outline_score_margin");
-    l.outline_face_cos = param<double>(sn, "outline_face_cos");
-    l.outline_face_share = param<double>(sn, "outline_face_share");
-    s.rest_on_table = param<bool>(sn, "rest_on_table");
-    l.rest_snap_angle = param<double>(sn, "rest_snap_angle");
-    l.rest_contact_distance = param<double>(sn, "rest_contact_distance");
-    l.rest_score_margin = param<double>(sn, "rest_score_margin");
-    l.rest_outline = param<bool>(sn, "rest_outline");
-    l.seed = static_cast<unsigned>(seed);
-    sensors_[name] = s;
-  }
+  for (const std::string name : {"scene", "tcp"}) sensors_[name] = readSensorConfig(name, seed);
 
   MapConfig mc;
   mc.resolution = resolution_;
@@ -250,7 +187,78 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
           defaults_.count(full.substr(prefix.size())) == 0)
         ROS_WARN_NAMED(kLogger, "parameter %s is not one of %s and is ignored", full.c_str(),
                        config_path_.c_str());
+}
 
+SensorConfig VisionNode::readSensorConfig(const std::string& name, int seed) const {
+  const bool tcp = name == "tcp";
+  SensorConfig s;
+  s.rgb_camera = name + "_rgb_cam";
+  s.depth_camera = name + "_depth_cam";
+  ros::NodeHandle sn(pnh_, name);
+  s.frames = param<int>(sn, "frames");
+  s.leaf = param<double>(sn, "leaf");
+  s.table_height = param<double>(sn, "table_height");
+  s.min_range = param<double>(sn, "min_range");
+  s.max_range = param<double>(sn, "max_range");
+  s.occlusion_tolerance = param<double>(sn, "occlusion_tolerance");
+  // The scene cameras see the robot from afar, through the mast's calibration error.
+  s.self_filter_margin = param<double>(sn, "self_filter_margin");
+  s.stale_tolerance = param<double>(sn, "stale_tolerance");
+  s.stale_margin = param<double>(sn, "stale_margin");
+  // The scene views are corrected by the table and the robot they see (README).
+  s.correct_view = param<bool>(sn, "correct_view");
+  s.correct_with_robot = param<bool>(sn, "correct_with_robot");
+  s.correction.robot_band = param<double>(sn, "correction_robot_band");
+  s.correction.max_translation = param<double>(sn, "correction_max_translation");
+  s.correction.max_rotation = param<double>(sn, "correction_max_rotation");
+  s.mount_offset = param<bool>(sn, "mount_offset");
+  s.mount_offset_max = param<double>(sn, "mount_offset_max");
+  s.mount_offset_min_turn = param<double>(sn, "mount_offset_min_turn");
+  s.mount_offset_moved = param<double>(sn, "mount_offset_moved");
+  s.inlier_noise_factor = param<double>(sn, "inlier_noise_factor");
+  // The fields that are no parameters (icp_iterations, ransac_samples, ...) as
+  // defaultLocateParams has them; the parameters from the server or the file.
+  LocateParams& l = s.locate;
+  l = defaultLocateParams(tcp);
+  l.leaf = s.leaf;
+  l.cluster_tolerance = param<double>(sn, "cluster_tolerance");
+  l.min_cluster_points = param<int>(sn, "min_cluster_points");
+  l.size_tolerance = param<double>(sn, "size_tolerance");
+  l.normal_radius = param<double>(sn, "normal_radius");
+  l.feature_radius = param<double>(sn, "feature_radius");
+  l.max_correspondence = param<double>(sn, "max_correspondence");
+  l.icp_max_correspondence = param<double>(sn, "icp_max_correspondence");
+  l.inlier_threshold = param<double>(sn, "inlier_threshold");
+  l.min_inlier_ratio = param<double>(sn, "min_inlier_ratio");
+  l.unreliable_normal_curvature = param<double>(sn, "unreliable_normal_curvature");
+  l.min_fitness = param<double>(sn, "min_fitness");
+  l.max_icp_points = param<int>(sn, "max_icp_points");
+  l.ransac_iterations = param<int>(sn, "ransac_iterations");
+  l.yaw_seeds = param<int>(sn, "yaw_seeds");
+  l.feature_spacing = param<double>(sn, "feature_spacing");
+  l.model_spacing = param<double>(sn, "model_spacing");
+  l.icp_model_spacing = param<double>(sn, "icp_model_spacing");
+  l.axis_seeds = param<bool>(sn, "axis_seeds");
+  l.seed_keep = param<int>(sn, "seed_keep");
+  l.seed_accept_inliers = param<double>(sn, "seed_accept_inliers");
+  l.seed_accept_fitness = param<double>(sn, "seed_accept_fitness");
+  l.max_dense_points = param<int>(sn, "max_dense_points");
+  l.outline_iterations = param<int>(sn, "outline_iterations");
+  l.outline_shift = param<int>(sn, "outline_shift");
+  l.outline_max_distance = param<double>(sn, "outline_max_distance");
+  l.outline_score_margin = param<double>(sn, "outline_score_margin");
+  l.outline_face_cos = param<double>(sn, "outline_face_cos");
+  l.outline_face_share = param<double>(sn, "outline_face_share");
+  s.rest_on_table = param<bool>(sn, "rest_on_table");
+  l.rest_snap_angle = param<double>(sn, "rest_snap_angle");
+  l.rest_contact_distance = param<double>(sn, "rest_contact_distance");
+  l.rest_score_margin = param<double>(sn, "rest_score_margin");
+  l.rest_outline = param<bool>(sn, "rest_outline");
+  l.seed = static_cast<unsigned>(seed);
+  return s;
+}
+
+void VisionNode::advertise() {
   octomap_pub_ = pnh_.advertise<euroc_msgs::Octomap>("octomap", 1, true);
   voxels_pub_ = pnh_.advertise<euroc_msgs::VoxelGrid>("voxels", 1, true);
   cloud_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("cloud", 1, true);
@@ -262,7 +270,6 @@ VisionNode::VisionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   locate_srv_ = pnh_.advertiseService("locate", &VisionNode::onLocate, this);
   clear_srv_ = pnh_.advertiseService("clear_box", &VisionNode::onClearBox, this);
   reset_srv_ = pnh_.advertiseService("reset", &VisionNode::onReset, this);
-  ROS_INFO_NAMED(kLogger, "euroc_vision ready (resolution %.3f m)", resolution_);
 }
 
 void VisionNode::onDescription(const std_msgs::String::ConstPtr& msg) {
@@ -392,49 +399,90 @@ std::vector<Primitive> VisionNode::heldPrimitives(const ros::Time& stamp) {
   return out;
 }
 
-bool VisionNode::grab(const SensorConfig& sensor, int frames, double timeout,
-                      std::vector<DepthImage>* depth, RgbImage* rgb, Intrinsics* k_depth,
-                      Intrinsics* k_rgb, ros::Time* stamp, GrabReport* report, std::string* why) {
-  struct Inbox {
-    std::mutex m;
-    std::vector<sensor_msgs::Image::ConstPtr> depth, rgb;
-    sensor_msgs::CameraInfo::ConstPtr depth_info, rgb_info;
-    int received = 0;  // depth frames
-  };
-  auto inbox = std::make_shared<Inbox>();
-  const ros::Time start = ros::Time::now();
-  const std::string d = camera_prefix_ + "/" + sensor.depth_camera;
-  const std::string c = camera_prefix_ + "/" + sensor.rgb_camera;
+namespace {
+
+// The frames of a camera pair that arrive while grab waits (newer than its start).
+struct Inbox {
+  std::mutex m;
+  std::vector<sensor_msgs::Image::ConstPtr> depth, rgb;
+  sensor_msgs::CameraInfo::ConstPtr depth_info, rgb_info;
+  int received = 0;  // depth frames
+};
+
+// The subscriptions that fill the inbox from the depth camera `d` and the colour camera `c`
+// (images and camera_info), keeping the last 4 `keep` images of each.
+std::vector<ros::Subscriber> subscribeInbox(ros::NodeHandle& nh, const std::string& d,
+                                            const std::string& c, const ros::Time& start,
+                                            size_t keep, const std::shared_ptr<Inbox>& inbox) {
   auto newer = [start](const std_msgs::Header& h) { return h.stamp > start; };
-  // Frames older than these many are of no use (a window slides over the stream).
-  const size_t keep = static_cast<size_t>(frames) + 2;
-  ros::Subscriber sd = nh_.subscribe<sensor_msgs::Image>(
+  std::vector<ros::Subscriber> subs;
+  subs.push_back(nh.subscribe<sensor_msgs::Image>(
       d, 2, [inbox, newer, keep](const sensor_msgs::Image::ConstPtr& m) {
         std::lock_guard<std::mutex> l(inbox->m);
         if (!newer(m->header)) return;
         ++inbox->received;
         inbox->depth.push_back(m);
         if (inbox->depth.size() > 4 * keep) inbox->depth.erase(inbox->depth.begin());
-      });
-  ros::Subscriber sc = nh_.subscribe<sensor_msgs::Image>(
+      }));
+  subs.push_back(nh.subscribe<sensor_msgs::Image>(
       c, 2, [inbox, newer, keep](const sensor_msgs::Image::ConstPtr& m) {
         std::lock_guard<std::mutex> l(inbox->m);
         if (!newer(m->header)) return;
         inbox->rgb.push_back(m);
         if (inbox->rgb.size() > 4 * keep) inbox->rgb.erase(inbox->rgb.begin());
-      });
-  ros::Subscriber sdi = nh_.subscribe<sensor_msgs::CameraInfo>(
+      }));
+  subs.push_back(nh.subscribe<sensor_msgs::CameraInfo>(
       d + "/camera_info", 1, [inbox](const sensor_msgs::CameraInfo::ConstPtr& m) {
         std::lock_guard<std::mutex> l(inbox->m);
         inbox->depth_info = m;
-      });
-  ros::Subscriber sci = nh_.subscribe<sensor_msgs::CameraInfo>(
+      }));
+  subs.push_back(nh.subscribe<sensor_msgs::CameraInfo>(
       c + "/camera_info", 1, [inbox](const sensor_msgs::CameraInfo::ConstPtr& m) {
         std::lock_guard<std::mutex> l(inbox->m);
         inbox->rgb_info = m;
-      });
-  const std::string optical = sensor.depth_camera + "_optical";
-  const bool check_still = still_translation_ > 0.0 && still_rotation_ > 0.0;
+      }));
+  return subs;
+}
+
+// Why grab found no window of frames in time.
+std::string grabFailure(const SensorConfig& sensor, int frames, const GrabWindow& g,
+                        const Inbox& inbox, double still_translation, double still_rotation) {
+  std::ostringstream os;
+  if (g.rejected) {
+    os << sensor.depth_camera << " kept moving during the capture (" << g.moved * 1000.0 << " mm, "
+       << g.turned * 180.0 / M_PI << " deg over the last " << frames << " frames; tolerance "
+       << still_translation * 1000.0 << " mm, " << still_rotation * 180.0 / M_PI << " deg)";
+  } else {
+    os << "no frames from " << sensor.depth_camera << "/" << sensor.rgb_camera << " in time ("
+       << inbox.depth.size() << "/" << frames << " depth, " << inbox.rgb.size() << " colour, "
+       << (inbox.depth_info ? 1 : 0) << (inbox.rgb_info ? 1 : 0) << " camera_info)";
+  }
+  return os.str();
+}
+
+// The window's frames and camera models as the core's images; false + why when a message
+// does not convert.
+bool toFrames(const GrabWindow& g, const Inbox& inbox, std::vector<DepthImage>* depth,
+              RgbImage* rgb, Intrinsics* k_depth, Intrinsics* k_rgb, ros::Time* stamp,
+              std::string* why) {
+  depth->clear();
+  for (const auto& m : g.depth) {
+    DepthImage img;
+    if (!toDepth(*m, &img, why)) return false;
+    depth->push_back(img);
+  }
+  if (!toRgb(*g.colour, rgb, why)) return false;
+  *k_depth = toIntrinsics(*inbox.depth_info);
+  *k_rgb = toIntrinsics(*inbox.rgb_info);
+  if (!k_depth->valid() || !k_rgb->valid()) return (*why = "invalid camera_info", false);
+  *stamp = g.depth.back()->header.stamp;
+  return true;
+}
+
+}  // namespace
+
+bool VisionNode::motionOver(const std::string& optical, const ros::Time& last,
+                            const std::vector<ros::Time>& stamps, double* moved, double* turned) {
   // The depth camera's pose at a stamp; false while tf has not reached it yet.
   auto poseAt = [this, &optical](const ros::Time& t, Eigen::Isometry3d* T) {
     try {
@@ -445,12 +493,67 @@ bool VisionNode::grab(const SensorConfig& sensor, int frames, double timeout,
       return false;
     }
   };
-  std::vector<sensor_msgs::Image::ConstPtr> window;
-  sensor_msgs::Image::ConstPtr colour;
-  double moved = 0.0, turned = 0.0;  // the last rejected window's motion
-  bool unchecked = false;            // enough frames, but tf never reached their stamps
-  bool rejected = false;             // some window was seen moving
-  int before = 0;                    // depth frames received before the chosen window
+  Eigen::Isometry3d T_last;
+  if (!poseAt(last, &T_last)) return false;
+  for (const ros::Time& t : stamps) {
+    Eigen::Isometry3d T;
+    if (!poseAt(t, &T)) return false;
+    *moved = std::max(*moved, (T.translation() - T_last.translation()).norm());
+    *turned =
+        std::max(*turned, Eigen::AngleAxisd(T_last.linear().transpose() * T.linear()).angle());
+  }
+  return true;
+}
+
+bool VisionNode::stillWindow(const std::vector<sensor_msgs::Image::ConstPtr>& dq,
+                             const std::vector<sensor_msgs::Image::ConstPtr>& cq, int received,
+                             int frames, const std::string& optical, GrabWindow* g) {
+  const bool check_still = still_translation_ > 0.0 && still_rotation_ > 0.0;
+  for (int end = static_cast<int>(dq.size()); !cq.empty() && end >= frames; --end) {
+    std::vector<sensor_msgs::Image::ConstPtr> w(dq.begin() + (end - frames), dq.begin() + end);
+    const ros::Time first = w.front()->header.stamp, last = w.back()->header.stamp;
+    // The colour frame nearest to the window's last depth frame, not before the window.
+    sensor_msgs::Image::ConstPtr col;
+    for (const auto& m : cq)
+      if (m->header.stamp >= first && (!col || std::abs((m->header.stamp - last).toSec()) <
+                                                   std::abs((col->header.stamp - last).toSec())))
+        col = m;
+    if (!col) continue;
+    g->depth = w;
+    g->colour = col;
+    g->before = received - static_cast<int>(dq.size()) + (end - frames);
+    if (!check_still) return true;
+    // Still: the depth camera's pose at every frame of the window and at the colour frame
+    // within the tolerances of its pose at the last frame (tf interpolates; no
+    // extrapolation past what it has received).
+    std::vector<ros::Time> stamps;
+    for (const auto& m : w) stamps.push_back(m->header.stamp);
+    stamps.push_back(col->header.stamp);
+    double dmax = 0.0, amax = 0.0;
+    const bool known = motionOver(optical, last, stamps, &dmax, &amax);
+    g->unchecked = !known;
+    if (!known) continue;  // tf not there yet: an older window
+    if (dmax <= still_translation_ && amax <= still_rotation_) return true;
+    g->rejected = true;
+    g->moved = dmax;
+    g->turned = amax;
+    return false;  // the newest checkable window decides; wait for newer frames
+  }
+  return false;
+}
+
+bool VisionNode::grab(const SensorConfig& sensor, int frames, double timeout,
+                      std::vector<DepthImage>* depth, RgbImage* rgb, Intrinsics* k_depth,
+                      Intrinsics* k_rgb, ros::Time* stamp, GrabReport* report, std::string* why) {
+  auto inbox = std::make_shared<Inbox>();
+  const ros::Time start = ros::Time::now();
+  // Frames older than these many are of no use (a window slides over the stream).
+  const size_t keep = static_cast<size_t>(frames) + 2;
+  std::vector<ros::Subscriber> subs =
+      subscribeInbox(nh_, camera_prefix_ + "/" + sensor.depth_camera,
+                     camera_prefix_ + "/" + sensor.rgb_camera, start, keep, inbox);
+  const std::string optical = sensor.depth_camera + "_optical";
+  GrabWindow g;
   const auto wall_start = std::chrono::steady_clock::now();
   bool done = false;
   while (ros::ok()) {
@@ -464,69 +567,21 @@ bool VisionNode::grab(const SensorConfig& sensor, int frames, double timeout,
       infos = inbox->depth_info && inbox->rgb_info;
       received = inbox->received;
     }
-    // The newest window of `frames` consecutive depth frames whose stamps tf has reached.
-    for (int end = static_cast<int>(dq.size()); infos && !cq.empty() && end >= frames && !done;
-         --end) {
-      std::vector<sensor_msgs::Image::ConstPtr> w(dq.begin() + (end - frames), dq.begin() + end);
-      const ros::Time first = w.front()->header.stamp, last = w.back()->header.stamp;
-      // The colour frame nearest to the window's last depth frame, not before the window.
-      sensor_msgs::Image::ConstPtr col;
-      for (const auto& m : cq)
-        if (m->header.stamp >= first && (!col || std::abs((m->header.stamp - last).toSec()) <
-                                                     std::abs((col->header.stamp - last).toSec())))
-          col = m;
-      if (!col) continue;
-      window = w;
-      colour = col;
-      before = received - static_cast<int>(dq.size()) + (end - frames);
-      if (!check_still) {
-        done = true;
-        break;
-      }
-      // Still: the depth camera's pose at every frame of the window and at the colour frame
-      // within the tolerances of its pose at the last frame (tf interpolates; no
-      // extrapolation past what it has received).
-      Eigen::Isometry3d T_last;
-      bool known = poseAt(last, &T_last);
-      double dmax = 0.0, amax = 0.0;
-      std::vector<ros::Time> stamps;
-      for (const auto& m : w) stamps.push_back(m->header.stamp);
-      stamps.push_back(col->header.stamp);
-      for (const ros::Time& t : stamps) {
-        Eigen::Isometry3d T;
-        if (!known || !poseAt(t, &T)) {
-          known = false;
-          break;
-        }
-        dmax = std::max(dmax, (T.translation() - T_last.translation()).norm());
-        amax = std::max(amax, Eigen::AngleAxisd(T_last.linear().transpose() * T.linear()).angle());
-      }
-      unchecked = !known;
-      if (!known) continue;  // tf not there yet: an older window
-      if (dmax <= still_translation_ && amax <= still_rotation_) {
-        done = true;
-      } else {
-        rejected = true;
-        moved = dmax;
-        turned = amax;
-      }
-      break;  // the newest checkable window decides; wait for newer frames
+    if (infos && stillWindow(dq, cq, received, frames, optical, &g)) {
+      done = true;
+      break;
     }
-    if (done) break;
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     if ((ros::Time::now() - start).toSec() > timeout || wall > wall_timeout_) break;
     ros::WallDuration(0.005).sleep();
   }
-  sd.shutdown();
-  sc.shutdown();
-  sdi.shutdown();
-  sci.shutdown();
+  for (auto& s : subs) s.shutdown();
   std::lock_guard<std::mutex> l(inbox->m);
-  report->dropped_frames = done && rejected ? std::max(0, before) : 0;
-  report->moved = moved;
-  report->turned = turned;
-  if (!done && unchecked && static_cast<int>(window.size()) == frames && colour) {
+  report->dropped_frames = done && g.rejected ? std::max(0, g.before) : 0;
+  report->moved = g.moved;
+  report->turned = g.turned;
+  if (!done && g.unchecked && static_cast<int>(g.depth.size()) == frames && g.colour) {
     // Frames enough, but tf never covered their stamps: take them as before (tf at the
     // nearest time it has), and say so.
     ROS_WARN_NAMED(kLogger, "capture %s: tf does not reach the frames' stamps; motion unchecked",
@@ -534,31 +589,82 @@ bool VisionNode::grab(const SensorConfig& sensor, int frames, double timeout,
     done = true;
   }
   if (!done) {
-    std::ostringstream os;
-    if (rejected) {
-      os << sensor.depth_camera << " kept moving during the capture (" << moved * 1000.0 << " mm, "
-         << turned * 180.0 / M_PI << " deg over the last " << frames << " frames; tolerance "
-         << still_translation_ * 1000.0 << " mm, " << still_rotation_ * 180.0 / M_PI << " deg)";
-    } else {
-      os << "no frames from " << sensor.depth_camera << "/" << sensor.rgb_camera << " in time ("
-         << inbox->depth.size() << "/" << frames << " depth, " << inbox->rgb.size() << " colour, "
-         << (inbox->depth_info ? 1 : 0) << (inbox->rgb_info ? 1 : 0) << " camera_info)";
-    }
-    *why = os.str();
+    *why = grabFailure(sensor, frames, g, *inbox, still_translation_, still_rotation_);
     return false;
   }
-  depth->clear();
-  for (const auto& m : window) {
-    DepthImage img;
-    if (!toDepth(*m, &img, why)) return false;
-    depth->push_back(img);
+  return toFrames(g, *inbox, depth, rgb, k_depth, k_rgb, stamp, why);
+}
+
+bool VisionNode::viewPoses(const SensorConfig& sensor, const ros::Time& stamp, ViewInput* in,
+                           TcpAtView* tcp, std::string* why) {
+  if (!lookup(world_frame_, sensor.depth_camera + "_optical", stamp, &in->T_world_depth, why) ||
+      !lookup(sensor.rgb_camera + "_optical", sensor.depth_camera + "_optical", stamp,
+              &in->T_rgb_depth, why))
+    return false;
+  if (!sensor.mount_offset) return true;
+  // The TCP cameras' mount offset, once known, is taken out of the view (in the TCP frame).
+  std::string tcp_why;
+  tcp->have = lookup(world_frame_, "tcp", stamp, &tcp->T_world_tcp, &tcp_why);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (tcp->have && mount_offset_known_) {
+    tcp->applied_offset = mount_offset_;
+    in->T_world_depth = tcp->T_world_tcp * Eigen::Translation3d(-tcp->applied_offset) *
+                        tcp->T_world_tcp.inverse() * in->T_world_depth;
   }
-  if (!toRgb(*colour, rgb, why)) return false;
-  *k_depth = toIntrinsics(*inbox->depth_info);
-  *k_rgb = toIntrinsics(*inbox->rgb_info);
-  if (!k_depth->valid() || !k_rgb->valid()) return (*why = "invalid camera_info", false);
-  *stamp = window.back()->header.stamp;
   return true;
+}
+
+void VisionNode::viewContext(const std::string& sensor, const ros::Time& stamp, ViewInput* in) {
+  updateRobotModel();
+  in->robot = robotPrimitives(stamp);
+  in->held = heldPrimitives(stamp);
+  std::string held_hex;  // the held object's colour
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    in->table_size_x = description_.table_size_x;
+    in->table_size_y = description_.table_size_y;
+    in->classes = classes_;
+    auto ci = corrections_.find(sensor);
+    if (ci != corrections_.end()) in->prior = ci->second;
+    auto it = description_.objects.find(grip_.object_name);
+    if (grip_.state == euroc_msgs::GripState::GRIPPED && it != description_.objects.end())
+      held_hex = it->second.color_hex;
+    in->map_bounds = Eigen::AlignedBox3d(map_->config().min, map_->config().max);
+    in->map_resolution = map_->config().resolution;
+  }
+  if (in->held.empty() || !(view_settings_.held_colour_margin >= 0.0)) return;
+  auto ci = in->classes.find(held_hex);
+  Eigen::Isometry3d T_tcp;
+  std::string tcp_why;
+  if (ci != in->classes.end() && lookup(world_frame_, "tcp", stamp, &T_tcp, &tcp_why)) {
+    in->held_colour = true;
+    in->held_class = ci->second;
+    in->tcp = T_tcp.translation();
+  }
+}
+
+void VisionNode::storeView(const euroc_msgs::VisionCapture::Request& req,
+                           const SensorConfig& sensor, const ViewInput& in,
+                           const ProcessedView& view, const ros::Time& stamp, const TcpAtView& tcp,
+                           SensorCloud* published, size_t* stale,
+                           std::chrono::steady_clock::time_point* t_map) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (view.corrected) corrections_[req.sensor] = view.correction;
+  if (req.update_map) insertView(view, in.robot, in.held, view_settings_, map_.get());
+  *t_map = std::chrono::steady_clock::now();
+  SensorCloud& sc = clouds_[req.sensor];
+  mergeView(view, in.prior, req.clear_previous, sensor, &sc.cloud, stale);
+  sc.viewpoint = view.origin;
+  // The table as this view saw it: what the objects rest on (locate's support plane).
+  sc.support = view.plane.fitted ? view.plane.coefficients : Eigen::Vector4d::Zero();
+  sc.stamp = stamp;
+  sc.views = req.clear_previous ? 1 : sc.views + 1;
+  sc.noise = sc.views == 1 ? view.noise : std::max(sc.noise, view.noise);
+  sc.have_tcp = tcp.have;
+  sc.T_world_tcp = tcp.T_world_tcp;
+  sc.applied_offset = tcp.applied_offset;
+  last_sensor_ = req.sensor;
+  *published = sc;
 }
 
 bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
@@ -583,13 +689,12 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   const SensorConfig& sensor = it->second;
   const int frames = req.frames ? static_cast<int>(req.frames) : sensor.frames;
   const double timeout = req.timeout > 0.0 ? req.timeout : frame_timeout_;
-  std::vector<DepthImage> depth;
-  RgbImage rgb;
-  Intrinsics kd, kr;
+  ViewInput in;
   ros::Time stamp;
   std::string why;
   GrabReport grabbed;
-  if (!grab(sensor, frames, timeout, &depth, &rgb, &kd, &kr, &stamp, &grabbed, &why)) {
+  if (!grab(sensor, frames, timeout, &in.depth, &in.rgb, &in.k_depth, &in.k_rgb, &stamp, &grabbed,
+            &why)) {
     res.error_message = why;
     ROS_WARN_NAMED(kLogger, "capture %s failed: %s", req.sensor.c_str(), why.c_str());
     return true;
@@ -601,210 +706,26 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
                    "%d frames until it was still",
                    req.sensor.c_str(), grabbed.moved * 1000.0, grabbed.turned * 180.0 / M_PI,
                    frames, grabbed.dropped_frames);
-  Eigen::Isometry3d T_world_depth, T_rgb_depth;
-  if (!lookup(world_frame_, sensor.depth_camera + "_optical", stamp, &T_world_depth, &why) ||
-      !lookup(sensor.rgb_camera + "_optical", sensor.depth_camera + "_optical", stamp, &T_rgb_depth,
-              &why)) {
+  TcpAtView tcp;
+  if (!viewPoses(sensor, stamp, &in, &tcp, &why)) {
     res.error_message = why;
     return true;
   }
-  // The TCP cameras' mount offset, once known, is taken out of the view (in the TCP frame).
-  bool have_tcp = false;
-  Eigen::Isometry3d T_world_tcp = Eigen::Isometry3d::Identity();
-  Eigen::Vector3d applied_offset = Eigen::Vector3d::Zero();
-  if (sensor.mount_offset) {
-    std::string tcp_why;
-    have_tcp = lookup(world_frame_, "tcp", stamp, &T_world_tcp, &tcp_why);
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (have_tcp && mount_offset_known_) {
-      applied_offset = mount_offset_;
-      T_world_depth = T_world_tcp * Eigen::Translation3d(-applied_offset) * T_world_tcp.inverse() *
-                      T_world_depth;
-    }
-  }
-  updateRobotModel();
-  const std::vector<Primitive> robot = robotPrimitives(stamp);
-  const std::vector<Primitive> held = heldPrimitives(stamp);
-
-  const DepthImage avg = averageDepth(depth, (frames + 1) / 2);
-  CloudRGB::Ptr cloud =
-      depthToCloud(avg, kd, T_world_depth, &rgb, &kr, T_rgb_depth, sensor.min_range,
-                   sensor.max_range, sensor.occlusion_tolerance);
-  double sx, sy;
-  std::map<std::string, ColorClass> classes;
-  Eigen::Isometry3d prior = Eigen::Isometry3d::Identity();
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    sx = description_.table_size_x;
-    sy = description_.table_size_y;
-    classes = classes_;
-    auto ci = corrections_.find(req.sensor);
-    if (ci != corrections_.end()) prior = ci->second;
-  }
-  std::string corrected = "off";
-  if (sensor.correct_view) {
-    // The camera's believed pose is off by the calibration errors: the table and the robot
-    // in this view tell by how much (kept for the next view where they do not). A refit
-    // starts from the believed pose and is judged against it (srv: refit_correction).
-    const ViewCorrection vc = fitViewCorrection(
-        *cloud, sensor.correct_with_robot ? robot : std::vector<Primitive>{}, sx, sy,
-        req.refit_correction ? Eigen::Isometry3d::Identity() : prior, sensor.correction);
-    const Eigen::Isometry3d C = vc.ok ? vc.correction : prior;
-    if (vc.ok) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      corrections_[req.sensor] = C;
-      // The earlier views of this sensor's object cloud were put into the world with the
-      // prior: moved by the change, they stay consistent with this one.
-      SensorCloud& sc = clouds_[req.sensor];
-      if (!req.clear_previous && !sc.cloud->empty())
-        pcl::transformPointCloud(*sc.cloud, *sc.cloud,
-                                 (C * prior.inverse()).matrix().cast<float>());
-    }
-    pcl::transformPointCloud(*cloud, *cloud, C.matrix().cast<float>());
-    T_world_depth = C * T_world_depth;
-    std::ostringstream os;
-    os.precision(3);
-    os << (req.refit_correction ? "refit: " : "") << (vc.ok ? "" : "kept (")
-       << (vc.ok ? "" : vc.why) << (vc.ok ? "" : ") ") << C.translation().norm() * 1000.0 << " mm, "
-       << Eigen::AngleAxisd(C.linear()).angle() * 180.0 / M_PI << " deg (x y z "
-       << C.translation().x() * 1000.0 << " " << C.translation().y() * 1000.0 << " "
-       << C.translation().z() * 1000.0 << " mm, yaw "
-       << std::atan2(C.linear()(1, 0), C.linear()(0, 0)) * 180.0 / M_PI << " deg); robot "
-       << vc.robot_points << " pts rms " << vc.robot_rms_before * 1000.0 << " -> "
-       << vc.robot_rms_after * 1000.0 << " mm, table rms " << vc.table_rms_before * 1000.0 << " -> "
-       << vc.table_rms_after * 1000.0 << " mm" << (vc.ok && !vc.why.empty() ? " (" : "")
-       << (vc.ok ? vc.why : "") << (vc.ok && !vc.why.empty() ? ")" : "");
-    corrected = os.str();
-  }
-  // Robot and held object: their rays clear space, they are not obstacles.
-  CloudRGB on_robot;  // their rays clear space up to the robot
-  CloudRGB::Ptr free_robot = removeInside(*cloud, robot, sensor.self_filter_margin, &on_robot);
-  CloudRGB::Ptr scene = removeInside(*free_robot, held, held_margin_);
-  size_t held_colour_removed = 0;
-  if (!held.empty() && held_colour_margin_ >= 0.0) {
-    // What the model misses of the held object (its real pose in the fingers is off the
-    // model, e.g. a handle turned by its weight): its colour within the model's reach of
-    // the TCP (points that would stay in the object cloud in mid-air, and in the map).
-    std::string hex;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      auto it = description_.objects.find(grip_.object_name);
-      if (grip_.state == euroc_msgs::GripState::GRIPPED && it != description_.objects.end())
-        hex = it->second.color_hex;
-    }
-    auto ci = classes.find(hex);
-    Eigen::Isometry3d T_tcp;
-    std::string tcp_why;
-    if (ci != classes.end() && lookup(world_frame_, "tcp", stamp, &T_tcp, &tcp_why)) {
-      double reach = 0.0;
-      for (const auto& h : held)
-        reach = std::max(reach,
-                         (h.pose.translation() - T_tcp.translation()).norm() + boundingRadius(h));
-      const size_t before = scene->size();
-      scene =
-          removeColourNear(*scene, ci->second, T_tcp.translation(), reach + held_colour_margin_);
-      held_colour_removed = before - scene->size();
-    }
-  }
-  const TablePlane plane = fitTablePlane(*scene, sx, sy, 0.05, sensor.table_height / 2, 200, 0.06);
-  CloudRGB above, table;
-  splitTable(*scene, plane, sensor.table_height, sx + 0.04, sy + 0.04, &above, &table);
-  // The depth noise as the object cloud will have it (voxelized alike): locate's inlier
-  // distance grows with it.
-  const double noise = planeNoise(table, plane, sensor.leaf, 50);
-
-  std::vector<Eigen::Vector3d> hits, clear_only;
-  hits.reserve(above.size());
-  for (const auto& p : above) hits.emplace_back(p.x, p.y, p.z);
-  const Eigen::Vector3d origin = T_world_depth.translation();
-  // Table hits clear their ray up to the table plane (not to the noisy measured point).
-  const Eigen::Vector3d pn = plane.coefficients.head<3>();
-  for (const auto& p : table) {
-    const Eigen::Vector3d d = Eigen::Vector3d(p.x, p.y, p.z) - origin;
-    const double denom = pn.dot(d);
-    double t = 1.0;
-    if (std::abs(denom) > 1e-9) t = -(pn.dot(origin) + plane.coefficients.w()) / denom;
-    if (t > 0.0 && t < 1.5) clear_only.push_back(origin + t * d);
-  }
-  for (const auto& p : on_robot) clear_only.emplace_back(p.x, p.y, p.z);
-  const Eigen::AlignedBox3d bounds(map_->config().min, map_->config().max);
-  const std::vector<Eigen::Vector3d> missing =
-      missingRayEnds(avg, kd, T_world_depth, sensor.max_range, free_ray_stride_, &bounds,
-                     map_->config().resolution);
-  clear_only.insert(clear_only.end(), missing.begin(), missing.end());
-
-  // The object cloud: coloured points above the table, voxelized.
-  CloudRGB::Ptr coloured(new CloudRGB);
-  for (const auto& p : above)
-    for (const auto& kv : classes)
-      if (inColorClass(kv.second, p.r, p.g, p.b)) {
-        coloured->push_back(p);
-        break;
-      }
-  CloudRGB::Ptr view = voxelize(*coloured, sensor.leaf);
-  std::map<std::string, size_t> counts;
-  for (const auto& p : *view)
-    for (const auto& kv : classes)
-      if (inColorClass(kv.second, p.r, p.g, p.b)) {
-        ++counts[kv.first];
-        break;
-      }
-
+  in.refit_correction = req.refit_correction;
+  viewContext(req.sensor, stamp, &in);
+  const ProcessedView view = processView(in, sensor, view_settings_);
+  const Clock::time_point t_cloud = Clock::now();
   SensorCloud published;
   size_t stale = 0;
-  const Clock::time_point t_cloud = Clock::now();
-  Clock::time_point t_map, t_objects;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (req.update_map) {
-      map_->insert(hits, clear_only, origin);
-      // The space the robot and the object it holds fill now holds nothing else: free,
-      // even where no ray reached it (else the planner would find the robot in collision
-      // with its own unseen volume).
-      const auto clear_primitives = [this](const std::vector<Primitive>& prims, double margin) {
-        for (const auto& h : prims) {
-          Eigen::Vector3d size = h.type == Shape::BOX ? h.size
-                                 : h.type == Shape::CYLINDER
-                                     ? Eigen::Vector3d(2 * h.radius, 2 * h.radius, h.length)
-                                     : Eigen::Vector3d::Constant(2 * h.radius);
-          map_->clearBox(h.pose, size + Eigen::Vector3d::Constant(2 * margin));
-        }
-      };
-      clear_primitives(robot, robot_clear_margin_);
-      clear_primitives(held, held_margin_);
-    }
-    t_map = Clock::now();
-    SensorCloud& sc = clouds_[req.sensor];
-    if (req.clear_previous) {
-      sc.cloud.reset(new CloudRGB);
-    } else if (!sc.cloud->empty()) {
-      // What this view sees past has moved away (picked, pushed): forget it.
-      sc.cloud =
-          removeSeenThrough(*sc.cloud, avg, kd, T_world_depth, sensor.min_range, sensor.max_range,
-                            sensor.stale_tolerance, sensor.stale_margin, &stale);
-    }
-    *sc.cloud += *view;
-    if (!req.clear_previous && sc.cloud->size() != view->size())
-      sc.cloud = voxelize(*sc.cloud, sensor.leaf);
-    sc.viewpoint = origin;
-    // The table as this view saw it: what the objects rest on (locate's support plane).
-    sc.support = plane.fitted ? plane.coefficients : Eigen::Vector4d::Zero();
-    sc.stamp = stamp;
-    sc.views = req.clear_previous ? 1 : sc.views + 1;
-    sc.noise = sc.views == 1 ? noise : std::max(sc.noise, noise);
-    sc.have_tcp = have_tcp;
-    sc.T_world_tcp = T_world_tcp;
-    sc.applied_offset = applied_offset;
-    last_sensor_ = req.sensor;
-    published = sc;
-    res.cloud_size = static_cast<uint32_t>(sc.cloud->size());
-    t_objects = Clock::now();
-  }
+  Clock::time_point t_map;
+  storeView(req, sensor, in, view, stamp, tcp, &published, &stale, &t_map);
+  res.cloud_size = static_cast<uint32_t>(published.cloud->size());
+  const Clock::time_point t_objects = Clock::now();
   if (req.update_map) publishMap(stamp);
   publishCloud(published);
   const Clock::time_point t_end = Clock::now();
-  res.point_count = static_cast<uint32_t>(view->size());
-  for (const auto& kv : counts)
+  res.point_count = static_cast<uint32_t>(view.objects->size());
+  for (const auto& kv : view.counts)
     res.color_counts.push_back(kv.first + ":" + std::to_string(kv.second));
   res.success = true;
   // frames: waiting for still frames (grab); cloud: the cloud, its correction and filters,
@@ -815,12 +736,111 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
                  "prims (%zu points), %zu points of the held object's colour dropped, %zu stale "
                  "object points dropped; view correction %s; wall %.3f s: "
                  "frames %.3f, cloud %.3f, map %.3f, objects %.3f, publish %.3f",
-                 req.sensor.c_str(), cloud->size(), view->size(),
-                 plane.fitted ? "fitted" : "nominal", table.size(), noise * 1000.0, robot.size(),
-                 on_robot.size(), held_colour_removed, stale, corrected.c_str(),
-                 seconds(t_start, t_end), seconds(t_start, t_frames), seconds(t_frames, t_cloud),
-                 seconds(t_cloud, t_map), seconds(t_map, t_objects), seconds(t_objects, t_end));
+                 req.sensor.c_str(), view.cloud->size(), view.objects->size(),
+                 view.plane.fitted ? "fitted" : "nominal", view.table_points, view.noise * 1000.0,
+                 in.robot.size(), view.robot_points, view.held_colour_removed, stale,
+                 view.correction_note.c_str(), seconds(t_start, t_end), seconds(t_start, t_frames),
+                 seconds(t_frames, t_cloud), seconds(t_cloud, t_map), seconds(t_map, t_objects),
+                 seconds(t_objects, t_end));
   return true;
+}
+
+namespace {
+
+void fillSymmetries(const Symmetries& sym, euroc_msgs::ObjectPose* object) {
+  for (const auto& q : sym.discrete) {
+    geometry_msgs::Quaternion m;
+    m.x = q.x();
+    m.y = q.y();
+    m.z = q.z();
+    m.w = q.w();
+    object->discrete_symmetries.push_back(m);
+  }
+  object->continuous_symmetry_axis.x = sym.continuous_axis.x();
+  object->continuous_symmetry_axis.y = sym.continuous_axis.y();
+  object->continuous_symmetry_axis.z = sym.continuous_axis.z();
+}
+
+void fillLocateResponse(const LocateResult& r, const LocateParams& lp, size_t colour_points,
+                        const SensorCloud& sc, euroc_msgs::LocateObject::Response* res) {
+  res->inlier_threshold = lp.decision_threshold;
+  res->object.status = static_cast<uint8_t>(r.status);
+  res->object.point_count = static_cast<uint32_t>(r.status ? r.point_count : 0);
+  res->object.fitness = r.status ? r.fitness : 0.0;  // NOT_FOUND: in `message`
+  res->inlier_ratio = r.inlier_ratio;
+  res->rmse = r.rmse;
+  res->candidates = static_cast<uint32_t>(r.candidates);
+  res->colour_points = static_cast<uint32_t>(colour_points);
+  if (r.candidates > 0) {
+    res->cluster_centre.x = r.cluster_centre.x();
+    res->cluster_centre.y = r.cluster_centre.y();
+    res->cluster_centre.z = r.cluster_centre.z();
+  }
+  res->message = r.message;
+  res->upright_on_table = r.rested;
+  for (int i = 0; i < 4; ++i) res->table_plane[i] = sc.support(i);
+}
+
+}  // namespace
+
+bool VisionNode::locateTarget(const euroc_msgs::LocateObject::Request& req, LocateTarget* t,
+                              std::string* error) {
+  t->sensor = req.sensor;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!have_description_)
+    return (*error = "no task description received on /euroc/description yet", false);
+  auto it = description_.objects.find(req.object_name);
+  if (it == description_.objects.end())
+    return (*error = "unknown object '" + req.object_name + "'", false);
+  t->obj = it->second;
+  auto ci = classes_.find(t->obj.color_hex);
+  if (ci == classes_.end())
+    return (*error = "object '" + t->obj.name + "' has no colour class (grey?)", false);
+  t->cls = ci->second;
+  t->sym = symmetries_[t->obj.name];
+  if (t->sensor.empty()) t->sensor = last_sensor_;
+  if (sensors_.count(t->sensor) == 0)
+    return (
+        *error = t->sensor.empty() ? "nothing captured yet" : "unknown sensor '" + t->sensor + "'",
+        false);
+  auto si = clouds_.find(t->sensor);
+  if (si != clouds_.end()) t->sc = si->second;
+  return true;
+}
+
+std::string VisionNode::recordMountSighting(const std::string& object, const SensorConfig& scfg,
+                                            const SensorCloud& sc, const LocateResult& r) {
+  // The estimate as it would be without the offset taken out; with earlier sightings of
+  // the same object from TCP poses turned against this one, the offset follows (from all
+  // the objects' sightings: a half turn about the vertical tells the TCP's x and y, a
+  // tilt the part along the look).
+  const Eigen::Vector3d raw = r.pose.translation() + sc.T_world_tcp.linear() * sc.applied_offset;
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<MountSighting>& seen = sightings_[object];
+  // An object found elsewhere than before (moved, or another one): its sightings restart.
+  if (!seen.empty() &&
+      (seen.back().object - raw).norm() > 2 * scfg.mount_offset_max + scfg.mount_offset_moved)
+    seen.clear();
+  seen.push_back({sc.T_world_tcp, raw});
+  std::vector<std::vector<MountSighting>> groups;
+  size_t views = 0;
+  for (const auto& kv : sightings_)
+    if (kv.second.size() > 1) {
+      groups.push_back(kv.second);
+      views += kv.second.size();
+    }
+  Eigen::Vector3d offset;
+  int observable = 0;
+  if (!(seen.size() > 1 && estimateMountOffset(groups, scfg.mount_offset_min_turn,
+                                               scfg.mount_offset_max, &offset, &observable)))
+    return "";
+  mount_offset_ = offset;
+  mount_offset_known_ = true;
+  std::ostringstream os;
+  os.precision(3);
+  os << "; TCP camera mount offset from " << views << " views (" << observable << " directions): ("
+     << offset.x() * 1000.0 << ", " << offset.y() * 1000.0 << ", " << offset.z() * 1000.0 << ") mm";
+  return os.str();
 }
 
 bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
@@ -829,118 +849,24 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   res.object.name = req.object_name;
   res.object.status = euroc_msgs::ObjectPose::NOT_FOUND;
   res.object.pose.pose.orientation.w = 1.0;
-  ObjectSpec obj;
-  ColorClass cls;
-  Symmetries sym;
-  SensorCloud sc;
-  std::string sensor_name = req.sensor;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!have_description_) {
-      res.error_message = "no task description received on /euroc/description yet";
-      return true;
-    }
-    auto it = description_.objects.find(req.object_name);
-    if (it == description_.objects.end()) {
-      res.error_message = "unknown object '" + req.object_name + "'";
-      return true;
-    }
-    obj = it->second;
-    auto ci = classes_.find(obj.color_hex);
-    if (ci == classes_.end()) {
-      res.error_message = "object '" + obj.name + "' has no colour class (grey?)";
-      return true;
-    }
-    cls = ci->second;
-    sym = symmetries_[obj.name];
-    if (sensor_name.empty()) sensor_name = last_sensor_;
-    if (sensors_.count(sensor_name) == 0) {
-      res.error_message =
-          sensor_name.empty() ? "nothing captured yet" : "unknown sensor '" + sensor_name + "'";
-      return true;
-    }
-    auto si = clouds_.find(sensor_name);
-    if (si != clouds_.end()) sc = si->second;
-  }
-  for (const auto& q : sym.discrete) {
-    geometry_msgs::Quaternion m;
-    m.x = q.x();
-    m.y = q.y();
-    m.z = q.z();
-    m.w = q.w();
-    res.object.discrete_symmetries.push_back(m);
-  }
-  res.object.continuous_symmetry_axis.x = sym.continuous_axis.x();
-  res.object.continuous_symmetry_axis.y = sym.continuous_axis.y();
-  res.object.continuous_symmetry_axis.z = sym.continuous_axis.z();
+  LocateTarget t;
+  if (!locateTarget(req, &t, &res.error_message)) return true;
+  fillSymmetries(t.sym, &res.object);
   res.object.pose.header.frame_id = world_frame_;
-  res.object.pose.header.stamp = sc.stamp;
+  res.object.pose.header.stamp = t.sc.stamp;
 
   CloudRGB colour;
-  for (const auto& p : *sc.cloud)
-    if (inColorClass(cls, p.r, p.g, p.b)) colour.push_back(p);
-  LocateParams lp = sensors_[sensor_name].locate;
-  lp.decision_threshold =
-      std::max(lp.inlier_threshold, sensors_[sensor_name].inlier_noise_factor * sc.noise);
-  if (sensors_[sensor_name].rest_on_table && sc.support.head<3>().norm() > 0.5) {
-    lp.support_normal = sc.support.head<3>();
-    lp.support_offset = sc.support.w();
-  }
-  const LocateResult r = locateObject(colour, obj, sc.viewpoint, lp);
-  res.inlier_threshold = lp.decision_threshold;
-  res.object.status = static_cast<uint8_t>(r.status);
-  res.object.point_count = static_cast<uint32_t>(r.status ? r.point_count : 0);
-  res.object.fitness = r.status ? r.fitness : 0.0;  // NOT_FOUND: in `message`
-  res.inlier_ratio = r.inlier_ratio;
-  res.rmse = r.rmse;
-  res.candidates = static_cast<uint32_t>(r.candidates);
-  res.colour_points = static_cast<uint32_t>(colour.size());
-  if (r.candidates > 0) {
-    res.cluster_centre.x = r.cluster_centre.x();
-    res.cluster_centre.y = r.cluster_centre.y();
-    res.cluster_centre.z = r.cluster_centre.z();
-  }
-  res.message = r.message;
-  res.upright_on_table = r.rested;
-  for (int i = 0; i < 4; ++i) res.table_plane[i] = sc.support(i);
-  const SensorConfig& scfg = sensors_[sensor_name];
-  if (scfg.mount_offset && r.status == LocateResult::FOUND && sc.views == 1 && sc.have_tcp) {
-    // The estimate as it would be without the offset taken out; with earlier sightings of
-    // the same object from TCP poses turned against this one, the offset follows (from all
-    // the objects' sightings: a half turn about the vertical tells the TCP's x and y, a
-    // tilt the part along the look).
-    const Eigen::Vector3d raw = r.pose.translation() + sc.T_world_tcp.linear() * sc.applied_offset;
-    std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<MountSighting>& seen = sightings_[obj.name];
-    // An object found elsewhere than before (moved, or another one): its sightings restart.
-    if (!seen.empty() &&
-        (seen.back().object - raw).norm() > 2 * scfg.mount_offset_max + scfg.mount_offset_moved)
-      seen.clear();
-    seen.push_back({sc.T_world_tcp, raw});
-    std::vector<std::vector<MountSighting>> groups;
-    size_t views = 0;
-    for (const auto& kv : sightings_)
-      if (kv.second.size() > 1) {
-        groups.push_back(kv.second);
-        views += kv.second.size();
-      }
-    Eigen::Vector3d offset;
-    int observable = 0;
-    if (seen.size() > 1 && estimateMountOffset(groups, scfg.mount_offset_min_turn,
-                                               scfg.mount_offset_max, &offset, &observable)) {
-      mount_offset_ = offset;
-      mount_offset_known_ = true;
-      std::ostringstream os;
-      os.precision(3);
-      os << "; TCP camera mount offset from " << views << " views (" << observable
-         << " directions): (" << offset.x() * 1000.0 << ", " << offset.y() * 1000.0 << ", "
-         << offset.z() * 1000.0 << ") mm";
-      res.message += os.str();
-    }
-  }
+  for (const auto& p : *t.sc.cloud)
+    if (inColorClass(t.cls, p.r, p.g, p.b)) colour.push_back(p);
+  const SensorConfig& scfg = sensors_.at(t.sensor);
+  const LocateParams lp = viewLocateParams(scfg, t.sc.noise, t.sc.support);
+  const LocateResult r = locateObject(colour, t.obj, t.sc.viewpoint, lp);
+  fillLocateResponse(r, lp, colour.size(), t.sc, &res);
+  if (scfg.mount_offset && r.status == LocateResult::FOUND && t.sc.views == 1 && t.sc.have_tcp)
+    res.message += recordMountSighting(t.obj.name, scfg, t.sc, r);
   if (r.status != LocateResult::NOT_FOUND) {
     res.object.pose.pose = toPoseMsg(r.pose);
-    publishLocated(obj.name, r.pose, obj, sc.stamp, obj.rgb);
+    publishLocated(t.obj.name, r.pose, t.obj, t.sc.stamp, t.obj.rgb);
   }
   res.duration = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string upright = r.rested              ? ", upright on the table"
@@ -949,7 +875,7 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   ROS_INFO_NAMED(kLogger,
                  "locate %s (%s, %zu colour points): status %d, inliers %.2f (within %.1f mm)%s, "
                  "%.3f s %s",
-                 obj.name.c_str(), sensor_name.c_str(), colour.size(), r.status, r.inlier_ratio,
+                 t.obj.name.c_str(), t.sensor.c_str(), colour.size(), r.status, r.inlier_ratio,
                  lp.decision_threshold * 1000.0, upright.c_str(), res.duration, r.message.c_str());
   return true;
 }

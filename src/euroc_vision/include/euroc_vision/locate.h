@@ -23,15 +23,15 @@ struct LocateParams {
   double feature_spacing = 0.005;    // spacing of the clouds the features are computed on
   double model_spacing = 0.002;      // spacing of the dense model (scores)
   // Spacing of the model the ICP aligns to (coarse and dense). Finer than the scene's
-  // voxel lattice: with a 5 mm model the coarse ICP locked a cube seen from above into the
-  // yaw at which the model's lattice lines up with the world-aligned voxels (5 deg off).
+  // voxel lattice: a coarser model pulls a cube seen from above to the yaw at which its
+  // lattice lines up with the world-aligned voxels.
   double icp_model_spacing = 0.001;
   // After the 3D ICP: a 2D ICP of the cluster onto the model's outline across the line of
   // sight (refineOutline; 0 iterations: off), kept if the 3D score drops by at most the margin.
   int outline_iterations = 30;
   // 0: the 2D ICP turns about the object origin; 1: it shifts across the line of sight too;
-  // 2: it shifts while it searches, and the pose takes its turn only (about the origin;
-  // offline on the dumped close looks of the last benches, rested: worst 5.9 -> 1.5 deg).
+  // 2: it shifts while it searches (the pairs follow the outline), and the pose takes its
+  // turn only, about the origin (the position stays the 3D fit's).
   int outline_shift = 2;
   // Only for a cluster with this share of its normals within acos(outline_face_cos) of the
   // line of sight (one face seen).
@@ -45,7 +45,7 @@ struct LocateParams {
   // and whose lowest point lies within rest_contact_distance of it is set upright and refitted
   // with turns about the normal only (rest_iterations per stage), kept if the score drops by
   // at most rest_score_margin. The tilt is the noisy top face's to get wrong; the plane,
-  // seen by the same camera, is not (close looks with calibration errors: a cube 8 deg off).
+  // seen by the same camera, is not.
   Eigen::Vector3d support_normal = Eigen::Vector3d::Zero();
   double support_offset = 0.0;
   double rest_snap_angle = 0.09;

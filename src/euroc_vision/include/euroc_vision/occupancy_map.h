@@ -8,6 +8,7 @@
 #include <array>
 #include <memory>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 namespace euroc_vision {
@@ -29,8 +30,8 @@ struct MapConfig {
   // A ray of a view does not clear an occupied cell within this many cells (Chebyshev) of
   // one of that view's own hit cells: the ray passes by a surface that the view sees, and
   // within the depth noise and the pose error of the view it may as well have ended on it
-  // (rays grazing a face, or the far edge of a top face, cleared the cells that earlier
-  // views had seen there). 0: every ray clears all the cells it crosses.
+  // (else rays grazing a face, or passing the far edge of a top face, clear the cells that
+  // other views saw there). 0: every ray clears all the cells it crosses.
   int surface_guard = 1;
 };
 
@@ -94,6 +95,25 @@ class OccupancyMap {
   void mirror(size_t i, octomap::OcTreeNode* n);
   // updateNode(key of i, occupied, lazy) for a cell not at the bound it moves towards.
   void update(size_t i, bool occupied);
+  // insert's steps. The cells of the ray from origin to end (the end cell left out) in the
+  // bounds get FREE_MARK (free_list_).
+  void castFree(const octomap::point3d& origin, const octomap::point3d& end, octomap::KeyRay* ray);
+  // One ray per end cell (a 640x480 view ends in far fewer cells than pixels): true for the
+  // first end in the cell of `key` (marked `bit`; ends outside the dense box in `outside`).
+  bool firstEnd(const octomap::OcTreeKey& key, uint8_t bit, std::unordered_set<uint64_t>* outside,
+                size_t* i, bool* in_box);
+  // The hits' cells in the bounds get OCC_MARK (occupied_list_, or occupied_outside outside
+  // the dense box), their rays FREE_MARK.
+  void markHits(const std::vector<Eigen::Vector3d>& hits, const octomap::point3d& origin,
+                octomap::KeyRay* ray, std::vector<octomap::OcTreeKey>* occupied_outside);
+  // The clear-only points' rays, shortened by clear_shortening, and their end cells get
+  // FREE_MARK.
+  void markClearOnly(const std::vector<Eigen::Vector3d>& clear_only, const Eigen::Vector3d& origin,
+                     octomap::KeyRay* ray);
+  // GUARD_MARK within surface_guard cells of every OCC_MARK cell.
+  void markSurfaceGuard();
+  // The marked cells' updates (free, then occupied); true if any cell changed.
+  bool applyMarks(const std::vector<octomap::OcTreeKey>& occupied_outside);
 
   MapConfig config_;
   std::unique_ptr<octomap::OcTree> tree_;

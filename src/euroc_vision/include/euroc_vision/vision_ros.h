@@ -13,6 +13,7 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
+#include <chrono>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -26,41 +27,9 @@
 #include "euroc_vision/locate.h"
 #include "euroc_vision/occupancy_map.h"
 #include "euroc_vision/shapes.h"
+#include "euroc_vision/view.h"
 
 namespace euroc_vision {
-
-// Per-sensor settings ("scene", "tcp"): ~scene/... and ~tcp/..., defaults in
-// config/vision.yaml (the members' zeros are never used).
-struct SensorConfig {
-  std::string rgb_camera, depth_camera;
-  int frames = 0;
-  double leaf = 0.0;
-  double table_height = 0.0;
-  double min_range = 0.0;
-  double max_range = 0.0;
-  double occlusion_tolerance = 0.0;
-  double self_filter_margin = 0.0;
-  // A point of the object cloud that a new view sees past (depth beyond it by more than
-  // stale_tolerance all around within stale_margin) is dropped before the merge.
-  double stale_tolerance = 0.0;
-  double stale_margin = 0.0;
-  // Correct each view's world frame by the table and the robot it sees (fitViewCorrection).
-  bool correct_view = false;
-  bool correct_with_robot = false;
-  ViewCorrectionParams correction;  // robot_band, max_translation, max_rotation from the file
-  // The TCP cameras: estimate their mount error from two views of one object with the TCP
-  // turned against each other (estimateMountOffset) and take it out of later views.
-  bool mount_offset = false;
-  double mount_offset_max = 0.0;       // m: a longer offset is refused
-  double mount_offset_min_turn = 0.0;  // sqrt(2 eigenvalue) (pi turn: 2; tilt t: 2 sin(t/2))
-  double mount_offset_moved = 0.0;     // m beyond 2 mount_offset_max: the object moved
-  // locate's decision_threshold: this many times the views' depth noise (planeNoise)
-  double inlier_noise_factor = 0.0;
-  // Estimates near resting on the table plane of the view are set upright on it
-  // (LocateParams::support_normal).
-  bool rest_on_table = false;
-  LocateParams locate;  // defaultLocateParams, its parameters from the file
-};
 
 // Views of one sensor merged since its last clear_previous.
 struct SensorCloud {
@@ -83,6 +52,33 @@ struct GrabReport {
   double moved = 0.0, turned = 0.0;  // m, rad: the last discarded window's motion
 };
 
+// grab's choice among the frames received so far.
+struct GrabWindow {
+  std::vector<sensor_msgs::Image::ConstPtr> depth;  // the newest window of frames
+  sensor_msgs::Image::ConstPtr colour;              // the colour frame to it
+  double moved = 0.0, turned = 0.0;                 // the last rejected window's motion
+  bool unchecked = false;  // enough frames, but tf never reached their stamps
+  bool rejected = false;   // some window was seen moving
+  int before = 0;          // depth frames received before the chosen window
+};
+
+// The TCP at a view's stamp (the TCP cameras' mount offset) and the offset taken out.
+struct TcpAtView {
+  bool have = false;
+  Eigen::Isometry3d T_world_tcp = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d applied_offset = Eigen::Vector3d::Zero();
+};
+
+// What a locate works on: the object, its colour class and symmetries, the sensor and the
+// copy of its object cloud.
+struct LocateTarget {
+  ObjectSpec obj;
+  ColorClass cls;
+  Symmetries sym;
+  std::string sensor;
+  SensorCloud sc;
+};
+
 // A link collision primitive in its link frame.
 struct LinkPrimitive {
   std::string link;
@@ -103,6 +99,11 @@ class VisionNode {
   // The file's default of `key` ("scene/leaf") as T; std::runtime_error if it has none.
   template <typename T>
   T fileDefault(const std::string& key) const;
+  // The constructor's steps: the node's parameters; one sensor's (~<name>/...); the topics
+  // and services.
+  void readParams();
+  SensorConfig readSensorConfig(const std::string& name, int seed) const;
+  void advertise();
   void onDescription(const std_msgs::String::ConstPtr& msg);
   void onGrip(const euroc_msgs::GripState::ConstPtr& msg);
   bool onCapture(euroc_msgs::VisionCapture::Request& req, euroc_msgs::VisionCapture::Response& res);
@@ -117,6 +118,36 @@ class VisionNode {
   bool grab(const SensorConfig& sensor, int frames, double timeout, std::vector<DepthImage>* depth,
             RgbImage* rgb, Intrinsics* k_depth, Intrinsics* k_rgb, ros::Time* stamp,
             GrabReport* report, std::string* why);
+  // grab's test of the frames received so far (`received` depth frames in all): the newest
+  // window of `frames` depth frames with a colour frame in it whose stamps tf has reached,
+  // still or not (in `window`); true when it is still (or the motion is not checked).
+  bool stillWindow(const std::vector<sensor_msgs::Image::ConstPtr>& depth,
+                   const std::vector<sensor_msgs::Image::ConstPtr>& rgb, int received, int frames,
+                   const std::string& optical, GrabWindow* window);
+  // The depth camera's largest motion (m, rad) over the stamps relative to its pose at
+  // `last`; false while tf has not reached one of them.
+  bool motionOver(const std::string& optical, const ros::Time& last,
+                  const std::vector<ros::Time>& stamps, double* moved, double* turned);
+  // onCapture's steps. The view's poses at its stamp (tf, the TCP cameras' mount offset
+  // taken out; the TCP then in *tcp); false + why when tf has none.
+  bool viewPoses(const SensorConfig& sensor, const ros::Time& stamp, ViewInput* in, TcpAtView* tcp,
+                 std::string* why);
+  // What the node knows at the view's stamp: the robot and the held object, the table, the
+  // colours, the sensor's correction, the map's bounds.
+  void viewContext(const std::string& sensor, const ros::Time& stamp, ViewInput* in);
+  // The processed view into the map (update_map) and the sensor's object cloud (under the
+  // lock); the cloud to publish in *published.
+  void storeView(const euroc_msgs::VisionCapture::Request& req, const SensorConfig& sensor,
+                 const ViewInput& in, const ProcessedView& view, const ros::Time& stamp,
+                 const TcpAtView& tcp, SensorCloud* published, size_t* stale,
+                 std::chrono::steady_clock::time_point* t_map);
+  // onLocate's steps. What the locate of req needs (under the lock); false + the error.
+  bool locateTarget(const euroc_msgs::LocateObject::Request& req, LocateTarget* target,
+                    std::string* error);
+  // A single-view TCP sighting of the object (found at r, its cloud `sc`) recorded; with
+  // earlier ones from turned TCP poses, the mount offset follows: its note for the message.
+  std::string recordMountSighting(const std::string& object, const SensorConfig& sensor,
+                                  const SensorCloud& sc, const LocateResult& r);
   void updateRobotModel();
   std::vector<Primitive> robotPrimitives(const ros::Time& stamp);
   std::vector<Primitive> heldPrimitives(const ros::Time& stamp);
@@ -140,10 +171,7 @@ class VisionNode {
   // The parameters (set once in the constructor; defaults in config/vision.yaml).
   std::string world_frame_, camera_prefix_;
   double frame_timeout_ = 0.0, wall_timeout_ = 0.0;
-  double held_margin_ = 0.0;
-  double held_colour_margin_ = 0.0;  // < 0: the held object's colour is not filtered
-  double robot_clear_margin_ = 0.0;
-  int free_ray_stride_ = 0;
+  ViewSettings view_settings_;
   // A capture uses frames during which the depth camera moved at most this much (m, rad)
   // relative to its pose at the last frame; <= 0 disables the check.
   double still_translation_ = 0.0, still_rotation_ = 0.0;
