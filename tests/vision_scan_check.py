@@ -126,6 +126,25 @@ class VisionScan(unittest.TestCase):
         k = np.floor((np.array([0.3, 0.3, -0.02]) - origin) / res).astype(int)
         self.assertEqual(grid[tuple(k)], 1)
 
+    def test_map_cells_for_rviz_are_the_occupied_cells_above_the_table(self):
+        from visualization_msgs.msg import Marker, MarkerArray
+
+        from euroc_common.conversions import voxelgrid_to_numpy
+        from euroc_msgs.msg import VoxelGrid
+
+        cells = rospy.wait_for_message("/euroc_vision/map_cells", MarkerArray, timeout=20.0)
+        grid, origin, res = voxelgrid_to_numpy(
+            rospy.wait_for_message("/euroc_vision/voxels", VoxelGrid, timeout=20.0)
+        )
+        (m,) = cells.markers
+        self.assertEqual(m.type, Marker.CUBE_LIST)
+        self.assertAlmostEqual(m.scale.x, res)
+        pts = np.array([[q.x, q.y, q.z] for q in m.points])
+        self.assertGreater(len(pts), 10)
+        self.assertTrue(np.all(pts[:, 2] > 0.0))
+        idx = np.floor((pts - origin) / res).astype(int)
+        self.assertTrue(np.all(grid[idx[:, 0], idx[:, 1], idx[:, 2]] == 1))
+
     def test_bad_requests_get_messages(self):
         self.assertIn("unknown object", self.locate(object_name="no_such", sensor="").error_message)
         self.assertIn(

@@ -261,6 +261,7 @@ SensorConfig VisionNode::readSensorConfig(const std::string& name, int seed) con
 void VisionNode::advertise() {
   octomap_pub_ = pnh_.advertise<euroc_msgs::Octomap>("octomap", 1, true);
   voxels_pub_ = pnh_.advertise<euroc_msgs::VoxelGrid>("voxels", 1, true);
+  map_cells_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("map_cells", 1, true);
   cloud_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("cloud", 1, true);
   located_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("located", 1, true);
   markers_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("markers", 1, true);
@@ -966,6 +967,42 @@ void VisionNode::publishMap(const ros::Time& stamp) {
   }
   octomap_pub_.publish(om);
   voxels_pub_.publish(vg);
+  map_cells_pub_.publish(mapCellsMarkers(vg));
+}
+
+// The occupied cells above the table top as one cube list, for RViz (the table's own
+// layer, occupied from the start, would hide everything on it).
+visualization_msgs::MarkerArray VisionNode::mapCellsMarkers(const euroc_msgs::VoxelGrid& vg) {
+  visualization_msgs::Marker m;
+  m.header = vg.header;
+  m.ns = "map_cells";
+  m.type = visualization_msgs::Marker::CUBE_LIST;
+  m.action = visualization_msgs::Marker::ADD;
+  m.pose.orientation.w = 1.0;
+  m.scale.x = m.scale.y = m.scale.z = vg.resolution;
+  m.color.r = 0.45f;
+  m.color.g = 0.55f;
+  m.color.b = 0.75f;
+  m.color.a = 0.5f;
+  const double r = vg.resolution;
+  for (uint32_t iz = 0; iz < vg.size_z; ++iz) {
+    const double z = vg.origin.z + (iz + 0.5) * r;
+    if (z < r) continue;
+    for (uint32_t iy = 0; iy < vg.size_y; ++iy) {
+      for (uint32_t ix = 0; ix < vg.size_x; ++ix) {
+        if (vg.data[ix + vg.size_x * (iy + vg.size_y * iz)] != euroc_msgs::VoxelGrid::OCCUPIED)
+          continue;
+        geometry_msgs::Point c;
+        c.x = vg.origin.x + (ix + 0.5) * r;
+        c.y = vg.origin.y + (iy + 0.5) * r;
+        c.z = z;
+        m.points.push_back(c);
+      }
+    }
+  }
+  visualization_msgs::MarkerArray out;
+  out.markers.push_back(m);
+  return out;
 }
 
 void VisionNode::publishCloud(const SensorCloud& sc) {

@@ -5,6 +5,7 @@
 #include <euroc_msgs/GripState.h>
 #include <euroc_msgs/LocateObject.h>
 #include <euroc_msgs/VisionCapture.h>
+#include <euroc_msgs/VoxelGrid.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
@@ -12,6 +13,7 @@
 #include <std_srvs/Trigger.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
+#include <visualization_msgs/MarkerArray.h>
 
 #include <chrono>
 #include <map>
@@ -154,6 +156,7 @@ class VisionNode {
   bool lookup(const std::string& target, const std::string& source, const ros::Time& stamp,
               Eigen::Isometry3d* T, std::string* why);
   void publishMap(const ros::Time& stamp);
+  static visualization_msgs::MarkerArray mapCellsMarkers(const euroc_msgs::VoxelGrid& vg);
   void publishCloud(const SensorCloud& sc);
   void publishLocated(const std::string& name, const Eigen::Isometry3d& pose, const ObjectSpec& obj,
                       const ros::Time& stamp, const std::array<uint8_t, 3>& rgb);
@@ -162,7 +165,7 @@ class VisionNode {
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
   ros::Subscriber description_sub_, grip_sub_;
-  ros::Publisher octomap_pub_, voxels_pub_, cloud_pub_, located_pub_, markers_pub_;
+  ros::Publisher octomap_pub_, voxels_pub_, cloud_pub_, located_pub_, markers_pub_, map_cells_pub_;
   ros::ServiceServer capture_srv_, locate_srv_, clear_srv_, reset_srv_;
 
   // config/vision.yaml: its path and its defaults ("scene/leaf" -> "0.005").
