@@ -69,7 +69,8 @@ target_link_libraries(map_bench euroc_vision_core)
 # gtest on the core, as an ordinary target (CATKIN_ENABLE_TESTING is off in our build);
 # test/test_gtest.py runs it under pytest.
 if(GTest_FOUND)
-  add_executable(euroc_vision_gtest test/test_core.cpp test/test_config.cpp test/test_view.cpp)
+  add_executable(euroc_vision_gtest test/test_core.cpp test/test_config.cpp test/test_view.cpp
+    test/test_icp.cpp)
   target_link_libraries(euroc_vision_gtest euroc_vision_core GTest::gtest_main)
   target_compile_definitions(euroc_vision_gtest PRIVATE
     EUROC_VISION_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/test/data"

@@ -6,6 +6,7 @@
 #include <pcl/features/fpfh_omp.h>
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/filters/voxel_grid.h>
+#include <pcl/registration/icp.h>
 #include <pcl/registration/sample_consensus_prerejective.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
@@ -226,18 +227,67 @@ bool icpPointToPoint(const CloudN& scene, const CloudN& model, const NearestInde
   return any;
 }
 
+// The target of PCL's IterativeClosestPoint (icp_impl "pcl"): the model's points and their
+// kd-tree, built once per model as NearestIndex is (the ICP is told not to rebuild it).
+struct PclTarget {
+  explicit PclTarget(const CloudN& model)
+      : cloud(new pcl::PointCloud<pcl::PointXYZ>), tree(new pcl::search::KdTree<pcl::PointXYZ>) {
+    cloud->reserve(model.size());
+    for (const auto& p : model) cloud->emplace_back(p.x, p.y, p.z);
+    if (!cloud->empty()) tree->setInputCloud(cloud);
+  }
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud;
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree;
+};
+
+// icpPointToPoint by pcl::IterativeClosestPoint<PointXYZ, PointXYZ> (its SVD estimation, no
+// reciprocal pairs). The criteria mapped onto PCL's: max_distance the correspondence
+// distance, `iterations` the maximum; a step's translation squared <= 1e-9 m^2
+// (TransformationEpsilon) with the cosine of its angle >= 1 - 1e-7
+// (TransformationRotationEpsilon); the relative change of the pairs' MSE 1e-5
+// (EuclideanFitnessEpsilon); PCL's absolute MSE 1e-12 and its 3 pairs at least are ours.
+// False when PCL found too few pairs at the start (no motion).
+bool icpPcl(const CloudN& scene, const PclTarget& target, double max_distance, int iterations,
+            Eigen::Isometry3d* out) {
+  if (scene.size() < 3 || target.cloud->empty() || iterations < 1) return false;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr src(new pcl::PointCloud<pcl::PointXYZ>);
+  src->reserve(scene.size());
+  for (const auto& p : scene) src->emplace_back(p.x, p.y, p.z);
+  pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+  icp.setSearchMethodTarget(target.tree, true);
+  icp.setInputSource(src);
+  icp.setInputTarget(target.cloud);
+  icp.setMaxCorrespondenceDistance(max_distance);
+  icp.setMaximumIterations(iterations);
+  icp.setTransformationEpsilon(1e-9);
+  icp.setTransformationRotationEpsilon(1.0 - 1e-7);
+  icp.setEuclideanFitnessEpsilon(1e-5);
+  pcl::PointCloud<pcl::PointXYZ> aligned;
+  icp.align(aligned);
+  const Eigen::Matrix4d M = icp.getFinalTransformation().cast<double>();
+  if (!M.allFinite() || (!icp.hasConverged() && M.isIdentity())) return false;
+  *out = Eigen::Isometry3d(M);
+  return true;
+}
+
 // ICP of the scene (moved into the object frame by the hypothesis) onto the model; returns
 // the refined object pose in the world. `model_index`: the model's nearest-point index,
-// built once per model (not once per ICP run).
+// built once per model (not once per ICP run); `pcl_target`: the same model for PCL's ICP
+// (used when params.icp_impl is "pcl").
 Eigen::Isometry3d refine(const CloudN::Ptr& scene, const CloudN::Ptr& model,
                          const NearestIndex& model_index, const Eigen::Isometry3d& T_world_obj,
-                         const LocateParams& params, const std::vector<double>& distances) {
+                         const LocateParams& params, const std::vector<double>& distances,
+                         const PclTarget* pcl_target = nullptr) {
+  const bool use_pcl = pcl_target != nullptr && params.icp_impl == "pcl";
   Eigen::Isometry3d T = T_world_obj;
   for (double dist : distances) {
     CloudN moved;
     pcl::transformPointCloudWithNormals(*scene, moved, T.inverse().matrix().cast<float>());
     Eigen::Isometry3d D;
-    if (!icpPointToPoint(moved, *model, model_index, dist, params.icp_iterations, &D)) continue;
+    const bool ok =
+        use_pcl ? icpPcl(moved, *pcl_target, dist, params.icp_iterations, &D)
+                : icpPointToPoint(moved, *model, model_index, dist, params.icp_iterations, &D);
+    if (!ok) continue;
     // D maps (T^-1 * scene) onto the model: the object pose becomes T * D^-1.
     T = T * D.inverse();
   }
@@ -761,6 +811,7 @@ class Aligner {
         model_index_(*model_),
         coarse_index_(*coarse_),
         icp_index_(*icp_model_),
+        pcl_target_(params.icp_impl == "pcl" ? new PclTarget(*icp_model_) : nullptr),
         coarse_threshold_(std::max(params.inlier_threshold, params.feature_spacing)) {}
 
   // Seeds: upright, turned about z, placed on the cluster (placeSeed); at the yaw of the
@@ -951,8 +1002,8 @@ class Aligner {
 
   // The coarse ICP of one hypothesis, ranked against the coarse model.
   void coarseFit(const Eigen::Isometry3d& h) {
-    const Eigen::Isometry3d T =
-        refine(thin_, icp_model_, icp_index_, h, coarse_params_, {params_.icp_max_correspondence});
+    const Eigen::Isometry3d T = refine(thin_, icp_model_, icp_index_, h, coarse_params_,
+                                       {params_.icp_max_correspondence}, pcl_target_.get());
     CloudN obj;
     pcl::transformPointCloudWithNormals(*sparse_, obj, T.inverse().matrix().cast<float>());
     ranked_.emplace_back(
@@ -980,7 +1031,8 @@ class Aligner {
     for (const auto& h : cands) {
       const Eigen::Isometry3d T =
           refine(dense_, icp_model_, icp_index_, h.second, params_,
-                 {params_.icp_max_correspondence / 2, params_.icp_max_correspondence / 4});
+                 {params_.icp_max_correspondence / 2, params_.icp_max_correspondence / 4},
+                 pcl_target_.get());
       const Score sc = rankAt(T);
       if (sc.value > best_.value) {
         best_ = sc;
@@ -994,6 +1046,7 @@ class Aligner {
   StageTimer& timer_;
   const CloudN::Ptr model_, coarse_, icp_model_, scene_, sparse_;
   const NearestIndex model_index_, coarse_index_, icp_index_;
+  const std::unique_ptr<PclTarget> pcl_target_;  // icp_impl "pcl" only
   const double coarse_threshold_;
   LocateParams coarse_params_;     // the coarse ICP's (fewer iterations)
   CloudN::Ptr thin_, dense_;       // the scene of the coarse ICP, of the dense ICP
@@ -1093,6 +1146,15 @@ LocateResult alignModel(const CloudN& coarse_in, const CloudN& model_in, const C
   align.outline(rested);
   align.decide(rested, &res);
   return res;
+}
+
+Eigen::Isometry3d refineByIcp(const CloudN& scene, const CloudN& model,
+                              const Eigen::Isometry3d& start, const LocateParams& params,
+                              const std::vector<double>& distances) {
+  const CloudN::Ptr s(new CloudN(scene)), m(new CloudN(model));
+  const NearestIndex index(*m);
+  const std::unique_ptr<PclTarget> target(params.icp_impl == "pcl" ? new PclTarget(*m) : nullptr);
+  return refine(s, m, index, start, params, distances, target.get());
 }
 
 LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,

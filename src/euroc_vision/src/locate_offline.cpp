@@ -6,8 +6,9 @@
 // ransac_iterations, inlier_threshold, decision_threshold, unreliable_normal_curvature,
 // model_spacing, icp_model_spacing, outline_iterations, outline_shift, outline_max_distance,
 // outline_score_margin, outline_face_cos, outline_face_share, rest_snap_angle,
-// rest_contact_distance, rest_score_margin, rest_iterations, rest_outline, seed) and
-// support=A,B,C,D the support plane (A x + B y + C z + D = 0, (A, B, C) its upward normal).
+// rest_contact_distance, rest_score_margin, rest_iterations, rest_outline, seed),
+// icp_impl=own|pcl (whose ICP refines) and support=A,B,C,D the support plane
+// (A x + B y + C z + D = 0, (A, B, C) its upward normal).
 // CLOUD.pcd: ASCII PCD with fields x y z rgb (rgb a packed float). Prints one line:
 //   status inlier_ratio fitness seconds m00 m01 ... m23 (row-major 3x4 of the pose)
 // and on stderr the message and the symmetries (x,y,z,w quaternions, then the axis).
@@ -135,7 +136,7 @@ bool setParam(const std::string& k, double v, LocateParams* params) {
 }
 
 // The NAME=VALUE arguments applied to params (an unknown name is named on stderr); false
-// if support= is not four numbers.
+// if support= is not four numbers or icp_impl= neither own nor pcl.
 bool applyOverrides(int argc, char** argv, int first, LocateParams* params) {
   for (int i = first; i < argc; ++i) {
     const std::string kv = argv[i];
@@ -151,6 +152,14 @@ bool applyOverrides(int argc, char** argv, int first, LocateParams* params) {
       }
       params->support_normal = Eigen::Vector3d(s[0], s[1], s[2]);
       params->support_offset = s[3];
+      continue;
+    }
+    if (k == "icp_impl") {  // own | pcl
+      params->icp_impl = kv.substr(eq + 1);
+      if (params->icp_impl != "own" && params->icp_impl != "pcl") {
+        std::cerr << "icp_impl=own|pcl\n";
+        return false;
+      }
       continue;
     }
     if (!setParam(k, v, params)) std::cerr << "unknown parameter " << k << "\n";

@@ -60,6 +60,10 @@ struct LocateParams {
   double ransac_similarity = 0.85;
   double max_correspondence = 0.01;  // prerejective inlier distance, m
   int icp_iterations = 40;
+  // Whose point-to-point ICP refines the hypotheses: "own" (icpPointToPoint, batched FLANN
+  // searches) or "pcl" (pcl::IterativeClosestPoint with the same distances, iterations and
+  // stopping criteria; docs/benchmarks.md compares them).
+  std::string icp_impl = "own";
   int max_icp_points = 400;  // scene points in the coarse (per hypothesis) ICP
   double icp_max_correspondence = 0.015;
   double inlier_threshold = 0.004;  // a scene point within this of the model supports it
@@ -125,6 +129,13 @@ double clusterDiameter(const CloudRGB& cluster);
 LocateResult alignModel(const CloudN& coarse, const CloudN& model, const CloudN& icp_model,
                         const CloudRGB& cluster, const Eigen::Vector3d& viewpoint,
                         const LocateParams& params, const RestDirections* rest = nullptr);
+
+// The ICP refinement alone (as the dense stage runs it; params.icp_impl chooses whose, with
+// params.icp_iterations per distance): `scene` (world) onto `model` (object frame) from the
+// object pose `start`, once per correspondence distance in turn. Returns the refined pose.
+Eigen::Isometry3d refineByIcp(const CloudN& scene, const CloudN& model,
+                              const Eigen::Isometry3d& start, const LocateParams& params,
+                              const std::vector<double>& distances);
 
 // The whole pipeline on a cloud that holds the object's colour.
 LocateResult locateObject(const CloudRGB& color_cloud, const ObjectSpec& object,
