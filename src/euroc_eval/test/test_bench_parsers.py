@@ -10,6 +10,7 @@ from euroc_eval.bench import BENCHMARKS
 
 # The options of each benchmark when none is given (`scenes` is the harness's own).
 DEFAULTS = {
+    "icp": {"seed": 5, "reps": 3, "keep": None, "no_write": False},
     "sim": {"scene": "task1_v1", "seconds": 20.0, "no_write": False, "baseline": None},
     "planning": {
         "queries": 8,

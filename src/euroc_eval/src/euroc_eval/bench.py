@@ -17,6 +17,7 @@ BENCHMARKS = {
     "field": "euroc_eval.bench_field",
     "grasps": "euroc_eval.bench_grasps",
     "vision": "euroc_eval.bench_vision",
+    "icp": "euroc_eval.bench_icp",
     "capture": "euroc_eval.bench_capture",
     "scenes": "euroc_eval.harness",
 }
