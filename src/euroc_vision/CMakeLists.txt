@@ -62,6 +62,8 @@ target_link_libraries(vision_node euroc_vision_ros)
 # The node's locate on clouds saved by the vision benchmark (--dump), without ROS.
 add_executable(locate_offline src/locate_offline.cpp)
 target_link_libraries(locate_offline euroc_vision_core)
+target_compile_definitions(locate_offline PRIVATE
+  EUROC_VISION_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/config/vision.yaml")
 # The map update on synthetic views, KeySet reference against the dense arrays (no ROS).
 add_executable(map_bench test/map_bench.cpp)
 target_link_libraries(map_bench euroc_vision_core)

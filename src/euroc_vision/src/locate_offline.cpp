@@ -20,6 +20,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "euroc_vision/config.h"
 #include "euroc_vision/filters.h"
 #include "euroc_vision/locate.h"
 #include "euroc_vision/shapes.h"
@@ -187,6 +188,24 @@ void printResult(const LocateResult& r, double secs, size_t colour_points, const
   std::cerr << " axis " << a.x() << "," << a.y() << "," << a.z() << "\n";
 }
 
+// The node's colour thresholds from its config file (EUROC_VISION_CONFIG, the package's
+// config/vision.yaml), so that the tool splits colours as the node does.
+bool colourThresholds(double* hue, double* saturation, double* value) {
+  ConfigDefaults config;
+  std::string error;
+  if (!loadConfigDefaults(EUROC_VISION_CONFIG, &config, &error)) {
+    std::cerr << error << "\n";
+    return false;
+  }
+  const bool ok = config.count("hue_tolerance") && config.count("min_saturation") &&
+                  config.count("min_value") && parseConfigValue(config["hue_tolerance"], hue) &&
+                  parseConfigValue(config["min_saturation"], saturation) &&
+                  parseConfigValue(config["min_value"], value);
+  if (!ok)
+    std::cerr << EUROC_VISION_CONFIG << ": no valid hue_tolerance, min_saturation, min_value\n";
+  return ok;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -201,7 +220,9 @@ int main(int argc, char** argv) {
     std::cerr << "unknown object\n";
     return 1;
   }
-  const auto classes = colorClasses(desc, 25.0, 0.45, 0.15);
+  double hue = 0.0, saturation = 0.0, value = 0.0;
+  if (!colourThresholds(&hue, &saturation, &value)) return 1;
+  const auto classes = colorClasses(desc, hue, saturation, value);
   const CloudRGB colour = readColourCloud(argv[2], classes.at(it->second.color_hex));
   const bool tcp = std::string(argv[4]) == "tcp";
   const Eigen::Vector3d view(std::atof(argv[5]), std::atof(argv[6]), std::atof(argv[7]));
