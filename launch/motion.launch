@@ -1,4 +1,4 @@
-<!-- The motion module: /euroc_motion_node (actions move_to_pose, move_to_joints,
+<!-- The motion module: /euroc_motion (actions move_to_pose, move_to_joints,
      move_linear; services compute_ik, check_reachability). Parameters and their defaults:
      src/euroc_motion/config/motion.yaml; interface: src/euroc_motion/README.md. -->
 <launch>
@@ -9,7 +9,7 @@
   <arg name="require_observer" default="false" doc="refuse to execute without /euroc_observer/arm_stop_conditions"/>
   <arg name="require_map" default="true" doc="refuse to plan without /euroc_vision/voxels"/>
   <arg name="seed" default="0" doc="seed of every random choice (OMPL, IK restarts, shortcutting)"/>
-  <node pkg="euroc_motion" type="euroc_motion_node" name="euroc_motion_node" output="screen">
+  <node pkg="euroc_motion" type="motion" name="euroc_motion" output="screen">
     <rosparam command="load" file="$(find euroc_motion)/config/motion.yaml"/>
     <param name="planner" value="$(arg planner)"/>
     <param name="planning_time" value="$(arg planning_time)"/>

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""rostest node: euroc_grasping_node on task1_v1 (kinematic reachability, no motion node).
+"""rostest node: euroc_grasping on task1_v1 (kinematic reachability, no motion node).
 
 Bad requests are answered with error_message; for each object with its target zone the
 service returns ranked, reachable grasps whose place poses put the object's origin on the
@@ -41,7 +41,7 @@ class GraspingPlaceTest(unittest.TestCase):
         )
         cls.model = build_model(cls.d)
         cls.scene = SceneLibrary().load("task1_v1")
-        cls.compute = proxy("/euroc_grasping_node/compute_grasps", ComputeGrasps)
+        cls.compute = proxy("/euroc_grasping/compute_grasps", ComputeGrasps)
         cls.move_srv = proxy(f"{IFACE}/move_along_joint_path", MoveAlongJointPath)
         cls.ik = proxy(f"{IFACE}/search_ik_solution", SearchIkSolution)
         cls.world = proxy("/euroc_sim_eval/world_state", GetWorldState)

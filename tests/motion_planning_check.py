@@ -39,7 +39,7 @@ from euroc_msgs.srv import CheckReachability, ComputeIK
 from euroc_sim.scenes import SceneLibrary
 
 SEL = "/euroc_c2_task_selector"
-NODE = "/euroc_motion_node"
+NODE = "/euroc_motion"
 SCENE = "task4_v1_2"
 
 

@@ -2,7 +2,7 @@
 """rostest node: the observer and grasping in the simulator on task1_v1.
 
 For the cube, the cylinder and the handle (true poses read from the scene file, which
-only a test may do): grasps from /euroc_grasping_node/compute_grasps, the arm driven with
+only a test may do): grasps from /euroc_grasping/compute_grasps, the arm driven with
 the interface's search_ik_solution + move_along_joint_path (approach from above, close,
 lift); then the observer's grip check must say GRIPPED (the cube's mass within 20 % of
 its shapes x density), opening the gripper while transporting must give LOST on
@@ -40,7 +40,7 @@ from euroc_msgs.srv import (
 )
 from euroc_sim.scenes import SceneLibrary
 
-OBS = "/euroc_observer_node"
+OBS = "/euroc_observer"
 SCENE = "task1_v1"
 
 
@@ -54,7 +54,7 @@ class ObserverGripTest(unittest.TestCase):
         cls.scene = SceneLibrary().load(SCENE)  # ground truth: the test only
         cls.move_srv = proxy(f"{IFACE}/move_along_joint_path", MoveAlongJointPath)
         cls.ik = proxy(f"{IFACE}/search_ik_solution", SearchIkSolution)
-        cls.grasps = proxy("/euroc_grasping_node/compute_grasps", ComputeGrasps)
+        cls.grasps = proxy("/euroc_grasping/compute_grasps", ComputeGrasps)
         cls.arm = proxy(f"{OBS}/arm_stop_conditions", ArmStopConditions)
         cls.stop_now = proxy(f"{OBS}/stop_now", StopNow)
         cls.check = proxy(f"{OBS}/check_grip", CheckGrip)

@@ -1,9 +1,9 @@
-# euroc_grasping_node: every parameter and its default (src/euroc_grasping/README.md).
+# euroc_grasping: every parameter and its default (src/euroc_grasping/README.md).
 # The node's own, then every field of GraspConfig (grasps.py) under its name, then every
 # field of PlaceConfig (places.py) with the prefix place_.
 description_topic: /euroc/description
 description_wait: 10.0
-reachability_service: /euroc_motion_node/check_reachability
+reachability_service: /euroc_motion/check_reachability
 reachability_timeout: 0.5
 touch_margin: 0.02
 touch_above: 0.06

@@ -1,4 +1,4 @@
-# euroc_motion_node: every parameter and its default (src/euroc_motion/README.md)
+# euroc_motion: every parameter and its default (src/euroc_motion/README.md)
 planner: RRTConnect
 planning_time: 5.0
 max_wall_planning_time: 10.0

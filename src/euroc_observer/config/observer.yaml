@@ -1,4 +1,4 @@
-# euroc_observer_node: every parameter and its default (src/euroc_observer/README.md)
+# euroc_observer: every parameter and its default (src/euroc_observer/README.md)
 interface_ns: /euroc_interface_node
 description_topic: /euroc/description
 description_wait: 10.0

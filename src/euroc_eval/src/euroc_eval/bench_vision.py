@@ -597,7 +597,7 @@ class Runner:
 
             if self.joints_client is None:
                 self.joints_client = actionlib.SimpleActionClient(
-                    "/euroc_motion_node/move_to_joints", MoveToJointsAction
+                    "/euroc_motion/move_to_joints", MoveToJointsAction
                 )
             client = self.joints_client
             if client.wait_for_server(self.rospy.Duration(30.0)):
@@ -617,7 +617,7 @@ class Runner:
 
         if self.motion is None:
             self.motion = actionlib.SimpleActionClient(
-                "/euroc_motion_node/move_to_pose", MoveToPoseAction
+                "/euroc_motion/move_to_pose", MoveToPoseAction
             )
             if not self.motion.wait_for_server(self.rospy.Duration(30.0)):
                 print("[bench vision] no motion node: no planned views", flush=True)

@@ -56,7 +56,7 @@ def _wait_for_grasps(uri: str, count: int, timeout: float) -> int:
     os.environ["ROS_MASTER_URI"] = uri
     rospy.init_node("euroc_rviz_shot", anonymous=True, disable_signals=True)
     seen = []
-    rospy.Subscriber("/euroc_grasping_node/markers", MarkerArray, lambda m: seen.append(1))
+    rospy.Subscriber("/euroc_grasping/markers", MarkerArray, lambda m: seen.append(1))
     deadline = time.monotonic() + timeout
     while len(seen) < count and time.monotonic() < deadline and not rospy.is_shutdown():
         time.sleep(0.5)

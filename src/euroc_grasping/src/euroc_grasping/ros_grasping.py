@@ -1,4 +1,4 @@
-"""ROS wiring of the grasping module (node `euroc_grasping_node`, script nodes/grasping).
+"""ROS wiring of the grasping module (node `euroc_grasping`, script nodes/grasping).
 
 Service ~compute_grasps (euroc_msgs/ComputeGrasps). Reachability: the motion node's
 batch service (~reachability_service, euroc_msgs/CheckReachability) when it is there,
@@ -371,7 +371,7 @@ def _dropped_msg(x) -> DroppedGrasp:
 
 
 def main():
-    rospy.init_node("euroc_grasping_node")
+    rospy.init_node("euroc_grasping")
     GraspingNode()
     rospy.loginfo("[grasping] ready")
     rospy.spin()

@@ -1,4 +1,4 @@
-"""The ROS layer of euroc_motion_node: topics, action servers, services, execution.
+"""The ROS layer of euroc_motion: topics, action servers, services, execution.
 
 Callbacks only store the latest message under a lock; the action callbacks (one thread
 each, actionlib's) copy out what they need. One motion executes at a time (a lock).
@@ -689,7 +689,7 @@ class MotionNode:
 
 
 def main():
-    rospy.init_node("euroc_motion_node")
+    rospy.init_node("euroc_motion")
     MotionNode()
     rospy.spin()
 

@@ -1,4 +1,4 @@
-"""ROS wiring of the state observer (node `euroc_observer_node`, script nodes/observer).
+"""ROS wiring of the state observer (node `euroc_observer`, script nodes/observer).
 
 The only caller of /euroc_interface_node/set_stop_conditions. See README.md for the
 interface; the decisions live in `stop_conditions` and `grip_check`.
@@ -120,8 +120,6 @@ class Observer:
         self.servers = []
         for name, srv, cb in services:
             self.servers.append(rospy.Service(f"~{name}", srv, cb))
-            # The names the euroc_msgs service files give (/euroc_observer/<name>).
-            self.servers.append(rospy.Service(f"/euroc_observer/{name}", srv, cb))
 
     # ------------------------------------------------------------------ helpers
     def _grip_msg(self, state, name, object_in_tcp, mass):
@@ -522,7 +520,7 @@ class Observer:
 
 
 def main():
-    rospy.init_node("euroc_observer_node")
+    rospy.init_node("euroc_observer")
     Observer()
     rospy.loginfo("[observer] ready")
     rospy.spin()

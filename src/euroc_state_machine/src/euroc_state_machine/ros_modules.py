@@ -54,9 +54,9 @@ from euroc_state_machine.views import HOME_ARM
 IFACE = "/euroc_interface_node"
 SELECTOR = "/euroc_c2_task_selector"
 VISION = "/euroc_vision"
-MOTION = "/euroc_motion_node"
-GRASPING = "/euroc_grasping_node"
-OBSERVER = "/euroc_observer_node"
+MOTION = "/euroc_motion"
+GRASPING = "/euroc_grasping"
+OBSERVER = "/euroc_observer"
 # the result's status code -> its name (the codes are equal in the three motion results;
 # TIMEOUT is the client's own)
 MOTION_STATUS = {
