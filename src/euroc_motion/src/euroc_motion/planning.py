@@ -154,7 +154,7 @@ class Planner:
         self.planner_range = float(planner_range)  # rad (joint-space step; 0 = OMPL's)
         # per planner name, overrides planner_range: the KPIECE family's extensions with
         # OMPL's default range (0.2 x the extent, 2.85 rad in 9 D) are long motions, each
-        # ~250 samples and mostly invalid; 1 rad doubled their success (README)
+        # ~250 samples and mostly invalid; 1 rad doubled their success (docs/euroc_motion.md)
         self.ranges: dict[str, float] = {
             n: KPIECE_RANGE for n in ("KPIECE1", "BKPIECE1", "LBKPIECE1")
         }
