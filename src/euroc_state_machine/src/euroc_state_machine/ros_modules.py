@@ -47,6 +47,7 @@ from euroc_msgs.srv import (
     ReleaseObject,
     VisionCapture,
 )
+from euroc_state_machine import calls
 from euroc_state_machine.executor import Grasp, Located, MotionStatus, Result, extent_corners
 from euroc_state_machine.timing import CallTimes
 from euroc_state_machine.views import HOME_ARM
@@ -147,14 +148,21 @@ class RosModules:
             self._grip = msg
 
     def _call(self, name, srv_type, **kwargs):
+        """(answer, its error_message) or (None, why there is none); bounded by the module
+        timeout twice over: once for the service to appear, once for its answer."""
         try:
             with self.times.measure(name.rsplit("/", 1)[-1]):
                 rospy.wait_for_service(name, timeout=self.timeout)
-                resp = rospy.ServiceProxy(name, srv_type)(**kwargs)
+                proxy = rospy.ServiceProxy(name, srv_type)
+                resp = calls.within(lambda: proxy(**kwargs), self.timeout, name)
+        except calls.NoAnswer as exc:
+            why = str(exc)
         except (rospy.ROSException, rospy.ServiceException) as exc:
-            return None, f"{name}: {exc}"
-        err = getattr(resp, "error_message", "")
-        return resp, err
+            why = f"{name}: {exc}"
+        else:
+            return resp, getattr(resp, "error_message", "")
+        rospy.logwarn("%s", why)
+        return None, why
 
     # --- vision ----------------------------------------------------------------------
     def capture(self, sensor: str, fresh: bool = False, refit: bool = False) -> Result:

@@ -15,6 +15,7 @@ from std_srvs.srv import Trigger, TriggerResponse
 
 from euroc_c2_msgs.srv import ListScenes, StartSimulator, StopSimulator
 from euroc_common.params import node_params
+from euroc_state_machine import calls
 from euroc_state_machine.errors import SceneStartError, SceneStopError, TransportError
 from euroc_state_machine.scene_starter import SceneStarter
 
@@ -59,8 +60,8 @@ class RosSceneStarter(SceneStarter):
     def list_scenes(self) -> list[str]:
         """Names of the scenes the task selector offers."""
         try:
-            resp = self._list_proxy()
-        except (rospy.ServiceException, OSError) as err:
+            resp = calls.within(self._list_proxy, self.service_timeout, self._list_name)
+        except (rospy.ServiceException, OSError, calls.NoAnswer) as err:
             raise TransportError(f"{self._list_name}: {err}") from err
         if resp.error_message:
             raise TransportError(f"{self._list_name}: {resp.error_message}")
@@ -69,15 +70,19 @@ class RosSceneStarter(SceneStarter):
     # -- the three callables of SceneStarter
     def _call_start_srv(self, user_id: str, scene: str) -> tuple[str, str]:
         try:
-            resp = self._start_proxy(user_id=user_id, scene_name=scene)
-        except (rospy.ServiceException, OSError) as err:
+            resp = calls.within(
+                lambda: self._start_proxy(user_id=user_id, scene_name=scene),
+                self.service_timeout,
+                self._start_name,
+            )
+        except (rospy.ServiceException, OSError, calls.NoAnswer) as err:
             raise TransportError(f"{self._start_name}: {err}") from err
         return resp.description_yaml, resp.error_message
 
     def _call_stop_srv(self) -> str:
         try:
-            resp = self._stop_proxy()
-        except (rospy.ServiceException, OSError) as err:
+            resp = calls.within(self._stop_proxy, self.service_timeout, self._stop_name)
+        except (rospy.ServiceException, OSError, calls.NoAnswer) as err:
             raise TransportError(f"{self._stop_name}: {err}") from err
         return resp.error_message
 
