@@ -153,6 +153,22 @@ class VisionScan(unittest.TestCase):
         r = self.capture(sensor="ir", frames=0, update_map=False, clear_previous=False, timeout=0.0)
         self.assertFalse(r.success)
         self.assertIn("unknown sensor", r.error_message)
+        from geometry_msgs.msg import PoseStamped, Vector3
+
+        from euroc_msgs.srv import FillMapBoxes
+
+        rospy.wait_for_service("/euroc_vision/fill_boxes", timeout=WAIT)
+        fill = rospy.ServiceProxy("/euroc_vision/fill_boxes", FillMapBoxes)
+        box = PoseStamped()
+        box.pose.orientation.w = 1.0
+        r = fill(centers=[box, box], sizes=[Vector3(0.1, 0.1, 0.1)])
+        self.assertIn("one of each per box", r.error_message)
+        r = fill(centers=[box], sizes=[Vector3(0.1, 0.0, 0.1)])
+        self.assertIn("box 0: size must be three finite values > 0", r.error_message)
+        box.pose.orientation.w = 0.0
+        r = fill(centers=[box], sizes=[Vector3(0.1, 0.1, 0.1)])
+        self.assertIn("unit quaternion", r.error_message)
+        self.assertEqual(r.filled_cells, 0)
 
     def test_clear_box_forgets_the_object(self):
         # Runs last (LAST, below): clear_box around the red cube (the object about to be
@@ -176,6 +192,20 @@ class VisionScan(unittest.TestCase):
         self.assertEqual(gone.object.status, gone.object.NOT_FOUND, gone.message)
         kept = self.locate(object_name="green_cylinder", sensor="scene")
         self.assertEqual(kept.object.status, kept.object.FOUND, kept.message)
+        # set down again there: fill_boxes marks its cells occupied, in the published map
+        from euroc_common.conversions import voxelgrid_to_numpy
+        from euroc_msgs.msg import VoxelGrid
+        from euroc_msgs.srv import FillMapBoxes
+
+        fill = rospy.ServiceProxy("/euroc_vision/fill_boxes", FillMapBoxes)
+        r = fill(centers=[box], sizes=[Vector3(0.05, 0.05, 0.05)])
+        self.assertEqual(r.error_message, "")
+        self.assertGreater(r.filled_cells, 0)
+        grid, origin, res = voxelgrid_to_numpy(
+            rospy.wait_for_message("/euroc_vision/voxels", VoxelGrid, timeout=20.0)
+        )
+        i = np.floor((np.array([x, y, z]) - origin) / res).astype(int)
+        self.assertEqual(grid[tuple(i)], 1)
 
 
 # The test that changes the node's state runs after the others, which see the scene whole.

@@ -43,6 +43,9 @@ class ViewModules:
     def wait(self, seconds):
         pass
 
+    def fill_object(self, obj, T):
+        return Result(True, "", "0 cells")
+
 
 class CallLog(ViewModules):
     """Every move reachable; records the order of pan-tilt moves and captures."""

@@ -35,6 +35,11 @@ class Modules:
     def wait(self, seconds):
         pass
 
+    def fill_object(self, obj, T):
+        self.calls.append("fill")
+        self.filled = T.copy()
+        return Result(True, "", "120 cells")
+
 
 def test_an_object_missed_from_the_retreat_is_looked_for_closer():
     d, obj = task1()
@@ -42,7 +47,7 @@ def test_an_object_missed_from_the_retreat_is_looked_for_closer():
     m = Modules(zone + [0.01, 0.0, 0.02])
     outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
     assert outcome == Outcome.SUCCESS, reason
-    assert m.calls == ["capture", "locate", "move_to_pose", "capture", "locate"]
+    assert m.calls == ["capture", "locate", "move_to_pose", "capture", "locate", "fill"]
     # seen at once: no move
     m = Modules(zone, seen_from_where_it_is=True)
     assert Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))[0] == Outcome.SUCCESS
@@ -52,6 +57,35 @@ def test_an_object_missed_from_the_retreat_is_looked_for_closer():
     outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
     assert outcome == Outcome.NOT_IN_ZONE and "from the zone centre" in reason
     assert m.calls.count("move_to_pose") == 1  # that was the close look: not taken twice
+
+
+class NoFillModules(Modules):
+    """Vision refuses to fill the map."""
+
+    def fill_object(self, obj, T):
+        super().fill_object(obj, T)
+        return Result(False, "", "/euroc_vision/fill_boxes: no answer within 60 s")
+
+
+def test_a_placed_object_fills_its_map_cells_task2_v1_1():
+    """task2_v1_1: the carried blue handle brushed the green cylinder set down before it and
+    pushed it out of its zone: the map had the cylinder's top, and the free space the scan
+    had seen where its sides are. The check after placing fills the object's cells at the
+    pose it reads, in its zone or not (out, it is an obstacle until it is picked again)."""
+    d, obj = task1()
+    zone = np.asarray(_zone(d, obj).target_position, dtype=float)
+    cases = (([0.01, 0.0, 0.02], Outcome.SUCCESS), ([0.5, 0.0, 0.02], Outcome.NOT_IN_ZONE))
+    for off, expected in cases:
+        m = Modules(zone + off, seen_from_where_it_is=True)
+        outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
+        assert outcome == expected, reason
+        assert "fill" in m.calls
+        assert np.allclose(m.filled[:3, 3], zone + off)
+    # a map that could not be filled does not undo the place; the reason says so
+    m = NoFillModules(zone, seen_from_where_it_is=True)
+    outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
+    assert outcome == Outcome.SUCCESS
+    assert "its map cells not filled (/euroc_vision/fill_boxes: no answer" in reason
 
 
 class PartViewModules(Modules):
@@ -77,7 +111,7 @@ def test_an_object_read_out_of_its_zone_gets_a_second_look_before_it_is_picked_a
     outcome, reason, _ = ex.run(Step(Kind.CHECK_PLACED, obj))
     assert outcome == Outcome.SUCCESS, reason
     assert "0.067 m from the retreat, 0.006 m from a close look" in reason
-    assert m.calls == ["capture", "locate", "move_to_pose", "capture", "locate"]
+    assert m.calls == ["capture", "locate", "move_to_pose", "capture", "locate", "fill"]
     assert np.allclose(ex.memory[obj].pose[:2, 3], zone[:2] + [0.006, 0.0])
     # the close look agrees that it is out: picked again (and the memory has it there)
     m = PartViewModules(zone + [0.2, 0.0, 0.02], off=[0.0, 0.0, 0.0])
@@ -133,7 +167,7 @@ def test_an_object_read_near_its_zones_edge_counts_as_out():
     m = PartViewModules(centre + [inside, 0.0, 0.02], off=[0.0, 0.0, 0.0])
     outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
     assert outcome == Outcome.SUCCESS, reason
-    assert m.calls == ["capture", "locate"]
+    assert m.calls == ["capture", "locate", "fill"]
 
 
 class HighReadModules(CallLog):

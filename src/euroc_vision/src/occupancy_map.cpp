@@ -307,6 +307,15 @@ void OccupancyMap::insert(const std::vector<Eigen::Vector3d>& hits,
 }
 
 size_t OccupancyMap::clearBox(const Eigen::Isometry3d& box_pose, const Eigen::Vector3d& size) {
+  return setBox(box_pose, size, false);
+}
+
+size_t OccupancyMap::fillBox(const Eigen::Isometry3d& box_pose, const Eigen::Vector3d& size) {
+  return setBox(box_pose, size, true);
+}
+
+size_t OccupancyMap::setBox(const Eigen::Isometry3d& box_pose, const Eigen::Vector3d& size,
+                            bool occupied) {
   if (!(size.array() > 0.0).all()) return 0;
   const double r = config_.resolution;
   const Eigen::Vector3d half = size / 2;
@@ -323,7 +332,6 @@ size_t OccupancyMap::clearBox(const Eigen::Isometry3d& box_pose, const Eigen::Ve
   hi = hi.cwiseMin(config_.max);
   const Eigen::Isometry3d inv = box_pose.inverse();
   size_t changed = 0;
-  const float lmin = tree_->getClampingThresMinLog();
   for (double x = std::floor(lo.x() / r) * r + r / 2; x < hi.x(); x += r)
     for (double y = std::floor(lo.y() / r) * r + r / 2; y < hi.y(); y += r)
       for (double z = std::floor(lo.z() / r) * r + r / 2; z < hi.z(); z += r) {
@@ -332,29 +340,34 @@ size_t OccupancyMap::clearBox(const Eigen::Isometry3d& box_pose, const Eigen::Ve
           continue;
         const octomap::point3d p(x, y, z);
         if (protectedCell(p) || !inBounds(p)) continue;
-        octomap::OcTreeKey key;
-        size_t i;
-        if (!tree_->coordToKeyChecked(p, key)) {
-          ++changed;  // out of the tree's range: counted, though nothing changes
-          continue;
-        }
-        if (indexOf(key, &i)) {
-          if (cells_[i] & AT_MIN) continue;  // already at the lower bound
-          octomap::OcTreeNode* n = nodes_[i];
-          if (n != nullptr && !tree_->isChangeDetectionEnabled())
-            n->setLogOdds(lmin);  // what setNodeValue does at an existing leaf
-          else
-            n = tree_->setNodeValue(key, lmin, true);
-          mirror(i, n);
-        } else {
-          const octomap::OcTreeNode* n = tree_->search(key);
-          if (n != nullptr && n->getLogOdds() <= lmin) continue;
-          tree_->setNodeValue(key, lmin, true);
-        }
-        ++changed;
+        if (setCell(p, occupied)) ++changed;
       }
   if (changed) inner_dirty_ = true;
   return changed;
+}
+
+bool OccupancyMap::setCell(const octomap::point3d& p, bool occupied) {
+  // at the clamping bound the cell is as sure as the map's updates can make it
+  const float target = occupied ? tree_->getClampingThresMaxLog() : tree_->getClampingThresMinLog();
+  const uint8_t at_bound = occupied ? AT_MAX : AT_MIN;
+  octomap::OcTreeKey key;
+  size_t i;
+  if (!tree_->coordToKeyChecked(p, key)) return true;  // out of the tree's range: counted
+  if (indexOf(key, &i)) {
+    if (cells_[i] & at_bound) return false;
+    octomap::OcTreeNode* n = nodes_[i];
+    if (n != nullptr && !tree_->isChangeDetectionEnabled())
+      n->setLogOdds(target);  // what setNodeValue does at an existing leaf
+    else
+      n = tree_->setNodeValue(key, target, true);
+    mirror(i, n);
+    return true;
+  }
+  const octomap::OcTreeNode* n = tree_->search(key);
+  if (n != nullptr && (occupied ? n->getLogOdds() >= target : n->getLogOdds() <= target))
+    return false;
+  tree_->setNodeValue(key, target, true);
+  return true;
 }
 
 OccupancyMap::Cell OccupancyMap::cellAt(const Eigen::Vector3d& p) const {

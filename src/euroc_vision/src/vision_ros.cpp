@@ -270,6 +270,7 @@ void VisionNode::advertise() {
   capture_srv_ = pnh_.advertiseService("capture", &VisionNode::onCapture, this);
   locate_srv_ = pnh_.advertiseService("locate", &VisionNode::onLocate, this);
   clear_srv_ = pnh_.advertiseService("clear_box", &VisionNode::onClearBox, this);
+  fill_srv_ = pnh_.advertiseService("fill_boxes", &VisionNode::onFillBoxes, this);
   reset_srv_ = pnh_.advertiseService("reset", &VisionNode::onReset, this);
 }
 
@@ -881,32 +882,34 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   return true;
 }
 
+bool VisionNode::boxInWorld(const geometry_msgs::PoseStamped& center,
+                            const geometry_msgs::Vector3& s, Eigen::Isometry3d* T_box,
+                            std::string* why) {
+  if (!(s.x > 0.0 && s.y > 0.0 && s.z > 0.0) || !std::isfinite(s.x + s.y + s.z)) {
+    *why = "size must be three finite values > 0";
+    return false;
+  }
+  tf2::fromMsg(center.pose, *T_box);
+  const auto& q = center.pose.orientation;
+  const double qn = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+  if (!(std::abs(qn - 1.0) < 1e-3) || !T_box->matrix().allFinite()) {
+    *why = "center.pose must be finite with a unit quaternion";
+    return false;
+  }
+  const std::string frame = center.header.frame_id.empty() ? world_frame_ : center.header.frame_id;
+  if (frame != world_frame_) {
+    Eigen::Isometry3d T;
+    if (!lookup(world_frame_, frame, ros::Time(0), &T, why)) return false;
+    *T_box = T * *T_box;
+  }
+  return true;
+}
+
 bool VisionNode::onClearBox(euroc_msgs::ClearMapBox::Request& req,
                             euroc_msgs::ClearMapBox::Response& res) {
   const auto& s = req.size;
-  if (!(s.x > 0.0 && s.y > 0.0 && s.z > 0.0) || !std::isfinite(s.x + s.y + s.z)) {
-    res.error_message = "size must be three finite values > 0";
-    return true;
-  }
   Eigen::Isometry3d T_box;
-  tf2::fromMsg(req.center.pose, T_box);
-  const auto& q = req.center.pose.orientation;
-  const double qn = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
-  if (!(std::abs(qn - 1.0) < 1e-3) || !T_box.matrix().allFinite()) {
-    res.error_message = "center.pose must be finite with a unit quaternion";
-    return true;
-  }
-  const std::string frame =
-      req.center.header.frame_id.empty() ? world_frame_ : req.center.header.frame_id;
-  if (frame != world_frame_) {
-    Eigen::Isometry3d T;
-    std::string why;
-    if (!lookup(world_frame_, frame, ros::Time(0), &T, &why)) {
-      res.error_message = why;
-      return true;
-    }
-    T_box = T * T_box;
-  }
+  if (!boxInWorld(req.center, s, &T_box, &res.error_message)) return true;
   size_t removed = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -924,6 +927,36 @@ bool VisionNode::onClearBox(euroc_msgs::ClearMapBox::Request& req,
     }
   }
   ROS_INFO_NAMED(kLogger, "clear_box: %u cells, %zu object points", res.cleared_cells, removed);
+  publishMap(ros::Time::now());
+  return true;
+}
+
+bool VisionNode::onFillBoxes(euroc_msgs::FillMapBoxes::Request& req,
+                             euroc_msgs::FillMapBoxes::Response& res) {
+  if (req.centers.size() != req.sizes.size() || req.centers.empty()) {
+    res.error_message = "centers and sizes: one of each per box, at least one box (got " +
+                        std::to_string(req.centers.size()) + " and " +
+                        std::to_string(req.sizes.size()) + ")";
+    return true;
+  }
+  std::vector<Eigen::Isometry3d> poses(req.centers.size());
+  for (size_t k = 0; k < poses.size(); ++k) {
+    std::string why;
+    if (!boxInWorld(req.centers[k], req.sizes[k], &poses[k], &why)) {
+      res.error_message = "box " + std::to_string(k) + ": " + why;
+      return true;
+    }
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    size_t filled = 0;
+    for (size_t k = 0; k < poses.size(); ++k) {
+      const auto& s = req.sizes[k];
+      filled += map_->fillBox(poses[k], Eigen::Vector3d(s.x, s.y, s.z));
+    }
+    res.filled_cells = static_cast<uint32_t>(filled);
+  }
+  ROS_INFO_NAMED(kLogger, "fill_boxes: %zu boxes, %u cells", poses.size(), res.filled_cells);
   publishMap(ros::Time::now());
   return true;
 }

@@ -977,6 +977,37 @@ TEST(Map, RaysClearHitsOccupyBoxClears) {
   EXPECT_EQ(map.cellAt({0.16, 0.16, 0.5}), OccupancyMap::UNKNOWN);
 }
 
+TEST(Map, AnObjectSetDownWhereTheMapSawFreeSpaceIsFilledAndStays) {
+  MapConfig cfg;
+  cfg.resolution = 0.01;
+  OccupancyMap map(cfg);
+  const Eigen::Vector3d origin(0.3, 0.3, 1.0);
+  std::vector<Eigen::Vector3d> table, top;
+  for (double x = 0.2; x < 0.4; x += 0.005)
+    for (double y = 0.2; y < 0.4; y += 0.005) table.emplace_back(x, y, 0.0);
+  for (int i = 0; i < 3; ++i) map.insert({}, table, origin);
+  const Eigen::Vector3d inside(0.305, 0.305, 0.045);
+  ASSERT_EQ(map.cellAt(inside), OccupancyMap::FREE);  // the zone, empty when scanned
+
+  Eigen::Isometry3d box = Eigen::Isometry3d::Identity();
+  box.translation() = Eigen::Vector3d(0.3, 0.3, 0.05);
+  const Eigen::Vector3d size(0.06, 0.06, 0.1);
+  EXPECT_GT(map.fillBox(box, size), 0u);
+  EXPECT_EQ(map.cellAt(inside), OccupancyMap::OCCUPIED);
+  EXPECT_EQ(map.cellAt({0.305, 0.355, 0.045}), OccupancyMap::FREE);       // beside the box
+  EXPECT_EQ(map.cellAt({0.305, 0.305, -0.005}), OccupancyMap::OCCUPIED);  // the table kept
+  EXPECT_EQ(map.fillBox(box, size), 0u);                                  // already filled
+
+  // views of its top, as a camera above sees the object: the inside stays occupied
+  for (double x = 0.275; x < 0.33; x += 0.005)
+    for (double y = 0.275; y < 0.33; y += 0.005) top.emplace_back(x, y, 0.1);
+  for (int i = 0; i < 3; ++i) map.insert(top, {}, origin);
+  EXPECT_EQ(map.cellAt(inside), OccupancyMap::OCCUPIED);
+  // and clearing it (the object picked again) frees it
+  EXPECT_GT(map.clearBox(box, size), 0u);
+  EXPECT_EQ(map.cellAt(inside), OccupancyMap::FREE);
+}
+
 TEST(Cloud, ClipSegmentToABox) {
   const Eigen::AlignedBox3d box(Eigen::Vector3d(-1, -1, 0), Eigen::Vector3d(1, 1, 1));
   double a = 0, b = 0;

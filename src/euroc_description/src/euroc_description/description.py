@@ -155,6 +155,13 @@ class Shape:
             return geometry.box_inertia(self.mass, self.size)
         return geometry.cylinder_inertia(self.mass, self.radius, self.length)
 
+    @property
+    def box_size(self) -> np.ndarray:
+        """Edges of the smallest box around the shape, along the shape's own axes."""
+        if self.type == "box":
+            return np.asarray(self.size, dtype=float)
+        return np.array([2 * self.radius, 2 * self.radius, self.length], dtype=float)
+
     def bounds(self, T=None) -> tuple[np.ndarray, np.ndarray]:
         """Axis-aligned (lo, hi) of the shape in the object frame (or posed by T @ pose)."""
         M = self.matrix if T is None else np.asarray(T) @ self.matrix

@@ -683,6 +683,11 @@ class Executor:
                 how = f"; {first:.3f} m from the retreat, {d:.3f} m from a close look"
         self.memory[step.obj].pose = located.pose
         self.memory[step.obj].located = located
+        # set down where the scan saw free space: the map has the top the cameras see, not
+        # the sides and inside, and the next motions must keep clear of them
+        filled = self.modules.fill_object(step.obj, located.pose)
+        if not filled.ok:
+            how += f"; its map cells not filled ({filled.message})"
         if d > limit:
             return Outcome.NOT_IN_ZONE, f"{d:.3f} m from the zone centre (> {limit:.3f}){how}", {}
         return Outcome.SUCCESS, f"in zone ({d:.3f} m{how})", {}

@@ -43,6 +43,7 @@ from euroc_msgs.srv import (
     CheckReachability,
     ClearMapBox,
     ComputeGrasps,
+    FillMapBoxes,
     LocateObject,
     ReleaseObject,
     VisionCapture,
@@ -218,6 +219,21 @@ class RosModules:
             size=Vector3(*size.tolist()),
         )
         return Result(resp is not None and not err, "", err)
+
+    def fill_object(self, obj: str, T: np.ndarray) -> Result:
+        """The map cells of the object's shapes (their boxes) at world pose T occupied: the
+        object was set down where the map had seen free space, and the cameras see only
+        its top (euroc_vision/fill_boxes)."""
+        shapes = self.description.objects[obj].shapes
+        resp, err = self._call(
+            f"{VISION}/fill_boxes",
+            FillMapBoxes,
+            centers=[stamped(T @ s.matrix) for s in shapes],
+            sizes=[Vector3(*s.box_size.tolist()) for s in shapes],
+        )
+        if resp is None or err:
+            return Result(False, "", err)
+        return Result(True, "", f"{resp.filled_cells} cells")
 
     # --- motion ----------------------------------------------------------------------
     def _touch_box(self, obj: str, at: np.ndarray | None = None):

@@ -55,6 +55,11 @@ class OccupancyMap {
   // Marks every cell whose centre is inside the box (centre pose, full edges) free.
   // Returns the number of cells changed.
   size_t clearBox(const Eigen::Isometry3d& box_pose, const Eigen::Vector3d& size);
+  // Marks every cell whose centre is inside the box occupied, at the upper clamping bound:
+  // an object set down where the map had seen free space, whose sides and inside no view
+  // sees (a ray ends on its top; the cells below keep their old free state). Cells of the
+  // table base are left as they are. Returns the number of cells changed.
+  size_t fillBox(const Eigen::Isometry3d& box_pose, const Eigen::Vector3d& size);
 
   Cell cellAt(const Eigen::Vector3d& p) const;
 
@@ -78,6 +83,10 @@ class OccupancyMap {
   enum : uint8_t { FREE_MARK = 1, OCC_MARK = 2, GUARD_MARK = 4, HIT_END = 8, CLEAR_END = 16 };
 
   bool inBounds(const octomap::point3d& p) const;
+  // clearBox and fillBox.
+  size_t setBox(const Eigen::Isometry3d& box_pose, const Eigen::Vector3d& size, bool occupied);
+  // One cell to the clamping bound of its state; false if it was there already.
+  bool setCell(const octomap::point3d& p, bool occupied);
   bool protectedCell(const octomap::point3d& centre) const;
   void addTableBase();
   void flushInner() const;

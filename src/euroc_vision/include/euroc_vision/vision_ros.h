@@ -2,6 +2,7 @@
 #pragma once
 
 #include <euroc_msgs/ClearMapBox.h>
+#include <euroc_msgs/FillMapBoxes.h>
 #include <euroc_msgs/GripState.h>
 #include <euroc_msgs/LocateObject.h>
 #include <euroc_msgs/VisionCapture.h>
@@ -111,6 +112,11 @@ class VisionNode {
   bool onCapture(euroc_msgs::VisionCapture::Request& req, euroc_msgs::VisionCapture::Response& res);
   bool onLocate(euroc_msgs::LocateObject::Request& req, euroc_msgs::LocateObject::Response& res);
   bool onClearBox(euroc_msgs::ClearMapBox::Request& req, euroc_msgs::ClearMapBox::Response& res);
+  bool onFillBoxes(euroc_msgs::FillMapBoxes::Request& req, euroc_msgs::FillMapBoxes::Response& res);
+  // A request's box in the world frame; false + why when its size or pose is not valid or
+  // its frame has no transform.
+  bool boxInWorld(const geometry_msgs::PoseStamped& center, const geometry_msgs::Vector3& size,
+                  Eigen::Isometry3d* T_box, std::string* why);
   bool onReset(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
 
   // Waits for `frames` consecutive depth frames (and an RGB frame among them) newer than now
@@ -166,7 +172,7 @@ class VisionNode {
   tf2_ros::TransformListener tf_listener_;
   ros::Subscriber description_sub_, grip_sub_;
   ros::Publisher octomap_pub_, voxels_pub_, cloud_pub_, located_pub_, markers_pub_, map_cells_pub_;
-  ros::ServiceServer capture_srv_, locate_srv_, clear_srv_, reset_srv_;
+  ros::ServiceServer capture_srv_, locate_srv_, clear_srv_, fill_srv_, reset_srv_;
 
   // config/vision.yaml: its path and its defaults ("scene/leaf" -> "0.005").
   std::string config_path_;
