@@ -235,3 +235,13 @@ def test_the_way_to_a_pre_grasp_keeps_clear_of_the_object_task3_v3():
         ex.memory[obj].grasps = [Grasp(T, T, T, 0.04)]
         ex.run(Step(Kind.MOVE_TO_OBJECT, obj))
         assert m.allowed == want, refuse
+
+
+def test_a_transport_stops_as_soon_as_the_object_is_lost_and_nothing_else_does():
+    from euroc_state_machine.executor import stop_on_loss
+
+    assert stop_on_loss(Step(Kind.MOVE_TO_ZONE, "a"), "LOST")
+    assert not stop_on_loss(Step(Kind.MOVE_TO_ZONE, "a"), "GRIPPED")
+    # a set-down lightens the load on purpose, and nothing is held before the grip check
+    for kind in (Kind.PLACE, Kind.GRIP, Kind.MOVE_TO_OBJECT, Kind.PUT_DOWN):
+        assert not stop_on_loss(Step(kind, "a"), "LOST"), kind

@@ -154,6 +154,13 @@ def motion_outcome(r: Result) -> Outcome:
     return Outcome.FAILED
 
 
+def stop_on_loss(step: Step, grip_state: str) -> bool:
+    """Whether the running motion of `step` is to stop now because the observer reports
+    the held object lost: a transport, which would carry empty fingers on to the zone (the
+    step then ends as a drop, as after the motion)."""
+    return step.kind == Kind.MOVE_TO_ZONE and grip_state == "LOST"
+
+
 class Executor:
     def __init__(self, modules, description):
         self.modules = modules

@@ -21,7 +21,7 @@ from std_msgs.msg import Header
 from euroc_common.params import node_params
 from euroc_description.description import TaskDescription
 from euroc_msgs.msg import ObserverEvent, StateMachineStatus
-from euroc_state_machine.executor import Executor
+from euroc_state_machine.executor import Executor, stop_on_loss
 from euroc_state_machine.ros_modules import RosModules
 from euroc_state_machine.ros_scene_starter import RosSceneStarter
 from euroc_state_machine.scheduler import PHASES, Kind, Limits, Outcome, Scheduler
@@ -43,6 +43,7 @@ class Worker:
         self.result = None
         self.started = 0.0
         self.calls_before: dict = {}  # the module call times when the step started
+        self.stopped_on_loss = False  # its motion was cancelled for a lost object
 
     @property
     def busy(self) -> bool:
@@ -51,6 +52,7 @@ class Worker:
     def start(self, executor: Executor, step, calls_before: dict) -> None:
         self.step, self.result, self.started = step, None, rospy.get_time()
         self.calls_before = calls_before
+        self.stopped_on_loss = False
 
         def run():
             try:
@@ -151,6 +153,7 @@ class StateMachineNode:
                 rospy.logwarn("[%s] %s abandoned: the time is up", LOG, worker.step)
                 worker = Worker()
             if worker.busy:
+                self._stop_on_loss(worker, modules)
                 if time.monotonic() - last_status > 1.0:
                     self.publish(worker.step)
                     last_status = time.monotonic()
@@ -168,6 +171,16 @@ class StateMachineNode:
         self.publish(None)
         self._summary(sched)
         return 0
+
+    def _stop_on_loss(self, worker: Worker, modules: RosModules) -> None:
+        """Cancels a transport once, as soon as the observer reports its object lost."""
+        step = worker.step
+        if step is None or worker.stopped_on_loss:
+            return
+        if stop_on_loss(step, modules.grip_state(step.obj)):
+            worker.stopped_on_loss = True
+            rospy.logwarn("[%s] %s: the observer lost %s; motion stopped", LOG, step, step.obj)
+            modules.cancel()
 
     def _report(self, sched: Scheduler, worker: Worker, spent: str = "") -> None:
         step = worker.step
