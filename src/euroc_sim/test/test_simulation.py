@@ -40,7 +40,7 @@ from euroc_description import robot
 from euroc_description.model import build_model
 from euroc_description.poses import invert_transform, pose_to_matrix
 from euroc_sim import cameras
-from euroc_sim.errors import RequestError
+from euroc_sim.errors import RequestError, SceneError
 
 # --- 1. kinematics against physics --------------------------------------------------------
 
@@ -240,18 +240,20 @@ def test_objects_in_zone_count_in_the_log(make_sim, tmp_path):
     assert Path(sim.log_path).name == f"{stem}.json"
 
 
-@pytest.mark.parametrize("bad", ["../../x", "/tmp/../../x", "..\\..\\x", "sub/../../x.json"])
-def test_log_stays_inside_log_dir(make_sim, tmp_path, bad):
-    sc = tmp_scene(tmp_path, "evil_log", {"log_filename": bad})
+@pytest.mark.parametrize("bad", ["../../x", "/tmp/../../x", "..\\..\\x", "sub/x.log", ".hidden"])
+def test_a_log_filename_that_is_not_a_plain_file_name_is_refused(tmp_path, bad):
+    """The log goes inside the host's log folder under the name the description gives; a
+    name with a directory (or hidden) is refused when the scene loads, not rewritten."""
+    with pytest.raises(SceneError, match=r"log_filename\]: must be a plain file name"):
+        tmp_scene(tmp_path, "evil_log", {"log_filename": bad})
+
+
+def test_the_log_is_written_inside_log_dir_as_json(make_sim, tmp_path):
+    sc = tmp_scene(tmp_path, "named_log", {"log_filename": "run-1.2_a.log"})
     log_dir = tmp_path / "a" / "b" / "logs"
-    sim = make_sim(sc, log_dir=str(log_dir))
-    path = Path(sim.save_log())
-    assert path.parent == log_dir
-    assert path.name == "x.json"
-    assert path.is_file()
-    assert json.loads(path.read_text())["scene"] == "evil_log"
-    outside = [p for p in tmp_path.rglob("*.json") if p.parent != log_dir]
-    assert outside == []
+    path = Path(make_sim(sc, log_dir=str(log_dir)).save_log())
+    assert path == log_dir / "run-1.2_a.json"
+    assert json.loads(path.read_text())["scene"] == "named_log"
 
 
 # --- 5. request validation ----------------------------------------------------------------

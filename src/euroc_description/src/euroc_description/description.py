@@ -10,6 +10,7 @@ simulator uses it to build its world.  The schema is documented in the package R
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -179,6 +180,21 @@ class Shape:
         d["pose"] = _list(self.pose)
         d["density"] = float(self.density)
         return d
+
+
+# A log file name: no directory part (the host writes it inside its log folder), not hidden.
+LOG_FILENAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]*")
+
+
+def _parse_log_filename(p: _Parser, value) -> str:
+    name = p.string(value, "log_filename")
+    if name and not LOG_FILENAME.fullmatch(name):
+        raise p.error(
+            "log_filename",
+            "must be a plain file name (letters, digits, '.', '_', '-'; no directory, not "
+            f"starting with '.'), got {name!r}",
+        )
+    return name
 
 
 def _parse_shapes(p: _Parser, value, key, allow_empty=False) -> tuple[Shape, ...]:
@@ -576,7 +592,7 @@ class TaskDescription:
         return cls(
             task_name=p.string(data["task_name"], "task_name", allow_empty=False),
             description=p.string(data.get("description", ""), "description"),
-            log_filename=p.string(data.get("log_filename", ""), "log_filename"),
+            log_filename=_parse_log_filename(p, data.get("log_filename", "")),
             time_limit=p.number(
                 data.get("time_limit", robot.TIME_LIMIT_DEFAULT), "time_limit", 0.0, low_open=True
             ),

@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import re
 import threading
 from dataclasses import dataclass, field
 
@@ -577,11 +576,10 @@ class Simulation:
 
     # --- log ---------------------------------------------------------------------------
     def log_filename(self) -> str:
-        raw = str(self.scene.public.get("log_filename") or f"{self.scene.name}.log")
-        base = re.sub(r"[^A-Za-z0-9._-]", "_", os.path.basename(raw.replace("\\", "/")))
-        base = base.lstrip(".") or f"{self.scene.name}"
-        stem = os.path.splitext(base)[0] or self.scene.name
-        return f"{stem}.json"
+        """The description's log_filename (a plain file name: the scene's parser refuses
+        any other) with the extension .json; the scene's name when it has none."""
+        name = self.scene.public.get("log_filename") or self.scene.name
+        return f"{os.path.splitext(name)[0] or self.scene.name}.json"
 
     def snapshot(self) -> dict:
         """The scored state of the world (also what the log holds)."""
