@@ -106,6 +106,10 @@ class MotionNode:
         # first capture; a move asked for right after that capture may come first)
         self.map_wait = p["map_wait"]
         self._map_arrived = threading.Event()
+        # wall s a request waits for the first telemetry and the description: a state
+        # machine that has just started the scene may ask before either has come
+        self.input_wait = p["input_wait"]
+        self._inputs_arrived = threading.Event()
         self.execution_timeout = p["execution_timeout"]
         self.reach_time_per_pose = p["reach_time_per_pose"]
         self._lock = threading.Lock()
@@ -159,6 +163,7 @@ class MotionNode:
     def _on_description(self, msg):
         with self._lock:
             self._description_yaml = msg.data
+            self._note_inputs()
 
     def _on_telemetry(self, msg):
         try:
@@ -169,6 +174,12 @@ class MotionNode:
             return
         with self._lock:
             self._q12 = pos
+            self._note_inputs()
+
+    def _note_inputs(self):
+        """(under the lock) Marks the inputs arrived once both have."""
+        if self._q12 is not None and self._description_yaml is not None:
+            self._inputs_arrived.set()
 
     def _on_voxels(self, msg):
         try:
@@ -202,14 +213,18 @@ class MotionNode:
     def _current(self) -> tuple[MotionCore, np.ndarray]:
         """The core (rebuilt when the description changed, updated with the latest map and
         grip) and the current q9; raises Failure when something is missing."""
+        self._inputs_arrived.wait(max(0.0, self.input_wait))
         if self.require_map and not self._map_arrived.is_set():
             self._map_arrived.wait(max(0.0, self.map_wait))
         with self._lock:
             yaml_text, grid, grip, q12 = self._description_yaml, self._map, self._grip, self._q12
         if yaml_text is None:
-            raise Failure(R.INVALID_REQUEST, "no task description on /euroc/description yet")
+            raise Failure(
+                R.INVALID_REQUEST,
+                f"no task description on /euroc/description yet (waited {self.input_wait:g} s)",
+            )
         if q12 is None:
-            raise Failure(R.INVALID_REQUEST, "no telemetry yet")
+            raise Failure(R.INVALID_REQUEST, f"no telemetry yet (waited {self.input_wait:g} s)")
         if self._core is None or yaml_text != self._core_yaml:
             try:
                 desc = self._parsed(yaml_text)
@@ -471,10 +486,14 @@ class MotionNode:
     def _run_tools(self, goal, server, feedback, result) -> None:
         """Gripper and pan-tilt joints alone: nothing to plan (they move no link of the
         arm through space), executed directly within the scene's limits."""
+        self._inputs_arrived.wait(max(0.0, self.input_wait))
         with self._lock:
             q12, yaml_text = self._q12, self._description_yaml
         if q12 is None or yaml_text is None:
-            raise Failure(R.INVALID_REQUEST, "no telemetry or description yet")
+            raise Failure(
+                R.INVALID_REQUEST,
+                f"no telemetry or description yet (waited {self.input_wait:g} s)",
+            )
         desc = self._parsed(yaml_text)
         names = list(goal.joint_names)
         if len(names) != len(goal.positions) or len(set(names)) != len(names):
