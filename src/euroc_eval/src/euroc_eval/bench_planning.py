@@ -517,6 +517,8 @@ class SceneBench:
         log saved; (paths executed, the log's collisions)."""
         import json
 
+        from euroc_sim.simulation import log_file_name
+
         executed = 0
         for rec in results["RRTConnect"]:
             if not rec["ok"]:
@@ -528,18 +530,10 @@ class SceneBench:
                 break
             executed += 1
         self.client.save_log()
-        log_path = os.path.join(log_dir, _log_name(self.desc, self.scene))
+        log_path = os.path.join(log_dir, log_file_name(self.desc.log_filename, self.scene))
         with open(log_path, encoding="utf-8") as f:
             collisions = json.load(f)["collisions"]
         return executed, collisions
-
-
-def _log_name(desc, scene):
-    import re
-
-    raw = desc.log_filename or f"{scene}.log"
-    base = re.sub(r"[^A-Za-z0-9._-]", "_", os.path.basename(raw)).lstrip(".") or scene
-    return f"{os.path.splitext(base)[0]}.json"
 
 
 def _count(collisions) -> str:

@@ -576,10 +576,7 @@ class Simulation:
 
     # --- log ---------------------------------------------------------------------------
     def log_filename(self) -> str:
-        """The description's log_filename (a plain file name: the scene's parser refuses
-        any other) with the extension .json; the scene's name when it has none."""
-        name = self.scene.public.get("log_filename") or self.scene.name
-        return f"{os.path.splitext(name)[0] or self.scene.name}.json"
+        return log_file_name(self.scene.public.get("log_filename", ""), self.scene.name)
 
     def snapshot(self) -> dict:
         """The scored state of the world (also what the log holds)."""
@@ -608,6 +605,13 @@ class Simulation:
             if self.path is not None:
                 self._finish(STOP_REASON_SHUTDOWN)
             self.world.close()
+
+
+def log_file_name(log_filename: str, scene: str) -> str:
+    """The file the host writes the log to, inside its log folder: the description's
+    log_filename (a plain file name: the scene's parser refuses any other) with the
+    extension .json; the scene's name when it has none."""
+    return f"{os.path.splitext(log_filename or scene)[0] or scene}.json"
 
 
 def scoring_snapshot(sim: Simulation) -> dict:
