@@ -73,9 +73,8 @@ class StateMachineNode:
         self.time_reserve = p["time_reserve"]
         self.module_timeout = p["module_timeout"]
         self.planning_time = p["planning_time"]
-        # 0: the host's rate. 1 (30 Hz) should make a capture's six frames cost 0.2 s of
-        # simulated time instead of 1.2 s; not measured yet on an idle machine (on the
-        # loaded one the two rates' capture times varied with the load more than by rate)
+        # 0: the host's rate (5 Hz). 1 (30 Hz): a capture's six frames take 0.2 s of
+        # simulated time, not 1.2 s (docs/euroc_state_machine.md, Cameras at 30 Hz)
         self.camera_divisor = p["camera_update_divisor"]
         self.status_pub = rospy.Publisher(
             "/euroc_state_machine/status", StateMachineStatus, queue_size=10, latch=True
