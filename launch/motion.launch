@@ -9,7 +9,8 @@
   <arg name="require_observer" default="false" doc="refuse to execute without /euroc_observer/arm_stop_conditions"/>
   <arg name="require_map" default="true" doc="refuse to plan without /euroc_vision/voxels"/>
   <arg name="seed" default="0" doc="seed of every random choice (OMPL, IK restarts, shortcutting)"/>
-  <node pkg="euroc_motion" type="motion" name="euroc_motion" output="screen">
+  <node pkg="euroc_motion" type="motion" name="euroc_motion" output="screen"
+        respawn="true" respawn_delay="1">
     <rosparam command="load" file="$(find euroc_motion)/config/motion.yaml"/>
     <param name="planner" value="$(arg planner)"/>
     <param name="planning_time" value="$(arg planning_time)"/>

@@ -6,7 +6,8 @@
 <launch>
   <arg name="samples" default="10" doc="force samples averaged by the grip check"/>
   <arg name="sample_period" default="0.02" doc="sim seconds between them"/>
-  <node pkg="euroc_observer" type="observer" name="euroc_observer" output="screen">
+  <node pkg="euroc_observer" type="observer" name="euroc_observer" output="screen"
+        respawn="true" respawn_delay="1">
     <rosparam command="load" file="$(find euroc_observer)/config/observer.yaml"/>
     <param name="samples" value="$(arg samples)"/>
     <param name="sample_period" value="$(arg sample_period)"/>

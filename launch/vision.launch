@@ -8,7 +8,8 @@
   <arg name="seed" default="0" doc="seed of the coarse alignment's sampling (config/vision.yaml's)"/>
   <arg name="output" default="screen"/>
   <arg name="overrides" default="" doc="a YAML file of parameters loaded after config/vision.yaml (benchmarks)"/>
-  <node pkg="euroc_vision" type="vision_node" name="euroc_vision" output="$(arg output)">
+  <node pkg="euroc_vision" type="vision_node" name="euroc_vision" output="$(arg output)"
+        respawn="true" respawn_delay="1">
     <rosparam command="load" file="$(find euroc_vision)/config/vision.yaml"/>
     <param name="resolution" value="$(arg resolution)"/>
     <param name="seed" value="$(arg seed)"/>

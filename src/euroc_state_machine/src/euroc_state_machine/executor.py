@@ -172,6 +172,7 @@ class Executor:
         self.nine_dof = not description.axes_locked
         self.camera_offset = views.tcp_camera_offset(description)
         self._zone_shadow_seen = False  # look_at_zone captured the arm's shadow once
+        self.held = ""  # the object gripped and not yet let go (a new observer's watch)
         self._handlers = self.handlers()
 
     # --- helpers ---------------------------------------------------------------------
@@ -259,6 +260,7 @@ class Executor:
             Kind.LOOK_AT_ZONE: self._look_at_zone,
             Kind.PUT_DOWN: self._put_down,
             Kind.HOME: self._home,
+            Kind.RESUME: self._resume,
             Kind.SAVE_LOG: self._save_log,
             Kind.STOP: self._stop,
         }
@@ -587,11 +589,12 @@ class Executor:
         check = self.modules.check_grip(step.obj, g)
         if not check.ok:
             self.modules.gripper(OPEN_WIDTH)
-            self.modules.release(step.obj)
+            self._release(step.obj)
             if g.label:
                 self.memory[step.obj].failed.add(g.label)
             return Outcome.NOT_GRIPPED, check.message, {}
         self.memory[step.obj].scene_pose = None  # it leaves where the mast saw it
+        self.held = step.obj
         return Outcome.SUCCESS, check.message or "gripped", {}
 
     def _move_to_zone(self, step: Step):
@@ -643,7 +646,7 @@ class Executor:
             return motion_outcome(r), f"set down: {r.status} {r.message}", {}
         # a stop by the force guard while setting down means the object touched down
         # the observer first, so that the opening is not judged a loss of the load
-        self.modules.release(step.obj)
+        self._release(step.obj)
         self.modules.gripper(g.open_width, step.obj)
         up = g.post_place if g.post_place is not None else g.place.copy()
         if g.post_place is None:
@@ -748,7 +751,7 @@ class Executor:
             return Outcome.SUCCESS, "nothing held", {}
         mem = self.memory[step.obj]
         if step.last_resort:
-            self.modules.release(step.obj)
+            self._release(step.obj)
             self.modules.gripper(OPEN_WIDTH, step.obj)
             T = self.modules.tcp_pose()
             if T is not None and mem.grasps and mem.grasp_used is not None:
@@ -767,7 +770,7 @@ class Executor:
         if not r.ok and motion_outcome(r) != Outcome.STOPPED:
             return motion_outcome(r), f"put down: {r.status} {r.message}", {}
         # the observer first, so that the opening is not judged a loss of the load
-        self.modules.release(step.obj)
+        self._release(step.obj)
         self.modules.gripper(g.open_width, step.obj)
         if at is not None:  # where it will be looked for first
             mem.pose = at
@@ -776,6 +779,35 @@ class Executor:
         r = self._move(up, step, "free_motion", linear=True, obj=step.obj, object_at=at)
         how = "set down where it was" if r.ok else f"set down; retreat: {r.status}"
         return Outcome.SUCCESS, how, {}
+
+    def _release(self, obj: str) -> None:
+        self.modules.release(obj)
+        self.held = ""
+
+    def _resume(self, step: Step):
+        """A module came back as a new process: rebuild what the old one held. The
+        observer: the held object's grip is checked again, which arms its loss watch (a
+        grip lost meanwhile is then known); motion: the robot at rest first (the path the
+        old node sent runs on in the simulator); vision: its map comes from the scan the
+        scheduler queued; grasping holds nothing between calls."""
+        if step.module == "observer" and self.held:
+            mem = self.memory[self.held]
+            g = mem.grasps[mem.grasp_used] if mem.grasps and mem.grasp_used is not None else None
+            if g is None:
+                return Outcome.FAILED, f"{self.held} held, but not with a known grasp", {}
+            held, check = self.held, self.modules.check_grip(self.held, g)
+            if not check.ok and check.status != "OBSERVER":
+                self.held = ""
+                return (
+                    Outcome.DROPPED,
+                    f"{held} not in the fingers: {check.message}",
+                    {"object": held},
+                )
+            return Outcome.SUCCESS, f"{held} checked again: {check.status}", {}
+        if step.module == "motion":
+            still = self.modules.wait_until_still()
+            return Outcome.SUCCESS, "the robot at rest" if still else "the robot still moves", {}
+        return Outcome.SUCCESS, f"{step.module}: nothing to rebuild here", {}
 
     def _home(self, step: Step):
         r = self.modules.move_home(relaxation=step.relaxation, speed=self.speed(step))

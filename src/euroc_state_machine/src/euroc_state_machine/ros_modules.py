@@ -11,7 +11,10 @@ the robot at any moment from the main loop.
 from __future__ import annotations
 
 import copy
+import os
 import threading
+import time
+import xmlrpc.client
 
 import actionlib
 import numpy as np
@@ -68,6 +71,43 @@ ARM = robot.ARM_JOINTS
 TOUCH_MARGIN = 0.03  # m around the object to be gripped that the fingers may touch
 CLEAR_MARGIN = 0.03  # m around an object cleared from the map before grasping it
 MAX_GRASPS = 4  # ranked grasps asked for: enough to move on when one has no plan
+# the framework modules the state machine watches (launch files respawn their nodes)
+MODULE_NODES = {"vision": VISION, "motion": MOTION, "grasping": GRASPING, "observer": OBSERVER}
+PROBE_TIMEOUT = 2.0  # wall s for the master's and a node's XML-RPC answer
+ACTION_SLICE = 0.5  # wall s between two looks at a running motion's module
+STILL_TOLERANCE = 0.001  # m the TCP may move in STILL_PERIOD and count as at rest
+STILL_PERIOD = 0.2  # simulated s
+STILL_WAIT = 15.0  # wall s at most for the robot to come to rest
+
+
+class _Transport(xmlrpc.client.Transport):
+    """An XML-RPC transport whose connections time out (the stock one waits forever)."""
+
+    def __init__(self, timeout: float):
+        super().__init__()
+        self.timeout = timeout
+
+    def make_connection(self, host):
+        conn = super().make_connection(host)
+        conn.timeout = self.timeout
+        return conn
+
+
+def probe_node(node: str, caller: str = "/euroc_state_machine", timeout=PROBE_TIMEOUT):
+    """The node's identity (its XML-RPC URI, its pid) from the master and the node itself,
+    or None when either does not answer: a killed node stays registered until its
+    respawned self takes the name, so the master alone would not tell."""
+    master_uri = os.environ.get("ROS_MASTER_URI", "http://127.0.0.1:11311")
+    try:
+        master = xmlrpc.client.ServerProxy(master_uri, transport=_Transport(timeout))
+        code, _, uri = master.lookupNode(caller, node)
+        if code != 1:
+            return None
+        node_proxy = xmlrpc.client.ServerProxy(uri, transport=_Transport(timeout))
+        code, _, pid = node_proxy.getPid(caller)
+    except (OSError, xmlrpc.client.Error):
+        return None
+    return (uri, int(pid)) if code == 1 else None
 
 
 def pose_msg(T: np.ndarray) -> Pose:
@@ -111,6 +151,8 @@ class RosModules:
         self.lock = threading.Lock()
         self._grip = GripState()
         self._active = None  # the action client of the running motion
+        self.watch = None  # module_watch.ModuleWatch of the state machine, if any
+        self.log_saved = False  # then nothing but the scene's stop is sent
         self.times = CallTimes(rospy.get_time)  # per kind of call: sim and wall seconds
         self.poses: dict[str, np.ndarray] = {}
         rospy.Subscriber("/euroc_observer/grip", GripState, self._on_grip, queue_size=1)
@@ -148,9 +190,14 @@ class RosModules:
         with self.lock:
             self._grip = msg
 
-    def _call(self, name, srv_type, **kwargs):
+    def _call(self, name, srv_type, after_log: bool = False, **kwargs):
         """(answer, its error_message) or (None, why there is none); bounded by the module
-        timeout twice over: once for the service to appear, once for its answer."""
+        timeout twice over: once for the service to appear, once for its answer. Once the
+        log is saved nothing but the scene's stop (``after_log``) is sent: a step
+        abandoned at the time limit may still be running in its thread."""
+        if self.log_saved and not after_log:
+            rospy.logwarn("%s not called: the log is saved", name)
+            return None, f"{name}: not called, the log is saved"
         try:
             with self.times.measure(name.rsplit("/", 1)[-1]):
                 rospy.wait_for_service(name, timeout=self.timeout)
@@ -251,15 +298,18 @@ class RosModules:
     def _run_action(self, client, goal, name: str = "") -> Result:
         """One goal to its end; its time counted under `name` (default: the action's)."""
         name = name or client.action_client.ns.rsplit("/", 1)[-1]
+        if self.log_saved:
+            return Result(False, MotionStatus.CANCELLED, "not sent: the log is saved")
         with self.lock:
             self._active = client
         try:
             with self.times.measure(name):
                 client.send_goal(goal)
-                if not client.wait_for_result(rospy.Duration(self.timeout * 4)):
+                ended = self._wait_for_result(client)
+                if ended is not True:
                     client.cancel_goal()
                     client.wait_for_result(rospy.Duration(10.0))
-                    return Result(False, MotionStatus.TIMEOUT, "the motion did not end in time")
+                    return Result(False, MotionStatus.TIMEOUT, ended)
                 res = client.get_result()
         finally:
             with self.lock:
@@ -271,6 +321,36 @@ class RosModules:
         if res.condition_meaning:
             message = f"{message} ({res.condition_meaning})"
         return Result(status == MotionStatus.SUCCEEDED, status, message)
+
+    def _wait_for_result(self, client) -> bool | str:
+        """True when the goal ended; else why not: the time-out (four module time-outs,
+        wall), or the motion node went down or came back while the goal ran (a new node
+        knows nothing of the goal, and the old one's result never comes)."""
+        watch = self.watch
+        generation = watch.generation("motion") if watch is not None else 0
+        deadline = time.monotonic() + self.timeout * 4
+        while time.monotonic() < deadline:
+            if client.wait_for_result(rospy.Duration(ACTION_SLICE)):
+                return True
+            if watch is not None and watch.generation("motion") != generation:
+                return "the motion node went down during the motion"
+            if rospy.is_shutdown():
+                return "shutting down"
+        return "the motion did not end in time"
+
+    def wait_until_still(self) -> bool:
+        """Whether the TCP came to rest (moved less than STILL_TOLERANCE over STILL_PERIOD
+        of simulated time) within STILL_WAIT wall seconds."""
+        deadline = time.monotonic() + STILL_WAIT
+        last = self.tcp_pose()
+        while time.monotonic() < deadline and not rospy.is_shutdown():
+            rospy.sleep(STILL_PERIOD)
+            now = self.tcp_pose()
+            if last is not None and now is not None:
+                if np.linalg.norm(now[:3, 3] - last[:3, 3]) < STILL_TOLERANCE:
+                    return True
+            last = now
+        return False
 
     def cancel(self) -> None:
         with self.lock:
@@ -499,8 +579,10 @@ class RosModules:
 
     def save_log(self) -> Result:
         resp, err = self._call(f"{IFACE}/save_log", SaveLog)
-        return Result(resp is not None and not err, "", err)
+        ok = resp is not None and not err
+        self.log_saved = self.log_saved or ok
+        return Result(ok, "", err)
 
     def stop_scene(self) -> Result:
-        resp, err = self._call(f"{SELECTOR}/stop_simulator", StopSimulator)
+        resp, err = self._call(f"{SELECTOR}/stop_simulator", StopSimulator, after_log=True)
         return Result(resp is not None and not err, "", err)

@@ -7,6 +7,11 @@ goals the main loop can cancel); the loop watches the worker, the clock and the
 observer, reports each outcome to the scheduler and publishes
 `/euroc_state_machine/status` (euroc_msgs/StateMachineStatus) on every transition and
 once a second.
+
+The modules' nodes are watched from a thread of their own (``ModuleWatcher``): a module
+that goes down is waited for (up to the module time-out) before the next step starts, and
+one that comes back as a new process is resumed through the scheduler's `module_back`
+once the running step has ended.
 """
 
 from __future__ import annotations
@@ -22,7 +27,8 @@ from euroc_common.params import node_params
 from euroc_description.description import TaskDescription
 from euroc_msgs.msg import ObserverEvent, StateMachineStatus
 from euroc_state_machine.executor import Executor, stop_on_loss
-from euroc_state_machine.ros_modules import RosModules
+from euroc_state_machine.module_watch import ModuleEvent, ModuleWatch
+from euroc_state_machine.ros_modules import MODULE_NODES, RosModules, probe_node
 from euroc_state_machine.ros_scene_starter import RosSceneStarter
 from euroc_state_machine.scheduler import PHASES, Kind, Limits, Outcome, Scheduler
 from euroc_state_machine.timing import describe
@@ -32,6 +38,33 @@ LOOP_PERIOD = 0.05  # s (wall) between two looks of the main loop
 
 
 ABANDON_AFTER = 3.0  # wall s a step may go on once the time limit is near
+WATCH_PERIOD = 0.5  # wall s between two probes of the modules' nodes
+NO_MODULES = (Kind.SAVE_LOG, Kind.STOP)  # steps that need no framework module
+
+
+class ModuleWatcher:
+    """Probes the modules' nodes every WATCH_PERIOD in a daemon thread; the main loop
+    takes the events (`take`) and asks who is down (`watch.down()`)."""
+
+    def __init__(self):
+        self.watch = ModuleWatch(MODULE_NODES, probe_node, time.monotonic)
+        self._events: list[ModuleEvent] = []
+        self._lock = threading.Lock()
+        self.watch.poll()  # who is there as the run starts
+        threading.Thread(target=self._run, name="module watch", daemon=True).start()
+
+    def _run(self) -> None:
+        while not rospy.is_shutdown():
+            events = self.watch.poll()
+            if events:
+                with self._lock:
+                    self._events.extend(events)
+            time.sleep(WATCH_PERIOD)
+
+    def take(self) -> list[ModuleEvent]:
+        with self._lock:
+            events, self._events = self._events, []
+        return events
 
 
 class Worker:
@@ -83,6 +116,9 @@ class StateMachineNode:
         self.starter = RosSceneStarter(service_timeout=self.module_timeout)
         self.last = ("", "", "")
         self.scheduler: Scheduler | None = None
+        self.watcher: ModuleWatcher | None = None
+        self.comebacks: list[str] = []  # modules back as new processes, to resume
+        self._waited_for: list[str] = []
 
     def _on_event(self, ev: ObserverEvent) -> None:
         rospy.logwarn(
@@ -129,10 +165,13 @@ class StateMachineNode:
         executor = Executor(modules, description)
         limits = Limits(time_reserve=self.time_reserve)
         self.scheduler = sched = Scheduler(list(description.objects), limits=limits)
+        self.watcher = ModuleWatcher()
+        modules.watch = self.watcher.watch
         worker = Worker()
         last_status = 0.0
         finishing_since = None  # wall time at which the time limit came near
         while not rospy.is_shutdown():
+            self._module_events()
             now = rospy.get_time()
             remaining = description.time_limit - now
             if remaining < limits.time_reserve and finishing_since is None:
@@ -161,15 +200,49 @@ class StateMachineNode:
                 continue
             if worker.step is not None and worker.result is not None:
                 self._report(sched, worker, describe(modules.times.since(worker.calls_before)))
+            for module in self.comebacks:
+                sched.module_back(module)
+                rospy.logwarn("[%s] %s came back: %s", LOG, module, "; ".join(sched.pending()[:3]))
+            self.comebacks = []
             step = sched.next_step()
             if step is None:
                 break
+            if step.kind not in NO_MODULES and self._waiting_for_modules():
+                time.sleep(LOOP_PERIOD)
+                continue
             rospy.loginfo("[%s] -> %s", LOG, step)
             self.publish(step)
             worker.start(executor, step, modules.times.snapshot())
         self.publish(None)
         self._summary(sched)
         return 0
+
+    def _module_events(self) -> None:
+        """Logs the watcher's events; a module that came back is resumed between steps."""
+        for ev in self.watcher.take():
+            if ev.kind == "down":
+                rospy.logwarn(
+                    "[%s] %s went down (node %s)", LOG, ev.module, MODULE_NODES[ev.module]
+                )
+            elif ev.kind == "back":
+                rospy.logwarn("[%s] %s came back as a new process %s", LOG, ev.module, ev.identity)
+                if ev.module not in self.comebacks:
+                    self.comebacks.append(ev.module)
+            else:
+                rospy.loginfo("[%s] %s answers again", LOG, ev.module)
+
+    def _waiting_for_modules(self) -> bool:
+        """Whether the next step waits: a module is down, for less than the module
+        time-out (past it the run goes on without it, and its steps fail)."""
+        down = [
+            m
+            for m in self.watcher.watch.down()
+            if self.watcher.watch.down_for(m) < self.module_timeout
+        ]
+        if down and down != self._waited_for:
+            rospy.logwarn("[%s] waiting for %s to come back", LOG, ", ".join(down))
+        self._waited_for = down
+        return bool(down)
 
     def _stop_on_loss(self, worker: Worker, modules: RosModules) -> None:
         """Cancels a transport once, as soon as the observer reports its object lost."""
@@ -211,6 +284,11 @@ class StateMachineNode:
             lines.append(
                 f"  {r['object']}: {r['outcome']} after {r['attempts']} attempt(s) in "
                 f"{r['passes']} pass(es), {r['recoveries']} recoveries{reason}"
+            )
+        restarts = self.watcher.watch.restarts() if self.watcher is not None else {}
+        if any(restarts.values()):
+            lines.append(
+                "  modules restarted: " + ", ".join(f"{m} {n}x" for m, n in restarts.items() if n)
             )
         rospy.loginfo("\n".join(lines))
         print("\n".join(lines), flush=True)

@@ -19,6 +19,9 @@ which applies the recovery rule of that step and outcome:
 | any motion: stop condition  | repeat the same step relaxed and slower; past the last      |
 |                             | relaxation level: home, then the object from locate again   |
 | any step: time limit near   | drop what is left, save the log, stop                       |
+| a module came back (respawn)| resume it (observer: the held object's grip watched again;  |
+|                             | motion: the robot at rest); vision: a scan from round 0 for |
+|                             | a fresh map, once nothing is held                           |
 
 Each object has a budget of attempts; an object that exhausts it is given up (with the
 reason) and the next one is taken. When no object is left, each one given up (for any
@@ -47,6 +50,7 @@ class Kind(StrEnum):
     LOOK_AT_ZONE = "look_at_zone"  # map the way to an object's zone (scene and TCP cameras)
     PUT_DOWN = "put_down"  # set a held object down where the gripper is, release it
     HOME = "home"
+    RESUME = "resume"  # a module that came back as a new process: rebuild what it had
     SAVE_LOG = "save_log"
     STOP = "stop"
 
@@ -63,6 +67,9 @@ class Outcome(StrEnum):
     FAILED = "failed"  # anything else (rejected by the simulator, a module down...)
 
 
+# the steps during which an object is in (or between) the fingers: a scan waits for them
+HELD_STEPS = frozenset({Kind.GRIP, Kind.MOVE_TO_ZONE, Kind.PLACE, Kind.PUT_DOWN})
+
 # The phase each step belongs to (euroc_msgs/StateMachineStatus).
 PHASES = {
     Kind.SCAN: "SCAN",
@@ -76,6 +83,7 @@ PHASES = {
     Kind.LOOK_AT_ZONE: "SCAN",
     Kind.PUT_DOWN: "RECOVERY",
     Kind.HOME: "RECOVERY",
+    Kind.RESUME: "RECOVERY",
     Kind.SAVE_LOG: "DONE",
     Kind.STOP: "DONE",
 }
@@ -111,6 +119,7 @@ class Step:
     # scan: looks at this object's zone first (its grasps had no place: the zone, or the
     # arm's way to it, lies where the map has not seen); the step stays no object's own
     zone_of: str = ""
+    module: str = ""  # resume: the module that came back; scan: the one it rebuilds
 
     def __str__(self) -> str:
         parts = [self.kind.value]
@@ -126,6 +135,8 @@ class Step:
             parts.append(f"round {self.scan_round}")
             if self.zone_of:
                 parts.append(f"(zone of {self.zone_of})")
+        if self.module:
+            parts.append(self.module if self.kind == Kind.RESUME else f"(for {self.module})")
         if self.last_resort:
             parts.append("last resort")
         return " ".join(parts)
@@ -250,7 +261,7 @@ class Scheduler:
             else:
                 self._recover(step, outcome, rec, info)
         else:
-            self._recover_global(step, outcome)
+            self._recover_global(step, outcome, info)
         t = Transition(step, outcome, reason, self.next_step())
         self.history.append(t)
         return t
@@ -431,14 +442,35 @@ class Scheduler:
     def _drop_steps_of_kind(self, obj: str, kinds) -> None:
         self.queue = deque(s for s in self.queue if not (s.obj == obj and s.kind in kinds))
 
-    def _recover_global(self, step: Step, outcome: Outcome) -> None:
-        """Steps without an object: scan, home, save log, stop."""
+    def _recover_global(self, step: Step, outcome: Outcome, info=None) -> None:
+        """Steps without an object: scan, home, resume, save log, stop."""
+        held = (info or {}).get("object", "")
+        if step.kind == Kind.RESUME and outcome == Outcome.DROPPED and held in self.records:
+            # a new observer found the held object gone from the fingers
+            self._failure = f"{step}: {held} not held any more"
+            self.records[held].recoveries += 1
+            self._restart_object(held)
+            return
         if step.kind == Kind.HOME and outcome == Outcome.STOPPED:
             if step.relaxation < self.limits.max_relaxation:
                 self.queue.appendleft(replace(step, relaxation=step.relaxation + 1))
             return
         # a failed scan or home is reported and the sequence goes on; a failed save_log or
         # stop has nothing after it to recover to.
+
+    # --- modules -------------------------------------------------------------------------
+    def module_back(self, module: str) -> None:
+        """A module came back as a new process (between two steps): resume it first; a
+        new vision node has an empty map, which a scan from round 0 (the calibration look
+        included) rebuilds as soon as nothing is held (a scan's views would carry the
+        object along). When only the finish is left, there is nothing to map for."""
+        self._push_front([Step(Kind.RESUME, module=module)])
+        if module != "vision" or self.finishing and not any(s.obj for s in self.queue):
+            return
+        queue = list(self.queue)
+        at = next((i for i, s in enumerate(queue) if i and s.kind not in HELD_STEPS), len(queue))
+        queue.insert(at, Step(Kind.SCAN, scan_round=0, module=module))
+        self.queue = deque(queue)
 
     # --- summary -------------------------------------------------------------------------
     def summary(self) -> list[dict]:
