@@ -293,8 +293,10 @@ def build_log(
     refused_requests: Sequence = (),
     extra: Mapping | None = None,
     touches: Sequence = (),
+    faults: Mapping | None = None,
 ) -> dict:
-    """The run's log as plain JSON types, with its ``score`` summary.
+    """The run's log as plain JSON types, with its ``score`` summary and the ``faults``
+    section of the fault injector (``euroc_sim.faults``; none given: no schedule).
 
     ``parts`` name objects of ``objects``; a part whose object is missing fails.
     Non-finite numbers become null.
@@ -350,6 +352,7 @@ def build_log(
         "touches": list(touches),
         "refused_requests": list(refused_requests),
         "refused_request_count": len(refused_requests),
+        "faults": dict(faults or {"file": "", "seed": seed, "entries": []}),
         "extra": dict(extra or {}),
     }
     return _jsonable(log)

@@ -5,7 +5,9 @@ it validates every request (raising `RequestError` with a readable message, whic
 node returns in `error_message`), runs joint paths on the trajectory law of
 `euroc_sim.trajectory`, keeps the run's state (running, time up, log saved), and
 writes the log. The node calls `advance()` from its physics thread and the request
-methods from service threads; one re-entrant lock guards the world.
+methods from service threads (each through `serve`, which applies the service faults);
+one re-entrant lock guards the world. A fault schedule (`euroc_sim.faults`) is stepped
+with the physics and asked at every frame and every service call.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import math
 import os
 import threading
 from dataclasses import dataclass, field
+from time import sleep as wall_sleep
 
 import numpy as np
 
@@ -22,6 +25,7 @@ from euroc_description import robot
 from euroc_description.poses import matrix_to_pose, pose_to_matrix
 from euroc_sim import cameras, forces, kinematics, scoring
 from euroc_sim.errors import RequestError
+from euroc_sim.faults import REFUSAL, FaultInjector, Schedule
 from euroc_sim.trajectory import Trajectory, plan_trajectory
 from euroc_sim.world import World
 
@@ -67,12 +71,26 @@ def _finite(values, what: str) -> np.ndarray:
 class Simulation:
     """The interface's state and requests over one world (see the module docstring)."""
 
-    def __init__(self, scene, seed: int = 0, calibration_errors: bool = True, log_dir: str = "."):
+    def __init__(
+        self,
+        scene,
+        seed: int = 0,
+        calibration_errors: bool = True,
+        log_dir: str = ".",
+        faults: Schedule | None = None,
+    ):
         self.scene = scene
         self.seed = int(seed)
         self.description = scene.description
         self.log_dir = os.path.abspath(log_dir)
-        self.world = World(scene, seed=seed, calibration_errors=calibration_errors)
+        self.faults = FaultInjector(faults, self.seed)
+        self.world = World(
+            scene,
+            seed=seed,
+            calibration_errors=calibration_errors,
+            calibration_scale=self.faults.calibration_factor(),
+        )
+        self.faults.world_built(self.world.offsets, calibration_errors)
         self.lock = threading.RLock()
         self.limits = self._joint_limits()
         self.time_limit = float(self.scene.public.get("time_limit", robot.TIME_LIMIT_DEFAULT))
@@ -140,6 +158,7 @@ class Simulation:
                     "path" if self.path is not None else "servo" if self.servo_active else "idle"
                 )
                 self.world.step()
+                self.faults.step(self.world)
                 if self.path is None:
                     continue
                 if self.time_up:
@@ -249,9 +268,27 @@ class Simulation:
         self._finish(reason)
 
     # --- request checks ----------------------------------------------------------------
-    def _refuse(self, service: str, message: str):
-        self.refused.append({"time": round(self.time, 4), "service": service, "reason": message})
+    def _refuse(self, service: str, message: str, injected: bool = False):
+        entry = {"time": round(self.time, 4), "service": service, "reason": message}
+        if injected:
+            entry["injected"] = True
+        self.refused.append(entry)
         raise RequestError(message)
+
+    def serve(self, service: str, handler, sleep=wall_sleep):
+        """Answers a call of the interface's ``service`` with ``handler()``, unless a
+        service_error fault refuses it (as any refusal, but marked injected in the log);
+        a service_late fault answers it, refused or not, ``delay`` wall seconds late."""
+        with self.lock:
+            refuse, delay = self.faults.service_call(service, self.time)
+        try:
+            if refuse:
+                with self.lock:
+                    self._refuse(service, REFUSAL.format(service=service), injected=True)
+            return handler()
+        finally:
+            if delay > 0:
+                sleep(delay)
 
     def _check_running(self, service: str, motion: bool = False) -> None:
         if self.log_saved:
@@ -522,6 +559,11 @@ class Simulation:
                 self._refuse(service, "update_divisor must be at least 1")
             self.divisors[sensor] = int(divisor)
 
+    def stream_live(self, sensor: str) -> bool:
+        """Whether the stream sends its frame now (a camera_dropout fault withholds it)."""
+        with self.lock:
+            return self.faults.stream_live(sensor, self.time)
+
     def stream_rate(self, sensor: str) -> float:
         return self.description.sensors[sensor].update_rate / self.divisors[sensor]
 
@@ -544,6 +586,13 @@ class Simulation:
                 rng=self.camera_rng,
                 noise_sigma=sigma,
             )
+            extra = self.faults.camera_noise(sensor, kind, self.time)
+            if extra is not None and kind == "depth":
+                image = cameras.add_depth_noise(
+                    image, extra[1], extra[0], self.camera_models[sensor]
+                )
+            elif extra is not None:
+                image = cameras.add_rgb_noise(image, extra[1], extra[0])
             return image, self.time
 
     # --- telemetry ---------------------------------------------------------------------
@@ -677,5 +726,6 @@ def scoring_snapshot(sim: Simulation) -> dict:
         collisions=collisions,
         touches=touches,
         refused_requests=list(sim.refused),
+        faults=sim.faults.report(sim.time),
         extra=extra,
     )

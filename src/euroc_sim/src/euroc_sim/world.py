@@ -5,7 +5,9 @@ One `World` owns one pybullet client in DIRECT mode (no global state), built fro
 drives the joints with position control towards the targets it is given, applies the
 PG70's squeeze-force law to the fingers, and keeps what the log needs: which object is
 held, how far an object fell when it was released, and, through `euroc_sim.referee`, the
-collisions and touches of every physics step.
+collisions and touches of every physics step. While the scene runs, the fault injector
+(`euroc_sim.faults`) adds obstacles, moves bodies and scales the grip force through its
+methods (`add_obstacle`, `move_body`, `grip_force_scale`).
 
 Friction comes from the scene's `physics.friction`: Bullet multiplies the coefficients of
 the two bodies in contact, so every body gets sqrt(default) and the fingers
@@ -102,7 +104,9 @@ class BodyInfo:
 class World:
     """The physics of one scene (see the module docstring)."""
 
-    def __init__(self, scene, seed: int = 0, calibration_errors: bool = True):
+    def __init__(
+        self, scene, seed: int = 0, calibration_errors: bool = True, calibration_scale: float = 1.0
+    ):
         self.scene = scene
         self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
@@ -125,7 +129,10 @@ class World:
             self.friction_body, 1e-6
         )
         self.activity = "idle"  # what the host does: path, servo or idle (for the log)
-        self.offsets = self._calibration_offsets(internal) if calibration_errors else {}
+        self.offsets = (
+            self._calibration_offsets(internal, calibration_scale) if calibration_errors else {}
+        )
+        self.grip_force_scale = 1.0  # the PG70 law's force times this (a slip fault: 0)
         self.bodies: dict[int, BodyInfo] = {}
         self._build_static()
         self._build_robot()
@@ -140,13 +147,14 @@ class World:
         self.set_configuration(self.target_position)
 
     # --- construction ------------------------------------------------------------------
-    def _calibration_offsets(self, internal: dict) -> dict[str, list[float]]:
-        """The scene's calibration errors as offsets of the model's fixed joints."""
+    def _calibration_offsets(self, internal: dict, scale: float) -> dict[str, list[float]]:
+        """The scene's calibration errors, times ``scale``, as offsets of the model's fixed
+        joints."""
         errors = internal.get("calibration_errors", {}) or {}
         nominal = build_model(self.scene.description)
         offsets = {}
         for key, pose in errors.items():
-            values = [float(v) for v in pose]
+            values = [float(v) * scale for v in pose]
             if key in CALIBRATION_FRAMES and any(abs(v) > 0 for v in values):
                 offsets[nominal.parent_joint(CALIBRATION_FRAMES[key]).name] = values
         return offsets
@@ -293,6 +301,13 @@ class World:
         self.objects[name] = info
         return info
 
+    def add_obstacle(self, name: str, shapes, color: str, pose) -> BodyInfo:
+        """Adds a static obstacle while the scene runs (a new_obstacle fault)."""
+        rgba = (*colors.hex_to_rgb(color), 1.0)
+        info = self._load_body(name, "obstacle", shapes, rgba, pose, True)
+        self.obstacles[name] = info
+        return info
+
     # --- state -------------------------------------------------------------------------
     def set_body_pose(self, uid: int, T_world_origin: np.ndarray) -> None:
         info = self.bodies[uid]
@@ -311,6 +326,25 @@ class World:
 
     def body_min_z(self, uid: int) -> float:
         return float(self.pb.getAABB(uid, -1)[0][2])
+
+    def aabb(self, uid: int) -> tuple[np.ndarray, np.ndarray]:
+        """The world-axis-aligned box (lo, hi) around a body of the scene."""
+        lo, hi = self.pb.getAABB(uid, -1)
+        return np.asarray(lo), np.asarray(hi)
+
+    def robot_aabbs(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The box (lo, hi) around each robot link that has a collision shape."""
+        out = []
+        for i in self.link_name:
+            if i >= 0 and self.pb.getCollisionShapeData(self.robot, i):
+                lo, hi = self.pb.getAABB(self.robot, i)
+                out.append((np.asarray(lo), np.asarray(hi)))
+        return out
+
+    def move_body(self, uid: int, T_world_origin: np.ndarray) -> None:
+        """Puts a body at a pose at rest (a push_object fault's kinematic reset)."""
+        self.set_body_pose(uid, T_world_origin)
+        self.pb.resetBaseVelocity(uid, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
 
     def set_configuration(self, q12) -> None:
         """Teleports the robot to q (interface order) at rest; targets follow."""
@@ -358,6 +392,12 @@ class World:
         self.dof_acceleration = (vel - self._dof_velocity) / self.time_step
         self._dof_velocity = vel
 
+    def link_speed(self, link: str) -> float:
+        """The linear speed (m/s) of a robot link's frame."""
+        idx = self.link_index[link]
+        state = self.pb.getLinkState(self.robot, idx, computeLinkVelocity=1)
+        return float(np.linalg.norm(state[6]))
+
     def gripper_width(self) -> float:
         fingers = self.pb.getJointStates(self.robot, self.fingers)
         return float(sum(s[0] for s in fingers))
@@ -400,7 +440,7 @@ class World:
             velocityGains=[ARM_VELOCITY_GAIN] * len(self.driven_idx),
         )
         width_cmd = float(q[self._gripper_col])
-        force = robot.grip_force(self.gripper_width(), width_cmd)
+        force = robot.grip_force(self.gripper_width(), width_cmd) * self.grip_force_scale
         self.pb.setJointMotorControlArray(
             self.robot,
             self.fingers,
