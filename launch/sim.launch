@@ -12,6 +12,7 @@
   <arg name="evaluation" default="false" doc="offer /euroc_sim_eval/* (ground truth; never for the framework)"/>
   <arg name="record_dir" default="" doc="with evaluation: write overview frames here (for videos)"/>
   <arg name="record_period" default="1.0" doc="simulated seconds between overview frames"/>
+  <arg name="faults" default="" doc="a fault schedule (YAML; src/euroc_sim/README.md, Faults); empty: none"/>
   <param name="/use_sim_time" value="true"/>
   <node pkg="euroc_sim" type="task_selector" name="euroc_c2_task_selector" output="screen" required="true">
     <rosparam command="load" file="$(find euroc_sim)/config/task_selector.yaml"/>
@@ -23,5 +24,6 @@
     <param name="evaluation" value="$(arg evaluation)"/>
     <param name="record_dir" value="$(arg record_dir)"/>
     <param name="record_period" value="$(arg record_period)"/>
+    <param name="faults" value="$(arg faults)"/>
   </node>
 </launch>

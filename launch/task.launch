@@ -11,6 +11,7 @@
   <arg name="seed" default="0" doc="seed of the simulator's and the framework's random choices"/>
   <arg name="real_time_factor" default="1.0" doc="1 = as the challenge; 0 = as fast as possible"/>
   <arg name="log_dir" default="$(env HOME)/.ros/euroc_logs" doc="where the simulator writes the log"/>
+  <arg name="faults" default="" doc="a fault schedule for the simulator (src/euroc_sim/README.md, Faults)"/>
   <arg name="sim" default="true" doc="start the simulator too (the harness runs its own)"/>
   <arg name="exit_when_done" default="true"
        doc="end the launch when the state machine ends (false: a rostest's checker decides)"/>
@@ -21,6 +22,7 @@
     <arg name="seed" value="$(arg seed)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="log_dir" value="$(arg log_dir)"/>
+    <arg name="faults" value="$(arg faults)"/>
   </include>
   <include file="$(dirname)/framework.launch">
     <arg name="seed" value="$(arg seed)"/>

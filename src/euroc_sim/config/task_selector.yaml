@@ -7,3 +7,4 @@ calibration_errors: true
 evaluation: false
 record_dir: ""
 record_period: 1.0
+faults: ""  # a fault schedule (src/euroc_sim/README.md, Faults); empty: none

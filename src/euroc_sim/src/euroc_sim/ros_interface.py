@@ -3,11 +3,15 @@
 The node reads its scene and settings as JSON from standard input (the task selector
 writes them), runs the physics in its own thread paced by the real-time factor, and
 publishes `/clock`, `telemetry` and `lwr_base_to_tcp`. It keeps its own time: it
-publishes `/clock` and so never waits on it.
+publishes `/clock` and so never waits on it. Every service call goes through
+`Simulation.serve` (the fault schedule's refusals and late answers) and every camera frame
+through `Simulation.stream_live` (its dropouts); nothing of the schedule is published or
+logged here: the host's log (save_log) alone records it.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import sys
 import threading
@@ -56,7 +60,7 @@ from euroc_c2_msgs.srv import (
 )
 from euroc_description import robot
 from euroc_description.description import TaskDescription
-from euroc_sim import evaluation
+from euroc_sim import evaluation, faults
 from euroc_sim.errors import SimError
 from euroc_sim.ros_util import guarded, matrix_to_pose_msg, pose_msg_to_matrix
 from euroc_sim.scenes import Scene
@@ -104,11 +108,15 @@ class InterfaceNode:
             description=TaskDescription.from_dict(public, scene_cfg["name"]),
             public_yaml="",
         )
+        schedule = config.get("faults")
+        if schedule:
+            schedule = faults.parse_schedule(schedule["data"], schedule["file"], self.scene)
         self.sim = Simulation(
             self.scene,
             seed=config.get("seed", 0),
             calibration_errors=config.get("calibration_errors", True),
             log_dir=config.get("log_dir", "."),
+            faults=schedule or None,
         )
         self.pacer = Pacer(float(config.get("real_time_factor", 1.0)))
         self._stop = threading.Event()
@@ -116,7 +124,7 @@ class InterfaceNode:
         self.telemetry_pub = rospy.Publisher("~telemetry", Telemetry, queue_size=10)
         self.tcp_pub = rospy.Publisher("~lwr_base_to_tcp", PoseStamped, queue_size=10)
         self._services = [
-            rospy.Service(name, srv, guarded(handler, response))
+            rospy.Service(name, srv, guarded(self._served(name, handler), response))
             for name, srv, handler, response in self._service_table()
         ]
         self.streams = {
@@ -202,6 +210,16 @@ class InterfaceNode:
             ),
         ]
 
+    def _served(self, name: str, handler):
+        """The handler of service ``name`` through `Simulation.serve`."""
+        service = name.lstrip("~")
+
+        @functools.wraps(handler)
+        def wrapper(req):
+            return self.sim.serve(service, lambda: handler(req))
+
+        return wrapper
+
     # --- physics loop ------------------------------------------------------------------
     def start(self) -> None:
         self.thread.start()
@@ -259,6 +277,8 @@ class InterfaceNode:
             if now < self.next_frame[name]:
                 continue
             self.next_frame[name] = now + 1.0 / self.sim.stream_rate(name) - 1e-9
+            if not self.sim.stream_live(name):
+                continue  # a dropout: neither the image nor its camera_info
             header = Header(stamp=rospy.Time.from_sec(now), frame_id=f"{name}_optical")
             info = self.sim.camera_models[name].camera_info()
             info_pub.publish(

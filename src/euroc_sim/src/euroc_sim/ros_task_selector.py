@@ -2,8 +2,10 @@
 
 `start_simulator` spawns `/euroc_interface_node` as a child process and hands it the
 scene (public and internal part) and its settings through a pipe, so that nothing of
-the internal part reaches the parameter server or a topic. `stop_simulator` ends the
-child. The selector never crashes on a request: every failure is an `error_message`.
+the internal part reaches the parameter server or a topic; so does the fault schedule of
+``~faults`` (read and checked against the scene at each start, refused with its file and
+key when it is wrong). `stop_simulator` ends the child. The selector never crashes on a
+request: every failure is an `error_message`.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from euroc_c2_msgs.srv import (
     StopSimulatorResponse,
 )
 from euroc_common.params import node_params
+from euroc_sim import faults
 from euroc_sim.errors import SimError
 from euroc_sim.ros_util import guarded, split_dirs
 from euroc_sim.scenes import SceneLibrary
@@ -53,6 +56,7 @@ class TaskSelector:
             "record_dir": p["record_dir"],
             "record_period": p["record_period"],
         }
+        self.faults = os.path.abspath(os.path.expanduser(p["faults"])) if p["faults"] else ""
         if self.settings["real_time_factor"] < 0:
             raise SystemExit("~real_time_factor must be >= 0 (0 = as fast as possible)")
         self.library = SceneLibrary(self.scene_dirs)
@@ -97,10 +101,11 @@ class TaskSelector:
             if not req.scene_name:
                 raise SimError("scene_name is empty")
             scene = self.library.load(req.scene_name)
-            self._spawn(scene, req.user_id)
+            schedule = faults.load_schedule(self.faults, scene) if self.faults else None
+            self._spawn(scene, req.user_id, schedule)
             return StartSimulatorResponse(description_yaml=scene.public_yaml)
 
-    def _spawn(self, scene, user_id: str) -> None:
+    def _spawn(self, scene, user_id: str, schedule: faults.Schedule | None) -> None:
         node = os.path.join(os.path.dirname(__file__), "..", "..", "nodes", "interface_node")
         node = os.path.abspath(node)
         payload = {
@@ -113,6 +118,8 @@ class TaskSelector:
             "user_id": user_id,
             **self.settings,
         }
+        if schedule is not None:
+            payload["faults"] = {"file": schedule.file, "data": schedule.data}
         args = [sys.executable, node, f"__name:={INTERFACE_NODE.lstrip('/')}"]
         errors = tempfile.TemporaryFile()  # noqa: SIM115 - the child's stderr, read on failure
         child = subprocess.Popen(
