@@ -43,6 +43,12 @@ class ViewModules:
     def wait(self, seconds):
         pass
 
+    def tcp_pose(self):
+        return None
+
+    def grip_state(self, obj=""):
+        return "GRIPPED"
+
     def fill_object(self, obj, T):
         return Result(True, "", "0 cells")
 

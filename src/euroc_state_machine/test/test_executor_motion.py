@@ -245,3 +245,18 @@ def test_a_transport_stops_as_soon_as_the_object_is_lost_and_nothing_else_does()
     # a set-down lightens the load on purpose, and nothing is held before the grip check
     for kind in (Kind.PLACE, Kind.GRIP, Kind.MOVE_TO_OBJECT, Kind.PUT_DOWN):
         assert not stop_on_loss(Step(kind, "a"), "LOST"), kind
+
+
+def test_a_transport_looks_at_its_way_first_so_an_obstacle_put_there_after_the_scan_is_mapped():
+    from euroc_state_machine.executor import Grasp
+
+    d, obj = task1()
+    m = CallLog()
+    ex = Executor(m, d)
+    T = np.eye(4)
+    T[:3, 3] = d.target_zones[ex.target_of(obj)].target_position
+    ex.memory[obj].grasps = [Grasp(T, T, T, 0.04, pre_place=T, place=T)]
+    ex.memory[obj].grasp_used = 0
+    outcome, reason, _ = ex.run(Step(Kind.MOVE_TO_ZONE, obj))
+    assert outcome == Outcome.SUCCESS and "not looked" not in reason
+    assert m.calls == ["pan_tilt", "capture scene", "move_to_pose"]

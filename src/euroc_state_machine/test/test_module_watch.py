@@ -135,8 +135,8 @@ def _holding(modules, label="b"):
 def test_a_new_observer_checks_the_held_grip_again():
     modules = GripModules()
     checked = []
-    modules.check_grip = lambda obj, g: checked.append(obj) or GripModules.check_grip(
-        modules, obj, g
+    modules.check_grip = lambda obj, g: (
+        checked.append(obj) or GripModules.check_grip(modules, obj, g)
     )
     ex, obj = _holding(modules)
     outcome, note, _ = ex.run(Step(Kind.RESUME, module="observer"))

@@ -40,6 +40,8 @@ TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
 # the planning budget of a second try of a transport whose first ran out of time (the
 # motion node caps a budget at its ~max_wall_planning_time, 10 s: twice the default)
 TRANSPORT_PATIENCE = 2.0
+# m above the table top: where the mast looks, half-way along a transport, before it
+WAY_LOOK_HEIGHT = 0.1
 SCAN_VIEW_TURNS = (0.0, math.pi / 2, math.pi)  # TCP yaws tried for a scan view, in order
 # m: a scene-camera pose this far from the close look's is a second copy of the object in
 # the map (see Executor._scene_copy); nearer, the grasp planner's own-cell margin covers it
@@ -604,6 +606,7 @@ class Executor:
         obj = self.description.objects.get(step.obj)
         factor = transport_speed_factor(obj, g.object_in_tcp) if obj is not None else 1.0
         kw = dict(obj=step.obj, speed_factor=factor)
+        looked = self._look_at_the_way(g.pre_place)
         r = self._move(g.pre_place, step, "transport", **kw)
         if (
             not r.ok
@@ -618,9 +621,21 @@ class Executor:
             return Outcome.DROPPED, "the observer lost the object in transport", {}
         if not r.ok:
             return motion_outcome(r), f"transport: {r.status} {r.message}", {}
+        note = "above the zone" + ("" if looked else " (the way not looked at)")
         if factor < 1.0:
-            return Outcome.SUCCESS, f"above the zone (carried at {factor:.2f} of full speed)", {}
-        return Outcome.SUCCESS, "above the zone", {}
+            note += f" (carried at {factor:.2f} of full speed)"
+        return Outcome.SUCCESS, note, {}
+
+    def _look_at_the_way(self, target: np.ndarray) -> bool:
+        """One scene capture towards the middle of the way from the TCP to ``target``: what
+        came there since the scan (an obstacle put down, an object pushed) is in the map
+        before the planner takes that way. Whether the capture was taken."""
+        T = self.modules.tcp_pose()
+        start = target[:3, 3] if T is None else T[:3, 3]
+        mid = (start + target[:3, 3]) / 2
+        mid[2] = WAY_LOOK_HEIGHT
+        v = views.pan_tilt_towards(self.description, tuple(float(c) for c in mid))
+        return self.modules.move_pan_tilt(v.pan, v.tilt).ok and self.modules.capture("scene").ok
 
     def _place(self, step: Step):
         g = self._grasp(replace_grasp(step, self.memory[step.obj].grasp_used))
