@@ -148,6 +148,23 @@ def test_group_phases():
     assert g == {"scan": 1, "vision": 2, "planning": 7, "execution": 18, "recovery": 0, "other": 8}
 
 
+def test_injected_refusals_do_not_count_and_the_fired_faults_do():
+    injected = {"time": 3.0, "service": "search_ik_solution", "reason": "x", "injected": True}
+    own = {"time": 4.0, "service": "set_object_load", "reason": "mass must be within"}
+    faults = {"entries": [{"fired": True}, {"fired": False}, {"fired": True}]}
+    log = _log(refused_requests=[injected, injected], faults=faults)
+    assert res.judge(log) == (True, [])
+    r = res.record_from_log(log)
+    assert r["refused_requests"] == 0 and r["faults_fired"] == 2
+    # every other part of the rule holds: a refusal of the host's own still fails the run
+    ok, reasons = res.judge(_log(2, 3, refused_requests=[injected, own], faults=faults))
+    assert not ok and reasons == [
+        "2/3 objects in zone",
+        "refused: set_object_load: mass must be within",
+    ]
+    assert res.record_from_log(_log(refused_requests=[own]))["faults_fired"] == 0
+
+
 def test_record_from_log():
     log = _log(2, 3, sim_time=42.5, collisions=[GRAZE] * 4, refused_requests=[{"a": 1}])
     r = res.record_from_log(log)

@@ -65,6 +65,7 @@ RUN_COLUMNS = (
     "recoveries",
     "collisions",
     "refused_requests",
+    "faults_fired",
     "reason",
     "gif",
 )
@@ -142,7 +143,10 @@ def record_from_log(log: dict | None) -> dict:
         "time_limit": log.get("time_limit"),
         "timed_out": bool(log.get("timed_out", False)),
         "collisions": len(log.get("collisions") or []),
-        "refused_requests": len(log.get("refused_requests") or []),
+        "refused_requests": len(counted_refusals(log)),
+        "faults_fired": sum(
+            1 for e in (log.get("faults") or {}).get("entries", []) if e.get("fired")
+        ),
     }
     if "puzzle_parts_total" in score:
         out["puzzle_parts_ok"] = int(score.get("puzzle_parts_ok", 0))
@@ -157,8 +161,9 @@ def judge(log: dict | None, failure: str = "") -> tuple[bool, list[str]]:
     reason when the runner was stopped, failed or left no log), before the time limit,
     with every object in its zone and every puzzle part placed, with no entry at all in
     the simulator's ``collisions`` (a graze of 0.01 mm is a collision: the rule allows
-    none; ``touches`` are not collisions) and no refused request. Returns (success, the
-    reasons it failed, short strings)."""
+    none; ``touches`` are not collisions) and no refused request (but for the refusals a
+    fault schedule injected, marked ``injected`` in the log: `counted_refusals`). Returns
+    (success, the reasons it failed, short strings)."""
     reasons = [failure] if failure else []
     if not log:
         return False, reasons or ["no log"]
@@ -176,10 +181,16 @@ def judge(log: dict | None, failure: str = "") -> tuple[bool, list[str]]:
     collisions = list(log.get("collisions") or [])
     if collisions:
         reasons.append(collisions_reason(collisions))
-    refused = list(log.get("refused_requests") or [])
+    refused = counted_refusals(log)
     if refused:
         reasons.append(refused_reason(refused))
     return not reasons, reasons
+
+
+def counted_refusals(log: dict) -> list[dict]:
+    """The log's refused requests that count against a run: all but those a fault
+    schedule injected (the simulator marks them ``"injected": true``)."""
+    return [r for r in log.get("refused_requests") or [] if not r.get("injected")]
 
 
 def failed_record(spec: dict, reason: str) -> dict:
