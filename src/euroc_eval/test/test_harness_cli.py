@@ -66,6 +66,19 @@ def test_specs_and_watchdog_caps(tmp_path):
     assert harness.make_specs(make_jobs(["task1_v1"]), capped, tmp_path)[0]["wall_cap"] == 12
 
 
+def test_a_fault_schedule_goes_to_every_run_and_a_bad_one_to_none(tmp_path, capsys):
+    schedule = tmp_path / "f.yml"
+    schedule.write_text("faults: [{kind: calibration_scale, factor: 2}]\n", encoding="utf-8")
+    args = harness.build_parser().parse_args(["--faults", str(schedule)])
+    specs = harness.make_specs(make_jobs(["task1_v1", "task3_v1"]), args, tmp_path)
+    assert [s["faults"] for s in specs] == [str(schedule)] * 2
+    plain = harness.build_parser().parse_args([])
+    assert harness.make_specs(make_jobs(["task1_v1"]), plain, tmp_path)[0]["faults"] == ""
+    schedule.write_text("faults: [{kind: slip}]\n", encoding="utf-8")
+    assert harness.main(["--scenes", "task1_v1", "--faults", str(schedule)]) == 2
+    assert "[faults[0].duration]: missing" in capsys.readouterr().err
+
+
 def test_bad_arguments(capsys):
     assert harness.main(["--scenes", "task1_v1", "--repeat", "0"]) == 2
     assert harness.main(["--shard", "3/2", "--scenes", "task1_v1"]) == 2

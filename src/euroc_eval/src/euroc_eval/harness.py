@@ -66,6 +66,22 @@ def select_scenes(scenes: list[str] | None, scene_dirs: list[str]) -> list[str]:
     return default_scenes(SceneLibrary().names())
 
 
+def check_faults(path: str | None, scenes: list[str], scene_dirs: list[str]) -> None:
+    """A fault schedule that does not fit one of the scenes is refused before any run
+    (ValueError, with the simulator's message: file and key)."""
+    if not path:
+        return
+    from euroc_sim.faults import load_schedule
+    from euroc_sim.scenes import SceneLibrary
+
+    library = SceneLibrary(scene_dirs)
+    for name in scenes:
+        try:
+            load_schedule(path, library.load(name))
+        except Exception as exc:  # noqa: BLE001 - a bad schedule or scene: its message
+            raise ValueError(f"--faults for {name}: {exc}") from None
+
+
 class Progress:
     """The runs' progress on stderr (tqdm): runs done and failed, and each running job's
     sim time, time limit and phase; redrawn in place on a terminal, a line every few
@@ -260,6 +276,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--record-period", type=float, default=1.0, help="simulated s between two video frames"
     )
+    p.add_argument(
+        "--faults",
+        metavar="FILE",
+        help="a fault schedule for the simulator of every run (src/euroc_sim/README.md, Faults)",
+    )
     add_common_options(p)
     return p
 
@@ -315,6 +336,7 @@ def make_specs(jobs: list[Job], args, out: Path) -> list[dict]:
                 "wall_cap": cap,
                 "video": video,
                 "record_period": args.record_period,
+                "faults": str(Path(args.faults).resolve()) if args.faults else "",
             }
         )
     return specs
@@ -348,6 +370,7 @@ def execute(jobs: list[Job], args, commit: str, settings: dict) -> tuple[list[di
         "jobs": f"ray {args.ray}" if args.ray else args.jobs,
         "seeds": " ".join(map(str, args.seeds)),
         "shard": args.shard or "",
+        **({"faults": str(Path(args.faults).resolve())} if args.faults else {}),
         **settings,
         "wall_time_s": round(time.monotonic() - started, 1),
     }
@@ -372,6 +395,7 @@ def run(argv=None) -> int:
     try:
         scenes = select_scenes(args.scenes, args.scene_dirs)
         jobs = make_jobs(scenes, args.seeds, args.repeat)
+        check_faults(args.faults, scenes, args.scene_dirs)
         if args.shard:
             jobs = shard(jobs, *parse_shard(args.shard))
     except ValueError as exc:

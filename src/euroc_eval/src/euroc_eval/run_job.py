@@ -206,6 +206,8 @@ def _start_sim(session: RosSession, spec: dict, record: dict, plan: _Plan) -> di
     common = {"seed": spec["seed"], "real_time_factor": plan.rtf, "log_dir": plan.log_dir}
     if plan.scene_dirs:
         common["scene_dirs"] = ":".join(plan.scene_dirs)
+    if spec.get("faults"):
+        common["faults"] = spec["faults"]
     if plan.own_sim:
         extra = {}
         if plan.record_video:
