@@ -24,6 +24,7 @@ from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Vector3
 from std_msgs.msg import Header
 
 from euroc_c2_msgs.srv import SaveLog, SetSensorUpdateDivisor, StopSimulator
+from euroc_common import retry
 from euroc_description import robot
 from euroc_description.poses import (
     matrix_to_position_quaternion,
@@ -202,7 +203,14 @@ class RosModules:
             with self.times.measure(name.rsplit("/", 1)[-1]):
                 rospy.wait_for_service(name, timeout=self.timeout)
                 proxy = rospy.ServiceProxy(name, srv_type)
-                resp = calls.within(lambda: proxy(**kwargs), self.timeout, name)
+                ask = lambda: proxy(**kwargs)  # noqa: E731
+                if name.startswith((IFACE, SELECTOR)):
+                    # the challenge's interface refuses now and then: sent again
+                    once = ask
+                    ask = lambda: retry.send_again_if_refused(  # noqa: E731
+                        once, name, log=rospy.logwarn, errors=(rospy.ServiceException,)
+                    )
+                resp = calls.within(ask, self.timeout, name)
         except calls.NoAnswer as exc:
             why = str(exc)
         except (rospy.ROSException, rospy.ServiceException) as exc:
