@@ -699,9 +699,6 @@ class FaultInjector:
             return {**out, "time": None, "reason": reason}
         return {**out, "time": round(fired_at, 4), "effect": effect}
 
-    def fired(self) -> int:
-        return sum(1 for e in self.report(math.inf)["entries"] if e["fired"])
-
 
 def _service_miss(r: _Run) -> str:
     f = r.fault
