@@ -79,6 +79,29 @@ def test_a_fault_schedule_goes_to_every_run_and_a_bad_one_to_none(tmp_path, caps
     assert "[faults[0].duration]: missing" in capsys.readouterr().err
 
 
+def test_a_kill_goes_to_every_run_and_a_malformed_one_is_refused(tmp_path, capsys):
+    args = harness.build_parser().parse_args(["--kill", "/euroc_vision@60"])
+    specs = harness.make_specs(make_jobs(["task1_v1"]), args, tmp_path)
+    assert specs[0]["kill"] == "/euroc_vision@60"
+    with pytest.raises(SystemExit):
+        harness.build_parser().parse_args(["--kill", "euroc_vision"])
+    assert "NODE@SECONDS" in capsys.readouterr().err
+
+
+def test_a_due_kill_is_done_once_and_recorded(monkeypatch):
+    from euroc_eval import run_job
+    from euroc_eval.node_kill import Kill
+
+    killed = []
+    monkeypatch.setattr(run_job, "kill_node", lambda node: killed.append(node) or 42)
+    record = {}
+    kill = Kill.parse("/euroc_motion@10")
+    assert run_job._kill_when_due(kill, 9.9, record) is kill and killed == []
+    assert run_job._kill_when_due(kill, 10.2, record) is None
+    assert killed == ["/euroc_motion"]
+    assert record["kill"] == "killed /euroc_motion (pid 42) at 10.2 s"
+
+
 def test_bad_arguments(capsys):
     assert harness.main(["--scenes", "task1_v1", "--repeat", "0"]) == 2
     assert harness.main(["--shard", "3/2", "--scenes", "task1_v1"]) == 2

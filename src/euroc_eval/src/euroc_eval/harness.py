@@ -66,6 +66,17 @@ def select_scenes(scenes: list[str] | None, scene_dirs: list[str]) -> list[str]:
     return default_scenes(SceneLibrary().names())
 
 
+def _kill_spec(text: str) -> str:
+    """argparse's check of --kill: NODE@SECONDS."""
+    from euroc_eval.node_kill import Kill, KillError
+
+    try:
+        Kill.parse(text)
+    except KillError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
 def check_faults(path: str | None, scenes: list[str], scene_dirs: list[str]) -> None:
     """A fault schedule that does not fit one of the scenes is refused before any run
     (ValueError, with the simulator's message: file and key)."""
@@ -277,6 +288,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--record-period", type=float, default=1.0, help="simulated s between two video frames"
     )
     p.add_argument(
+        "--kill",
+        metavar="NODE@SECONDS",
+        type=_kill_spec,
+        help="kill a framework node once, by pid, at that simulated second "
+        "(e.g. /euroc_vision@60; its launch file respawns it)",
+    )
+    p.add_argument(
         "--faults",
         metavar="FILE",
         help="a fault schedule for the simulator of every run (src/euroc_sim/README.md, Faults)",
@@ -337,6 +355,7 @@ def make_specs(jobs: list[Job], args, out: Path) -> list[dict]:
                 "video": video,
                 "record_period": args.record_period,
                 "faults": str(Path(args.faults).resolve()) if args.faults else "",
+                "kill": args.kill or "",
             }
         )
     return specs
@@ -371,6 +390,7 @@ def execute(jobs: list[Job], args, commit: str, settings: dict) -> tuple[list[di
         "seeds": " ".join(map(str, args.seeds)),
         "shard": args.shard or "",
         **({"faults": str(Path(args.faults).resolve())} if args.faults else {}),
+        **({"kill": args.kill} if args.kill else {}),
         **settings,
         "wall_time_s": round(time.monotonic() - started, 1),
     }

@@ -66,6 +66,7 @@ RUN_COLUMNS = (
     "collisions",
     "refused_requests",
     "faults_fired",
+    "kill",
     "reason",
     "gif",
 )

@@ -22,6 +22,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+from euroc_eval.node_kill import Kill, KillError, kill_node
 from euroc_eval.results import PhaseClock, failed_record, judge, record_from_log
 from euroc_eval.session import LAUNCH, RosSession, stop_group
 
@@ -249,11 +250,27 @@ def _start_runner(session: RosSession, spec: dict, plan: _Plan, common: dict) ->
     return session._spawn("runner", cmd + ["--mode", mode])
 
 
-def _watch_runner(proc: subprocess.Popen, watch: Watch, plan: _Plan) -> tuple[float, str]:
+def _kill_when_due(kill: Kill | None, sim_time: float, record: dict) -> Kill | None:
+    """Kills the node of ``kill`` once its simulated second has come (what happened goes
+    into the record's ``kill``); the kill still to come, or None."""
+    if kill is None or not kill.due(sim_time):
+        return kill
+    try:
+        pid = kill_node(kill.node)
+        record["kill"] = f"killed {kill.node} (pid {pid}) at {sim_time:.1f} s"
+    except (KillError, OSError) as exc:
+        record["kill"] = f"not killed at {sim_time:.1f} s: {exc}"
+    return None
+
+
+def _watch_runner(
+    proc: subprocess.Popen, watch: Watch, plan: _Plan, kill: Kill | None = None, record=None
+) -> tuple[float, str]:
     """Waits for the runner, writing progress.json about once a second, until it exits or
     runs beyond the time limit plus the margin in simulation time or beyond the wall-clock
-    cap. Returns the wall seconds it ran and, when it was still running, why it counts as
-    hung ("" when it exited); it does not stop a hung runner."""
+    cap; kills a framework node on the way when the spec asks (``kill``). Returns the wall
+    seconds it ran and, when it was still running, why it counts as hung ("" when it
+    exited); it does not stop a hung runner."""
     progress = plan.job_dir / "progress.json"
     time_limit, margin, wall_cap = plan.time_limit, plan.margin, plan.wall_cap
     start = time.monotonic()
@@ -267,6 +284,7 @@ def _watch_runner(proc: subprocess.Popen, watch: Watch, plan: _Plan) -> tuple[fl
             last_write = now
         if proc.poll() is not None:
             break
+        kill = _kill_when_due(kill, snap["sim_time"], record if record is not None else {})
         if snap["sim_time"] > time_limit + margin:
             hung = (
                 f"hung: still running at {snap['sim_time']:.1f} s of simulation time "
@@ -378,7 +396,8 @@ def run(spec: dict) -> dict:
         common = _start_sim(session, spec, record, plan)
         _subscribe(watch)
         proc = _start_runner(session, spec, plan, common)
-        wall, hung = _watch_runner(proc, watch, plan)
+        kill = Kill.parse(spec["kill"]) if spec.get("kill") else None
+        wall, hung = _watch_runner(proc, watch, plan, kill, record)
         code = proc.returncode
         if hung:
             _stop(proc)
