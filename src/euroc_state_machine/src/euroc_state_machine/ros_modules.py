@@ -72,6 +72,8 @@ ARM = robot.ARM_JOINTS
 TOUCH_MARGIN = 0.03  # m around the object to be gripped that the fingers may touch
 CLEAR_MARGIN = 0.03  # m around an object cleared from the map before grasping it
 MAX_GRASPS = 4  # ranked grasps asked for: enough to move on when one has no plan
+CAPTURE_RETRIES = 2  # captures again after one whose camera sent no frames
+NO_FRAMES = "no frames from"  # how euroc_vision's capture says so
 # the framework modules the state machine watches (launch files respawn their nodes)
 MODULE_NODES = {"vision": VISION, "motion": MOTION, "grasping": GRASPING, "observer": OBSERVER}
 PROBE_TIMEOUT = 2.0  # wall s for the master's and a node's XML-RPC answer
@@ -222,16 +224,23 @@ class RosModules:
 
     # --- vision ----------------------------------------------------------------------
     def capture(self, sensor: str, fresh: bool = False, refit: bool = False) -> Result:
-        resp, err = self._call(
-            f"{VISION}/capture",
-            VisionCapture,
-            sensor=sensor,
-            frames=0,
-            update_map=True,
-            clear_previous=fresh,
-            timeout=0.0,
-            refit_correction=refit,
-        )
+        """A capture into the map; a camera that sent no frames in the vision node's frame
+        time-out is given CAPTURE_RETRIES more of them (a camera falls silent for a while
+        in a real cell too), and the silence is logged."""
+        for attempt in range(CAPTURE_RETRIES + 1):
+            resp, err = self._call(
+                f"{VISION}/capture",
+                VisionCapture,
+                sensor=sensor,
+                frames=0,
+                update_map=True,
+                clear_previous=fresh,
+                timeout=0.0,
+                refit_correction=refit,
+            )
+            if not (err.startswith(NO_FRAMES) and attempt < CAPTURE_RETRIES):
+                break
+            rospy.logwarn("capture %s: the camera is silent (%s); once more", sensor, err)
         if resp is None or err or not resp.success:
             return Result(False, "CAPTURE_FAILED", err or "no points")
         return Result(True, "", f"{resp.point_count} points")
