@@ -1,10 +1,11 @@
 """Runs every rostest file of this folder as a pytest item.
 
-Each `*.test` file is run with `rostest` (its own ROS master on a free port) and its
-junit results are read back: the item fails with every failed testcase's message, so
-that pytest's closing line counts the integration tests too. The Python files of this
-folder are rostest nodes, not pytest modules. Every item is marked `integration`, the
-end-to-end runs also `e2e` (`pytest -m "not e2e"` leaves them out).
+Each `*.test` file is run with `rostest` (its own ROS master on a free port; loopback
+only, as env.sh sets it: euroc_common.loopback.preload_env) and its junit results are
+read back: the item fails with every failed testcase's message, so that pytest's closing
+line counts the integration tests too. The Python files of this folder are rostest nodes,
+not pytest modules. Every item is marked `integration`, the end-to-end runs also `e2e`
+(`pytest -m "not e2e"` leaves them out).
 
 Each rostest's whole output is kept in build/rostest_logs/<name>.log, and the closing
 summary of an end-to-end run (the state machine's outcome per object, its last simulated
@@ -23,6 +24,8 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
+
+from euroc_common.loopback import preload_env
 
 collect_ignore_glob = ["*.py"]
 # an end-to-end run may use its whole 600 s limit at a real-time factor near 0.7
@@ -104,7 +107,9 @@ def _stop_group(proc: subprocess.Popen, home: str) -> None:
 class RostestItem(pytest.Item):
     def runtest(self):
         with tempfile.TemporaryDirectory(prefix="rostest_") as home:
-            env = dict(os.environ, ROS_HOME=home)
+            # the loopback preload by env.sh's rule, also when this process's environment
+            # lost it (importing euroc_eval.ray_jobs sets EUROC_LOOPBACK_ONLY=0 for Ray)
+            env = preload_env(dict(os.environ, ROS_HOME=home))
             env.pop("ROS_MASTER_URI", None)
             cmd = ["rostest", str(self.path)]
             # its own session: on a timeout every node it launched goes with it (killing

@@ -1,7 +1,7 @@
 """libeuroc_loopback_bind.so and euroc_common.loopback, without ROS: a process that binds
 "any address" is seen listening on 0.0.0.0 without the preload (so the socket listing
-does see an open socket) and on loopback with it; what the preload leaves alone;
-preload_env's rule."""
+that src/euroc_eval/test/test_loopback_session.py relies on does see an open socket) and
+on loopback with it; what the preload leaves alone; env.sh's and preload_env's rule."""
 
 from __future__ import annotations
 
@@ -142,3 +142,32 @@ def test_preload_env_follows_ros_ip_and_adds_the_library_once():
     away = loopback.preload_env({"ROS_IP": "192.0.2.7", "LD_PRELOAD": lib, loopback.FLAG: "1"})
     assert loopback.FLAG not in away and "LD_PRELOAD" not in away
     assert loopback.preload_env({"ROS_HOSTNAME": "localhost"})["LD_PRELOAD"] == lib
+
+
+def _sourced(env: dict[str, str]) -> tuple[str, str]:
+    """EUROC_LOOPBACK_ONLY and LD_PRELOAD after sourcing env.sh twice in ``env``."""
+    out = subprocess.run(
+        [
+            "bash",
+            "-c",
+            'source env.sh && source env.sh && echo "${EUROC_LOOPBACK_ONLY-}|${LD_PRELOAD-}"',
+        ],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    )
+    flag, preload = out.stdout.strip().splitlines()[-1].split("|")
+    return flag, preload
+
+
+@needs_library
+def test_env_sh_preloads_on_loopback_only():
+    env = {k: v for k, v in _plain_env().items() if k not in ("ROS_IP", "ROS_HOSTNAME")}
+    flag, preload = _sourced(env)
+    assert flag == "1"
+    assert [os.path.realpath(p) for p in preload.split(":")] == [os.path.realpath(loopback.LIBRARY)]
+    assert _sourced(dict(env, ROS_IP="192.0.2.7")) == ("", "")
+    assert _sourced(dict(env, ROS_HOSTNAME="box.lan")) == ("", "")

@@ -4,7 +4,12 @@ worker in a folder of the worker's; its record and its files come back to the dr
 which writes them into the job's folder of the results, as a local job leaves them.
 
 Every worker needs the checkout at the same path, built, with `source env.sh` done
-before `ray start` (the task starts the job with the worker's Python and environment).
+before `EUROC_LOOPBACK_ONLY=0 ray start` (the task starts the job with the worker's Python
+and environment). Ray's processes listen on the machine's address, a cluster spans
+machines and even a local instance reaches its GCS there, so env.sh's loopback preload
+must leave them alone: with EUROC_LOOPBACK_ONLY=0 it does (it reads the variable at every
+bind), and importing this module sets it so for this process and the Ray processes it
+starts. Each job's ROS processes get the preload back from its RosSession.
 A scene file that is not built in (the suite's variants, `--scene-dirs`) travels with
 its job, so it must be self-contained (variants are: their includes are flattened).
 Ray is imported only here, and this module only with --ray.
@@ -13,13 +18,17 @@ Ray is imported only here, and this module only with --ray.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import socket
 import subprocess
 import tempfile
 from pathlib import Path
 
+from euroc_common import loopback
 from euroc_eval import results as res
+
+os.environ[loopback.FLAG] = "0"  # Ray's processes listen beyond loopback (see above)
 
 # What a job folder holds that comes back (the frames of a video stay on the worker).
 RETURNED = ("*.log", "result.json", "progress.json", "log/*.json", "*.gif")

@@ -2,7 +2,9 @@
 
 `RosSession` picks a free port, starts `roscore` there, and runs `roslaunch` files
 against it; every process it starts is stopped when the session closes. Harness jobs
-each use their own session, so that runs never see each other.
+each use their own session, so that runs never see each other. Its processes get
+ROS_IP=127.0.0.1 and the loopback preload (euroc_common.loopback.preload_env), so that
+none of them listens beyond loopback.
 """
 
 from __future__ import annotations
@@ -13,6 +15,8 @@ import socket
 import subprocess
 import time
 from pathlib import Path
+
+from euroc_common.loopback import preload_env
 
 REPO = Path(__file__).resolve().parents[4]
 LAUNCH = REPO / "launch"
@@ -66,13 +70,16 @@ class RosSession:
         self.log_dir = Path(log_dir)
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.quiet = quiet
-        self.env = dict(
+        env = dict(
             os.environ,
             ROS_MASTER_URI=self.uri,
             ROS_IP="127.0.0.1",
             ROS_HOME=str(self.log_dir / "ros_home"),
         )
-        self.env.pop("ROS_HOSTNAME", None)
+        env.pop("ROS_HOSTNAME", None)
+        # loopback: with the preload even roscpp's XML-RPC servers listen there, whatever
+        # the caller's environment held (a Ray worker's has EUROC_LOOPBACK_ONLY=0)
+        self.env = preload_env(env)
         self.procs: list[tuple[str, subprocess.Popen, object]] = []
 
     def __enter__(self) -> RosSession:
