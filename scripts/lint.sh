@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 mapfile -t nodes < <(find src -path '*/nodes/*' -type f ! -name '*.*' 2>/dev/null)
 ruff check src tests "${nodes[@]}"
 ruff format --check src tests "${nodes[@]}"
-mapfile -t cpp < <(find src -name '*.cpp' -o -name '*.h' -o -name '*.hpp' 2>/dev/null)
+mapfile -t cpp < <(find src -name '*.cpp' -o -name '*.c' -o -name '*.h' -o -name '*.hpp' 2>/dev/null)
 if ((${#cpp[@]})); then
   clang-format --dry-run --Werror "${cpp[@]}"
 fi

@@ -2,7 +2,7 @@
 <package format="2">
   <name>euroc_common</name>
   <version>0.1.0</version>
-  <description>Python helpers every framework node shares: message conversions (ROS-free, numpy) and node parameters read from each node's config file.</description>
+  <description>What every framework node shares: message conversions (ROS-free, numpy), node parameters read from each node's config file, requests sent again when the interface refuses them, and the preload library that keeps roscpp's sockets on loopback.</description>
   <maintainer email="dev@euroc-repro.example.org">EuRoC reproduction developers</maintainer>
   <license>BSD-3-Clause</license>
   <buildtool_depend>catkin</buildtool_depend>
