@@ -265,6 +265,18 @@ def test_grip_cap_for_wide_objects(library):
             assert variants.grippable_width(spec["shape"]) <= 0.065 + 1e-9
 
 
+def test_only_one_object_keeps_its_zone_layout_and_errors(tmp_path, library):
+    path = write_variant("task2_v1_1", tmp_path, keep=["red_cube"])
+    assert path.stem == "task2_v1_1_only_red_cube"
+    var, src = SceneLibrary([tmp_path]).load(path.stem), library.load("task2_v1_1")
+    assert list(var.public["objects"]) == ["red_cube"]
+    assert [z["expected_object"] for z in var.public["target_zones"].values()] == ["red_cube"]
+    assert list(var.internal["objects"]) == ["red_cube"]
+    assert var.internal["calibration_errors"] == src.internal["calibration_errors"]
+    with pytest.raises(VariantError, match="no object 'nope'"):
+        write_variant("task2_v1_1", tmp_path, keep=["nope"])
+
+
 def test_identity_equals_the_merged_source(tmp_path, library):
     for scene in ("task1_v1", "task2_v3_3", "task4_v2_2", "task5_v1", "task6_v2"):
         path = write_variant(scene, tmp_path, identity=True)

@@ -498,12 +498,30 @@ def _rename_scene(data: dict, name: str) -> None:
     pub["log_filename"] = f"euroc_c2s1_{name}.log"
 
 
-def identity_variant(scene) -> Variant:
-    """The flattened scene with only its task_name and log_filename changed."""
+def identity_variant(scene, keep=()) -> Variant:
+    """The flattened scene with only its task_name and log_filename changed; with
+    ``keep`` (object names), only those objects and their zones (named
+    ``<scene>_only_<objects>``: a short run of the same layout and errors)."""
     data = flatten(scene)
     name = variant_name(scene.name, None, identity=True)
+    if keep:
+        _keep_objects(scene.name, data, list(keep))
+        name = f"{scene.name}_only_{'_'.join(keep)}"
     _rename_scene(data, name)
     return Variant(name=name, source=scene.name, seed=None, data=data)
+
+
+def _keep_objects(scene: str, data: dict, keep: list[str]) -> None:
+    pub, internal = data["public_description"], data["internal_description"]
+    objects = pub.get("objects") or {}
+    unknown = [k for k in keep if k not in objects]
+    if unknown:
+        raise VariantError(f"{scene}: no object {unknown[0]!r}; known: {', '.join(objects)}")
+    pub["objects"] = {k: v for k, v in objects.items() if k in keep}
+    zones = pub.get("target_zones") or {}
+    pub["target_zones"] = {k: z for k, z in zones.items() if z.get("expected_object") in keep}
+    starts = internal.get("objects") or {}
+    internal["objects"] = {k: v for k, v in starts.items() if k in keep}
 
 
 def make_variant(scene, seed: int, limits: Limits = DEFAULT_LIMITS) -> Variant:
@@ -642,14 +660,19 @@ def write_variant(
     identity: bool = False,
     scene_dirs=(),
     limits: Limits = DEFAULT_LIMITS,
+    keep=(),
 ) -> Path:
-    """Draw (or copy, ``identity``) a variant of ``scene_name``, write it to
-    ``out_dir/<name>.yml`` after loading it back with the scene library; returns the path.
-    Raises VariantError, or euroc_sim.errors.SceneError for a scene that does not load."""
+    """Draw (or copy, ``identity``; with ``keep``, only those objects) a variant of
+    ``scene_name``, write it to ``out_dir/<name>.yml`` after loading it back with the
+    scene library; returns the path. Raises VariantError, or euroc_sim.errors.SceneError
+    for a scene that does not load."""
     from euroc_sim.scenes import SceneLibrary, load_scene_file
 
     scene = SceneLibrary(scene_dirs).load(scene_name)
-    variant = identity_variant(scene) if identity else make_variant(scene, int(seed), limits)
+    if identity or keep:
+        variant = identity_variant(scene, keep)
+    else:
+        variant = make_variant(scene, int(seed), limits)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{variant.name}.yml"
