@@ -20,9 +20,10 @@ BENCHMARKS = {
     "icp": "euroc_eval.bench_icp",
     "capture": "euroc_eval.bench_capture",
     "scenes": "euroc_eval.harness",
+    "faults": "euroc_eval.bench_faults",
 }
 # Run only by name (not by a bare `python -m euroc_eval.bench`): the scene runs take long.
-BY_NAME_ONLY = {"scenes"}
+BY_NAME_ONLY = {"scenes", "faults"}
 
 
 def main(argv=None) -> int:
