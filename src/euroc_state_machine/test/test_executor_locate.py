@@ -315,3 +315,13 @@ def test_the_scene_cameras_copy_is_where_the_mast_read_the_object_not_where_it_i
     assert ex.run(Step(Kind.LOCATE, obj, close_range=True))[0] == Outcome.SUCCESS
     assert ex.run(Step(Kind.PLAN_GRASPS, obj))[0] == Outcome.SUCCESS
     assert len(m.own_poses) == 1 and m.own_poses[0][2, 3] == pytest.approx(0.013)
+
+
+def test_an_object_seen_in_the_air_over_its_zone_is_not_placed_task2_v1_1_faults():
+    """A gripper that did not open carries the object up on the retreat; the TCP camera
+    then sees it in the fingers, right over the zone: not placed."""
+    d, obj = task1()
+    zone = np.asarray(_zone(d, obj).target_position, dtype=float)
+    ex = Executor(PartViewModules(zone + [0.0, 0.0, 0.15], off=[0.0, 0.0, 0.0]), d)
+    outcome, reason, _ = ex.run(Step(Kind.CHECK_PLACED, obj))
+    assert outcome == Outcome.NOT_IN_ZONE and "above the table" in reason

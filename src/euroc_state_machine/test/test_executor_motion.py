@@ -260,3 +260,35 @@ def test_a_transport_looks_at_its_way_first_so_an_obstacle_put_there_after_the_s
     outcome, reason, _ = ex.run(Step(Kind.MOVE_TO_ZONE, obj))
     assert outcome == Outcome.SUCCESS and "not looked" not in reason
     assert m.calls == ["pan_tilt", "capture scene", "move_to_pose"]
+
+
+class StuckGripper(GripModules):
+    """The gripper refuses to move the first ``refusals`` times."""
+
+    def __init__(self, refusals):
+        super().__init__()
+        self.refusals = refusals
+
+    def gripper(self, opening, obj=""):
+        self.refusals -= 1
+        if self.refusals >= 0:
+            return Result(False, "REJECTED_BY_SIMULATOR", "not accepted")
+        return Result(True)
+
+
+def test_a_gripper_that_does_not_open_is_commanded_again_then_fails_the_place_held():
+    from euroc_state_machine.executor import Grasp
+
+    d, obj = task1()
+    T = np.eye(4)
+    for refusals, expected in ((1, Outcome.SUCCESS), (2, Outcome.FAILED)):
+        ex = Executor(StuckGripper(refusals), d)
+        ex.memory[obj].grasps = [Grasp(T, T, T, 0.04, pre_place=T, place=T)]
+        ex.memory[obj].grasp_used = 0
+        ex.held = obj
+        outcome, reason, _ = ex.run(Step(Kind.PLACE, obj))
+        assert outcome == expected, reason
+        assert ex.held == ("" if expected == Outcome.SUCCESS else obj)
+    # held still: a put-down does not take it for nothing held
+    ex.modules.grip_state = lambda obj="": "EMPTY"
+    assert ex.run(Step(Kind.PUT_DOWN, obj))[1] != "nothing held"

@@ -660,9 +660,9 @@ class Executor:
         if not r.ok and not stopped:
             return motion_outcome(r), f"set down: {r.status} {r.message}", {}
         # a stop by the force guard while setting down means the object touched down
-        # the observer first, so that the opening is not judged a loss of the load
-        self._release(step.obj)
-        self.modules.gripper(g.open_width, step.obj)
+        opened = self._let_go(step.obj, g.open_width)
+        if not opened.ok:
+            return Outcome.FAILED, f"set down, but the gripper did not open: {opened.message}", {}
         up = g.post_place if g.post_place is not None else g.place.copy()
         if g.post_place is None:
             up[2, 3] += LIFT_HEIGHT
@@ -694,6 +694,10 @@ class Executor:
             located = self._look_closer_at(step, centre)
         if not located.found:
             return Outcome.NOT_IN_ZONE, "not seen after placing (nor from a close look)", {}
+        above = height_above_table(self.description, step.obj, located.pose)
+        if above > TABLE_SNAP:
+            # seen in the air: still in the fingers (a gripper that did not open), not placed
+            return Outcome.NOT_IN_ZONE, f"seen {above * 100:.0f} cm above the table", {}
         d = math.dist(located.pose[:2, 3], centre[:2])
         limit = max(zone.max_distance - ZONE_READ_MARGIN, zone.max_distance / 2)
         how = ""
@@ -761,13 +765,15 @@ class Executor:
         """Sets a held object down where the gripper is: straight down, with the place
         phase's force guard, to the height at which it was picked, then releases it and
         goes up. Nothing held: nothing to do."""
-        if self.modules.grip_state(step.obj) == "EMPTY":
-            # (LOST may still be in the fingers: a load misjudged in motion)
+        if self.modules.grip_state(step.obj) == "EMPTY" and self.held != step.obj:
+            # (LOST may still be in the fingers: a load misjudged in motion; and one whose
+            # gripper did not open after the observer let it go is held still)
             return Outcome.SUCCESS, "nothing held", {}
         mem = self.memory[step.obj]
         if step.last_resort:
-            self._release(step.obj)
-            self.modules.gripper(OPEN_WIDTH, step.obj)
+            opened = self._let_go(step.obj, OPEN_WIDTH)
+            if not opened.ok:
+                return Outcome.FAILED, f"the gripper did not open: {opened.message}", {}
             T = self.modules.tcp_pose()
             if T is not None and mem.grasps and mem.grasp_used is not None:
                 g = mem.grasps[mem.grasp_used]
@@ -784,9 +790,9 @@ class Executor:
         r = self._move(down, step, "place", linear=True, obj=step.obj, object_at=at)
         if not r.ok and motion_outcome(r) != Outcome.STOPPED:
             return motion_outcome(r), f"put down: {r.status} {r.message}", {}
-        # the observer first, so that the opening is not judged a loss of the load
-        self._release(step.obj)
-        self.modules.gripper(g.open_width, step.obj)
+        opened = self._let_go(step.obj, g.open_width)
+        if not opened.ok:
+            return Outcome.FAILED, f"set down, but the gripper did not open: {opened.message}", {}
         if at is not None:  # where it will be looked for first
             mem.pose = at
         up = down.copy()
@@ -798,6 +804,18 @@ class Executor:
     def _release(self, obj: str) -> None:
         self.modules.release(obj)
         self.held = ""
+
+    def _let_go(self, obj: str, width: float) -> Result:
+        """The observer told first (so that the opening is not judged a loss of the load),
+        then the gripper opened, once more if it did not: a gripper that stays shut holds
+        the object still (``held``), and the step that let go fails."""
+        self.modules.release(obj)
+        r = self.modules.gripper(width, obj)
+        if not r.ok:
+            r = self.modules.gripper(width, obj)
+        if r.ok:
+            self.held = ""
+        return r
 
     def _resume(self, step: Step):
         """A module came back as a new process: rebuild what the old one held. The
@@ -845,13 +863,17 @@ def extent_corners(extents) -> np.ndarray:
     )
 
 
+def height_above_table(description, obj: str, T: np.ndarray) -> float:
+    """How far the object's lowest point lies above the table top at pose T (m)."""
+    corners = extent_corners(description.objects[obj].extents)
+    return float((corners @ T[:3, :3].T + T[:3, 3])[:, 2].min()) - robot.TABLE_TOP_Z
+
+
 def rest_on_table(description, obj: str, T: np.ndarray) -> tuple[np.ndarray, float]:
     """An estimate whose lowest point lies within ``TABLE_SNAP`` of the table top is an
     object lying on the table (as every object starts and is set down): its height is
     set so that it does. Returns the pose and the shift (0 when left alone)."""
-    corners = extent_corners(description.objects[obj].extents)
-    lowest = float((corners @ T[:3, :3].T + T[:3, 3])[:, 2].min())
-    gap = lowest - robot.TABLE_TOP_Z
+    gap = height_above_table(description, obj, T)
     if abs(gap) > TABLE_SNAP or abs(gap) < 1e-4:
         return T, 0.0
     out = np.array(T, dtype=float)
