@@ -86,6 +86,18 @@ class Failure(Exception):
         self.message = message
 
 
+def pose_matrix(pose, what: str) -> np.ndarray:
+    """A requested geometry_msgs/Pose as a 4x4; Failure (INVALID_REQUEST) naming ``what``
+    when it is not one: a non-finite or zero quaternion, a non-finite position."""
+    try:
+        T = msg_to_matrix(pose)
+    except ValueError as exc:  # the quaternion: not finite, or of zero norm
+        raise Failure(R.INVALID_REQUEST, f"{what}: {exc}") from None
+    if not np.all(np.isfinite(T)):
+        raise Failure(R.INVALID_REQUEST, f"{what} is not finite")
+    return T
+
+
 class MotionNode:
     def __init__(self):
         self.log = "euroc_motion"
@@ -275,9 +287,7 @@ class MotionNode:
             rospy.loginfo("[%s] holding %s", self.log, grip.object_name)
 
     def _target_matrix(self, core, q9, pose_stamped) -> np.ndarray:
-        T = msg_to_matrix(pose_stamped.pose)
-        if not np.all(np.isfinite(T)):
-            raise Failure(R.INVALID_REQUEST, "target pose is not finite")
+        T = pose_matrix(pose_stamped.pose, "target pose")
         frame = pose_stamped.header.frame_id.lstrip("/")
         if frame in ("", "world"):
             return T
@@ -680,10 +690,7 @@ class MotionNode:
             )
         Ts = []
         for i, p in enumerate(req.poses):
-            T = msg_to_matrix(p)
-            if not np.all(np.isfinite(T)):
-                raise Failure(R.INVALID_REQUEST, f"poses[{i}] not finite")
-            Ts.append(base @ T)
+            Ts.append(base @ pose_matrix(p, f"poses[{i}]"))
         linear = list(req.linear) or None
         if linear is not None and len(linear) != len(Ts):
             raise Failure(

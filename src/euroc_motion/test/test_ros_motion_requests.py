@@ -1,0 +1,69 @@
+"""The motion node's answers to bad requests, offline (no ROS master).
+
+The node is built without its subscribers, servers and services (``MotionNode.__new__``);
+what a request needs of the core is stubbed where the request must be refused before.
+Each case is one the service fuzzer (tests/fuzz_services_check.py) found.
+"""
+
+from __future__ import annotations
+
+import threading
+import types
+
+import numpy as np
+import pytest
+
+geometry_msgs = pytest.importorskip("geometry_msgs.msg")
+srv = pytest.importorskip("euroc_msgs.srv")
+ros_motion = pytest.importorskip("euroc_motion.ros_motion")
+
+
+def node(current=None, input_wait=0.01):
+    n = ros_motion.MotionNode.__new__(ros_motion.MotionNode)
+    n.log = "euroc_motion"
+    n.input_wait, n.map_wait, n.require_map = input_wait, 0.01, True
+    n._inputs_arrived, n._map_arrived = threading.Event(), threading.Event()
+    n._lock, n._core_lock = threading.Lock(), threading.RLock()
+    n._description_yaml = n._map = n._grip = n._q12 = n._core = None
+    if current is not None:
+        n._current = current
+    return n
+
+
+def idle_core():
+    """What a request reaches before the pose is converted: the current q9 and a core
+    whose checker takes the touch box."""
+    checker = types.SimpleNamespace(set_allowed_touch=lambda *a: None)
+    core = types.SimpleNamespace(checker=checker, kin=None)
+    return lambda: (core, np.zeros(9))
+
+
+def pose(x=0.4, y=0.0, z=0.3, qx=0.0, qy=0.0, qz=0.0, qw=1.0):
+    return geometry_msgs.Pose(
+        position=geometry_msgs.Point(x, y, z), orientation=geometry_msgs.Quaternion(qx, qy, qz, qw)
+    )
+
+
+def test_target_orientation_inf_is_refused():
+    # the fuzzer's move_linear(target orientation [inf, 2, -0.52, -3.4e16]): msg_to_matrix
+    # raised ValueError past the finite check, answered as "internal error"
+    target = geometry_msgs.PoseStamped(pose=pose(1600.0, -1.0, 0.75, np.inf, 2.0, -0.52, -3.4e16))
+    n = node(idle_core())
+    with pytest.raises(ros_motion.Failure) as info:
+        n._target_matrix(None, np.zeros(9), target)
+    assert info.value.status == ros_motion.R.INVALID_REQUEST
+    assert info.value.message.startswith("target pose: quaternion must be finite")
+    resp = n._compute_ik(srv.ComputeIKRequest(target=target, group="arm"))
+    assert resp.error_message.startswith("target pose:"), resp.error_message
+
+
+@pytest.mark.parametrize(
+    ("bad", "why"),
+    [(pose(qw=0.0), "quaternion has zero norm"), (pose(x=np.nan), "must be finite")],
+)
+def test_check_reachability_pose_zero_quaternion_or_nan(bad, why):
+    resp = node(idle_core())._check_reachability(
+        srv.CheckReachabilityRequest(poses=[pose(), bad], group="arm")
+    )
+    assert resp.error_message.startswith("poses[1]") and why in resp.error_message
+    assert "internal error" not in resp.error_message
