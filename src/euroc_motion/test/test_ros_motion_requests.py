@@ -67,3 +67,34 @@ def test_check_reachability_pose_zero_quaternion_or_nan(bad, why):
     )
     assert resp.error_message.startswith("poses[1]") and why in resp.error_message
     assert "internal error" not in resp.error_message
+
+
+def test_requests_before_the_inputs_wait_without_the_core_lock():
+    # the fuzzer's calls before a scene: compute_ik, check_reachability and a goal at once
+    # each waited input_wait in turn, holding the core lock while they waited
+    n = node(input_wait=30.0)
+
+    class Gate:
+        entered, opened = threading.Event(), threading.Event()
+
+        def wait(self, timeout=None):
+            self.entered.set()
+            return self.opened.wait(timeout)
+
+        def is_set(self):
+            return self.opened.is_set()
+
+    n._inputs_arrived = gate = Gate()
+    answer = {}
+    waiting = threading.Thread(
+        target=lambda: answer.update(r=n._compute_ik(srv.ComputeIKRequest(group="arm")))
+    )
+    waiting.start()
+    assert gate.entered.wait(10.0)
+    try:
+        assert n._core_lock.acquire(timeout=5.0), "a waiting request holds the core lock"
+        n._core_lock.release()
+    finally:
+        gate.opened.set()
+        waiting.join(10.0)
+    assert "no task description" in answer["r"].error_message

@@ -222,12 +222,19 @@ class MotionNode:
         self._parsed_cache = (yaml_text, desc)
         return desc
 
-    def _current(self) -> tuple[MotionCore, np.ndarray]:
-        """The core (rebuilt when the description changed, updated with the latest map and
-        grip) and the current q9; raises Failure when something is missing."""
+    def _await_inputs(self) -> None:
+        """Waits (bounded: input_wait, map_wait) for the first telemetry and description
+        and, with require_map, the first map. Called before the core lock is taken: a
+        request that waits must not hold up the others (before a scene, concurrent
+        requests each waited in turn for the whole input_wait)."""
         self._inputs_arrived.wait(max(0.0, self.input_wait))
         if self.require_map and not self._map_arrived.is_set():
             self._map_arrived.wait(max(0.0, self.map_wait))
+
+    def _current(self) -> tuple[MotionCore, np.ndarray]:
+        """The core (rebuilt when the description changed, updated with the latest map and
+        grip) and the current q9; raises Failure when something is missing (the caller
+        has waited for it: _await_inputs)."""
         with self._lock:
             yaml_text, grid, grip, q12 = self._description_yaml, self._map, self._grip, self._q12
         if yaml_text is None:
@@ -340,6 +347,7 @@ class MotionNode:
 
     def _plan_and_run(self, name, goal, server, feedback, result, t0) -> None:
         feedback("planning", 0.0)
+        self._await_inputs()
         with self._core_lock:
             core, q9 = self._current()
             self._set_touch(core, goal)
@@ -655,6 +663,7 @@ class MotionNode:
     def _compute_ik(self, req):
         resp = ComputeIKResponse(joint_names=list(PLAN_JOINTS))
         with self._answering(resp, "compute_ik"):
+            self._await_inputs()
             with self._core_lock:
                 core, q9 = self._current()
                 seed = self._seed(q9, req.seed)
@@ -673,8 +682,10 @@ class MotionNode:
 
     def _check_reachability(self, req):
         resp = CheckReachabilityResponse(joint_names=list(PLAN_JOINTS))
-        with self._answering(resp, "check_reachability"), self._core_lock:
-            self._reachability(req, resp)
+        with self._answering(resp, "check_reachability"):
+            self._await_inputs()
+            with self._core_lock:
+                self._reachability(req, resp)
         return resp
 
     def _reachability(self, req, resp):
