@@ -98,3 +98,19 @@ def test_requests_before_the_inputs_wait_without_the_core_lock():
         gate.opened.set()
         waiting.join(10.0)
     assert "no task description" in answer["r"].error_message
+
+
+def test_action_status_published_on_the_wall_clock_after_a_scene_restart():
+    # after stop_simulator and start_simulator the simulated clock starts at 0 again:
+    # actionlib's status timer (a rospy.Timer) died of it, and a client made afterwards
+    # never found the server
+    published, stopped = threading.Event(), []
+    timer = types.SimpleNamespace(shutdown=lambda: stopped.append(True))
+    action_server = types.SimpleNamespace(
+        status_timer=timer,
+        status_frequency=50.0,
+        publish_status_async=lambda event: published.set(),
+    )
+    ros_motion.status_on_wall_clock(types.SimpleNamespace(action_server=action_server))
+    assert stopped == [True]
+    assert published.wait(10.0)

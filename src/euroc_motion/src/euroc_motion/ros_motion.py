@@ -98,6 +98,32 @@ def pose_matrix(pose, what: str) -> np.ndarray:
     return T
 
 
+def status_on_wall_clock(server: actionlib.SimpleActionServer) -> None:
+    """Publishes a started server's status on the wall clock, at actionlib's rate.
+
+    actionlib publishes it from a rospy.Timer, on ROS time, whose thread ends when
+    simulated time jumps back (a scene started again: the new interface node's /clock
+    begins at 0). The server then sends no status, and a client made afterwards never
+    finds it (``wait_for_server`` needs one). Its timer is stopped and this thread, which
+    no clock can end, publishes instead.
+    """
+    a = server.action_server
+    if a.status_timer is not None:
+        a.status_timer.shutdown()
+    period = 1.0 / a.status_frequency if a.status_frequency > 0 else 0.2
+
+    def loop():
+        while not rospy.is_shutdown():
+            time.sleep(period)
+            try:
+                a.publish_status_async(None)
+            except Exception as exc:  # noqa: BLE001 (a shutdown on the way: stop quietly)
+                if not rospy.is_shutdown():
+                    rospy.logwarn_throttle(10.0, f"[euroc_motion] action status: {exc!r}")
+
+    threading.Thread(target=loop, name="action_status", daemon=True).start()
+
+
 class MotionNode:
     def __init__(self):
         self.log = "euroc_motion"
@@ -169,6 +195,7 @@ class MotionNode:
         rospy.Service("~check_reachability", CheckReachability, self._check_reachability)
         for s in self.servers.values():
             s.start()
+            status_on_wall_clock(s)
         rospy.loginfo("[%s] ready (planner %s)", self.log, self.default_planner)
 
     # --- callbacks (store only) ----------------------------------------------------------
