@@ -60,6 +60,14 @@ def test_parse_stop_reason():
     assert sc.parse_stop_reason("stop_condition x") is None
 
 
+def test_parse_stop_reason_stop_condition_superscript_two():
+    # the fuzzer's explain_stop(stop_reason="stop_condition ²"): '²'.isdigit() holds, and
+    # int('²') raised out of the service handler
+    assert sc.parse_stop_reason("stop_condition ²") is None
+    assert sc.parse_stop_reason("stop_condition 1²") == 1
+    assert sc.parse_stop_reason("stop_condition \u0663") is None  # an Arabic-Indic 3
+
+
 def test_grip_decisions():
     cfg = gc.GripConfig()
     assert gc.classify(0.0005, 0.0, 0.0, cfg).state == gc.EMPTY  # closed on nothing

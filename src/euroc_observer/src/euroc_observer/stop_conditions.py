@@ -194,13 +194,14 @@ def stop_now_condition(reason: str) -> Condition:
 
 
 def parse_stop_reason(text: str) -> int | None:
-    """The index i of ``stop_condition <i>`` in a move_along_joint_path stop_reason."""
+    """The index i of ``stop_condition <i>`` in a move_along_joint_path stop_reason
+    (ASCII digits only: ``str.isdigit`` also holds for '²', which ``int`` refuses)."""
     parts = str(text).split("stop_condition")
     if len(parts) < 2:
         return None
     digits = ""
     for ch in parts[1].strip():
-        if not ch.isdigit():
+        if ch not in "0123456789":
             break
         digits += ch
     return int(digits) if digits else None
