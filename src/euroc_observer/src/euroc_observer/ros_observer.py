@@ -42,6 +42,9 @@ from euroc_observer.stop_conditions import JOINT_TORQUE, ConditionBook, Conditio
 ARM_IDX = [robot.JOINT_INDEX[j] for j in robot.ARM_JOINTS]
 GRIPPER_IDX = robot.JOINT_INDEX[robot.GRIPPER_JOINT]
 REST_VELOCITY = 1e-3  # rad/s or m/s of the commanded axes and arm joints: at rest
+# The most force samples one grip check takes (10 s of simulated time at the default
+# period); a request for more is refused instead of sampling for hours.
+MAX_GRIP_SAMPLES = 500
 # Phases during which a held object is watched for loss (touch-down on approach and place
 # takes the load off on purpose).
 WATCH_PHASES = (
@@ -403,9 +406,12 @@ class Observer:
         verdict of `grip_check.classify`, and on GRIPPED the load declared and watched."""
         resp = CheckGripResponse()
         try:
+            samples = int(req.samples) or self.samples
+            if samples > MAX_GRIP_SAMPLES:
+                raise _Refused(f"samples: at most {MAX_GRIP_SAMPLES} per grip check, not {samples}")
             obj, T_obj_in_tcp = self._grip_request(req)
             resp.expected_mass = obj.mass
-            forces = self._sample_forces(int(req.samples) or self.samples)
+            forces = self._sample_forces(samples)
         except _Refused as exc:
             resp.error_message = str(exc)
             return resp
