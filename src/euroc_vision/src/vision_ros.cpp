@@ -687,6 +687,15 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
     res.error_message = "timeout must be >= 0 and frames <= 50";
     return true;
   }
+  {
+    // Without it there is nothing to filter, split or map by (and before a scene no
+    // camera sends: the capture would wait for wall_timeout to say so).
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!have_description_) {
+      res.error_message = "no task description received on /euroc/description yet";
+      return true;
+    }
+  }
   std::lock_guard<std::mutex> capture_lock(capture_mutex_);
   const SensorConfig& sensor = it->second;
   const int frames = req.frames ? static_cast<int>(req.frames) : sensor.frames;
