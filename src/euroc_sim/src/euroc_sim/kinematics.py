@@ -62,8 +62,26 @@ def _solve_from(model, q0, target, lower, upper) -> np.ndarray | None:
     return None
 
 
+def arm_reach(model) -> tuple[np.ndarray, float]:
+    """The shoulder (lwr_link_2's origin, on joint 1's axis: the same point in lwr_base
+    for every configuration) and the farthest the TCP can be from it: the lengths from
+    the shoulder to the elbow (lwr_link_4), to the wrist (lwr_link_6) and to the TCP,
+    which the joints turn about but never stretch."""
+    F = model.forward(np.zeros(robot.N_JOINTS))
+    base = np.linalg.inv(F["lwr_base"])
+    points = [(base @ F[f])[:3, 3] for f in ("lwr_link_2", "lwr_link_4", "lwr_link_6", "tcp")]
+    reach = sum(float(np.linalg.norm(b - a)) for a, b in zip(points, points[1:], strict=False))
+    return points[0], reach
+
+
 def search_ik(world, start, target: np.ndarray, limits) -> np.ndarray | None:
-    """The arm configuration within limits nearest to `start` reaching `target`, or None."""
+    """The arm configuration within limits nearest to `start` reaching `target`, or None.
+
+    A target farther from the shoulder than the arm reaches is None at once (else every
+    restart runs all its iterations: seconds, and more on a loaded machine)."""
+    shoulder, reach = arm_reach(world.model)
+    if np.linalg.norm(np.asarray(target, dtype=float)[:3, 3] - shoulder) > reach + 1e-6:
+        return None
     lower = np.array([limits[j].lower for j in robot.ARM_JOINTS])
     upper = np.array([limits[j].upper for j in robot.ARM_JOINTS])
     start = np.asarray(start, dtype=float)
