@@ -212,6 +212,27 @@ def test_invalid_requests_are_refused(start, path, vmax, amax, match):
         plan_trajectory(start, path, vmax, amax)
 
 
+@pytest.mark.parametrize("v", [1e-3, 1e-300])
+def test_velocity_limit_tiny_for_the_path(v):
+    # the fuzzer's move_along_joint_path / get_timing_along_joint_path with a velocity
+    # limit of 1e-3 on 7 joints moving 1 rad took 530 000 grid points (15 s, 1.4 GB) under
+    # the simulator's lock; 1e-6 would have exhausted the memory
+    with pytest.raises(RequestError, match="too long for its velocity limits"):
+        plan_trajectory(np.zeros(7), [np.ones(7)], np.full(7, v), np.ones(7))
+
+
+def test_acceleration_limit_1e_140():
+    # the fuzzer's get_timing_along_joint_path (lwr_joint_6, cam_tilt): 7.5e69 s to the
+    # last via point, which no ROS time holds (rospy failed to send the answer)
+    with pytest.raises(RequestError, match="would take 7.46e.69 s"):
+        plan_trajectory([0.0, 0.0], [[0.0, 0.0], [2.22, 0.139]], [1.79, 1.02], [0.18, 1e-140])
+
+
+def test_slow_paths_within_the_bounds_are_timed():
+    traj = plan_trajectory(np.zeros(7), [np.ones(7)], np.full(7, 0.01), np.ones(7))
+    assert traj.duration == pytest.approx(100.0, rel=1e-3)
+
+
 def test_deterministic():
     rng = np.random.default_rng(7)
     args = (rng.uniform(-1, 1, 9), rng.uniform(-1, 1, (6, 9)), np.ones(9), 2 * np.ones(9))

@@ -22,6 +22,14 @@ GRID_PER_SEGMENT = 20
 MAX_STEP = 0.005
 MAX_PATH_SPEED_SQ = 1e12
 TCP_FK_POINTS = 1000
+# The most grid points of one trajectory: a path its velocity limits make longer is
+# refused before the grid is built (the grid grows as the path's length over the limits:
+# 1 rad on 7 joints at 1e-3 rad/s took 530 000 points, 15 s and 1.4 GB; at 1e-6 rad/s it
+# would exhaust the memory). 100 000 is a path of about 500 s along one joint at full speed.
+MAX_GRID_POINTS = 100_000
+# The longest trajectory, s (a day: far beyond any scene's time limit; its via times must
+# fit a ROS time). Tiny acceleration limits on a short path make it 1e69 s and more.
+MAX_DURATION = 86_400.0
 
 
 @dataclass(frozen=True)
@@ -193,10 +201,18 @@ def plan_trajectory(
     y = points[knots][:, moving]
     v = vmax[moving]
     a = amax[moving]
-    lengths = np.linalg.norm(np.diff(y / v, axis=0), axis=1)
+    with np.errstate(over="ignore", invalid="ignore"):  # tiny limits: refused below
+        lengths = np.linalg.norm(np.diff(y / v, axis=0), axis=1)
     knot_s = np.concatenate([[0.0], np.cumsum(lengths)])
     coef = _pchip(knot_s, y)
 
+    grid = float(np.sum(np.maximum(grid_per_segment, np.ceil(lengths / max_step))))
+    if not grid <= MAX_GRID_POINTS:  # also NaN: lengths that overflow
+        raise RequestError(
+            f"the path is too long for its velocity limits: {grid:.3g} grid points "
+            f"(at most {MAX_GRID_POINTS}; a path of about {MAX_GRID_POINTS * max_step:g} s "
+            "along one joint at full speed)"
+        )
     counts = np.maximum(grid_per_segment, np.ceil(lengths / max_step).astype(int))
     s_parts = [knot_s[:1]]
     for k, cnt in enumerate(counts):
@@ -223,6 +239,11 @@ def plan_trajectory(
     dt = 2.0 * h / np.maximum(root[:-1] + root[1:], 1e-300)
     t = np.concatenate([[0.0], np.cumsum(dt)])
     u = np.diff(x) / (2.0 * h)
+    if not t[-1] <= MAX_DURATION:
+        raise RequestError(
+            f"the path would take {t[-1]:.3g} s (at most {MAX_DURATION:g}): its acceleration "
+            "limits are too small for it"
+        )
     via_times = t[knot_grid[point_to_knot[1:]]]
     return Trajectory(start, end, via_times, moving, vmax, grid=(knot_s, coef, s, x, u, t, seg))
 
