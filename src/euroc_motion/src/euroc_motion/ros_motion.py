@@ -22,6 +22,7 @@ from euroc_c2_msgs.msg import CartesianLimits, Configuration, Limits, Telemetry
 from euroc_c2_msgs.srv import GetTimingAlongJointPath, MoveAlongJointPath
 from euroc_common.conversions import voxelgrid_to_numpy
 from euroc_common.params import node_params
+from euroc_common.retry import send_again_if_refused
 from euroc_description import robot
 from euroc_description.description import TaskDescription
 from euroc_description.errors import DescriptionError
@@ -569,34 +570,48 @@ class MotionNode:
         expected = self._expected_duration(joints, start, via, limits)
         answer = {}
 
+        proxy = rospy.ServiceProxy(f"{IFACE}/move_along_joint_path", MoveAlongJointPath)
+
+        def send():
+            return proxy(
+                joint_names=joints, path=via, joint_limits=limits, tcp_limits=CartesianLimits()
+            )
+
         def worker():
             try:
-                resp = rospy.ServiceProxy(f"{IFACE}/move_along_joint_path", MoveAlongJointPath)(
-                    joint_names=joints,
-                    path=via,
-                    joint_limits=limits,
-                    tcp_limits=CartesianLimits(),
+                # a refused path was not run: sent again (euroc_common.retry), unless the
+                # goal was cancelled meanwhile
+                resp = send_again_if_refused(
+                    lambda: send() if not cancelled[0] else None,
+                    "move_along_joint_path",
+                    log=rospy.logwarn,
+                    errors=(rospy.ServiceException,),
                 )
+                if resp is None:
+                    raise rospy.ServiceException("cancelled before it was accepted")
                 answer["resp"] = resp
             except (rospy.ServiceException, rospy.ROSException) as exc:
                 answer["error"] = str(exc)
 
         sim0 = rospy.get_time()
+        cancelled = [False]
         thread = threading.Thread(target=worker, daemon=True)
         thread.start()
-        cancelled = False
         while thread.is_alive():
             thread.join(0.05)
             elapsed = rospy.get_time() - sim0
             if expected > 0:
                 feedback("executing", (leg + min(1.0, elapsed / expected)) / n_legs)
-            if server.is_preempt_requested() and not cancelled:
-                cancelled = True
+            if server.is_preempt_requested() and not cancelled[0]:
+                cancelled[0] = True
                 self._stop_now("cancelled by euroc_motion")
-            if elapsed > self.execution_timeout and not cancelled:
-                cancelled = True
+            if elapsed > self.execution_timeout and not cancelled[0]:
+                cancelled[0] = True
                 self._stop_now("execution timeout")
+        cancelled = cancelled[0]
         result.execution_time += rospy.get_time() - sim0
+        if cancelled and "resp" not in answer:
+            raise Failure(R.CANCELLED, "cancelled before the simulator accepted the path")
         if "error" in answer:
             raise Failure(R.REJECTED_BY_SIMULATOR, answer["error"])
         resp = answer["resp"]

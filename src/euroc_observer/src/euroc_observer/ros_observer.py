@@ -17,6 +17,7 @@ from std_msgs.msg import String
 from euroc_c2_msgs.msg import StopCondition, Telemetry
 from euroc_c2_msgs.srv import GetEstimatedExternalForce, SetObjectLoad, SetStopConditions
 from euroc_common.params import node_params
+from euroc_common.retry import send_again_if_refused
 from euroc_description import robot
 from euroc_description.description import TaskDescription
 from euroc_description.model import build_model
@@ -140,9 +141,18 @@ class Observer:
         self.grip_pub.publish(msg)
 
     def _proxy(self, name, srv):
+        """A call of the interface's service ``name``; a request it refuses is sent again
+        (euroc_common.retry: it was not carried out)."""
         full = f"{self.iface}/{name}"
         rospy.wait_for_service(full, timeout=self.call_timeout)
-        return rospy.ServiceProxy(full, srv)
+        proxy = rospy.ServiceProxy(full, srv)
+
+        def call(**kwargs):
+            return send_again_if_refused(
+                lambda: proxy(**kwargs), full, log=rospy.logwarn, errors=(rospy.ServiceException,)
+            )
+
+        return call
 
     def _send(self, conditions, failed="set_stop_conditions failed"):
         """Sets the conditions on the interface node; the error message ("" when set),
