@@ -42,6 +42,7 @@ scene:
   mount_offset_min_turn: 0.5
   mount_offset_moved: 0.01
   inlier_noise_factor: 2.0
+  max_table_noise: 0.008
   cluster_tolerance: 0.015
   min_cluster_points: 15
   size_tolerance: 0.04
@@ -96,6 +97,7 @@ tcp:
   mount_offset_min_turn: 0.5
   mount_offset_moved: 0.01
   inlier_noise_factor: 2.0
+  max_table_noise: 0.005
   cluster_tolerance: 0.006
   min_cluster_points: 40
   size_tolerance: 0.02

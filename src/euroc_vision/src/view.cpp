@@ -177,6 +177,17 @@ void mergeView(const ProcessedView& view, const Eigen::Isometry3d& prior, bool c
     *cloud = voxelize(**cloud, sensor.leaf);
 }
 
+bool tooNoisy(const ProcessedView& view, const SensorConfig& sensor, std::string* why) {
+  if (sensor.max_table_noise <= 0.0 || !view.plane.fitted ||
+      view.table_points < kNoiseTablePoints || !(view.noise > sensor.max_table_noise))
+    return false;
+  std::ostringstream os;
+  os << "frames too noisy: the table's depth noise is " << view.noise * 1000.0 << " mm (at most "
+     << sensor.max_table_noise * 1000.0 << " mm, over " << view.table_points << " points)";
+  *why = os.str();
+  return true;
+}
+
 LocateParams viewLocateParams(const SensorConfig& sensor, double noise,
                               const Eigen::Vector4d& support) {
   LocateParams lp = sensor.locate;

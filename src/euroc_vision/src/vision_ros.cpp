@@ -216,6 +216,7 @@ SensorConfig VisionNode::readSensorConfig(const std::string& name, int seed) con
   s.mount_offset_min_turn = param<double>(sn, "mount_offset_min_turn");
   s.mount_offset_moved = param<double>(sn, "mount_offset_moved");
   s.inlier_noise_factor = param<double>(sn, "inlier_noise_factor");
+  s.max_table_noise = param<double>(sn, "max_table_noise");
   // The fields that are no parameters (icp_iterations, ransac_samples, ...) as
   // defaultLocateParams has them; the parameters from the server or the file.
   LocateParams& l = s.locate;
@@ -725,6 +726,11 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   in.refit_correction = req.refit_correction;
   viewContext(req.sensor, stamp, &in);
   const ProcessedView view = processView(in, sensor, view_settings_);
+  if (tooNoisy(view, sensor, &why)) {
+    res.error_message = why;
+    ROS_WARN_NAMED(kLogger, "capture %s refused: %s", req.sensor.c_str(), why.c_str());
+    return true;
+  }
   const Clock::time_point t_cloud = Clock::now();
   SensorCloud published;
   size_t stale = 0;

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -295,4 +296,31 @@ TEST(ProcessView, LocateParamsFromTheViewsNoiseAndTable) {
   sensor.rest_on_table = false;
   EXPECT_EQ(viewLocateParams(sensor, 0.002, Eigen::Vector4d(0, 0, 1, 0)).support_normal.norm(),
             0.0);
+}
+
+// A camera 1 m above the table: its own view is used; the same view with 3 cm of depth
+// noise on every pixel is refused as too noisy, and says so; with no bound set, or too
+// little table in view, nothing is refused.
+TEST(ProcessView, AViewWithHeavyDepthNoiseIsRefused) {
+  SensorConfig sensor = sensorConfig();
+  sensor.max_table_noise = 0.008;
+  ViewInput in = render({}, lookingDown(0.0, 0.0, 1.0), 160, 120);
+  std::string why;
+  const ProcessedView quiet = processView(in, sensor, viewSettings());
+  ASSERT_GE(quiet.table_points, kNoiseTablePoints);
+  EXPECT_FALSE(tooNoisy(quiet, sensor, &why));
+  std::mt19937 rng(7);
+  std::normal_distribution<float> noise(0.0f, 0.03f);
+  for (DepthImage& d : in.depth)
+    for (float& z : d.data)
+      if (std::isfinite(z)) z += noise(rng);
+  const ProcessedView noisy = processView(in, sensor, viewSettings());
+  EXPECT_TRUE(tooNoisy(noisy, sensor, &why));
+  EXPECT_NE(why.find("frames too noisy"), std::string::npos) << why;
+  SensorConfig unbounded = sensor;
+  unbounded.max_table_noise = 0.0;
+  EXPECT_FALSE(tooNoisy(noisy, unbounded, &why));
+  ProcessedView little = noisy;
+  little.table_points = kNoiseTablePoints - 1;
+  EXPECT_FALSE(tooNoisy(little, sensor, &why));
 }

@@ -72,8 +72,10 @@ ARM = robot.ARM_JOINTS
 TOUCH_MARGIN = 0.03  # m around the object to be gripped that the fingers may touch
 CLEAR_MARGIN = 0.03  # m around an object cleared from the map before grasping it
 MAX_GRASPS = 4  # ranked grasps asked for: enough to move on when one has no plan
-CAPTURE_RETRIES = 2  # captures again after one whose camera sent no frames
-NO_FRAMES = "no frames from"  # how euroc_vision's capture says so
+CAPTURE_RETRIES = 3  # captures again after one whose camera sent no or too noisy frames
+CAPTURE_PAUSE = 1.0  # simulated s before each of them
+# how euroc_vision's capture says that its camera sent no frames, or too noisy ones
+BAD_FRAMES = ("no frames from", "frames too noisy")
 # the framework modules the state machine watches (launch files respawn their nodes)
 MODULE_NODES = {"vision": VISION, "motion": MOTION, "grasping": GRASPING, "observer": OBSERVER}
 PROBE_TIMEOUT = 2.0  # wall s for the master's and a node's XML-RPC answer
@@ -225,8 +227,9 @@ class RosModules:
     # --- vision ----------------------------------------------------------------------
     def capture(self, sensor: str, fresh: bool = False, refit: bool = False) -> Result:
         """A capture into the map; a camera that sent no frames in the vision node's frame
-        time-out is given CAPTURE_RETRIES more of them (a camera falls silent for a while
-        in a real cell too), and the silence is logged."""
+        time-out, or frames too noisy to use, is given CAPTURE_RETRIES more captures
+        CAPTURE_PAUSE apart (a camera falls silent or noisy for a while in a real cell
+        too), each logged."""
         for attempt in range(CAPTURE_RETRIES + 1):
             resp, err = self._call(
                 f"{VISION}/capture",
@@ -238,9 +241,10 @@ class RosModules:
                 timeout=0.0,
                 refit_correction=refit,
             )
-            if not (err.startswith(NO_FRAMES) and attempt < CAPTURE_RETRIES):
+            if not (err.startswith(BAD_FRAMES) and attempt < CAPTURE_RETRIES):
                 break
-            rospy.logwarn("capture %s: the camera is silent (%s); once more", sensor, err)
+            rospy.logwarn("capture %s: %s; once more", sensor, err)
+            self.wait(CAPTURE_PAUSE)
         if resp is None or err or not resp.success:
             return Result(False, "CAPTURE_FAILED", err or "no points")
         return Result(True, "", f"{resp.point_count} points")

@@ -41,6 +41,9 @@ struct SensorConfig {
   double mount_offset_moved = 0.0;     // m beyond 2 mount_offset_max: the object moved
   // locate's decision_threshold: this many times the views' depth noise (planeNoise)
   double inlier_noise_factor = 0.0;
+  // m: a view whose table points scatter more than this about their plane is refused
+  // (tooNoisy): heavy noise would put cells into free space and skew every fit
+  double max_table_noise = 0.0;
   // Estimates near resting on the table plane of the view are set upright on it
   // (LocateParams::support_normal).
   bool rest_on_table = false;
@@ -121,6 +124,12 @@ void mergeView(const ProcessedView& view, const Eigen::Isometry3d& prior, bool c
 
 // locate's parameters for an object cloud of the sensor: its decision distance from the
 // views' depth noise, the table plane they saw ((a, b, c, d); zero: none) as the support.
+// Whether a processed view is too noisy to be used: its table plane fitted on at least
+// kNoiseTablePoints points whose depth noise exceeds sensor.max_table_noise (0: no bound);
+// why says so. A view with too little table in it is never judged.
+constexpr size_t kNoiseTablePoints = 2000;
+bool tooNoisy(const ProcessedView& view, const SensorConfig& sensor, std::string* why);
+
 LocateParams viewLocateParams(const SensorConfig& sensor, double noise,
                               const Eigen::Vector4d& support);
 
