@@ -17,8 +17,9 @@ import re
 import signal
 import sys
 import time
-import xmlrpc.client
 from dataclasses import dataclass
+
+from euroc_common.node_probe import NodeProbeError, node_identity
 
 CALLER = "/euroc_eval_node_kill"
 XMLRPC_TIMEOUT = 2.0  # wall s
@@ -45,32 +46,12 @@ class Kill:
         return sim_time >= self.at
 
 
-class _Transport(xmlrpc.client.Transport):
-    def __init__(self, timeout: float):
-        super().__init__()
-        self.timeout = timeout
-
-    def make_connection(self, host):
-        conn = super().make_connection(host)
-        conn.timeout = self.timeout
-        return conn
-
-
 def node_pid(node: str, master_uri: str | None = None) -> int:
     """The pid of a running node, from the node itself (KillError if it does not answer)."""
-    uri = master_uri or os.environ.get("ROS_MASTER_URI", "http://127.0.0.1:11311")
     try:
-        master = xmlrpc.client.ServerProxy(uri, transport=_Transport(XMLRPC_TIMEOUT))
-        code, msg, node_uri = master.lookupNode(CALLER, node)
-        if code != 1:
-            raise KillError(f"{node}: not known to the master ({msg})")
-        proxy = xmlrpc.client.ServerProxy(node_uri, transport=_Transport(XMLRPC_TIMEOUT))
-        code, msg, pid = proxy.getPid(CALLER)
-    except (OSError, xmlrpc.client.Error) as exc:
-        raise KillError(f"{node}: no answer ({exc})") from exc
-    if code != 1:
-        raise KillError(f"{node}: no pid ({msg})")
-    return int(pid)
+        return node_identity(node, CALLER, master_uri, XMLRPC_TIMEOUT)[1]
+    except NodeProbeError as exc:
+        raise KillError(str(exc)) from None
 
 
 def kill_node(node: str, master_uri: str | None = None) -> int:

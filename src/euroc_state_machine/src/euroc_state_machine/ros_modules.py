@@ -11,10 +11,8 @@ the robot at any moment from the main loop.
 from __future__ import annotations
 
 import copy
-import os
 import threading
 import time
-import xmlrpc.client
 
 import actionlib
 import numpy as np
@@ -25,6 +23,7 @@ from std_msgs.msg import Header
 
 from euroc_c2_msgs.srv import SaveLog, SetSensorUpdateDivisor, StopSimulator
 from euroc_common import retry
+from euroc_common.node_probe import NodeProbeError, node_identity
 from euroc_description import robot
 from euroc_description.poses import (
     matrix_to_position_quaternion,
@@ -85,34 +84,13 @@ STILL_PERIOD = 0.2  # simulated s
 STILL_WAIT = 15.0  # wall s at most for the robot to come to rest
 
 
-class _Transport(xmlrpc.client.Transport):
-    """An XML-RPC transport whose connections time out (the stock one waits forever)."""
-
-    def __init__(self, timeout: float):
-        super().__init__()
-        self.timeout = timeout
-
-    def make_connection(self, host):
-        conn = super().make_connection(host)
-        conn.timeout = self.timeout
-        return conn
-
-
 def probe_node(node: str, caller: str = "/euroc_state_machine", timeout=PROBE_TIMEOUT):
-    """The node's identity (its XML-RPC URI, its pid) from the master and the node itself,
-    or None when either does not answer: a killed node stays registered until its
-    respawned self takes the name, so the master alone would not tell."""
-    master_uri = os.environ.get("ROS_MASTER_URI", "http://127.0.0.1:11311")
+    """The node's identity (its XML-RPC URI, its pid), or None when the master or the node
+    does not answer (euroc_common.node_probe)."""
     try:
-        master = xmlrpc.client.ServerProxy(master_uri, transport=_Transport(timeout))
-        code, _, uri = master.lookupNode(caller, node)
-        if code != 1:
-            return None
-        node_proxy = xmlrpc.client.ServerProxy(uri, transport=_Transport(timeout))
-        code, _, pid = node_proxy.getPid(caller)
-    except (OSError, xmlrpc.client.Error):
+        return node_identity(node, caller, timeout=timeout)
+    except NodeProbeError:
         return None
-    return (uri, int(pid)) if code == 1 else None
 
 
 def pose_msg(T: np.ndarray) -> Pose:
