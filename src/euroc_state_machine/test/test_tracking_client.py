@@ -81,3 +81,53 @@ def test_a_stale_handle_is_still_ignored():
     c._handle_transition(old)  # the old goal's late status: logged and ignored
     assert c.simple_state == SimpleGoalState.DONE
     assert c.gh is not old
+
+
+class LosingClient:
+    """The first goal is never acknowledged (published to a node that had just died);
+    the second ends at once."""
+
+    class action_client:  # noqa: N801 - the attribute of SimpleActionClient
+        ns = "/euroc_motion/move_to_joints"
+
+    def __init__(self):
+        self.sent, self.gh, self.waited_for_server = 0, None, 0
+
+    def send_goal(self, goal):
+        self.sent += 1
+        self.gh = Handle(CommState.WAITING_FOR_GOAL_ACK if self.sent == 1 else CommState.DONE)
+
+    def wait_for_result(self, timeout):
+        import time
+
+        time.sleep(0.01)
+        return self.sent > 1
+
+    def wait_for_server(self, timeout):
+        self.waited_for_server += 1
+        return True
+
+    def cancel_goal(self):
+        pass
+
+    def get_result(self):
+        class R:
+            status, message, condition_meaning = 0, "", ""
+
+        return R()
+
+
+def test_a_goal_no_motion_node_took_is_sent_again_once_it_is_back(monkeypatch):
+    import time
+
+    from euroc_state_machine import ros_modules
+    from euroc_state_machine.timing import CallTimes
+
+    monkeypatch.setattr(ros_modules, "ACK_TIMEOUT", 0.05)
+    m = ros_modules.RosModules.__new__(ros_modules.RosModules)
+    m.timeout, m.watch, m.log_saved, m._active = 60.0, None, False, None
+    m.lock, m.times = threading.Lock(), CallTimes(time.monotonic)
+    client = LosingClient()
+    r = m._run_action(client, object())
+    assert client.sent == 2 and client.waited_for_server == 1
+    assert r.status == ros_modules.MOTION_STATUS.get(0, "0")

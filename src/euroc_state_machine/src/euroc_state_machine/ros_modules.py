@@ -18,6 +18,7 @@ import actionlib
 import numpy as np
 import rospy
 import tf2_ros
+from actionlib.action_client import CommState
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Vector3
 from std_msgs.msg import Header
 
@@ -79,6 +80,8 @@ BAD_FRAMES = ("no frames from", "frames too noisy")
 MODULE_NODES = {"vision": VISION, "motion": MOTION, "grasping": GRASPING, "observer": OBSERVER}
 PROBE_TIMEOUT = 2.0  # wall s for the master's and a node's XML-RPC answer
 ACTION_SLICE = 0.5  # wall s between two looks at a running motion's module
+ACK_TIMEOUT = 5.0  # wall s for the motion node to acknowledge a goal
+NOT_TAKEN = "no motion node took the goal"
 STILL_TOLERANCE = 0.001  # m the TCP may move in STILL_PERIOD and count as at rest
 STILL_PERIOD = 0.2  # simulated s
 STILL_WAIT = 15.0  # wall s at most for the robot to come to rest
@@ -305,6 +308,13 @@ class RosModules:
             with self.times.measure(name):
                 client.send_goal(goal)
                 ended = self._wait_for_result(client)
+                if ended == NOT_TAKEN:
+                    # lost on its way to a node that came back: once more, once the
+                    # server is seen again
+                    rospy.logwarn("%s: %s; sent again", name, NOT_TAKEN)
+                    client.wait_for_server(rospy.Duration(ACK_TIMEOUT))
+                    client.send_goal(goal)
+                    ended = self._wait_for_result(client)
                 if ended is not True:
                     client.cancel_goal()
                     client.wait_for_result(rospy.Duration(10.0))
@@ -323,16 +333,26 @@ class RosModules:
 
     def _wait_for_result(self, client) -> bool | str:
         """True when the goal ended; else why not: the time-out (four module time-outs,
-        wall), or the motion node went down or came back while the goal ran (a new node
-        knows nothing of the goal, and the old one's result never comes)."""
+        wall), the motion node went down or came back while the goal ran (a new node
+        knows nothing of the goal, and the old one's result never comes), or NOT_TAKEN:
+        no server acknowledged the goal within ACK_TIMEOUT (published on a connection to
+        a node that had just died)."""
         watch = self.watch
         generation = watch.generation("motion") if watch is not None else 0
-        deadline = time.monotonic() + self.timeout * 4
+        sent = time.monotonic()
+        deadline = sent + self.timeout * 4
         while time.monotonic() < deadline:
             if client.wait_for_result(rospy.Duration(ACTION_SLICE)):
                 return True
             if watch is not None and watch.generation("motion") != generation:
                 return "the motion node went down during the motion"
+            gh = client.gh
+            if (
+                gh is not None
+                and gh.get_comm_state() == CommState.WAITING_FOR_GOAL_ACK
+                and time.monotonic() - sent > ACK_TIMEOUT
+            ):
+                return NOT_TAKEN
             if rospy.is_shutdown():
                 return "shutting down"
         return "the motion did not end in time"
