@@ -8,7 +8,13 @@ scene whose file no longer exists. Then it waits for the state machine to finish
 run ended by itself) and reads the simulator's log (the test may; the framework never
 does): the whole task must be solved by the harness's success rule
 (``euroc_eval.results.judge``: every object in its zone, before the time limit, no
-collision at all, no refused request). The evaluation-only service must not exist.
+collision at all, no refused request but those a fault schedule injected). The
+evaluation-only service must not exist.
+
+With ``~kill`` (``NODE@SECONDS``) the check kills that framework node once, by pid, at
+that simulated second, and in the end the node must answer again as a new process (its
+launch file respawned it). With ``~all_faults_fire`` every entry of the simulator's fault
+schedule must have fired: a fault that never came tests nothing.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ import rospy
 import rostest
 from std_msgs.msg import String
 
+from euroc_eval.node_kill import Kill, KillError, kill_node, node_pid
 from euroc_eval.results import judge
 from euroc_msgs.msg import StateMachineStatus
 
@@ -39,6 +46,11 @@ class EndToEnd(unittest.TestCase):
         cls.log_dir = Path(rospy.get_param("~log_dir"))
         cls.expected_scene = rospy.get_param("~expected_scene", "")
         cls.run_timeout = float(rospy.get_param("~run_timeout", 1500.0))  # wall s
+        kill = rospy.get_param("~kill", "")
+        cls.kill = Kill.parse(kill) if kill else None
+        cls.kill_pending = cls.kill
+        cls.killed_pid = None
+        cls.all_faults_fire = bool(rospy.get_param("~all_faults_fire", False))
         cls.lock = threading.Lock()
         cls.description = None
         cls.status = None
@@ -85,7 +97,12 @@ class EndToEnd(unittest.TestCase):
                 rospy.loginfo("end_to_end: state machine at %s", s.state)
             return s is not None and s.phase == StateMachineStatus.DONE
 
-        self.wait_for("end of the run (status DONE)", done, self.run_timeout)
+        def done_or_kill():
+            if self.kill_pending is not None and self.kill_pending.due(rospy.get_time()):
+                self._kill_now()
+            return done()
+
+        self.wait_for("end of the run (status DONE)", done_or_kill, self.run_timeout)
         self.assertFalse(
             any(name == EVAL_SERVICE for name in _services()),
             "the evaluation-only service runs in a task launch",
@@ -111,6 +128,25 @@ class EndToEnd(unittest.TestCase):
         if log.get("touches"):
             rospy.loginfo("end_to_end: touches (not collisions): %s", log["touches"])
         self.assertTrue(success, "; ".join(problems) + "\n" + "\n".join(lines))
+        if self.all_faults_fire:
+            entries = (log.get("faults") or {}).get("entries") or []
+            self.assertTrue(entries, "no fault schedule in the log")
+            silent = [f"{e['kind']}: {e.get('reason')}" for e in entries if not e.get("fired")]
+            self.assertEqual(silent, [], "faults that never fired")
+        if self.kill is not None:
+            self.assertIsNotNone(self.killed_pid, f"{self.kill.node} was never killed")
+            pid = node_pid(self.kill.node)
+            self.assertNotEqual(pid, self.killed_pid, f"{self.kill.node} was not respawned")
+
+    def _kill_now(self):
+        """Kills the node of ~kill (once; called with the lock held)."""
+        kill, self.__class__.kill_pending = self.kill_pending, None
+        try:
+            self.__class__.killed_pid = kill_node(kill.node)
+        except (KillError, OSError) as exc:
+            rospy.logerr("end_to_end: %s not killed: %s", kill.node, exc)
+            return
+        rospy.logwarn("end_to_end: killed %s (pid %d)", kill.node, self.killed_pid)
 
 
 def _services():
