@@ -394,6 +394,26 @@ def test_malformed_files(scene_dir, text, key, needle):
     assert [f for f, _ in lib.errors()] == [str((scene_dir / "broken.yml").resolve())]
 
 
+def test_truncated_yaml_names_the_key_where_it_broke_off(scene_dir):
+    text = "includes: [shared/locked.yml]\n" + MINIMAL_PUBLIC.format(name="cut")
+    write(scene_dir / "cut.yml", text[: text.rindex("0.025")])
+    err = _error_of(SceneLibrary([scene_dir]), "cut")
+    assert err.file.endswith("cut.yml") and "malformed YAML at line" in err.message
+    assert err.key == "internal_description.objects.red_cube.start_pose[1]", err
+
+
+def test_python_tag_names_its_key_and_runs_nothing(scene_dir, tmp_path):
+    side = tmp_path / "ran"
+    text = MINIMAL_PUBLIC.format(name="tag").replace(
+        "task_name: tag", f'task_name: !!python/object/apply:os.system ["touch {side}"]'
+    )
+    write(scene_dir / "tag.yml", "includes: [shared/locked.yml]\n" + text)
+    err = _error_of(SceneLibrary([scene_dir]), "tag")
+    assert err.key == "public_description.task_name" and "python/object/apply" in err.message
+    assert err.file in str(err) and err.key in str(err)
+    assert not side.exists()
+
+
 def _mutated(scene_dir, old, new, name="bad"):
     text = (scene_dir / "mine.yml").read_text()
     assert old in text

@@ -211,7 +211,58 @@ def _read_yaml(path: Path):
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        raise SceneError(path, "", f"malformed YAML{where}: {problem}") from None
+        key = dotted(_yaml_key_at(text, mark))
+        raise SceneError(path, key, f"malformed YAML{where}: {problem}") from None
+
+
+def _yaml_key_at(text: str, mark) -> _Path:
+    """The key path of the last node that starts before ``mark`` (where the YAML broke
+    off, or the node it cannot construct, such as a ``!!python/...`` tag), from the
+    parser's events alone: nothing is constructed."""
+    stack: list[list] = []  # per open collection: [kind, its current key or index, key next]
+    found: _Path = ()
+
+    def here() -> _Path:
+        return tuple(k for kind, k, _ in stack if kind != "skip" and k is not None)
+
+    def before(ev) -> bool:
+        return mark is None or (ev.start_mark.line, ev.start_mark.column) <= (
+            mark.line,
+            mark.column,
+        )
+
+    try:
+        for ev in yaml.parse(text, Loader=yaml.SafeLoader):
+            if isinstance(ev, yaml.CollectionEndEvent):
+                kind = stack.pop()[0]
+                if stack and stack[-1][0] == "map" and kind != "skip":
+                    stack[-1][2] = True  # the mapping's value ended: a key comes next
+                continue
+            if not isinstance(ev, yaml.NodeEvent) or not before(ev):
+                if isinstance(ev, yaml.NodeEvent):
+                    break
+                continue
+            parent = stack[-1] if stack else None
+            collection = isinstance(ev, yaml.CollectionStartEvent)
+            if parent is not None and parent[0] == "map" and parent[2]:
+                parent[1] = ev.value if isinstance(ev, yaml.ScalarEvent) else "?"
+                parent[2] = False
+                found = here()
+                if collection:  # a key that is a collection: not followed inside
+                    stack.append(["skip", None, False])
+                continue
+            if parent is not None and parent[0] == "seq":
+                parent[1] = 0 if parent[1] is None else parent[1] + 1
+            found = here()
+            if isinstance(ev, yaml.MappingStartEvent):
+                stack.append(["map", None, True])
+            elif isinstance(ev, yaml.SequenceStartEvent):
+                stack.append(["seq", None, False])
+            elif parent is not None and parent[0] == "map":
+                parent[2] = True
+    except yaml.YAMLError:
+        pass  # the parse broke off: where it got to is the answer
+    return found
 
 
 def _read_tree(path: Path, stack: tuple[Path, ...]) -> _Tree:
