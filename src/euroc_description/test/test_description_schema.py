@@ -177,6 +177,13 @@ BAD = [
     ("sensors.kinect", {"pose": [0] * 6}, "sensors.kinect"),
     ("sensors.tcp_rgb_cam.camera.image.width", 640.5, "sensors.tcp_rgb_cam.camera.image.width"),
     ("sensors.tcp_rgb_cam.camera.horizontal_fov", 4.0, "sensors.tcp_rgb_cam.camera.horizontal_fov"),
+    # huge values (the scene fuzzer's, src/euroc_sim/test/test_scenes.py): a box 1e300 m
+    # long, a zone 2000 km away, a 100 000 px wide image were accepted
+    ("objects.red_cube.shape.0.size", [1e300, 0.05, 0.05], "objects.red_cube.shape[0].size[0]"),
+    ("target_zones.target_zone_1.target_position", [0.4, 2e6, 0.0],
+     "target_zones.target_zone_1.target_position[1]"),
+    ("time_limit", 1e300, "time_limit"),
+    ("sensors.tcp_rgb_cam.camera.image.width", 100_000, "sensors.tcp_rgb_cam.camera.image.width"),
     ("time_limit", "ten minutes", "time_limit"),
     ("task_name", "", "task_name"),
     ("obstacles", {}, "obstacles"),

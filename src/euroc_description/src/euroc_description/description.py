@@ -25,6 +25,11 @@ Vec = tuple[float, ...]
 ZERO_POSE: Vec = (0.0,) * 6
 CONVEYOR_WIDTH_DEFAULT = 0.3
 SHAPE_TYPES = ("box", "cylinder")
+# The largest magnitude of any number: every quantity is in SI units (m, rad, s, kg/m³,
+# Hz), the largest of our scenes a density of 2700; a bigger one is a mistake (a box of
+# 1e300 m, a zone a thousand kilometres off the table).
+MAX_MAGNITUDE = 1e6
+MAX_IMAGE_SIDE = 4096  # px: a camera image's width and height (the host renders them)
 
 
 class _Parser:
@@ -73,13 +78,15 @@ class _Parser:
         x = float(value)
         if not math.isfinite(x):
             raise self.error(key, f"must be finite, got {x}")
+        if abs(x) > MAX_MAGNITUDE:
+            raise self.error(key, f"must be within ±{MAX_MAGNITUDE:g}, got {x:g}")
         if low is not None and (x < low or (low_open and x <= low)):
             raise self.error(key, f"must be {'>' if low_open else '>='} {low}, got {x}")
         if high is not None and x > high:
             raise self.error(key, f"must be <= {high}, got {x}")
         return x
 
-    def integer(self, value, key, low=None) -> int:
+    def integer(self, value, key, low=None, high=MAX_MAGNITUDE) -> int:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.error(key, f"must be an integer, got {_kind(value)}")
         if isinstance(value, float) and not value.is_integer():
@@ -87,6 +94,8 @@ class _Parser:
         n = int(value)
         if low is not None and n < low:
             raise self.error(key, f"must be >= {low}, got {n}")
+        if n > high:
+            raise self.error(key, f"must be <= {high:g}, got {n:g}")
         return n
 
     def vector(self, value, key, n, low=None, high=None, low_open=False) -> Vec:
@@ -881,9 +890,17 @@ def _parse_sensors(p: _Parser, value) -> dict[str, Sensor]:
                 math.pi,
                 low_open=True,
             ),
-            width=p.integer(image.get("width", robot.CAMERA_WIDTH), f"{k}.camera.image.width", 1),
+            width=p.integer(
+                image.get("width", robot.CAMERA_WIDTH),
+                f"{k}.camera.image.width",
+                1,
+                MAX_IMAGE_SIDE,
+            ),
             height=p.integer(
-                image.get("height", robot.CAMERA_HEIGHT), f"{k}.camera.image.height", 1
+                image.get("height", robot.CAMERA_HEIGHT),
+                f"{k}.camera.image.height",
+                1,
+                MAX_IMAGE_SIDE,
             ),
             clip_near=near,
             clip_far=far,
