@@ -9,14 +9,19 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
+import shutil
 import textwrap
 
 import numpy as np
 import pytest
 import yaml
+from hypothesis import HealthCheck, given, seed, settings
+from hypothesis import strategies as st
 
+from euroc_sim import scenes as scene_lib
 from euroc_sim.errors import RequestError, SceneError, SimError
-from euroc_sim.scenes import BUILTIN_SCENE_DIR, SceneLibrary, load_scene_file
+from euroc_sim.scenes import BUILTIN_SCENE_DIR, SceneLibrary, dotted, load_scene_file
 
 EXPECTED_NAMES = sorted(
     [f"task1_v{v}" for v in (1, 2, 3)]
@@ -506,6 +511,189 @@ def test_error_names_the_include_that_holds_the_key(scene_dir):
 
 def test_load_scene_file_directly(scene_dir):
     assert load_scene_file(scene_dir / "mine.yml").name == "mine"
+
+
+# --- fuzzed copies of the built-in scene files -------------------------------------------
+#
+# Hypothesis mutates the real scene files (scenes/*.yml) into files that must be refused:
+# truncated inside a flow collection, a value of the wrong type, an unknown key, a
+# required key removed, a huge number, NaN or infinity, and YAML tags that would build
+# Python objects (safe_load must not: the side-effect file they would create must not
+# appear). Each must be refused by a SceneError naming the file and the key.
+
+SCENE_FILES = sorted(p.name for p in BUILTIN_SCENE_DIR.glob("*.yml"))
+UNKNOWN = "fuzz_unknown_key"
+PAYLOAD = "fuzz_payload_here"
+PYTHON_TAGS = (
+    '!!python/object/apply:os.system ["touch {side}"]',
+    '!!python/object/new:os.system ["touch {side}"]',
+    "!!python/object/apply:os.system {{args: ['touch {side}']}}",
+    '!!python/object/apply:subprocess.check_call [["touch", "{side}"]]',
+    "!!python/object/apply:builtins.exec [\"open('{side}', 'w').close()\"]",
+    "!!python/name:os.system",
+    "!!python/module:os",
+)
+# Keys whose removal leaves the scene incomplete (when no include holds them).
+REQUIRED = re.compile(
+    r"public_description(\.task_name|\.robot(\.pose)?|\.mast_of_cam(\.base_pose|\.pan_tilt_base)?"
+    r"|\.objects\.[^.\[]+\.(color|shape)"
+    r"|\.target_zones\.[^.\[]+\.(expected_object|target_position|max_distance)"
+    r"|\.puzzle_fixture\.pose"
+    r"|\.conveyor_belt\.(move_direction_and_length|drop_center_point|drop_deviation"
+    r"|start_speed|end_speed|n_objects|object_template))?"
+    r"|public_description\..*shape\[\d+\]\.(type|size|radius|length|density)"
+    r"|internal_description\.objects\.[^.\[]+(\.start_pose)?"
+    r"|internal_description\.obstacles\.[^.\[]+\.(color|shape|start_pose)"
+    r"|internal_description\.obstacles\..*shape\[\d+\]\.(type|size|radius|length|pose)"
+)
+# Numbers of the internal part that scenes.py bounds by no range (a huge one is finite,
+# and the file loads): start poses, obstacle shapes, calibration errors.
+UNBOUNDED = re.compile(
+    r"internal_description\.(objects\.[^.]+\.start_pose|obstacles\.|calibration_errors\.)"
+)
+
+
+def _nodes(tree, prefix=()):
+    """(path, value) of every node below ``tree`` (mapping keys and list indices)."""
+    items = tree.items() if isinstance(tree, dict) else enumerate(tree)
+    for k, v in items:
+        path = (*prefix, k)
+        yield path, v
+        if isinstance(v, dict | list):
+            yield from _nodes(v, path)
+
+
+def _parent(tree, path):
+    for k in path[:-1]:
+        tree = tree[k]
+    return tree
+
+
+def _include_keys(path) -> set:
+    """The mapping key paths that the file's includes provide (a list is replaced whole,
+    so a key below a list index never comes from an include)."""
+    raw = yaml.safe_load(path.read_text()) or {}
+    keys: set = set()
+    for inc in raw.get("includes") or []:
+        keys |= set(scene_lib._read_tree((path.parent / inc).resolve(), (path,)).origin)
+    return keys
+
+
+def _flow_positions(text: str) -> list[int]:
+    """Positions inside a flow collection ([...] or {...}), outside comments and quotes:
+    a cut there leaves the collection open, which no YAML parser accepts."""
+    out, depth, quote, comment = [], 0, "", False
+    for i, ch in enumerate(text):
+        if comment:
+            comment = ch != "\n"
+        elif quote:
+            quote = "" if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch == "#" and (i == 0 or text[i - 1] in " \n"):
+            comment = True
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        if depth > 0 and not quote and not comment:
+            out.append(i + 1)
+    return out
+
+
+@st.composite
+def mutated_scene(draw):
+    """(name, mutated text, kind, key path of the mutation or None)."""
+    name = draw(st.sampled_from(SCENE_FILES))
+    path = BUILTIN_SCENE_DIR / name
+    text = path.read_text()
+    data = yaml.safe_load(text)
+    nodes = list(_nodes(data))
+    numbers = [(p, v) for p, v in nodes if isinstance(v, int | float) and not isinstance(v, bool)]
+    mappings = [((), data)] + [(p, v) for p, v in nodes if isinstance(v, dict)]
+    own = _include_keys(path)
+    required = [
+        p
+        for p, _ in nodes
+        if REQUIRED.fullmatch(dotted(p)) and not (all(isinstance(k, str) for k in p) and p in own)
+    ]
+    bounded = [(p, v) for p, v in numbers if not UNBOUNDED.match(dotted(p))]
+    kinds = ["truncated", "wrong type", "unknown key", "python tag"]
+    kinds += ["missing key"] * bool(required) + ["huge"] * bool(bounded)
+    kinds += ["not finite"] * bool(numbers)
+    kind = draw(st.sampled_from(kinds))
+    if kind == "truncated":
+        cut = draw(st.sampled_from([0, *_flow_positions(text)]))
+        return name, text[:cut], kind, None
+    if kind == "python tag":
+        where, _ = draw(st.sampled_from(nodes))
+        _parent(data, where)[where[-1]] = PAYLOAD
+        tag = draw(st.sampled_from(PYTHON_TAGS))
+        return name, yaml.safe_dump(data, sort_keys=False), kind, (where, tag)
+    if kind == "wrong type":
+        where, value = draw(st.sampled_from(nodes))
+        if isinstance(value, bool) or isinstance(value, int | float):
+            wrong = draw(st.sampled_from(["not a number", [1.0, 2.0], {"a": 1}]))
+        elif isinstance(value, str):
+            wrong = draw(st.sampled_from([[1, 2], {"a": 1}, 12.5]))
+        elif isinstance(value, list):
+            wrong = draw(st.sampled_from(["not a list", {"a": 1}, 7]))
+        else:
+            wrong = draw(st.sampled_from([[1, 2], "not a mapping", 7]))
+        _parent(data, where)[where[-1]] = wrong
+    elif kind == "unknown key":
+        where, mapping = draw(st.sampled_from(mappings))
+        mapping[UNKNOWN] = 1
+        where = (*where, UNKNOWN)
+    elif kind == "missing key":
+        where = draw(st.sampled_from(required))
+        del _parent(data, where)[where[-1]]
+    else:
+        where, _ = draw(st.sampled_from(bounded if kind == "huge" else numbers))
+        bad = [1e300, -1e300, 1e20, 10**30] if kind == "huge" else [math.nan, math.inf, -math.inf]
+        _parent(data, where)[where[-1]] = draw(st.sampled_from(bad))
+    return name, yaml.safe_dump(data, sort_keys=False), kind, where
+
+
+@pytest.fixture(scope="module")
+def fuzz_dir(tmp_path_factory):
+    """A copy of the scene directory's includes, beside which a mutated scene is written."""
+    d = tmp_path_factory.mktemp("fuzzed_scenes")
+    shutil.copytree(BUILTIN_SCENE_DIR / "common", d / "common")
+    return d
+
+
+@seed(31)
+@settings(
+    max_examples=300,
+    derandomize=True,
+    database=None,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+@given(case=mutated_scene())
+def test_fuzzed_scene_files_are_refused_naming_file_and_key(fuzz_dir, case):
+    name, text, kind, where = case
+    side = fuzz_dir / "executed"
+    if kind == "python tag":
+        where, tag = where
+        text = text.replace(PAYLOAD, tag.format(side=side))
+    target = fuzz_dir / "fuzzed.yml"  # beside common/, so that the includes resolve
+    target.write_text(text)
+    try:
+        with pytest.raises(SceneError) as info:
+            load_scene_file(target)
+    finally:
+        assert not side.exists(), f"{kind}: the YAML ran code"
+    err = info.value
+    message = str(err)
+    assert err.file == str(target.resolve()), (kind, message)
+    assert err.key, (kind, message)
+    assert err.file in message and err.key in message, (kind, message)
+    if where is not None:
+        key = dotted(where)
+        assert err.key == key or err.key.startswith((f"{key}.", f"{key}[")), (kind, key, message)
+    assert SceneLibrary([fuzz_dir]).load("task1_v1").name == "task1_v1"  # others still served
 
 
 # --- the data of the built-in scenes -------------------------------------------------------
