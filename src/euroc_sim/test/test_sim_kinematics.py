@@ -9,6 +9,7 @@ import pytest
 
 from euroc_description import robot
 from euroc_description.model import build_model
+from euroc_description.poses import position_quaternion_to_matrix
 from euroc_sim import kinematics
 from euroc_sim.scenes import SceneLibrary
 
@@ -50,3 +51,26 @@ def test_search_ik_still_finds_a_reachable_pose(world):
     solution = kinematics.search_ik(world, np.zeros(7), target, limits())
     assert solution is not None
     assert np.allclose(world.model.arm_fk(solution)[:3, 3], target[:3, 3], atol=1e-4)
+
+
+def test_search_ik_tcp_frame_unreachable_within_reach_gives_up_stalled_starts(world):
+    # the fuzzer's search_ik_solution (start [-2.51, -0.16, -0.91, -0.69, 0.92, 1.15, 0],
+    # tcp_frame (0.093, 0, 0.677) turned about x by about 180 degrees): within reach, yet
+    # every start stalls in a local minimum; all 41 ran their 150 iterations (> 20 s on
+    # the loaded machine) before the refusal
+    target = position_quaternion_to_matrix(
+        [0.09310453563897458, 0.0, 0.6769986096080965],
+        [0.009337842736241027, -0.6220241533503349, -0.7829423716607963, 0.0],
+    )
+    start = np.array([-2.5074, -0.15523, -0.91339, -0.69418, 0.9196, 1.15328, 0.0])
+    calls = []
+    model = world.model
+    counting = types.SimpleNamespace(
+        forward=model.forward,
+        arm_jacobian=model.arm_jacobian,
+        arm_fk=lambda q: calls.append(1) or model.arm_fk(q),
+    )
+    found = kinematics.search_ik(types.SimpleNamespace(model=counting), start, target, limits())
+    assert found is None
+    starts = 1 + kinematics.IK_RESTARTS
+    assert len(calls) < starts * kinematics.IK_ITERATIONS / 2, len(calls)

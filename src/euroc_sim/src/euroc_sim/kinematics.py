@@ -4,8 +4,8 @@ These answer `get_forward_kinematics` and `search_ik_solution` from the simulato
 model (the arm chain lwr_base → TCP, which no calibration error touches). The IK is a
 damped least-squares iteration on the model's geometric Jacobian, within the joint
 limits, started at the request's start configuration and then at seeded random
-restarts; the solution nearest the start wins. It is the host's service, not the
-framework's solver.
+restarts (a start whose error stalls is given up); the solution nearest the start wins.
+It is the host's service, not the framework's solver.
 """
 
 from __future__ import annotations
@@ -20,6 +20,11 @@ IK_ANGLE_TOLERANCE = 1e-4  # rad
 IK_ITERATIONS = 150
 IK_RESTARTS = 40
 IK_DAMPING = 0.02
+# A start whose pose error has not fallen by IK_STALL_GAIN (relative) within
+# IK_STALL_ITERATIONS iterations is given up: it sits in a local minimum, where an
+# unreachable pose leaves every start (a converging one falls far faster).
+IK_STALL_ITERATIONS = 20
+IK_STALL_GAIN = 1e-3
 
 
 def arm_fk(world, q7) -> np.ndarray:
@@ -46,13 +51,19 @@ def _pose_error(T: np.ndarray, target: np.ndarray) -> np.ndarray:
 def _solve_from(model, q0, target, lower, upper) -> np.ndarray | None:
     q = np.clip(q0.astype(float).copy(), lower, upper)
     lam2 = IK_DAMPING**2
-    for _ in range(IK_ITERATIONS):
+    best, gained = np.inf, 0
+    for i in range(IK_ITERATIONS):
         err = _pose_error(model.arm_fk(q), target)
         if (
             np.linalg.norm(err[:3]) < IK_POSITION_TOLERANCE
             and np.linalg.norm(err[3:]) < IK_ANGLE_TOLERANCE
         ):
             return q
+        size = float(np.linalg.norm(err))
+        if size < best * (1.0 - IK_STALL_GAIN):
+            best, gained = size, i
+        elif i - gained >= IK_STALL_ITERATIONS:
+            return None
         J = model.arm_jacobian(q)
         dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), err)
         step = np.max(np.abs(dq))
