@@ -928,7 +928,7 @@ class FuzzServicesTest(unittest.TestCase):
         fz = self.fz
         self.empty(f"{IFACE}/save_log", 2)
         for i, target in enumerate(interface_targets()[:4], start=200):
-            self.fuzz(Target(target.name, "srv", target.cls, 4), seed_offset=i)
+            self.fuzz(Target(target.name, "srv", target.cls, 4, target.bound), seed_offset=i)
         self.fuzz(
             Target("/euroc_motion/move_to_joints", "action", MoveToJointsAction, 4), seed_offset=210
         )
