@@ -92,7 +92,8 @@ from euroc_sim.scenes import SceneLibrary
 SEL = "/euroc_c2_task_selector"
 SCENE = "task1_v1"
 SEED = 31  # issue 31; every strategy below is drawn from it
-BOUND = 10.0  # wall s: the default bound of one answer
+BOUND = 10.0  # wall s: the bound of one answer of the simulator
+FRAMEWORK_BOUND = 60.0  # wall s: of a framework module's (the state machine's module_timeout)
 CANCEL_BOUND = 15.0  # wall s for the answer once a too long motion was cancelled
 # wall s before a scene: the framework waits up to 10 s for its inputs (motion's
 # input_wait, grasping's and the observer's description_wait), then refuses
@@ -452,10 +453,12 @@ class Tally:
     errors: collections.Counter = field(default_factory=collections.Counter)
     wall: float = 0.0  # s spent waiting for the answers
     slowest: float = 0.0  # s of the slowest answer
+    slowest_request: str = ""
 
-    def timed(self, seconds: float):
+    def timed(self, seconds: float, request):
         self.wall += seconds
-        self.slowest = max(self.slowest, seconds)
+        if seconds > self.slowest:
+            self.slowest, self.slowest_request = seconds, short(request, 400)
 
     def add(self, outcome: str, detail: str = ""):
         self.counts[outcome] += 1
@@ -531,7 +534,7 @@ class Fuzzer:
         try:
             return self._call(name, proxy, req, bound, cancel)
         finally:
-            self.tally(name).timed(time.monotonic() - t0)
+            self.tally(name).timed(time.monotonic() - t0, req)
 
     def _call(self, name, proxy, req, bound, cancel):
         th, box = bounded(lambda: proxy.call(req), bound)
@@ -564,7 +567,7 @@ class Fuzzer:
         try:
             return self._goal(name, action, goal, bound)
         finally:
-            self.tally(name).timed(time.monotonic() - t0)
+            self.tally(name).timed(time.monotonic() - t0, goal)
 
     def _goal(self, name, action, goal, bound):
         c = self.client(name, action)
@@ -613,6 +616,11 @@ class Fuzzer:
         fmt = "  ".join(f"{{:{'<' if i == 0 else '>'}{w}}}" for i, w in enumerate(widths))
         lines = [fmt.format(*head), fmt.format(*("-" * w for w in widths))]
         lines += [fmt.format(*r) for r in rows]
+        lines.append("slowest answers (over 5 s):")
+        for name in sorted(self.order, key=service_rank):
+            t = self.tallies[name]
+            if t.slowest > 5.0:
+                lines.append(f"  {name}: {t.slowest:.1f} s for {t.slowest_request}")
         lines.append("most frequent refusals per service (numbers and names as #):")
         for name in sorted(self.order, key=service_rank):
             for kind, n in self.tallies[name].errors.most_common(3):
@@ -674,21 +682,24 @@ class Target:
 
 
 def framework_targets() -> list[Target]:
+    # a module's answer within the state machine's module_timeout (60 s); a goal's result
+    # within 30 s, else it is cancelled and must then end within CANCEL_BOUND
+    m = FRAMEWORK_BOUND
     return [
-        Target("/euroc_vision/capture", "srv", VisionCapture, 10, 45.0),
-        Target("/euroc_vision/locate", "srv", LocateObject, 10, 30.0),
-        Target("/euroc_vision/clear_box", "srv", ClearMapBox, 20),
-        Target("/euroc_vision/fill_boxes", "srv", FillMapBoxes, 20),
-        Target("/euroc_motion/compute_ik", "srv", ComputeIK, 25, 20.0),
-        Target("/euroc_motion/check_reachability", "srv", CheckReachability, 20, 20.0),
+        Target("/euroc_vision/capture", "srv", VisionCapture, 10, m),
+        Target("/euroc_vision/locate", "srv", LocateObject, 10, m),
+        Target("/euroc_vision/clear_box", "srv", ClearMapBox, 20, m),
+        Target("/euroc_vision/fill_boxes", "srv", FillMapBoxes, 20, m),
+        Target("/euroc_motion/compute_ik", "srv", ComputeIK, 25, m),
+        Target("/euroc_motion/check_reachability", "srv", CheckReachability, 20, m),
         Target("/euroc_motion/move_to_pose", "action", MoveToPoseAction, 12, 30.0),
         Target("/euroc_motion/move_to_joints", "action", MoveToJointsAction, 15, 30.0),
         Target("/euroc_motion/move_linear", "action", MoveLinearAction, 12, 30.0),
-        Target("/euroc_grasping/compute_grasps", "srv", ComputeGrasps, 14, 30.0),
-        Target("/euroc_observer/arm_stop_conditions", "srv", ArmStopConditions, 20),
-        Target("/euroc_observer/stop_now", "srv", StopNow, 6),
-        Target("/euroc_observer/check_grip", "srv", CheckGrip, 12, 20.0),
-        Target("/euroc_observer/explain_stop", "srv", ExplainStop, 20),
+        Target("/euroc_grasping/compute_grasps", "srv", ComputeGrasps, 14, m),
+        Target("/euroc_observer/arm_stop_conditions", "srv", ArmStopConditions, 20, m),
+        Target("/euroc_observer/stop_now", "srv", StopNow, 6, m),
+        Target("/euroc_observer/check_grip", "srv", CheckGrip, 12, m),
+        Target("/euroc_observer/explain_stop", "srv", ExplainStop, 20, m),
     ]
 
 
@@ -763,8 +774,9 @@ class FuzzServicesTest(unittest.TestCase):
 
         run()
 
-    def empty(self, name, times=1, bound=BOUND):
+    def empty(self, name, times=1):
         srv = EMPTY[name]
+        bound = BOUND if name.startswith((SEL, IFACE)) else FRAMEWORK_BOUND
         return [self.fz.call(name, srv, srv._request_class(), bound) for _ in range(times)]
 
     def set_conditions(self, conditions):
