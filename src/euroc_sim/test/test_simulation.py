@@ -162,11 +162,13 @@ def test_path_starts_at_start_sim_time(make_sim):
     assert sim.time == pytest.approx(begin + a.trajectory.duration, abs=2 * DT)
 
 
-def test_a_path_that_would_end_after_the_time_limit_is_refused_start_sim_time_4294967295(make_sim):
+def test_a_path_that_would_start_after_the_time_limit_is_refused_start_sim_time_4294967295(
+    make_sim,
+):
     """The fuzzer's start_sim_time of 2^32 - 1 s: accepted, the path would have waited
     until the time ran out and held every other motion off."""
     sim = make_sim("task1_v1")
-    with pytest.raises(RequestError, match="after the time limit"):
+    with pytest.raises(RequestError, match="not before the time limit"):
         sim.start_path(["gripper"], [cfg([0.03])], 4294967295.0, [], None)
     assert sim.path is None and sim.refused[-1]["service"] == "move_along_joint_path"
     a = sim.start_path(["lwr_joint_1"], [cfg([0.3])], sim.time, [], None)

@@ -421,13 +421,14 @@ class Simulation:
             start = self.world.target_position[idx].copy()
             idx, traj = self._plan(service, joint_names, start, path, joint_limits, tcp_limits)
             begin = max(self.time, float(start_sim_time or 0.0))
-            if not math.isfinite(begin) or begin + traj.duration > self.time_limit:
-                # a path that could not end within the scene's time would hold every other
-                # motion off until the time runs out
+            if not math.isfinite(begin) or begin >= self.time_limit:
+                # a path that could not start within the scene's time would hold every
+                # other motion off until the time runs out (one that starts in time and
+                # runs past it is stopped at the limit)
                 self._refuse(
                     service,
-                    f"the path would end at {begin + traj.duration:.3f} s, after the time "
-                    f"limit of {self.time_limit:g} s (start_sim_time {begin:.3f} s)",
+                    f"start_sim_time {begin:.3f} s is not before the time limit of "
+                    f"{self.time_limit:g} s",
                 )
             active = ActivePath(idx, traj, begin)
             if traj.duration <= 0.0:
