@@ -350,6 +350,32 @@ def test_a_line_may_graze_the_unseen_surroundings_of_the_arm_not_what_the_grippe
     assert m.straight_line(START, T1, "arm").status != planning.SUCCEEDED
 
 
+def test_a_line_keeps_clear_of_a_seen_obstacle_beside_the_arm_new_obstacle_fault(task4):
+    """bench faults, new_obstacle: the upper arm stood beside a post put down after the
+    scan; the line down to the place freed the arm's surroundings, the post's cells with
+    them, and the elbow met the post. Seen (occupied) cells beside the arm stay; unknown
+    ones, which the arm hid, are still taken as free."""
+    desc, _ = task4
+    m = MotionCore(desc, seed=7)
+    lo, hi = np.array([-1.1, -1.1, -0.05]), np.array([1.1, 1.1, 1.5])
+    res = 0.01
+    shape = np.ceil((hi - lo) / res).astype(int)
+    axes = [lo[k] + (np.arange(shape[k]) + 0.5) * res for k in range(3)]
+    C = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    P = m.checker._world_centres(START[None])[0]
+    arm = ~m.checker._touch_ok
+    d = np.full(len(C), np.inf)
+    for c, r in zip(P[arm], m.checker.radii[arm], strict=True):
+        d = np.minimum(d, np.linalg.norm(C - c, axis=1) - r)
+    T1 = m.kin.tcp_one(START)
+    T1[0, 3] += 0.15
+    for state, expected in ((1, planning.NO_PLAN), (2, planning.SUCCEEDED)):
+        grid = np.zeros(tuple(shape), dtype=np.uint8)
+        grid.reshape(-1)[(d > 0.025) & (d < 0.045)] = state
+        m.set_map(grid, lo, res)
+        assert m.straight_line(START, T1, "arm").status == expected, state
+
+
 def test_simplification_stops_for_the_re_check_reserve(core):
     planner = core.planner
     import time

@@ -18,6 +18,7 @@ from . import planning
 from .collision import HELD_RIGID_MIN_GAP, CollisionChecker, DistanceField
 from .errors import MotionError
 from .kinematics import PLAN_JOINTS, Kinematics, ReachModel, group_indices, rotation_log
+from .maps import UNKNOWN
 from .planning import Planner, PlanResult, densify, path_length
 
 NO_IK = "NO_IK"
@@ -120,8 +121,10 @@ class MotionCore:
         with the clearance margin (or ``margin``): it stands there, so nothing else can. A
         start that the map (unknown space, a stale cell of the held object) puts in
         collision can then be left. ``arm_only``: the links but the gripper and a held
-        object (whose surroundings hold what is to be gripped or set down on). Returns how
-        many cells changed; the distance field is rebuilt if any."""
+        object (whose surroundings hold what is to be gripped or set down on), and in the
+        band beyond the links' own volume only unknown cells: an occupied cell there was
+        seen, and may be an obstacle the arm stopped beside (a post put down after the
+        scan). Returns how many cells changed; the distance field is rebuilt if any."""
         if getattr(self, "_map", None) is None:
             return 0
         grid, origin, res = self._map
@@ -142,9 +145,13 @@ class MotionCore:
                 continue
             axes = [origin[k] + (np.arange(lo[k], hi[k]) + 0.5) * res for k in range(3)]
             X, Y, Z = np.meshgrid(*axes, indexing="ij")
-            inside = (X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2 <= rad**2
+            d2 = (X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2
+            inside = d2 <= rad**2
             block = grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
             hit = inside & (block != 0)
+            if arm_only:
+                body = d2 <= (rad - m - FIELD_SLACK * res) ** 2  # the link's own sphere
+                hit &= body | (block == UNKNOWN)
             changed += int(hit.sum())
             block[hit] = 0
         if changed:
