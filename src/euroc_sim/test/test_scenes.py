@@ -548,9 +548,6 @@ REQUIRED = re.compile(
 )
 # Numbers of the internal part that scenes.py bounds by no range (a huge one is finite,
 # and the file loads): start poses, obstacle shapes, calibration errors.
-UNBOUNDED = re.compile(
-    r"internal_description\.(objects\.[^.]+\.start_pose|obstacles\.|calibration_errors\.)"
-)
 
 
 def _nodes(tree, prefix=()):
@@ -617,7 +614,7 @@ def mutated_scene(draw):
         for p, _ in nodes
         if REQUIRED.fullmatch(dotted(p)) and not (all(isinstance(k, str) for k in p) and p in own)
     ]
-    bounded = [(p, v) for p, v in numbers if not UNBOUNDED.match(dotted(p))]
+    bounded = numbers
     kinds = ["truncated", "wrong type", "unknown key", "python tag"]
     kinds += ["missing key"] * bool(required) + ["huge"] * bool(bounded)
     kinds += ["not finite"] * bool(numbers)

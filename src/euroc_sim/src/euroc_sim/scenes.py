@@ -30,6 +30,7 @@ from pathlib import Path
 
 import yaml
 
+from euroc_description.description import MAX_MAGNITUDE
 from euroc_sim.errors import SceneError
 
 BUILTIN_SCENE_DIR: Path = Path(__file__).resolve().parent.parent.parent / "scenes"
@@ -382,6 +383,8 @@ class _Checker:
             self.fail(key, f"must be a number, got {type(v).__name__} {v!r}")
         if not math.isfinite(v):
             self.fail(key, f"must be finite, got {v!r}")
+        if abs(v) > MAX_MAGNITUDE:
+            self.fail(key, f"must be within ±{MAX_MAGNITUDE:g}, got {v!r}")
         if lo is not None and (v <= lo if lo_open else v < lo):
             self.fail(key, f"must be {'>' if lo_open else '>='} {lo}, got {v!r}")
         if hi is not None and v > hi:
