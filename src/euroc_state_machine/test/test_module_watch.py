@@ -155,3 +155,17 @@ def test_releasing_forgets_the_held_object():
     assert ex.held == ""
     outcome, note, _ = ex.run(Step(Kind.RESUME, module="observer"))
     assert outcome == Outcome.SUCCESS and "nothing" in note
+
+
+def test_a_new_vision_node_gets_a_map_from_the_mast_before_any_arm_motion_kill_vision():
+    """bench faults, kill_vision: the new node's first map (from a clear_box) knew nothing,
+    and the arm at the grasp pose could go nowhere. The resume maps from the mast first."""
+    from executor_fakes import CallLog
+
+    d, _ = task1()
+    m = CallLog()
+    ex = Executor(m, d)
+    outcome, note, _ = ex.run(Step(Kind.RESUME, module="vision"))
+    assert outcome == Outcome.SUCCESS and "mast views" in note
+    assert set(m.calls) == {"pan_tilt", "capture scene"}
+    assert m.calls.count("capture scene") == len(ex.scene_views) + 1

@@ -821,8 +821,9 @@ class Executor:
         """A module came back as a new process: rebuild what the old one held. The
         observer: the held object's grip is checked again, which arms its loss watch (a
         grip lost meanwhile is then known); motion: the robot at rest first (the path the
-        old node sent runs on in the simulator); vision: its map comes from the scan the
-        scheduler queued; grasping holds nothing between calls."""
+        old node sent runs on in the simulator); vision: a map from the mast's views at
+        once, the rest from the scan the scheduler queued; grasping holds nothing between
+        calls."""
         if step.module == "observer" and self.held:
             mem = self.memory[self.held]
             g = mem.grasps[mem.grasp_used] if mem.grasps and mem.grasp_used is not None else None
@@ -840,7 +841,23 @@ class Executor:
         if step.module == "motion":
             still = self.modules.wait_until_still()
             return Outcome.SUCCESS, "the robot at rest" if still else "the robot still moves", {}
+        if step.module == "vision":
+            return self._mast_map()
         return Outcome.SUCCESS, f"{step.module}: nothing to rebuild here", {}
+
+    def _mast_map(self):
+        """A new vision node's map from the mast alone, before any other step: its first
+        capture replaces the planner's map, and the arm (wherever it stands, the object in
+        its fingers perhaps) must not move through a map that knows nothing. The mast's
+        views need no arm motion; the scan the scheduler queued adds the rest."""
+        home = views.calibration_home_view(self.description)
+        captured = 0
+        for v in [home, *self.scene_views]:
+            if self.modules.move_pan_tilt(v.pan, v.tilt).ok and self.modules.capture("scene").ok:
+                captured += 1
+        if captured == 0:
+            return Outcome.FAILED, "no mast view could be captured for the new map", {}
+        return Outcome.SUCCESS, f"a new map from {captured} mast views", {}
 
     def _home(self, step: Step):
         r = self.modules.move_home(relaxation=step.relaxation, speed=self.speed(step))

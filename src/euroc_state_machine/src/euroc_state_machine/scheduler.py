@@ -20,8 +20,8 @@ which applies the recovery rule of that step and outcome:
 |                             | relaxation level: home, then the object from locate again   |
 | any step: time limit near   | drop what is left, save the log, stop                       |
 | a module came back (respawn)| resume it (observer: the held object's grip watched again;  |
-|                             | motion: the robot at rest); vision: a scan from round 0 for |
-|                             | a fresh map, once nothing is held                           |
+|                             | motion: the robot at rest; vision: a map from the mast),    |
+|                             | then for vision a scan from round 0 once nothing is held    |
 
 Each object has a budget of attempts; an object that exhausts it is given up (with the
 reason) and the next one is taken. When no object is left, each one given up (for any
