@@ -42,6 +42,14 @@ DEFAULTS = {
         "calibration_errors": True,
     },
     "capture": {"scene": "task1_v1", "divisors": "6,1", "views": 4, "seed": 0, "write": True},
+    "faults": {
+        "scenes": list(importlib.import_module("euroc_eval.bench_faults").DEFAULT_SCENES),
+        "cases": list(importlib.import_module("euroc_eval.bench_faults").CASES),
+        "seed": 0,
+        "jobs": 2,
+        "out": None,
+        "write": True,
+    },
 }
 
 
