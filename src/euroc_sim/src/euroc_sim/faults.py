@@ -29,6 +29,7 @@ import yaml
 
 from euroc_description import colors, robot
 from euroc_sim.errors import SceneError
+from euroc_sim.scenes import read_text, yaml_problem
 
 # The interface node's services a fault may hit: every one but save_log, whose refusal
 # would cost the run its record (the evaluation's, not the framework's, concern).
@@ -203,19 +204,11 @@ def camera_heads(sensors) -> dict[str, tuple[str, ...]]:
 def load_schedule(path, scene) -> Schedule:
     """Reads and validates the schedule at ``path`` for ``scene``; raises FaultError."""
     path = Path(path).expanduser()
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise FaultError(path, "", f"cannot read the file: {err.strerror or err}") from None
-    except UnicodeDecodeError as err:
-        raise FaultError(path, "", f"the file is not UTF-8 text: {err.reason}") from None
+    text = read_text(path, FaultError)
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        raise FaultError(path, "", f"malformed YAML{where}: {problem}") from None
+        raise FaultError(path, "", yaml_problem(err)) from None
     return parse_schedule(data, str(path), scene)
 
 

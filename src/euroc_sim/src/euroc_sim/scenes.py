@@ -199,21 +199,32 @@ def _origins(tree, file: Path, prefix: _Path, out: dict) -> None:
             _origins(value, file, path, out)
 
 
-def _read_yaml(path: Path):
+def read_text(path: Path, error=SceneError) -> str:
+    """A YAML file's text; ``error`` (a SceneError kind) naming the file if it cannot be
+    read as UTF-8 text (the scene files and the fault schedules alike)."""
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except OSError as err:
-        raise SceneError(path, "", f"cannot read the file: {err.strerror or err}") from None
+        raise error(path, "", f"cannot read the file: {err.strerror or err}") from None
     except UnicodeDecodeError as err:
-        raise SceneError(path, "", f"the file is not UTF-8 text: {err.reason}") from None
+        raise error(path, "", f"the file is not UTF-8 text: {err.reason}") from None
+
+
+def yaml_problem(err: yaml.YAMLError) -> str:
+    """What safe_load said, as "malformed YAML at line L, column C: problem"."""
+    mark = getattr(err, "problem_mark", None)
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+    problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+    return f"malformed YAML{where}: {problem}"
+
+
+def _read_yaml(path: Path):
+    text = read_text(path)
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        key = dotted(_yaml_key_at(text, mark))
-        raise SceneError(path, key, f"malformed YAML{where}: {problem}") from None
+        key = dotted(_yaml_key_at(text, getattr(err, "problem_mark", None)))
+        raise SceneError(path, key, yaml_problem(err)) from None
 
 
 def _yaml_key_at(text: str, mark) -> _Path:
