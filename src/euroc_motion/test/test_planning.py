@@ -317,13 +317,9 @@ def test_straight_lines_keep_the_smaller_line_margin_from_the_map(core):
     assert LINE_MAP_MARGIN < core.checker.margin
 
 
-def test_a_line_may_graze_the_unseen_surroundings_of_the_arm_not_what_the_gripper_meets(task4):
-    from euroc_motion.core import ARM_CLEAR_MARGIN
-
-    desc, _ = task4
-    m = MotionCore(desc, seed=7)
-    lo, hi = np.array([-1.1, -1.1, -0.05]), np.array([1.1, 1.1, 1.5])
-    res = 0.02
+def _arm_distances(m, lo, hi, res):
+    """The map's shape over [lo, hi] at res, and each cell's distance (flat) from the
+    arm's links (not the gripper) at START."""
     shape = np.ceil((hi - lo) / res).astype(int)
     axes = [lo[k] + (np.arange(shape[k]) + 0.5) * res for k in range(3)]
     C = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
@@ -332,6 +328,17 @@ def test_a_line_may_graze_the_unseen_surroundings_of_the_arm_not_what_the_grippe
     d = np.full(len(C), np.inf)
     for c, r in zip(P[arm], m.checker.radii[arm], strict=True):
         d = np.minimum(d, np.linalg.norm(C - c, axis=1) - r)
+    return shape, d
+
+
+def test_a_line_may_graze_the_unseen_surroundings_of_the_arm_not_what_the_gripper_meets(task4):
+    from euroc_motion.core import ARM_CLEAR_MARGIN
+
+    desc, _ = task4
+    m = MotionCore(desc, seed=7)
+    lo, hi = np.array([-1.1, -1.1, -0.05]), np.array([1.1, 1.1, 1.5])
+    res = 0.02
+    shape, d = _arm_distances(m, lo, hi, res)
     grid = np.zeros(tuple(shape), dtype=np.uint8)
     # a shell of unknown cells around the arm's links (never seen: the arm hid it)
     grid.reshape(-1)[(d > 0.035) & (d < ARM_CLEAR_MARGIN - 0.005)] = 2
@@ -359,14 +366,7 @@ def test_a_line_keeps_clear_of_a_seen_obstacle_beside_the_arm_new_obstacle_fault
     m = MotionCore(desc, seed=7)
     lo, hi = np.array([-1.1, -1.1, -0.05]), np.array([1.1, 1.1, 1.5])
     res = 0.01
-    shape = np.ceil((hi - lo) / res).astype(int)
-    axes = [lo[k] + (np.arange(shape[k]) + 0.5) * res for k in range(3)]
-    C = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
-    P = m.checker._world_centres(START[None])[0]
-    arm = ~m.checker._touch_ok
-    d = np.full(len(C), np.inf)
-    for c, r in zip(P[arm], m.checker.radii[arm], strict=True):
-        d = np.minimum(d, np.linalg.norm(C - c, axis=1) - r)
+    shape, d = _arm_distances(m, lo, hi, res)
     T1 = m.kin.tcp_one(START)
     T1[0, 3] += 0.15
     for state, expected in ((1, planning.NO_PLAN), (2, planning.SUCCEEDED)):
