@@ -825,8 +825,8 @@ class Executor:
         once, the rest from the scan the scheduler queued; grasping holds nothing between
         calls."""
         if step.module == "observer" and self.held:
-            mem = self.memory[self.held]
-            g = mem.grasps[mem.grasp_used] if mem.grasps and mem.grasp_used is not None else None
+            used = self.memory[self.held].grasp_used
+            g = None if used is None else self._grasp(Step(Kind.GRIP, self.held, grasp_index=used))
             if g is None:
                 return Outcome.FAILED, f"{self.held} held, but not with a known grasp", {}
             held, check = self.held, self.modules.check_grip(self.held, g)
