@@ -376,6 +376,74 @@ def test_a_line_keeps_clear_of_a_seen_obstacle_beside_the_arm_new_obstacle_fault
         assert m.straight_line(START, T1, "arm").status == expected, state
 
 
+def _line_end_block(m, q, T_line, frames, size):
+    """A map of one cube of ``size`` where a sphere of ``frames`` stands at the end of the
+    line from q to T_line, the one farthest from where the robot stands at q."""
+    lo, hi = np.array([-1.1, -1.1, -0.05]), np.array([1.1, 1.1, 1.5])
+    m.set_map(np.zeros(tuple(np.ceil((hi - lo) / 0.01).astype(int)), np.uint8), lo, 0.01)
+    end = m.straight_line(q, T_line, "all").path[-1]
+    P0 = m.checker._world_centres(q[None])[0]
+    P1 = m.checker._world_centres(end[None])[0]
+    gap = np.array([np.min(np.linalg.norm(P0 - p, axis=1) - m.checker.radii) for p in P1])
+    mine = np.isin(m.checker.owner, [m.checker._groups.index(f) for f in frames])
+    i = int(np.argmax(np.where(mine, gap, -np.inf)))
+    block = np.eye(4)
+    block[:3, 3] = P1[i]
+    m.set_map(*grid_from_boxes([(block, [size] * 3)], lo, hi, 0.01))
+
+
+def test_a_goal_is_one_from_which_the_line_that_follows_is_free_place_line_blocked(task4):
+    """e2e task4 and bench faults new_obstacle: the transport ended where the set-down
+    line then met what stood beside the elbow (or the base), the set-down and the put-down
+    were blocked, and the object was let go 11 cm up. With the line that follows, the
+    goal is one from which that line is free."""
+    from euroc_motion.core import FollowingLine
+
+    desc, _ = task4
+    m = MotionCore(desc, seed=7)
+    T_pre, T_down = target((0.5, 0.3), 0.30), target((0.5, 0.3), 0.09)
+    first = m.goal_configurations(T_pre, START, "all", n=8)[0][0]
+    _line_end_block(m, first, T_down, ("lwr_link_3", "lwr_link_4"), 0.03)
+    assert m.checker.check(first[None])[0]
+
+    def lines(goals):
+        return [m.straight_line(q, T_down, "all", free_start=False).ok for q in goals]
+
+    plain, _ = m.goals_for(T_pre, START, "all", 4)
+    assert not lines(plain)[0]
+    lined, _ = m.goals_for(T_pre, START, "all", 4, FollowingLine(T_down))
+    assert lined and all(lines(lined)) and m.last_line_note == ""
+    res = m.plan_to_pose(START, T_pre, "all", line_to=FollowingLine(T_down))
+    assert res.ok and m.straight_line(res.path[-1], T_down, "all", free_start=False).ok
+
+
+def test_with_no_goal_whose_line_is_free_the_goals_are_taken_as_they_are(task4):
+    from euroc_motion.core import FollowingLine
+
+    desc, _ = task4
+    m = MotionCore(desc, seed=7)
+    T_pre, T_down = target((0.5, 0.3), 0.30), target((0.5, 0.3), 0.09)
+    first = m.goal_configurations(T_pre, START, "all", n=8)[0][0]
+    # the wrist stands where the line puts it whichever the goal
+    _line_end_block(m, first, T_down, ("lwr_link_6",), 0.03)
+    lined, why = m.goals_for(T_pre, START, "all", 4, FollowingLine(T_down))
+    assert lined and why == "" and "no goal of" in m.last_line_note
+
+
+def test_a_line_of_all_nine_joints_keeps_the_base_where_it_stands_when_the_arm_reaches(core):
+    T0 = core.kin.tcp_one(START)
+    T1 = T0.copy()
+    T1[2, 3] -= 0.15
+    line = core.straight_line(START, T1, "all")
+    assert line.ok and np.allclose(line.path[:, :2], START[:2])
+    # beyond the arm's reach from where the base stands, the axes take part
+    far = T0.copy()
+    far[:3, 3] += [0.3, 0.0, -0.2]
+    assert core.straight_line(START, far, "arm").status != planning.SUCCEEDED
+    line = core.straight_line(START, far, "all")
+    assert line.ok and not np.allclose(line.path[-1, :2], START[:2])
+
+
 def test_simplification_stops_for_the_re_check_reserve(core):
     planner = core.planner
     import time

@@ -292,3 +292,36 @@ def test_a_gripper_that_does_not_open_is_commanded_again_then_fails_the_place_he
     # held still: a put-down does not take it for nothing held
     ex.modules.grip_state = lambda obj="": "EMPTY"
     assert ex.run(Step(Kind.PUT_DOWN, obj))[1] != "nothing held"
+
+
+def test_the_free_motions_before_an_approach_and_a_set_down_name_the_line_that_follows():
+    """The pre-grasp is a goal from which the approach is free (the fingers may touch the
+    object where it lies), the pre-place one from which the set-down is free (the object
+    may touch where it is set down): a goal whose elbow stands where that line then meets
+    an obstacle leaves the line nowhere to go."""
+    from euroc_state_machine.executor import Grasp
+
+    d, obj = task1()
+
+    class Lines(TouchModules):
+        def __init__(self):
+            super().__init__()
+            self.lines = []
+
+        def move_to_pose(self, T, **kw):
+            self.lines.append(
+                tuple(kw.get(k) for k in ("line_to", "line_object", "line_object_at"))
+            )
+            return super().move_to_pose(T, **kw)
+
+    pre, grasp, place, in_tcp = (np.eye(4) for _ in range(4))
+    grasp[2, 3], place[0, 3], in_tcp[2, 3] = 0.1, 0.3, 0.05
+    m = Lines()
+    ex = Executor(m, d)
+    g = Grasp(pre, grasp, pre, 0.04, object_in_tcp=in_tcp, pre_place=pre, place=place)
+    ex.memory[obj].grasps = [g]
+    assert ex.run(Step(Kind.MOVE_TO_OBJECT, obj))[0] == Outcome.SUCCESS
+    assert ex.run(Step(Kind.MOVE_TO_ZONE, obj))[0] == Outcome.SUCCESS
+    (a, a_obj, a_at), (p, p_obj, p_at) = m.lines
+    assert a is grasp and a_obj == obj and a_at is None
+    assert p is place and p_obj == obj and np.allclose(p_at, place @ in_tcp)

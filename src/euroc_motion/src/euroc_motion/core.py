@@ -62,6 +62,19 @@ class LineResult:
     path: np.ndarray = field(default_factory=lambda: np.zeros((0, 9)))
     reached: float = 0.0  # fraction of the line that is feasible (0..1)
 
+    @property
+    def ok(self) -> bool:
+        return self.status == planning.SUCCEEDED
+
+
+@dataclass
+class FollowingLine:
+    """The straight TCP line that follows a motion: its end, and the box the gripper
+    (and a held object) may touch on it (lo, hi), or None."""
+
+    target: np.ndarray
+    touch: tuple[np.ndarray, np.ndarray] | None = None
+
 
 @dataclass
 class Reachability:
@@ -91,6 +104,7 @@ class MotionCore:
         self.seed = int(seed)
         self._ik_calls = 0
         self._map = None  # (grid, origin, resolution) as set, for free_robot_volume
+        self.last_line_note = ""  # goals_for: why no goal with a free line on was found
 
     # --- world ---------------------------------------------------------------------------
     def set_map(self, grid, origin, resolution) -> None:
@@ -213,6 +227,47 @@ class MotionCore:
         if not found_any:
             return [], "no IK solution within the joint limits"
         return [], f"every IK solution collides (first: {first_why})"
+
+    def goals_for(
+        self, T_world_tcp, seed9, group: str, n: int, line_to: FollowingLine | None = None
+    ) -> tuple[list[np.ndarray], str]:
+        """goal_configurations; with ``line_to`` (the straight TCP line that follows the
+        motion: an approach, a set-down) those first from which that line is free, as
+        move_linear would plan it (see line_group), with its own allowed-touch box: a
+        goal whose elbow or base stands where the line then meets an obstacle leaves the
+        line nowhere to go. When no goal found has a free line, the goals as they are
+        (the line's own planning then says why it is blocked)."""
+        if line_to is None:
+            return self.goal_configurations(T_world_tcp, seed9, group, n=n)
+        goals, why = self.goal_configurations(T_world_tcp, seed9, group, n=2 * n)
+        if not goals:
+            return goals, why
+        free = self._with_free_line(goals, line_to, n)
+        self.last_line_note = (
+            "" if free else f"no goal of {len(goals)} with a free line on; the nearest taken"
+        )
+        return free or goals[:n], ""
+
+    def _with_free_line(self, goals, line_to: FollowingLine, n: int) -> list[np.ndarray]:
+        """The first n goals (in their order) from which line_to is free."""
+        box = self.checker.allowed_box
+        self.checker.set_allowed_touch(*(line_to.touch or (None, None)))
+        group = self.line_group()
+        free: list[np.ndarray] = []
+        try:
+            for q in goals:
+                if len(free) == n:
+                    break
+                if self.straight_line(q, line_to.target, group, free_start=False).ok:
+                    free.append(q)
+            return free
+        finally:
+            self.checker.set_allowed_touch(*(box or (None, None)))
+
+    def line_group(self) -> str:
+        """The group of a line the state machine asks for: all nine joints, the arm alone
+        where the axes are locked."""
+        return "arm" if self.kin.axes_locked else "all"
 
     def _inside_limits(self, sols: list[np.ndarray]) -> list[np.ndarray]:
         """The solutions (in their order) with every arm joint GOAL_LIMIT_MARGIN inside
@@ -421,13 +476,15 @@ class MotionCore:
         budget=2.0,
         should_stop=None,
         n_goals: int = 4,
+        line_to: FollowingLine | None = None,
     ) -> PlanResult:
         """Plans to the collision-free IK solutions of the pose at once (a goal region:
         the straight segment to each, nearest first, then OMPL towards all of them), so
-        that no single hard solution takes the whole budget."""
+        that no single hard solution takes the whole budget. ``line_to``: the straight
+        line that follows; see goals_for."""
         start9 = np.asarray(start9, dtype=float)
         try:
-            goals, why = self.goal_configurations(T_world_tcp, start9, group, n=n_goals)
+            goals, why = self.goals_for(T_world_tcp, start9, group, n_goals, line_to)
         except MotionError as exc:
             return PlanResult(planning.INVALID_REQUEST, str(exc))
         if not goals:
@@ -443,6 +500,7 @@ class MotionCore:
         budget=2.0,
         should_stop=None,
         n_goals: int = 4,
+        line_to: FollowingLine | None = None,
     ) -> list[PlanResult]:
         """The paper's C-space adaptation for a long move: the arm into the transport
         configuration, the axes alone towards the goal, the last leg in 9 DOF. Of the IK
@@ -457,7 +515,7 @@ class MotionCore:
             return max(0.1, budget - (time.perf_counter() - t0))
 
         try:
-            goals, why = self.goal_configurations(T_world_tcp, start9, "all", n=n_goals)
+            goals, why = self.goals_for(T_world_tcp, start9, "all", n_goals, line_to)
         except MotionError as exc:
             return [PlanResult(planning.INVALID_REQUEST, str(exc))]
         if not goals:
@@ -483,11 +541,32 @@ class MotionCore:
 
     # --- straight lines -----------------------------------------------------------------
     def straight_line(
-        self, start9, T_goal, group: str = "arm", step: float = 0.005, max_joint_jump: float = 0.2
+        self,
+        start9,
+        T_goal,
+        group: str = "arm",
+        step: float = 0.005,
+        max_joint_jump: float = 0.2,
+        free_start: bool = True,
     ) -> LineResult:
         """Joint path along the straight TCP line (position linear, rotation slerped) from
         start9's TCP to T_goal, IK per ``step`` metres (or 0.02 rad) seeded by the last
-        solution; checked for collision with the planner's guarantee."""
+        solution; checked for collision with the planner's guarantee. In the group "all"
+        the arm alone first, all nine joints where the arm alone does not make it: the
+        nine-joint IK slides the base along (up to 10 cm over a 16 cm set-down), into
+        space the planner never vetted for it, beside what the base stood clear of.
+        ``free_start``: a start the map puts in collision may free its own volume (see
+        free_robot_volume); False for a start the robot is not at (the map stays as it
+        is). Of two failures, the one that got further along the line."""
+        if group != "all":
+            return self._line(start9, T_goal, group, step, max_joint_jump, free_start)
+        arm = self._line(start9, T_goal, "arm", step, max_joint_jump, free_start)
+        if arm.ok:
+            return arm
+        line = self._line(start9, T_goal, "all", step, max_joint_jump, free_start)
+        return line if line.ok or line.reached >= arm.reached else arm
+
+    def _line(self, start9, T_goal, group, step, max_joint_jump, free_start) -> LineResult:
         start9 = np.asarray(start9, dtype=float).reshape(9)
         T0 = self.kin.tcp_one(start9)
         T_goal = np.asarray(T_goal, dtype=float)
@@ -513,11 +592,17 @@ class MotionCore:
         # set down, lift): they keep LINE_MAP_MARGIN from the map, not the planner's margin
         line_margin = min(self.checker.margin, LINE_MAP_MARGIN)
         ok = self.checker.check(dense, map_margin=line_margin)
-        if not ok[0] and self._repair_start(
-            start9, PlanResult(planning.START_IN_COLLISION, "line start")
+        if (
+            free_start
+            and not ok[0]
+            and self._repair_start(start9, PlanResult(planning.START_IN_COLLISION, "line start"))
         ):
             ok = self.checker.check(dense, map_margin=line_margin)
-        if not np.all(ok) and self.free_robot_volume(start9, ARM_CLEAR_MARGIN, arm_only=True):
+        if (
+            free_start
+            and not np.all(ok)
+            and self.free_robot_volume(start9, ARM_CLEAR_MARGIN, arm_only=True)
+        ):
             # the arm's own surroundings where it stands, as the vision node clears them
             # after each capture: a line that only grazes their unseen cells may go
             ok = self.checker.check(dense, map_margin=line_margin)
@@ -555,6 +640,7 @@ def joint_names(group: str, axes_locked: bool = False) -> list[str]:
 
 
 __all__ = [
+    "FollowingLine",
     "MotionCore",
     "LineResult",
     "Reachability",

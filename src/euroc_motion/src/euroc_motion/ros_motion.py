@@ -52,7 +52,7 @@ from euroc_msgs.srv import (
 )
 
 from . import collision_kernels, planning
-from .core import MotionCore
+from .core import FollowingLine, MotionCore
 from .errors import MotionError
 from .kinematics import GROUPS, PLAN_JOINTS
 
@@ -390,18 +390,21 @@ class MotionNode:
             self._run(core, path, goal, server, feedback, result, k, len(paths))
 
     def _set_touch(self, core, goal):
-        lo = np.array(
-            [goal.allowed_touch_min.x, goal.allowed_touch_min.y, goal.allowed_touch_min.z]
+        core.checker.set_allowed_touch(
+            *(_touch_box(goal.allowed_touch_min, goal.allowed_touch_max, "allowed_touch"))
         )
-        hi = np.array(
-            [goal.allowed_touch_max.x, goal.allowed_touch_max.y, goal.allowed_touch_max.z]
+
+    def _following_line(self, core, q9, goal) -> FollowingLine | None:
+        """A MoveToPose goal's then_line_to (none, or one pose) and its touch box."""
+        poses = list(goal.then_line_to)
+        if not poses:
+            return None
+        if len(poses) > 1:
+            raise Failure(R.INVALID_REQUEST, f"then_line_to: at most one pose ({len(poses)})")
+        box = _touch_box(goal.then_touch_min, goal.then_touch_max, "then_touch")
+        return FollowingLine(
+            self._target_matrix(core, q9, poses[0]), None if box[0] is None else box
         )
-        if np.any(lo != 0) or np.any(hi != 0):
-            if np.any(hi < lo):
-                raise Failure(R.INVALID_REQUEST, "allowed_touch_max below allowed_touch_min")
-            core.checker.set_allowed_touch(lo, hi)
-        else:
-            core.checker.set_allowed_touch(None)
 
     def _budget(self, goal, server):
         budget = goal.planning_time if goal.planning_time > 0 else self.default_budget
@@ -428,11 +431,17 @@ class MotionNode:
             return [self._checked(res, server)]
         group = goal.group or "all"
         T = self._target_matrix(core, q9, goal.target)
+        line = self._following_line(core, q9, goal)
+        core.last_line_note = ""
         if goal.via_transport and group == "all" and not core.kin.axes_locked:
-            legs = core.plan_via_transport(q9, T, planner, wall, should_stop)
-            return [self._checked(res, server) for res in legs]
-        res = core.plan_to_pose(q9, T, group, planner, wall, should_stop)
-        return [self._checked(res, server)]
+            legs = core.plan_via_transport(q9, T, planner, wall, should_stop, line_to=line)
+            paths = [self._checked(res, server) for res in legs]
+        else:
+            res = core.plan_to_pose(q9, T, group, planner, wall, should_stop, line_to=line)
+            paths = [self._checked(res, server)]
+        if core.last_line_note:
+            rospy.logwarn("[%s] move_to_pose: %s", self.log, core.last_line_note)
+        return paths
 
     def _checked(self, res, server) -> np.ndarray:
         if server.is_preempt_requested():
@@ -765,6 +774,19 @@ class MotionNode:
             resp.reachable.append(a.reachable)
             resp.solutions.extend([float(x) for x in q])
             resp.reasons.append(a.reason)
+
+
+def _touch_box(lo_msg, hi_msg, name: str):
+    """(lo, hi) of a box from two Points; (None, None) for all zeros (no box)."""
+    lo = np.array([lo_msg.x, lo_msg.y, lo_msg.z], dtype=float)
+    hi = np.array([hi_msg.x, hi_msg.y, hi_msg.z], dtype=float)
+    if not (np.any(lo != 0) or np.any(hi != 0)):
+        return None, None
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        raise Failure(R.INVALID_REQUEST, f"{name}: a bound is not finite")
+    if np.any(hi < lo):
+        raise Failure(R.INVALID_REQUEST, f"{name}_max below {name}_min")
+    return lo, hi
 
 
 def main():

@@ -209,10 +209,14 @@ class Executor:
         object_at=None,
         patience: float = 1.0,
         speed_factor: float = 1.0,
+        line_to=None,
     ) -> Result:
         """A motion of the TCP to T: straight lines with the arm; free motions with the
         arm where the axes are locked or the target is near, else through the transport
-        configuration with the axes and then all nine joints (C-space adaptation)."""
+        configuration with the axes and then all nine joints (C-space adaptation).
+        ``line_to``: the straight line that follows a free motion, (TCP pose, the object
+        it may touch, where it sets that object down or None: where it lies): the motion
+        ends where that line is free."""
         speed = self.speed(step) * speed_factor
         if linear:
             # where the axes move, a straight line may use them too (at a corner of the
@@ -228,6 +232,8 @@ class Executor:
             )
         group = self.group_for(T)
         kw = dict(phase=phase, relaxation=step.relaxation, speed=speed, allowed_object=obj)
+        if line_to is not None:
+            kw.update(line_to=line_to[0], line_object=line_to[1], line_object_at=line_to[2])
         r = self.modules.move_to_pose(
             T, group=group, via_transport=group == "all", patience=patience, **kw
         )
@@ -565,9 +571,10 @@ class Executor:
         # the way to the pre-grasp keeps clear of the object too (the referee counts any
         # touch of it but the fingers' grip); only a pre-grasp or a start among its own
         # map cells takes the planner's leave to touch its box
-        r = self._move(g.pre_grasp, step, "free_motion")
+        line = (g.grasp, step.obj, None)
+        r = self._move(g.pre_grasp, step, "free_motion", line_to=line)
         if not r.ok and r.status in OWN_CELLS_STATUSES:
-            r = self._move(g.pre_grasp, step, "free_motion", obj=step.obj)
+            r = self._move(g.pre_grasp, step, "free_motion", obj=step.obj, line_to=line)
         if not r.ok:
             return motion_outcome(r), f"pre-grasp: {r.status} {r.message}", {}
         self.modules.clear_object(step.obj)
@@ -606,6 +613,9 @@ class Executor:
         obj = self.description.objects.get(step.obj)
         factor = transport_speed_factor(obj, g.object_in_tcp) if obj is not None else 1.0
         kw = dict(obj=step.obj, speed_factor=factor)
+        if g.place is not None:
+            placed = g.place @ g.object_in_tcp if g.object_in_tcp is not None else None
+            kw["line_to"] = (g.place, step.obj, placed)
         looked = self._look_at_the_way(g.pre_place)
         r = self._move(g.pre_place, step, "transport", **kw)
         if (

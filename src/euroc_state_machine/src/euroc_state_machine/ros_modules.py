@@ -418,14 +418,23 @@ class RosModules:
         allowed_object="",
         via_transport=False,
         patience=1.0,
+        line_to=None,
+        line_object="",
+        line_object_at=None,
     ) -> Result:
-        """``patience``: the planning budget as a multiple of ``planning_time``."""
+        """``patience``: the planning budget as a multiple of ``planning_time``;
+        ``line_to``: the TCP pose of the straight line that follows (the goal is one from
+        which that line is free); on it the gripper may touch ``line_object`` where it
+        lies, or where the line sets it down (``line_object_at``)."""
         goal = MoveToPoseGoal(
             target=stamped(T),
             group=group,
             via_transport=via_transport,
             **self._goal_fields(phase, relaxation, speed, allowed_object),
         )
+        if line_to is not None:
+            goal.then_line_to = [stamped(line_to)]
+            goal.then_touch_min, goal.then_touch_max = self._touch_box(line_object, line_object_at)
         goal.planning_time = self.planning_time * max(float(patience), 0.1)
         return self._run_action(self.pose_client, goal)
 
