@@ -325,3 +325,42 @@ def test_an_object_seen_in_the_air_over_its_zone_is_not_placed_task2_v1_1_faults
     ex = Executor(PartViewModules(zone + [0.0, 0.0, 0.15], off=[0.0, 0.0, 0.0]), d)
     outcome, reason, _ = ex.run(Step(Kind.CHECK_PLACED, obj))
     assert outcome == Outcome.NOT_IN_ZONE and "above the table" in reason
+
+
+def test_an_object_let_go_in_the_air_is_not_placed_until_set_down_e2e_task4():
+    """e2e task4: with no way down over its zone, the yellow cube was let go 11 cm above
+    the table as a last resort, landed in its zone, and the check counted it placed. A
+    drop is not a placing: the check says so until the object is gripped again."""
+    from euroc_state_machine.executor import DROP_HEIGHT, Grasp
+
+    d, obj = task1()
+    zone = np.asarray(_zone(d, obj).target_position, dtype=float)
+    below = -d.objects[obj].extents[0][2]  # from its origin down to its lowest point
+
+    class Drop(Modules):
+        def tcp_pose(self):
+            T = np.eye(4)
+            T[:3, 3] = zone + [0.0, 0.0, 0.11 + below]
+            return T
+
+        def grip_state(self, obj=""):
+            return "GRIPPED"
+
+        def gripper(self, width, obj=""):
+            return Result(True)
+
+        def release(self, obj):
+            return Result(True)
+
+    m = Drop(zone, seen_from_where_it_is=True)
+    ex = Executor(m, d)
+    mem = ex.memory[obj]
+    mem.grasps = [Grasp(np.eye(4), np.eye(4), np.eye(4), 0.04, object_in_tcp=np.eye(4))]
+    mem.grasp_used = 0
+    outcome, reason, _ = ex.run(Step(Kind.PUT_DOWN, obj, last_resort=True))
+    assert outcome == Outcome.SUCCESS and "cm above the table" in reason
+    assert mem.dropped_from > DROP_HEIGHT
+    outcome, reason, _ = ex.run(Step(Kind.CHECK_PLACED, obj))
+    assert outcome == Outcome.NOT_IN_ZONE and "dropped from 11 cm" in reason
+    mem.dropped_from = 0.0  # as a grip does
+    assert ex.run(Step(Kind.CHECK_PLACED, obj))[0] == Outcome.SUCCESS

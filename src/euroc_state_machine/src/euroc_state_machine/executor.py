@@ -35,6 +35,10 @@ TOUCH_DOWN_BAND = 0.015
 # about a centimetre, so an object nearer the edge is picked again and set on the centre
 ZONE_READ_MARGIN = 0.01
 TABLE_SNAP = 0.03  # m: a scene-camera estimate this near to lying on the table is set on it
+# m: let go with its lowest point higher above the table, an object is dropped, not set
+# down (it may bounce, tip or roll, and the cell's rule counts it as dropped): it is picked
+# again and set down, in its zone or not
+DROP_HEIGHT = 0.02
 SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
 TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
 # the planning budget of a second try of a transport whose first ran out of time (the
@@ -144,6 +148,8 @@ class ObjectMemory:
     # where the scene cameras last saw it (the map, mostly theirs, holds it there; a close
     # look sees it where the arm finds it, apart by the arm's calibration error)
     scene_pose: np.ndarray | None = None
+    # how high above the table it was last let go in the air (0: set down, or picked since)
+    dropped_from: float = 0.0
 
 
 def motion_outcome(r: Result) -> Outcome:
@@ -603,6 +609,7 @@ class Executor:
                 self.memory[step.obj].failed.add(g.label)
             return Outcome.NOT_GRIPPED, check.message, {}
         self.memory[step.obj].scene_pose = None  # it leaves where the mast saw it
+        self.memory[step.obj].dropped_from = 0.0
         self.held = step.obj
         return Outcome.SUCCESS, check.message or "gripped", {}
 
@@ -729,6 +736,10 @@ class Executor:
             how += f"; its map cells not filled ({filled.message})"
         if d > limit:
             return Outcome.NOT_IN_ZONE, f"{d:.3f} m from the zone centre (> {limit:.3f}){how}", {}
+        dropped = self.memory[step.obj].dropped_from
+        if dropped > DROP_HEIGHT:
+            why = f"in zone ({d:.3f} m{how}), but dropped from {dropped * 100:.0f} cm"
+            return Outcome.NOT_IN_ZONE, why + ": to be picked again and set down", {}
         return Outcome.SUCCESS, f"in zone ({d:.3f} m{how})", {}
 
     def _look_closer_at(self, step: Step, point) -> Located:
@@ -785,11 +796,16 @@ class Executor:
             if not opened.ok:
                 return Outcome.FAILED, f"the gripper did not open: {opened.message}", {}
             T = self.modules.tcp_pose()
+            how = "let go where it was (no way down)"
             if T is not None and mem.grasps and mem.grasp_used is not None:
                 g = mem.grasps[mem.grasp_used]
                 if g.object_in_tcp is not None:
                     mem.pose = T @ g.object_in_tcp
-            return Outcome.SUCCESS, "let go where it was (no way down)", {}
+                    up = height_above_table(self.description, step.obj, mem.pose)
+                    if up > DROP_HEIGHT:
+                        mem.dropped_from = up
+                        how += f", {up * 100:.0f} cm above the table"
+            return Outcome.SUCCESS, how, {}
         g = self._grasp(replace_grasp(step, mem.grasp_used))
         T = self.modules.tcp_pose()
         if g is None or T is None:
