@@ -444,6 +444,45 @@ def test_a_line_of_all_nine_joints_keeps_the_base_where_it_stands_when_the_arm_r
     assert line.ok and not np.allclose(line.path[-1, :2], START[:2])
 
 
+def test_a_line_keeps_the_links_above_the_gripper_at_the_planners_margin_new_obstacle_fault(
+    task4,
+):
+    """bench faults, new_obstacle: set down along a line with the elbow a few millimetres
+    from a post put down after the scan, the elbow grazed it (the map's cells are coarse at
+    an obstacle's edges). The gripper keeps the line's small margin, the links above it
+    the planner's."""
+    from euroc_motion.core import LINE_MAP_MARGIN
+
+    desc, _ = task4
+    m = MotionCore(desc, seed=7)
+    lo, hi, res = np.array([-1.1, -1.1, -0.05]), np.array([1.1, 1.1, 1.5]), 0.02
+    shape = tuple(np.ceil((hi - lo) / res).astype(int))
+    m.set_map(np.zeros(shape, np.uint8), lo, res)
+    T1 = m.kin.tcp_one(START)
+    T1[2, 3] -= 0.10
+    path = m.straight_line(START, T1, "arm").path
+    axes = [lo[k] + (np.arange(shape[k]) + 0.5) * res for k in range(3)]
+    C = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    P = m.checker._world_centres(path[::4])
+    near = np.all((C >= P.min(axis=(0, 1)) - 0.3) & (C <= P.max(axis=(0, 1)) + 0.3), axis=1)
+    cells = np.flatnonzero(near)
+    links = ~m.checker._touch_ok
+    d = {True: np.full(len(cells), np.inf), False: np.full(len(cells), np.inf)}
+    for Pq in P:
+        for c, r, link in zip(Pq, m.checker.radii, links, strict=True):
+            d[bool(link)] = np.minimum(d[bool(link)], np.linalg.norm(C[cells] - c, axis=1) - r)
+    for gap, free in ((0.06, False), (0.075, True)):
+        grid = np.zeros(shape, np.uint8)
+        # a shell of seen cells beside the links, far from the gripper
+        shell = (d[True] > gap) & (d[True] < gap + 0.02) & (d[False] > 0.08)
+        grid.reshape(-1)[cells[shell]] = 1
+        m.set_map(grid, lo, res)
+        assert m.checker.check(path, map_margin=LINE_MAP_MARGIN).all()
+        line = m.straight_line(START, T1, "arm")
+        assert line.ok == free, line.message
+        assert free or "within the planner's margin" in line.message
+
+
 def test_simplification_stops_for_the_re_check_reserve(core):
     planner = core.planner
     import time

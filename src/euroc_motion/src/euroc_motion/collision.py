@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import edt
@@ -506,6 +507,21 @@ class CollisionChecker:
         else:
             self.allowed_box = (np.asarray(lo, float).reshape(3), np.asarray(hi, float).reshape(3))
         self.set_map(self.field)
+
+    @contextmanager
+    def links_grown(self, extra: float):
+        """Within: the spheres of the links but the gripper, the flange and a held object
+        larger by ``extra`` (m), so that a check at a map margin keeps those links that
+        margin plus extra from the map (and from the table and the mast); the self check
+        keeps its own spheres."""
+        radii = self.radii
+        self.radii = radii + np.where(self._touch_ok, 0.0, float(extra))
+        self._pack_cache = None
+        try:
+            yield
+        finally:
+            self.radii = radii
+            self._pack_cache = None
 
     # --- checks (the compiled kernels of collision_kernels) ------------------------------
     def _pack(self) -> collision_kernels.Packed:

@@ -588,16 +588,13 @@ class MotionCore:
             q = sols[0]
             path.append(q.copy())
         dense = densify(np.array(path), self.checker.lever_arms(), self.planner.via_delta)
-        # straight lines are the short, slow, force-guarded moves near the table (approach,
-        # set down, lift): they keep LINE_MAP_MARGIN from the map, not the planner's margin
-        line_margin = min(self.checker.margin, LINE_MAP_MARGIN)
-        ok = self.checker.check(dense, map_margin=line_margin)
+        ok = self._line_clear(dense)
         if (
             free_start
             and not ok[0]
             and self._repair_start(start9, PlanResult(planning.START_IN_COLLISION, "line start"))
         ):
-            ok = self.checker.check(dense, map_margin=line_margin)
+            ok = self._line_clear(dense)
         if (
             free_start
             and not np.all(ok)
@@ -605,16 +602,48 @@ class MotionCore:
         ):
             # the arm's own surroundings where it stands, as the vision node clears them
             # after each capture: a line that only grazes their unseen cells may go
-            ok = self.checker.check(dense, map_margin=line_margin)
+            ok = self._line_clear(dense)
         if not np.all(ok):
             k = int(np.flatnonzero(~ok)[0])
+            why = self.checker.explain(dense[k], map_margin=self._line_margin())
+            if not why:
+                why = self._arm_too_near(dense[k])
             return LineResult(
                 planning.GOAL_IN_COLLISION if k == len(dense) - 1 else planning.NO_PLAN,
-                f"line blocked: {self.checker.explain(dense[k], map_margin=line_margin)}",
+                f"line blocked: {why}",
                 dense[:k],
                 k / len(dense),
             )
         return LineResult(planning.SUCCEEDED, "", dense, 1.0)
+
+    def _line_margin(self) -> float:
+        return min(self.checker.margin, LINE_MAP_MARGIN)
+
+    def _line_clear(self, dense) -> np.ndarray:
+        """Per configuration of a line: valid. Straight lines are the short, slow,
+        force-guarded moves near the table (approach, set-down, lift): the gripper, the
+        flange and a held object keep LINE_MAP_MARGIN from the map, as they must come near
+        what they grip or set down. The links above keep the planner's margin: nothing
+        there needs to come near, and the map's cells are coarse (a ray that passed an
+        obstacle's edge marks free a cell it partly fills; the mast's calibration leaves a
+        residual of millimetres) where a link passing a post 5 mm off grazes it."""
+        m, extra = self._line_margin(), self.checker.margin - self._line_margin()
+        ok = self.checker.check(dense, map_margin=m)
+        if np.any(ok) and extra > 0:
+            # (the table margin as it was: the links grown by extra keep margin - extra)
+            with self.checker.links_grown(extra):
+                ok &= self.checker.check(dense, map_margin=m, table_margin=m)
+        return ok
+
+    def _arm_too_near(self, q9) -> str:
+        """Why the links' check of _line_clear refused q9: the nearest link, and what it
+        comes near (the map's occupied or unknown cell), or the table."""
+        with self.checker.links_grown(self.checker.margin - self._line_margin()):
+            c = {k: float(v[0]) for k, v in self.checker.clearances(q9).items()}
+            kind = "map" if c["map"] <= c["table"] else "table"
+            link = self.checker._worst(q9, kind)
+            near = self.checker._what_is_near(q9) if kind == "map" else ""
+        return f"{link} within the planner's margin {self.checker.margin:.3f} m of the {kind}{near}"
 
     # --- execution limits ---------------------------------------------------------------
     def execution_limits(self, speed_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
