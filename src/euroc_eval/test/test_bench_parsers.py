@@ -50,6 +50,7 @@ DEFAULTS = {
         "out": None,
         "write": True,
     },
+    "fuzz": {"from_log": "", "commit": "", "write": True},
 }
 
 

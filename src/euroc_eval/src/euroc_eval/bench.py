@@ -21,9 +21,11 @@ BENCHMARKS = {
     "capture": "euroc_eval.bench_capture",
     "scenes": "euroc_eval.harness",
     "faults": "euroc_eval.bench_faults",
+    "fuzz": "euroc_eval.bench_fuzz",
 }
-# Run only by name (not by a bare `python -m euroc_eval.bench`): the scene runs take long.
-BY_NAME_ONLY = {"scenes", "faults"}
+# Run only by name (not by a bare `python -m euroc_eval.bench`): the scene runs take long,
+# and the fuzzer is a rostest of its own.
+BY_NAME_ONLY = {"scenes", "faults", "fuzz"}
 
 
 def main(argv=None) -> int:
