@@ -16,6 +16,7 @@ from std_msgs.msg import String
 
 from euroc_c2_msgs.msg import StopCondition, Telemetry
 from euroc_c2_msgs.srv import GetEstimatedExternalForce, SetObjectLoad, SetStopConditions
+from euroc_common.clock import sleep_sim
 from euroc_common.params import node_params
 from euroc_common.retry import send_again_if_refused
 from euroc_description import robot
@@ -371,9 +372,8 @@ class Observer:
             while not rospy.is_shutdown() and rospy.get_time() < deadline:
                 with self.lock:
                     moving = self.moving
-                if not moving:
+                if not moving or not sleep_sim(0.01, rospy.get_time, stop=rospy.is_shutdown):
                     break
-                rospy.sleep(0.01)
             err = self._send(book.armed, failed="restoring the armed conditions failed")
             with self.lock:
                 self.armed_phase = book.phase
@@ -484,7 +484,7 @@ class Observer:
                 self._proxy("set_object_load", SetObjectLoad)(mass=0.0, center_of_gravity=Vector3())
                 with self.lock:
                     self.load_mass = 0.0
-                rospy.sleep(self.sample_period)
+                self._pause()
             force_srv = self._proxy("get_estimated_external_force", GetEstimatedExternalForce)
             forces = []
             for _ in range(n):
@@ -498,10 +498,15 @@ class Observer:
                     raise _Refused("no telemetry or robot model yet")
                 f = r.external_force.force
                 forces.append(grip_check.world_force([f.x, f.y, f.z], kin[0]))
-                rospy.sleep(self.sample_period)
+                self._pause()
         except (rospy.ROSException, rospy.ServiceException) as exc:
             raise _Refused(f"interface not answering: {exc}") from exc
         return forces
+
+    def _pause(self) -> None:
+        """One sample period of simulated time; _Refused if the clock stops meanwhile."""
+        if not sleep_sim(self.sample_period, rospy.get_time, stop=rospy.is_shutdown):
+            raise _Refused("the simulated clock stopped while sampling the forces")
 
     def _declare_load(self, mass: float, cog) -> None:
         """set_object_load(mass, centre of gravity in the TCP frame); a centre more than

@@ -24,6 +24,7 @@ from std_msgs.msg import Header
 
 from euroc_c2_msgs.srv import SaveLog, SetSensorUpdateDivisor, StopSimulator
 from euroc_common import retry
+from euroc_common.clock import sleep_sim
 from euroc_common.node_probe import NodeProbeError, node_identity
 from euroc_description import robot
 from euroc_description.poses import (
@@ -363,7 +364,8 @@ class RosModules:
         deadline = time.monotonic() + STILL_WAIT
         last = self.tcp_pose()
         while time.monotonic() < deadline and not rospy.is_shutdown():
-            rospy.sleep(STILL_PERIOD)
+            if not sleep_sim(STILL_PERIOD, rospy.get_time, stop=rospy.is_shutdown):
+                return False  # the clock stopped: not known to be at rest
             now = self.tcp_pose()
             if last is not None and now is not None:
                 if np.linalg.norm(now[:3, 3] - last[:3, 3]) < STILL_TOLERANCE:
@@ -485,9 +487,10 @@ class RosModules:
         return self.move_joints(names, values, relaxation=relaxation, speed=speed)
 
     def wait(self, seconds: float) -> None:
-        """Simulation time passes (the robot stands still)."""
-        if seconds > 0:
-            rospy.sleep(seconds)
+        """Simulation time passes (the robot stands still); bounded in wall time
+        (euroc_common.clock) for a clock that stops."""
+        if seconds > 0 and not sleep_sim(seconds, rospy.get_time, stop=rospy.is_shutdown):
+            rospy.logwarn("waited %.1f s of simulated time: the clock did not advance", seconds)
 
     def tcp_pose(self) -> np.ndarray | None:
         """The TCP in world now (tf from the observer's joint states), or None."""
