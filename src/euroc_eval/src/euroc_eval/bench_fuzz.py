@@ -5,8 +5,8 @@
                                                        # build/rostest_logs/fuzz_services.log
 
 Per service or action: the requests tried, and how each ended (a success, an error in its
-error field, a failure the client saw, cancelled, an exception, an internal error, past
-its bound); then the nodes that answered no ping afterwards (the goal: none lost). The
+error field, not serializable by the client, cancelled, an exception, an internal error,
+past its bound); then the nodes that answered no ping afterwards (the goal: none lost). The
 requests and their bounds are the fuzzer's (tests/fuzz_services_check.py); the table goes
 to docs/benchmarks.md, section Service fuzzer.
 """
@@ -76,9 +76,12 @@ def report_text(rep: FuzzReport, commit: str) -> str:
             table(["service or action", *COLUMNS], rows),
             nodes,
             "ok: answered with a success; error: answered with an error in its error field "
-            "(a bad request refused); client: the call itself failed; timeout: no answer "
-            "within the fuzzer's bound. A request that kills a node, or goes unanswered, "
-            "fails the test.",
+            "(a bad request refused); client: rospy could not serialize the request, which "
+            "was never sent (a value its field's type cannot hold); "
+            "cancelled: a call cancelled at the fuzzer's bound that then ended; "
+            "exception, internal, timeout: a call that raised, an internal error answered, "
+            "no answer within the bound. Any of the last three, or a node lost, fails the "
+            "test.",
         ]
     )
 
