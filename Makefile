@@ -31,7 +31,7 @@ test: build
 
 # The edit loop: lint, the ROS-free tests of every package and the gtests, no rostest.
 check: build
-	@$(ENV) && bash scripts/lint.sh && python -m pytest src -m "not integration" $(PYTEST_ARGS)
+	@$(ENV) && bash scripts/lint.sh && python -m pytest src tests -m "not integration" $(PYTEST_ARGS)
 
 bench:
 	@bash scripts/setup.sh --bench

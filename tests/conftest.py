@@ -3,11 +3,13 @@
 Each `*.test` file is run with `rostest` (its own ROS master on a free port; loopback
 only, as env.sh sets it: euroc_common.loopback.preload_env) and its junit results are
 read back: the item fails with every failed testcase's message, so that pytest's closing
-line counts the integration tests too. The Python files of this folder are rostest nodes,
-not pytest modules. Every item is marked `integration`, the end-to-end runs also `e2e`
-(`pytest -m "not e2e"` leaves them out).
+line counts the integration tests too. The ``*_check.py`` files of this folder are rostest
+nodes, not pytest modules; its ``test_*.py`` files are pytest modules (ROS-free). Every
+rostest item is marked `integration`, the end-to-end runs also `e2e` (`pytest -m "not
+e2e"` leaves them out).
 
-Each rostest's whole output is kept in build/rostest_logs/<name>.log, and the closing
+A failed rostest's report says first what the run did (failure_report). Each rostest's
+whole output is kept in build/rostest_logs/<name>.log, and the closing
 summary of an end-to-end run (the state machine's outcome per object, its last simulated
 time) is printed before pytest's own closing line, so that a CI log says how the runs went.
 """
@@ -27,7 +29,6 @@ import pytest
 
 from euroc_common.loopback import preload_env
 
-collect_ignore_glob = ["*.py"]
 # an end-to-end run may use its whole 600 s limit at a real-time factor near 0.7
 ROSTEST_TIMEOUT = float(os.environ.get("EUROC_ROSTEST_TIMEOUT", "1500"))
 LOG_DIR = Path(__file__).resolve().parents[1] / "build" / "rostest_logs"
@@ -40,11 +41,11 @@ def run_summary(name: str, output: str) -> str:
     """The state machine's last simulated time and its closing summary in ``output``
     ('' when the output has none: not an end-to-end run)."""
     lines = output.splitlines()
-    last = ""
+    last = 0.0  # the latest stamp: stdout and stderr may come joined in either order
     for ln in lines:
         m = _SIM_STAMP.match(ln)
         if m:
-            last = m.group(1)
+            last = max(last, float(m.group(1)))
     start = next((i for i, ln in enumerate(lines) if "] summary of " in ln), None)
     if start is None:
         return ""
@@ -53,7 +54,38 @@ def run_summary(name: str, output: str) -> str:
         if not ln.startswith("  "):
             break
         block.append(ln.strip())
-    return f"{name}: ended at {float(last or 0):.1f} s of simulated time; " + "; ".join(block)
+    return f"{name}: ended at {last:.1f} s of simulated time; " + "; ".join(block)
+
+
+def state_trail(output: str, count: int = 30) -> list[str]:
+    """The state machine's last ``count`` transitions and warnings in ``output`` (its
+    stdout and stderr joined), in simulated time, each cut to 300 characters."""
+    keep = []
+    for ln in output.splitlines():
+        m = _SIM_STAMP.match(ln)
+        if m and ("->" in ln or "WARN" in ln or "ERROR" in ln):
+            keep.append((float(m.group(1)), ln[:300]))
+    keep.sort(key=lambda item: item[0])  # stdout and stderr each keep their own order
+    return [ln for _, ln in keep[-count:]]
+
+
+def failure_report(code: int, cases: int, failures: list[str], out: str, err: str) -> str:
+    """A failed rostest's report, most telling first (a CI log may keep only its head and
+    its tail): the junit failures, the run's closing summary, the state machine's last
+    transitions, then the tails of stdout and stderr, each on its own."""
+    parts = [
+        f"rostest exit {code}, {cases} testcases, {len(failures)} failed:",
+        "\n".join(failures) or "(no junit failure recorded)",
+    ]
+    summary = run_summary("run", out + "\n" + err)
+    if summary:
+        parts.append(summary)
+    trail = state_trail(out + "\n" + err)
+    if trail:
+        parts += ["--- the state machine's last transitions ---", *trail]
+    for name, text in (("stdout", out), ("stderr", err)):
+        parts += [f"--- {name} (tail) ---", *text.splitlines()[-40:]]
+    return "\n".join(parts)
 
 
 def pytest_terminal_summary(terminalreporter):
@@ -137,12 +169,7 @@ class RostestItem(pytest.Item):
             cases, failures = _read_results(Path(home) / "test_results")
             self.user_properties.append(("rostest_cases", cases))
             if proc.returncode != 0 or failures or cases == 0:
-                tail = "\n".join((proc.stdout + proc.stderr).splitlines()[-80:])
-                detail = "\n".join(failures) or "(no junit failure recorded)"
-                raise RostestFailure(
-                    f"rostest exit {proc.returncode}, {cases} testcases, "
-                    f"{len(failures)} failed:\n{detail}\n--- output (tail) ---\n{tail}"
-                )
+                raise RostestFailure(failure_report(proc.returncode, cases, failures, out, err))
 
     def repr_failure(self, excinfo):
         if isinstance(excinfo.value, RostestFailure):

@@ -53,7 +53,7 @@ class CommonGround(unittest.TestCase):
         from euroc_description.model import RobotModel
 
         cls.rospy = rospy
-        rospy.init_node("test_common_ground", anonymous=True)
+        rospy.init_node("common_ground_check", anonymous=True)
         cls.buffer = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
         cls.listener = tf2_ros.TransformListener(cls.buffer)
         try:
