@@ -166,7 +166,7 @@ class RostestItem(pytest.Item):
             summary = run_summary(self.path.stem, out)
             if summary:
                 _SUMMARIES.append(summary)
-            cases, failures = _read_results(Path(home) / "test_results")
+            cases, failures = read_results(Path(home) / "test_results")
             self.user_properties.append(("rostest_cases", cases))
             if proc.returncode != 0 or failures or cases == 0:
                 raise RostestFailure(failure_report(proc.returncode, cases, failures, out, err))
@@ -180,7 +180,11 @@ class RostestItem(pytest.Item):
         return self.path, 0, f"rostest {self.path.name}"
 
 
-def _read_results(folder: Path) -> tuple[int, list[str]]:
+def read_results(folder: Path) -> tuple[int, list[str]]:
+    """(test nodes run, failures) of a rostest's junit folder. rostest writes one
+    ``rostest-<file>.xml`` with a case per test node, and each node's own cases, with their
+    failures, into ``rosunit-<test name>.xml``: nodes are counted in the first, failures
+    read from every file."""
     cases, failures = 0, []
     for xml_file in sorted(folder.rglob("*.xml")):
         try:
@@ -189,9 +193,7 @@ def _read_results(folder: Path) -> tuple[int, list[str]]:
             failures.append(f"{xml_file.name}: unreadable junit ({exc})")
             continue
         for case in root.iter("testcase"):
-            if not xml_file.name.startswith("rostest-"):
-                continue
-            cases += 1
+            cases += xml_file.name.startswith("rostest-")
             for bad in list(case.findall("failure")) + list(case.findall("error")):
                 text = (bad.get("message") or "") + "\n" + (bad.text or "")
                 failures.append(f"{case.get('classname')}.{case.get('name')}: {text.strip()}")

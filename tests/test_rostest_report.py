@@ -1,4 +1,5 @@
-"""A failed rostest's report says first what the run did (tests/conftest.py).
+"""A failed rostest's report says first what the run did (tests/conftest.py), and its
+failures are read from every junit file rostest writes.
 
 A CI log may keep only the head and the tail of a failure, so the report puts the junit
 failures, the run's closing summary and the state machine's last transitions (in
@@ -7,7 +8,7 @@ simulated time, stdout and stderr merged) before the raw tails of the two stream
 
 from __future__ import annotations
 
-from conftest import failure_report, run_summary, state_trail
+from conftest import failure_report, read_results, run_summary, state_trail
 
 SM = "[euroc_state_machine]"
 OUT = "\n".join(
@@ -46,3 +47,27 @@ def test_a_report_without_junit_failures_still_says_what_the_run_did():
     trail_at = report.index("--- the state machine's last transitions ---")
     assert trail_at < report.index("--- stdout (tail) ---") < report.index("--- stderr (tail) ---")
     assert report[-1] == ERR
+
+
+ROSTEST_XML = (
+    '<testsuite errors="0" failures="0" tests="1"><testcase classname="rostest.runner.RosTest"'
+    ' name="testend_to_end_task4" /></testsuite>'
+)
+ROSUNIT_XML = (
+    '<testsuite errors="0" failures="1" tests="1"><testcase classname="__main__.EndToEnd"'
+    ' name="test_runs_a_scene_whose_file_is_gone"><failure type="AssertionError">'
+    "red_handle: not in its zone</failure></testcase></testsuite>"
+)
+
+
+def test_a_failure_in_the_nodes_own_junit_file_fails_the_item(tmp_path):
+    """rostest's own file says "ok" for a node whose unittest failed; the node's failure
+    is in rosunit-<name>.xml beside it."""
+    (tmp_path / "euroc_tests").mkdir()
+    (tmp_path / "euroc_tests" / "rostest-end_to_end_task4.xml").write_text(ROSTEST_XML)
+    (tmp_path / "euroc_tests" / "rosunit-end_to_end_task4.xml").write_text(ROSUNIT_XML)
+    cases, failures = read_results(tmp_path)
+    assert cases == 1
+    assert failures == [
+        "__main__.EndToEnd.test_runs_a_scene_whose_file_is_gone: red_handle: not in its zone"
+    ]
