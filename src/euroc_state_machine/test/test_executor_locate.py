@@ -352,15 +352,69 @@ def test_an_object_let_go_in_the_air_is_not_placed_until_set_down_e2e_task4():
         def release(self, obj):
             return Result(True)
 
+        def move_linear(self, T, **kw):
+            return Result(False, "NO_PLAN", "line blocked")  # no way down at all
+
     m = Drop(zone, seen_from_where_it_is=True)
     ex = Executor(m, d)
     mem = ex.memory[obj]
     mem.grasps = [Grasp(np.eye(4), np.eye(4), np.eye(4), 0.04, object_in_tcp=np.eye(4))]
     mem.grasp_used = 0
     outcome, reason, _ = ex.run(Step(Kind.PUT_DOWN, obj, last_resort=True))
-    assert outcome == Outcome.SUCCESS and "cm above the table" in reason
+    assert outcome == Outcome.SUCCESS and "where it was" in reason
+    assert "cm above the table" in reason
     assert mem.dropped_from > DROP_HEIGHT
     outcome, reason, _ = ex.run(Step(Kind.CHECK_PLACED, obj))
     assert outcome == Outcome.NOT_IN_ZONE and "dropped from 11 cm" in reason
     mem.dropped_from = 0.0  # as a grip does
     assert ex.run(Step(Kind.CHECK_PLACED, obj))[0] == Outcome.SUCCESS
+
+
+def test_a_last_resort_lowers_the_object_as_far_as_a_free_line_goes_before_letting_go():
+    """A put-down whose way down is blocked near its end: the last resort takes the
+    longest part of that way whose line is free, and lets go there, lower than it was."""
+    from euroc_state_machine.executor import LAST_RESORT_DESCENTS, Grasp
+
+    d, obj = task1()
+    zone = np.asarray(_zone(d, obj).target_position, dtype=float)
+    below = -d.objects[obj].extents[0][2]
+
+    class Blocked(Modules):
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            self.z = zone[2] + 0.11 + below  # the TCP over the object's origin
+            self.lines = []
+
+        def tcp_pose(self):
+            T = np.eye(4)
+            T[:3, 3] = [zone[0], zone[1], self.z]
+            return T
+
+        def grip_state(self, obj=""):
+            return "GRIPPED"
+
+        def gripper(self, width, obj=""):
+            return Result(True)
+
+        def release(self, obj):
+            return Result(True)
+
+        def move_linear(self, T, **kw):
+            self.lines.append(T[2, 3])
+            if T[2, 3] < zone[2] + 0.05 + below:  # the last 5 cm of the way are blocked
+                return Result(False, "NO_PLAN", "line blocked")
+            self.z = T[2, 3]
+            return Result(True, "SUCCEEDED")
+
+    m = Blocked(zone, seen_from_where_it_is=True)
+    ex = Executor(m, d)
+    mem = ex.memory[obj]
+    grasp = np.eye(4)
+    grasp[:3, 3] = zone + [0.0, 0.0, below]  # picked with its lowest point on the table
+    mem.grasps = [Grasp(grasp, grasp, grasp, 0.04, object_in_tcp=np.eye(4))]
+    mem.grasp_used = 0
+    outcome, reason, _ = ex.run(Step(Kind.PUT_DOWN, obj, last_resort=True))
+    assert outcome == Outcome.SUCCESS
+    assert len(m.lines) == 2 and LAST_RESORT_DESCENTS[:2] == (0.75, 0.5)  # 0.75: blocked
+    assert "after 5 of 11 cm down" in reason and "6 cm above the table" in reason
+    assert 0.05 < mem.dropped_from < 0.07

@@ -51,6 +51,10 @@ SCAN_VIEW_TURNS = (0.0, math.pi / 2, math.pi)  # TCP yaws tried for a scan view,
 # the map (see Executor._scene_copy); nearer, the grasp planner's own-cell margin covers it
 OWN_COPY_DISTANCE = 0.005
 PUT_DOWN_CLEARANCE = 0.005  # m above the pick height where a put-down ends (guarded)
+# the last resort's descents, as fractions of the way down a put-down found blocked: the
+# lowest one that is free ends where the object is let go, so that it drops as little
+# as it can (a long drop may roll it off its spot, or off the table's edge)
+LAST_RESORT_DESCENTS = (0.75, 0.5, 0.25)
 # kg m²: a held object with more inertia than this about the fingers' closing line is
 # carried at sqrt(ref / inertia) of full speed (accelerations at its square): two finger
 # pads hold a turn about that line only by friction on a patch of a few mm
@@ -792,11 +796,12 @@ class Executor:
             return Outcome.SUCCESS, "nothing held", {}
         mem = self.memory[step.obj]
         if step.last_resort:
+            lowered = self._lower_part_way(step)
             opened = self._let_go(step.obj, OPEN_WIDTH)
             if not opened.ok:
                 return Outcome.FAILED, f"the gripper did not open: {opened.message}", {}
             T = self.modules.tcp_pose()
-            how = "let go where it was (no way down)"
+            how = f"let go {lowered}" if lowered else "let go where it was (no way down)"
             if T is not None and mem.grasps and mem.grasp_used is not None:
                 g = mem.grasps[mem.grasp_used]
                 if g.object_in_tcp is not None:
@@ -826,6 +831,26 @@ class Executor:
         r = self._move(up, step, "free_motion", linear=True, obj=step.obj, object_at=at)
         how = "set down where it was" if r.ok else f"set down; retreat: {r.status}"
         return Outcome.SUCCESS, how, {}
+
+    def _lower_part_way(self, step: Step) -> str:
+        """The last resort's descent: the longest part of the put-down's way down whose
+        straight line is free (LAST_RESORT_DESCENTS), guarded as a place is; '' when
+        none is (the object is let go where it is). Says how far it went."""
+        g = self._grasp(replace_grasp(step, self.memory[step.obj].grasp_used))
+        T = self.modules.tcp_pose()
+        if g is None or T is None:
+            return ""
+        depth = T[2, 3] - (g.grasp[2, 3] + PUT_DOWN_CLEARANCE)
+        if depth < 2 * PUT_DOWN_CLEARANCE:
+            return ""
+        for fraction in LAST_RESORT_DESCENTS:
+            down = T.copy()
+            down[2, 3] -= fraction * depth
+            at = down @ g.object_in_tcp if g.object_in_tcp is not None else None
+            r = self._move(down, step, "place", linear=True, obj=step.obj, object_at=at)
+            if r.ok or motion_outcome(r) == Outcome.STOPPED:
+                return f"after {fraction * depth * 100:.0f} of {depth * 100:.0f} cm down"
+        return ""
 
     def _release(self, obj: str) -> None:
         self.modules.release(obj)
