@@ -14,6 +14,18 @@ class Modules:
     def __init__(self, at, seen_from_where_it_is=False):
         self.at, self.moved, self.calls = at, False, []
         self.seen_now = seen_from_where_it_is
+        self.tcp = None  # no TCP pose: no close view along a straight line
+        self.line_free = True
+
+    def tcp_pose(self):
+        return self.tcp
+
+    def move_linear(self, T, **kw):
+        self.calls.append("move_linear")
+        if not self.line_free:
+            return Result(False, "NO_PLAN", "line blocked")
+        self.moved = True
+        return Result(True, "SUCCEEDED")
 
     def capture(self, sensor, fresh=False):
         self.calls.append("capture")
@@ -57,6 +69,56 @@ def test_an_object_missed_from_the_retreat_is_looked_for_closer():
     outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
     assert outcome == Outcome.NOT_IN_ZONE and "from the zone centre" in reason
     assert m.calls.count("move_to_pose") == 1  # that was the close look: not taken twice
+
+
+def test_a_close_view_near_the_tcp_is_reached_along_a_straight_line_t4seeds_s2():
+    """bench scenes task4_v1_1 seed 2: after the retreat over the zone in the table's
+    corner, eight free motions to the close views ran out of their planning budget and
+    the check judged the handle by the retreat's partial view (6.9 cm off): out of its
+    zone, picked again. The close view turned as the TCP is, a few centimetres away, is
+    reached along a straight line first; a free motion only when that line is blocked."""
+    from euroc_state_machine.views import tcp_yaw
+
+    d, obj = task1()
+    zone = np.asarray(_zone(d, obj).target_position, dtype=float)
+    retreat = np.eye(4)
+    retreat[:3, :3] = [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]  # turned by 90°
+    retreat[:3, 3] = zone + [0.0, 0.0, 0.15]
+    assert abs(tcp_yaw(retreat) - np.pi / 2) < 1e-9
+    m = PartViewModules(zone + [0.006, 0.0, 0.02], off=[0.069, 0.0, 0.0])
+    m.tcp = retreat
+    outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
+    assert outcome == Outcome.SUCCESS, reason
+    assert m.calls == ["capture", "locate", "move_linear", "capture", "locate", "fill"]
+    m = PartViewModules(zone + [0.006, 0.0, 0.02], off=[0.069, 0.0, 0.0])
+    m.tcp, m.line_free = retreat, False
+    outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
+    assert outcome == Outcome.SUCCESS, reason
+    assert m.calls[2:4] == ["move_linear", "move_to_pose"]
+    # a TCP that does not point down has no view of its own turn
+    assert tcp_yaw(np.eye(4)) is None
+
+
+def test_a_placed_object_read_in_zone_from_a_partial_view_gets_a_close_look_t4seeds_s2():
+    """bench scenes task4_v1_1 seed 2: from the retreat, a fit explaining 0.65 of the
+    handle's points read it 3.0 cm from its zone's centre, inside the zone: a partial view
+    slides along a long object, so it is checked from close by before it counts."""
+    from euroc_state_machine.executor import PLACED_TRUST_INLIERS
+
+    class Partial(PartViewModules):
+        def locate(self, obj, close_range):
+            r = super().locate(obj, close_range)
+            r.inliers = 0.97 if self.moved else 0.65
+            return r
+
+    d, obj = task1()
+    zone = np.asarray(_zone(d, obj).target_position, dtype=float)
+    m = Partial(zone + [0.006, 0.0, 0.02], off=[0.024, 0.0, 0.0])
+    ex = Executor(m, d)
+    outcome, reason, _ = ex.run(Step(Kind.CHECK_PLACED, obj))
+    assert 0.65 < PLACED_TRUST_INLIERS
+    assert outcome == Outcome.SUCCESS and "0.030 m from the retreat, 0.006 m" in reason
+    assert m.calls == ["capture", "locate", "move_to_pose", "capture", "locate", "fill"]
 
 
 class NoFillModules(Modules):

@@ -40,6 +40,11 @@ TABLE_SNAP = 0.03  # m: a scene-camera estimate this near to lying on the table 
 # again and set down, in its zone or not
 DROP_HEIGHT = 0.02
 SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
+# a placed object read from the retreat with a fit explaining less of its points than this
+# was seen in part (the fit may slide along a long object): a close look checks it
+PLACED_TRUST_INLIERS = 0.8
+# m of TCP travel within which a close view is first tried along a straight line
+CLOSE_LINE_REACH = 0.35
 TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
 # the planning budget of a second try of a transport whose first ran out of time (the
 # motion node caps a budget at its ~max_wall_planning_time, 10 s: twice the default)
@@ -121,6 +126,7 @@ class Located:
     colour_points: int = -1  # points of the object's colour in view; -1: not known
     # not found: the centre (world) of a cluster of its colour and size that did not fit
     near: np.ndarray | None = None
+    inliers: float | None = None  # found: the fraction of its points the fit explains
 
 
 @dataclass
@@ -465,6 +471,9 @@ class Executor:
         about the others, of which those without any IK solution are not tried."""
         lo, hi = self.description.objects[step.obj].extents
         size = float(np.max(np.asarray(hi) - np.asarray(lo)))
+        r = self._close_view_in_line(step, point, size)
+        if r.ok:
+            return self._close_capture()
         alternatives = views.close_range_views(point, size=size, camera_offset=self.camera_offset)
         poses = [view.tcp_pose() for view in alternatives]
         r = self._move(poses[0], step, "free_motion")
@@ -478,6 +487,25 @@ class Executor:
                     break
         if not r.ok:
             return Result(False, r.status, f"no close view ({r.status} {r.message})")
+        return self._close_capture()
+
+    def _close_view_in_line(self, step: Step, point, size: float) -> Result:
+        """The close view turned as the TCP is now, reached by a straight line when it
+        lies within CLOSE_LINE_REACH (after a retreat, over the zone): a line is planned
+        in one deterministic pass, where a free motion's search has a budget it may run
+        out of near a corner of the table. Not ok when not tried or blocked."""
+        T = self.modules.tcp_pose()
+        yaw = None if T is None else views.tcp_yaw(T)
+        if yaw is None:
+            return Result(False, "", "the TCP is not turned down")
+        view = views.close_range_view(
+            point, size=size, camera_offset=self.camera_offset, yaw=yaw
+        ).tcp_pose()
+        if np.linalg.norm(view[:3, 3] - T[:3, 3]) > CLOSE_LINE_REACH:
+            return Result(False, "", "too far for a line")
+        return self._move(view, step, "free_motion", linear=True)
+
+    def _close_capture(self) -> Result:
         self.modules.wait(SETTLE_TIME)  # the arm still, before the frames are averaged
         c = self.modules.capture("tcp", fresh=True)
         if not c.ok:
@@ -722,10 +750,12 @@ class Executor:
         d = math.dist(located.pose[:2, 3], centre[:2])
         limit = max(zone.max_distance - ZONE_READ_MARGIN, zone.max_distance / 2)
         how = ""
-        if d > limit and from_retreat:
+        partial = located.inliers is not None and located.inliers < PLACED_TRUST_INLIERS
+        if (d > limit or partial) and from_retreat:
             # a second opinion from a close look centred on the zone before the object is
-            # picked again: from where the retreat ended a long object is seen in part, and
-            # a part fits along it several centimetres off
+            # picked again, or counted placed on a partial view: from where the retreat
+            # ended a long object is seen in part, and a part fits along it several
+            # centimetres off
             again = self._look_closer_at(step, centre)
             if again.found:
                 first, located = d, again

@@ -252,7 +252,7 @@ class RosModules:
         self.poses[obj] = T
         x, y, z = T[:3, 3]
         where = f"at ({x:.3f}, {y:.3f}, {z:.3f}), inliers {resp.inlier_ratio:.2f}"
-        return Located(True, T, where, raw=resp.object)
+        return Located(True, T, where, raw=resp.object, inliers=float(resp.inlier_ratio))
 
     def clear_object(self, obj: str) -> Result:
         T = self.poses.get(obj)

@@ -340,6 +340,15 @@ def close_range_views(position, size: float = 0.0, camera_offset=None) -> list[T
     return out
 
 
+def tcp_yaw(T, max_tilt: float = math.radians(30.0)) -> float | None:
+    """The yaw of a TCP pose as TcpView counts it (TCP x = (cos, sin, 0)), or None when the
+    TCP points further than max_tilt from straight down (no view of the same turn)."""
+    R = np.asarray(T, dtype=float)[:3, :3]
+    if -R[2, 2] < math.cos(max_tilt):
+        return None
+    return math.atan2(R[1, 0], R[0, 0])
+
+
 def close_range_view(
     position,
     height: float = CLOSE_RANGE_HEIGHT,
