@@ -606,3 +606,38 @@ def test_a_goal_on_a_joint_limit_is_taken_only_when_no_round_finds_one_inside(co
         assert len(got) == 1 and np.allclose(got[0], on_limit), why  # none inside: taken
     finally:
         core.kin.ik = saved
+
+
+def test_when_the_nearest_solutions_all_collide_a_last_round_keeps_every_one(core):
+    """e2e task4 (CI): eight close views of the handle near the table's edge each failed
+    with "every IK solution collides" (lwr_link_3 outside the map), from the solutions
+    nearest the seed alone. A last IK round keeps every distinct solution, the far ones
+    too, and takes a free one among them."""
+    goals, _ = core.goal_configurations(target((-0.3, 0.7)), START, "all", n=1)
+    free = goals[0]
+    rng = np.random.default_rng(3)
+    Q = rng.uniform(core.kin.lower, core.kin.upper, size=(200, 9))
+    bad = Q[~core.checker.check(Q)][0]
+    asked = []
+
+    def ik(T, seed9, group, n_solutions, seed, restarts):
+        asked.append(n_solutions)
+        return [bad] * 8 + ([free] if n_solutions > restarts else [])
+
+    saved = core.kin.ik
+    try:
+        core.kin.ik = ik
+        got, why = core.goal_configurations(target((-0.3, 0.7)), START, "all", n=1)
+        assert asked == [8, 8, 8, 49] and len(got) == 1 and np.allclose(got[0], free), why
+        asked.clear()
+        core.kin.ik = lambda T, seed9, group, n_solutions, seed, restarts: (
+            asked.append(n_solutions) or [bad]
+        )
+        got, why = core.goal_configurations(target((-0.3, 0.7)), START, "all", n=1)
+        assert got == [] and why.startswith("every IK solution collides") and len(asked) == 4
+        asked.clear()
+        core.kin.ik = lambda T, seed9, group, n_solutions, seed, restarts: asked.append(1) or []
+        got, why = core.goal_configurations(target((-0.3, 0.7)), START, "all", n=1)
+        assert why == "no IK solution within the joint limits" and len(asked) == 3  # no wide
+    finally:
+        core.kin.ik = saved

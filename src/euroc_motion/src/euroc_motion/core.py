@@ -197,17 +197,22 @@ class MotionCore:
         self, T_world_tcp, seed9, group: str, n: int = 1, restarts: int = 48, rounds: int = 3
     ) -> tuple[list[np.ndarray], str]:
         """Collision-free IK solutions (nearest to seed9 first) and, if none, why. Those
-        on a joint limit only if no round finds one inside (``GOAL_LIMIT_MARGIN``)."""
+        on a joint limit only if no round finds one inside (``GOAL_LIMIT_MARGIN``). Each
+        round keeps the solutions nearest the seed; when all of those collide, a last
+        round keeps every distinct one: near the table's edge the nearest may all leave
+        the map while one farther off (the base elsewhere on its axes) is free."""
         self._ik_calls += 1
         found_any = False
         first_why = ""
         on_limit: list[np.ndarray] = []
-        for round_ in range(rounds):
+        for round_ in range(rounds + 1):
+            if round_ == rounds and (on_limit or not found_any):
+                break  # the wide round only when every solution found collides
             sols = self.kin.ik(
                 T_world_tcp,
                 seed9,
                 group,
-                n_solutions=max(8, 4 * n),
+                n_solutions=max(8, 4 * n) if round_ < rounds else restarts + 1,
                 seed=self.seed * 7919 + self._ik_calls * 31 + round_,
                 restarts=restarts,
             )
