@@ -409,12 +409,13 @@ def test_a_goal_is_one_from_which_the_line_that_follows_is_free_place_line_block
     def lines(goals):
         return [m.straight_line(q, T_down, "all", free_start=False).ok for q in goals]
 
-    plain, _ = m.goals_for(T_pre, START, "all", 4)
+    plain, _, _ = m.goals_for(T_pre, START, "all", 4)
     assert not lines(plain)[0]
-    lined, _ = m.goals_for(T_pre, START, "all", 4, FollowingLine(T_down))
-    assert lined and all(lines(lined)) and m.last_line_note == ""
+    lined, _, note = m.goals_for(T_pre, START, "all", 4, FollowingLine(T_down))
+    assert lined and all(lines(lined)) and note == ""
     res = m.plan_to_pose(START, T_pre, "all", line_to=FollowingLine(T_down))
     assert res.ok and m.straight_line(res.path[-1], T_down, "all", free_start=False).ok
+    assert res.note == ""
 
 
 def test_with_no_goal_whose_line_is_free_the_goals_are_taken_as_they_are(task4):
@@ -426,8 +427,10 @@ def test_with_no_goal_whose_line_is_free_the_goals_are_taken_as_they_are(task4):
     first = m.goal_configurations(T_pre, START, "all", n=8)[0][0]
     # the wrist stands where the line puts it whichever the goal
     _line_end_block(m, first, T_down, ("lwr_link_6",), 0.03)
-    lined, why = m.goals_for(T_pre, START, "all", 4, FollowingLine(T_down))
-    assert lined and why == "" and "no goal of" in m.last_line_note
+    lined, why, note = m.goals_for(T_pre, START, "all", 4, FollowingLine(T_down))
+    assert lined and why == "" and "no goal of" in note
+    res = m.plan_to_pose(START, T_pre, "all", line_to=FollowingLine(T_down))
+    assert res.ok and res.note == note  # the node logs it
 
 
 def test_a_line_of_all_nine_joints_keeps_the_base_where_it_stands_when_the_arm_reaches(core):

@@ -104,7 +104,6 @@ class MotionCore:
         self.seed = int(seed)
         self._ik_calls = 0
         self._map = None  # (grid, origin, resolution) as set, for free_robot_volume
-        self.last_line_note = ""  # goals_for: why no goal with a free line on was found
 
     # --- world ---------------------------------------------------------------------------
     def set_map(self, grid, origin, resolution) -> None:
@@ -235,23 +234,23 @@ class MotionCore:
 
     def goals_for(
         self, T_world_tcp, seed9, group: str, n: int, line_to: FollowingLine | None = None
-    ) -> tuple[list[np.ndarray], str]:
-        """goal_configurations; with ``line_to`` (the straight TCP line that follows the
-        motion: an approach, a set-down) those first from which that line is free, as
-        move_linear would plan it (see line_group), with its own allowed-touch box: a
-        goal whose elbow or base stands where the line then meets an obstacle leaves the
-        line nowhere to go. When no goal found has a free line, the goals as they are
-        (the line's own planning then says why it is blocked)."""
+    ) -> tuple[list[np.ndarray], str, str]:
+        """(goals, why there are none, a note): goal_configurations; with ``line_to`` (the
+        straight TCP line that follows the motion: an approach, a set-down) those first
+        from which that line is free, as move_linear would plan it (see line_group), with
+        its own allowed-touch box: a goal whose elbow or base stands where the line then
+        meets an obstacle leaves the line nowhere to go. When no goal found has a free
+        line, the goals as they are, and the note says so (the line's own planning then
+        says why it is blocked)."""
         if line_to is None:
-            return self.goal_configurations(T_world_tcp, seed9, group, n=n)
+            return (*self.goal_configurations(T_world_tcp, seed9, group, n=n), "")
         goals, why = self.goal_configurations(T_world_tcp, seed9, group, n=2 * n)
         if not goals:
-            return goals, why
+            return goals, why, ""
         free = self._with_free_line(goals, line_to, n)
-        self.last_line_note = (
-            "" if free else f"no goal of {len(goals)} with a free line on; the nearest taken"
-        )
-        return free or goals[:n], ""
+        if free:
+            return free, "", ""
+        return goals[:n], "", f"no goal of {len(goals)} with a free line on; the nearest taken"
 
     def _with_free_line(self, goals, line_to: FollowingLine, n: int) -> list[np.ndarray]:
         """The first n goals (in their order) from which line_to is free."""
@@ -489,13 +488,15 @@ class MotionCore:
         line that follows; see goals_for."""
         start9 = np.asarray(start9, dtype=float)
         try:
-            goals, why = self.goals_for(T_world_tcp, start9, group, n_goals, line_to)
+            goals, why, note = self.goals_for(T_world_tcp, start9, group, n_goals, line_to)
         except MotionError as exc:
             return PlanResult(planning.INVALID_REQUEST, str(exc))
         if not goals:
             status = NO_IK if "no IK" in why else planning.GOAL_IN_COLLISION
             return PlanResult(status, why)
-        return self.plan_to_joints(start9, np.array(goals), group, planner, budget, should_stop)
+        res = self.plan_to_joints(start9, np.array(goals), group, planner, budget, should_stop)
+        res.note = note
+        return res
 
     def plan_via_transport(
         self,
@@ -520,11 +521,17 @@ class MotionCore:
             return max(0.1, budget - (time.perf_counter() - t0))
 
         try:
-            goals, why = self.goals_for(T_world_tcp, start9, "all", n_goals, line_to)
+            goals, why, note = self.goals_for(T_world_tcp, start9, "all", n_goals, line_to)
         except MotionError as exc:
             return [PlanResult(planning.INVALID_REQUEST, str(exc))]
         if not goals:
             return [PlanResult(NO_IK if "no IK" in why else planning.GOAL_IN_COLLISION, why)]
+        legs = self._transport_legs(start9, goals, planner, left, should_stop)
+        legs[-1].note = note
+        return legs
+
+    def _transport_legs(self, start9, goals, planner, left, should_stop) -> list[PlanResult]:
+        """plan_via_transport's legs towards the first goal a folded arm can take."""
         for goal in goals:
             fold = self.transport_configuration(start9, at_xy=goal[:2])
             base = fold.copy()

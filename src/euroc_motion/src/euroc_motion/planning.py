@@ -91,6 +91,7 @@ class PlanResult:
     length: float = 0.0  # joint-space length of the simplified path (rad / m)
     checks: int = 0
     attempts: int = 0
+    note: str = ""  # a caveat of a plan that was found (e.g. its goal's following line)
 
     @property
     def ok(self) -> bool:

@@ -432,15 +432,13 @@ class MotionNode:
         group = goal.group or "all"
         T = self._target_matrix(core, q9, goal.target)
         line = self._following_line(core, q9, goal)
-        core.last_line_note = ""
         if goal.via_transport and group == "all" and not core.kin.axes_locked:
             legs = core.plan_via_transport(q9, T, planner, wall, should_stop, line_to=line)
-            paths = [self._checked(res, server) for res in legs]
         else:
-            res = core.plan_to_pose(q9, T, group, planner, wall, should_stop, line_to=line)
-            paths = [self._checked(res, server)]
-        if core.last_line_note:
-            rospy.logwarn("[%s] move_to_pose: %s", self.log, core.last_line_note)
+            legs = [core.plan_to_pose(q9, T, group, planner, wall, should_stop, line_to=line)]
+        paths = [self._checked(res, server) for res in legs]
+        for note in filter(None, (res.note for res in legs)):
+            rospy.logwarn("[%s] move_to_pose: %s", self.log, note)
         return paths
 
     def _checked(self, res, server) -> np.ndarray:
