@@ -21,6 +21,7 @@ import numpy as np
 
 from euroc_description import robot
 from euroc_state_machine import views
+from euroc_state_machine.plausible import REST_TOLERANCE, height_above_table, why_impossible
 from euroc_state_machine.scheduler import Kind, Outcome, Step
 
 LIFT_HEIGHT = 0.12  # m the object is lifted after the grip, before the check
@@ -34,7 +35,9 @@ TOUCH_DOWN_BAND = 0.015
 # m inside its zone's radius a placed object must read to count as in: a read can be off by
 # about a centimetre, so an object nearer the edge is picked again and set on the centre
 ZONE_READ_MARGIN = 0.01
-TABLE_SNAP = 0.03  # m: a scene-camera estimate this near to lying on the table is set on it
+# m: a scene-camera estimate this near to lying on the table is set on it (nearer than a
+# physically possible estimate must be: the same bound)
+TABLE_SNAP = REST_TOLERANCE
 # m: let go with its lowest point higher above the table, an object is dropped, not set
 # down (it may bounce, tip or roll, and the cell's rule counts it as dropped): it is picked
 # again and set down, in its zone or not
@@ -536,6 +539,14 @@ class Executor:
             # a close view of the estimate with nothing of the object's colour in it: the
             # estimate is wrong and the object lies elsewhere (a grip there closes on nothing)
             return Outcome.NOT_FOUND, located.message or "not found", {}
+        impossible = why_impossible(self.description, step.obj, located.pose)
+        if impossible:
+            # a fit of something else (another thing of its colour, a part seen from the
+            # side): a close look keeps the scan's estimate, a scan looks again
+            why = f"estimate {located.message} rejected: {impossible}"
+            if step.close_range:
+                return self._keep_estimate(mem, why)
+            return Outcome.NOT_FOUND, why, {}
         snapped = 0.0
         if from_scene:
             # only the mast's estimates are set on the table: the TCP cameras see the
@@ -951,20 +962,6 @@ class Executor:
     def _stop(self, step: Step):
         r = self.modules.stop_scene()
         return (Outcome.SUCCESS if r.ok else Outcome.FAILED), r.message, {}
-
-
-def extent_corners(extents) -> np.ndarray:
-    """The 8 corners (object frame) of an object's (lo, hi) extents."""
-    lo, hi = (np.asarray(v, dtype=float) for v in extents)
-    return np.array(
-        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
-    )
-
-
-def height_above_table(description, obj: str, T: np.ndarray) -> float:
-    """How far the object's lowest point lies above the table top at pose T (m)."""
-    corners = extent_corners(description.objects[obj].extents)
-    return float((corners @ T[:3, :3].T + T[:3, 3])[:, 2].min()) - robot.TABLE_TOP_Z
 
 
 def rest_on_table(description, obj: str, T: np.ndarray) -> tuple[np.ndarray, float]:

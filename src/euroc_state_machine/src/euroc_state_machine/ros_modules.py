@@ -54,7 +54,8 @@ from euroc_msgs.srv import (
     VisionCapture,
 )
 from euroc_state_machine import calls
-from euroc_state_machine.executor import Grasp, Located, MotionStatus, Result, extent_corners
+from euroc_state_machine.executor import Grasp, Located, MotionStatus, Result
+from euroc_state_machine.plausible import extent_corners
 from euroc_state_machine.timing import CallTimes
 from euroc_state_machine.views import HOME_ARM
 
