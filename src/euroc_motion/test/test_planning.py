@@ -484,6 +484,8 @@ def test_a_line_keeps_the_links_above_the_gripper_at_the_planners_margin_new_obs
         line = m.straight_line(START, T1, "arm")
         assert line.ok == free, line.message
         assert free or "within the planner's margin" in line.message
+        # reachability's poses reached by a line are held to the line's own rule
+        assert m._check_with(path, np.full(len(path), LINE_MAP_MARGIN)).all() == free
 
 
 def test_simplification_stops_for_the_re_check_reserve(core):

@@ -301,11 +301,13 @@ class MotionCore:
         unreachable ("time budget ...").
 
         ``linear`` (one bool per pose, or None): poses reached by a straight line from a
-        planned one keep the straight line's map clearance (``LINE_MAP_MARGIN``), not the
-        planner's: the line is what will take the arm there. They keep it from the table
-        too: the line that sets an object down lets the fingers touch around the object
-        (its allowed-touch box), which a batch of poses elsewhere cannot give each pose,
-        so the planner's table margin would refuse fingers that end just above a zone."""
+        planned one keep the straight line's clearance (``_linear_clear``: the gripper,
+        the flange and a held object ``LINE_MAP_MARGIN``, the links above the planner's
+        margin), not the planner's: the line is what will take the arm there. The gripper
+        keeps it from the table too: the line that sets an object down lets the fingers
+        touch around the object (its allowed-touch box), which a batch of poses elsewhere
+        cannot give each pose, so the planner's table margin would refuse fingers that end
+        just above a zone."""
 
         t0 = time.perf_counter()
         seed9, idx, margins = self._reach_request(poses, seed9, group, linear)
@@ -426,11 +428,12 @@ class MotionCore:
         one explained), the batch's time ran out before its rounds did, or IK found
         none."""
         if i in first_bad:
-            m = None if np.isnan(margins[i]) else float(margins[i])
-            return (
-                "every IK solution collides "
-                f"(first: {self.checker.explain(first_bad[i], map_margin=m, table_margin=m)})"
-            )
+            if np.isnan(margins[i]):
+                return f"every IK solution collides (first: {self.checker.explain(first_bad[i])})"
+            m = float(margins[i])
+            with self.checker.links_grown(max(0.0, self.checker.margin - m)):
+                why = self.checker.explain(first_bad[i], map_margin=m, table_margin=m)
+            return f"every IK solution collides (first: {why})"
         if not every_round_run or time.perf_counter() > deadline:
             return f"undecided: time budget of the batch ({time_per_pose:g} s per pose) spent"
         return "no IK solution within the joint limits"
@@ -444,8 +447,19 @@ class MotionCore:
             valid[own] = self.checker.check(Q[own])
         for m in np.unique(margins[~own]):
             rows = margins == m
-            valid[rows] = self.checker.check(Q[rows], map_margin=float(m), table_margin=float(m))
+            valid[rows] = self._linear_clear(Q[rows], float(m))
         return valid
+
+    def _linear_clear(self, Q, m: float) -> np.ndarray:
+        """Valid (N,) for configurations reached by a straight line, with the line's rule
+        (see _line_clear): the gripper, the flange and a held object keep m from the map
+        and the table, the links above the planner's margin."""
+        ok = self.checker.check(Q, map_margin=m, table_margin=m)
+        extra = self.checker.margin - m
+        if np.any(ok) and extra > 0:
+            with self.checker.links_grown(extra):
+                ok &= self.checker.check(Q, map_margin=m, table_margin=m)
+        return ok
 
     # --- planning --------------------------------------------------------------------
     def plan_to_joints(
