@@ -37,7 +37,7 @@ conveyor belt) are refused; ``--identity`` flattens any scene.
 CLI::
 
     python -m euroc_eval.variants --scene task1_v1 [--scene ...] --seed N --out DIR \\
-        [--count K] [--identity] [--scene-dirs D ...]
+        [--count K] [--identity] [--hard] [--scene-dirs D ...]
 """
 
 from __future__ import annotations
@@ -661,16 +661,22 @@ def write_variant(
     scene_dirs=(),
     limits: Limits = DEFAULT_LIMITS,
     keep=(),
+    hard: bool = False,
 ) -> Path:
     """Draw (or copy, ``identity``; with ``keep``, only those objects) a variant of
-    ``scene_name``, write it to ``out_dir/<name>.yml`` after loading it back with the
-    scene library; returns the path. Raises VariantError, or euroc_sim.errors.SceneError
-    for a scene that does not load."""
+    ``scene_name`` (``hard``: a hard one, euroc_eval.variants_hard, with its own limits),
+    write it to ``out_dir/<name>.yml`` after loading it back with the scene library;
+    returns the path. Raises VariantError, or euroc_sim.errors.SceneError for a scene
+    that does not load."""
     from euroc_sim.scenes import SceneLibrary, load_scene_file
 
     scene = SceneLibrary(scene_dirs).load(scene_name)
     if identity or keep:
         variant = identity_variant(scene, keep)
+    elif hard:
+        from euroc_eval.variants_hard import make_hard_variant
+
+        variant = make_hard_variant(scene, int(seed))
     else:
         variant = make_variant(scene, int(seed), limits)
     out = Path(out_dir)
@@ -701,6 +707,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--identity", action="store_true", help="flatten the scene unchanged (name: _identity)"
     )
     ap.add_argument("--scene-dirs", nargs="*", default=[], help="extra folders to read from")
+    ap.add_argument(
+        "--hard",
+        action="store_true",
+        help="hard variants (<scene>_hard<seed>: objects anywhere, colours that repeat, "
+        "calibration errors redrawn; euroc_eval.variants_hard)",
+    )
     return ap
 
 
@@ -715,7 +727,9 @@ def main(argv=None) -> int:
         for scene in args.scene:
             seeds = [None] if args.identity else range(args.seed, args.seed + args.count)
             for seed in seeds:
-                path = write_variant(scene, args.out, seed, args.identity, args.scene_dirs)
+                path = write_variant(
+                    scene, args.out, seed, args.identity, args.scene_dirs, hard=args.hard
+                )
                 print(path)
     except (VariantError, SceneError) as err:
         print(f"variants: {err}", file=sys.stderr)
