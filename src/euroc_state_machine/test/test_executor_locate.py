@@ -389,6 +389,36 @@ def test_an_object_seen_in_the_air_over_its_zone_is_not_placed_task2_v1_1_faults
     assert outcome == Outcome.NOT_IN_ZONE and "above the table" in reason
 
 
+class HeldOver(Modules):
+    """The object held with the TCP at height z over a point; a straight line down is
+    free above ``floor`` (blocked everywhere by default)."""
+
+    def __init__(self, at, z, floor=np.inf):
+        super().__init__(at, seen_from_where_it_is=True)
+        self.z, self.floor, self.lines = z, floor, []
+
+    def tcp_pose(self):
+        T = np.eye(4)
+        T[:3, 3] = [self.at[0], self.at[1], self.z]
+        return T
+
+    def grip_state(self, obj=""):
+        return "GRIPPED"
+
+    def gripper(self, width, obj=""):
+        return Result(True)
+
+    def release(self, obj):
+        return Result(True)
+
+    def move_linear(self, T, **kw):
+        self.lines.append(T[2, 3])
+        if T[2, 3] < self.floor:
+            return Result(False, "NO_PLAN", "line blocked")
+        self.z = T[2, 3]
+        return Result(True, "SUCCEEDED")
+
+
 def test_an_object_let_go_in_the_air_is_not_placed_until_set_down_e2e_task4():
     """e2e task4: with no way down over its zone, the yellow cube was let go 11 cm above
     the table as a last resort, landed in its zone, and the check counted it placed. A
@@ -399,25 +429,7 @@ def test_an_object_let_go_in_the_air_is_not_placed_until_set_down_e2e_task4():
     zone = np.asarray(_zone(d, obj).target_position, dtype=float)
     below = -d.objects[obj].extents[0][2]  # from its origin down to its lowest point
 
-    class Drop(Modules):
-        def tcp_pose(self):
-            T = np.eye(4)
-            T[:3, 3] = zone + [0.0, 0.0, 0.11 + below]
-            return T
-
-        def grip_state(self, obj=""):
-            return "GRIPPED"
-
-        def gripper(self, width, obj=""):
-            return Result(True)
-
-        def release(self, obj):
-            return Result(True)
-
-        def move_linear(self, T, **kw):
-            return Result(False, "NO_PLAN", "line blocked")  # no way down at all
-
-    m = Drop(zone, seen_from_where_it_is=True)
+    m = HeldOver(zone, zone[2] + 0.11 + below)  # no way down at all
     ex = Executor(m, d)
     mem = ex.memory[obj]
     mem.grasps = [Grasp(np.eye(4), np.eye(4), np.eye(4), 0.04, object_in_tcp=np.eye(4))]
@@ -441,34 +453,8 @@ def test_a_last_resort_lowers_the_object_as_far_as_a_free_line_goes_before_letti
     zone = np.asarray(_zone(d, obj).target_position, dtype=float)
     below = -d.objects[obj].extents[0][2]
 
-    class Blocked(Modules):
-        def __init__(self, *a, **kw):
-            super().__init__(*a, **kw)
-            self.z = zone[2] + 0.11 + below  # the TCP over the object's origin
-            self.lines = []
-
-        def tcp_pose(self):
-            T = np.eye(4)
-            T[:3, 3] = [zone[0], zone[1], self.z]
-            return T
-
-        def grip_state(self, obj=""):
-            return "GRIPPED"
-
-        def gripper(self, width, obj=""):
-            return Result(True)
-
-        def release(self, obj):
-            return Result(True)
-
-        def move_linear(self, T, **kw):
-            self.lines.append(T[2, 3])
-            if T[2, 3] < zone[2] + 0.05 + below:  # the last 5 cm of the way are blocked
-                return Result(False, "NO_PLAN", "line blocked")
-            self.z = T[2, 3]
-            return Result(True, "SUCCEEDED")
-
-    m = Blocked(zone, seen_from_where_it_is=True)
+    # the last 5 cm of the way are blocked
+    m = HeldOver(zone, zone[2] + 0.11 + below, floor=zone[2] + 0.05 + below)
     ex = Executor(m, d)
     mem = ex.memory[obj]
     grasp = np.eye(4)
