@@ -99,6 +99,24 @@ def test_a_close_view_near_the_tcp_is_reached_along_a_straight_line_t4seeds_s2()
     assert tcp_yaw(np.eye(4)) is None
 
 
+def test_no_line_to_a_close_view_from_fingers_that_may_be_round_the_object():
+    """After a grip or an approach that failed the fingers may stand round the object
+    (its map cells cleared for the approach): a straight line from there would sweep
+    them across it, so the close look is a free motion."""
+    from euroc_state_machine.executor import CLOSE_LINE_ABOVE
+
+    d, obj = task1()
+    zone = np.asarray(_zone(d, obj).target_position, dtype=float)
+    at_object = np.eye(4)
+    at_object[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    at_object[:3, 3] = zone + [0.0, 0.0, 0.02 + CLOSE_LINE_ABOVE / 2]
+    m = PartViewModules(zone + [0.006, 0.0, 0.02], off=[0.069, 0.0, 0.0])
+    m.tcp = at_object
+    outcome, reason, _ = Executor(m, d).run(Step(Kind.CHECK_PLACED, obj))
+    assert outcome == Outcome.SUCCESS, reason
+    assert "move_linear" not in m.calls and "move_to_pose" in m.calls
+
+
 def test_a_placed_object_read_in_zone_from_a_partial_view_gets_a_close_look_t4seeds_s2():
     """bench scenes task4_v1_1 seed 2: from the retreat, a fit explaining 0.65 of the
     handle's points read it 3.0 cm from its zone's centre, inside the zone: a partial view

@@ -48,6 +48,9 @@ SETTLE_TIME = 0.3  # s (sim) of stillness before a close-range capture
 PLACED_TRUST_INLIERS = 0.8
 # m of TCP travel within which a close view is first tried along a straight line
 CLOSE_LINE_REACH = 0.35
+# m the TCP must stand above the point looked at for that line: lower, the fingers may be
+# round the object (a grip or an approach that failed) and a line would sweep them across
+CLOSE_LINE_ABOVE = 0.08
 TCP_VIEWS_PER_ROUND = 5  # top-down TCP views taken per scan round
 # the planning budget of a second try of a transport whose first ran out of time (the
 # motion node caps a budget at its ~max_wall_planning_time, 10 s: twice the default)
@@ -494,9 +497,10 @@ class Executor:
 
     def _close_view_in_line(self, step: Step, point, size: float) -> Result:
         """The close view turned as the TCP is now, reached by a straight line when it
-        lies within CLOSE_LINE_REACH (after a retreat, over the zone): a line is planned
-        in one deterministic pass, where a free motion's search has a budget it may run
-        out of near a corner of the table. Not ok when not tried or blocked."""
+        lies within CLOSE_LINE_REACH and the TCP stands CLOSE_LINE_ABOVE over the point
+        or higher (after a retreat, over the zone): a line is planned in one
+        deterministic pass, where a free motion's search has a budget it may run out of
+        near a corner of the table. Not ok when not tried or blocked."""
         T = self.modules.tcp_pose()
         yaw = None if T is None else views.tcp_yaw(T)
         if yaw is None:
@@ -506,6 +510,8 @@ class Executor:
         ).tcp_pose()
         if np.linalg.norm(view[:3, 3] - T[:3, 3]) > CLOSE_LINE_REACH:
             return Result(False, "", "too far for a line")
+        if T[2, 3] - float(point[2]) < CLOSE_LINE_ABOVE:
+            return Result(False, "", "the fingers may be round the object: no line")
         return self._move(view, step, "free_motion", linear=True)
 
     def _close_capture(self) -> Result:
