@@ -9,6 +9,7 @@ plan_delta: 0.02
 require_observer: false
 require_map: true
 map_wait: 5.0
+map_after_wait: 2.0
 input_wait: 10.0
 execution_timeout: 120.0
 seed: 0

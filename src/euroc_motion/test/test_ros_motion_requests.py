@@ -114,3 +114,59 @@ def test_action_status_published_on_the_wall_clock_after_a_scene_restart():
     ros_motion.status_on_wall_clock(types.SimpleNamespace(action_server=action_server))
     assert stopped == [True]
     assert published.wait(10.0)
+
+
+def map_node(stamp_s):
+    """A node whose latest map is stamped stamp_s (sim s), its clock at 100 s."""
+    import genpy
+
+    n = node()
+    n.map_after_wait = 0.2
+    n._map_newer = threading.Condition()
+    n._map = (None, None, None, genpy.Time.from_sec(stamp_s))
+    return n, genpy
+
+
+def test_a_goal_waits_for_the_map_of_the_last_view_new_obstacle_fault(monkeypatch):
+    """bench faults new_obstacle, task3_v1: the transport was planned on the map before
+    the look along its way (that view's map, a few MB, was still on its way), and the
+    base drove into the new post. A goal names the last map (map_after) and the node
+    plans only once it has that map or a later one."""
+    monkeypatch.setattr(ros_motion.rospy, "get_time", lambda: 100.0)
+    n, genpy = map_node(90.0)
+    arrived = []
+
+    def publish_later():
+        with n._lock:
+            n._map = (None, None, None, genpy.Time.from_sec(95.0))
+        with n._map_newer:
+            n._map_newer.notify_all()
+        arrived.append(True)
+
+    timer = threading.Timer(0.05, publish_later)
+    timer.start()
+    n.map_after_wait = 5.0
+    n._await_map_after(genpy.Time.from_sec(95.0))  # returns as the map comes
+    timer.join()
+    assert arrived and n._map[3] == genpy.Time.from_sec(95.0)
+    # that map or a later one is there already: no wait; zero: the latest as it is
+    n._await_map_after(genpy.Time.from_sec(94.0))
+    n._await_map_after(genpy.Time())
+
+
+def test_a_map_that_never_comes_is_waited_for_only_so_long(monkeypatch):
+    monkeypatch.setattr(ros_motion.rospy, "get_time", lambda: 100.0)
+    warned = []
+    monkeypatch.setattr(ros_motion.rospy, "logwarn", lambda *a: warned.append(a[0] % a[1:]))
+    n, genpy = map_node(90.0)
+    n._await_map_after(genpy.Time.from_sec(99.5))
+    assert warned and "planned on the latest (90.000)" in warned[0]
+
+
+def test_a_map_after_from_the_future_is_refused(monkeypatch):
+    monkeypatch.setattr(ros_motion.rospy, "get_time", lambda: 100.0)
+    n, genpy = map_node(90.0)
+    with pytest.raises(ros_motion.Failure) as err:
+        n._await_map_after(genpy.Time(2**31))
+    assert "later than the clock" in err.value.message
+    n._await_map_after(genpy.Time.from_sec(100.5))  # within MAP_AFTER_AHEAD: waited for

@@ -738,7 +738,7 @@ bool VisionNode::onCapture(euroc_msgs::VisionCapture::Request& req,
   storeView(req, sensor, in, view, stamp, tcp, &published, &stale, &t_map);
   res.cloud_size = static_cast<uint32_t>(published.cloud->size());
   const Clock::time_point t_objects = Clock::now();
-  if (req.update_map) publishMap(stamp);
+  if (req.update_map) res.map_stamp = publishMap(stamp);
   publishCloud(published);
   const Clock::time_point t_end = Clock::now();
   res.point_count = static_cast<uint32_t>(view.objects->size());
@@ -942,7 +942,7 @@ bool VisionNode::onClearBox(euroc_msgs::ClearMapBox::Request& req,
     }
   }
   ROS_INFO_NAMED(kLogger, "clear_box: %u cells, %zu object points", res.cleared_cells, removed);
-  publishMap(ros::Time::now());
+  res.map_stamp = publishMap(ros::Time::now());
   return true;
 }
 
@@ -972,7 +972,7 @@ bool VisionNode::onFillBoxes(euroc_msgs::FillMapBoxes::Request& req,
     res.filled_cells = static_cast<uint32_t>(filled);
   }
   ROS_INFO_NAMED(kLogger, "fill_boxes: %zu boxes, %u cells", poses.size(), res.filled_cells);
-  publishMap(ros::Time::now());
+  res.map_stamp = publishMap(ros::Time::now());
   return true;
 }
 
@@ -990,13 +990,15 @@ bool VisionNode::onReset(std_srvs::Trigger::Request&, std_srvs::Trigger::Respons
   return true;
 }
 
-void VisionNode::publishMap(const ros::Time& stamp) {
+ros::Time VisionNode::publishMap(const ros::Time& stamp) {
   euroc_msgs::Octomap om;
   euroc_msgs::VoxelGrid vg;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     om.header.frame_id = world_frame_;
-    om.header.stamp = stamp;
+    // a motion goal waits for a map by its stamp: no two maps may share one
+    om.header.stamp = stamp > last_map_stamp_ ? stamp : last_map_stamp_ + ros::Duration(0, 1000);
+    last_map_stamp_ = om.header.stamp;
     om.binary = true;
     om.id = "OcTree";
     om.resolution = map_->config().resolution;
@@ -1016,6 +1018,7 @@ void VisionNode::publishMap(const ros::Time& stamp) {
   octomap_pub_.publish(om);
   voxels_pub_.publish(vg);
   map_cells_pub_.publish(mapCellsMarkers(vg));
+  return om.header.stamp;
 }
 
 // The occupied cells above the table top as one cube list, for RViz (the table's own

@@ -58,6 +58,9 @@ from .kinematics import GROUPS, PLAN_JOINTS
 
 IFACE = "/euroc_interface_node"
 MAX_REACH_POSES = 5000  # poses in one check_reachability request
+# s (sim) a goal's map_after may lie past this node's clock: the nodes' clocks differ by
+# the /clock messages in flight; a stamp further on is refused
+MAP_AFTER_AHEAD = 1.0
 R = MoveToPoseResult  # the status constants (equal in all three results)
 STATUS = {
     planning.SUCCEEDED: R.SUCCEEDED,
@@ -144,7 +147,9 @@ class MotionNode:
         # wall s a request waits for the first map (the vision node publishes it after its
         # first capture; a move asked for right after that capture may come first)
         self.map_wait = p["map_wait"]
+        self.map_after_wait = p["map_after_wait"]
         self._map_arrived = threading.Event()
+        self._map_newer = threading.Condition()  # notified on every map that arrives
         # wall s a request waits for the first telemetry and the description: a state
         # machine that has just started the scene may ask before either has come
         self.input_wait = p["input_wait"]
@@ -230,6 +235,41 @@ class MotionNode:
         with self._lock:
             self._map = (grid, origin, resolution, msg.header.stamp)
         self._map_arrived.set()
+        with self._map_newer:
+            self._map_newer.notify_all()
+
+    def _await_map_after(self, after) -> None:
+        """Waits (bounded: map_after_wait) for a map stamped at ``after`` or later: the map
+        the caller's last vision call published may still be on its way (a few MB), and a
+        plan on the map before it would not know what that view saw. Zero: no wait; a
+        stamp more than MAP_AFTER_AHEAD past the node's clock is refused (no map can have
+        it yet)."""
+        if after is None or after.is_zero():
+            return
+        now = rospy.get_time()
+        if after.to_sec() > now + MAP_AFTER_AHEAD:
+            raise Failure(
+                R.INVALID_REQUEST,
+                f"map_after {after.to_sec():.3f} is later than the clock ({now:.3f})",
+            )
+
+        def newer():
+            with self._lock:
+                m = self._map
+            return m is not None and m[3] >= after
+
+        with self._map_newer:
+            if self._map_newer.wait_for(newer, timeout=max(0.0, self.map_after_wait)):
+                return
+        with self._lock:
+            have = self._map[3].to_sec() if self._map is not None else float("nan")
+        rospy.logwarn(
+            "[%s] no map stamped %.3f or later within %g s: planned on the latest (%.3f)",
+            self.log,
+            after.to_sec(),
+            self.map_after_wait,
+            have,
+        )
 
     def _on_grip(self, msg):
         with self._lock:
@@ -376,6 +416,7 @@ class MotionNode:
     def _plan_and_run(self, name, goal, server, feedback, result, t0) -> None:
         feedback("planning", 0.0)
         self._await_inputs()
+        self._await_map_after(getattr(goal, "map_after", None))
         with self._core_lock:
             core, q9 = self._current()
             self._set_touch(core, goal)

@@ -143,6 +143,9 @@ class RosModules:
         self.log_saved = False  # then nothing but the scene's stop is sent
         self.times = CallTimes(rospy.get_time)  # per kind of call: sim and wall seconds
         self.poses: dict[str, np.ndarray] = {}
+        # the stamp of the last map vision published for us: every motion goal waits for it
+        # (MoveToPose.map_after), so that no plan is made on the map before the last view
+        self.map_stamp = rospy.Time()
         rospy.Subscriber("/euroc_observer/grip", GripState, self._on_grip, queue_size=1)
         self.tf = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
         self._tf_listener = tf2_ros.TransformListener(self.tf)
@@ -230,7 +233,12 @@ class RosModules:
             self.wait(CAPTURE_PAUSE)
         if resp is None or err or not resp.success:
             return Result(False, "CAPTURE_FAILED", err or "no points")
+        self._map_published(resp.map_stamp)
         return Result(True, "", f"{resp.point_count} points")
+
+    def _map_published(self, stamp) -> None:
+        if stamp is not None and stamp > self.map_stamp:
+            self.map_stamp = stamp
 
     def locate(self, obj: str, close_range: bool) -> Located:
         resp, err = self._call(
@@ -269,6 +277,8 @@ class RosModules:
             center=stamped(center),
             size=Vector3(*size.tolist()),
         )
+        if resp is not None and not err:
+            self._map_published(resp.map_stamp)
         return Result(resp is not None and not err, "", err)
 
     def fill_object(self, obj: str, T: np.ndarray) -> Result:
@@ -284,6 +294,7 @@ class RosModules:
         )
         if resp is None or err:
             return Result(False, "", err)
+        self._map_published(resp.map_stamp)
         return Result(True, "", f"{resp.filled_cells} cells")
 
     # --- motion ----------------------------------------------------------------------
@@ -391,6 +402,7 @@ class RosModules:
             "relaxation_level": relaxation,
             "allowed_touch_min": lo,
             "allowed_touch_max": hi,
+            "map_after": self.map_stamp,
         }
 
     def reachability(self, poses, group="all") -> list[str] | None:

@@ -161,7 +161,9 @@ class VisionNode {
   std::vector<Primitive> heldPrimitives(const ros::Time& stamp);
   bool lookup(const std::string& target, const std::string& source, const ros::Time& stamp,
               Eigen::Isometry3d* T, std::string* why);
-  void publishMap(const ros::Time& stamp);
+  // Publishes the map stamped at `stamp`, or just after the last map's stamp when that is
+  // not earlier (stamps unique and increasing); returns the stamp used.
+  ros::Time publishMap(const ros::Time& stamp);
   static visualization_msgs::MarkerArray mapCellsMarkers(const euroc_msgs::VoxelGrid& vg);
   void publishCloud(const SensorCloud& sc);
   void publishLocated(const std::string& name, const Eigen::Isometry3d& pose, const ObjectSpec& obj,
@@ -197,6 +199,7 @@ class VisionNode {
   std::string robot_description_;
   std::vector<LinkPrimitive> robot_links_;
   std::unique_ptr<OccupancyMap> map_;
+  ros::Time last_map_stamp_;  // of the last map published
   std::map<std::string, SensorCloud> clouds_;
   // Per sensor: the latest accepted view correction (world <- believed world).
   std::map<std::string, Eigen::Isometry3d> corrections_;
