@@ -1,4 +1,4 @@
-"""A failed rostest's report says first what the run did (tests/conftest.py), and its
+"""A failed rostest's report says first what the run did (tests/rostest_report.py), and its
 failures are read from every junit file rostest writes.
 
 A CI log may keep only the head and the tail of a failure, so the report puts the junit
@@ -8,7 +8,7 @@ simulated time, stdout and stderr merged) before the raw tails of the two stream
 
 from __future__ import annotations
 
-from conftest import failure_report, read_results, run_summary, state_trail
+from rostest_report import failure_report, read_results, run_summary, state_trail
 
 SM = "[euroc_state_machine]"
 OUT = "\n".join(
