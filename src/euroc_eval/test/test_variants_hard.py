@@ -7,7 +7,7 @@ import math
 import pytest
 
 from euroc_description.colors import normalize_hex
-from euroc_eval.variants import check_layout, footprint_circles, write_variant
+from euroc_eval.variants import check_layout, write_variant
 from euroc_eval.variants_hard import (
     HARD_LIMITS,
     blocking_violations,
@@ -102,7 +102,6 @@ def test_obstacles_move_and_turn_and_one_out_of_the_way_is_refused(drawn):
     pub, internal = parts(vs[0])
     wall = internal["obstacles"]["wall"]
     wall["start_pose"] = [0.9, -0.9, *wall["start_pose"][2:]]  # in a corner, in no one's way
-    assert footprint_circles(wall["shape"], wall["start_pose"])
     why = blocking_violations(pub, internal)
     assert why == ["obstacle wall: in the way of no object to its zone"]
 

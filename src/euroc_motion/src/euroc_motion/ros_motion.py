@@ -244,7 +244,7 @@ class MotionNode:
         plan on the map before it would not know what that view saw. Zero: no wait; a
         stamp more than MAP_AFTER_AHEAD past the node's clock is refused (no map can have
         it yet)."""
-        if after is None or after.is_zero():
+        if after.is_zero():
             return
         now = rospy.get_time()
         if after.to_sec() > now + MAP_AFTER_AHEAD:
@@ -416,7 +416,7 @@ class MotionNode:
     def _plan_and_run(self, name, goal, server, feedback, result, t0) -> None:
         feedback("planning", 0.0)
         self._await_inputs()
-        self._await_map_after(getattr(goal, "map_after", None))
+        self._await_map_after(goal.map_after)
         with self._core_lock:
             core, q9 = self._current()
             self._set_touch(core, goal)

@@ -237,7 +237,7 @@ class RosModules:
         return Result(True, "", f"{resp.point_count} points")
 
     def _map_published(self, stamp) -> None:
-        if stamp is not None and stamp > self.map_stamp:
+        if stamp > self.map_stamp:
             self.map_stamp = stamp
 
     def locate(self, obj: str, close_range: bool) -> Located:
