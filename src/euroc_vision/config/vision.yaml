@@ -20,6 +20,10 @@ map_margin: 0.1
 map_z_min: -0.05
 map_z_max: 1.5
 surface_guard: 1
+map_prob_hit: 0.7
+map_prob_miss: 0.4
+map_clamp_min: 0.4
+map_clamp_max: 0.97
 seed: 0
 
 scene:

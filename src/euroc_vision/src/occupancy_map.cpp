@@ -36,6 +36,17 @@ void appendBinary(const octomap::OcTree& tree, const octomap::OcTreeNode* node,
 
 }  // namespace
 
+std::string mapProbabilitiesProblem(const MapConfig& c) {
+  const auto open01 = [](double p) { return p > 0.0 && p < 1.0; };
+  if (!open01(c.prob_hit) || !open01(c.prob_miss) || !open01(c.clamp_min) || !open01(c.clamp_max))
+    return "every probability must lie strictly between 0 and 1";
+  if (!(c.prob_hit > 0.5)) return "prob_hit must be above 0.5 (a hit is evidence of a surface)";
+  if (!(c.prob_miss < 0.5)) return "prob_miss must be below 0.5 (a ray is evidence of free space)";
+  if (!(c.clamp_min <= 0.5 && c.clamp_max >= 0.5))
+    return "clamp_min must be at most 0.5 and clamp_max at least 0.5";
+  return "";
+}
+
 OccupancyMap::OccupancyMap(const MapConfig& config) : config_(config) { reset(); }
 
 void OccupancyMap::reset() {

@@ -176,6 +176,23 @@ void VisionNode::readParams() {
   MapConfig mc;
   mc.resolution = resolution_;
   mc.surface_guard = param<int>(pnh_, "surface_guard");
+  mc.prob_hit = param<double>(pnh_, "map_prob_hit");
+  mc.prob_miss = param<double>(pnh_, "map_prob_miss");
+  mc.clamp_min = param<double>(pnh_, "map_clamp_min");
+  mc.clamp_max = param<double>(pnh_, "map_clamp_max");
+  const std::string problem = mapProbabilitiesProblem(mc);
+  if (!problem.empty()) {
+    mc.prob_hit = fileDefault<double>("map_prob_hit");
+    mc.prob_miss = fileDefault<double>("map_prob_miss");
+    mc.clamp_min = fileDefault<double>("map_clamp_min");
+    mc.clamp_max = fileDefault<double>("map_clamp_max");
+    const std::string again = mapProbabilitiesProblem(mc);
+    if (!again.empty()) throw std::runtime_error(config_path_ + ": map_*: " + again);
+    ROS_ERROR_NAMED(kLogger,
+                    "~map_prob_hit, ~map_prob_miss, ~map_clamp_min, ~map_clamp_max: %s; "
+                    "using %s's values",
+                    problem.c_str(), config_path_.c_str());
+  }
   map_.reset(new OccupancyMap(mc));
 
   // A private parameter the file does not name is read by no one: most likely a typo.

@@ -931,6 +931,40 @@ TEST(Filters, HeldColourNearTheGripperIsRemoved) {
   EXPECT_FLOAT_EQ((*out)[1].x, 0.5f);
 }
 
+// new_obstacle fault: a post put up after the scan, where ten views had seen free space,
+// is occupied after the first view of it, and stays so after a ray that passes its cell.
+TEST(Map, OneViewOfANewObstacleWhereViewsSawFreeSpaceMarksItOccupied) {
+  OccupancyMap map{MapConfig{}};
+  const Eigen::Vector3d origin(0.0, 0.0, 1.0);
+  std::vector<Eigen::Vector3d> table, post, none;
+  for (double x = 0.25; x < 0.45; x += 0.005)
+    for (double y = 0.25; y < 0.45; y += 0.005) table.emplace_back(x, y, 0.0);
+  for (double x = 0.33; x < 0.37; x += 0.005)
+    for (double y = 0.33; y < 0.37; y += 0.005) post.emplace_back(x, y, 0.205);
+  for (int i = 0; i < 10; ++i) map.insert(none, table, origin);
+  const Eigen::Vector3d top(0.355, 0.355, 0.205);
+  ASSERT_EQ(map.cellAt(top), OccupancyMap::FREE);
+  map.insert(post, table, origin);
+  EXPECT_EQ(map.cellAt(top), OccupancyMap::OCCUPIED);
+  // a ray from elsewhere through that cell alone (no hit of its own near it)
+  const std::vector<Eigen::Vector3d> beyond{top + (top - Eigen::Vector3d(1.0, 1.0, 0.5)) * 0.5};
+  map.insert(none, beyond, Eigen::Vector3d(1.0, 1.0, 0.5));
+  EXPECT_EQ(map.cellAt(top), OccupancyMap::OCCUPIED);
+}
+
+TEST(Map, ProbabilitiesThatCannotMakeAMapAreNamed) {
+  EXPECT_EQ(mapProbabilitiesProblem(MapConfig{}), "");
+  MapConfig c;
+  c.prob_hit = 0.4;
+  EXPECT_NE(mapProbabilitiesProblem(c).find("prob_hit"), std::string::npos);
+  c = MapConfig{};
+  c.prob_miss = std::nan("");
+  EXPECT_NE(mapProbabilitiesProblem(c).find("between 0 and 1"), std::string::npos);
+  c = MapConfig{};
+  c.clamp_min = 0.6;
+  EXPECT_NE(mapProbabilitiesProblem(c).find("clamp_min"), std::string::npos);
+}
+
 TEST(Map, RaysClearHitsOccupyBoxClears) {
   MapConfig cfg;
   cfg.resolution = 0.01;

@@ -21,9 +21,14 @@ struct MapConfig {
   // are occupied from the start and never cleared; above it the table is not mapped.
   double table_size_x = 2.0;
   double table_size_y = 2.0;
+  // OctoMap's update probabilities and clamping bounds (the node's values: config/vision.yaml,
+  // map_*). clamp_min bounds how sure the map gets of free space: at 0.4 one hit of a view
+  // outweighs it (log-odds -0.41 + 0.85 > 0), so an obstacle that appears where earlier
+  // views saw free space is occupied after the first view of it, and a cell seen so once
+  // stays occupied after one ray that passes it (OctoMap's own 0.12 takes three views).
   double prob_hit = 0.7;
   double prob_miss = 0.4;
-  double clamp_min = 0.12;
+  double clamp_min = 0.4;
   double clamp_max = 0.97;
   // Rays to points that only clear (table hits) stop this far short of the point.
   double clear_shortening = 0.001;
@@ -34,6 +39,10 @@ struct MapConfig {
   // other views saw there). 0: every ray clears all the cells it crosses.
   int surface_guard = 1;
 };
+
+// Why the probabilities of a config cannot make a map ("" when they can): each in (0, 1),
+// a hit above 0.5 and a miss below it, clamp_min <= 0.5 <= clamp_max.
+std::string mapProbabilitiesProblem(const MapConfig& config);
 
 class OccupancyMap {
  public:
