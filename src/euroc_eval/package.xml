@@ -10,5 +10,6 @@
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>euroc_common</exec_depend>
   <exec_depend>euroc_sim</exec_depend>
+  <exec_depend>euroc_state_machine</exec_depend>
   <exec_depend>euroc_c2_msgs</exec_depend>
 </package>

@@ -88,8 +88,9 @@ def test_two_scenes_in_parallel(tmp_path):
     assert "## Time by phase" in md
     # every run that is not a success is listed with its reason
     failures = md.split("## Failures")[1]
-    assert "- `task1_v1_s0`: 0/3 objects in zone" in failures
-    assert "- `task3_v1_s0`: 0/3 objects in zone" in failures
+    # the scripted runner prints no summary of the framework: no cause is known
+    assert "- `task1_v1_s0` (unknown, unknown, unknown): 0/3 objects in zone" in failures
+    assert "- `task3_v1_s0` (unknown, unknown, unknown): 0/3 objects in zone" in failures
     phase_rows = [ln for ln in md.split("## Time by phase")[1].splitlines() if ln.startswith("| `")]
     assert len(phase_rows) == 2 and all("|  |" not in line for line in phase_rows)
 
@@ -162,7 +163,8 @@ def test_hung_runs_are_stopped_and_reported(tmp_path):
     assert long["sim_time"] < 300.0
     md = (out / "results.md").read_text()
     assert "## Failures" in md
-    assert "- `task1_short_s0`: hung:" in md and "- `task1_long_s0`: hung:" in md
+    assert "- `task1_short_s0` (run failed): hung:" in md
+    assert "- `task1_long_s0` (run failed): hung:" in md
     assert "| `task1_short_s0` | 0/3 | no |" in md and "| failed |" in md
 
 

@@ -189,9 +189,9 @@ def test_agreement_of_the_test_factor_and_factor_1():
 def test_summary_and_markdown():
     records = [
         _record("task1_v1_s0", 1, 3, 3, phases={"scan": 5.0, "execution": 20.0}),
-        _record("task1_v2_s0", 1, 1, 3, sim=140.0, collisions=2),
+        _record("task1_v2_s0", 1, 1, 3, sim=140.0, collisions=2, causes=["no grasp", "time"]),
         _record("task1_v2_s1", 1, 3, 3, sim=90.0),
-        _record("task3_v1_s0", 3, 0, 3, status="failed"),
+        _record("task3_v1_s0", 3, 0, 3, status="failed", causes=["run failed"]),
     ]
     s = {t["task"]: t for t in res.summarize(records)}
     assert s[1]["runs"] == 3 and s[1]["successes"] == 2 and s[1]["success_rate"] == 2 / 3
@@ -205,13 +205,15 @@ def test_summary_and_markdown():
     assert "| `task1_v1_s0` | 3/3 | yes |" in md
     head = "| task | runs | successes | objects in zone | collisions | sim time median (s) |"
     assert head in md
-    assert "| 1 | 3 | 2 | 7/9 | 2 | 100.0 | 140.0 | 67 % |" in md
-    assert "| 3 | 1 | 0 | 0/3 | 0 | 100.0 | 100.0 | 0 % |" in md
+    assert "| 1 | 3 | 2 | 7/9 | 2 | 100.0 | 140.0 | 67 % | no grasp 1, time 1 |" in md
+    assert "| 3 | 1 | 0 | 0/3 | 0 | 100.0 | 100.0 | 0 % | run failed 1 |" in md
     assert "| `task1_v1_s0` | 5.0 | 0.0 | 0.0 | 20.0 | 0.0 | 0.0 |" in md
     assert "| `task1_v2_s0` |  |  |  |  |  |  |" in md
     # every run that did not succeed, with the rule's reasons
-    assert "## Failures" in md and "- `task3_v1_s0`: hung: stopped" in md
-    assert "- `task1_v2_s0`: 1/3 objects in zone" in md and "`task1_v2_s1`:" not in md
+    assert "## Failures" in md and "- `task3_v1_s0` (run failed): hung: stopped" in md
+    assert (
+        "- `task1_v2_s0` (no grasp, time): 1/3 objects in zone" in md and "`task1_v2_s1`:" not in md
+    )
 
 
 def test_scenes_table_sums_per_scene_and_keeps_what_did_not_run():
@@ -268,3 +270,34 @@ def test_machine_line_names_each_machine_once_also_after_a_merge():
     assert res.machine_line([merged, {"machine": b}]) == f"{a}; {b}"
     assert res.machine_line([{"machine": b}, {"machine": a}, {}]) == f"{b}; {a}; ?"
     assert res.machine_line([]) == ""
+
+
+def _objects(*states):
+    """The simulator log's objects: (name, in_zone) pairs."""
+    return [{"name": n, "in_zone": z} for n, z in states]
+
+
+def test_each_object_not_in_its_zone_counts_under_the_frameworks_cause():
+    log = _log(1, 4, objects=_objects(("a", True), ("b", False), ("c", False), ("d", False)))
+    framework = [
+        {"object": "a", "outcome": "placed", "cause": ""},
+        {"object": "b", "outcome": "given up", "cause": "no grasp"},
+        {"object": "c", "outcome": "placed", "cause": ""},  # counted placed: it was not
+    ]
+    assert res.failure_causes(log, framework) == ["no grasp", "unknown", "wrong estimate"]
+    # the time limit: an object the summary does not name, and the run itself
+    log = _log(0, 1, timed_out=True, objects=_objects(("a", False)))
+    assert res.failure_causes(log, None) == ["time"]
+    log = _log(1, 1, timed_out=True, objects=_objects(("a", True)))
+    assert res.failure_causes(log, []) == ["time"]
+
+
+def test_a_collision_or_a_refusal_is_a_cause_of_the_run_and_a_lost_run_one_of_its_own():
+    log = _log(1, 1, objects=_objects(("a", True)), collisions=[{"body_a": "robot"}])
+    log["refused_requests"] = [{"service": "x", "reason": "y"}]
+    assert res.failure_causes(log, []) == ["collision", "refused"]
+    assert res.failure_causes(None, None) == ["run failed"]
+    assert res.failure_causes(_log(), None, failure="hung: stopped") == ["run failed"]
+    assert res.failed_record({"key": "k"}, "never ran")["causes"] == ["run failed"]
+    counts = res.cause_counts([{"causes": ["time", "no grasp"]}, {"causes": ["no grasp"]}, {}])
+    assert list(counts.items()) == [("no grasp", 2), ("time", 1)]

@@ -125,8 +125,10 @@ def _run(key, in_zone=3, collisions=(), refused=(), status="ok", sim=100.0):
         "score": {"objects_in_zone": in_zone, "objects_total": 3},
         "collisions": list(collisions),
         "refused_requests": list(refused),
+        "objects": [{"name": f"o{i}", "in_zone": i < in_zone} for i in range(3)],
     }
     success, failures = res.judge(log, reason)
+    framework = [{"object": f"o{i}", "outcome": "given up", "cause": "no plan"} for i in range(3)]
     scene, seed = key.rsplit("_s", 1)
     return {
         "key": key,
@@ -137,6 +139,7 @@ def _run(key, in_zone=3, collisions=(), refused=(), status="ok", sim=100.0):
         "reason": reason,
         "success": success,
         "failures": failures,
+        "causes": [] if success else res.failure_causes(log, framework, reason),
         "objects_in_zone": in_zone,
         "objects_total": 3,
         "collisions": len(collisions),
@@ -207,11 +210,12 @@ def test_publishing_replaces_the_results_and_lists_every_failure(tmp_path, monke
     )
     assert "| `task1_v1` | 2 | 2 | 6/6 | 0 | 100.0 | 110.0 |" in lines
     assert "| `task3_v1` | 1 (1 not run) | 0 | 2/3 | 1 | 200.0 | 200.0 |" in lines
-    assert "| 3 | 1 | 0 | 2/3 | 1 | 200.0 | 200.0 | 0 % |" in lines
+    causes = "collision 1, no plan 1, refused 1"
+    assert f"| 3 | 1 | 0 | 2/3 | 1 | 200.0 | 200.0 | 0 % | {causes} |" in lines
     failed = [ln for ln in lines if ln.startswith("- `task3_v1_s0`")]
     assert failed == [
-        "- `task3_v1_s0`: 2/3 objects in zone; 1 collision: lwr_link_4 with mast_link; "
-        "refused: move_along_joint_path: joint limit"
+        "- `task3_v1_s0` (collision, no plan, refused): 2/3 objects in zone; "
+        "1 collision: lwr_link_4 with mast_link; refused: move_along_joint_path: joint limit"
     ]
     assert "Not run:" in lines and "- `task3_v1_s1`" in lines
     doc = json.loads(published.read_text())

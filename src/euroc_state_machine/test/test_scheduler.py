@@ -1,6 +1,18 @@
 """The scheduler's sequence and recovery rules, without ROS."""
 
-from euroc_state_machine.scheduler import PICK_SEQUENCE, Kind, Limits, Outcome, Scheduler, Step
+from euroc_state_machine.scheduler import (
+    CAUSE_TIME,
+    CAUSES,
+    PICK_SEQUENCE,
+    SUMMARY_TAG,
+    Kind,
+    Limits,
+    Outcome,
+    Scheduler,
+    Step,
+    read_summary_line,
+    summary_line,
+)
 
 
 def run(s: Scheduler, script: dict, max_steps: int = 400) -> list[Step]:
@@ -297,3 +309,44 @@ def test_grasps_without_a_place_scan_again_before_the_pick_and_others_do_not():
         locate = next(st for st in steps if st.kind == Kind.LOCATE)
         assert locate.close_range
         assert s.summary()[0]["outcome"] == "placed"
+
+
+def test_an_object_given_up_names_the_cause_of_its_last_failure():
+    cases = [
+        ((Kind.LOCATE, Outcome.NOT_FOUND), "not found"),
+        ((Kind.PLAN_GRASPS, Outcome.NO_GRASP), "no grasp"),
+        ((Kind.GRIP, Outcome.NOT_GRIPPED), "no grasp"),
+        ((Kind.MOVE_TO_OBJECT, Outcome.NO_PLAN), "no plan"),
+        ((Kind.MOVE_TO_ZONE, Outcome.DROPPED), "dropped"),
+        ((Kind.CHECK_PLACED, Outcome.NOT_IN_ZONE), "wrong estimate"),
+        ((Kind.MOVE_TO_ZONE, Outcome.FAILED), "failed step"),
+        ((Kind.MOVE_TO_OBJECT, Outcome.STOPPED), "contact"),
+    ]
+    for (kind, outcome), cause in cases:
+        s = Scheduler(["a", "b"], limits=Limits(max_passes=1))
+        run(s, {(kind, "a"): [outcome] * 60}, max_steps=2000)
+        summary = {r["object"]: r for r in s.summary()}
+        assert summary["a"]["outcome"] == "given up", kind
+        assert summary["a"]["cause"] == cause, (kind, outcome, summary["a"]["reason"])
+        assert summary["b"]["cause"] == ""  # placed
+    assert set(CAUSES.values()) >= {c for _, c in cases}
+
+
+def test_an_object_the_time_limit_ended_has_the_cause_time_and_a_second_pass_clears_it():
+    s = Scheduler(["a", "b"])
+    s.report(s.next_step(), Outcome.SUCCESS)
+    s.time_running_out()
+    assert {r["cause"] for r in s.summary()} == {CAUSE_TIME}
+    s = Scheduler(["a"], limits=Limits(max_recoveries=1))
+    run(s, {(Kind.GRIP, "a"): [Outcome.NOT_GRIPPED] * 2})
+    assert s.summary()[0]["outcome"] == "placed" and s.summary()[0]["cause"] == ""
+
+
+def test_the_summary_line_reads_back_from_a_nodes_output():
+    s = Scheduler(["a"], limits=Limits(max_passes=1, max_scan_rounds=1))
+    run(s, {(Kind.LOCATE, "a"): [Outcome.NOT_FOUND] * 10})
+    text = "[INFO] noise\n" + summary_line([{"object": "x"}]) + "\nmore\n"
+    text += "[rosout] " + summary_line(s.summary()) + "\n"
+    assert read_summary_line(text) == s.summary()
+    assert read_summary_line("no summary here\n") is None
+    assert read_summary_line(SUMMARY_TAG + "{not json\n") is None

@@ -16,6 +16,7 @@ import statistics
 from pathlib import Path
 
 from euroc_eval.report import table
+from euroc_state_machine.scheduler import CAUSE_TIME, CAUSES, Outcome
 
 # euroc_msgs/StateMachineStatus phase constants -> names (checked against the message
 # in the tests).
@@ -188,6 +189,53 @@ def judge(log: dict | None, failure: str = "") -> tuple[bool, list[str]]:
     return not reasons, reasons
 
 
+# The causes a failed run is counted under (issue vocabulary plus the framework's own):
+# per object not in its zone, the framework's cause for giving it up ("not found", "no
+# grasp", ...: euroc_state_machine.scheduler.CAUSES), "wrong estimate" for one it counted
+# as placed, "time" when the time limit ended it; per run, "collision" and "refused".
+CAUSE_WRONG_ESTIMATE = CAUSES[Outcome.NOT_IN_ZONE]
+CAUSE_COLLISION = "collision"
+CAUSE_REFUSED = "refused"
+CAUSE_NO_RUN = "run failed"  # the runner died, hung or left no log
+CAUSE_UNKNOWN = "unknown"  # not in zone, and the framework's summary says nothing of it
+
+
+def failure_causes(log: dict | None, objects: list[dict] | None, failure: str = "") -> list[str]:
+    """The causes of a run's failure, one per object not in its zone and one per kind of
+    rule broken (sorted; empty for a run that succeeded). `objects`: the framework's
+    summary (euroc_state_machine.scheduler.read_summary_line), None when it left none."""
+    if failure or not log:
+        return [CAUSE_NO_RUN]
+    framework = {o.get("object"): o for o in objects or [] if isinstance(o, dict)}
+    causes = []
+    for o in log.get("objects") or []:
+        if o.get("in_zone"):
+            continue
+        mine = framework.get(o.get("name")) or {}
+        if mine.get("outcome") == "placed":
+            causes.append(CAUSE_WRONG_ESTIMATE)
+        elif mine.get("cause"):
+            causes.append(str(mine["cause"]))
+        else:
+            causes.append(CAUSE_TIME if log.get("timed_out") else CAUSE_UNKNOWN)
+    if log.get("timed_out") and CAUSE_TIME not in causes:
+        causes.append(CAUSE_TIME)
+    if log.get("collisions"):
+        causes.append(CAUSE_COLLISION)
+    if counted_refusals(log):
+        causes.append(CAUSE_REFUSED)
+    return sorted(causes)
+
+
+def cause_counts(records: list[dict]) -> dict[str, int]:
+    """How often each cause occurs over the records (most frequent first)."""
+    counts: dict[str, int] = {}
+    for r in records:
+        for c in r.get("causes") or []:
+            counts[c] = counts.get(c, 0) + 1
+    return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
 def counted_refusals(log: dict) -> list[dict]:
     """The log's refused requests that count against a run: all but those a fault
     schedule injected (the simulator marks them ``"injected": true``)."""
@@ -204,6 +252,7 @@ def failed_record(spec: dict, reason: str) -> dict:
         "success": success,
         "reason": reason,
         "failures": failures,
+        "causes": failure_causes(None, None, reason),
         "phases": {},
     }
 
@@ -346,12 +395,21 @@ def _figure_cells(f: dict) -> list[str]:
     ]
 
 
+def causes_cell(records: list[dict]) -> str:
+    """`no grasp 2, collision 1`: the failures of the records by cause."""
+    return ", ".join(f"{c} {n}" for c, n in cause_counts(records).items())
+
+
 def tasks_table(records: list[dict]) -> str:
     rows = []
+    by_task: dict[object, list[dict]] = {}
+    for r in records:
+        by_task.setdefault(r.get("task"), []).append(r)
     for s in summarize(records):
         task = "–" if s["task"] is None else str(s["task"])
-        rows.append([task, *_figure_cells(s), f"{100 * s['success_rate']:.0f} %"])
-    return table(["task", *FIGURE_HEADERS, "success rate"], rows)
+        causes = causes_cell(by_task[s["task"]])
+        rows.append([task, *_figure_cells(s), f"{100 * s['success_rate']:.0f} %", causes])
+    return table(["task", *FIGURE_HEADERS, "success rate", "failures by cause"], rows)
 
 
 def scenes_table(records: list[dict], not_run: list[dict] = ()) -> str:
@@ -375,12 +433,15 @@ def scenes_table(records: list[dict], not_run: list[dict] = ()) -> str:
 
 
 def failure_lines(records: list[dict]) -> list[str]:
-    """`- `key`: reason; reason` for every run that did not succeed."""
-    return [
-        f"- `{r['key']}`: " + "; ".join(r.get("failures") or [r.get("reason") or "unknown"])
-        for r in records
-        if not r.get("success")
-    ]
+    """`- `key` (cause, cause): reason; reason` for every run that did not succeed."""
+    lines = []
+    for r in records:
+        if r.get("success"):
+            continue
+        causes = f" ({', '.join(r['causes'])})" if r.get("causes") else ""
+        why = "; ".join(r.get("failures") or [r.get("reason") or "unknown"])
+        lines.append(f"- `{r['key']}`{causes}: {why}")
+    return lines
 
 
 def phases_table(records: list[dict]) -> str:

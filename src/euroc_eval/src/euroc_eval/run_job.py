@@ -23,8 +23,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from euroc_eval.node_kill import Kill, KillError, kill_node
-from euroc_eval.results import PhaseClock, failed_record, judge, record_from_log
+from euroc_eval.results import (
+    PhaseClock,
+    failed_record,
+    failure_causes,
+    judge,
+    record_from_log,
+)
 from euroc_eval.session import LAUNCH, RosSession, stop_group
+from euroc_state_machine.scheduler import read_summary_line
 
 RUNNERS = ("auto", "scripted", "launch", "sleep")
 POLL = 0.2  # wall seconds between two looks at the runner and the clock
@@ -81,6 +88,14 @@ def _last_line(path: Path) -> str:
         return f"see {path}"
     lines = [ln for ln in lines if ln]
     return (lines[-1][:300] + f" (see {path})") if lines else f"see {path}"
+
+
+def _read_text(path: Path) -> str:
+    """A log's text ("" when it cannot be read: the record then has no summary)."""
+    try:
+        return path.read_text(errors="replace")
+    except OSError:
+        return ""
 
 
 def _stop(proc: subprocess.Popen, grace: float = 5.0) -> None:
@@ -361,6 +376,10 @@ def _collect(
     else:
         record["status"] = "ok"
     record["success"], record["failures"] = judge(log, record["reason"])
+    record["objects"] = read_summary_line(_read_text(plan.job_dir / "runner.log"))
+    record["causes"] = (
+        [] if record["success"] else failure_causes(log, record["objects"], record["reason"])
+    )
 
 
 def _add_gif(record: dict, spec: dict, plan: _Plan) -> None:

@@ -30,7 +30,7 @@ from euroc_state_machine.executor import Executor, stop_on_loss
 from euroc_state_machine.module_watch import ModuleEvent, ModuleWatch
 from euroc_state_machine.ros_modules import MODULE_NODES, RosModules, probe_node
 from euroc_state_machine.ros_scene_starter import RosSceneStarter
-from euroc_state_machine.scheduler import PHASES, Kind, Limits, Outcome, Scheduler
+from euroc_state_machine.scheduler import PHASES, Kind, Limits, Outcome, Scheduler, summary_line
 from euroc_state_machine.timing import describe
 
 LOG = "euroc_state_machine"
@@ -292,6 +292,7 @@ class StateMachineNode:
             )
         rospy.loginfo("\n".join(lines))
         print("\n".join(lines), flush=True)
+        print(summary_line(sched.summary()), flush=True)
 
 
 def main() -> None:

@@ -33,6 +33,7 @@ ROS: steps are data, outcomes are data, and the rules are tested with pytest alo
 
 from __future__ import annotations
 
+import json
 from collections import deque
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
@@ -65,6 +66,42 @@ class Outcome(StrEnum):
     DROPPED = "dropped"
     NOT_IN_ZONE = "not_in_zone"
     FAILED = "failed"  # anything else (rejected by the simulator, a module down...)
+
+
+# Why an object was given up, by the last failure of its pick (the causes a suite counts):
+# a failure that repeated until the budget ran out names the part of the task that failed.
+CAUSES = {
+    Outcome.NOT_FOUND: "not found",
+    Outcome.NO_GRASP: "no grasp",
+    Outcome.NOT_GRIPPED: "no grasp",
+    Outcome.NO_PLAN: "no plan",
+    Outcome.STOPPED: "contact",
+    Outcome.DROPPED: "dropped",
+    Outcome.NOT_IN_ZONE: "wrong estimate",  # set down, seen out of its zone, each time
+    Outcome.FAILED: "failed step",
+}
+CAUSE_TIME = "time"  # the time limit ended its pick
+
+# The node prints the summary as one JSON line with this tag; the harness reads it back.
+SUMMARY_TAG = "[euroc_state_machine] objects: "
+
+
+def summary_line(summary: list[dict]) -> str:
+    return SUMMARY_TAG + json.dumps(summary, sort_keys=True)
+
+
+def read_summary_line(text: str) -> list[dict] | None:
+    """The last summary line's objects in a node's output (None: no readable line)."""
+    for line in reversed(text.splitlines()):
+        at = line.find(SUMMARY_TAG)
+        if at < 0:
+            continue
+        try:
+            objects = json.loads(line[at + len(SUMMARY_TAG) :])
+        except ValueError:
+            return None
+        return objects if isinstance(objects, list) else None
+    return None
 
 
 # the steps during which an object is in (or between) the fingers: a scan waits for them
@@ -155,6 +192,8 @@ class ObjectRecord:
     timed_out: bool = False  # the time limit ended it: no further pass
     pass_start: int = 0  # recoveries before this pass
     earlier: list[str] = field(default_factory=list)  # why the earlier passes gave up
+    last_failure: Outcome | None = None  # of its pick's steps, the latest that failed
+    cause: str = ""  # why it was given up, one of CAUSES' values or CAUSE_TIME
 
 
 @dataclass(frozen=True)
@@ -213,7 +252,7 @@ class Scheduler:
             rec = self.records[name]
             if rec.given_up and rec.passes < self.limits.max_passes and not rec.timed_out:
                 rec.earlier.append(rec.reason)
-                rec.given_up, rec.reason = False, ""
+                rec.given_up, rec.reason, rec.cause = False, "", ""
                 rec.passes += 1
                 rec.attempts = 0
                 rec.pass_start = rec.recoveries
@@ -252,6 +291,7 @@ class Scheduler:
         elif rec is not None and rec.given_up:
             pass  # the put-down of an object given up: reported, nothing more to try
         elif rec is not None:
+            rec.last_failure = outcome
             rec.recoveries += 1
             if (
                 rec.recoveries - rec.pass_start > self.limits.max_recoveries
@@ -272,7 +312,7 @@ class Scheduler:
         self.queue.clear()
         for rec in self.records.values():
             if not rec.done and not rec.given_up:
-                rec.given_up, rec.reason = True, reason
+                rec.given_up, rec.reason, rec.cause = True, reason, CAUSE_TIME
             rec.timed_out = not rec.done
         self.finishing = False
         if keep:
@@ -298,6 +338,7 @@ class Scheduler:
 
     def _give_up(self, rec: ObjectRecord, reason: str) -> None:
         rec.given_up, rec.reason = True, reason
+        rec.cause = CAUSES.get(rec.last_failure, CAUSES[Outcome.FAILED])
         self._drop_object_steps(rec.name)
         if not any(s.kind == Kind.HOME for s in self.queue):
             self.queue.appendleft(Step(Kind.HOME))
@@ -482,6 +523,7 @@ class Scheduler:
                 "recoveries": r.recoveries,
                 "passes": r.passes,
                 "reason": "; then ".join([*r.earlier, r.reason]) if r.earlier else r.reason,
+                "cause": r.cause,
             }
             for r in self.records.values()
         ]
