@@ -64,6 +64,30 @@ def test_the_variants_are_written_the_same_each_time(tmp_path):
         assert library.load(job.scene).name == job.scene
 
 
+def test_the_hard_suite_is_twenty_variants_per_task_drawn_from_its_scenes_in_turn(
+    tmp_path, monkeypatch
+):
+    from euroc_sim.scenes import SceneLibrary
+
+    names = SceneLibrary().names()
+    jobs = suite.suite_jobs(names, "hard")
+    assert len(jobs) == 80 == len({j.key for j in jobs})
+    assert [sum(j.task == t for j in jobs) for t in (1, 2, 3, 4)] == [20] * 4
+    task1 = [j.scene for j in jobs if j.task == 1]
+    assert task1[:4] == ["task1_v1_hard1", "task1_v2_hard2", "task1_v3_hard3", "task1_v1_hard4"]
+    assert all(j.seed == 0 for j in jobs)
+    # two per task written (the whole set takes long) and loaded back under the suite's names
+    monkeypatch.setattr(suite, "HARD_PER_TASK", 2)
+    folder = suite.write_variants(tmp_path / "hard", "hard", names)
+    library = SceneLibrary([str(folder)])
+    small = suite.suite_jobs(names, "hard")
+    assert len(small) == 8
+    for job in small:
+        assert library.load(job.scene).name == job.scene
+    with pytest.raises(suite.SuiteError, match="no scene of task 1"):
+        suite.hard_sources(["task2_v1_1", "task3_v1", "task4_v1_1"])
+
+
 def _git(repo, *args):
     env = dict(os.environ, GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@e", GIT_COMMITTER_NAME="t")
     env["GIT_COMMITTER_EMAIL"] = "t@e"
@@ -262,3 +286,32 @@ def test_a_published_suite_merges_with_the_shards_run_after_it(tmp_path, monkeyp
 def test_a_shard_cannot_publish_alone(capsys):
     assert harness.main(["suite", "--shard", "1/2", "--publish"]) == 2
     assert "merge the shards with --publish" in capsys.readouterr().err
+
+
+def test_a_hard_suite_publishes_in_its_own_section_and_document(tmp_path, monkeypatch):
+    readme, published = tmp_path / "README.md", tmp_path / "docs" / "end_to_end.json"
+    main_rows = "| `task1_v1_s0` | 3/3 | yes | the main suite's row |"
+    readme.write_text(
+        f"# X\n\n<!-- section:results -->\n{main_rows}\n<!-- /section:results -->\n\n"
+        "<!-- section:hard -->\nnot run yet\n<!-- /section:hard -->\n"
+    )
+    published.parent.mkdir()
+    monkeypatch.setattr(harness, "README", readme)
+    monkeypatch.setattr(harness, "PUBLISHED_JSON", published)
+    runs = [_run("task1_v1_s0"), _run("task3_v1_s0", in_zone=1), _run("task1_v1_s1")]
+    hard = _shard(tmp_path, "1/1", runs, suite_kind="hard")
+    assert harness.main(["merge", str(tmp_path / "m"), str(hard), "--publish"]) == 0
+    text = readme.read_text()
+    assert main_rows in text and "not run yet" not in text  # only the hard section replaced
+    section = text.split("<!-- section:hard -->")[1]
+    assert "## Hard variants" in section and suite.HARD_PROSE in section
+    assert "| 3 | 1 | 0 | 1/3 | 0 | 100.0 | 100.0 | 0 % | no plan 2 |" in section
+    assert "- `task3_v1_s0` (no plan, no plan): 1/3 objects in zone" in section
+    doc = json.loads((published.parent / "end_to_end_hard.json").read_text())
+    assert doc["kind"] == "hard" and len(doc["runs"]) == 3
+    assert not published.exists() and not (published.parent / suite.PUBLISHED_PLOTS[0]).exists()
+    # a hard shard and a main one are not one suite
+    main = _shard(tmp_path, "1/1", runs)
+    docs = [res.load_json(d / "results.json") for d in (hard, main)]
+    with pytest.raises(suite.SuiteError, match="different or unknown kinds: hard, main"):
+        suite.combine_shards(docs)

@@ -2,7 +2,7 @@
 own; a table, JSON, CSV, plots and (on request) a GIF per run.
 
     python -m euroc_eval.bench scenes [options]          # = python -m euroc_eval.harness
-    python -m euroc_eval.harness suite [--shard I/N] [--ray ADDRESS] [--publish]
+    python -m euroc_eval.harness suite [--hard] [--shard I/N] [--ray ADDRESS] [--publish]
     python -m euroc_eval.harness merge OUT RUN_DIR... [--publish]   # combine shards
 
 Scenes: every scene of FRAMEWORK_TASKS by default, or --scenes, or every scene of
@@ -441,24 +441,38 @@ def suite_main(argv) -> int:
         action="store_true",
         help="then write README.md's results section and docs/end_to_end.json (whole suite)",
     )
+    p.add_argument(
+        "--hard",
+        action="store_true",
+        help=f"the hard suite: {suite.HARD_PER_TASK} hard variants per task "
+        f"{', '.join(map(str, suite.HARD_TASKS))} (published in README.md's hard section and "
+        "docs/end_to_end_hard.json)",
+    )
     args = p.parse_args(argv)
+    kind = "hard" if args.hard else "main"
     try:
         if args.publish and args.shard:
             raise ValueError("--publish needs the whole suite: merge the shards with --publish")
         commit = suite.clean_commit(REPO)
         from euroc_sim.scenes import SceneLibrary
 
-        every = suite.suite_jobs(SceneLibrary().names())
+        names = SceneLibrary().names()
+        every = suite.suite_jobs(names, kind)
         jobs = shard(every, *parse_shard(args.shard)) if args.shard else every
     except ValueError as exc:
         print(f"suite: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out or REPO / "results" / datetime.now().strftime("suite-%Y%m%d-%H%M%S"))
     scene_args = build_parser().parse_args([])
-    vars(scene_args).update({k: v for k, v in vars(args).items() if k != "publish"})
+    vars(scene_args).update({k: v for k, v in vars(args).items() if k not in ("publish", "hard")})
     scene_args.out = str(out)
-    scene_args.scene_dirs = [str(suite.write_variants(out.resolve() / suite.VARIANTS_DIR))]
-    extra = {"command": " ".join(["suite", *argv]), "suite": suite.job_dicts(every)}
+    folder = suite.write_variants(out.resolve() / suite.VARIANTS_DIR, kind, names)
+    scene_args.scene_dirs = [str(folder)]
+    extra = {
+        "command": " ".join(["suite", *argv]),
+        "suite": suite.job_dicts(every),
+        "suite_kind": kind,
+    }
     records, settings, out = execute(jobs, scene_args, commit, extra)
     settings["shard"] = args.shard or "1/1"
     try:
@@ -528,6 +542,7 @@ def merge_main(argv) -> int:
         if args.publish or all("suite" in d.get("settings", {}) for d in docs):
             records, info = suite.combine_shards(docs)
             settings.update({k: info[k] for k in ("suite", "shards", "wall_time_s")})
+            settings["suite_kind"] = info["kind"]
         else:
             records, info = res.combine(docs), None
     except (OSError, ValueError) as exc:

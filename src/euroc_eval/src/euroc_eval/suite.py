@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import subprocess
+from dataclasses import dataclass
 from pathlib import Path
 
 from euroc_eval import results as res
@@ -45,27 +46,71 @@ PUBLISHED_PLOTS = ("end_to_end_success.png", "end_to_end_phases.png")
 LOCAL_FIELDS = ("job_dir", "log", "master", "gif")
 
 
+# The hard suite (`harness suite --hard`): HARD_PER_TASK hard variants of each task of
+# HARD_TASKS (euroc_eval.variants_hard), the task's scenes taken in turn, variant i with
+# seed i + 1. Published in a README section and a JSON document of its own.
+HARD_TASKS: tuple[int, ...] = (1, 2, 3, 4)
+HARD_PER_TASK = 20
+
+
+@dataclass(frozen=True)
+class SuiteKind:
+    """What a suite runs and where it is published."""
+
+    name: str
+    section: str  # the README's <!-- section:NAME --> markers
+    title: str
+    json_name: str  # beside docs/end_to_end.json
+    plots: bool  # PUBLISHED_PLOTS are the main suite's
+
+
+KINDS = {
+    "main": SuiteKind("main", "results", "End-to-end suite", "end_to_end.json", True),
+    "hard": SuiteKind("hard", "hard", "Hard variants", "end_to_end_hard.json", False),
+}
+
+
 class SuiteError(ValueError):
     """The suite cannot start, or its shards cannot be combined (the message says why)."""
 
 
-def suite_jobs(scene_names: list[str]) -> list[Job]:
-    """The suite's runs, given the names of the built-in scenes."""
+def suite_jobs(scene_names: list[str], kind: str = "main") -> list[Job]:
+    """The runs of a suite of that kind, given the names of the built-in scenes."""
     from euroc_eval.variants import variant_name
+    from euroc_eval.variants_hard import hard_name
 
+    if kind == "hard":
+        return [Job(hard_name(s, seed)) for s, seed in hard_sources(scene_names)]
     jobs = [Job(s) for s in default_scenes(scene_names)]
     jobs += [Job(s, seed) for s in SEEDED_SCENES for seed in EXTRA_SEEDS]
     jobs += [Job(variant_name(s, VARIANT_SEED)) for s in VARIANT_SOURCES]
     return jobs
 
 
-def write_variants(folder: Path) -> Path:
-    """The suite's variants into `folder` (same seed -> the same files); returns it."""
-    from euroc_eval.variants import variant_name, write_variant
+def hard_sources(scene_names: list[str]) -> list[tuple[str, int]]:
+    """(source scene, seed) of each hard variant: per task, its scenes in turn."""
+    out = []
+    for task in HARD_TASKS:
+        scenes = default_scenes(scene_names, tasks=(task,))
+        if not scenes:
+            raise SuiteError(f"no scene of task {task} to draw hard variants from")
+        out += [(scenes[i % len(scenes)], i + 1) for i in range(HARD_PER_TASK)]
+    return out
 
-    for scene in VARIANT_SOURCES:
-        path = write_variant(scene, folder, VARIANT_SEED)
-        if path.stem != variant_name(scene, VARIANT_SEED):
+
+def write_variants(folder: Path, kind: str = "main", scene_names: list[str] = ()) -> Path:
+    """The variants of a suite of that kind into `folder` (same seed -> the same files);
+    returns it. The hard kind needs the built-in scenes' names."""
+    from euroc_eval.variants import variant_name, write_variant
+    from euroc_eval.variants_hard import hard_name
+
+    if kind == "hard":
+        wanted = [(s, seed, hard_name(s, seed)) for s, seed in hard_sources(list(scene_names))]
+    else:
+        wanted = [(s, VARIANT_SEED, variant_name(s, VARIANT_SEED)) for s in VARIANT_SOURCES]
+    for scene, seed, name in wanted:
+        path = write_variant(scene, folder, seed, hard=kind == "hard")
+        if path.stem != name:
             raise SuiteError(f"variant of {scene} written as {path}, not as the suite names it")
     return folder
 
@@ -113,6 +158,7 @@ def shard_of_published(doc: dict) -> dict:
     if "settings" in doc or not {"suite", "shards", "commit", "runs"} <= doc.keys():
         return doc
     settings = {k: doc[k] for k in ("commit", "suite", "shards", "wall_time_s") if k in doc}
+    settings["suite_kind"] = doc.get("kind", "main")
     return {"settings": settings, "runs": doc["runs"], "machine": doc.get("machine", "?")}
 
 
@@ -129,6 +175,9 @@ def combine_shards(docs: list[dict]) -> tuple[list[dict], dict]:
     commits = sorted({s.get("commit", "?") for s in settings})
     if len(commits) != 1:
         raise SuiteError(f"the shards are at different commits: {', '.join(commits)}")
+    kinds = sorted({s.get("suite_kind", "main") for s in settings})
+    if len(kinds) != 1 or kinds[0] not in KINDS:
+        raise SuiteError(f"the shards are of different or unknown kinds: {', '.join(kinds)}")
     if any(s["suite"] != settings[0]["suite"] for s in settings):
         raise SuiteError("the shards are of different suites (another job list)")
     changed = [s.get("tree_changed") for s in settings if s.get("tree_changed")]
@@ -145,12 +194,21 @@ def combine_shards(docs: list[dict]) -> tuple[list[dict], dict]:
             shards[name] = wall
     info = {
         "commit": commits[0],
+        "kind": kinds[0],
         "suite": settings[0]["suite"],
         "not_run": [j for j in settings[0]["suite"] if j["key"] not in made],
         "shards": dict(sorted(shards.items())),
         "wall_time_s": round(sum(shards.values()), 1),
     }
     return records, info
+
+
+HARD_PROSE = (
+    f"{HARD_PER_TASK} hard variants per task (`python -m euroc_eval.variants --hard`): objects "
+    "placed anew anywhere reachable and turned freely, sizes scaled within the gripper, colours "
+    "repeated among objects and obstacles, zones moved by up to 10 cm, calibration errors "
+    "redrawn with random signs, obstacles moved and turned while still in an object's way."
+)
 
 
 def body(records: list[dict], info: dict, machine_line: str) -> str:
@@ -167,10 +225,11 @@ def body(records: list[dict], info: dict, machine_line: str) -> str:
         "A run succeeds when it ended by itself within the time limit with every object in "
         "its zone, no collision at all in the simulator's log and no refused request.",
         "",
-        res.scenes_table(records, info["not_run"]),
-        "",
-        res.tasks_table(records),
     ]
+    if info.get("kind") == "hard":
+        lines += [HARD_PROSE, "", res.tasks_table(records)]
+    else:
+        lines += [res.scenes_table(records, info["not_run"]), "", res.tasks_table(records)]
     failed = res.failure_lines(records)
     lines += ["", "Failed runs:" if failed else "Failed runs: none.", *failed]
     if info["not_run"]:
@@ -195,19 +254,26 @@ def publish(
 ) -> list[Path]:
     """Replaces the README's results section (between `<!-- section:results -->` and
     `<!-- /section:results -->`, which must be there), `published_json` and its plots
-    (PUBLISHED_PLOTS, beside it) with this suite's results alone. Returns the files
+    (PUBLISHED_PLOTS, beside it) with this suite's results alone; a hard suite its own
+    section and document (KINDS) instead. Returns the files
     written."""
     from euroc_eval import plots
     from euroc_eval.report import write_section
 
+    kind = KINDS[info.get("kind", "main")]
     text = readme.read_text(encoding="utf-8") if readme.exists() else ""
-    if "<!-- section:results -->" not in text:
-        raise SuiteError(f"{readme} has no <!-- section:results --> markers; nothing written")
-    write_section("results", "End-to-end suite", body(records, info, machine_line), path=readme)
+    if f"<!-- section:{kind.section} -->" not in text:
+        raise SuiteError(
+            f"{readme} has no <!-- section:{kind.section} --> markers; nothing written"
+        )
+    write_section(kind.section, kind.title, body(records, info, machine_line), path=readme)
     doc = published_doc(records, info, machine_line)
-    published_json.parent.mkdir(parents=True, exist_ok=True)
-    published_json.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n", encoding="utf-8")
-    pictures = [published_json.parent / name for name in PUBLISHED_PLOTS]
+    target = published_json.with_name(kind.json_name)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    if not kind.plots:
+        return [readme, target]
+    pictures = [target.parent / name for name in PUBLISHED_PLOTS]
     plots.success_per_task(records, pictures[0])
     plots.time_by_phase(records, pictures[1])
-    return [readme, published_json, *pictures]
+    return [readme, target, *pictures]
