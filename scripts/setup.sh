@@ -84,4 +84,19 @@ PATH=/usr/bin:$PATH catkin_make "${force[@]}" -DPYTHON_EXECUTABLE=/usr/bin/pytho
   exit 1
 }
 echo "$files_hash" > .stamps/catkin_files
+# the motion node's compiled collision kernels: numba's cache (__pycache__ beside the
+# source) is filled here, so that no node compiles them at its first start
+kernels=src/euroc_motion/src/euroc_motion/collision_kernels.py
+k_hash=$( (sha256sum "$kernels"; .venv/bin/pip freeze 2>/dev/null | grep -i '^numba==') \
+  | sha256sum | cut -c1-16)
+if [ "$(cat .stamps/kernels 2>/dev/null)" != "$k_hash" ] \
+  || ! ls src/euroc_motion/src/euroc_motion/__pycache__/collision_kernels.*.nbi > /dev/null 2>&1; then
+  log "compiling the motion node's collision kernels (numba's cache)"
+  PYTHONPATH=src/euroc_motion/src .venv/bin/python -c \
+    "from euroc_motion import collision_kernels as k; print(f'[setup] kernels in {k.warm_up():.1f} s')" || {
+    echo "[setup] error: the collision kernels do not compile" >&2
+    exit 1
+  }
+  echo "$k_hash" > .stamps/kernels
+fi
 log "build ready; 'source env.sh' for a ROS shell"

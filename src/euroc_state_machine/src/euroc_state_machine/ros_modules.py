@@ -89,6 +89,31 @@ STILL_PERIOD = 0.2  # simulated s
 STILL_WAIT = 15.0  # wall s at most for the robot to come to rest
 
 
+# what each framework module offers once it is ready: (module, name, an action?)
+MODULE_ENDPOINTS = (
+    ("motion", f"{MOTION}/move_to_pose", True),
+    ("motion", f"{MOTION}/move_to_joints", True),
+    ("motion", f"{MOTION}/move_linear", True),
+    ("vision", f"{VISION}/capture", False),
+    ("vision", f"{VISION}/locate", False),
+    ("grasping", f"{GRASPING}/compute_grasps", False),
+    ("observer", f"{OBSERVER}/check_grip", False),
+)
+READY_POLL = 0.2  # wall s between two looks at the master while modules come up
+
+
+def _offered(name: str, is_action: bool) -> bool:
+    """Is the service, or the action (its status topic), offered now? (the master's word;
+    False when the master does not answer)."""
+    try:
+        if is_action:
+            return any(t == f"{name}/status" for t, _ in rospy.get_published_topics())
+        rospy.wait_for_service(name, timeout=PROBE_TIMEOUT)
+        return True
+    except (rospy.ROSException, OSError):
+        return False
+
+
 def probe_node(node: str, caller: str = "/euroc_state_machine", timeout=PROBE_TIMEOUT):
     """The node's identity (its XML-RPC URI, its pid), or None when the master or the node
     does not answer (euroc_common.node_probe)."""
@@ -154,6 +179,24 @@ class RosModules:
         self.linear_client = TrackingClient(f"{MOTION}/move_linear", MoveLinearAction)
 
     # --- readiness -------------------------------------------------------------------
+    @staticmethod
+    def wait_modules(timeout: float = 60.0) -> tuple[list[str], dict[str, float]]:
+        """Before the scene starts (no /clock yet: wall time only, at most `timeout` in
+        all): waits for each framework module's actions and services to be offered (the
+        motion node offers its actions once its collision kernels are loaded). Returns
+        what is missing and, per module, the wall seconds until it was ready."""
+        t0 = time.monotonic()
+        deadline = t0 + timeout
+        missing, ready = [], {}
+        for module, name, is_action in MODULE_ENDPOINTS:
+            while not rospy.is_shutdown() and not _offered(name, is_action):
+                if time.monotonic() > deadline:
+                    missing.append(name)
+                    break
+                time.sleep(READY_POLL)
+            ready[module] = round(time.monotonic() - t0, 1)
+        return missing, ready
+
     def wait_ready(self, timeout: float = 60.0) -> list[str]:
         """Waits (wall time, bounded) for every module; returns what is missing."""
         missing = []
