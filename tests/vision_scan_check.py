@@ -145,8 +145,46 @@ class VisionScan(unittest.TestCase):
         idx = np.floor((pts - origin) / res).astype(int)
         self.assertTrue(np.all(grid[idx[:, 0], idx[:, 1], idx[:, 2]] == 1))
 
+    def test_a_sphere_left_out_hides_an_object_of_that_colour_and_no_other(self):
+        from geometry_msgs.msg import Point
+
+        x, y, z = self.truth["objects"]["red_cube"]["pose"][:3]
+        out = self.locate(
+            object_name="red_cube",
+            sensor="scene",
+            exclude_centres=[Point(x, y, z)],
+            exclude_radii=[0.08],
+        )
+        self.assertEqual(out.error_message, "")
+        self.assertEqual(out.object.status, out.object.NOT_FOUND, out.message)
+        self.assertEqual(out.colour_points, 0)
+        self.assertIn("points in the excluded spheres left out", out.message)
+        # the other objects' colours are not in the sphere: another object is found
+        kept = self.locate(
+            object_name="green_cylinder",
+            sensor="scene",
+            exclude_centres=[Point(x, y, z)],
+            exclude_radii=[0.08],
+        )
+        self.assertEqual(kept.object.status, kept.object.FOUND, kept.message)
+
     def test_bad_requests_get_messages(self):
+        from geometry_msgs.msg import Point
+
         self.assertIn("unknown object", self.locate(object_name="no_such", sensor="").error_message)
+        r = self.locate(object_name="red_cube", sensor="scene", exclude_centres=[Point()])
+        self.assertIn("differ in length", r.error_message)
+        r = self.locate(
+            object_name="red_cube",
+            sensor="scene",
+            exclude_centres=[Point(float("nan"), 0, 0)],
+            exclude_radii=[0.1],
+        )
+        self.assertIn("exclude 0", r.error_message)
+        r = self.locate(
+            object_name="red_cube", sensor="scene", exclude_centres=[Point()], exclude_radii=[5.0]
+        )
+        self.assertIn("within 0..1 m", r.error_message)
         self.assertIn(
             "unknown sensor", self.locate(object_name="red_cube", sensor="x").error_message
         )

@@ -6,7 +6,14 @@ import numpy as np
 from executor_fakes import task1
 
 from euroc_state_machine.executor import Executor, Located, ObjectMemory, Result
-from euroc_state_machine.plausible import REST_TOLERANCE, height_above_table, why_impossible
+from euroc_state_machine.plausible import (
+    EXCLUDE_MARGIN,
+    REST_TOLERANCE,
+    extent_corners,
+    height_above_table,
+    same_colour_spheres,
+    why_impossible,
+)
 from euroc_state_machine.scheduler import Kind, Outcome, Step
 
 
@@ -103,3 +110,26 @@ def test_a_close_estimate_that_is_impossible_keeps_the_scans_estimate():
     assert "the scan's estimate kept" in reason
     mem: ObjectMemory = ex.memory[obj]
     assert np.allclose(mem.pose, good)
+
+
+def test_a_locate_leaves_out_the_other_objects_of_its_colour_set_down(tmp_path):
+    from euroc_eval.variants import write_variant
+    from euroc_sim.scenes import SceneLibrary
+
+    # the hard variant 10 of task1_v1: the cube and the handle are both yellow
+    write_variant("task1_v1", tmp_path, 10, hard=True)
+    d = SceneLibrary([str(tmp_path)]).load("task1_v1_hard10").description
+    assert d.objects["red_cube"].color == d.objects["blue_handle"].color
+    assert d.objects["green_cylinder"].color != d.objects["red_cube"].color
+    handle = resting(d, "blue_handle", -0.4, 0.3, yaw=0.5)
+    set_down = {"blue_handle": handle, "green_cylinder": resting(d, "green_cylinder", 0.2, 0.2)}
+    (sphere,) = same_colour_spheres(d, "red_cube", set_down)
+    centre, radius = sphere
+    lo, hi = (np.asarray(v) for v in d.objects["blue_handle"].extents)
+    assert np.allclose(centre, handle[:3, :3] @ ((lo + hi) / 2) + handle[:3, 3])
+    assert radius == np.linalg.norm(hi - lo) / 2 + EXCLUDE_MARGIN
+    # every corner of the handle inside it; the object itself and other colours never
+    world = extent_corners(d.objects["blue_handle"].extents) @ handle[:3, :3].T + handle[:3, 3]
+    assert (np.linalg.norm(world - centre, axis=1) <= radius).all()
+    assert same_colour_spheres(d, "blue_handle", set_down) == []
+    assert same_colour_spheres(d, "green_cylinder", {"red_cube": handle}) == []

@@ -19,6 +19,9 @@ namespace euroc_vision {
 namespace {
 
 const char* kLogger = "euroc_vision";
+// The largest sphere a locate may leave out (LocateObject.exclude_radii), m: more than an
+// object of the challenge, less than the table.
+constexpr double kMaxExcludeRadius = 1.0;
 
 Intrinsics toIntrinsics(const sensor_msgs::CameraInfo& info) {
   Intrinsics k;
@@ -889,13 +892,37 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   res.object.pose.header.frame_id = world_frame_;
   res.object.pose.header.stamp = t.sc.stamp;
 
-  CloudRGB colour;
+  if (req.exclude_centres.size() != req.exclude_radii.size()) {
+    res.error_message = "exclude_centres and exclude_radii differ in length (" +
+                        std::to_string(req.exclude_centres.size()) + " and " +
+                        std::to_string(req.exclude_radii.size()) + ")";
+    return true;
+  }
+  for (size_t i = 0; i < req.exclude_radii.size(); ++i) {
+    const auto& c = req.exclude_centres[i];
+    const double r = req.exclude_radii[i];
+    if (!std::isfinite(c.x + c.y + c.z) || !(r >= 0.0 && r <= kMaxExcludeRadius)) {
+      res.error_message = "exclude " + std::to_string(i) +
+                          ": the centre must be finite and the radius within 0..1 m";
+      return true;
+    }
+  }
+  CloudRGB::Ptr colour(new CloudRGB);
   for (const auto& p : *t.sc.cloud)
-    if (inColorClass(t.cls, p.r, p.g, p.b)) colour.push_back(p);
+    if (inColorClass(t.cls, p.r, p.g, p.b)) colour->push_back(p);
+  size_t excluded = colour->size();
+  for (size_t i = 0; i < req.exclude_radii.size(); ++i) {
+    const auto& c = req.exclude_centres[i];
+    colour = removeColourNear(*colour, t.cls, Eigen::Vector3d(c.x, c.y, c.z), req.exclude_radii[i]);
+  }
+  excluded -= colour->size();
   const SensorConfig& scfg = sensors_.at(t.sensor);
   const LocateParams lp = viewLocateParams(scfg, t.sc.noise, t.sc.support);
-  const LocateResult r = locateObject(colour, t.obj, t.sc.viewpoint, lp);
-  fillLocateResponse(r, lp, colour.size(), t.sc, &res);
+  LocateResult r = locateObject(*colour, t.obj, t.sc.viewpoint, lp);
+  if (excluded > 0)
+    r.message += (r.message.empty() ? "" : "; ") + std::to_string(excluded) +
+                 " points in the excluded spheres left out";
+  fillLocateResponse(r, lp, colour->size(), t.sc, &res);
   if (scfg.mount_offset && r.status == LocateResult::FOUND && t.sc.views == 1 && t.sc.have_tcp)
     res.message += recordMountSighting(t.obj.name, scfg, t.sc, r);
   if (r.status != LocateResult::NOT_FOUND) {
@@ -909,7 +936,7 @@ bool VisionNode::onLocate(euroc_msgs::LocateObject::Request& req,
   ROS_INFO_NAMED(kLogger,
                  "locate %s (%s, %zu colour points): status %d, inliers %.2f (within %.1f mm)%s, "
                  "%.3f s %s",
-                 t.obj.name.c_str(), t.sensor.c_str(), colour.size(), r.status, r.inlier_ratio,
+                 t.obj.name.c_str(), t.sensor.c_str(), colour->size(), r.status, r.inlier_ratio,
                  lp.decision_threshold * 1000.0, upright.c_str(), res.duration, r.message.c_str());
   return true;
 }

@@ -8,6 +8,9 @@ table, so an estimate is accepted only when:
   calibration errors of the cameras and the robot, and the fit's own error).
 
 An object in the fingers is not judged here: the place check reads "in the air" itself.
+
+Colours need not be unique: `same_colour_spheres` gives where the other objects of an
+object's colour lie once set down, for its locate to leave out.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from euroc_description import robot
+from euroc_description.colors import normalize_hex
 
 # m: how far the lowest point of an estimate may lie from the table top. The scene
 # cameras' estimates within it are set on the table (the executor's TABLE_SNAP is the same
@@ -52,3 +56,23 @@ def why_impossible(description, obj: str, T: np.ndarray) -> str:
     if gap > REST_TOLERANCE:
         return f"its lowest point is {gap * 100:.1f} cm above the table, resting on nothing"
     return ""
+
+
+# m beyond a set-down object's bounding sphere that a locate of another object leaves out
+EXCLUDE_MARGIN = 0.01
+
+
+def same_colour_spheres(description, obj: str, set_down: dict) -> list[tuple[np.ndarray, float]]:
+    """(centre, radius) in world of each other object of obj's colour in `set_down` (name ->
+    its pose as the check after setting it down saw it): its extents' bounding sphere,
+    EXCLUDE_MARGIN wider. Two objects cannot share space, so obj is not inside one."""
+    colour = normalize_hex(description.objects[obj].color)
+    out = []
+    for other, T in set_down.items():
+        o = description.objects.get(other)
+        if other == obj or o is None or normalize_hex(o.color) != colour:
+            continue
+        lo, hi = (np.asarray(v, dtype=float) for v in o.extents)
+        centre = T[:3, :3] @ ((lo + hi) / 2) + T[:3, 3]
+        out.append((centre, float(np.linalg.norm(hi - lo) / 2 + EXCLUDE_MARGIN)))
+    return out

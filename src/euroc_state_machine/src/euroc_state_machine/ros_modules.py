@@ -55,7 +55,7 @@ from euroc_msgs.srv import (
 )
 from euroc_state_machine import calls
 from euroc_state_machine.executor import Grasp, Located, MotionStatus, Result
-from euroc_state_machine.plausible import extent_corners
+from euroc_state_machine.plausible import extent_corners, same_colour_spheres
 from euroc_state_machine.timing import CallTimes
 from euroc_state_machine.views import HOME_ARM
 
@@ -168,6 +168,9 @@ class RosModules:
         self.log_saved = False  # then nothing but the scene's stop is sent
         self.times = CallTimes(rospy.get_time)  # per kind of call: sim and wall seconds
         self.poses: dict[str, np.ndarray] = {}
+        # objects set down (their pose as the check after it saw them), until gripped again:
+        # a locate of another object of their colour leaves them out
+        self.set_down: dict[str, np.ndarray] = {}
         # the stamp of the last map vision published for us: every motion goal waits for it
         # (MoveToPose.map_after), so that no plan is made on the map before the last view
         self.map_stamp = rospy.Time()
@@ -284,11 +287,15 @@ class RosModules:
             self.map_stamp = stamp
 
     def locate(self, obj: str, close_range: bool) -> Located:
+        # other objects of its colour set down (not gripped since) are left out
+        spheres = same_colour_spheres(self.description, obj, self.set_down)
         resp, err = self._call(
             f"{VISION}/locate",
             LocateObject,
             object_name=obj,
             sensor="tcp" if close_range else "scene",
+            exclude_centres=[Point(*c.tolist()) for c, _ in spheres],
+            exclude_radii=[r for _, r in spheres],
         )
         if resp is None or err:
             return Located(False, message=err)
@@ -337,6 +344,7 @@ class RosModules:
         )
         if resp is None or err:
             return Result(False, "", err)
+        self.set_down[obj] = T
         self._map_published(resp.map_stamp)
         return Result(True, "", f"{resp.filled_cells} cells")
 
@@ -633,6 +641,8 @@ class RosModules:
         if resp is None or err:
             return Result(False, "OBSERVER", err)
         ok = resp.state == GripState.GRIPPED
+        if ok:
+            self.set_down.pop(obj, None)  # in the fingers: no longer where it was set down
         return Result(ok, "GRIPPED" if ok else "EMPTY", resp.reason)
 
     def release(self, obj: str = "") -> Result:
